@@ -1,0 +1,163 @@
+"""Fixed-step explicit Runge-Kutta integration, the solvers' data kept as data.
+
+A method is its Butcher tableau (``a``, ``b``, ``c``); one compiled stepper runs any of
+them, and the tests check each tableau's invariants (``sum(b) == 1``, ``c_i = sum_j a_ij``,
+the order conditions). The run loop records the outputs the right-hand side writes at the
+first stage, which is the state at the start of the step, so outputs cost no extra call.
+The switching (ADI-like) stepper of thesis 4.2 and the adaptive reference solver build on
+the same pieces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._jit import jit
+from .driver import switch_fires
+
+
+@dataclass(frozen=True)
+class ButcherTableau:
+    """An explicit Runge-Kutta method.
+
+    Parameters
+    ----------
+    name : str
+        Short name used on the command line.
+    a : numpy.ndarray
+        Strictly lower-triangular stage matrix (s x s).
+    b : numpy.ndarray
+        Weights (s).
+    c : numpy.ndarray
+        Nodes (s).
+    order : int
+        Classical order of accuracy.
+    """
+
+    name: str
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    order: int
+
+    @property
+    def stages(self) -> int:
+        """Number of stages s."""
+        return len(self.b)
+
+
+def _tableau(name: str, a, b, c, order: int) -> ButcherTableau:
+    arrays = [np.asarray(v, dtype=np.float64) for v in (a, b, c)]
+    for arr in arrays:
+        arr.setflags(write=False)
+    return ButcherTableau(name, *arrays, order)
+
+
+EULER = _tableau("euler", [[0.0]], [1.0], [0.0], 1)
+HEUN = _tableau("heun", [[0.0, 0.0], [1.0, 0.0]], [0.5, 0.5], [0.0, 1.0], 2)
+KUTTA3 = _tableau(
+    "rk3", [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [-1.0, 2.0, 0.0]], [1 / 6, 2 / 3, 1 / 6], [0.0, 0.5, 1.0], 3
+)
+RK4 = _tableau(
+    "rk4",
+    [[0.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
+    [1 / 6, 1 / 3, 1 / 3, 1 / 6],
+    [0.0, 0.5, 0.5, 1.0],
+    4,
+)
+METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
+
+
+@jit
+def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first):
+    """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux)``.
+
+    The outputs written at the first stage (the start of the step) are copied into
+    ``aux_first``.
+    """
+    s = b.shape[0]
+    n = x.shape[0]
+    k = np.empty((s, n))
+    for i in range(s):
+        xi = x.copy()
+        for j in range(i):
+            if a[i, j] != 0.0:
+                xi += h * a[i, j] * k[j]
+        k[i] = rhs(t + c[i] * h, xi, *args, aux)
+        if i == 0:
+            aux_first[:] = aux
+    out = x.copy()
+    for i in range(s):
+        out += h * b[i] * k[i]
+    return out
+
+
+# run status codes
+STATUS_DONE = 0
+STATUS_NONFINITE = 1
+STATUS_ROLL_LIMIT = 2
+
+
+@jit
+def run_fixed_step(
+    rhs,
+    x0,
+    t0,
+    dt,
+    n_steps,
+    a,
+    b,
+    c,
+    args,
+    switch,
+    settings,
+    n_aux,
+    roll_slot,
+    roll_rate_slot,
+    roll_stop,
+    record_every,
+):
+    """Integrate ``n_steps`` fixed steps, recording every ``record_every``-th state.
+
+    Returns (times, states, outputs, rows, status). ``rows`` is the number of recorded
+    rows filled; the run stops early when |roll| exceeds ``roll_stop`` or a state becomes
+    non-finite. ``switch[0]`` receives the time the countersteer switch fired.
+    """
+    n = x0.shape[0]
+    n_rec = n_steps // record_every + 2
+    times = np.empty(n_rec)
+    states = np.empty((n_rec, n))
+    outputs = np.empty((n_rec, n_aux))
+    aux = np.zeros(n_aux)
+    aux_first = np.zeros(n_aux)
+    x = x0.copy()
+    t = t0
+    row = 0
+    status = STATUS_DONE
+    for k in range(n_steps):
+        x_new = rk_step(rhs, t, x, dt, a, b, c, args, aux, aux_first)
+        if k % record_every == 0:
+            times[row] = t
+            states[row] = x
+            outputs[row] = aux_first
+            row += 1
+        t = t0 + (k + 1) * dt
+        x = x_new
+        if not np.all(np.isfinite(x)):
+            status = STATUS_NONFINITE
+            break
+        if switch[0] == np.inf and switch_fires(t, x[roll_rate_slot], settings):
+            switch[0] = t
+        if abs(x[roll_slot]) > roll_stop:
+            status = STATUS_ROLL_LIMIT
+            break
+    if status != STATUS_NONFINITE:
+        # the final state and its outputs
+        rhs(t, x, *args, aux)
+        times[row] = t
+        states[row] = x
+        outputs[row] = aux
+        row += 1
+    return times, states, outputs, row, status

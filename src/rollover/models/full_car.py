@@ -1,0 +1,378 @@
+"""The 21-state full-car model of thesis chapter 2 on a banked, graded, curved road.
+
+States (thesis Table 3.1 order; names in ``STATE_NAMES``): the CG position along, across
+and normal to the road and its rates in the road frame (2.40); yaw, pitch and roll Euler
+angles and rates (2.8); the road heading (the thesis lists its rate, which (2.41) makes
+algebraic: we carry the angle, needed for the relative yaw of (2.38)); four wheel spin
+rates (2.36); four spring compressions (2.29), which are states because each corner has
+the tire's vertical compliance in series with the spring and damper (see docs/model.md).
+
+The body is one rigid body for translation along the road and for rotation about its CG,
+with tire forces acting at the contact patches (2.9)-(2.20); the sprung mass alone heaves.
+Gravity enters through the road frame (2.37). All angles in radians, ISO 8855 axes: x
+forward, y left, z up; roll positive right side down, so a left turn rolls it positive.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import params as P
+from .._interp import table_at
+from .._jit import jit
+from ..driver import SPEED_TARGET, handwheel_at
+from ..road import gravity_in_road_frame, road_at
+from ..suspension import spring_force
+from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
+
+STATE_NAMES = (
+    "x",
+    "vx_road",
+    "y",
+    "vy_road",
+    "z",
+    "vz",
+    "yaw",
+    "yaw_rate",
+    "pitch",
+    "pitch_rate",
+    "roll",
+    "roll_rate",
+    "road_yaw",
+    "wheel_speed_fl",
+    "wheel_speed_fr",
+    "wheel_speed_rr",
+    "wheel_speed_rl",
+    "susp_fl",
+    "susp_fr",
+    "susp_rr",
+    "susp_rl",
+)
+X, VX_ROAD, Y, VY_ROAD, Z, VZ = 0, 1, 2, 3, 4, 5
+YAW, YAW_RATE, PITCH, PITCH_RATE, ROLL, ROLL_RATE = 6, 7, 8, 9, 10, 11
+ROAD_YAW = 12
+WHEEL_SPEED = 13  # 4 slots, wheels 1-4 (FL, FR, RR, RL)
+SPRING = 17  # 4 slots, spring compressions H_1..H_4
+N_STATES = 21
+
+# -- auxiliary outputs written by the right-hand side ---------------------------------------
+AUX_FZ = 0  # 4: tire normal loads [N]
+AUX_FX = 4  # 4: tire forces along the vehicle heading [N]
+AUX_FY = 8  # 4: tire forces across the vehicle heading [N]
+AUX_SLIP_RATIO = 12  # 4
+AUX_SLIP_ANGLE = 16  # 4 [rad]
+AUX_STEER = 20  # mean front road-wheel angle [rad]
+AUX_STEER_FL = 21
+AUX_STEER_FR = 22
+AUX_AX = 23  # CG acceleration along the heading, in the road plane [m/s^2]
+AUX_AY = 24  # CG acceleration across the heading, in the road plane [m/s^2]
+AUX_AX_BODY = 25  # accelerometer on the body (specific force, gravity included) [m/s^2]
+AUX_AY_BODY = 26
+AUX_AZ_BODY = 27
+AUX_LTR = 28  # load-transfer ratio (right - left) / total
+AUX_BANK = 29
+AUX_GRADE = 30
+AUX_CURVATURE = 31
+AUX_VX = 32  # CG velocity along the heading [m/s]
+AUX_VY = 33  # CG velocity across the heading [m/s]
+AUX_HANDWHEEL = 34
+AUX_DRIVE = 35  # total drive torque [N m]
+AUX_BRAKE = 36  # total brake torque [N m]
+AUX_SUSP_DEFL = 37  # 4: spring compression beyond static [m]
+AUX_TIRE_DEFL = 41  # 4: tire deflection [m], negative when lifted
+AUX_ROLL_RATE_BODY = 45  # body-frame angular rates (gyros) [rad/s]
+AUX_PITCH_RATE_BODY = 46
+AUX_YAW_RATE_BODY = 47
+N_AUX = 48
+
+AUX_NAMES = {
+    **{f"fz_{w}": AUX_FZ + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    **{f"fx_{w}": AUX_FX + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    **{f"fy_{w}": AUX_FY + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    **{f"slip_ratio_{w}": AUX_SLIP_RATIO + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    **{f"slip_angle_{w}": AUX_SLIP_ANGLE + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    "steer": AUX_STEER,
+    "steer_fl": AUX_STEER_FL,
+    "steer_fr": AUX_STEER_FR,
+    "ax": AUX_AX,
+    "ay": AUX_AY,
+    "ax_body": AUX_AX_BODY,
+    "ay_body": AUX_AY_BODY,
+    "az_body": AUX_AZ_BODY,
+    "ltr": AUX_LTR,
+    "bank": AUX_BANK,
+    "grade": AUX_GRADE,
+    "curvature": AUX_CURVATURE,
+    "vx": AUX_VX,
+    "vy": AUX_VY,
+    "handwheel": AUX_HANDWHEEL,
+    "drive_torque": AUX_DRIVE,
+    "brake_torque": AUX_BRAKE,
+    **{f"susp_defl_{w}": AUX_SUSP_DEFL + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    **{f"tire_defl_{w}": AUX_TIRE_DEFL + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
+    "roll_rate_body": AUX_ROLL_RATE_BODY,
+    "pitch_rate_body": AUX_PITCH_RATE_BODY,
+    "yaw_rate_body": AUX_YAW_RATE_BODY,
+}
+
+BRAKE_SPEED_SCALE = 0.5  # rad/s: brake torque fades in over this wheel speed (no chatter)
+
+
+@jit
+def corner_geometry(p: np.ndarray, i: int) -> tuple[float, float, int, int, int, int]:
+    """Body-frame x, y of corner i and the slots of its axle's parameters."""
+    if i < 2:
+        x = p[P.CG_TO_FRONT]
+        half = 0.5 * p[P.TRACK_FRONT]
+        front = 1
+    else:
+        x = -p[P.CG_TO_REAR]
+        half = 0.5 * p[P.TRACK_REAR]
+        front = 0
+    y = half if (i == 0 or i == 3) else -half  # wheels 1 and 4 are on the left
+    opposite = (1, 0, 3, 2)[i]
+    if front == 1:
+        return x, y, P.SPRING_FRONT, P.DAMPING_FRONT, P.ANTI_ROLL_FRONT, opposite
+    return x, y, P.SPRING_REAR, P.DAMPING_REAR, P.ANTI_ROLL_REAR, opposite
+
+
+@jit
+def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
+    """Front-left and front-right road-wheel angles from the mean angle, thesis (2.27).
+
+    cot(outer) - cot(inner) = sb_1 / (l_1 + l_2), split symmetrically about the mean.
+    """
+    if p[P.ACKERMANN] < 0.5:
+        return delta, delta
+    wb = p[P.CG_TO_FRONT] + p[P.CG_TO_REAR]
+    half = 0.5 * p[P.TRACK_FRONT]
+    tn = math.tan(delta)
+    left = math.atan(wb * tn / (wb - half * tn))
+    right = math.atan(wb * tn / (wb + half * tn))
+    return left, right
+
+
+@jit
+def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux):
+    """Right-hand side dx/dt of the full-car model; writes the outputs into ``aux``.
+
+    ``switch[0]`` is the time the maneuver's countersteer switch fired (inf before).
+    """
+    g = p[P.GRAVITY_SLOT]
+    m = p[P.MASS]
+    dx = np.zeros(N_STATES)
+
+    # -- road (2.37), (2.41) --------------------------------------------------------------
+    bank, grade, curvature = road_at(road, t if road_by_time else x[X])
+    gx, gy, gz = gravity_in_road_frame(bank, grade, g)
+    road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
+    rel_yaw = x[YAW] - x[ROAD_YAW]  # epsilon_r of (2.38)
+    cr, sr = math.cos(rel_yaw), math.sin(rel_yaw)
+
+    # -- velocities in the heading frame (road plane, along the vehicle's x) ---------------
+    u = x[VX_ROAD] * cr + x[VY_ROAD] * sr
+    v = -x[VX_ROAD] * sr + x[VY_ROAD] * cr
+    r = x[YAW_RATE]
+
+    # -- body attitude relative to the road: R = Ry(pitch) Rx(roll) (2.11) ------------------
+    sp, cp = math.sin(x[PITCH]), math.cos(x[PITCH])
+    sf, cf = math.sin(x[ROLL]), math.cos(x[ROLL])
+    hm = p[P.MOUNT_BELOW_CG]
+    cg_height = p[P.CG_HEIGHT] + x[Z]
+
+    # -- driver ----------------------------------------------------------------------------
+    handwheel = handwheel_at(t, switch[0], steer, steer_after)
+    delta = handwheel / p[P.STEERING_RATIO]
+    dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
+    delta = min(max(delta, -dmax), dmax)
+    delta_fl, delta_fr = ackermann_angles(p, delta)
+    brake_total = max(table_at(brake, t), 0.0)
+    drive_total = table_at(drive, t)
+    target = settings[SPEED_TARGET]
+    if not math.isnan(target):
+        # speed hold: proportional drive torque, never braking
+        drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (target - u)
+    drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
+    front_drive = p[P.DRIVE_FRONT_SHARE]
+    front_brake = p[P.BRAKE_FRONT_SHARE]
+
+    # -- corners: suspension (2.29)-(2.30), tire (2.31)-(2.35), wheel (2.36) ------------------
+    kt = p[P.TIRE_VERTICAL_STIFFNESS]
+    fx_sum = 0.0
+    fy_sum = 0.0
+    fz_sum = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    fz_left = 0.0
+    fz_right = 0.0
+    for i in range(4):
+        xi, yi, spring_slot, damp_slot, arb_slot, opp = corner_geometry(p, i)
+        # mount point (xi, yi, -hm) in heading axes
+        mxh = cp * xi + sp * sf * yi - sp * cf * hm
+        myh = cf * yi + sf * hm
+        mzh = -sp * xi + cp * sf * yi - cp * cf * hm
+        drop = -(x[Z] + mzh + hm)  # corner displacement toward the road since static
+        h = x[SPRING + i]
+        h0 = p[P.STATIC_COMPRESSION + i]
+        fz0 = p[P.STATIC_LOAD + i]
+        tire_defl = fz0 / kt + drop - (h - h0)
+        fz = kt * tire_defl if tire_defl > 0.0 else 0.0
+        unsprung = p[P.UNSPRUNG_FRONT] if i < 2 else p[P.UNSPRUNG_REAR]
+        f_spring = spring_force(p, spring_slot, h, h0) + p[arb_slot] * (h - x[SPRING + opp])
+        # massless wheel: tire load = spring + damper + wheel weight; solve for the damper rate
+        dx[SPRING + i] = (fz + unsprung * gz - f_spring) / p[damp_slot]
+
+        # steering, roll steer (2.35); camber follows the body roll
+        if i == 0:
+            delta_i = delta_fl
+        elif i == 1:
+            delta_i = delta_fr
+        else:
+            delta_i = 0.0
+        kappa = p[P.ROLL_STEER_FRONT] if i < 2 else p[P.ROLL_STEER_REAR]
+        delta_i -= kappa * x[ROLL]
+        cd, sd = math.cos(delta_i), math.sin(delta_i)
+        # contact patch velocity (2.34), wheel-plane components
+        ui = u - r * myh
+        vi = v + r * mxh
+        uw = ui * cd + vi * sd
+        vw = -ui * sd + vi * cd
+        # (2.31) at the wheel's static load: with the instantaneous load the rolling radius
+        # closes a loop through pitch that is unstable (docs/errata.md)
+        re = effective_radius(p, p[P.STATIC_LOAD + i])
+        omega = x[WHEEL_SPEED + i]
+        lam = slip_ratio(omega, re, uw)
+        alpha = slip_angle(uw, vw)
+        fa, fb = tire_forces(p, fz, lam, alpha, -x[ROLL])
+        # wheel frame -> heading frame (2.28)
+        fxi = fa * cd - fb * sd
+        fyi = fa * sd + fb * cd
+        # moments about the CG of the force at the contact patch (mxh, myh, -cg_height)
+        mx += myh * fz - (-cg_height) * fyi
+        my += (-cg_height) * fxi - mxh * fz
+        mz += mxh * fyi - myh * fxi
+        fx_sum += fxi
+        fy_sum += fyi
+        fz_sum += fz
+        if i == 0 or i == 3:
+            fz_left += fz
+        else:
+            fz_right += fz
+        # wheel spin (2.36)
+        share_drive = 0.5 * (front_drive if i < 2 else 1.0 - front_drive)
+        share_brake = 0.5 * (front_brake if i < 2 else 1.0 - front_brake)
+        t_brake = share_brake * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
+        dx[WHEEL_SPEED + i] = (share_drive * drive_total - t_brake - re * fa) / p[P.WHEEL_INERTIA]
+
+        aux[AUX_FZ + i] = fz
+        aux[AUX_FX + i] = fxi
+        aux[AUX_FY + i] = fyi
+        aux[AUX_SLIP_RATIO + i] = lam
+        aux[AUX_SLIP_ANGLE + i] = alpha
+        aux[AUX_SUSP_DEFL + i] = h - h0
+        aux[AUX_TIRE_DEFL + i] = tire_defl
+
+    # -- rotational dynamics: Euler's equations (2.7) in Euler angles (2.4), (2.5), (2.8) ---
+    # moment from heading axes to body axes: M_b = R^T M_h
+    mxb = cp * mx - sp * mz
+    myb = sp * sf * mx + cf * my + cp * sf * mz
+    mzb = sp * cf * mx - sf * my + cp * cf * mz
+    ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
+    dyaw, dpitch, droll = x[YAW_RATE], x[PITCH_RATE], x[ROLL_RATE]
+    wx = droll - dyaw * sp  # (2.4)
+    wy = dpitch * cf + dyaw * cp * sf
+    wz = -dpitch * sf + dyaw * cp * cf
+    dwx = (mxb + (iy - iz) * wy * wz) / ix  # (2.7)
+    dwy = (myb + (iz - ix) * wz * wx) / iy
+    dwz = (mzb + (ix - iy) * wx * wy) / iz
+    # subtract the Euler-rate products of (2.5), then invert the kinematic matrix
+    ex = dwx + dyaw * dpitch * cp
+    ey = dwy + dpitch * droll * sf + dyaw * dpitch * sp * sf - dyaw * droll * cp * cf
+    ez = dwz + dpitch * droll * cf + dyaw * dpitch * sp * cf + dyaw * droll * cp * sf
+    ddpitch = ey * cf - ez * sf
+    ddyaw = (ey * sf + ez * cf) / cp
+    ddroll = ex + ddyaw * sp
+
+    # -- translational dynamics in the road frame (2.38)-(2.40) ------------------------------
+    frx = fx_sum * cr - fy_sum * sr
+    fry = fx_sum * sr + fy_sum * cr
+    dvx_road = frx / m + gx + x[VY_ROAD] * road_yaw_rate
+    dvy_road = fry / m + gy - x[VX_ROAD] * road_yaw_rate
+    dvz = (fz_sum + m * gz) / p[P.SPRUNG_MASS]  # unsprung masses do not heave
+
+    dx[X] = x[VX_ROAD]
+    dx[VX_ROAD] = dvx_road
+    dx[Y] = x[VY_ROAD]
+    dx[VY_ROAD] = dvy_road
+    dx[Z] = x[VZ]
+    dx[VZ] = dvz
+    dx[YAW] = dyaw
+    dx[YAW_RATE] = ddyaw
+    dx[PITCH] = dpitch
+    dx[PITCH_RATE] = ddpitch
+    dx[ROLL] = droll
+    dx[ROLL_RATE] = ddroll
+    dx[ROAD_YAW] = road_yaw_rate
+
+    # -- outputs -----------------------------------------------------------------------------
+    # CG acceleration (2.39) in road axes, then heading axes
+    arx = dvx_road - x[VY_ROAD] * road_yaw_rate
+    ary = dvy_road + x[VX_ROAD] * road_yaw_rate
+    ahx = arx * cr + ary * sr
+    ahy = -arx * sr + ary * cr
+    # specific force (acceleration minus gravity) in heading, then body axes
+    ghx = gx * cr + gy * sr
+    ghy = -gx * sr + gy * cr
+    fhx, fhy, fhz = ahx - ghx, ahy - ghy, dvz - gz
+    aux[AUX_AX] = ahx
+    aux[AUX_AY] = ahy
+    aux[AUX_AX_BODY] = cp * fhx - sp * fhz
+    aux[AUX_AY_BODY] = sp * sf * fhx + cf * fhy + cp * sf * fhz
+    aux[AUX_AZ_BODY] = sp * cf * fhx - sf * fhy + cp * cf * fhz
+    aux[AUX_LTR] = (fz_right - fz_left) / fz_sum if fz_sum > 0.0 else 0.0
+    aux[AUX_STEER] = delta
+    aux[AUX_STEER_FL] = delta_fl
+    aux[AUX_STEER_FR] = delta_fr
+    aux[AUX_BANK] = bank
+    aux[AUX_GRADE] = grade
+    aux[AUX_CURVATURE] = curvature
+    aux[AUX_VX] = u
+    aux[AUX_VY] = v
+    aux[AUX_HANDWHEEL] = handwheel
+    aux[AUX_DRIVE] = drive_total
+    aux[AUX_BRAKE] = brake_total
+    aux[AUX_ROLL_RATE_BODY] = wx
+    aux[AUX_PITCH_RATE_BODY] = wy
+    aux[AUX_YAW_RATE_BODY] = wz
+    return dx
+
+
+def initial_state(vehicle, speed: float, p: np.ndarray | None = None) -> np.ndarray:
+    """Static equilibrium on a flat road moving straight ahead at ``speed``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    speed : float
+        Forward speed [m/s].
+    p : numpy.ndarray, optional
+        Its packed parameters (packed here when omitted).
+
+    Returns
+    -------
+    numpy.ndarray
+        The 21-state vector: springs at their static compression, wheels rolling freely.
+    """
+    if p is None:
+        p = P.pack(vehicle)
+    x0 = np.zeros(N_STATES)
+    x0[VX_ROAD] = speed
+    for i in range(4):
+        x0[SPRING + i] = p[P.STATIC_COMPRESSION + i]
+        re = p[P.TIRE_RADIUS] - p[P.STATIC_LOAD + i] / p[P.TIRE_VERTICAL_STIFFNESS]
+        x0[WHEEL_SPEED + i] = speed / re
+    return x0

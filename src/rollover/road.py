@@ -1,0 +1,231 @@
+"""Road geometry: bank, grade and curvature as functions of travelled distance (thesis 2.4).
+
+The road frame follows the road's centreline: x along the road, y to the left, z along the
+road normal. Its orientation is the road heading (yaw about the vertical, driven by the
+curvature through (2.41)), then the grade (pitch, positive uphill) and the bank (roll,
+positive lowering the right edge: the same sense as the vehicle's roll).
+
+A road is a table of breakpoints keyed by distance along the road (or, for a tilt table,
+by time) with linear interpolation between them and constant values beyond the ends.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ._jit import jit
+
+# rows of the packed road table
+ROAD_KEY, ROAD_BANK, ROAD_GRADE, ROAD_CURVATURE = 0, 1, 2, 3
+
+
+class RoadError(ValueError):
+    """A road description is invalid."""
+
+
+@dataclass(frozen=True)
+class Road:
+    """Bank, grade and curvature of a road, tabulated against distance or time.
+
+    Parameters
+    ----------
+    key : array_like
+        Strictly increasing breakpoints: distance along the road [m] (or time [s] when
+        ``by_time`` is true).
+    bank : array_like
+        Bank angle at each breakpoint [rad]; positive lowers the right edge.
+    grade : array_like
+        Grade angle [rad]; positive uphill.
+    curvature : array_like
+        Curvature of the centreline [1/m]; positive turns left.
+    by_time : bool
+        Key the table by time instead of distance (tilt tables, moving platforms).
+    """
+
+    key: tuple[float, ...]
+    bank: tuple[float, ...]
+    grade: tuple[float, ...]
+    curvature: tuple[float, ...]
+    by_time: bool = False
+
+    def __post_init__(self) -> None:
+        n = len(self.key)
+        if n == 0:
+            raise RoadError("a road needs at least one breakpoint")
+        for name in ("bank", "grade", "curvature"):
+            if len(getattr(self, name)) != n:
+                raise RoadError(f"road {name} has {len(getattr(self, name))} values for {n} breakpoints")
+        arr = self.table()
+        if not np.all(np.isfinite(arr)):
+            raise RoadError("road table contains NaN or infinite values")
+        if n > 1 and not np.all(np.diff(arr[ROAD_KEY]) > 0):
+            raise RoadError("road breakpoints must be strictly increasing")
+        if np.any(np.abs(arr[ROAD_BANK]) > math.radians(60)):
+            raise RoadError("road bank beyond +-60 deg: check the unit (radians expected)")
+        if np.any(np.abs(arr[ROAD_GRADE]) > math.radians(45)):
+            raise RoadError("road grade beyond +-45 deg: check the unit (radians expected)")
+        if np.any(np.abs(arr[ROAD_CURVATURE]) > 1.0):
+            raise RoadError("road curvature beyond 1 1/m (radius below 1 m)")
+
+    def table(self) -> np.ndarray:
+        """Packed (4, n) float array: key, bank, grade, curvature rows.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return np.array([self.key, self.bank, self.grade, self.curvature], dtype=np.float64)
+
+    def at(self, key: float) -> tuple[float, float, float]:
+        """Bank, grade and curvature at a distance (or time).
+
+        Parameters
+        ----------
+        key : float
+            Distance along the road [m] (time [s] for a time-keyed road).
+
+        Returns
+        -------
+        tuple of float
+            (bank [rad], grade [rad], curvature [1/m]).
+        """
+        return road_at(self.table(), float(key))
+
+    # -- constructors --------------------------------------------------------------------
+    @classmethod
+    def flat(cls) -> Road:
+        """A flat, level, straight road.
+
+        Returns
+        -------
+        Road
+        """
+        return cls.constant()
+
+    @classmethod
+    def constant(cls, bank: float = 0.0, grade: float = 0.0, curvature: float = 0.0) -> Road:
+        """A road of constant bank, grade and curvature.
+
+        Parameters
+        ----------
+        bank : float
+            Bank angle [rad].
+        grade : float
+            Grade angle [rad].
+        curvature : float
+            Curvature [1/m].
+
+        Returns
+        -------
+        Road
+        """
+        return cls((0.0,), (float(bank),), (float(grade),), (float(curvature),))
+
+    @classmethod
+    def piecewise(cls, breakpoints, bank=None, grade=None, curvature=None, by_time=False) -> Road:
+        """A road linear between breakpoints; missing profiles are zero.
+
+        Parameters
+        ----------
+        breakpoints : array_like
+            Increasing distances [m] (or times [s] with ``by_time``).
+        bank, grade, curvature : array_like, optional
+            Values at the breakpoints [rad, rad, 1/m].
+        by_time : bool
+            Key by time instead of distance.
+
+        Returns
+        -------
+        Road
+        """
+        n = len(breakpoints)
+        zeros = (0.0,) * n
+
+        def tup(a):
+            return zeros if a is None else tuple(float(v) for v in a)
+
+        return cls(tuple(float(v) for v in breakpoints), tup(bank), tup(grade), tup(curvature), by_time)
+
+    @classmethod
+    def tilt_table(cls, rate: float, max_bank: float = math.radians(60), start: float = 0.0) -> Road:
+        """A tilt table: bank raised at a constant rate in time, vehicle at rest.
+
+        Parameters
+        ----------
+        rate : float
+            Tilt rate [rad/s], positive lowers the right side.
+        max_bank : float
+            Final bank angle [rad].
+        start : float
+            Time the tilt starts [s].
+
+        Returns
+        -------
+        Road
+        """
+        if rate == 0:
+            raise RoadError("tilt rate must be non-zero")
+        t_end = start + abs(max_bank / rate)
+        return cls.piecewise([start, t_end], bank=[0.0, math.copysign(max_bank, rate)], by_time=True)
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> Road:
+        """Read a road table: columns ``distance`` (or ``time``) and any of ``bank``,
+        ``grade`` (radians) or ``bank_deg``, ``grade_deg``, and ``curvature`` [1/m].
+
+        Parameters
+        ----------
+        path : str or Path
+            CSV file.
+
+        Returns
+        -------
+        Road
+        """
+        df = pd.read_csv(path)
+        if "distance" in df:
+            key, by_time = df["distance"], False
+        elif "time" in df:
+            key, by_time = df["time"], True
+        else:
+            raise RoadError(f"{path}: road CSV needs a 'distance' or 'time' column")
+        cols = {}
+        for name in ("bank", "grade"):
+            if name in df:
+                cols[name] = df[name].to_numpy(float)
+            elif f"{name}_deg" in df:
+                cols[name] = np.radians(df[f"{name}_deg"].to_numpy(float))
+        if "curvature" in df:
+            cols["curvature"] = df["curvature"].to_numpy(float)
+        return cls.piecewise(key.to_numpy(float), by_time=by_time, **cols)
+
+
+@jit
+def road_at(table: np.ndarray, key: float) -> tuple[float, float, float]:
+    """Bank, grade, curvature at ``key`` by linear interpolation, clamped at the ends."""
+    keys = table[ROAD_KEY]
+    n = keys.shape[0]
+    if n == 1 or key <= keys[0]:
+        return table[ROAD_BANK, 0], table[ROAD_GRADE, 0], table[ROAD_CURVATURE, 0]
+    if key >= keys[n - 1]:
+        return table[ROAD_BANK, n - 1], table[ROAD_GRADE, n - 1], table[ROAD_CURVATURE, n - 1]
+    i = np.searchsorted(keys, key) - 1
+    w = (key - keys[i]) / (keys[i + 1] - keys[i])
+    return (
+        table[ROAD_BANK, i] + w * (table[ROAD_BANK, i + 1] - table[ROAD_BANK, i]),
+        table[ROAD_GRADE, i] + w * (table[ROAD_GRADE, i + 1] - table[ROAD_GRADE, i]),
+        table[ROAD_CURVATURE, i] + w * (table[ROAD_CURVATURE, i + 1] - table[ROAD_CURVATURE, i]),
+    )
+
+
+@jit
+def gravity_in_road_frame(bank: float, grade: float, g: float) -> tuple[float, float, float]:
+    """Gravity per unit mass in road axes, thesis (2.37) with bank and grade about the
+    road's own axes (so it does not depend on the road heading)."""
+    cg = math.cos(grade)
+    return -g * math.sin(grade), -g * cg * math.sin(bank), -g * cg * math.cos(bank)

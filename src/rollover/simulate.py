@@ -1,0 +1,344 @@
+"""Run a model over a maneuver: fixed-step compiled RK4 or an adaptive reference solver.
+
+:func:`simulate` returns a :class:`SimulationResult`: the trajectory as a DataFrame (SI
+units, columns documented in ``docs/model.md``), the events (wheel lift of each tire,
+two-wheel lift, rollover) and a summary.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import params as P
+from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT, run_fixed_step
+from .maneuvers import Maneuver
+from .models import full_car as FC
+from .road import Road
+from .vehicle import Vehicle
+
+WHEELS = ("fl", "fr", "rr", "rl")
+
+
+class SimulationError(RuntimeError):
+    """The integration failed (non-finite state) or was asked something impossible."""
+
+
+@dataclass
+class SimulationResult:
+    """Trajectory, events and summary of one run.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row a recorded step; SI units.
+    events : dict
+        Times [s] or None: ``wheel_lift_fl`` ... ``wheel_lift_rl``, ``first_wheel_lift``,
+        ``two_wheel_lift``, ``rollover``, and ``countersteer`` (fishhook switch).
+    vehicle : Vehicle
+    maneuver : Maneuver
+    speed : float
+        Entry speed [m/s].
+    stopped : str or None
+        Why the run ended early (``"roll limit"``), else None.
+    """
+
+    table: pd.DataFrame
+    events: dict
+    vehicle: Vehicle
+    maneuver: Maneuver
+    speed: float
+    rollover_roll: float
+    stopped: str | None = None
+    road: Road = field(default_factory=Road.flat)
+
+    def summary(self) -> dict:
+        """Peak values and event times, JSON-ready (times in s, null when absent).
+
+        Returns
+        -------
+        dict
+        """
+        df = self.table
+        peak = df.loc[df["roll"].abs().idxmax()]
+        return {
+            "vehicle": self.vehicle.name,
+            "maneuver": self.maneuver.name,
+            "description": self.maneuver.description,
+            "speed_kmh": round(self.speed * 3.6, 3),
+            "duration": float(df["t"].iloc[-1]),
+            "peak_roll_deg": float(np.degrees(peak["roll"])),
+            "peak_abs_ltr": float(df["ltr"].abs().max()),
+            "peak_ay": float(df["ay"].abs().max()),
+            "peak_ay_g": float(df["ay"].abs().max() / 9.81),
+            "first_wheel_lift": self.events["first_wheel_lift"],
+            "two_wheel_lift": self.events["two_wheel_lift"],
+            "rollover": self.events["rollover"],
+            "countersteer": self.events["countersteer"],
+            "rollover_threshold_deg": math.degrees(self.rollover_roll),
+            "stopped": self.stopped,
+        }
+
+
+def _crossing(t: np.ndarray, f: np.ndarray) -> float | None:
+    """First time f goes from > 0 to <= 0, linearly interpolated; None if never."""
+    idx = np.flatnonzero(f <= 0.0)
+    if idx.size == 0:
+        return None
+    i = int(idx[0])
+    if i == 0:
+        return float(t[0])
+    f0, f1 = f[i - 1], f[i]
+    w = f0 / (f0 - f1) if f0 != f1 else 1.0
+    return float(t[i - 1] + w * (t[i] - t[i - 1]))
+
+
+def find_events(table: pd.DataFrame, rollover_roll: float) -> dict:
+    """Wheel-lift, two-wheel-lift and rollover times of a trajectory.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Trajectory with ``t``, ``roll`` and ``tire_defl_*`` columns.
+    rollover_roll : float
+        Roll angle relative to the road that counts as rollover [rad].
+
+    Returns
+    -------
+    dict
+        Times [s] or None.
+    """
+    t = table["t"].to_numpy()
+    ev: dict = {}
+    for w in WHEELS:
+        ev[f"wheel_lift_{w}"] = _crossing(t, table[f"tire_defl_{w}"].to_numpy())
+    lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
+    ev["first_wheel_lift"] = min(lifts) if lifts else None
+    # both wheels of one side off the ground: the later of the two lifts, per side
+    left = np.maximum(table["tire_defl_fl"].to_numpy(), table["tire_defl_rl"].to_numpy())
+    right = np.maximum(table["tire_defl_fr"].to_numpy(), table["tire_defl_rr"].to_numpy())
+    times = [c for c in (_crossing(t, left), _crossing(t, right)) if c is not None]
+    ev["two_wheel_lift"] = min(times) if times else None
+    ev["rollover"] = _crossing(t, rollover_roll - table["roll"].abs().to_numpy())
+    return ev
+
+
+def _check_inputs(speed: float, dt: float, duration: float, record_every: int) -> None:
+    if not (math.isfinite(speed) and 0.0 <= speed <= 100.0):
+        raise SimulationError(f"speed must be between 0 and 100 m/s (360 km/h), got {speed!r}")
+    if not (math.isfinite(dt) and 1e-6 <= dt <= 0.02):
+        raise SimulationError(f"dt must be between 1e-6 and 0.02 s, got {dt!r}")
+    if not (math.isfinite(duration) and dt <= duration <= 36000.0):
+        raise SimulationError(f"duration must be between dt and 36000 s, got {duration!r}")
+    if not (isinstance(record_every, int) and record_every >= 1):
+        raise SimulationError(f"record_every must be a positive integer, got {record_every!r}")
+
+
+def simulate(
+    vehicle: Vehicle,
+    maneuver: Maneuver,
+    speed: float,
+    road: Road | None = None,
+    *,
+    duration: float | None = None,
+    dt: float = 1e-3,
+    method: str = "rk4",
+    record_every: int = 1,
+    rollover_roll: float | None = None,
+    roll_stop: float = 1.2,
+    adaptive: bool = False,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    x0: np.ndarray | None = None,
+) -> SimulationResult:
+    """Simulate the full-car model over a maneuver.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    maneuver : Maneuver
+        Driver inputs.
+    speed : float
+        Entry speed [m/s]; the run starts in straight-ahead static equilibrium.
+    road : Road, optional
+        Road geometry; flat and straight by default.
+    duration : float, optional
+        Simulated time [s]; the maneuver's suggested duration by default.
+    dt : float
+        Fixed step [s] (and output interval of the adaptive solver).
+    method : str
+        Fixed-step method: ``rk4`` (default), ``rk3``, ``heun`` or ``euler``.
+    record_every : int
+        Keep every n-th step in the table.
+    rollover_roll : float, optional
+        Roll angle relative to the road counted as rollover [rad]; default the static tip
+        angle atan(T / 2h).
+    roll_stop : float
+        End the run when |roll| exceeds this [rad]: past it the vehicle is on its side and
+        the model no longer applies.
+    adaptive : bool
+        Use scipy's adaptive LSODA solver (the reference) instead of the fixed step.
+    rtol, atol : float
+        Tolerances of the adaptive solver.
+    x0 : numpy.ndarray, optional
+        Initial state; static equilibrium at ``speed`` by default.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    SimulationError
+        For invalid arguments or when the state becomes non-finite.
+    """
+    road = road or Road.flat()
+    duration = maneuver.duration if duration is None else float(duration)
+    _check_inputs(float(speed), float(dt), duration, record_every)
+    if method not in METHODS:
+        raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
+    p = P.pack(vehicle)
+    x_init = FC.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
+    if x_init.shape != (FC.N_STATES,) or not np.all(np.isfinite(x_init)):
+        raise SimulationError(f"x0 must be {FC.N_STATES} finite numbers")
+    switch = np.array([np.inf])
+    settings = maneuver.settings(speed)
+    args = (
+        p,
+        road.table(),
+        road.by_time,
+        maneuver.steer,
+        maneuver.steer_after,
+        maneuver.brake,
+        maneuver.drive,
+        settings,
+        switch,
+    )
+    n_steps = int(round(duration / dt))
+    if adaptive:
+        times, states, outputs, status = _run_adaptive(
+            x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
+        )
+    else:
+        tab = METHODS[method]
+        times, states, outputs, rows, status = run_fixed_step(
+            FC.full_car_rhs,
+            x_init,
+            0.0,
+            float(dt),
+            n_steps,
+            tab.a,
+            tab.b,
+            tab.c,
+            args,
+            switch,
+            settings,
+            FC.N_AUX,
+            FC.ROLL,
+            FC.ROLL_RATE,
+            float(roll_stop),
+            int(record_every),
+        )
+        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
+    if status == STATUS_NONFINITE:
+        raise SimulationError(
+            f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "
+            "try a smaller dt (stiff low-speed tire dynamics) or check the vehicle parameters"
+        )
+    table = _table(times, states, outputs)
+    events = find_events(table, rollover_roll)
+    events["countersteer"] = None if switch[0] == np.inf else float(switch[0])
+    return SimulationResult(
+        table,
+        events,
+        vehicle,
+        maneuver,
+        float(speed),
+        rollover_roll,
+        "roll limit" if status == STATUS_ROLL_LIMIT else None,
+        road,
+    )
+
+
+def _table(times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
+    cols: dict[str, np.ndarray] = {"t": times}
+    for i, name in enumerate(FC.STATE_NAMES):
+        cols[name] = states[:, i]
+    for name, slot in FC.AUX_NAMES.items():
+        cols[name] = outputs[:, slot]
+    df = pd.DataFrame(cols)
+    for w in WHEELS:
+        df[f"wheel_lift_{w}"] = df[f"fz_{w}"] <= 0.0
+    df["two_wheel_lift"] = (df["wheel_lift_fl"] & df["wheel_lift_rl"]) | (
+        df["wheel_lift_fr"] & df["wheel_lift_rr"]
+    )
+    return df
+
+
+def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_stop):
+    """LSODA reference run; the countersteer switch and the roll limit are solver events."""
+    from scipy.integrate import solve_ivp
+
+    from .driver import TRIGGER_ARMED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
+
+    aux = np.zeros(FC.N_AUX)
+
+    def f(t, x):
+        return FC.full_car_rhs(t, x, *args, aux)
+
+    def roll_limit(t, x):
+        return roll_stop - abs(x[FC.ROLL])
+
+    roll_limit.terminal = True
+
+    def trigger(t, x):
+        if switch[0] != np.inf or math.isnan(settings[TRIGGER_RATE]) or t < settings[TRIGGER_ARMED]:
+            return 1.0
+        if t >= settings[TRIGGER_LATEST]:
+            return -1.0
+        return settings[TRIGGER_SIGN] * x[FC.ROLL_RATE] - settings[TRIGGER_RATE]
+
+    trigger.terminal = True
+    trigger.direction = -1
+    t_eval_all = np.arange(0.0, duration + 0.5 * dt, dt)
+    t0, x = 0.0, np.asarray(x0, dtype=float)
+    ts, xs = [], []
+    status = 0
+    while t0 < duration - 1e-12:
+        t_eval = t_eval_all[(t_eval_all >= t0) & (t_eval_all <= duration)]
+        sol = solve_ivp(
+            f,
+            (t0, duration),
+            x,
+            method="LSODA",
+            t_eval=t_eval,
+            rtol=rtol,
+            atol=atol,
+            events=(roll_limit, trigger),
+            max_step=0.01,
+        )
+        if not sol.success:
+            raise SimulationError(f"adaptive solver failed: {sol.message}")
+        ts.append(sol.t)
+        xs.append(sol.y.T)
+        if sol.status == 1 and len(sol.t_events[0]):
+            status = STATUS_ROLL_LIMIT
+            break
+        if sol.status == 1 and len(sol.t_events[1]):
+            t0 = float(sol.t_events[1][0])
+            x = sol.y_events[1][0]
+            switch[0] = t0
+            continue
+        break
+    times = np.concatenate(ts)
+    states = np.concatenate(xs)
+    outputs = np.empty((len(times), FC.N_AUX))
+    for k in range(len(times)):
+        FC.full_car_rhs(times[k], states[k], *args, aux)
+        outputs[k] = aux
+    return times, states, outputs, status
