@@ -7,7 +7,7 @@ import numpy as np
 from ._jit import jit
 
 
-@jit
+@jit(inline="always")
 def table_at(table: np.ndarray, x: float) -> float:
     """Value of a (2, n) table [keys; values] at ``x``, constant beyond the ends."""
     keys = table[0]

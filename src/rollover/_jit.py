@@ -27,7 +27,7 @@ def jit(func=None, **kwargs):
     callable
         The compiled dispatcher, or a decorator when ``func`` is None.
     """
-    opts = {"cache": True, "fastmath": FASTMATH, **kwargs}
+    opts = {"cache": True, "fastmath": FASTMATH, "error_model": "numpy", **kwargs}
     if func is None:
         return numba.njit(**opts)
     return numba.njit(**opts)(func)

@@ -31,7 +31,7 @@ TRIGGER_SIGN = 4  # +1 or -1
 N_SETTINGS = 5
 
 
-@jit
+@jit(inline="always")
 def handwheel_at(t: float, t_switch: float, steer: np.ndarray, steer_after: np.ndarray) -> float:
     """Handwheel angle at time t given the time the switch fired (inf if not yet)."""
     if t >= t_switch:

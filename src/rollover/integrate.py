@@ -71,27 +71,28 @@ METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
 
 
 @jit
-def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first):
-    """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux)``.
+def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
+    """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
-    The outputs written at the first stage (the start of the step) are copied into
-    ``aux_first``.
+    ``k`` (s x n) and ``stage`` (n) are work arrays. The outputs written at the first stage
+    (the start of the step) are copied into ``aux_first``.
     """
     s = b.shape[0]
     n = x.shape[0]
-    k = np.empty((s, n))
     for i in range(s):
-        xi = x.copy()
-        for j in range(i):
-            if a[i, j] != 0.0:
-                xi += h * a[i, j] * k[j]
-        k[i] = rhs(t + c[i] * h, xi, *args, aux)
+        for q in range(n):
+            acc = x[q]
+            for j in range(i):
+                acc += h * a[i, j] * k[j, q]
+            stage[q] = acc
+        rhs(t + c[i] * h, stage, *args, aux, k[i])
         if i == 0:
             aux_first[:] = aux
-    out = x.copy()
-    for i in range(s):
-        out += h * b[i] * k[i]
-    return out
+    for q in range(n):
+        acc = x[q]
+        for i in range(s):
+            acc += h * b[i] * k[i, q]
+        out[q] = acc
 
 
 # run status codes
@@ -132,20 +133,27 @@ def run_fixed_step(
     outputs = np.empty((n_rec, n_aux))
     aux = np.zeros(n_aux)
     aux_first = np.zeros(n_aux)
+    work = np.zeros((b.shape[0], n))
+    stage = np.zeros(n)
     x = x0.copy()
+    x_new = x0.copy()
     t = t0
     row = 0
     status = STATUS_DONE
     for k in range(n_steps):
-        x_new = rk_step(rhs, t, x, dt, a, b, c, args, aux, aux_first)
+        rk_step(rhs, t, x, dt, a, b, c, args, aux, aux_first, work, stage, x_new)
         if k % record_every == 0:
             times[row] = t
             states[row] = x
             outputs[row] = aux_first
             row += 1
         t = t0 + (k + 1) * dt
-        x = x_new
-        if not np.all(np.isfinite(x)):
+        x, x_new = x_new, x
+        finite = True
+        for q in range(n):
+            if not np.isfinite(x[q]):
+                finite = False
+        if not finite:
             status = STATUS_NONFINITE
             break
         if switch[0] == np.inf and switch_fires(t, x[roll_rate_slot], settings):
@@ -155,7 +163,7 @@ def run_fixed_step(
             break
     if status != STATUS_NONFINITE:
         # the final state and its outputs
-        rhs(t, x, *args, aux)
+        rhs(t, x, *args, aux, stage)
         times[row] = t
         states[row] = x
         outputs[row] = aux

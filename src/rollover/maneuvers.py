@@ -401,7 +401,8 @@ def sine_with_dwell(
         "sine-with-dwell",
         steer=_table(times, values),
         duration=duration,
-        description=f"sine with dwell, {amplitude / DEG:.0f} deg, {frequency:g} Hz, {dwell * 1000:.0f} ms dwell",
+        description=f"sine with dwell, {amplitude / DEG:.0f} deg, {frequency:g} Hz, "
+        f"{dwell * 1000:.0f} ms dwell",
     )
 
 
@@ -589,7 +590,8 @@ def from_csv(path: str | Path, steering_ratio: float | None = None) -> Maneuver:
     bad = ~(np.isfinite(t) & np.isfinite(hw))
     if bad.any():
         raise ManeuverError(
-            f"{path}: {bad.sum()} row(s) with missing or non-numeric values (first at row {int(np.argmax(bad)) + 2})"
+            f"{path}: {bad.sum()} row(s) with missing or non-numeric values "
+            f"(first at row {int(np.argmax(bad)) + 2})"
         )
     if np.any(np.diff(t) <= 0):
         raise ManeuverError(

@@ -205,7 +205,7 @@ class Road:
         return cls.piecewise(key.to_numpy(float), by_time=by_time, **cols)
 
 
-@jit
+@jit(inline="always")
 def road_at(table: np.ndarray, key: float) -> tuple[float, float, float]:
     """Bank, grade, curvature at ``key`` by linear interpolation, clamped at the ends."""
     keys = table[ROAD_KEY]
@@ -223,7 +223,7 @@ def road_at(table: np.ndarray, key: float) -> tuple[float, float, float]:
     )
 
 
-@jit
+@jit(inline="always")
 def gravity_in_road_frame(bank: float, grade: float, g: float) -> tuple[float, float, float]:
     """Gravity per unit mass in road axes, thesis (2.37) with bank and grade about the
     road's own axes (so it does not depend on the road heading)."""

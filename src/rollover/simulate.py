@@ -289,7 +289,9 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
     aux = np.zeros(FC.N_AUX)
 
     def f(t, x):
-        return FC.full_car_rhs(t, x, *args, aux)
+        dx = np.empty(FC.N_STATES)
+        FC.full_car_rhs(t, x, *args, aux, dx)
+        return dx
 
     def roll_limit(t, x):
         return roll_stop - abs(x[FC.ROLL])
@@ -338,7 +340,8 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
     times = np.concatenate(ts)
     states = np.concatenate(xs)
     outputs = np.empty((len(times), FC.N_AUX))
+    dx = np.empty(FC.N_STATES)
     for k in range(len(times)):
-        FC.full_car_rhs(times[k], states[k], *args, aux)
+        FC.full_car_rhs(times[k], states[k], *args, aux, dx)
         outputs[k] = aux
     return times, states, outputs, status

@@ -15,7 +15,7 @@ from . import params as P
 from ._jit import jit
 
 
-@jit
+@jit(inline="always")
 def spring_force(p: np.ndarray, spring_slot: int, compression: float, static: float) -> float:
     """Spring plus stop force of one corner [N], positive pushing the body up."""
     c1 = p[spring_slot]

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from . import _kernels as K
 from . import params as P
 from ._jit import jit
 
@@ -23,13 +24,13 @@ LOW_SPEED_LATERAL = 0.5
 LOW_SPEED_LONGITUDINAL = 5.0
 
 
-@jit
+@jit(inline="always")
 def load_poly(p: np.ndarray, slot: int, fz: float) -> float:
     """Coefficient polynomial c0 + c1 Fz + c2 Fz^2 stored at ``slot``."""
     return p[slot] + fz * (p[slot + 1] + fz * p[slot + 2])
 
 
-@jit
+@jit(inline="always")
 def magic_formula(slip: float, b: float, c: float, d: float, e: float) -> float:
     """Pacejka's magic formula D sin(C atan(B s - E (B s - atan(B s)))), thesis (2.32).
 
@@ -37,42 +38,28 @@ def magic_formula(slip: float, b: float, c: float, d: float, e: float) -> float:
     lateral one; both are the formula's own slip (docs/errata.md).
     """
     bs = b * slip
-    return d * math.sin(c * math.atan(bs - e * (bs - math.atan(bs))))
+    return d * K.sin(c * K.atan(bs - e * (bs - K.atan(bs))))
 
 
-@jit
+@jit(inline="always")
 def peak_force(p: np.ndarray, block: int, fz: float) -> float:
     """Peak force D(Fz) of a coefficient block, never negative."""
     return max(load_poly(p, block + P.COEF_D, fz), 0.0)
 
 
-@jit
-def block_force(p: np.ndarray, block: int, fz: float, slip: float) -> float:
-    """Force of one coefficient block (lateral, tracking or braking) at load and slip."""
+@jit(inline="always")
+def block_force(p: np.ndarray, block: int, fz: float, slip: float) -> tuple[float, float]:
+    """Force and peak force D of one coefficient block (lateral, tracking or braking)."""
     if fz <= 0.0:
-        return 0.0
+        return 0.0, 0.0
     b = load_poly(p, block + P.COEF_B, fz)
     c = load_poly(p, block + P.COEF_C, fz)
     d = peak_force(p, block, fz)
     e = load_poly(p, block + P.COEF_E, fz)
-    return magic_formula(slip, b, c, d, e)
+    return magic_formula(slip, b, c, d, e), d
 
 
-@jit
-def slip_ratio(wheel_speed: float, effective_radius: float, u_wheel: float) -> float:
-    """Longitudinal slip ratio, thesis (2.34), regularised at low speed."""
-    vr = effective_radius * wheel_speed
-    den = max(abs(vr), abs(u_wheel), LOW_SPEED_LONGITUDINAL)
-    return (vr - u_wheel) / den
-
-
-@jit
-def slip_angle(u_wheel: float, v_wheel: float) -> float:
-    """Slip angle from the wheel-plane velocity components, thesis (2.35)."""
-    return -math.atan(v_wheel / max(abs(u_wheel), LOW_SPEED_LATERAL))
-
-
-@jit
+@jit(inline="always")
 def tire_forces(
     p: np.ndarray, fz: float, slip_long: float, slip_lat: float, camber: float
 ) -> tuple[float, float]:
@@ -87,21 +74,34 @@ def tire_forces(
     if fz <= 0.0:
         return 0.0, 0.0
     long_block = P.TIRE_TRACKING if slip_long >= 0.0 else P.TIRE_BRAKING
-    fa = block_force(p, long_block, fz, slip_long)
+    fa, dx = block_force(p, long_block, fz, slip_long)
+    fb, dy = block_force(p, P.TIRE_LATERAL, fz, slip_lat)
     # camber thrust (2.33), scaled with load so that it vanishes as the wheel lifts
-    fb = block_force(p, P.TIRE_LATERAL, fz, slip_lat) + p[P.CAMBER_THRUST] * camber * fz / p[P.NOMINAL_LOAD]
-    if p[P.FRICTION_ELLIPSE] > 0.5:
-        dx = peak_force(p, long_block, fz)
-        dy = peak_force(p, P.TIRE_LATERAL, fz)
-        if dx > 0.0 and dy > 0.0:
-            rho = math.sqrt((fa / dx) ** 2 + (fb / dy) ** 2)
-            if rho > 1.0:
-                fa /= rho
-                fb /= rho
+    fb += p[P.CAMBER_THRUST] * camber * fz / p[P.NOMINAL_LOAD]
+    if p[P.FRICTION_ELLIPSE] > 0.5 and dx > 0.0 and dy > 0.0:
+        rho2 = (fa / dx) ** 2 + (fb / dy) ** 2
+        if rho2 > 1.0:
+            scale = 1.0 / math.sqrt(rho2)
+            fa *= scale
+            fb *= scale
     return fa, fb
 
 
-@jit
+@jit(inline="always")
+def slip_ratio(wheel_speed: float, effective_radius: float, u_wheel: float) -> float:
+    """Longitudinal slip ratio, thesis (2.34), regularised at low speed."""
+    vr = effective_radius * wheel_speed
+    den = max(abs(vr), abs(u_wheel), LOW_SPEED_LONGITUDINAL)
+    return (vr - u_wheel) / den
+
+
+@jit(inline="always")
+def slip_angle(u_wheel: float, v_wheel: float) -> float:
+    """Slip angle from the wheel-plane velocity components, thesis (2.35)."""
+    return -K.atan(v_wheel / max(abs(u_wheel), LOW_SPEED_LATERAL))
+
+
+@jit(inline="always")
 def effective_radius(p: np.ndarray, fz: float) -> float:
     """Effective rolling radius r - Fz / K_vertical, thesis (2.31)."""
     return p[P.TIRE_RADIUS] - max(fz, 0.0) / p[P.TIRE_VERTICAL_STIFFNESS]

@@ -120,7 +120,7 @@ AUX_NAMES = {
 BRAKE_SPEED_SCALE = 0.5  # rad/s: brake torque fades in over this wheel speed (no chatter)
 
 
-@jit
+@jit(inline="always")
 def corner_geometry(p: np.ndarray, i: int) -> tuple[float, float, int, int, int, int]:
     """Body-frame x, y of corner i and the slots of its axle's parameters."""
     if i < 2:
@@ -138,7 +138,7 @@ def corner_geometry(p: np.ndarray, i: int) -> tuple[float, float, int, int, int,
     return x, y, P.SPRING_REAR, P.DAMPING_REAR, P.ANTI_ROLL_REAR, opposite
 
 
-@jit
+@jit(inline="always")
 def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
     """Front-left and front-right road-wheel angles from the mean angle, thesis (2.27).
 
@@ -155,14 +155,13 @@ def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
 
 
 @jit
-def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux):
-    """Right-hand side dx/dt of the full-car model; writes the outputs into ``aux``.
+def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+    """Right-hand side dx/dt of the full-car model, written into ``dx``; outputs into ``aux``.
 
     ``switch[0]`` is the time the maneuver's countersteer switch fired (inf before).
     """
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
-    dx = np.zeros(N_STATES)
 
     # -- road (2.37), (2.41) --------------------------------------------------------------
     bank, grade, curvature = road_at(road, t if road_by_time else x[X])
@@ -187,7 +186,7 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     delta = handwheel / p[P.STEERING_RATIO]
     dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
     delta = min(max(delta, -dmax), dmax)
-    delta_fl, delta_fr = ackermann_angles(p, delta)
+    delta_fl, delta_fr = ackermann_angles(p, delta) if delta != 0.0 else (0.0, 0.0)
     brake_total = max(table_at(brake, t), 0.0)
     drive_total = table_at(drive, t)
     target = settings[SPEED_TARGET]
@@ -264,7 +263,9 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         # wheel spin (2.36)
         share_drive = 0.5 * (front_drive if i < 2 else 1.0 - front_drive)
         share_brake = 0.5 * (front_brake if i < 2 else 1.0 - front_brake)
-        t_brake = share_brake * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
+        t_brake = 0.0
+        if brake_total > 0.0:
+            t_brake = share_brake * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
         dx[WHEEL_SPEED + i] = (share_drive * drive_total - t_brake - re * fa) / p[P.WHEEL_INERTIA]
 
         aux[AUX_FZ + i] = fz
@@ -347,7 +348,6 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     aux[AUX_ROLL_RATE_BODY] = wx
     aux[AUX_PITCH_RATE_BODY] = wy
     aux[AUX_YAW_RATE_BODY] = wz
-    return dx
 
 
 def initial_state(vehicle, speed: float, p: np.ndarray | None = None) -> np.ndarray:

@@ -1,0 +1,276 @@
+"""The ``rollover`` command line.
+
+Degrees, km/h and other display units live only here; everything below is SI.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from . import maneuvers as M
+from .io import TableFormatError, write_table
+from .maneuvers import ManeuverError
+from .road import Road, RoadError
+from .simulate import SimulationError, simulate
+from .vehicle import DEFAULT_VEHICLE, VehicleError, load_vehicle, preset_names
+
+DEG = math.pi / 180.0
+USER_ERRORS = (VehicleError, ManeuverError, RoadError, SimulationError, TableFormatError, OSError)
+
+err_console = Console(stderr=True)
+
+
+def _fail(exc: Exception) -> None:
+    raise click.ClickException(str(exc)) from exc
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="rollover")
+def main() -> None:
+    """Vehicle rollover: simulate, estimate, predict and warn."""
+
+
+# -- vehicles -------------------------------------------------------------------------------
+
+
+@main.command("vehicles")
+@click.option("--json", "as_json", is_flag=True, help="Emit the list as JSON.")
+def vehicles_cmd(as_json: bool) -> None:
+    """List the bundled vehicle presets."""
+    rows = []
+    for name in preset_names():
+        v = load_vehicle(name)
+        rows.append(
+            {
+                "name": name,
+                "default": name == DEFAULT_VEHICLE,
+                "description": v.description,
+                "mass": v.body.mass,
+                "track": v.track,
+                "cg_height": v.body.cg_height,
+                "static_stability_factor": v.static_stability_factor,
+                "critical_roll_deg": math.degrees(v.critical_roll),
+            }
+        )
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    table = Table(title="vehicle presets (SSF = track / (2 x CG height))")
+    for col in ("name", "mass [kg]", "track [m]", "CG height [m]", "SSF", "tip angle [deg]"):
+        table.add_column(col, no_wrap=True)
+    for r in rows:
+        table.add_row(
+            r["name"] + (" (default)" if r["default"] else ""),
+            f"{r['mass']:.0f}",
+            f"{r['track']:.3f}",
+            f"{r['cg_height']:.3f}",
+            f"{r['static_stability_factor']:.3f}",
+            f"{r['critical_roll_deg']:.1f}",
+        )
+    console = Console()
+    console.print(table)
+    for r in rows:
+        console.print(f"  {r['name']}: {r['description']}")
+
+
+@main.group("vehicle")
+def vehicle_group() -> None:
+    """Inspect one vehicle."""
+
+
+@vehicle_group.command("show")
+@click.argument("name", required=False, default=DEFAULT_VEHICLE)
+@click.option("--toml", "as_toml", is_flag=True, help="Print exactly the TOML that --vehicle FILE loads.")
+def vehicle_show(name: str, as_toml: bool) -> None:
+    """Print a vehicle (a preset NAME or a TOML file; default: the default vehicle)."""
+    try:
+        v = load_vehicle(name)
+    except USER_ERRORS as exc:
+        _fail(exc)
+    if as_toml:
+        click.echo(v.to_toml(), nl=False)
+        return
+    console = Console()
+    console.print(f"[bold]{v.name}[/bold]: {v.description}")
+    console.print(
+        f"wheelbase {v.wheelbase:.3f} m, track {v.track:.3f} m, CG height {v.body.cg_height:.3f} m, "
+        f"SSF {v.static_stability_factor:.3f}, static tip angle {math.degrees(v.critical_roll):.1f} deg"
+    )
+    loads = ", ".join(f"{f:.0f}" for f in v.static_loads)
+    comp = ", ".join(f"{h * 1000:.1f}" for h in v.static_compressions)
+    console.print(f"static tire loads FL/FR/RR/RL [N]: {loads}; spring compressions [mm]: {comp}")
+    for sec, values in v.to_dict().items():
+        if not isinstance(values, dict):
+            continue
+        table = Table(title=sec, show_header=False, title_justify="left")
+        for k, val in values.items():
+            table.add_row(k, str(val))
+        console.print(table)
+
+
+# -- simulate -------------------------------------------------------------------------------
+
+
+def _road(bank: float, grade: float, curvature: float, road_file: str | None) -> Road:
+    if road_file:
+        return Road.from_csv(road_file)
+    return Road.constant(bank * DEG, grade * DEG, curvature)
+
+
+@main.command("simulate")
+@click.option(
+    "--vehicle",
+    "vehicle_name",
+    default=DEFAULT_VEHICLE,
+    show_default=True,
+    help="Preset name or vehicle TOML file.",
+)
+@click.option(
+    "--maneuver",
+    default="fishhook",
+    show_default=True,
+    type=click.Choice([*M.MANEUVER_NAMES, "tilt-table"]),
+    help="Driver input program.",
+)
+@click.option(
+    "--amplitude",
+    type=float,
+    default=None,
+    help="Handwheel amplitude [deg]; default a multiple of the 0.3 g reference angle.",
+)
+@click.option("--direction", type=click.Choice(["left", "right"]), default="left", show_default=True)
+@click.option("--start", type=float, default=1.0, show_default=True, help="Start of steer [s].")
+@click.option(
+    "--rate", type=float, default=None, help="Handwheel rate [deg/s] (ramp, step, J-turn, fishhook)."
+)
+@click.option(
+    "--table",
+    "table_file",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="CSV steering table for --maneuver table.",
+)
+@click.option("--speed", type=float, default=80.0, show_default=True, help="Entry speed [km/h].")
+@click.option(
+    "--bank",
+    type=float,
+    default=0.0,
+    show_default=True,
+    help="Road bank [deg], positive lowers the right edge.",
+)
+@click.option(
+    "--grade", type=float, default=0.0, show_default=True, help="Road grade [deg], positive uphill."
+)
+@click.option("--curvature", type=float, default=0.0, show_default=True, help="Road curvature [1/m].")
+@click.option(
+    "--road",
+    "road_file",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="Road CSV (distance, bank/bank_deg, grade/grade_deg, curvature).",
+)
+@click.option("--duration", type=float, default=None, help="Simulated time [s]; default the maneuver's.")
+@click.option("--dt", type=float, default=1e-3, show_default=True, help="Integration step [s].")
+@click.option(
+    "--method", type=click.Choice(["rk4", "rk3", "heun", "euler"]), default="rk4", show_default=True
+)
+@click.option("--adaptive", is_flag=True, help="Use the adaptive reference solver (LSODA) instead.")
+@click.option("--record-every", type=int, default=1, show_default=True, help="Keep every n-th step.")
+@click.option(
+    "--rollover-angle",
+    type=float,
+    default=None,
+    help="Roll angle counted as rollover [deg]; default atan(T/2h).",
+)
+@click.option(
+    "--out", type=click.Path(dir_okay=False), default=None, help="Trajectory file (.csv or .parquet)."
+)
+@click.option(
+    "--plot", type=click.Path(dir_okay=False), default=None, help="Response figure (.png, .pdf, .svg)."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
+def simulate_cmd(vehicle_name, maneuver, amplitude, direction, start, rate, table_file, speed, bank,
+                 grade, curvature, road_file, duration, dt, method, adaptive, record_every, rollover_angle,
+                 out, plot, as_json) -> None:  # fmt: skip
+    """Simulate the full-car model over a maneuver and summarise the rollover events."""
+    try:
+        vehicle = load_vehicle(vehicle_name)
+        for name, value in (("speed", speed), ("bank", bank), ("grade", grade), ("curvature", curvature),
+                            ("start", start)):  # fmt: skip
+            if not math.isfinite(value):
+                raise SimulationError(f"--{name} must be finite, got {value}")
+        if amplitude is not None and not (math.isfinite(amplitude) and 0 < amplitude <= 1080):
+            raise ManeuverError(f"--amplitude must be in (0, 1080] deg of handwheel, got {amplitude}")
+        v = speed / 3.6
+        with err_console.status("simulating (the first run compiles the model, about 20 s)"):
+            if maneuver == "tilt-table":
+                road = Road.tilt_table(rate=(rate or 1.0) * DEG * (1 if direction == "right" else -1),
+                                       max_bank=60 * DEG, start=start)  # fmt: skip
+                man = M.straight(duration=duration or 62.0, speed_hold=False)
+                man = M.Maneuver("tilt-table", duration=man.duration, description="tilt table")
+                v = 0.0
+            else:
+                road = _road(bank, grade, curvature, road_file)
+                man = M.build(maneuver, vehicle, v, amplitude=None if amplitude is None else amplitude * DEG,
+                              direction=direction, start=start, rate=None if rate is None else rate * DEG,
+                              table=table_file)  # fmt: skip
+            limit = None if rollover_angle is None else rollover_angle * DEG
+            result = simulate(vehicle, man, v, road, duration=duration, dt=dt, method=method,
+                              record_every=record_every, adaptive=adaptive, rollover_roll=limit)  # fmt: skip
+        if out:
+            write_table(result.table, out)
+        if plot:
+            from .plots import response_figure
+
+            response_figure(result, plot)
+    except USER_ERRORS as exc:
+        _fail(exc)
+    summary = result.summary()
+    if result.events["two_wheel_lift"] is not None:
+        t2 = result.events["two_wheel_lift"]
+        row = result.table.iloc[(result.table["t"] - t2).abs().argmin()]
+        summary["bank_deg_at_two_wheel_lift"] = math.degrees(row["bank"])
+    if out:
+        summary["out"] = str(Path(out))
+    if plot:
+        summary["plot"] = str(Path(plot))
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    _print_summary(summary)
+
+
+def _fmt_time(t: float | None) -> str:
+    return "-" if t is None else f"{t:.3f} s"
+
+
+def _print_summary(s: dict) -> None:
+    console = Console()
+    table = Table(title=f"{s['vehicle']}: {s['description']} at {s['speed_kmh']:.0f} km/h", show_header=False)
+    table.add_row("peak roll", f"{s['peak_roll_deg']:.2f} deg")
+    table.add_row("peak |LTR|", f"{s['peak_abs_ltr']:.3f}")
+    table.add_row("peak lateral acceleration", f"{s['peak_ay']:.2f} m/s^2 ({s['peak_ay_g']:.2f} g)")
+    table.add_row("first wheel lift", _fmt_time(s["first_wheel_lift"]))
+    table.add_row("two-wheel lift", _fmt_time(s["two_wheel_lift"]))
+    table.add_row(f"rollover (|roll| > {s['rollover_threshold_deg']:.1f} deg)", _fmt_time(s["rollover"]))
+    if s.get("countersteer") is not None:
+        table.add_row("countersteer (fishhook)", _fmt_time(s["countersteer"]))
+    if "bank_deg_at_two_wheel_lift" in s:
+        table.add_row("road bank at two-wheel lift", f"{s['bank_deg_at_two_wheel_lift']:.2f} deg")
+    if s.get("stopped"):
+        table.add_row("run stopped", f"{s['stopped']} at {s['duration']:.3f} s")
+    for key in ("out", "plot"):
+        if key in s:
+            table.add_row("wrote", s[key])
+    console.print(table)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
