@@ -70,7 +70,10 @@ RK4 = _tableau(
 METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
 
 
-@jit
+# Higher-order kernels (they take the model's rhs as an argument) are not cached: numba's
+# cache index for them pickles the argument's dispatcher type, which breaks when another
+# process cached them for a different rhs. They compile in about a second.
+@jit(cache=False)
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
     """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
@@ -101,7 +104,7 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
-@jit
+@jit(cache=False)
 def run_fixed_step(
     rhs,
     x0,

@@ -392,6 +392,7 @@ def sine_with_dwell(
     t_b = np.linspace(0.75 * period, period, samples // 3)
     times = np.concatenate([t_a, t_b + dwell]) + start
     values = sgn * amplitude * np.concatenate([np.sin(w * t_a), np.sin(w * t_b)])
+    values[-1] = 0.0  # sin(2 pi) exactly: the handwheel ends centred
     if dwell == 0:
         times, idx = np.unique(times, return_index=True)
         values = values[idx]
@@ -504,14 +505,15 @@ def iso_lane_change_path(width: float) -> tuple[np.ndarray, np.ndarray]:
     return s, y
 
 
-def double_lane_change(
-    vehicle, speed: float, start: float = 1.0, direction: str = "left", lead: float = 0.15
-) -> Maneuver:
+def double_lane_change(vehicle, speed: float, start: float = 1.0, direction: str = "left",
+                       lead: float = 0.25) -> Maneuver:  # fmt: skip
     """ISO 3888-2 double lane change as an open-loop steering profile.
 
-    The handwheel follows the path's curvature through kinematic (Ackermann) steering at
-    the given speed, ``lead`` seconds early to make up for the tire lag. Open loop: the
-    vehicle tracks the path only as well as the kinematic estimate allows.
+    The handwheel follows the curvature of the course's centreline through kinematic
+    (Ackermann) steering at the given speed, ``lead`` seconds early to make up for the lag
+    of the tires and the yaw response. It is open loop: an understeering vehicle falls short
+    of the offset lane, more so at speeds where the course asks more lateral acceleration
+    than the tires give (docs/model.md).
 
     Parameters
     ----------
@@ -615,12 +617,14 @@ REFERENCE_SPEED = 80 * KMH
 REFERENCE_ACCEL = 0.3 * 9.81
 
 
-def reference_steer_angle(vehicle, speed: float = REFERENCE_SPEED, dt: float = 1e-3) -> float:
+def reference_steer_angle(vehicle, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG,
+                          dt: float = 1e-3) -> float:  # fmt: skip
     """Handwheel angle giving 0.3 g, from slowly-increasing-steer runs (FMVSS 126).
 
-    Runs the 13.5 deg/s swept steer at ``speed`` to the left and to the right, fits a line
+    Runs the swept steer (13.5 deg/s) at ``speed`` to the left and to the right, fits a line
     to handwheel angle against lateral acceleration between 0.1 g and 0.375 g, takes the
-    angle at 0.3 g and averages the two sides.
+    angle at 0.3 g and averages the two sides. As in the standard, the response lags the
+    ramp, so the angle is somewhat larger than the steady-state angle for 0.3 g.
 
     Parameters
     ----------
@@ -628,6 +632,8 @@ def reference_steer_angle(vehicle, speed: float = REFERENCE_SPEED, dt: float = 1
         The vehicle.
     speed : float
         Test speed [m/s].
+    rate : float
+        Handwheel rate of the ramp [rad/s].
     dt : float
         Integration step [s].
 
@@ -636,11 +642,11 @@ def reference_steer_angle(vehicle, speed: float = REFERENCE_SPEED, dt: float = 1
     float
         The reference handwheel angle A [rad], positive.
     """
-    return _reference_cached(vehicle.to_toml(), float(speed), float(dt))
+    return _reference_cached(vehicle.to_toml(), float(speed), float(rate), float(dt))
 
 
 @lru_cache(maxsize=64)
-def _reference_cached(toml_text: str, speed: float, dt: float) -> float:
+def _reference_cached(toml_text: str, speed: float, rate: float, dt: float) -> float:
     import tomllib
 
     from .simulate import simulate
@@ -649,8 +655,10 @@ def _reference_cached(toml_text: str, speed: float, dt: float) -> float:
     vehicle = vehicle_from_dict(tomllib.loads(toml_text))
     angles = []
     for direction in ("left", "right"):
-        m = swept_steer(start=0.5, direction=direction, maximum=180 * DEG)
-        res = simulate(vehicle, m, speed=speed, duration=8.0, dt=dt, record_every=10)
+        # ramp long enough to pass 0.375 g with margin for an understeering vehicle
+        duration = 0.5 + min(max(8.0, 1.5 / rate), 600.0)
+        m = swept_steer(start=0.5, rate=rate, direction=direction, maximum=rate * (duration - 0.5))
+        res = simulate(vehicle, m, speed=speed, duration=duration, dt=dt, record_every=10)
         df = res.table
         ay = np.abs(df["ay"].to_numpy())
         hw = np.abs(df["handwheel"].to_numpy())

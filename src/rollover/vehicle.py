@@ -305,8 +305,8 @@ _BOUNDS: dict[str, tuple[float | None, float | None]] = {
     "body.track_rear": (0.5, 3.5),
     "body.cg_height": (0.15, 3.0),
     "body.mount_below_cg": (0.0, 2.0),
-    "suspension.damping_front": (0.0, 1e6),
-    "suspension.damping_rear": (0.0, 1e6),
+    "suspension.damping_front": (1.0, 1e6),
+    "suspension.damping_rear": (1.0, 1e6),
     "suspension.anti_roll_front": (0.0, 1e7),
     "suspension.anti_roll_rear": (0.0, 1e7),
     "suspension.bump_travel": (0.005, 1.0),
@@ -358,14 +358,16 @@ def validate(v: Vehicle) -> None:
         for f in fields(rec):
             path = f"{sec}.{f.name}"
             value = getattr(rec, f.name)
-            if isinstance(value, tuple):
-                if len(value) != 3:
-                    raise VehicleError(f"{path} must have 3 numbers, got {len(value)}")
+            kind = str(f.type)
+            if kind in ("Poly", "tuple[float, float, float]"):
+                if not isinstance(value, tuple) or len(value) != 3:
+                    raise VehicleError(f"{path} must be a list of 3 numbers, got {value!r}")
                 for i, c in enumerate(value):
                     _check_number(f"{path}[{i}]", c)
-            elif isinstance(value, str):
-                continue
-            elif f.name in ("friction_ellipse", "ackermann"):
+            elif kind == "str":
+                if not isinstance(value, str):
+                    raise VehicleError(f"{path} must be a string, got {value!r}")
+            elif kind == "bool":
                 if not isinstance(value, bool):
                     raise VehicleError(f"{path} must be true or false, got {value!r}")
             else:

@@ -1,0 +1,95 @@
+"""The command line: outputs, round trips and clear errors on bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rollover import load_vehicle
+from rollover.cli import main
+
+REQUIRED_COLUMNS = ["t", "x", "y", "vx", "vy", "ay", "yaw", "yaw_rate", "roll", "roll_rate", "pitch", "steer",
+                    "fz_fl", "fz_fr", "fz_rr", "fz_rl", "ltr", "two_wheel_lift"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def runner():
+    return CliRunner()
+
+
+def test_simulate_writes_table_plot_and_json_summary(runner, tmp_path):
+    out, plot = tmp_path / "run.parquet", tmp_path / "run.png"
+    res = runner.invoke(main, ["simulate", "--maneuver", "fishhook", "--speed", "80", "--out", str(out),
+                               "--plot", str(plot), "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.output)
+    for key in ("peak_roll_deg", "peak_abs_ltr", "peak_ay", "first_wheel_lift", "two_wheel_lift", "rollover"):
+        assert key in summary
+    assert summary["two_wheel_lift"] is not None and summary["rollover"] is None
+    df = pd.read_parquet(out)
+    assert set(REQUIRED_COLUMNS) <= set(df.columns)
+    assert plot.stat().st_size > 10_000
+
+
+def test_simulate_csv_on_a_bank_and_a_human_summary(runner, tmp_path):
+    out = tmp_path / "bank.csv"
+    res = runner.invoke(main, ["simulate", "--maneuver", "constant", "--bank", "-25", "--speed", "90",
+                               "--duration", "3", "--out", str(out)])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert "peak roll" in res.output
+    df = pd.read_csv(out)
+    assert df["bank"].iloc[0] == pytest.approx(-25 * 3.141592653589793 / 180)
+
+
+def test_vehicles_json_lists_track_cg_and_ssf(runner):
+    res = runner.invoke(main, ["vehicles", "--json"])
+    assert res.exit_code == 0
+    rows = json.loads(res.output)
+    thesis = next(r for r in rows if r["name"] == "thesis")
+    assert thesis["default"] and thesis["track"] == 1.45 and thesis["cg_height"] == 0.7
+    assert thesis["static_stability_factor"] == pytest.approx(1.45 / 1.4)
+
+
+def test_vehicle_show_toml_is_what_vehicle_file_loads(runner, tmp_path):
+    res = runner.invoke(main, ["vehicle", "show", "tall_suv", "--toml"])
+    assert res.exit_code == 0
+    path = tmp_path / "suv.toml"
+    path.write_text(res.output)
+    assert load_vehicle(path) == load_vehicle("tall_suv")
+    res = runner.invoke(main, ["simulate", "--vehicle", str(path), "--maneuver", "step", "--amplitude", "30",
+                               "--duration", "2", "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["vehicle"] == "tall_suv"
+    res = runner.invoke(main, ["vehicle", "show"])
+    assert res.exit_code == 0 and "thesis" in res.output
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--vehicle", "no_such_car"], "no preset or file named"),
+        (["--speed", "-10"], "speed must be between"),
+        (["--speed", "nan"], "must be finite"),
+        (["--dt", "0.5"], "dt must be between"),
+        (["--amplitude", "-5"], "--amplitude"),
+        (["--out", "x.txt"], "must end in .csv or .parquet"),
+        (["--maneuver", "table"], "needs a CSV file"),
+        (["--bank", "80"], "bank beyond"),
+    ],
+)
+def test_bad_input_gives_a_clear_error(runner, tmp_path, args, message):
+    res = runner.invoke(main, ["simulate", "--duration", "1", *args])
+    assert res.exit_code != 0
+    assert message in res.output
+    assert "Traceback" not in res.output
+
+
+def test_broken_vehicle_file_is_named(runner, tmp_path):
+    path = tmp_path / "broken.toml"
+    text = load_vehicle("thesis").to_toml().replace("track_front = 1.45", "track_front = 0.0")
+    path.write_text(text)
+    res = runner.invoke(main, ["simulate", "--vehicle", str(path)])
+    assert res.exit_code != 0 and "body.track_front" in res.output
