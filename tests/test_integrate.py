@@ -10,7 +10,8 @@ import pytest
 from rollover import maneuvers as M
 from rollover import simulate
 from rollover._jit import jit
-from rollover.integrate import METHODS, RK4, run_fixed_step
+from rollover.driver import N_SETTINGS, NEVER
+from rollover.integrate import METHODS, run_fixed_step
 from rollover.models import full_car as FC
 
 
@@ -47,9 +48,9 @@ def test_observed_order_on_forced_oscillator(name):
 
     def final(dt):
         n = int(round(2.0 / dt))
-        settings = np.full(5, np.nan)
+        settings = np.zeros(N_SETTINGS)
         out = run_fixed_step(_oscillator, np.array([1.0, 0.0]), 0.0, dt, n, tab.a, tab.b, tab.c, (w,),
-                             np.array([np.inf]), settings, 1, 0, 1, 1e9, 1)  # fmt: skip
+                             np.array([NEVER]), settings, 1, 0, 1, 1e9, 1)  # fmt: skip
         return out[1][out[3] - 1]
 
     # exact solution of x'' + w^2 x = cos t, x(0) = 1, x'(0) = 0

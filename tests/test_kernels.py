@@ -8,7 +8,9 @@ from rollover import _kernels as K
 
 
 def test_atan_matches_libm_to_rounding():
-    xs = np.concatenate([np.linspace(-60, 60, 120001), np.logspace(-12, 12, 2001), -np.logspace(-12, 12, 2001)])
+    xs = np.concatenate(
+        [np.linspace(-60, 60, 120001), np.logspace(-12, 12, 2001), -np.logspace(-12, 12, 2001)]
+    )
     for x in xs:
         ref = math.atan(x)
         assert abs(K.atan(x) - ref) <= 4e-16 * max(abs(ref), 1e-300)

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rollover import load_vehicle, params as P
+from rollover import load_vehicle
+from rollover import params as P
 from rollover.tire import cornering_stiffness, lateral_curve, slip_angle, slip_ratio, tire_forces
 
 ALPHAS = np.radians(np.linspace(0.0, 25.0, 501))
@@ -102,5 +103,7 @@ def test_slips_defined_at_standstill():
 def test_camber_thrust_pushes_toward_the_lean(default_tire):
     p = P.pack(default_tire)
     _, fb_left = tire_forces(p, 4500.0, 0.0, 0.0, 0.05)  # wheel top leaning left
-    assert fb_left == pytest.approx(default_tire.tire.camber_thrust * 0.05 * 4500.0 / default_tire.tire.nominal_load)
+    assert fb_left == pytest.approx(
+        default_tire.tire.camber_thrust * 0.05 * 4500.0 / default_tire.tire.nominal_load
+    )
     assert fb_left > 0

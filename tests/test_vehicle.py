@@ -47,7 +47,13 @@ def test_static_equilibrium_of_preset(name):
 def test_thesis_as_printed_matches_appendix_b():
     v = load_vehicle("thesis_as_printed")
     b = v.body
-    assert (b.mass, b.sprung_mass, b.roll_inertia, b.pitch_inertia, b.yaw_inertia) == (1740, 1600, 420, 2594, 3214)
+    assert (b.mass, b.sprung_mass, b.roll_inertia, b.pitch_inertia, b.yaw_inertia) == (
+        1740,
+        1600,
+        420,
+        2594,
+        3214,
+    )
     assert (b.cg_to_front_axle, b.cg_to_rear_axle, b.track_front, b.cg_height) == (1.05, 1.4, 1.45, 0.7)
     assert v.suspension.spring_front == (34000.0, 300.0, 0.21)
     # Table B.5 as printed: B_y = 2.2 + (5200 - Fz)/4000 at Fz = 4000 N
@@ -144,7 +150,7 @@ _NUMERIC_FIELDS = [
     field=st.sampled_from(_NUMERIC_FIELDS),
     value=st.one_of(
         st.floats(allow_nan=True, allow_infinity=True),
-        st.integers(-10**9, 10**9),
+        st.integers(-(10**9), 10**9),
         st.text(max_size=5),
         st.booleans(),
         st.none(),

@@ -11,29 +11,34 @@ A maneuver is packed as a tuple of tables (see :class:`rollover.maneuvers.Maneuv
 The switch (NHTSA fishhook) fires at the end of the first step after ``TRIGGER_ARMED``
 at which the roll rate, signed by ``TRIGGER_SIGN``, has fallen to ``TRIGGER_RATE`` or
 below, or at ``TRIGGER_LATEST`` at the latest.
+
+No NaN or infinity serves as a sentinel here: the model kernels are compiled with full
+fast-math, which assumes finite values, so "off" is a flag and "never" is ``NEVER``.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from ._interp import table_at
 from ._jit import jit
 
+NEVER = 1e300  # time of a switch that has not fired
+
 # slots of the settings vector
-SPEED_TARGET = 0  # m/s; NaN: no speed hold
-TRIGGER_RATE = 1  # rad/s; NaN: no switch
+SPEED_TARGET = 0  # m/s, used when SPEED_HOLD is 1
+TRIGGER_RATE = 1  # rad/s, used when TRIGGER_ENABLED is 1
 TRIGGER_ARMED = 2  # s
 TRIGGER_LATEST = 3  # s
 TRIGGER_SIGN = 4  # +1 or -1
-N_SETTINGS = 5
+SPEED_HOLD = 5  # 1.0: hold SPEED_TARGET with the drive torque
+TRIGGER_ENABLED = 6  # 1.0: the maneuver has a countersteer switch
+N_SETTINGS = 7
 
 
 @jit(inline="always")
 def handwheel_at(t: float, t_switch: float, steer: np.ndarray, steer_after: np.ndarray) -> float:
-    """Handwheel angle at time t given the time the switch fired (inf if not yet)."""
+    """Handwheel angle at time t given the time the switch fired (``NEVER`` if not yet)."""
     if t >= t_switch:
         return table_at(steer_after, t - t_switch)
     return table_at(steer, t)
@@ -42,7 +47,6 @@ def handwheel_at(t: float, t_switch: float, steer: np.ndarray, steer_after: np.n
 @jit
 def switch_fires(t: float, roll_rate: float, settings: np.ndarray) -> bool:
     """Whether the countersteer switch fires at the end of a step ending at t."""
-    rate = settings[TRIGGER_RATE]
-    if math.isnan(rate) or t < settings[TRIGGER_ARMED]:
+    if settings[TRIGGER_ENABLED] < 0.5 or t < settings[TRIGGER_ARMED]:
         return False
-    return settings[TRIGGER_SIGN] * roll_rate <= rate or t >= settings[TRIGGER_LATEST]
+    return settings[TRIGGER_SIGN] * roll_rate <= settings[TRIGGER_RATE] or t >= settings[TRIGGER_LATEST]

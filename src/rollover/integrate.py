@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._jit import jit
-from .driver import switch_fires
+from .driver import NEVER, switch_fires
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,22 @@ METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
 
 # Higher-order kernels (they take the model's rhs as an argument) are not cached: numba's
 # cache index for them pickles the argument's dispatcher type, which breaks when another
-# process cached them for a different rhs. They compile in about a second.
+# process cached them for a different rhs. They compile in about a second. They run with
+# full fast-math, so finiteness is tested on the bits, which fast-math cannot fold away.
+_EXPONENT_MASK = 0x7FF0000000000000
+
+
 @jit(cache=False)
+def all_finite(x: np.ndarray) -> bool:
+    """True if no element of the float64 vector is NaN or infinite (bit test)."""
+    bits = x.view(np.int64)
+    for q in range(bits.shape[0]):
+        if (bits[q] & _EXPONENT_MASK) == _EXPONENT_MASK:
+            return False
+    return True
+
+
+@jit(cache=False, model=True)
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
     """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
@@ -104,7 +118,7 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
-@jit(cache=False)
+@jit(cache=False, model=True)
 def run_fixed_step(
     rhs,
     x0,
@@ -152,14 +166,10 @@ def run_fixed_step(
             row += 1
         t = t0 + (k + 1) * dt
         x, x_new = x_new, x
-        finite = True
-        for q in range(n):
-            if not np.isfinite(x[q]):
-                finite = False
-        if not finite:
+        if not all_finite(x):
             status = STATUS_NONFINITE
             break
-        if switch[0] == np.inf and switch_fires(t, x[roll_rate_slot], settings):
+        if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
             switch[0] = t
         if abs(x[roll_slot]) > roll_stop:
             status = STATUS_ROLL_LIMIT

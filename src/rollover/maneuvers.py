@@ -103,30 +103,34 @@ class Maneuver:
         -------
         numpy.ndarray
         """
-        s = np.empty(D.N_SETTINGS)
-        s[D.SPEED_TARGET] = speed if self.speed_hold else math.nan
-        s[D.TRIGGER_RATE] = self.trigger_rate
+        s = np.zeros(D.N_SETTINGS)
+        s[D.SPEED_TARGET] = speed
+        s[D.SPEED_HOLD] = 1.0 if self.speed_hold else 0.0
+        enabled = not math.isnan(self.trigger_rate)
+        s[D.TRIGGER_ENABLED] = 1.0 if enabled else 0.0
+        s[D.TRIGGER_RATE] = self.trigger_rate if enabled else 0.0
         s[D.TRIGGER_ARMED] = self.trigger_armed
-        s[D.TRIGGER_LATEST] = self.trigger_latest
+        s[D.TRIGGER_LATEST] = min(self.trigger_latest, D.NEVER)
         s[D.TRIGGER_SIGN] = self.trigger_sign
         return s
 
-    def handwheel(self, t, t_switch: float = math.inf) -> np.ndarray:
+    def handwheel(self, t, t_switch: float | None = None) -> np.ndarray:
         """Handwheel angle [rad] at times ``t`` given the switch time.
 
         Parameters
         ----------
         t : array_like
             Times [s].
-        t_switch : float
-            Time the switch fired (inf if it did not).
+        t_switch : float, optional
+            Time the switch fired (None if it did not).
 
         Returns
         -------
         numpy.ndarray
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.array([D.handwheel_at(ti, t_switch, self.steer, self.steer_after) for ti in t])
+        ts = D.NEVER if t_switch is None else float(t_switch)
+        return np.array([D.handwheel_at(ti, ts, self.steer, self.steer_after) for ti in t])
 
     def mirrored(self) -> Maneuver:
         """The same maneuver to the other side (handwheel negated).

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from . import params as P
+from .driver import NEVER
 from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT, run_fixed_step
 from .maneuvers import Maneuver
 from .models import full_car as FC
@@ -206,7 +207,7 @@ def simulate(
     x_init = FC.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x_init.shape != (FC.N_STATES,) or not np.all(np.isfinite(x_init)):
         raise SimulationError(f"x0 must be {FC.N_STATES} finite numbers")
-    switch = np.array([np.inf])
+    switch = np.array([NEVER])
     settings = maneuver.settings(speed)
     args = (
         p,
@@ -252,7 +253,7 @@ def simulate(
         )
     table = _table(times, states, outputs)
     events = find_events(table, rollover_roll)
-    events["countersteer"] = None if switch[0] == np.inf else float(switch[0])
+    events["countersteer"] = None if switch[0] >= NEVER else float(switch[0])
     return SimulationResult(
         table,
         events,
@@ -284,7 +285,7 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
     """LSODA reference run; the countersteer switch and the roll limit are solver events."""
     from scipy.integrate import solve_ivp
 
-    from .driver import TRIGGER_ARMED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
+    from .driver import TRIGGER_ARMED, TRIGGER_ENABLED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
 
     aux = np.zeros(FC.N_AUX)
 
@@ -299,7 +300,7 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
     roll_limit.terminal = True
 
     def trigger(t, x):
-        if switch[0] != np.inf or math.isnan(settings[TRIGGER_RATE]) or t < settings[TRIGGER_ARMED]:
+        if switch[0] < NEVER or settings[TRIGGER_ENABLED] < 0.5 or t < settings[TRIGGER_ARMED]:
             return 1.0
         if t >= settings[TRIGGER_LATEST]:
             return -1.0

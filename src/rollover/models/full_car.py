@@ -22,7 +22,7 @@ import numpy as np
 from .. import params as P
 from .._interp import table_at
 from .._jit import jit
-from ..driver import SPEED_TARGET, handwheel_at
+from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at
 from ..suspension import spring_force
 from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
@@ -154,11 +154,11 @@ def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
     return left, right
 
 
-@jit
+@jit(model=True)
 def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
     """Right-hand side dx/dt of the full-car model, written into ``dx``; outputs into ``aux``.
 
-    ``switch[0]`` is the time the maneuver's countersteer switch fired (inf before).
+    ``switch[0]`` is the time the maneuver's countersteer switch fired (``NEVER`` before).
     """
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
@@ -189,10 +189,9 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     delta_fl, delta_fr = ackermann_angles(p, delta) if delta != 0.0 else (0.0, 0.0)
     brake_total = max(table_at(brake, t), 0.0)
     drive_total = table_at(drive, t)
-    target = settings[SPEED_TARGET]
-    if not math.isnan(target):
+    if settings[SPEED_HOLD] > 0.5:
         # speed hold: proportional drive torque, never braking
-        drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (target - u)
+        drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
     drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
     front_drive = p[P.DRIVE_FRONT_SHARE]
     front_brake = p[P.BRAKE_FRONT_SHARE]
