@@ -30,8 +30,9 @@ from rollover.models import full_car as FC
 def _rhs_batch(n, t0, x, p, road, by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
     acc = 0.0
     for k in range(n):
-        FC.full_car_rhs(t0 + 1e-4 * k, x, p, road, by_time, steer, steer_after, brake, drive, settings, switch,
-                        aux, dx)  # fmt: skip
+        FC.full_car_rhs(
+            t0 + 1e-4 * k, x, p, road, by_time, steer, steer_after, brake, drive, settings, switch, aux, dx
+        )
         acc += dx[FC.ROLL_RATE]
     return acc
 
@@ -57,8 +58,24 @@ def main() -> None:
     def integrate() -> float:
         switch[0] = NEVER
         t = time.perf_counter()
-        run_fixed_step(FC.full_car_rhs, x0, 0.0, 1e-3, n_steps, RK4.a, RK4.b, RK4.c, rhs_args, switch, settings,
-                       FC.N_AUX, FC.ROLL, FC.ROLL_RATE, 1.2, 1)  # fmt: skip
+        run_fixed_step(
+            FC.full_car_rhs,
+            x0,
+            0.0,
+            1e-3,
+            n_steps,
+            RK4.a,
+            RK4.b,
+            RK4.c,
+            rhs_args,
+            switch,
+            settings,
+            FC.N_AUX,
+            FC.ROLL,
+            FC.ROLL_RATE,
+            1.2,
+            1,
+        )
         return time.perf_counter() - t
 
     integrate()  # compile
@@ -99,8 +116,10 @@ def main() -> None:
         print(json.dumps(result))
         return
     print(f"full-car model, {result['maneuver']}, vehicle {vehicle.name}")
-    print(f"  integration wall time per simulated second: {result['wall_s_per_simulated_s'] * 1e3:.2f} ms "
-          f"(median of {args.repeat})")  # fmt: skip
+    print(
+        f"  integration wall time per simulated second: {result['wall_s_per_simulated_s'] * 1e3:.2f} ms "
+        f"(median of {args.repeat})"
+    )
     print(f"  faster than real time:                      {result['times_real_time']:.0f} x (target 1000 x)")
     print(f"  one RK4 step:                               {result['step_us']:.2f} us")
     print(f"  one right-hand side:                        {result['rhs_us']:.3f} us")

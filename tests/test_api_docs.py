@@ -47,8 +47,11 @@ def _public_callables():
 
 
 def _documented_parameters(doc: str) -> set[str]:
-    m = re.search(r"Parameters\n\s*-+\n(.*?)(\n\s*\n\s*(Returns|Raises|Yields|Attributes|Notes|Examples)\n|\Z)",
-                  doc, re.S)  # fmt: skip
+    m = re.search(
+        r"Parameters\n\s*-+\n(.*?)(\n\s*\n\s*(Returns|Raises|Yields|Attributes|Notes|Examples)\n|\Z)",
+        doc,
+        re.S,
+    )
     if not m:
         return set()
     names = set()

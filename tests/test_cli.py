@@ -11,8 +11,26 @@ from click.testing import CliRunner
 from rollover import load_vehicle
 from rollover.cli import main
 
-REQUIRED_COLUMNS = ["t", "x", "y", "vx", "vy", "ay", "yaw", "yaw_rate", "roll", "roll_rate", "pitch", "steer",
-                    "fz_fl", "fz_fr", "fz_rr", "fz_rl", "ltr", "two_wheel_lift"]  # fmt: skip
+REQUIRED_COLUMNS = [
+    "t",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "ay",
+    "yaw",
+    "yaw_rate",
+    "roll",
+    "roll_rate",
+    "pitch",
+    "steer",
+    "fz_fl",
+    "fz_fr",
+    "fz_rr",
+    "fz_rl",
+    "ltr",
+    "two_wheel_lift",
+]
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +40,21 @@ def runner():
 
 def test_simulate_writes_table_plot_and_json_summary(runner, tmp_path):
     out, plot = tmp_path / "run.parquet", tmp_path / "run.png"
-    res = runner.invoke(main, ["simulate", "--maneuver", "fishhook", "--speed", "80", "--out", str(out),
-                               "--plot", str(plot), "--json"])  # fmt: skip
+    res = runner.invoke(
+        main,
+        [
+            "simulate",
+            "--maneuver",
+            "fishhook",
+            "--speed",
+            "80",
+            "--out",
+            str(out),
+            "--plot",
+            str(plot),
+            "--json",
+        ],
+    )
     assert res.exit_code == 0, res.output
     summary = json.loads(res.output)
     for key in ("peak_roll_deg", "peak_abs_ltr", "peak_ay", "first_wheel_lift", "two_wheel_lift", "rollover"):
@@ -36,8 +67,22 @@ def test_simulate_writes_table_plot_and_json_summary(runner, tmp_path):
 
 def test_simulate_csv_on_a_bank_and_a_human_summary(runner, tmp_path):
     out = tmp_path / "bank.csv"
-    res = runner.invoke(main, ["simulate", "--maneuver", "constant", "--bank", "-25", "--speed", "90",
-                               "--duration", "3", "--out", str(out)])  # fmt: skip
+    res = runner.invoke(
+        main,
+        [
+            "simulate",
+            "--maneuver",
+            "constant",
+            "--bank",
+            "-25",
+            "--speed",
+            "90",
+            "--duration",
+            "3",
+            "--out",
+            str(out),
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert "peak roll" in res.output
     df = pd.read_csv(out)
@@ -59,8 +104,21 @@ def test_vehicle_show_toml_is_what_vehicle_file_loads(runner, tmp_path):
     path = tmp_path / "suv.toml"
     path.write_text(res.output)
     assert load_vehicle(path) == load_vehicle("tall_suv")
-    res = runner.invoke(main, ["simulate", "--vehicle", str(path), "--maneuver", "step", "--amplitude", "30",
-                               "--duration", "2", "--json"])  # fmt: skip
+    res = runner.invoke(
+        main,
+        [
+            "simulate",
+            "--vehicle",
+            str(path),
+            "--maneuver",
+            "step",
+            "--amplitude",
+            "30",
+            "--duration",
+            "2",
+            "--json",
+        ],
+    )
     assert res.exit_code == 0, res.output
     assert json.loads(res.output)["vehicle"] == "tall_suv"
     res = runner.invoke(main, ["vehicle", "show"])

@@ -123,8 +123,9 @@ def test_tall_suv_rolls_over_in_a_fishhook_near_50_mph(suv):
 
 
 def test_grade_decelerates_a_coasting_car(sedan):
-    r = simulate(sedan, M.straight(speed_hold=False), speed=20.0, road=Road.constant(grade=5 * DEG),
-                 duration=2.0)  # fmt: skip
+    r = simulate(
+        sedan, M.straight(speed_hold=False), speed=20.0, road=Road.constant(grade=5 * DEG), duration=2.0
+    )
     decel = (20.0 - r.table["vx"].iloc[-1]) / 2.0
     # (m + 4 I_wheel / r_e^2) a = m g sin(grade): the wheels' rotary inertia adds to the mass
     re = sedan.tire.radius - np.array(sedan.static_loads) / sedan.tire.vertical_stiffness
@@ -134,8 +135,9 @@ def test_grade_decelerates_a_coasting_car(sedan):
 
 def test_curved_road_rotates_the_road_frame(sedan):
     """Following a curve of radius 200 m: the road yaw rate is v * curvature (2.41)."""
-    r = simulate(sedan, M.straight(speed_hold=False), speed=20.0, road=Road.constant(curvature=1 / 200),
-                 duration=1.0)  # fmt: skip
+    r = simulate(
+        sedan, M.straight(speed_hold=False), speed=20.0, road=Road.constant(curvature=1 / 200), duration=1.0
+    )
     d = r.table.iloc[-1]
     assert d["road_yaw"] == pytest.approx(20.0 * 1.0 / 200, rel=0.01)
 

@@ -49,8 +49,24 @@ def test_observed_order_on_forced_oscillator(name):
     def final(dt):
         n = int(round(2.0 / dt))
         settings = np.zeros(N_SETTINGS)
-        out = run_fixed_step(_oscillator, np.array([1.0, 0.0]), 0.0, dt, n, tab.a, tab.b, tab.c, (w,),
-                             np.array([NEVER]), settings, 1, 0, 1, 1e9, 1)  # fmt: skip
+        out = run_fixed_step(
+            _oscillator,
+            np.array([1.0, 0.0]),
+            0.0,
+            dt,
+            n,
+            tab.a,
+            tab.b,
+            tab.c,
+            (w,),
+            np.array([NEVER]),
+            settings,
+            1,
+            0,
+            1,
+            1e9,
+            1,
+        )
         return out[1][out[3] - 1]
 
     # exact solution of x'' + w^2 x = cos t, x(0) = 1, x'(0) = 0
@@ -66,8 +82,14 @@ def test_rk4_fourth_order_on_the_full_car_model(sedan, sedan_reference):
     """Smooth maneuver (steer ramp with breakpoints on every step grid), smooth tire
     (braking set = tracking set so the slip-ratio sign switch has no kink)."""
     t = sedan.tire
-    smooth = sedan.with_changes(tire={"braking_b": t.tracking_b, "braking_c": t.tracking_c,
-                                      "braking_d": t.tracking_d, "braking_e": t.tracking_e})  # fmt: skip
+    smooth = sedan.with_changes(
+        tire={
+            "braking_b": t.tracking_b,
+            "braking_c": t.tracking_c,
+            "braking_d": t.tracking_d,
+            "braking_e": t.tracking_e,
+        }
+    )
     man = M.step_steer(sedan_reference, start=0.5, rate=sedan_reference / 0.5)
     slots = [FC.Y, FC.VY_ROAD, FC.YAW_RATE, FC.ROLL, FC.ROLL_RATE, FC.PITCH, FC.Z]
 

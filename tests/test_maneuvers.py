@@ -139,8 +139,14 @@ def test_bad_tables_are_named(tmp_path, text, message):
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True), st.floats(allow_nan=True, allow_infinity=True)),
-                max_size=8))  # fmt: skip
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(allow_nan=True, allow_infinity=True), st.floats(allow_nan=True, allow_infinity=True)
+        ),
+        max_size=8,
+    )
+)
 def test_any_table_parses_or_raises_maneuver_error(tmp_path_factory, rows):
     p = tmp_path_factory.mktemp("tab") / "t.csv"
     p.write_text("t,handwheel\n" + "".join(f"{a!r},{b!r}\n" for a, b in rows))

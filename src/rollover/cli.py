@@ -196,14 +196,39 @@ def _road(bank: float, grade: float, curvature: float, road_file: str | None) ->
     "--plot", type=click.Path(dir_okay=False), default=None, help="Response figure (.png, .pdf, .svg)."
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
-def simulate_cmd(vehicle_name, maneuver, amplitude, direction, start, rate, table_file, speed, bank,
-                 grade, curvature, road_file, duration, dt, method, adaptive, record_every, rollover_angle,
-                 out, plot, as_json) -> None:  # fmt: skip
+def simulate_cmd(
+    vehicle_name,
+    maneuver,
+    amplitude,
+    direction,
+    start,
+    rate,
+    table_file,
+    speed,
+    bank,
+    grade,
+    curvature,
+    road_file,
+    duration,
+    dt,
+    method,
+    adaptive,
+    record_every,
+    rollover_angle,
+    out,
+    plot,
+    as_json,
+) -> None:
     """Simulate the full-car model over a maneuver and summarise the rollover events."""
     try:
         vehicle = load_vehicle(vehicle_name)
-        for name, value in (("speed", speed), ("bank", bank), ("grade", grade), ("curvature", curvature),
-                            ("start", start)):  # fmt: skip
+        for name, value in (
+            ("speed", speed),
+            ("bank", bank),
+            ("grade", grade),
+            ("curvature", curvature),
+            ("start", start),
+        ):
             if not math.isfinite(value):
                 raise SimulationError(f"--{name} must be finite, got {value}")
         if amplitude is not None and not (math.isfinite(amplitude) and 0 < amplitude <= 1080):
@@ -211,19 +236,39 @@ def simulate_cmd(vehicle_name, maneuver, amplitude, direction, start, rate, tabl
         v = speed / 3.6
         with err_console.status("simulating (the first run compiles the model, about 20 s)"):
             if maneuver == "tilt-table":
-                road = Road.tilt_table(rate=(rate or 1.0) * DEG * (1 if direction == "right" else -1),
-                                       max_bank=60 * DEG, start=start)  # fmt: skip
+                road = Road.tilt_table(
+                    rate=(rate or 1.0) * DEG * (1 if direction == "right" else -1),
+                    max_bank=60 * DEG,
+                    start=start,
+                )
                 man = M.straight(duration=duration or 62.0, speed_hold=False)
                 man = M.Maneuver("tilt-table", duration=man.duration, description="tilt table")
                 v = 0.0
             else:
                 road = _road(bank, grade, curvature, road_file)
-                man = M.build(maneuver, vehicle, v, amplitude=None if amplitude is None else amplitude * DEG,
-                              direction=direction, start=start, rate=None if rate is None else rate * DEG,
-                              table=table_file)  # fmt: skip
+                man = M.build(
+                    maneuver,
+                    vehicle,
+                    v,
+                    amplitude=None if amplitude is None else amplitude * DEG,
+                    direction=direction,
+                    start=start,
+                    rate=None if rate is None else rate * DEG,
+                    table=table_file,
+                )
             limit = None if rollover_angle is None else rollover_angle * DEG
-            result = simulate(vehicle, man, v, road, duration=duration, dt=dt, method=method,
-                              record_every=record_every, adaptive=adaptive, rollover_roll=limit)  # fmt: skip
+            result = simulate(
+                vehicle,
+                man,
+                v,
+                road,
+                duration=duration,
+                dt=dt,
+                method=method,
+                record_every=record_every,
+                adaptive=adaptive,
+                rollover_roll=limit,
+            )
         if out:
             write_table(result.table, out)
         if plot:

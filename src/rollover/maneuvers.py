@@ -509,8 +509,9 @@ def iso_lane_change_path(width: float) -> tuple[np.ndarray, np.ndarray]:
     return s, y
 
 
-def double_lane_change(vehicle, speed: float, start: float = 1.0, direction: str = "left",
-                       lead: float = 0.25) -> Maneuver:  # fmt: skip
+def double_lane_change(
+    vehicle, speed: float, start: float = 1.0, direction: str = "left", lead: float = 0.25
+) -> Maneuver:
     """ISO 3888-2 double lane change as an open-loop steering profile.
 
     The handwheel follows the curvature of the course's centreline through kinematic
@@ -621,8 +622,9 @@ REFERENCE_SPEED = 80 * KMH
 REFERENCE_ACCEL = 0.3 * 9.81
 
 
-def reference_steer_angle(vehicle, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG,
-                          dt: float = 1e-3) -> float:  # fmt: skip
+def reference_steer_angle(
+    vehicle, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG, dt: float = 1e-3
+) -> float:
     """Handwheel angle giving 0.3 g, from slowly-increasing-steer runs (FMVSS 126).
 
     Runs the swept steer (13.5 deg/s) at ``speed`` to the left and to the right, fits a line

@@ -61,7 +61,8 @@ SPEED_HOLD_GAIN = 77
 STATIC_COMPRESSION = 78  # 4 slots, wheels 1-4
 STATIC_LOAD = 82  # 4 slots, wheels 1-4
 GRAVITY_SLOT = 86
-N_PARAMS = 87
+ROLLING_RADIUS_LOAD_SHARE = 87
+N_PARAMS = 88
 
 # offsets inside a 12-slot tire coefficient block
 COEF_B, COEF_C, COEF_D, COEF_E = 0, 3, 6, 9
@@ -128,6 +129,7 @@ def pack(vehicle: Vehicle) -> np.ndarray:
     p[STATIC_COMPRESSION : STATIC_COMPRESSION + 4] = vehicle.static_compressions
     p[STATIC_LOAD : STATIC_LOAD + 4] = vehicle.static_loads
     p[GRAVITY_SLOT] = GRAVITY
+    p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
     assert np.all(np.isfinite(p)), "every parameter slot must be filled"
     p.setflags(write=False)
     return p

@@ -76,8 +76,9 @@ def response_figure(result: SimulationResult, path: str | Path | None = None, ti
             continue
         for ax in axes:
             ax.axvline(te, color=color, ls="--", lw=0.9)
-        ax_load.annotate(label, (te, ax_load.get_ylim()[1]), color=color, fontsize=8,
-                         rotation=90, va="top", ha="right")  # fmt: skip
+        ax_load.annotate(
+            label, (te, ax_load.get_ylim()[1]), color=color, fontsize=8, rotation=90, va="top", ha="right"
+        )
     for ax in axes[:-1]:
         ax.set_xlabel("time [s]")
     speed = result.speed * 3.6

@@ -95,6 +95,9 @@ class Tire:
     braking_d: Poly
     braking_e: Poly
     friction_ellipse: bool = True  # limit combined force to the ellipse of the two peaks
+    # share of the load change that moves the rolling radius (2.31): 0 evaluates it at the
+    # static load (default), 1 is (2.31) with the instantaneous load (unstable: errata T10)
+    rolling_radius_load_share: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -320,6 +323,7 @@ _BOUNDS: dict[str, tuple[float | None, float | None]] = {
     "tire.vertical_stiffness": (1e4, 1e8),
     "tire.camber_thrust": (-1e6, 1e6),
     "tire.nominal_load": (100.0, 1e6),
+    "tire.rolling_radius_load_share": (0.0, 1.0),
     "steering.ratio": (1.0, 50.0),
     "steering.max_road_wheel_angle": (0.05, 1.2),
     "drivetrain.brake_front_share": (0.0, 1.0),

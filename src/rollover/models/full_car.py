@@ -238,9 +238,9 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         vi = v + r * mxh
         uw = ui * cd + vi * sd
         vw = -ui * sd + vi * cd
-        # (2.31) at the wheel's static load: with the instantaneous load the rolling radius
-        # closes a loop through pitch that is unstable (docs/errata.md)
-        re = effective_radius(p, p[P.STATIC_LOAD + i])
+        # (2.31) at the wheel's static load by default: with the instantaneous load the
+        # rolling radius closes an unstable loop through pitch (docs/errata.md, T10)
+        re = effective_radius(p, fz0 + p[P.ROLLING_RADIUS_LOAD_SHARE] * (fz - fz0))
         omega = x[WHEEL_SPEED + i]
         lam = slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
