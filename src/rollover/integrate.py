@@ -182,3 +182,96 @@ def run_fixed_step(
         outputs[row] = aux
         row += 1
     return times, states, outputs, row, status
+
+
+@jit(cache=False, model=True)
+def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
+    """One Runge-Kutta step of the rows where ``mask`` is 1; the other rows stay frozen."""
+    s = b.shape[0]
+    n = x.shape[0]
+    for i in range(s):
+        for q in range(n):
+            acc = x[q]
+            for j in range(i):
+                acc += h * a[i, j] * k[j, q] * mask[q]
+            stage[q] = acc
+        rhs(t + c[i] * h, stage, *args, aux, k[i])
+    for q in range(n):
+        acc = x[q]
+        for i in range(s):
+            acc += h * b[i] * k[i, q] * mask[q]
+        out[q] = acc
+
+
+@jit(cache=False, model=True)
+def run_switching(
+    rhs,
+    x0,
+    t0,
+    tau,
+    n_steps,
+    group,
+    n_inner,
+    a,
+    b,
+    c,
+    args,
+    switch,
+    settings,
+    n_aux,
+    roll_slot,
+    roll_rate_slot,
+    roll_stop,
+    record_every,
+):
+    """The switching (ADI-like) scheme of thesis (4.5)-(4.8), (4.17).
+
+    Each switching interval ``tau``: advance the rows with ``group == 1`` over tau (``n_inner``
+    steps of the given tableau) with the other rows frozen, then the other rows over the
+    same interval with the fresh values of the first group. Euler with ``n_inner = 1`` is
+    (4.7); RK4 with fine inner steps approaches (4.17). Returns what ``run_fixed_step`` does.
+    """
+    n = x0.shape[0]
+    n_rec = n_steps // record_every + 2
+    times = np.empty(n_rec)
+    states = np.empty((n_rec, n))
+    outputs = np.empty((n_rec, n_aux))
+    aux = np.zeros(n_aux)
+    work = np.zeros((b.shape[0], n))
+    stage = np.zeros(n)
+    scratch = np.zeros(n)
+    first = group.copy()
+    second = 1.0 - group
+    x = x0.copy()
+    h = tau / n_inner
+    t = t0
+    row = 0
+    status = STATUS_DONE
+    for k in range(n_steps):
+        if k % record_every == 0:
+            rhs(t, x, *args, aux, stage)
+            times[row] = t
+            states[row] = x
+            outputs[row] = aux
+            row += 1
+        for mask_id in range(2):
+            mask = first if mask_id == 0 else second
+            for j in range(n_inner):
+                rk_step_masked(rhs, t + j * h, x, h, a, b, c, args, aux, work, stage, scratch, mask)
+                x[:] = scratch
+        t = t0 + (k + 1) * tau
+        if not all_finite(x):
+            status = STATUS_NONFINITE
+            break
+        if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
+            switch[0] = t
+        if abs(x[roll_slot]) > roll_stop:
+            status = STATUS_ROLL_LIMIT
+            break
+    if status != STATUS_NONFINITE:
+        rhs(t, x, *args, aux, stage)
+        times[row] = t
+        states[row] = x
+        outputs[row] = aux
+        row += 1
+    return times, states, outputs, row, status

@@ -1,4 +1,5 @@
-"""Run a model over a maneuver: fixed-step compiled RK4 or an adaptive reference solver.
+"""Run a model over a maneuver: fixed-step compiled RK4, the switching scheme, or an
+adaptive reference solver.
 
 :func:`simulate` returns a :class:`SimulationResult`: the trajectory as a DataFrame (SI
 units, columns documented in ``docs/model.md``), the events (wheel lift of each tire,
@@ -15,9 +16,10 @@ import pandas as pd
 
 from . import params as P
 from .driver import NEVER
-from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT, run_fixed_step
+from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT, run_fixed_step, run_switching
 from .maneuvers import Maneuver
-from .models import full_car as FC
+from .models import MODELS, ModelSpec
+from .models.roll_plane import RollPlaneParams
 from .road import Road
 from .vehicle import Vehicle
 
@@ -55,6 +57,7 @@ class SimulationResult:
     rollover_roll: float
     stopped: str | None = None
     road: Road = field(default_factory=Road.flat)
+    model: str = "full"
 
     def summary(self) -> dict:
         """Peak values and event times, JSON-ready (times in s, null when absent).
@@ -67,6 +70,7 @@ class SimulationResult:
         peak = df.loc[df["roll"].abs().idxmax()]
         return {
             "vehicle": self.vehicle.name,
+            "model": self.model,
             "maneuver": self.maneuver.name,
             "description": self.maneuver.description,
             "speed_kmh": round(self.speed * 3.6, 3),
@@ -97,32 +101,38 @@ def _crossing(t: np.ndarray, f: np.ndarray) -> float | None:
     return float(t[i - 1] + w * (t[i] - t[i - 1]))
 
 
-def find_events(table: pd.DataFrame, rollover_roll: float) -> dict:
+def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | None = None) -> dict:
     """Wheel-lift, two-wheel-lift and rollover times of a trajectory.
 
     Parameters
     ----------
     table : pandas.DataFrame
-        Trajectory with ``t``, ``roll`` and ``tire_defl_*`` columns.
+        Trajectory with ``t``, ``roll`` and the model's tire-deflection columns.
     rollover_roll : float
         Roll angle relative to the road that counts as rollover [rad].
+    spec : ModelSpec, optional
+        The model that made the table (default the full car).
 
     Returns
     -------
     dict
-        Times [s] or None.
+        Times [s] or None. Reduced models have no single wheels: their first wheel lift is
+        the lift of a side.
     """
+    spec = spec or MODELS["full"]
     t = table["t"].to_numpy()
     ev: dict = {}
-    for w in WHEELS:
-        ev[f"wheel_lift_{w}"] = _crossing(t, table[f"tire_defl_{w}"].to_numpy())
-    lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
-    ev["first_wheel_lift"] = min(lifts) if lifts else None
     # both wheels of one side off the ground: the later of the two lifts, per side
-    left = np.maximum(table["tire_defl_fl"].to_numpy(), table["tire_defl_rl"].to_numpy())
-    right = np.maximum(table["tire_defl_fr"].to_numpy(), table["tire_defl_rr"].to_numpy())
+    left, right = spec.side_deflections(table)
     times = [c for c in (_crossing(t, left), _crossing(t, right)) if c is not None]
     ev["two_wheel_lift"] = min(times) if times else None
+    if "tire_defl_fl" in table:
+        for w in WHEELS:
+            ev[f"wheel_lift_{w}"] = _crossing(t, table[f"tire_defl_{w}"].to_numpy())
+        lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
+        ev["first_wheel_lift"] = min(lifts) if lifts else None
+    else:
+        ev["first_wheel_lift"] = ev["two_wheel_lift"]
     ev["rollover"] = _crossing(t, rollover_roll - table["roll"].abs().to_numpy())
     return ev
 
@@ -154,8 +164,13 @@ def simulate(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     x0: np.ndarray | None = None,
+    model: str = "full",
+    scheme: str | None = None,
+    tau: float | None = None,
+    n_inner: int = 1,
+    roll_plane: RollPlaneParams | None = None,
 ) -> SimulationResult:
-    """Simulate the full-car model over a maneuver.
+    """Simulate a vehicle model over a maneuver.
 
     Parameters
     ----------
@@ -172,7 +187,8 @@ def simulate(
     dt : float
         Fixed step [s] (and output interval of the adaptive solver).
     method : str
-        Fixed-step method: ``rk4`` (default), ``rk3``, ``heun`` or ``euler``.
+        Fixed-step method: ``rk4`` (default), ``rk3``, ``heun`` or ``euler``; the inner method
+        of the switching scheme.
     record_every : int
         Keep every n-th step in the table.
     rollover_roll : float, optional
@@ -187,6 +203,18 @@ def simulate(
         Tolerances of the adaptive solver.
     x0 : numpy.ndarray, optional
         Initial state; static equilibrium at ``speed`` by default.
+    model : str
+        One of ``rollover.models.MODELS``: ``full``, ``yaw-roll``, ``separated``,
+        ``separated-pitch``, ``roll-plane``.
+    scheme : {"monolithic", "switching"}, optional
+        Integrate all states together, or by the switching scheme of thesis 4.2 (the
+        default for the separated models).
+    tau : float, optional
+        Switching interval [s]; default ``dt``.
+    n_inner : int
+        Steps of ``method`` each group takes inside one switching interval.
+    roll_plane : RollPlaneParams, optional
+        Parameters of the roll-plane model; default the vehicle's equivalent.
 
     Returns
     -------
@@ -202,11 +230,23 @@ def simulate(
     _check_inputs(float(speed), float(dt), duration, record_every)
     if method not in METHODS:
         raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
+    if model not in MODELS:
+        raise SimulationError(f"unknown model {model!r}; known: {', '.join(MODELS)}")
+    spec = MODELS[model]
+    scheme = scheme or ("switching" if spec.group is not None else "monolithic")
+    if scheme not in ("monolithic", "switching"):
+        raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
+    if scheme == "switching" and spec.group is None:
+        raise SimulationError(f"model {model!r} has no switching split; use the monolithic scheme")
+    if scheme == "switching" and adaptive:
+        raise SimulationError("the adaptive solver integrates monolithically; drop the switching scheme")
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
-    p = P.pack(vehicle)
-    x_init = FC.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
-    if x_init.shape != (FC.N_STATES,) or not np.all(np.isfinite(x_init)):
-        raise SimulationError(f"x0 must be {FC.N_STATES} finite numbers")
+    p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
+    if model == "roll-plane":
+        p = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack_into(p)
+    x_init = spec.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
+    if x_init.shape != (spec.n_states,) or not np.all(np.isfinite(x_init)):
+        raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
     switch = np.array([NEVER])
     settings = maneuver.settings(speed)
     args = (
@@ -220,30 +260,40 @@ def simulate(
         settings,
         switch,
     )
-    n_steps = int(round(duration / dt))
+    tab = METHODS[method]
+    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), int(record_every))
     if adaptive:
         times, states, outputs, status = _run_adaptive(
-            x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
+            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
         )
-    else:
-        tab = METHODS[method]
-        times, states, outputs, rows, status = run_fixed_step(
-            FC.full_car_rhs,
+    elif scheme == "switching":
+        tau = float(dt if tau is None else tau)
+        if not (math.isfinite(tau) and 1e-6 <= tau <= 0.1):
+            raise SimulationError(f"tau must be between 1e-6 and 0.1 s, got {tau!r}")
+        if not (isinstance(n_inner, int) and n_inner >= 1):
+            raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
+        n_steps = int(round(duration / tau))
+        times, states, outputs, rows, status = run_switching(
+            spec.rhs,
             x_init,
             0.0,
-            float(dt),
+            tau,
             n_steps,
+            spec.group,
+            n_inner,
             tab.a,
             tab.b,
             tab.c,
             args,
             switch,
             settings,
-            FC.N_AUX,
-            FC.ROLL,
-            FC.ROLL_RATE,
-            float(roll_stop),
-            int(record_every),
+            *common,
+        )
+        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
+    else:
+        n_steps = int(round(duration / dt))
+        times, states, outputs, rows, status = run_fixed_step(
+            spec.rhs, x_init, 0.0, float(dt), n_steps, tab.a, tab.b, tab.c, args, switch, settings, *common
         )
         times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     if status == STATUS_NONFINITE:
@@ -251,28 +301,26 @@ def simulate(
             f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "
             "try a smaller dt (stiff low-speed tire dynamics) or check the vehicle parameters"
         )
-    table = _table(times, states, outputs)
-    events = find_events(table, rollover_roll)
+    table = _table(spec, times, states, outputs)
+    events = find_events(table, rollover_roll, spec)
     events["countersteer"] = None if switch[0] >= NEVER else float(switch[0])
+    stopped = "roll limit" if status == STATUS_ROLL_LIMIT else None
     return SimulationResult(
-        table,
-        events,
-        vehicle,
-        maneuver,
-        float(speed),
-        rollover_roll,
-        "roll limit" if status == STATUS_ROLL_LIMIT else None,
-        road,
+        table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
     )
 
 
-def _table(times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
+def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
     cols: dict[str, np.ndarray] = {"t": times}
-    for i, name in enumerate(FC.STATE_NAMES):
+    for i, name in enumerate(spec.state_names):
         cols[name] = states[:, i]
-    for name, slot in FC.AUX_NAMES.items():
+    for name, slot in spec.aux_names.items():
         cols[name] = outputs[:, slot]
     df = pd.DataFrame(cols)
+    if "fz_fl" not in df:
+        left, right = spec.side_deflections(df)
+        df["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
+        return df
     for w in WHEELS:
         df[f"wheel_lift_{w}"] = df[f"fz_{w}"] <= 0.0
     df["two_wheel_lift"] = (df["wheel_lift_fl"] & df["wheel_lift_rl"]) | (
@@ -281,21 +329,21 @@ def _table(times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.Dat
     return df
 
 
-def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_stop):
+def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop):
     """LSODA reference run; the countersteer switch and the roll limit are solver events."""
     from scipy.integrate import solve_ivp
 
     from .driver import TRIGGER_ARMED, TRIGGER_ENABLED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
 
-    aux = np.zeros(FC.N_AUX)
+    aux = np.zeros(spec.n_aux)
 
     def f(t, x):
-        dx = np.empty(FC.N_STATES)
-        FC.full_car_rhs(t, x, *args, aux, dx)
+        dx = np.empty(spec.n_states)
+        spec.rhs(t, x, *args, aux, dx)
         return dx
 
     def roll_limit(t, x):
-        return roll_stop - abs(x[FC.ROLL])
+        return roll_stop - abs(x[spec.roll_slot])
 
     roll_limit.terminal = True
 
@@ -304,7 +352,7 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
             return 1.0
         if t >= settings[TRIGGER_LATEST]:
             return -1.0
-        return settings[TRIGGER_SIGN] * x[FC.ROLL_RATE] - settings[TRIGGER_RATE]
+        return settings[TRIGGER_SIGN] * x[spec.roll_rate_slot] - settings[TRIGGER_RATE]
 
     trigger.terminal = True
     trigger.direction = -1
@@ -340,9 +388,9 @@ def _run_adaptive(x0, duration, dt, args, switch, settings, rtol, atol, roll_sto
         break
     times = np.concatenate(ts)
     states = np.concatenate(xs)
-    outputs = np.empty((len(times), FC.N_AUX))
-    dx = np.empty(FC.N_STATES)
+    outputs = np.empty((len(times), spec.n_aux))
+    dx = np.empty(spec.n_states)
     for k in range(len(times)):
-        FC.full_car_rhs(times[k], states[k], *args, aux, dx)
+        spec.rhs(times[k], states[k], *args, aux, dx)
         outputs[k] = aux
     return times, states, outputs, status

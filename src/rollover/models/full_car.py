@@ -293,8 +293,12 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     ey = dwy + dpitch * droll * sf + dyaw * dpitch * sp * sf - dyaw * droll * cp * cf
     ez = dwz + dpitch * droll * cf + dyaw * dpitch * sp * cf + dyaw * droll * cp * sf
     ddpitch = ey * cf - ez * sf
-    ddyaw = (ey * sf + ez * cf) / cp
-    ddroll = ex + ddyaw * sp
+    ddyaw = (ey * sf + ez * cf) / cp  # with pitch = 0 this is thesis (3.1), second line
+    ddroll = ex + ddyaw * sp  # with pitch = 0: (3.1), first line
+    if p[P.PITCH_LOCKED] > 0.5:
+        # integrated yaw-roll model (thesis 3.4): Euler pitch and its rate stay zero
+        dpitch = 0.0
+        ddpitch = 0.0
 
     # -- translational dynamics in the road frame (2.38)-(2.40) ------------------------------
     frx = fx_sum * cr - fy_sum * sr

@@ -1,0 +1,220 @@
+"""The roll-plane model of Rajamani et al. (2011), eq. (15), and its steady state (18).
+
+(I_xx + m h_R^2) phi'' = m a_y h_R cos(phi) + m g h_R sin(phi)
+                         - (k l_s^2 / 2) sin(phi) - (c l_s^2 / 2) cos(phi) phi'
+
+One degree of freedom: roll about a roll centre, driven by the lateral acceleration. Its
+parameters are either Rajamani's Table I as printed (:meth:`RollPlaneParams.table_i`, the
+soft spring of errata R1) or the equivalent of a full vehicle (:meth:`RollPlaneParams.from_vehicle`:
+linearised roll stiffness and damping of springs, anti-roll bars and tires).
+
+In a simulation (``--model roll-plane``) the lateral acceleration comes from the separated
+model's yaw model (the bicycle), whose roll inputs come back from this model; on a banked
+road the roll-plane sees the lateral specific force a_y - g_y and the normal gravity g_n.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import params as P
+from .._jit import jit
+from ..road import gravity_in_road_frame, road_at
+from ..vehicle import GRAVITY, Vehicle
+from . import separated as S
+
+RP_MASS, RP_INERTIA, RP_HEIGHT, RP_STIFFNESS, RP_DAMPING, RP_SPACING, RP_TRACK = range(7)
+
+
+@dataclass(frozen=True)
+class RollPlaneParams:
+    """Parameters of Rajamani's roll-plane model (Table I symbols in comments).
+
+    Parameters
+    ----------
+    mass : float
+        m [kg].
+    roll_inertia : float
+        I_xx about the CG [kg m^2].
+    cg_height : float
+        h_R, CG height above the roll centre [m].
+    stiffness : float
+        k, suspension stiffness of one side [N/m].
+    damping : float
+        c, suspension damping of one side [N s/m].
+    spring_spacing : float
+        l_s, distance between the left and right suspensions [m].
+    track : float
+        l_w, track width [m].
+    """
+
+    mass: float
+    roll_inertia: float
+    cg_height: float
+    stiffness: float
+    damping: float
+    spring_spacing: float
+    track: float
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "roll_inertia", "cg_height", "stiffness", "damping", "spring_spacing", "track"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"roll-plane {name} must be positive and finite, got {value!r}")
+
+    @classmethod
+    def table_i(cls) -> RollPlaneParams:
+        """Rajamani et al. (2011) Table I, as printed.
+
+        Returns
+        -------
+        RollPlaneParams
+        """
+        return cls(2205.0, 5512.5, 0.7, 20000.0, 3900.0, 1.5, 1.75)
+
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle) -> RollPlaneParams:
+        """The roll-plane equivalent of a full vehicle.
+
+        Roll stiffness per axle: the springs' local rate at static load and the anti-roll bar,
+        in series with the tires; damping from the dampers; l_s = l_w = mean track; h_R =
+        CG height (the full-car model's roll axis lies on the ground).
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle.
+
+        Returns
+        -------
+        RollPlaneParams
+        """
+        from ..vehicle import spring_force
+
+        b, s = vehicle.body, vehicle.suspension
+        kt = vehicle.tire.vertical_stiffness
+        k_roll = 0.0
+        c_roll = 0.0
+        for axle, track in (("front", b.track_front), ("rear", b.track_rear)):
+            h0 = vehicle.static_compressions[0 if axle == "front" else 2]
+            spring = getattr(s, f"spring_{axle}")
+            rate = (spring_force(spring, h0 + 1e-7) - spring_force(spring, h0 - 1e-7)) / 2e-7
+            suspension = rate * track**2 / 2 + getattr(s, f"anti_roll_{axle}") * track**2
+            tire = kt * track**2 / 2
+            k_roll += suspension * tire / (suspension + tire)
+            c_roll += getattr(s, f"damping_{axle}") * track**2 / 2
+        t = vehicle.track
+        return cls(b.mass, b.roll_inertia, b.cg_height, 2 * k_roll / t**2, 2 * c_roll / t**2, t, t)
+
+    def pack_into(self, p: np.ndarray) -> np.ndarray:
+        """A copy of a packed parameter vector with these roll-plane slots filled.
+
+        Parameters
+        ----------
+        p : numpy.ndarray
+            Packed vehicle parameters.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        q = p.copy()
+        q[P.ROLL_PLANE : P.ROLL_PLANE + 7] = (
+            self.mass,
+            self.roll_inertia,
+            self.cg_height,
+            self.stiffness,
+            self.damping,
+            self.spring_spacing,
+            self.track,
+        )
+        q.setflags(write=False)
+        return q
+
+    @property
+    def roll_stiffness(self) -> float:
+        """k l_s^2 / 2 [N m/rad]."""
+        return 0.5 * self.stiffness * self.spring_spacing**2
+
+    def steady_state_roll(self, lateral_acceleration: float, exact: bool = False) -> float:
+        """Steady roll angle under constant lateral acceleration.
+
+        Parameters
+        ----------
+        lateral_acceleration : float
+            a_y [m/s^2].
+        exact : bool
+            Solve the nonlinear balance (26) instead of the small-angle eq. (18).
+
+        Returns
+        -------
+        float
+            Roll angle [rad].
+        """
+        m, h, k = self.mass, self.cg_height, self.roll_stiffness
+        if not exact:
+            return lateral_acceleration / (k / (m * h) - GRAVITY)  # (18)
+        from scipy.optimize import brentq
+
+        def f(phi):  # (26)
+            return (
+                m * lateral_acceleration * h * math.cos(phi)
+                + m * GRAVITY * h * math.sin(phi)
+                - k * math.sin(phi)
+            )
+
+        guess = self.steady_state_roll(lateral_acceleration)
+        lo, hi = sorted((0.0, 2.0 * guess if guess != 0 else 1e-9))
+        return float(brentq(f, lo - 1e-12, hi + 1e-12)) if lateral_acceleration != 0 else 0.0
+
+
+@jit(inline="always")
+def roll_plane_accel(p, a_y, g_n, phi, dphi):
+    """phi'' of Rajamani (15) from the packed roll-plane slots."""
+    base = P.ROLL_PLANE
+    m = p[base + RP_MASS]
+    h = p[base + RP_HEIGHT]
+    ls2 = p[base + RP_SPACING] ** 2
+    moment = (
+        m * a_y * h * math.cos(phi)
+        + m * g_n * h * math.sin(phi)
+        - 0.5 * p[base + RP_STIFFNESS] * ls2 * math.sin(phi)
+        - 0.5 * p[base + RP_DAMPING] * ls2 * math.cos(phi) * dphi
+    )
+    return moment / (p[base + RP_INERTIA] + m * h * h)
+
+
+@jit(model=True)
+def roll_plane_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+    """Separated yaw model (bicycle) with Rajamani's roll-plane model for roll (15 states;
+    heave and the side suspensions stay at zero)."""
+    g = p[P.GRAVITY_SLOT]
+    base = P.ROLL_PLANE
+    phi, dphi = x[S.ROLL], x[S.ROLL_RATE]
+    m = p[P.MASS]
+    bank, grade, _ = road_at(road, t if road_by_time else x[S.X])
+    g_n = -gravity_in_road_frame(bank, grade, g)[2]
+    # side loads from the roll-plane's load transfer, Rajamani (2) with the model's a_y
+    fz_total = m * g_n
+    fy_sum, gy, gz, ghy = S.yaw_model_rows(
+        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
+    )
+    f_lat = aux[S.AUX_AY] - ghy  # lateral specific force in the road plane
+    dx[S.Z] = 0.0
+    dx[S.VZ] = 0.0
+    dx[S.ROLL] = dphi
+    dx[S.ROLL_RATE] = roll_plane_accel(p, f_lat, g_n, phi, dphi)
+    dx[S.SUSP_LEFT] = 0.0
+    dx[S.SUSP_RIGHT] = 0.0
+    h = p[base + RP_HEIGHT]
+    ltr = 2.0 * h * (f_lat * math.cos(phi) + g_n * math.sin(phi)) / (p[base + RP_TRACK] * g_n)
+    ltr = min(max(ltr, -1.0), 1.0)
+    aux[S.AUX_LTR] = ltr
+    aux[S.AUX_FZ_LEFT] = 0.5 * fz_total * (1.0 - ltr)
+    aux[S.AUX_FZ_RIGHT] = 0.5 * fz_total * (1.0 + ltr)
+    aux[S.AUX_TIRE_DEFL_LEFT] = 1.0 - ltr  # positive while the side carries load
+    aux[S.AUX_TIRE_DEFL_RIGHT] = 1.0 + ltr
+    aux[S.AUX_AY_BODY] = math.cos(phi) * f_lat + math.sin(phi) * g_n

@@ -1,0 +1,348 @@
+"""The separated yaw-roll model of thesis 4.1: a yaw model and a roll model.
+
+**Yaw model** (eq. 4.1): longitudinal, lateral and yaw motion and wheel spin of a bicycle
+with two imaginary tires at the axle centres (track widths zero); each imaginary tire is the
+axle's two tires with their mean slips, carrying the axle's load. Roll angle, roll rate and
+heave are its inputs.
+
+**Roll model** (eq. 4.2): heave, roll and the suspensions of two imaginary sides (wheelbase
+zero); each side's spring, damper, anti-roll bar and tire are its front and rear corners' in
+parallel (the thesis's "two times stiffer"). The total lateral tire force and the yaw rate
+are its inputs.
+
+Both sub-models are written as the rows of one 15-state right-hand side with the full-car
+model's signature, so that the same runners integrate it monolithically or by the switching
+(ADI-like) scheme of thesis 4.2, which advances the yaw rows with the roll states frozen and
+then the roll rows with the fresh yaw states (``YAW_GROUP`` marks the split).
+
+Each sub-model has its measurement function: :func:`yaw_measurements` (longitudinal speed,
+lateral acceleration, yaw rate) and :func:`roll_measurements` (suspension deflections of the
+two sides), the sensor sets of thesis 4.3.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import params as P
+from .._interp import table_at
+from .._jit import jit
+from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
+from ..road import gravity_in_road_frame, road_at
+from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
+from .full_car import BRAKE_SPEED_SCALE
+
+# -- yaw model states ------------------------------------------------------------------------
+X, VX_ROAD, Y, VY_ROAD, YAW, YAW_RATE, ROAD_YAW = 0, 1, 2, 3, 4, 5, 6
+WHEEL_SPEED_FRONT, WHEEL_SPEED_REAR = 7, 8
+N_YAW = 9
+# -- roll model states (offset N_YAW in the combined vector) ---------------------------------
+Z, VZ, ROLL, ROLL_RATE = 9, 10, 11, 12
+SUSP_LEFT, SUSP_RIGHT = 13, 14  # spring deflection of a side beyond static [m]
+N_STATES = 15
+
+STATE_NAMES = (
+    "x",
+    "vx_road",
+    "y",
+    "vy_road",
+    "yaw",
+    "yaw_rate",
+    "road_yaw",
+    "wheel_speed_front",
+    "wheel_speed_rear",
+    "z",
+    "vz",
+    "roll",
+    "roll_rate",
+    "susp_left",
+    "susp_right",
+)
+
+YAW_GROUP = np.array([1.0] * N_YAW + [0.0] * (N_STATES - N_YAW))
+YAW_GROUP.setflags(write=False)
+
+# -- outputs -----------------------------------------------------------------------------------
+AUX_FZ_LEFT, AUX_FZ_RIGHT = 0, 1  # side normal loads [N]
+AUX_FZ_FRONT, AUX_FZ_REAR = 2, 3  # axle loads seen by the yaw model [N]
+AUX_FY_FRONT, AUX_FY_REAR = 4, 5  # imaginary-tire forces across the heading [N]
+AUX_FX_FRONT, AUX_FX_REAR = 6, 7
+AUX_AX, AUX_AY = 8, 9  # road-plane CG acceleration in the heading frame [m/s^2]
+AUX_AY_BODY = 10
+AUX_LTR = 11
+AUX_VX, AUX_VY = 12, 13
+AUX_STEER, AUX_HANDWHEEL = 14, 15
+AUX_BANK, AUX_GRADE, AUX_CURVATURE = 16, 17, 18
+AUX_TIRE_DEFL_LEFT, AUX_TIRE_DEFL_RIGHT = 19, 20  # the less deflected of the side's two tires
+AUX_SLIP_ANGLE_FRONT, AUX_SLIP_ANGLE_REAR = 21, 22
+N_AUX = 23
+
+AUX_NAMES = {
+    "fz_left": AUX_FZ_LEFT,
+    "fz_right": AUX_FZ_RIGHT,
+    "fz_front": AUX_FZ_FRONT,
+    "fz_rear": AUX_FZ_REAR,
+    "fy_front": AUX_FY_FRONT,
+    "fy_rear": AUX_FY_REAR,
+    "fx_front": AUX_FX_FRONT,
+    "fx_rear": AUX_FX_REAR,
+    "ax": AUX_AX,
+    "ay": AUX_AY,
+    "ay_body": AUX_AY_BODY,
+    "ltr": AUX_LTR,
+    "vx": AUX_VX,
+    "vy": AUX_VY,
+    "steer": AUX_STEER,
+    "handwheel": AUX_HANDWHEEL,
+    "bank": AUX_BANK,
+    "grade": AUX_GRADE,
+    "curvature": AUX_CURVATURE,
+    "tire_defl_left": AUX_TIRE_DEFL_LEFT,
+    "tire_defl_right": AUX_TIRE_DEFL_RIGHT,
+    "slip_angle_front": AUX_SLIP_ANGLE_FRONT,
+    "slip_angle_rear": AUX_SLIP_ANGLE_REAR,
+}
+
+
+@jit(inline="always")
+def side_loads(p, z, roll, s_left, s_right, gz):
+    """Normal loads, tire deflections and suspension rates of the two imaginary sides.
+
+    Returns (fz_left, fz_right, ds_left, ds_right, defl_left, defl_right, y_left, y_right),
+    where y_* are the heading-frame lateral positions of the sides' contact patches.
+    """
+    hm = p[P.MOUNT_BELOW_CG]
+    kt = p[P.TIRE_VERTICAL_STIFFNESS]
+    half = 0.25 * (p[P.TRACK_FRONT] + p[P.TRACK_REAR])
+    sf, cf = math.sin(roll), math.cos(roll)
+    h0f = p[P.STATIC_COMPRESSION + 0]
+    h0r = p[P.STATIC_COMPRESSION + 3]
+    t0f = p[P.STATIC_LOAD + 0] / kt
+    t0r = p[P.STATIC_LOAD + 3] / kt
+    unsprung = p[P.UNSPRUNG_FRONT] + p[P.UNSPRUNG_REAR]
+    damping = p[P.DAMPING_FRONT] + p[P.DAMPING_REAR]
+    arb = p[P.ANTI_ROLL_FRONT] + p[P.ANTI_ROLL_REAR]
+    out = np.empty(8)
+    for k in range(2):
+        yi = half if k == 0 else -half
+        s = s_left if k == 0 else s_right
+        s_opp = s_right if k == 0 else s_left
+        myh = cf * yi + sf * hm
+        mzh = sf * yi - cf * hm
+        drop = -(z + mzh + hm)
+        tf = t0f + drop - s
+        tr = t0r + drop - s
+        fz = kt * (max(tf, 0.0) + max(tr, 0.0))
+        c1, c2, c3 = p[P.SPRING_FRONT], p[P.SPRING_FRONT + 1], p[P.SPRING_FRONT + 2]
+        f_spring = c1 * math.exp(c2 * (h0f + s - c3)) * (h0f + s)
+        c1, c2, c3 = p[P.SPRING_REAR], p[P.SPRING_REAR + 1], p[P.SPRING_REAR + 2]
+        f_spring += c1 * math.exp(c2 * (h0r + s - c3)) * (h0r + s)
+        bump = s - p[P.BUMP_TRAVEL]
+        if bump > 0.0:
+            f_spring += 2.0 * p[P.BUMP_STIFFNESS] * bump
+        rebound = -p[P.REBOUND_TRAVEL] - s
+        if rebound > 0.0:
+            f_spring -= 2.0 * p[P.REBOUND_STIFFNESS] * rebound
+        f_spring += arb * (s - s_opp)
+        out[k] = fz
+        out[2 + k] = (fz + unsprung * gz - f_spring) / damping
+        out[4 + k] = min(tf, tr)
+        out[6 + k] = myh
+    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]
+
+
+@jit(inline="always")
+def yaw_model_rows(
+    t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
+):
+    """The yaw model (4.1): writes rows 0-8 of dx; roll, roll rate, heave and the total
+    normal load ``fz_total`` are its inputs. Returns (total lateral tire force across the
+    heading, road-frame gravity gy, gz, the heading-frame gravity across the heading)."""
+    g = p[P.GRAVITY_SLOT]
+    m = p[P.MASS]
+    ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
+    bank, grade, curvature = road_at(road, t if road_by_time else x[X])
+    gx, gy, gz = gravity_in_road_frame(bank, grade, g)
+    road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
+    rel_yaw = x[YAW] - x[ROAD_YAW]
+    cr, sr = math.cos(rel_yaw), math.sin(rel_yaw)
+    u = x[VX_ROAD] * cr + x[VY_ROAD] * sr
+    v = -x[VX_ROAD] * sr + x[VY_ROAD] * cr
+    r = x[YAW_RATE]
+    roll, droll = x[ROLL], x[ROLL_RATE]
+    sf, cf = math.sin(roll), math.cos(roll)
+    hm = p[P.MOUNT_BELOW_CG]
+    cg_height = p[P.CG_HEIGHT] + x[Z]
+    static_front = p[P.STATIC_LOAD + 0] + p[P.STATIC_LOAD + 1]
+    static_rear = p[P.STATIC_LOAD + 2] + p[P.STATIC_LOAD + 3]
+    share_front = static_front / (static_front + static_rear)
+
+    handwheel = handwheel_at(t, switch[0], steer, steer_after)
+    delta = handwheel / p[P.STEERING_RATIO]
+    dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
+    delta = min(max(delta, -dmax), dmax)
+    brake_total = max(table_at(brake, t), 0.0)
+    drive_total = table_at(drive, t)
+    if settings[SPEED_HOLD] > 0.5:
+        drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
+    drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
+
+    fx_sum = 0.0
+    fy_sum = 0.0
+    my_h = 0.0
+    mz_h = 0.0
+    for axle in range(2):
+        if axle == 0:
+            xi = p[P.CG_TO_FRONT]
+            fz_axle = share_front * fz_total
+            delta_i = delta - p[P.ROLL_STEER_FRONT] * roll
+            omega = x[WHEEL_SPEED_FRONT]
+            drive_share = p[P.DRIVE_FRONT_SHARE]
+            brake_share = p[P.BRAKE_FRONT_SHARE]
+            static_i = p[P.STATIC_LOAD + 0]
+        else:
+            xi = -p[P.CG_TO_REAR]
+            fz_axle = (1.0 - share_front) * fz_total
+            delta_i = -p[P.ROLL_STEER_REAR] * roll
+            omega = x[WHEEL_SPEED_REAR]
+            drive_share = 1.0 - p[P.DRIVE_FRONT_SHARE]
+            brake_share = 1.0 - p[P.BRAKE_FRONT_SHARE]
+            static_i = p[P.STATIC_LOAD + 2]
+        cd, sd = math.cos(delta_i), math.sin(delta_i)
+        cy = sf * hm  # contact patch below the axle centre's mount (xi, 0, -hm), rolled
+        ui = u - r * cy
+        vi = v + r * xi
+        uw = ui * cd + vi * sd
+        vw = -ui * sd + vi * cd
+        re = effective_radius(p, static_i)
+        lam = slip_ratio(omega, re, uw)
+        alpha = slip_angle(uw, vw)
+        # the imaginary tire: the axle's two tires with the mean slips, half the load each
+        fa, fb = tire_forces(p, 0.5 * fz_axle, lam, alpha, -roll)
+        fa *= 2.0
+        fb *= 2.0
+        fxi = fa * cd - fb * sd
+        fyi = fa * sd + fb * cd
+        my_h += -cg_height * fxi - xi * fz_axle
+        mz_h += xi * fyi - cy * fxi
+        fx_sum += fxi
+        fy_sum += fyi
+        t_brake = 0.0
+        if brake_total > 0.0:
+            t_brake = brake_share * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
+        dx[WHEEL_SPEED_FRONT + axle] = (drive_share * drive_total - t_brake - re * fa) / (
+            2.0 * p[P.WHEEL_INERTIA]
+        )
+        aux[AUX_FZ_FRONT + axle] = fz_axle
+        aux[AUX_FY_FRONT + axle] = fyi
+        aux[AUX_FX_FRONT + axle] = fxi
+        aux[AUX_SLIP_ANGLE_FRONT + axle] = alpha
+    # body-frame moments with pitch neglected (R = Rx(roll)), then (3.1)
+    myb = cf * my_h + sf * mz_h
+    mzb = -sf * my_h + cf * mz_h
+    ddyaw = (myb / iy - (ix - iz) / iy * droll * r * cf) * sf + (
+        mzb / iz - (iy - ix) / iz * droll * r * sf
+    ) * cf
+    frx = fx_sum * cr - fy_sum * sr
+    fry = fx_sum * sr + fy_sum * cr
+    dvx_road = frx / m + gx + x[VY_ROAD] * road_yaw_rate
+    dvy_road = fry / m + gy - x[VX_ROAD] * road_yaw_rate
+    dx[X] = x[VX_ROAD]
+    dx[VX_ROAD] = dvx_road
+    dx[Y] = x[VY_ROAD]
+    dx[VY_ROAD] = dvy_road
+    dx[YAW] = r
+    dx[YAW_RATE] = ddyaw
+    dx[ROAD_YAW] = road_yaw_rate
+
+    arx = dvx_road - x[VY_ROAD] * road_yaw_rate
+    ary = dvy_road + x[VX_ROAD] * road_yaw_rate
+    ghy = -gx * sr + gy * cr
+    aux[AUX_AX] = arx * cr + ary * sr
+    aux[AUX_AY] = -arx * sr + ary * cr
+    aux[AUX_VX] = u
+    aux[AUX_VY] = v
+    aux[AUX_STEER] = delta
+    aux[AUX_HANDWHEEL] = handwheel
+    aux[AUX_BANK] = bank
+    aux[AUX_GRADE] = grade
+    aux[AUX_CURVATURE] = curvature
+    return fy_sum, gy, gz, ghy
+
+
+@jit(model=True)
+def separated_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+    """Right-hand side of the separated yaw-roll model (yaw rows 0-8, roll rows 9-14)."""
+    ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
+    roll = x[ROLL]
+    sf, cf = math.sin(roll), math.cos(roll)
+    g = p[P.GRAVITY_SLOT]
+    bank, grade, _ = road_at(road, t if road_by_time else x[X])
+    gz = gravity_in_road_frame(bank, grade, g)[2]
+    fz_l, fz_r, ds_l, ds_r, defl_l, defl_r, y_l, y_r = side_loads(
+        p, x[Z], roll, x[SUSP_LEFT], x[SUSP_RIGHT], gz
+    )
+    fz_total = fz_l + fz_r
+    fy_sum, gy, gz, ghy = yaw_model_rows(
+        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
+    )
+    # -- roll model (4.2): moment about the CG of the sides' loads and of the lateral force,
+    # which acts at the ground, cg_height below the CG (pitch neglected: heading x = body x)
+    cg_height = p[P.CG_HEIGHT] + x[Z]
+    r = x[YAW_RATE]
+    mx_roll = y_l * fz_l + y_r * fz_r + cg_height * fy_sum
+    dx[Z] = x[VZ]
+    dx[VZ] = (fz_total + p[P.MASS] * gz) / p[P.SPRUNG_MASS]
+    dx[ROLL] = x[ROLL_RATE]
+    dx[ROLL_RATE] = mx_roll / ix - (iz - iy) / ix * r * r * sf * cf  # (3.1), first line
+    dx[SUSP_LEFT] = ds_l
+    dx[SUSP_RIGHT] = ds_r
+    aux[AUX_FZ_LEFT] = fz_l
+    aux[AUX_FZ_RIGHT] = fz_r
+    aux[AUX_AY_BODY] = cf * (aux[AUX_AY] - ghy) + sf * (dx[VZ] - gz)
+    aux[AUX_LTR] = (fz_r - fz_l) / fz_total if fz_total > 0.0 else 0.0
+    aux[AUX_TIRE_DEFL_LEFT] = defl_l
+    aux[AUX_TIRE_DEFL_RIGHT] = defl_r
+
+
+@jit
+def yaw_measurements(aux: np.ndarray, out: np.ndarray) -> None:
+    """The yaw model's sensors (thesis 4.3.1): longitudinal speed, lateral acceleration."""
+    out[0] = aux[AUX_VX]
+    out[1] = aux[AUX_AY]
+
+
+@jit
+def roll_measurements(x: np.ndarray, out: np.ndarray) -> None:
+    """The roll model's sensors (thesis 4.3.2): suspension deflections, left and right."""
+    out[0] = x[SUSP_LEFT]
+    out[1] = x[SUSP_RIGHT]
+
+
+def initial_state(vehicle, speed: float, p: np.ndarray | None = None) -> np.ndarray:
+    """Straight-ahead static equilibrium of the separated model at ``speed``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    speed : float
+        Forward speed [m/s].
+    p : numpy.ndarray, optional
+        Its packed parameters.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 15-state vector.
+    """
+    if p is None:
+        p = P.pack(vehicle)
+    x0 = np.zeros(N_STATES)
+    x0[VX_ROAD] = speed
+    for axle, wheel in ((WHEEL_SPEED_FRONT, 0), (WHEEL_SPEED_REAR, 2)):
+        re = p[P.TIRE_RADIUS] - p[P.STATIC_LOAD + wheel] / p[P.TIRE_VERTICAL_STIFFNESS]
+        x0[axle] = speed / re
+    return x0
