@@ -26,8 +26,17 @@ def jacobian_eigenvalues(vehicle, speed):
     p = P.pack(vehicle)
     man = M.straight(speed_hold=False)
     x0 = FC.initial_state(vehicle, speed, p)
-    args = (p, Road.flat().table(), False, man.steer, man.steer_after, man.brake, man.drive,
-            man.settings(speed), np.array([1e300]))
+    args = (
+        p,
+        Road.flat().table(),
+        False,
+        man.steer,
+        man.steer_after,
+        man.brake,
+        man.drive,
+        man.settings(speed),
+        np.array([1e300]),
+    )
     aux, dx = np.zeros(FC.N_AUX), np.zeros(FC.N_STATES)
 
     def f(x):
@@ -56,14 +65,18 @@ def main() -> None:
         h = v.static_compressions[0]
         s = v.suspension.spring_front
         rate = (spring_force(s, h + 1e-6) - spring_force(s, h - 1e-6)) / 2e-6
-        print(f"  {v.name:18s} C2 = {s[1]:g}: static compression {h * 1000:.1f} mm, local rate {rate / 1000:.1f} kN/m")
+        print(
+            f"  {v.name:18s} C2 = {s[1]:g}: static compression {h * 1000:.1f} mm, local rate {rate / 1000:.1f} kN/m"
+        )
     print("== lateral tire (E1, E2)")
     alphas = np.radians(np.linspace(0, 25, 501))
     for v in (printed, sedan):
         for fz in (2000, 3000, 4500, 6000, 9000, 10000):
             peak = lateral_curve(v, fz, alphas).max()
-            print(f"  {v.name:18s} Fz {fz:5d} N: peak {peak:7.0f} N (mu {peak / fz:.2f}), "
-                  f"cornering stiffness {cornering_stiffness(v, fz) / 1000:6.1f} kN/rad")
+            print(
+                f"  {v.name:18s} Fz {fz:5d} N: peak {peak:7.0f} N (mu {peak / fz:.2f}), "
+                f"cornering stiffness {cornering_stiffness(v, fz) / 1000:6.1f} kN/rad"
+            )
     print("== roll gradient at 0.3 g, 80 km/h (E4)")
     no_bars = sedan.with_changes(suspension={"anti_roll_front": 0.0, "anti_roll_rear": 0.0})
     for v, label in ((no_bars, "thesis without anti-roll bars"), (sedan, "thesis")):
@@ -73,7 +86,10 @@ def main() -> None:
         v = printed.with_changes(tire={"rolling_radius_load_share": share})
         ev = jacobian_eigenvalues(v, 25.0)
         worst = ev[np.argsort(-ev.real)[:4:2]]
-        print(f"  load share {share:.0f}: largest real parts " + ", ".join(f"{z.real:+.3f}{z.imag:+.1f}j" for z in worst))
+        print(
+            f"  load share {share:.0f}: largest real parts "
+            + ", ".join(f"{z.real:+.3f}{z.imag:+.1f}j" for z in worst)
+        )
     print("== tilt table (1 deg/s)")
     for name in ("thesis", "tall_suv", "rajamani_suv"):
         v = load_vehicle(name)
@@ -84,12 +100,16 @@ def main() -> None:
         if t2 is None:
             slide = r.table.loc[r.table["y"].abs() > 0.5, "bank"]
             at = math.degrees(abs(slide.iloc[0])) if len(slide) else float("nan")
-            print(f"  {name:14s} no tip-up: slides off the table (0.5 m) at bank {at:.1f} deg, "
-                  f"before atan(T/2h) = {static:.2f} deg (SSF above the tire friction)")
+            print(
+                f"  {name:14s} no tip-up: slides off the table (0.5 m) at bank {at:.1f} deg, "
+                f"before atan(T/2h) = {static:.2f} deg (SSF above the tire friction)"
+            )
             continue
         bank = math.degrees(abs(np.interp(t2, r.table["t"], r.table["bank"])))
-        print(f"  {name:14s} two-wheel lift at bank {bank:.2f} deg; atan(T/2h) = {static:.2f} deg "
-              f"({bank / static * 100:.1f} %)")
+        print(
+            f"  {name:14s} two-wheel lift at bank {bank:.2f} deg; atan(T/2h) = {static:.2f} deg "
+            f"({bank / static * 100:.1f} %)"
+        )
     print("== fishhook 6.5 A, coasting, by entry speed")
     for name in ("thesis", "tall_suv", "rajamani_suv"):
         v = load_vehicle(name)
@@ -99,9 +119,11 @@ def main() -> None:
             r = simulate(v, M.fishhook(6.5 * a), speed=mph * 0.44704)
             e = r.events
             fmt = lambda t: "-" if t is None else f"{t:.2f} s"  # noqa: E731
-            print(f"    {mph:4.1f} mph: first wheel lift {fmt(e['first_wheel_lift']):>7s}, two-wheel lift "
-                  f"{fmt(e['two_wheel_lift']):>7s}, rollover {fmt(e['rollover']):>7s}, "
-                  f"peak |LTR| {r.table['ltr'].abs().max():.2f}")
+            print(
+                f"    {mph:4.1f} mph: first wheel lift {fmt(e['first_wheel_lift']):>7s}, two-wheel lift "
+                f"{fmt(e['two_wheel_lift']):>7s}, rollover {fmt(e['rollover']):>7s}, "
+                f"peak |LTR| {r.table['ltr'].abs().max():.2f}"
+            )
 
 
 if __name__ == "__main__":

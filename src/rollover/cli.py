@@ -12,11 +12,13 @@ from pathlib import Path
 
 import click
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from . import maneuvers as M
 from .io import TableFormatError, write_table
 from .maneuvers import ManeuverError
+from .models import MODELS
 from .road import Road, RoadError
 from .simulate import SimulationError, simulate
 from .vehicle import DEFAULT_VEHICLE, VehicleError, load_vehicle, preset_names
@@ -63,8 +65,8 @@ def vehicles_cmd(as_json: bool) -> None:
         click.echo(json.dumps(rows, indent=2))
         return
     table = Table(title="vehicle presets (SSF = track / (2 x CG height))")
-    for col in ("name", "mass [kg]", "track [m]", "CG height [m]", "SSF", "tip angle [deg]"):
-        table.add_column(col, no_wrap=True)
+    for col in ("name", "mass [kg]", "track [m]", "CG h [m]", "SSF", "tip [deg]"):
+        table.add_column(escape(col), no_wrap=True)
     for r in rows:
         table.add_row(
             r["name"] + (" (default)" if r["default"] else ""),
@@ -115,7 +117,7 @@ def vehicle_show(name: str, as_toml: bool) -> None:
         console.print(table)
 
 
-# -- simulate -------------------------------------------------------------------------------
+# -- simulate and compare-models: shared run options ---------------------------------------
 
 
 def _road(bank: float, grade: float, curvature: float, road_file: str | None) -> Road:
@@ -124,60 +126,139 @@ def _road(bank: float, grade: float, curvature: float, road_file: str | None) ->
     return Road.constant(bank * DEG, grade * DEG, curvature)
 
 
+_RUN_OPTIONS = [
+    click.option(
+        "--vehicle",
+        "vehicle_name",
+        default=DEFAULT_VEHICLE,
+        show_default=True,
+        help="Preset name or vehicle TOML file.",
+    ),
+    click.option(
+        "--maneuver",
+        default="fishhook",
+        show_default=True,
+        type=click.Choice([*M.MANEUVER_NAMES, "tilt-table"]),
+        help="Driver input program.",
+    ),
+    click.option(
+        "--amplitude",
+        type=float,
+        default=None,
+        help="Handwheel amplitude [deg]; default a multiple of the 0.3 g reference angle.",
+    ),
+    click.option("--direction", type=click.Choice(["left", "right"]), default="left", show_default=True),
+    click.option("--start", type=float, default=1.0, show_default=True, help="Start of steer [s]."),
+    click.option(
+        "--rate",
+        type=float,
+        default=None,
+        help="Handwheel rate [deg/s] (ramp, step, J-turn, fishhook; tilt-table: tilt rate).",
+    ),
+    click.option(
+        "--table",
+        "table_file",
+        type=click.Path(dir_okay=False),
+        default=None,
+        help="CSV steering table for --maneuver table.",
+    ),
+    click.option("--speed", type=float, default=80.0, show_default=True, help="Entry speed [km/h]."),
+    click.option(
+        "--bank",
+        type=float,
+        default=0.0,
+        show_default=True,
+        help="Road bank [deg], positive lowers the right edge.",
+    ),
+    click.option(
+        "--grade", type=float, default=0.0, show_default=True, help="Road grade [deg], positive uphill."
+    ),
+    click.option("--curvature", type=float, default=0.0, show_default=True, help="Road curvature [1/m]."),
+    click.option(
+        "--road",
+        "road_file",
+        type=click.Path(exists=True, dir_okay=False),
+        default=None,
+        help="Road CSV (distance, bank/bank_deg, grade/grade_deg, curvature).",
+    ),
+    click.option("--duration", type=float, default=None, help="Simulated time [s]; default the maneuver's."),
+    click.option("--dt", type=float, default=1e-3, show_default=True, help="Integration step [s]."),
+]
+
+
+def run_options(func):
+    """Add the vehicle, maneuver and road options shared by the run commands."""
+    for option in reversed(_RUN_OPTIONS):
+        func = option(func)
+    return func
+
+
+def _run_inputs(
+    vehicle_name,
+    maneuver,
+    amplitude,
+    direction,
+    start,
+    rate,
+    table_file,
+    speed,
+    bank,
+    grade,
+    curvature,
+    road_file,
+    duration,
+):
+    """Vehicle, maneuver, speed [m/s] and road from the command-line options (degrees, km/h)."""
+    vehicle = load_vehicle(vehicle_name)
+    for name, value in (
+        ("speed", speed),
+        ("bank", bank),
+        ("grade", grade),
+        ("curvature", curvature),
+        ("start", start),
+    ):
+        if not math.isfinite(value):
+            raise SimulationError(f"--{name} must be finite, got {value}")
+    if amplitude is not None and not (math.isfinite(amplitude) and 0 < amplitude <= 1080):
+        raise ManeuverError(f"--amplitude must be in (0, 1080] deg of handwheel, got {amplitude}")
+    v = speed / 3.6
+    if maneuver == "tilt-table":
+        road = Road.tilt_table(
+            rate=(rate or 1.0) * DEG * (1 if direction == "right" else -1), max_bank=60 * DEG, start=start
+        )
+        man = M.Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
+        return vehicle, man, 0.0, road
+    road = _road(bank, grade, curvature, road_file)
+    man = M.build(
+        maneuver,
+        vehicle,
+        v,
+        amplitude=None if amplitude is None else amplitude * DEG,
+        direction=direction,
+        start=start,
+        rate=None if rate is None else rate * DEG,
+        table=table_file,
+    )
+    return vehicle, man, v, road
+
+
 @main.command("simulate")
+@run_options
 @click.option(
-    "--vehicle",
-    "vehicle_name",
-    default=DEFAULT_VEHICLE,
+    "--model",
+    "model_name",
+    type=click.Choice(list(MODELS)),
+    default="full",
     show_default=True,
-    help="Preset name or vehicle TOML file.",
+    help="Vehicle model (docs/models.md).",
 )
 @click.option(
-    "--maneuver",
-    default="fishhook",
-    show_default=True,
-    type=click.Choice([*M.MANEUVER_NAMES, "tilt-table"]),
-    help="Driver input program.",
-)
-@click.option(
-    "--amplitude",
-    type=float,
+    "--scheme",
+    type=click.Choice(["monolithic", "switching"]),
     default=None,
-    help="Handwheel amplitude [deg]; default a multiple of the 0.3 g reference angle.",
+    help="Integration scheme; the separated models default to switching.",
 )
-@click.option("--direction", type=click.Choice(["left", "right"]), default="left", show_default=True)
-@click.option("--start", type=float, default=1.0, show_default=True, help="Start of steer [s].")
-@click.option(
-    "--rate", type=float, default=None, help="Handwheel rate [deg/s] (ramp, step, J-turn, fishhook)."
-)
-@click.option(
-    "--table",
-    "table_file",
-    type=click.Path(dir_okay=False),
-    default=None,
-    help="CSV steering table for --maneuver table.",
-)
-@click.option("--speed", type=float, default=80.0, show_default=True, help="Entry speed [km/h].")
-@click.option(
-    "--bank",
-    type=float,
-    default=0.0,
-    show_default=True,
-    help="Road bank [deg], positive lowers the right edge.",
-)
-@click.option(
-    "--grade", type=float, default=0.0, show_default=True, help="Road grade [deg], positive uphill."
-)
-@click.option("--curvature", type=float, default=0.0, show_default=True, help="Road curvature [1/m].")
-@click.option(
-    "--road",
-    "road_file",
-    type=click.Path(exists=True, dir_okay=False),
-    default=None,
-    help="Road CSV (distance, bank/bank_deg, grade/grade_deg, curvature).",
-)
-@click.option("--duration", type=float, default=None, help="Simulated time [s]; default the maneuver's.")
-@click.option("--dt", type=float, default=1e-3, show_default=True, help="Integration step [s].")
+@click.option("--tau", type=float, default=None, help="Switching interval [s]; default --dt.")
 @click.option(
     "--method", type=click.Choice(["rk4", "rk3", "heun", "euler"]), default="rk4", show_default=True
 )
@@ -211,6 +292,9 @@ def simulate_cmd(
     road_file,
     duration,
     dt,
+    model_name,
+    scheme,
+    tau,
     method,
     adaptive,
     record_every,
@@ -219,44 +303,25 @@ def simulate_cmd(
     plot,
     as_json,
 ) -> None:
-    """Simulate the full-car model over a maneuver and summarise the rollover events."""
+    """Simulate a vehicle model over a maneuver and summarise the rollover events."""
     try:
-        vehicle = load_vehicle(vehicle_name)
-        for name, value in (
-            ("speed", speed),
-            ("bank", bank),
-            ("grade", grade),
-            ("curvature", curvature),
-            ("start", start),
-        ):
-            if not math.isfinite(value):
-                raise SimulationError(f"--{name} must be finite, got {value}")
-        if amplitude is not None and not (math.isfinite(amplitude) and 0 < amplitude <= 1080):
-            raise ManeuverError(f"--amplitude must be in (0, 1080] deg of handwheel, got {amplitude}")
-        v = speed / 3.6
+        vehicle, man, v, road = _run_inputs(
+            vehicle_name,
+            maneuver,
+            amplitude,
+            direction,
+            start,
+            rate,
+            table_file,
+            speed,
+            bank,
+            grade,
+            curvature,
+            road_file,
+            duration,
+        )
+        limit = None if rollover_angle is None else rollover_angle * DEG
         with err_console.status("simulating (the first run compiles the model, about 20 s)"):
-            if maneuver == "tilt-table":
-                road = Road.tilt_table(
-                    rate=(rate or 1.0) * DEG * (1 if direction == "right" else -1),
-                    max_bank=60 * DEG,
-                    start=start,
-                )
-                man = M.straight(duration=duration or 62.0, speed_hold=False)
-                man = M.Maneuver("tilt-table", duration=man.duration, description="tilt table")
-                v = 0.0
-            else:
-                road = _road(bank, grade, curvature, road_file)
-                man = M.build(
-                    maneuver,
-                    vehicle,
-                    v,
-                    amplitude=None if amplitude is None else amplitude * DEG,
-                    direction=direction,
-                    start=start,
-                    rate=None if rate is None else rate * DEG,
-                    table=table_file,
-                )
-            limit = None if rollover_angle is None else rollover_angle * DEG
             result = simulate(
                 vehicle,
                 man,
@@ -268,13 +333,21 @@ def simulate_cmd(
                 record_every=record_every,
                 adaptive=adaptive,
                 rollover_roll=limit,
+                model=model_name,
+                scheme=scheme,
+                tau=tau,
             )
         if out:
             write_table(result.table, out)
         if plot:
-            from .plots import response_figure
+            if model_name != "full":
+                from .analysis.comparison import Comparison, comparison_figure
 
-            response_figure(result, plot)
+                comparison_figure(Comparison({model_name: result}, None, model_name), plot)
+            else:
+                from .plots import response_figure
+
+                response_figure(result, plot)
     except USER_ERRORS as exc:
         _fail(exc)
     summary = result.summary()
@@ -290,6 +363,101 @@ def simulate_cmd(
         click.echo(json.dumps(summary))
         return
     _print_summary(summary)
+
+
+@main.command("compare-models")
+@run_options
+@click.option(
+    "--models",
+    default=",".join(MODELS),
+    show_default=True,
+    help="Comma-separated model names; the first is the reference.",
+)
+@click.option(
+    "--plot", type=click.Path(dir_okay=False), default=None, help="Overlay figure (.png, .pdf, .svg)."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the error table as JSON.")
+def compare_models_cmd(
+    vehicle_name,
+    maneuver,
+    amplitude,
+    direction,
+    start,
+    rate,
+    table_file,
+    speed,
+    bank,
+    grade,
+    curvature,
+    road_file,
+    duration,
+    dt,
+    models,
+    plot,
+    as_json,
+) -> None:
+    """Run several models on one maneuver, overlay them and tabulate their errors."""
+    from .analysis.comparison import compare_models, comparison_figure
+
+    names = [m.strip() for m in models.split(",") if m.strip()]
+    unknown = [m for m in names if m not in MODELS]
+    if unknown or len(names) < 2:
+        raise click.ClickException(
+            f"--models needs two or more of {', '.join(MODELS)}; got {models!r}"
+            + (f" (unknown: {', '.join(unknown)})" if unknown else "")
+        )
+    try:
+        vehicle, man, v, road = _run_inputs(
+            vehicle_name,
+            maneuver,
+            amplitude,
+            direction,
+            start,
+            rate,
+            table_file,
+            speed,
+            bank,
+            grade,
+            curvature,
+            road_file,
+            duration,
+        )
+        with err_console.status(f"running {len(names)} models (first runs compile them)"):
+            comp = compare_models(vehicle, man, v, road, models=names, duration=duration, dt=dt)
+        if plot:
+            comparison_figure(comp, plot)
+    except USER_ERRORS as exc:
+        _fail(exc)
+    if as_json:
+        click.echo(comp.errors.to_json(orient="records"))
+        return
+    console = Console()
+    title = (
+        f"{vehicle.name}: {man.description} at {speed:.0f} km/h\nRMS / peak error against {comp.reference}"
+    )
+    table = Table(title=title)
+    headers = (
+        "model",
+        "roll [deg]",
+        "roll rate [deg/s]",
+        "ay [m/s^2]",
+        "yaw rate [deg/s]",
+        "rollover",
+        "agrees",
+    )
+    for col in headers:
+        table.add_column(escape(col), justify="left" if col == "model" else "right", no_wrap=True)
+    for _, row in comp.errors.iterrows():
+        cells = [row["model"]]
+        for sig in ("roll", "roll_rate", "ay", "yaw_rate"):
+            rms = next(v for k, v in row.items() if k.startswith(f"rms_{sig} ["))
+            peak = next(v for k, v in row.items() if k.startswith(f"peak_{sig} ["))
+            cells.append(f"{rms:.3f} / {peak:.3f}")
+        cells += ["yes" if row["rollover"] else "no", "yes" if row["verdict_agrees"] else "NO"]
+        table.add_row(*cells)
+    console.print(table)
+    if plot:
+        console.print(f"wrote {plot}")
 
 
 def _fmt_time(t: float | None) -> str:

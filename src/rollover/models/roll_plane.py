@@ -218,3 +218,57 @@ def roll_plane_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive
     aux[S.AUX_TIRE_DEFL_LEFT] = 1.0 - ltr  # positive while the side carries load
     aux[S.AUX_TIRE_DEFL_RIGHT] = 1.0 + ltr
     aux[S.AUX_AY_BODY] = math.cos(phi) * f_lat + math.sin(phi) * g_n
+
+
+@jit(model=True)
+def _constant_ay_rhs(t, x, p, a_y, g, aux, dx):
+    dx[0] = x[1]
+    dx[1] = roll_plane_accel(p, a_y, g, x[0], x[1])
+    aux[0] = x[0]
+
+
+def constant_lateral_acceleration_response(
+    params: RollPlaneParams, lateral_acceleration: float, duration: float = 20.0, dt: float = 1e-3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Roll of the bare roll-plane model (15) under a constant lateral acceleration.
+
+    Parameters
+    ----------
+    params : RollPlaneParams
+        Model parameters.
+    lateral_acceleration : float
+        a_y [m/s^2], applied from t = 0 with the vehicle upright and at rest in roll.
+    duration : float
+        Simulated time [s].
+    dt : float
+        RK4 step [s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Times [s] and roll angles [rad].
+    """
+    from ..driver import N_SETTINGS, NEVER
+    from ..integrate import RK4, run_fixed_step
+
+    p = params.pack_into(np.zeros(P.N_PARAMS))
+    n = int(round(duration / dt))
+    t, x, _, rows, _ = run_fixed_step(
+        _constant_ay_rhs,
+        np.zeros(2),
+        0.0,
+        dt,
+        n,
+        RK4.a,
+        RK4.b,
+        RK4.c,
+        (p, float(lateral_acceleration), GRAVITY),
+        np.array([NEVER]),
+        np.zeros(N_SETTINGS),
+        1,
+        0,
+        1,
+        10.0,
+        1,
+    )
+    return t[:rows], x[:rows, 0]

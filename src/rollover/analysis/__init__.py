@@ -1,0 +1,1 @@
+"""Analyses over simulated runs: model comparison, switching error, (later) observability."""

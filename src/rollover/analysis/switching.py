@@ -1,0 +1,234 @@
+"""The error of the switching (ADI-like) scheme of thesis 4.2, measured.
+
+The thesis proves that switching between the yaw and roll groups is stable for a proper
+interval tau and that, with an exact inner integrator, its error is O(tau^2) (the close of
+4.2.4). That is a *local* (one-interval) error; over a fixed time it accumulates to a global
+error O(tau), first order, as for any Lie-type splitting. :func:`switching_error_study`
+measures both on the integrated yaw-roll model split into its planar and body groups,
+against monolithic RK4 of the same model with a fine step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import params as P
+from ..driver import NEVER
+from ..integrate import RK4, run_fixed_step, run_switching
+from ..maneuvers import Maneuver
+from ..models import MODELS
+from ..road import Road
+from ..vehicle import Vehicle
+
+DEFAULT_TAUS = (0.0005, 0.001, 0.002, 0.004, 0.008, 0.016)
+
+
+@dataclass
+class SwitchingStudy:
+    """Errors of the switching scheme against the monolithic reference.
+
+    Attributes
+    ----------
+    taus : numpy.ndarray
+        Switching intervals [s].
+    global_error : numpy.ndarray
+        Largest roll-angle error over the run [rad], one per tau.
+    local_error : numpy.ndarray
+        Largest one-interval error of the roll rate [rad/s] from points along the reference
+        (the roll angle, one integration further from the coupling, errs a power of tau
+        less after one interval).
+    global_order, local_order : float
+        Slopes of log error against log tau (least squares).
+    stable : numpy.ndarray
+        Whether the run stayed bounded, one per tau.
+    """
+
+    taus: np.ndarray
+    global_error: np.ndarray
+    local_error: np.ndarray
+    global_order: float
+    local_order: float
+    stable: np.ndarray
+
+
+def _setup(vehicle, maneuver, speed, road):
+    spec = MODELS["yaw-roll"]
+    p = P.pack(vehicle, pitch_locked=True)
+    x0 = spec.initial_state(vehicle, speed, p)
+    switch = np.array([NEVER])
+    settings = maneuver.settings(speed)
+    args = (
+        p,
+        road.table(),
+        road.by_time,
+        maneuver.steer,
+        maneuver.steer_after,
+        maneuver.brake,
+        maneuver.drive,
+        settings,
+        switch,
+    )
+    group = MODELS["separated-pitch"].group  # planar rows | body rows of the full-car layout
+    return spec, x0, args, settings, switch, group
+
+
+def _slope(taus, errors):
+    good = errors > 0
+    return float(np.polyfit(np.log(taus[good]), np.log(errors[good]), 1)[0])
+
+
+def switching_error_study(
+    vehicle: Vehicle,
+    maneuver: Maneuver,
+    speed: float,
+    road: Road | None = None,
+    taus=DEFAULT_TAUS,
+    duration: float = 4.0,
+    inner_step: float = 2.5e-4,
+    reference_dt: float = 1.25e-4,
+    local_points: int = 12,
+) -> SwitchingStudy:
+    """Measure global and local errors of switching integration as functions of tau.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    maneuver : Maneuver
+        Driver inputs (a smooth one shows the asymptotic orders best).
+    speed : float
+        Entry speed [m/s].
+    road : Road, optional
+        Road; flat by default.
+    taus : sequence of float
+        Switching intervals [s]; each should be a multiple of ``reference_dt``.
+    duration : float
+        Simulated time [s].
+    inner_step : float
+        Largest RK4 step inside an interval [s], small so the inner integration is nearly
+        exact, as the thesis's (4.17) assumes.
+    reference_dt : float
+        Step of the monolithic RK4 reference [s].
+    local_points : int
+        Number of points along the reference from which one interval is taken.
+
+    Returns
+    -------
+    SwitchingStudy
+    """
+    road = road or Road.flat()
+    spec, x0, args, settings, switch, group = _setup(vehicle, maneuver, speed, road)
+    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, 10.0)
+    n_ref = int(round(duration / reference_dt))
+    ref_t, ref_x, _, rows, _ = run_fixed_step(
+        spec.rhs, x0, 0.0, reference_dt, n_ref, RK4.a, RK4.b, RK4.c, args, switch, settings, *common, 1
+    )
+    ref_t, ref_x = ref_t[:rows], ref_x[:rows]
+    taus = np.asarray(taus, dtype=float)
+    g_err, l_err, stable = [], [], []
+    starts = np.linspace(0.15 * rows, 0.85 * rows, local_points).astype(int)
+    for tau in taus:
+        n_inner = max(1, math.ceil(tau / inner_step - 1e-9))
+        n_steps = int(round(duration / tau))
+        switch[0] = NEVER
+        t, x, _, r, status = run_switching(
+            spec.rhs,
+            x0,
+            0.0,
+            tau,
+            n_steps,
+            group,
+            n_inner,
+            RK4.a,
+            RK4.b,
+            RK4.c,
+            args,
+            switch,
+            settings,
+            *common,
+            1,
+        )
+        t, x = t[:r], x[:r]
+        ok = status == 0 and np.all(np.isfinite(x))
+        stable.append(ok)
+        ref_on = np.interp(t, ref_t, ref_x[:, spec.roll_slot])
+        g_err.append(float(np.max(np.abs(x[:, spec.roll_slot] - ref_on))) if ok else math.inf)
+        # local: one interval from reference states, against the reference after tau
+        k_tau = int(round(tau / reference_dt))
+        worst = 0.0
+        for s in starts:
+            if s + k_tau >= rows:
+                continue
+            switch[0] = NEVER
+            _, xs, _, rr, _ = run_switching(
+                spec.rhs,
+                ref_x[s],
+                ref_t[s],
+                tau,
+                1,
+                group,
+                n_inner,
+                RK4.a,
+                RK4.b,
+                RK4.c,
+                args,
+                switch,
+                settings,
+                *common,
+                1,
+            )
+            worst = max(worst, abs(xs[rr - 1, spec.roll_rate_slot] - ref_x[s + k_tau, spec.roll_rate_slot]))
+        l_err.append(worst)
+    g_err, l_err = np.array(g_err), np.array(l_err)
+    return SwitchingStudy(taus, g_err, l_err, _slope(taus, g_err), _slope(taus, l_err), np.array(stable))
+
+
+def switching_figure(study: SwitchingStudy, path=None):
+    """Log-log plot of the switching errors against tau with slope-1 and slope-2 guides.
+
+    Parameters
+    ----------
+    study : SwitchingStudy
+        The measured errors.
+    path : str or Path, optional
+        Write the figure there.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.8), constrained_layout=True)
+    tau_ms = study.taus * 1000
+    ax.loglog(
+        tau_ms, np.degrees(study.global_error), "o-", label=f"global (run), order {study.global_order:.2f}"
+    )
+    ax.loglog(
+        tau_ms,
+        np.degrees(study.local_error),
+        "s-",
+        label=f"local (one interval), order {study.local_order:.2f}",
+    )
+    for order, err in ((1, study.global_error), (2, study.local_error)):
+        ref = np.degrees(err[-1]) * (study.taus / study.taus[-1]) ** order
+        ax.loglog(tau_ms, ref, "k:", lw=0.8)
+        ax.annotate(f"slope {order}", (tau_ms[0], ref[0]), fontsize=8)
+    ax.set_xlabel("switching interval tau [ms]")
+    ax.set_ylabel("largest error")
+    ax.set_title("switching vs monolithic RK4, integrated yaw-roll model")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    if path is not None:
+        from pathlib import Path
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
