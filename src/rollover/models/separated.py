@@ -272,39 +272,53 @@ def yaw_model_rows(
     return fy_sum, gy, gz, ghy
 
 
-@jit(model=True)
-def separated_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
-    """Right-hand side of the separated yaw-roll model (yaw rows 0-8, roll rows 9-14)."""
+@jit(inline="always")
+def roll_model_rows(t, x, p, road, road_by_time, fy_sum, yaw_rate, aux, dx):
+    """The roll model (4.2): writes rows 9-14 of dx; the total lateral tire force ``fy_sum``
+    (across the heading) and the yaw rate are its inputs. Returns the total normal load."""
     ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
     roll = x[ROLL]
     sf, cf = math.sin(roll), math.cos(roll)
-    g = p[P.GRAVITY_SLOT]
     bank, grade, _ = road_at(road, t if road_by_time else x[X])
-    gz = gravity_in_road_frame(bank, grade, g)[2]
+    gz = gravity_in_road_frame(bank, grade, p[P.GRAVITY_SLOT])[2]
     fz_l, fz_r, ds_l, ds_r, defl_l, defl_r, y_l, y_r = side_loads(
         p, x[Z], roll, x[SUSP_LEFT], x[SUSP_RIGHT], gz
     )
     fz_total = fz_l + fz_r
-    fy_sum, gy, gz, ghy = yaw_model_rows(
-        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
-    )
-    # -- roll model (4.2): moment about the CG of the sides' loads and of the lateral force,
-    # which acts at the ground, cg_height below the CG (pitch neglected: heading x = body x)
+    # moment about the CG of the sides' loads and of the lateral force, which acts at the
+    # ground, cg_height below the CG (pitch neglected: heading x = body x)
     cg_height = p[P.CG_HEIGHT] + x[Z]
-    r = x[YAW_RATE]
     mx_roll = y_l * fz_l + y_r * fz_r + cg_height * fy_sum
     dx[Z] = x[VZ]
     dx[VZ] = (fz_total + p[P.MASS] * gz) / p[P.SPRUNG_MASS]
     dx[ROLL] = x[ROLL_RATE]
-    dx[ROLL_RATE] = mx_roll / ix - (iz - iy) / ix * r * r * sf * cf  # (3.1), first line
+    dx[ROLL_RATE] = mx_roll / ix - (iz - iy) / ix * yaw_rate * yaw_rate * sf * cf  # (3.1), first line
     dx[SUSP_LEFT] = ds_l
     dx[SUSP_RIGHT] = ds_r
     aux[AUX_FZ_LEFT] = fz_l
     aux[AUX_FZ_RIGHT] = fz_r
-    aux[AUX_AY_BODY] = cf * (aux[AUX_AY] - ghy) + sf * (dx[VZ] - gz)
     aux[AUX_LTR] = (fz_r - fz_l) / fz_total if fz_total > 0.0 else 0.0
     aux[AUX_TIRE_DEFL_LEFT] = defl_l
     aux[AUX_TIRE_DEFL_RIGHT] = defl_r
+    return fz_total
+
+
+@jit(model=True)
+def separated_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+    """Right-hand side of the separated yaw-roll model (yaw rows 0-8, roll rows 9-14).
+
+    The yaw model's total normal load is the roll model's, from the current roll states; the
+    roll model's lateral force is the yaw model's, from the current yaw states.
+    """
+    roll = x[ROLL]
+    bank, grade, _ = road_at(road, t if road_by_time else x[X])
+    gz = gravity_in_road_frame(bank, grade, p[P.GRAVITY_SLOT])[2]
+    fz_l, fz_r = side_loads(p, x[Z], roll, x[SUSP_LEFT], x[SUSP_RIGHT], gz)[:2]
+    fy_sum, gy, gz, ghy = yaw_model_rows(
+        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_l + fz_r, aux, dx
+    )
+    roll_model_rows(t, x, p, road, road_by_time, fy_sum, x[YAW_RATE], aux, dx)
+    aux[AUX_AY_BODY] = math.cos(roll) * (aux[AUX_AY] - ghy) + math.sin(roll) * (dx[VZ] - gz)
 
 
 @jit
