@@ -91,25 +91,25 @@ def all_finite(x: np.ndarray) -> bool:
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
     """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
-    ``k`` (s x n) and ``stage`` (n) are work arrays. The outputs written at the first stage
-    (the start of the step) are copied into ``aux_first``.
+    ``k`` (s x n) and ``stage`` (n) are work arrays. The first stage (the start of the step)
+    writes its outputs into ``aux_first``, the later stages into ``aux``.
     """
     s = b.shape[0]
     n = x.shape[0]
-    for i in range(s):
-        for q in range(n):
-            acc = x[q]
-            for j in range(i):
-                acc += h * a[i, j] * k[j, q]
-            stage[q] = acc
+    rhs(t, x, *args, aux_first, k[0])
+    for i in range(1, s):
+        stage[:] = x
+        for j in range(i):
+            w = h * a[i, j]
+            if w != 0.0:
+                for q in range(n):
+                    stage[q] += w * k[j, q]
         rhs(t + c[i] * h, stage, *args, aux, k[i])
-        if i == 0:
-            aux_first[:] = aux
-    for q in range(n):
-        acc = x[q]
-        for i in range(s):
-            acc += h * b[i] * k[i, q]
-        out[q] = acc
+    out[:] = x
+    for i in range(s):
+        w = h * b[i]
+        for q in range(n):
+            out[q] += w * k[i, q]
 
 
 # run status codes
@@ -158,11 +158,12 @@ def run_fixed_step(
     row = 0
     status = STATUS_DONE
     for k in range(n_steps):
-        rk_step(rhs, t, x, dt, a, b, c, args, aux, aux_first, work, stage, x_new)
-        if k % record_every == 0:
+        record = k % record_every == 0
+        # the first stage's outputs go straight into the record (or a scratch row)
+        rk_step(rhs, t, x, dt, a, b, c, args, aux, outputs[row] if record else aux_first, work, stage, x_new)
+        if record:
             times[row] = t
             states[row] = x
-            outputs[row] = aux_first
             row += 1
         t = t0 + (k + 1) * dt
         x, x_new = x_new, x
