@@ -9,7 +9,6 @@ import pytest
 
 from rollover import maneuvers as M
 from rollover import simulate
-from rollover._jit import jit
 from rollover.driver import N_SETTINGS, NEVER
 from rollover.integrate import METHODS, run_fixed_step
 from rollover.models import full_car as FC
@@ -34,13 +33,6 @@ def test_tableau_invariants(tab):
         assert b @ a @ a @ c == pytest.approx(1 / 24)
 
 
-@jit
-def _oscillator(t, x, w, aux, dx):
-    dx[0] = x[1]
-    dx[1] = -w * w * x[0] + math.cos(t)
-    aux[0] = x[0]
-
-
 @pytest.mark.parametrize("name", list(METHODS))
 def test_observed_order_on_forced_oscillator(name):
     tab = METHODS[name]
@@ -50,7 +42,7 @@ def test_observed_order_on_forced_oscillator(name):
         n = int(round(2.0 / dt))
         settings = np.zeros(N_SETTINGS)
         out = run_fixed_step(
-            _oscillator,
+            forced_oscillator_rhs,
             np.array([1.0, 0.0]),
             0.0,
             dt,

@@ -70,14 +70,15 @@ RK4 = _tableau(
 METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
 
 
-# Higher-order kernels (they take the model's rhs as an argument) are not cached: numba's
-# cache index for them pickles the argument's dispatcher type, which breaks when another
-# process cached them for a different rhs. They compile in about a second. They run with
-# full fast-math, so finiteness is tested on the bits, which fast-math cannot fold away.
+# Higher-order kernels take the model's rhs as an argument. Numba's cache index for them
+# pickles the argument's dispatcher type, so every rhs passed to them must be a module-level
+# function of this package (importable in any process): see forced_oscillator_rhs below for
+# the tests' problem. They run with full fast-math, so finiteness is tested on the bits,
+# which fast-math cannot fold away.
 _EXPONENT_MASK = 0x7FF0000000000000
 
 
-@jit(cache=False)
+@jit
 def all_finite(x: np.ndarray) -> bool:
     """True if no element of the float64 vector is NaN or infinite (bit test)."""
     bits = x.view(np.int64)
@@ -87,7 +88,7 @@ def all_finite(x: np.ndarray) -> bool:
     return True
 
 
-@jit(cache=False, model=True)
+@jit(model=True)
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
     """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
@@ -118,7 +119,7 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
-@jit(cache=False, model=True)
+@jit(model=True)
 def run_fixed_step(
     rhs,
     x0,
@@ -185,7 +186,7 @@ def run_fixed_step(
     return times, states, outputs, row, status
 
 
-@jit(cache=False, model=True)
+@jit(model=True)
 def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
     """One Runge-Kutta step of the rows where ``mask`` is 1; the other rows stay frozen."""
     s = b.shape[0]
@@ -204,7 +205,7 @@ def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
         out[q] = acc
 
 
-@jit(cache=False, model=True)
+@jit(model=True)
 def run_switching(
     rhs,
     x0,
@@ -276,3 +277,11 @@ def run_switching(
         outputs[row] = aux
         row += 1
     return times, states, outputs, row, status
+
+
+@jit(model=True)
+def forced_oscillator_rhs(t, x, w, aux, dx):
+    """x'' + w^2 x = cos t as a first-order system: the integrators' test problem."""
+    dx[0] = x[1]
+    dx[1] = -w * w * x[0] + np.cos(t)
+    aux[0] = x[0]

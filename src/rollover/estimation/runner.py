@@ -1,0 +1,190 @@
+"""Run an observer over a whole log (the ``rollover estimate`` command)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..models.roll_plane import RollPlaneParams
+from ..vehicle import Vehicle
+from . import signals as S
+from .cg_height import CgHeightEstimator, RlsSettings
+from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
+
+OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "thesis")
+
+
+class EstimationError(ValueError):
+    """The log lacks what the observer needs."""
+
+
+NEEDS = {
+    "kinematic": ("meas_roll_rate", "meas_tilt"),
+    "dynamic": ("meas_roll_rate", "meas_ay"),
+    "integrator": ("meas_roll_rate",),
+    "ekf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
+    "ukf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
+    "iekf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
+    "thesis": (
+        "meas_vx",
+        "meas_ay",
+        "meas_susp_fl",
+        "meas_susp_fr",
+        "meas_susp_rr",
+        "meas_susp_rl",
+        "meas_handwheel",
+    ),
+}
+
+
+def make_observer(name: str, vehicle: Vehicle, **options):
+    """Build a named observer for a vehicle.
+
+    Parameters
+    ----------
+    name : str
+        One of ``OBSERVERS``.
+    vehicle : Vehicle
+        The vehicle (model parameters of the model-based observers).
+    **options
+        Passed to the observer's constructor.
+
+    Returns
+    -------
+    object
+        An observer with ``step(t, z, bank)``, ``roll`` and ``roll_rate``.
+    """
+    if name == "kinematic":
+        return KinematicObserver(**options)
+    if name == "dynamic":
+        return DynamicObserver(RollPlaneParams.from_vehicle(vehicle), **options)
+    if name == "integrator":
+        return GyroIntegrator(**options)
+    if name in ("ekf", "iekf", "ukf", "thesis"):
+        from .model_observers import make_model_observer
+
+        return make_model_observer(name, vehicle, **options)
+    raise EstimationError(f"unknown observer {name!r}; known: {', '.join(OBSERVERS)}")
+
+
+def _bank_series(log: pd.DataFrame, bank: float | None) -> np.ndarray:
+    if bank is not None:
+        return np.full(len(log), float(bank))
+    if "road_bank" in log.columns:
+        return log["road_bank"].fillna(0.0).to_numpy(dtype=float)
+    return np.zeros(len(log))
+
+
+def estimate(
+    log: pd.DataFrame, observer: str, vehicle: Vehicle, bank: float | None = None, **options
+) -> pd.DataFrame:
+    """Run an observer over a normalised log.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log with ``t`` and ``meas_*`` columns.
+    observer : str
+        One of ``OBSERVERS``.
+    vehicle : Vehicle
+        The vehicle.
+    bank : float, optional
+        Known constant road bank [rad]; else the log's ``road_bank`` column, else 0.
+    **options
+        Observer options.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``t, roll, roll_rate, ay, yaw_rate, vx`` (SI), plus ``gyro_bias`` where estimated.
+    """
+    missing = [c for c in NEEDS.get(observer, ()) if c not in log.columns]
+    if missing:
+        raise EstimationError(f"observer {observer!r} needs column(s) {', '.join(missing)} in the log")
+    obs = make_observer(observer, vehicle, **options)
+    z_all = S.measurement_matrix(log)
+    banks = _bank_series(log, bank)
+    t = log["t"].to_numpy(dtype=float)
+    n = len(t)
+    roll = np.empty(n)
+    rate = np.empty(n)
+    ay = np.empty(n)
+    bias = np.empty(n)
+    for k in range(n):
+        obs.step(t[k], z_all[k], banks[k])
+        roll[k] = obs.roll
+        rate[k] = obs.roll_rate
+        ay[k] = getattr(obs, "lateral_acceleration", z_all[k, S.AY])
+        bias[k] = getattr(obs, "gyro_bias", 0.0)
+    out = pd.DataFrame(
+        {
+            "t": t,
+            "roll": roll,
+            "roll_rate": rate,
+            "ay": ay,
+            "yaw_rate": z_all[:, S.YAW_RATE],
+            "vx": z_all[:, S.VX],
+            "gyro_bias": bias,
+        }
+    )
+    # a sensor gap leaves the measured columns NaN: hold the last value, flag it
+    for col in ("ay", "yaw_rate", "vx"):
+        missing_rows = out[col].isna()
+        if missing_rows.any():
+            out[f"{col}_held"] = missing_rows
+            out[col] = out[col].ffill().fillna(0.0)
+    return out
+
+
+def estimate_cg_height(
+    log: pd.DataFrame,
+    vehicle: Vehicle,
+    settings: RlsSettings | None = None,
+    roll_source: str = "kinematic",
+    bank: float | None = None,
+) -> pd.DataFrame:
+    """CG height over a log: a roll observer feeding the RLS of Rajamani section V.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log.
+    vehicle : Vehicle
+        The vehicle (m, k, c, l_s, I_xx of its roll-plane equivalent).
+    settings : RlsSettings, optional
+        RLS settings.
+    roll_source : str
+        Observer that supplies roll (``kinematic``: tilt + gyro, as in the paper, which does
+        not depend on the CG height itself), or ``truth`` to use a log's ``roll`` column.
+    bank : float, optional
+        Known road bank [rad].
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``t, cg_height`` (NaN-free), ``updating`` and the ``forgetting`` factor used.
+    """
+    params = RollPlaneParams.from_vehicle(vehicle)
+    settings = settings or RlsSettings(prior=vehicle.body.cg_height * 0 + RlsSettings().prior)
+    rls = CgHeightEstimator(params, settings)
+    t = log["t"].to_numpy(dtype=float)
+    z_all = S.measurement_matrix(log)
+    if roll_source == "truth":
+        if "roll" not in log.columns:
+            raise EstimationError("roll_source 'truth' needs a 'roll' column")
+        roll = log["roll"].to_numpy(dtype=float)
+    else:
+        roll = estimate(log, roll_source, vehicle, bank=bank)["roll"].to_numpy()
+    banks = _bank_series(log, bank)
+    h = np.empty(len(t))
+    lam = np.empty(len(t))
+    for k in range(len(t)):
+        a = z_all[k, S.AY]
+        if not math.isnan(a):
+            # the body accelerometer's gravity share removed: the road-plane lateral force
+            a = (a - 9.81 * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
+        h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a)
+        lam[k] = rls.forgetting_used
+    return pd.DataFrame({"t": t, "cg_height": h, "updating": lam > 0, "forgetting": lam})
