@@ -56,7 +56,7 @@ def _documented_parameters(doc: str) -> set[str]:
         return set()
     names = set()
     for line in m.group(1).splitlines():
-        hit = re.match(r"\s*([\w\*][\w\*, ]*?)\s*:", line)
+        hit = re.match(r"\s*(\*{0,2}\w+(?:,\s*\*{0,2}\w+)*)\s*(?::|$)", line)
         if hit and not line.startswith("        "):
             for part in hit.group(1).split(","):
                 names.add(part.strip().lstrip("*"))

@@ -10,7 +10,7 @@ import pytest
 from rollover import maneuvers as M
 from rollover import simulate
 from rollover.driver import N_SETTINGS, NEVER
-from rollover.integrate import METHODS, run_fixed_step
+from rollover.integrate import METHODS, forced_oscillator_rhs, run_fixed_step
 from rollover.models import full_car as FC
 
 
