@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import click
+import numpy as np
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -24,7 +25,7 @@ from .simulate import SimulationError, simulate
 from .vehicle import DEFAULT_VEHICLE, VehicleError, load_vehicle, preset_names
 
 DEG = math.pi / 180.0
-USER_ERRORS = (VehicleError, ManeuverError, RoadError, SimulationError, TableFormatError, OSError)
+USER_ERRORS = (VehicleError, ManeuverError, RoadError, SimulationError, TableFormatError, OSError, ValueError)
 
 err_console = Console(stderr=True)
 
@@ -276,6 +277,14 @@ def _run_inputs(
 @click.option(
     "--plot", type=click.Path(dir_okay=False), default=None, help="Response figure (.png, .pdf, .svg)."
 )
+@click.option("--sensors", is_flag=True, help="Add sensor columns meas_* (written at the sensors' rate).")
+@click.option(
+    "--sensor-config",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="TOML file overriding the sensor models (docs/estimation.md).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 def simulate_cmd(
     vehicle_name,
@@ -301,6 +310,9 @@ def simulate_cmd(
     rollover_angle,
     out,
     plot,
+    sensors,
+    sensor_config,
+    seed,
     as_json,
 ) -> None:
     """Simulate a vehicle model over a maneuver and summarise the rollover events."""
@@ -338,7 +350,17 @@ def simulate_cmd(
                 tau=tau,
             )
         if out:
-            write_table(result.table, out)
+            table = result.table
+            if sensors or sensor_config:
+                if model_name != "full":
+                    raise SimulationError("--sensors needs the full-car model's outputs (--model full)")
+                from .sensors import load_sensor_config, with_measurements
+
+                specs = load_sensor_config(sensor_config) if sensor_config else None
+                table = with_measurements(table, specs, seed)
+            write_table(table, out)
+        elif sensors or sensor_config:
+            raise SimulationError("--sensors writes sensor columns into --out FILE; give one")
         if plot:
             if model_name != "full":
                 from .analysis.comparison import Comparison, comparison_figure
@@ -458,6 +480,148 @@ def compare_models_cmd(
     console.print(table)
     if plot:
         console.print(f"wrote {plot}")
+
+
+# -- estimation ------------------------------------------------------------------------------
+
+_LOG_OPTIONS = [
+    click.argument("log", type=click.Path(dir_okay=False)),
+    click.option(
+        "--vehicle",
+        "vehicle_name",
+        default=DEFAULT_VEHICLE,
+        show_default=True,
+        help="Preset name or vehicle TOML file.",
+    ),
+    click.option(
+        "--map",
+        "mapping",
+        multiple=True,
+        metavar="COLUMN=NAME",
+        help="Read our column COLUMN from the log's column NAME (repeatable).",
+    ),
+    click.option(
+        "--unit",
+        "units",
+        multiple=True,
+        metavar="COLUMN=UNIT",
+        help="The log gives COLUMN in UNIT (deg, deg/s, g, km/h, mm ...; repeatable).",
+    ),
+    click.option("--bank", type=float, default=None, help="Known road bank [deg] (default: 0, unknown)."),
+]
+
+
+def log_options(func):
+    """Add the log, vehicle, mapping and unit options of the estimation commands."""
+    for option in reversed(_LOG_OPTIONS):
+        func = option(func)
+    return func
+
+
+def _read_log(log, mapping, units):
+    from .logs import parse_pairs, read_log
+
+    return read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
+
+
+def _truth_errors(est, log) -> dict:
+    if "roll" not in log.columns or log["roll"].isna().all():
+        return {}
+    err = est["roll"].to_numpy() - log["roll"].to_numpy()
+    return {
+        "rms_roll_error_deg": float(math.degrees(math.sqrt(float(np.nanmean(err**2))))),
+        "peak_roll_error_deg": float(math.degrees(float(np.nanmax(np.abs(err))))),
+    }
+
+
+@main.command("estimate")
+@log_options
+@click.option(
+    "--observer",
+    type=click.Choice(["kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "thesis"]),
+    default="ekf",
+    show_default=True,
+)
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
+    """Estimate roll angle and roll rate from a sensor LOG."""
+    from .estimation.runner import EstimationError, estimate
+
+    try:
+        vehicle = load_vehicle(vehicle_name)
+        data = _read_log(log, mapping, units)
+        with err_console.status(f"running the {observer} observer (the first run compiles it)"):
+            est = estimate(data, observer, vehicle, bank=None if bank is None else bank * DEG)
+        write_table(est, out)
+    except (*USER_ERRORS, EstimationError) as exc:
+        _fail(exc)
+    summary = {"observer": observer, "samples": len(est), "out": out, **_truth_errors(est, data)}
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    console = Console()
+    console.print(f"{observer}: {len(est)} samples -> {out}")
+    if "rms_roll_error_deg" in summary:
+        console.print(
+            f"roll error against the log's truth column: RMS {summary['rms_roll_error_deg']:.3f} deg, "
+            f"peak {summary['peak_roll_error_deg']:.3f} deg"
+        )
+
+
+@main.command("estimate-cg")
+@log_options
+@click.option(
+    "--formulation",
+    type=click.Choice(["1", "2"]),
+    default="2",
+    show_default=True,
+    help="Rajamani formulation 1 (steady state) or 2 (with transients).",
+)
+@click.option("--forgetting", default="variable", show_default=True, help="0.995, 0.9 ... or 'variable'.")
+@click.option(
+    "--min-ay",
+    type=float,
+    default=0.5,
+    show_default=True,
+    help="Update only while |a_y| exceeds this [m/s^2].",
+)
+@click.option("--prior", type=float, default=0.5, show_default=True, help="Initial CG height [m].")
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def estimate_cg_cmd(
+    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, out, as_json
+) -> None:
+    """Estimate the CG height online from a sensor LOG (Rajamani section V)."""
+    from .estimation.cg_height import RlsSettings
+    from .estimation.runner import EstimationError, estimate_cg_height
+
+    try:
+        lam = forgetting if forgetting == "variable" else float(forgetting)
+        settings = RlsSettings(
+            formulation=int(formulation), forgetting=lam, min_lateral_acceleration=min_ay, prior=prior
+        )
+        vehicle = load_vehicle(vehicle_name)
+        data = _read_log(log, mapping, units)
+        with err_console.status("estimating the CG height (the first run compiles the observers)"):
+            est = estimate_cg_height(data, vehicle, settings, bank=None if bank is None else bank * DEG)
+        write_table(est[["t", "cg_height"]], out)
+    except (*USER_ERRORS, EstimationError) as exc:
+        _fail(exc)
+    final = float(est["cg_height"].iloc[-1])
+    summary = {
+        "final_cg_height": final,
+        "updates": int(est["updating"].sum()),
+        "vehicle_cg_height": vehicle.body.cg_height,
+        "out": out,
+    }
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    Console().print(
+        f"CG height {final:.3f} m after {summary['updates']} updates (vehicle file: "
+        f"{vehicle.body.cg_height:.3f} m) -> {out}"
+    )
 
 
 def _fmt_time(t: float | None) -> str:

@@ -16,8 +16,8 @@ Sensors (defaults argued in docs/estimation.md):
 - ``yaw_rate``, ``roll_rate``: body-fixed gyros; noise 0.2 deg/s, bias up to 1 deg/s drifting as
   a random walk.
 - ``susp_fl`` ... ``susp_rl``: suspension deflection beyond static; noise 0.5 mm.
-- ``tilt``: a dynamic tilt sensor: atan2 of the body's lateral and vertical specific force after
-  removing the centripetal term vx * yaw rate, low-passed (0.3 s): right in steady turns and at
+- ``tilt``: a dynamic tilt sensor: asin of the body's lateral specific force, after removing
+  the centripetal term vx * yaw rate, over g, low-passed (0.3 s): right in steady turns and at
   rest (where it reads roll + bank), wrong while the sideslip changes; noise 0.1 deg.
 - ``handwheel``: steering-wheel angle sensor; noise 0.05 deg, 0.1 deg steps.
 """
@@ -133,8 +133,9 @@ def derived_truth(table: pd.DataFrame, name: str) -> np.ndarray:
         radius = v0 / w0 if w0 > 1e-6 else float(table.attrs.get("rolling_radius", 0.3))
         return w * radius
     if name == "tilt":
+        # the lateral specific force less the centripetal part is g sin(tilt) in a steady turn
         centripetal = table["vx"].to_numpy() * table["yaw_rate_body"].to_numpy()
-        return np.arctan2(table["ay_body"].to_numpy() - centripetal, table["az_body"].to_numpy())
+        return np.arcsin(np.clip((table["ay_body"].to_numpy() - centripetal) / 9.81, -1.0, 1.0))
     if name not in table:
         raise SensorError(f"no truth column {name!r} in the trajectory")
     return table[name].to_numpy(dtype=float)
@@ -252,3 +253,33 @@ def sensor_table(sensors: dict[str, SensorSpec] | None = None) -> list[dict]:
     """
     sensors = DEFAULT_SENSORS if sensors is None else sensors
     return [{"sensor": name, **asdict(spec)} for name, spec in sensors.items()]
+
+
+def with_measurements(
+    table: pd.DataFrame, sensors: dict[str, SensorSpec] | None = None, seed: int = 0
+) -> pd.DataFrame:
+    """The trajectory on the sensors' time base with the ``meas_*`` columns beside the truth.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Full-car trajectory.
+    sensors : dict, optional
+        Sensor specs; the defaults by default.
+    seed : int
+        Random seed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row a log sample: ``t``, the truth columns (interpolated; booleans held) and the
+        measurements. Dropping the truth columns leaves a valid log.
+    """
+    log = measure(table, sensors, seed)
+    t_truth = table["t"].to_numpy()
+    idx = np.clip(np.searchsorted(t_truth, log["t"].to_numpy() - 1e-9), 0, len(t_truth) - 1)
+    truth = table.iloc[idx].reset_index(drop=True).drop(columns=["t"])
+    for col in truth.columns:
+        if truth[col].dtype.kind == "f":
+            truth[col] = np.interp(log["t"], t_truth, table[col].to_numpy())
+    return pd.concat([log[["t"]], truth, log.drop(columns=["t"])], axis=1)

@@ -11,8 +11,11 @@ a_k = max(a_{k-1} + |e_k| - d, 0) (a_0 = 0) switches to the small factor while a
 update runs only while |a_y| exceeds a threshold (0.5 m/s^2): at zero roll both sides of (27)
 vanish. Before the first update the estimate holds the prior, so the output has no NaN.
 
-The identification error e_k is in the units of y (N m); we compare the alarm in metres of
-height, e_k / |psi_k|, so the thresholds d and h do not depend on the vehicle's size.
+We divide y and psi by m g, so that psi is dimensionless (about a_y / g + roll) and theta, P,
+the prior and the thresholds are in metres of height, independent of the vehicle's size. The
+alarm integrates e_k / |psi_k| [m]. With a confident prior (P_0 = (3 cm)^2) the convergence
+is set by how fast the factor forgets the prior: about 4.6 s to 90 % at lambda = 0.995 and
+0.2 s at 0.9 at 100 Hz, the behaviour of Rajamani's Figs. 15-16.
 """
 
 from __future__ import annotations
@@ -54,7 +57,7 @@ class RlsSettings:
     prior : float
         Initial estimate [m].
     prior_covariance : float
-        Initial covariance [m^2].
+        Initial covariance [m^2] of the normalised regression.
     """
 
     formulation: int = 2
@@ -66,7 +69,7 @@ class RlsSettings:
     min_lateral_acceleration: float = 0.5
     tau: float = 0.05
     prior: float = 0.5
-    prior_covariance: float = 1.0
+    prior_covariance: float = 0.03**2
 
     def __post_init__(self) -> None:
         if self.formulation not in (1, 2):
@@ -116,14 +119,15 @@ def rls_step(
     if math.isnan(roll) or math.isnan(a_y) or abs(a_y) <= min_ay:
         return 0.0
     rate = 0.0 if math.isnan(roll_rate) else roll_rate
-    y = k_roll * math.sin(roll)  # (29)
+    weight = m * GRAVITY  # normalisation: y and psi per m g
+    y = k_roll * math.sin(roll) / weight  # (29)
     if formulation == 2:
-        y += c_roll * rate * math.cos(roll) + inertia * state[ACCEL_FILTERED]  # (30)
-    psi = m * a_y * math.cos(roll) + m * GRAVITY * math.sin(roll)
+        y += (c_roll * rate * math.cos(roll) + inertia * state[ACCEL_FILTERED]) / weight  # (30)
+    psi = (a_y * math.cos(roll) + GRAVITY * math.sin(roll)) / GRAVITY
     e = y - psi * state[THETA]  # (32)
     lam = lam_fixed
     if variable:
-        state[ALARM] = max(state[ALARM] + abs(e) / max(abs(psi), 1e-9) - alarm_d, 0.0)
+        state[ALARM] = max(state[ALARM] + abs(e) / max(abs(psi), 0.02) - alarm_d, 0.0)
         lam = lam_small if state[ALARM] > alarm_h else lam_large
     p = state[COV]
     gain = p * psi / (lam + psi * p * psi)  # (33)
