@@ -70,11 +70,12 @@ RK4 = _tableau(
 METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
 
 
-# Higher-order kernels take the model's rhs as an argument. Numba's cache index for them
-# pickles the argument's dispatcher type, so every rhs passed to them must be a module-level
-# function of this package (importable in any process): see forced_oscillator_rhs below for
-# the tests' problem. They run with full fast-math, so finiteness is tested on the bits,
-# which fast-math cannot fold away.
+# Higher-order kernels take the model's rhs as an argument. They are not cached: numba keys a
+# cache entry by the argument's dispatcher object, so the entry never matches in another
+# process, and pickling the index breaks when an entry's function is gone. They compile in
+# about a second; kernels that call them with a fixed rhs (rollover.estimation.kernels) are
+# cached. They run with full fast-math, so finiteness is tested on the bits, which fast-math
+# cannot fold away.
 _EXPONENT_MASK = 0x7FF0000000000000
 
 
@@ -88,7 +89,7 @@ def all_finite(x: np.ndarray) -> bool:
     return True
 
 
-@jit(model=True)
+@jit(cache=False, model=True)
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
     """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
 
@@ -119,7 +120,7 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
-@jit(model=True)
+@jit(cache=False, model=True)
 def run_fixed_step(
     rhs,
     x0,
@@ -186,7 +187,7 @@ def run_fixed_step(
     return times, states, outputs, row, status
 
 
-@jit(model=True)
+@jit(cache=False, model=True)
 def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
     """One Runge-Kutta step of the rows where ``mask`` is 1; the other rows stay frozen."""
     s = b.shape[0]
@@ -205,7 +206,7 @@ def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
         out[q] = acc
 
 
-@jit(model=True)
+@jit(cache=False, model=True)
 def run_switching(
     rhs,
     x0,

@@ -64,9 +64,9 @@ GRAVITY_SLOT = 86
 ROLLING_RADIUS_LOAD_SHARE = 87
 # -- model options (not vehicle data): set by the simulator on a copy ------------------------
 PITCH_LOCKED = 88  # 1.0: Euler pitch neglected, the integrated yaw-roll model (thesis 3.4)
-# roll-plane model of Rajamani (15): m, I_xx, h_R, k, c, l_s, l_w (set by rollover.models.roll_plane)
-ROLL_PLANE = 89  # 7 slots
-N_PARAMS = 96
+# roll-plane model of Rajamani (15): m, I_xx, h_R, k, c, l_s, l_w, gravity arm (rollover.models.roll_plane)
+ROLL_PLANE = 89  # 8 slots
+N_PARAMS = 97
 
 # offsets inside a 12-slot tire coefficient block
 COEF_B, COEF_C, COEF_D, COEF_E = 0, 3, 6, 9
@@ -137,7 +137,7 @@ def pack(vehicle: Vehicle, pitch_locked: bool = False) -> np.ndarray:
     p[GRAVITY_SLOT] = GRAVITY
     p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
     p[PITCH_LOCKED] = 1.0 if pitch_locked else 0.0
-    p[ROLL_PLANE : ROLL_PLANE + 7] = 0.0
+    p[ROLL_PLANE : ROLL_PLANE + 8] = 0.0
     assert np.all(np.isfinite(p)), "every parameter slot must be filled"
     p.setflags(write=False)
     return p

@@ -98,6 +98,7 @@ def rls_step(
     k_roll,
     c_roll,
     inertia,
+    gravity_arm,
     formulation,
     variable,
     lam_fixed,
@@ -123,7 +124,12 @@ def rls_step(
     y = k_roll * math.sin(roll) / weight  # (29)
     if formulation == 2:
         y += (c_roll * rate * math.cos(roll) + inertia * state[ACCEL_FILTERED]) / weight  # (30)
-    psi = (a_y * math.cos(roll) + GRAVITY * math.sin(roll)) / GRAVITY
+    if gravity_arm < 0.0:
+        psi = (a_y * math.cos(roll) + GRAVITY * math.sin(roll)) / GRAVITY  # the weight's arm is h_R
+    else:
+        # a known gravity arm (the full car's mount depth) moves its term to the left side
+        y -= gravity_arm * math.sin(roll)
+        psi = a_y * math.cos(roll) / GRAVITY
     e = y - psi * state[THETA]  # (32)
     lam = lam_fixed
     if variable:
@@ -203,6 +209,7 @@ class CgHeightEstimator:
             p.roll_stiffness,
             0.5 * p.damping * p.spring_spacing**2,
             p.roll_inertia,
+            -1.0 if p.gravity_arm is None else p.gravity_arm,
             s.formulation,
             variable,
             lam_fixed,

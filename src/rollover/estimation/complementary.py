@@ -48,15 +48,15 @@ def blend_step(state, dt, gyro, low, k, k_bias):
 
 
 @jit
-def roll_plane_step(state, dt, a_y, m, inertia, h, k_roll, c_roll, g):
-    """RK4 step of the model replica (17) with a_y held over the step (g: normal gravity)."""
+def roll_plane_step(state, dt, a_y, m, inertia, h, k_roll, c_roll, g, hg):
+    """RK4 step of the model replica (17) with a_y held (g: normal gravity, hg: gravity arm)."""
     phi, dphi = state[ROLL_MODEL], state[ROLL_RATE_MODEL]
     j = inertia + m * h * h
 
     def acc(p, dp):
         return (
             m * a_y * h * math.cos(p)
-            + m * g * h * math.sin(p)
+            + m * g * hg * math.sin(p)
             - k_roll * math.sin(p)
             - c_roll * math.cos(p) * dp
         ) / j
@@ -215,6 +215,7 @@ class DynamicObserver(_Blend):
                 p.roll_stiffness,
                 c_roll,
                 g_normal,
+                p.weight_arm,
             )
         self.roll_rate = blend_step(
             self.state, dt, z[S.ROLL_RATE], self.state[ROLL_MODEL], self.gain, self.bias_gain

@@ -26,7 +26,7 @@ from ..road import gravity_in_road_frame, road_at
 from ..vehicle import GRAVITY, Vehicle
 from . import separated as S
 
-RP_MASS, RP_INERTIA, RP_HEIGHT, RP_STIFFNESS, RP_DAMPING, RP_SPACING, RP_TRACK = range(7)
+RP_MASS, RP_INERTIA, RP_HEIGHT, RP_STIFFNESS, RP_DAMPING, RP_SPACING, RP_TRACK, RP_GRAVITY_ARM = range(8)
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,12 @@ class RollPlaneParams:
         l_s, distance between the left and right suspensions [m].
     track : float
         l_w, track width [m].
+    gravity_arm : float, optional
+        Height above the roll axis of the point whose sideways shift as the body rolls moves
+        the weight, the arm of the destabilising m g (.) sin(phi) term [m]. Rajamani's model
+        rolls the whole mass about the roll centre, so it is h_R (the default, None). In the
+        full-car model of the thesis the tire patches follow the suspension mounts, so the
+        weight shifts by the mounts' height below the CG: the vehicle equivalent sets it.
     """
 
     mass: float
@@ -58,12 +64,20 @@ class RollPlaneParams:
     damping: float
     spring_spacing: float
     track: float
+    gravity_arm: float | None = None
+
+    @property
+    def weight_arm(self) -> float:
+        """The arm of the gravity term: ``gravity_arm``, or h_R when it is None."""
+        return self.cg_height if self.gravity_arm is None else self.gravity_arm
 
     def __post_init__(self) -> None:
         for name in ("mass", "roll_inertia", "cg_height", "stiffness", "damping", "spring_spacing", "track"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"roll-plane {name} must be positive and finite, got {value!r}")
+        if self.gravity_arm is not None and not (math.isfinite(self.gravity_arm) and self.gravity_arm >= 0):
+            raise ValueError(f"roll-plane gravity_arm must be >= 0 and finite, got {self.gravity_arm!r}")
 
     @classmethod
     def table_i(cls) -> RollPlaneParams:
@@ -81,7 +95,8 @@ class RollPlaneParams:
 
         Roll stiffness per axle: the springs' local rate at static load and the anti-roll bar,
         in series with the tires; damping from the dampers; l_s = l_w = mean track; h_R =
-        CG height (the full-car model's roll axis lies on the ground).
+        CG height (the full-car model's roll axis lies on the ground); the gravity arm is the
+        mounts' depth below the CG (see ``gravity_arm``).
 
         Parameters
         ----------
@@ -107,7 +122,9 @@ class RollPlaneParams:
             k_roll += suspension * tire / (suspension + tire)
             c_roll += getattr(s, f"damping_{axle}") * track**2 / 2
         t = vehicle.track
-        return cls(b.mass, b.roll_inertia, b.cg_height, 2 * k_roll / t**2, 2 * c_roll / t**2, t, t)
+        return cls(
+            b.mass, b.roll_inertia, b.cg_height, 2 * k_roll / t**2, 2 * c_roll / t**2, t, t, b.mount_below_cg
+        )
 
     def pack_into(self, p: np.ndarray) -> np.ndarray:
         """A copy of a packed parameter vector with these roll-plane slots filled.
@@ -122,7 +139,7 @@ class RollPlaneParams:
         numpy.ndarray
         """
         q = p.copy()
-        q[P.ROLL_PLANE : P.ROLL_PLANE + 7] = (
+        q[P.ROLL_PLANE : P.ROLL_PLANE + 8] = (
             self.mass,
             self.roll_inertia,
             self.cg_height,
@@ -130,6 +147,7 @@ class RollPlaneParams:
             self.damping,
             self.spring_spacing,
             self.track,
+            self.weight_arm,
         )
         q.setflags(write=False)
         return q
@@ -154,15 +172,16 @@ class RollPlaneParams:
         float
             Roll angle [rad].
         """
-        m, h, k = self.mass, self.cg_height, self.roll_stiffness
+        m, h, k, hg = self.mass, self.cg_height, self.roll_stiffness, self.weight_arm
         if not exact:
-            return lateral_acceleration / (k / (m * h) - GRAVITY)  # (18)
+            # (18): a_y / (k l_s^2 / (2 m h_R) - g) when the gravity arm is h_R
+            return lateral_acceleration * m * h / (k - m * GRAVITY * hg)
         from scipy.optimize import brentq
 
         def f(phi):  # (26)
             return (
                 m * lateral_acceleration * h * math.cos(phi)
-                + m * GRAVITY * h * math.sin(phi)
+                + m * GRAVITY * hg * math.sin(phi)
                 - k * math.sin(phi)
             )
 
@@ -180,7 +199,7 @@ def roll_plane_accel(p, a_y, g_n, phi, dphi):
     ls2 = p[base + RP_SPACING] ** 2
     moment = (
         m * a_y * h * math.cos(phi)
-        + m * g_n * h * math.sin(phi)
+        + m * g_n * p[base + RP_GRAVITY_ARM] * math.sin(phi)
         - 0.5 * p[base + RP_STIFFNESS] * ls2 * math.sin(phi)
         - 0.5 * p[base + RP_DAMPING] * ls2 * math.cos(phi) * dphi
     )
