@@ -216,11 +216,17 @@ What the table says:
 """
 
 CG_NOTE = """
-Read the tables against Rajamani's findings (lambda = 0.995 smooth but slow, 0.9 fast but noisy,
-the variable factor both; formulation 2 steadier in swept steer). The regression uses the roll
-model's gravity arm: in the thesis's full car the weight shifts with the suspension mounts, not
-with the whole CG height, so the arm is the mounts' depth below the CG (errata R3); with the
-paper's arm (h_R) the estimate comes out 5 % low on this vehicle.
+Against Rajamani's findings: with lambda = 0.995 the estimate is smooth but takes seconds to
+forget the prior; with 0.9 it converges within about a second but is noisier; the variable
+factor (alarm d = 0.02 m, h = 0.05 m) converges as fast as 0.9 and settles the smoothest, the
+pattern of Figs. 15-17. In swept steer formulation 2, which keeps the roll rate and the filtered
+roll acceleration, has the smaller error (Figs. 19-20), though here the margin is modest. The
+remaining bias of a few centimetres is the roll-plane equivalent's mismatch with the full car.
+The regression uses the roll model's gravity arm: in the thesis's full car the weight shifts
+with the suspension mounts, not with the whole CG height, so the arm is the mounts' depth below
+the CG (errata R3); with the paper's arm (h_R) the estimate comes out about 5 % low. Fed by the
+paper's tilt-sensor observer instead, the estimate inherits the tilt sensor's transient errors
+(the dip at the start of the turn) and converges far more slowly.
 """
 
 SENSORS_HEAD = """
