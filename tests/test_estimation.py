@@ -327,3 +327,14 @@ def test_cli_estimate_and_estimate_cg(tmp_path, sine_log):
         main, ["estimate", str(log), "--observer", "kinematic", "--out", str(out), "--map", "meas_tilt=nope"]
     )
     assert res.exit_code != 0 and "not found" in res.output
+
+
+def test_thesis_observer_takes_bank_and_grade_as_known_inputs(sedan, sedan_reference):
+    road = Road.constant(bank=5 * DEG, grade=4 * DEG)
+    r = simulate(sedan, M.constant_steer(sedan_reference, start=1.0, duration=6.0), 70 / 3.6, road)
+    log = with_measurements(r.table, seed=9)
+    truth = log["roll"].to_numpy()
+    known = log.drop(columns=["roll"]).assign(road_bank=5 * DEG, road_grade=4 * DEG)
+    est = estimate(known, "thesis", sedan)
+    err = est["roll"].to_numpy() - truth
+    assert math.degrees(np.sqrt(np.mean(err[200:] ** 2))) < 0.2

@@ -9,7 +9,8 @@
   latest roll states, the roll filter the yaw filter's fresh lateral force and yaw rate.
 
 The handwheel angle is a measured input; drive and brake torques are unknown (zero in the
-model, covered by process noise on the wheel speeds); the road bank is a known input.
+model, covered by process noise on the wheel speeds); road bank and grade are known inputs
+(the log's ``road_bank`` and ``road_grade`` columns, or constants).
 """
 
 from __future__ import annotations
@@ -95,11 +96,12 @@ class _SeparatedBase:
         self.t_last: float | None = None
         self.initial_speed = speed
         self.bank = 0.0
+        self.grade = 0.0
         self.road = Road.flat().table()
         self.lateral_acceleration = 0.0
         self.repairs = 0
 
-    def _inputs(self, t, z, bank):
+    def _inputs(self, t, z, bank, grade=0.0):
         first = self.t_last is None
         dt = 0.0 if first else t - self.t_last
         if not first and not dt > 0:
@@ -107,9 +109,9 @@ class _SeparatedBase:
         self.t_last = t
         if not math.isnan(z[S.HANDWHEEL]):
             self.steer[1, 0] = z[S.HANDWHEEL]
-        if bank != self.bank:
-            self.bank = bank
-            self.road = Road.constant(bank=bank).table()
+        if bank != self.bank or grade != self.grade:
+            self.bank, self.grade = bank, grade
+            self.road = Road.constant(bank=bank, grade=grade).table()
         if not math.isnan(z[S.AY]):
             self.lateral_acceleration = z[S.AY]
         return first, min(dt, 0.5)
@@ -207,7 +209,7 @@ class SeparatedKalmanObserver(_SeparatedBase):
         )
         self.sigmas = np.zeros((2 * N_FILTER + 1, N_FILTER))
 
-    def step(self, t: float, z: np.ndarray, bank: float = 0.0) -> None:
+    def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
         """Take one sample.
 
         Parameters
@@ -218,8 +220,10 @@ class SeparatedKalmanObserver(_SeparatedBase):
             Measurement vector (``signals.MEAS_NAMES`` order).
         bank : float
             Known road bank [rad].
+        grade : float
+            Known road grade [rad].
         """
-        first, dt = self._inputs(t, z, bank)
+        first, dt = self._inputs(t, z, bank, grade)
         args = (self.p, self.road, self.steer, self.settings, self.switch, _NO_FULL, _NO_ROWS)
         if first:
             self.x[: SEP.N_STATES] = self._initial_full(z)
@@ -287,7 +291,7 @@ class ThesisSwitchingObserver(_SeparatedBase):
         self.r_yaw = np.diag([0.1**2, 0.05**2])
         self.r_roll = np.diag([0.5e-3**2 / 2, 0.5e-3**2 / 2])
 
-    def step(self, t: float, z: np.ndarray, bank: float = 0.0) -> None:
+    def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
         """Take one sample: the yaw filter, then the roll filter with the fresh yaw states.
 
         Parameters
@@ -298,8 +302,10 @@ class ThesisSwitchingObserver(_SeparatedBase):
             Measurement vector (``signals.MEAS_NAMES`` order).
         bank : float
             Known road bank [rad].
+        grade : float
+            Known road grade [rad].
         """
-        first, dt = self._inputs(t, z, bank)
+        first, dt = self._inputs(t, z, bank, grade)
         if first:
             self.full[:] = self._initial_full(z)
         if dt <= 0:

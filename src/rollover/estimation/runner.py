@@ -106,6 +106,7 @@ def estimate(
     obs = make_observer(observer, vehicle, **options)
     z_all = S.measurement_matrix(log)
     banks = _bank_series(log, bank)
+    grades = log["road_grade"].fillna(0.0).to_numpy(dtype=float) if "road_grade" in log.columns else None
     t = log["t"].to_numpy(dtype=float)
     n = len(t)
     roll = np.empty(n)
@@ -113,7 +114,10 @@ def estimate(
     ay = np.empty(n)
     bias = np.empty(n)
     for k in range(n):
-        obs.step(t[k], z_all[k], banks[k])
+        if grades is not None and observer in ("ekf", "iekf", "ukf", "thesis"):
+            obs.step(t[k], z_all[k], banks[k], grades[k])
+        else:
+            obs.step(t[k], z_all[k], banks[k])
         roll[k] = obs.roll
         rate[k] = obs.roll_rate
         ay[k] = getattr(obs, "lateral_acceleration", z_all[k, S.AY])
