@@ -120,6 +120,18 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
+@jit(inline="always")
+def after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop):
+    """Checks after a step: non-finite state, the countersteer switch, the roll limit."""
+    if not all_finite(x):
+        return STATUS_NONFINITE
+    if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
+        switch[0] = t
+    if abs(x[roll_slot]) > roll_stop:
+        return STATUS_ROLL_LIMIT
+    return STATUS_DONE
+
+
 @jit(cache=False, model=True)
 def run_fixed_step(
     rhs,
@@ -169,13 +181,8 @@ def run_fixed_step(
             row += 1
         t = t0 + (k + 1) * dt
         x, x_new = x_new, x
-        if not all_finite(x):
-            status = STATUS_NONFINITE
-            break
-        if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
-            switch[0] = t
-        if abs(x[roll_slot]) > roll_stop:
-            status = STATUS_ROLL_LIMIT
+        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:
         # the final state and its outputs
@@ -263,13 +270,8 @@ def run_switching(
                 rk_step_masked(rhs, t + j * h, x, h, a, b, c, args, aux, work, stage, scratch, mask)
                 x[:] = scratch
         t = t0 + (k + 1) * tau
-        if not all_finite(x):
-            status = STATUS_NONFINITE
-            break
-        if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
-            switch[0] = t
-        if abs(x[roll_slot]) > roll_stop:
-            status = STATUS_ROLL_LIMIT
+        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:
         rhs(t, x, *args, aux, stage)
