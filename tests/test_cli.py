@@ -151,3 +151,23 @@ def test_broken_vehicle_file_is_named(runner, tmp_path):
     path.write_text(text)
     res = runner.invoke(main, ["simulate", "--vehicle", str(path)])
     assert res.exit_code != 0 and "body.track_front" in res.output
+
+
+@pytest.mark.parametrize(
+    "content,message",
+    [
+        ("distance,bank_deg\n0,0\n100,abc\n", "non-numeric value at row 3"),
+        ("distance,bank_deg\n0,0\n0,5\n", "strictly increasing"),
+        ("x\n1\n", "needs a 'distance' or 'time' column"),
+    ],
+)
+def test_bad_road_files_are_named(runner, tmp_path, content, message):
+    road = tmp_path / "road.csv"
+    road.write_text(content)
+    res = runner.invoke(main, ["simulate", "--road", str(road), "--duration", "0.5"])
+    assert res.exit_code != 0 and message in res.output
+
+
+def test_rollover_angle_is_checked(runner):
+    res = runner.invoke(main, ["simulate", "--rollover-angle", "-5", "--duration", "0.5"])
+    assert res.exit_code != 0 and "between 0 and 90 deg" in res.output

@@ -65,10 +65,12 @@ class Road:
             raise RoadError("road table contains NaN or infinite values")
         if n > 1 and not np.all(np.diff(arr[ROAD_KEY]) > 0):
             raise RoadError("road breakpoints must be strictly increasing")
-        if np.any(np.abs(arr[ROAD_BANK]) > math.radians(60)):
-            raise RoadError("road bank beyond +-60 deg: check the unit (radians expected)")
-        if np.any(np.abs(arr[ROAD_GRADE]) > math.radians(45)):
-            raise RoadError("road grade beyond +-45 deg: check the unit (radians expected)")
+        worst_bank = math.degrees(float(np.max(np.abs(arr[ROAD_BANK]))))
+        if worst_bank > 60:
+            raise RoadError(f"road bank of {worst_bank:.4g} deg is beyond +-60 deg (the API takes radians)")
+        worst_grade = math.degrees(float(np.max(np.abs(arr[ROAD_GRADE]))))
+        if worst_grade > 45:
+            raise RoadError(f"road grade of {worst_grade:.4g} deg is beyond +-45 deg (the API takes radians)")
         if np.any(np.abs(arr[ROAD_CURVATURE]) > 1.0):
             raise RoadError("road curvature beyond 1 1/m (radius below 1 m)")
 
@@ -187,7 +189,16 @@ class Road:
         -------
         Road
         """
-        df = pd.read_csv(path)
+        try:
+            df = pd.read_csv(path)
+        except Exception as exc:  # pandas raises many types for a broken file
+            raise RoadError(f"{path}: cannot read road CSV: {exc}") from exc
+        for col in df.columns:
+            values = pd.to_numeric(df[col], errors="coerce")
+            if values.isna().any():
+                row = int(np.flatnonzero(values.isna().to_numpy())[0])
+                raise RoadError(f"{path}: column {col} has a missing or non-numeric value at row {row + 2}")
+            df[col] = values
         if "distance" in df:
             key, by_time = df["distance"], False
         elif "time" in df:

@@ -241,6 +241,13 @@ def simulate(
     if scheme == "switching" and adaptive:
         raise SimulationError("the adaptive solver integrates monolithically; drop the switching scheme")
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
+    if not (math.isfinite(rollover_roll) and 0.0 < rollover_roll < math.pi / 2):
+        raise SimulationError(
+            f"the rollover angle must be between 0 and 90 deg, got {math.degrees(rollover_roll):g} deg"
+        )
+    if not (math.isfinite(roll_stop) and 0.0 < roll_stop <= math.pi / 2):
+        raise SimulationError(f"roll_stop must be between 0 and 90 deg, got {math.degrees(roll_stop):g} deg")
+    roll_stop = max(roll_stop, min(rollover_roll + 0.1, math.pi / 2))  # stop past the rollover angle
     p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
     if model == "roll-plane":
         p = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack_into(p)
