@@ -135,7 +135,7 @@ def test_vehicle_show_toml_is_what_vehicle_file_loads(runner, tmp_path):
         (["--amplitude", "-5"], "--amplitude"),
         (["--out", "x.txt"], "must end in .csv or .parquet"),
         (["--maneuver", "table"], "needs a CSV file"),
-        (["--bank", "80"], "bank beyond"),
+        (["--bank", "80"], "beyond +-60 deg"),
     ],
 )
 def test_bad_input_gives_a_clear_error(runner, tmp_path, args, message):
