@@ -16,11 +16,12 @@ import pandas as pd
 
 from . import params as P
 from .driver import NEVER
-from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT, run_fixed_step, run_switching
+from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .maneuvers import Maneuver
 from .models import MODELS, ModelSpec
 from .models.roll_plane import RollPlaneParams
 from .road import Road
+from .runners import FIXED, SWITCHING
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
@@ -280,8 +281,7 @@ def simulate(
         if not (isinstance(n_inner, int) and n_inner >= 1):
             raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
         n_steps = int(round(duration / tau))
-        times, states, outputs, rows, status = run_switching(
-            spec.rhs,
+        times, states, outputs, rows, status = SWITCHING[model](
             x_init,
             0.0,
             tau,
@@ -299,8 +299,8 @@ def simulate(
         times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     else:
         n_steps = int(round(duration / dt))
-        times, states, outputs, rows, status = run_fixed_step(
-            spec.rhs, x_init, 0.0, float(dt), n_steps, tab.a, tab.b, tab.c, args, switch, settings, *common
+        times, states, outputs, rows, status = FIXED[model](
+            x_init, 0.0, float(dt), n_steps, tab.a, tab.b, tab.c, args, switch, settings, *common
         )
         times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     if status == STATUS_NONFINITE:

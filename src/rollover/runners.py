@@ -1,0 +1,150 @@
+"""Cached entry points of the runners, one per model and scheme.
+
+``rollover.integrate.run_fixed_step`` and ``run_switching`` take the model's right-hand side as
+an argument, which numba cannot cache across processes. These wrappers call them with a fixed
+right-hand side, so their signatures hold no function and numba caches them: a fresh process
+starts a simulation in about two seconds instead of seven.
+"""
+
+from __future__ import annotations
+
+from ._jit import jit
+from .integrate import run_fixed_step, run_switching
+from .models import full_car as FC
+from .models import roll_plane as RP
+from .models import separated as SEP
+
+
+@jit
+def full_car_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every):
+    """``run_fixed_step`` of the full-car model (and the yaw-roll model, pitch locked in p)."""
+    return run_fixed_step(
+        FC.full_car_rhs,
+        x0,
+        t0,
+        dt,
+        n,
+        a,
+        b,
+        c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+@jit
+def full_car_switching(
+    x0, t0, tau, n, group, n_inner, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
+):
+    """``run_switching`` of the full-car model (the separated yaw-roll-pitch model)."""
+    return run_switching(
+        FC.full_car_rhs,
+        x0,
+        t0,
+        tau,
+        n,
+        group,
+        n_inner,
+        a,
+        b,
+        c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+@jit
+def separated_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every):
+    """``run_fixed_step`` of the separated yaw-roll model."""
+    return run_fixed_step(
+        SEP.separated_rhs,
+        x0,
+        t0,
+        dt,
+        n,
+        a,
+        b,
+        c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+@jit
+def separated_switching(
+    x0, t0, tau, n, group, n_inner, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
+):
+    """``run_switching`` of the separated yaw-roll model."""
+    return run_switching(
+        SEP.separated_rhs,
+        x0,
+        t0,
+        tau,
+        n,
+        group,
+        n_inner,
+        a,
+        b,
+        c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+@jit
+def roll_plane_fixed(
+    x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
+):
+    """``run_fixed_step`` of the yaw model with Rajamani's roll-plane model."""
+    return run_fixed_step(
+        RP.roll_plane_rhs,
+        x0,
+        t0,
+        dt,
+        n,
+        a,
+        b,
+        c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+FIXED = {
+    "full": full_car_fixed,
+    "yaw-roll": full_car_fixed,
+    "separated": separated_fixed,
+    "separated-pitch": full_car_fixed,
+    "roll-plane": roll_plane_fixed,
+}
+SWITCHING = {"separated": separated_switching, "separated-pitch": full_car_switching}
