@@ -96,19 +96,33 @@ def test_ukf_matches_filterpy():
         np.testing.assert_allclose(p, ref.P, rtol=0, atol=1e-9)
 
 
-def test_iterated_ekf_is_ekf_with_one_iteration_and_converges_on_the_pendulum():
-    args, dt, zs = _pendulum_data()
-    q, r = np.diag([1e-5, 1e-4]), np.eye(2) * 0.05**2
-    x1, p1 = np.array([0.4, 0.0]), np.eye(2) * 0.5
-    x3, p3 = x1.copy(), p1.copy()
-    for z in zs:
-        for x, p, it in ((x1, p1, 1), (x3, p3, 4)):
-            F.ekf_predict(K.FX_PENDULUM, x, p, q, dt, args)
-            F.ekf_update(K.HX_PENDULUM, x, p, z, r, args, it)
-    truth = np.array([1.0, 0.0])
-    for _ in range(len(zs)):
-        truth = K.pendulum_fx(truth, dt, args)
-    assert abs(x3[0] - truth[0]) < 0.05 and abs(x1[0] - truth[0]) < 0.05
+def test_iterated_ekf_equals_ekf_on_a_linear_measurement_and_lowers_the_map_cost_otherwise():
+    # linear measurement: relinearising changes nothing
+    a = np.array([[1.0, 0.01], [-0.02, 0.99]])
+    args = K.test_args(np.array([1.0, 0.5]), a)
+    x1, p1 = np.array([1.0, -1.0]), np.eye(2)
+    x4, p4 = x1.copy(), p1.copy()
+    F.ekf_update(K.HX_LINEAR, x1, p1, np.array([0.3]), np.array([[0.01]]), args, 1)
+    F.ekf_update(K.HX_LINEAR, x4, p4, np.array([0.3]), np.array([[0.01]]), args, 4)
+    np.testing.assert_allclose(x4, x1, atol=1e-12)
+    np.testing.assert_allclose(p4, p1, atol=1e-12)
+    # nonlinear measurement with a poor prior: the iterated update is a Gauss-Newton step on
+    # the MAP cost, so it ends with a lower cost than the single EKF step
+    args, _, _ = _pendulum_data(n=1)
+    prior, cov = np.array([0.2, 0.0]), np.diag([0.5, 0.5])
+    r = np.eye(2) * 0.01**2
+    z = K.pendulum_hx(np.array([1.2, 0.0]), args)
+
+    def cost(x):
+        dz = z - K.pendulum_hx(x, args)
+        dx = x - prior
+        return dz @ np.linalg.solve(r, dz) + dx @ np.linalg.solve(cov, dx)
+
+    x_ekf, x_iekf = prior.copy(), prior.copy()
+    F.ekf_update(K.HX_PENDULUM, x_ekf, cov.copy(), z, r, args, 1)
+    F.ekf_update(K.HX_PENDULUM, x_iekf, cov.copy(), z, r, args, 6)
+    assert cost(x_iekf) < 0.5 * cost(x_ekf)
+    assert abs(x_iekf[0] - 1.2) < abs(x_ekf[0] - 1.2)
 
 
 def test_ekf_on_a_linear_system_is_the_kalman_filter():
