@@ -199,10 +199,10 @@ switching.
   tau), so it keeps the verdicts.
 - The imaginary-tire separated model, the thesis's observer model, is optimistic in grip and
   pessimistic in rollover: a useful observer model, a poor verdict model near the limit.
-- The roll-plane model with the vehicle's equivalent stiffness rolls a little more than the
-  full car in gentle turns (linearised springs, no lateral CG shift of the contact geometry)
-  and, like the yaw-roll model, does not capture the tip-over after two-wheel lift: its
-  two-wheel lift is |LTR| = 1 from Rajamani (2), without a lift-off of the suspension.
+- The roll-plane model with the vehicle's equivalent stiffness and gravity arm (errata R3)
+  follows the full car closely in gentle turns but, like the yaw-roll model, does not capture
+  the tip-over after two-wheel lift: its two-wheel lift is |LTR| = 1 from Rajamani (2), with no
+  lift-off of a suspension.
 """
 
 
