@@ -352,3 +352,16 @@ def test_thesis_observer_takes_bank_and_grade_as_known_inputs(sedan, sedan_refer
     est = estimate(known, "thesis", sedan)
     err = est["roll"].to_numpy() - truth
     assert math.degrees(np.sqrt(np.mean(err[200:] ** 2))) < 0.2
+
+
+def test_chunked_estimation_equals_the_whole_log(tmp_path, sedan, sine_log):
+    from rollover.estimation.runner import estimate_stream
+    from rollover.logs import iter_log
+
+    path = tmp_path / "log.csv"
+    sine_log.to_csv(path, index=False)
+    whole = estimate(read_log(path), "dynamic", sedan)
+    parts = pd.concat(
+        list(estimate_stream(iter_log(path, chunk_rows=97), "dynamic", sedan)), ignore_index=True
+    )
+    pd.testing.assert_frame_equal(parts, whole)

@@ -524,16 +524,6 @@ def _read_log(log, mapping, units):
     return read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
 
 
-def _truth_errors(est, log) -> dict:
-    if "roll" not in log.columns or log["roll"].isna().all():
-        return {}
-    err = est["roll"].to_numpy() - log["roll"].to_numpy()
-    return {
-        "rms_roll_error_deg": float(math.degrees(math.sqrt(float(np.nanmean(err**2))))),
-        "peak_roll_error_deg": float(math.degrees(float(np.nanmax(np.abs(err))))),
-    }
-
-
 @main.command("estimate")
 @log_options
 @click.option(
@@ -545,23 +535,46 @@ def _truth_errors(est, log) -> dict:
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
-    """Estimate roll angle and roll rate from a sensor LOG."""
-    from .estimation.runner import EstimationError, estimate
+    """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks)."""
+    from .estimation.runner import EstimationError, estimate_stream
+    from .io import TableWriter
+    from .logs import iter_log, parse_pairs
 
+    rows, truth_rows, sq_err, peak_err = 0, 0, 0.0, 0.0
     try:
         vehicle = load_vehicle(vehicle_name)
-        data = _read_log(log, mapping, units)
-        with err_console.status(f"running the {observer} observer (the first run compiles it)"):
-            est = estimate(data, observer, vehicle, bank=None if bank is None else bank * DEG)
-        write_table(est, out)
+        chunks = iter_log(log, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit"))
+        truth: list = []
+
+        def keep_truth(stream):
+            for chunk in stream:
+                truth.append(chunk["roll"].to_numpy() if "roll" in chunk.columns else None)
+                yield chunk
+
+        known_bank = None if bank is None else bank * DEG
+        with TableWriter(out) as writer, err_console.status("estimating") as status:
+            for est in estimate_stream(keep_truth(chunks), observer, vehicle, bank=known_bank):
+                writer.write(est)
+                rows += len(est)
+                ref = truth.pop(0)
+                if ref is not None:
+                    err = est["roll"].to_numpy() - ref
+                    good = np.isfinite(err)
+                    sq_err += float(np.sum(err[good] ** 2))
+                    peak_err = max(peak_err, float(np.max(np.abs(err[good]), initial=0.0)))
+                    truth_rows += int(good.sum())
+                status.update(f"estimating with {observer}: {rows} samples (the first run compiles it)")
     except (*USER_ERRORS, EstimationError) as exc:
         _fail(exc)
-    summary = {"observer": observer, "samples": len(est), "out": out, **_truth_errors(est, data)}
+    summary = {"observer": observer, "samples": rows, "out": out}
+    if truth_rows:
+        summary["rms_roll_error_deg"] = math.degrees(math.sqrt(sq_err / truth_rows))
+        summary["peak_roll_error_deg"] = math.degrees(peak_err)
     if as_json:
         click.echo(json.dumps(summary))
         return
     console = Console()
-    console.print(f"{observer}: {len(est)} samples -> {out}")
+    console.print(f"{observer}: {rows} samples -> {out}")
     if "rms_roll_error_deg" in summary:
         console.print(
             f"roll error against the log's truth column: RMS {summary['rms_roll_error_deg']:.3f} deg, "

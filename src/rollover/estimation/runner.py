@@ -77,6 +77,55 @@ def _bank_series(log: pd.DataFrame, bank: float | None) -> np.ndarray:
     return np.zeros(len(log))
 
 
+def _check_needs(columns, observer: str) -> None:
+    if observer not in OBSERVERS:
+        raise EstimationError(f"unknown observer {observer!r}; known: {', '.join(OBSERVERS)}")
+    missing = [c for c in NEEDS.get(observer, ()) if c not in columns]
+    if missing:
+        raise EstimationError(f"observer {observer!r} needs column(s) {', '.join(missing)} in the log")
+
+
+def _run_chunk(obs, observer: str, log: pd.DataFrame, bank: float | None, last: dict) -> pd.DataFrame:
+    """Step ``obs`` over the rows of ``log``; ``last`` carries held values across chunks."""
+    z_all = S.measurement_matrix(log)
+    banks = _bank_series(log, bank)
+    grades = log["road_grade"].fillna(0.0).to_numpy(dtype=float) if "road_grade" in log.columns else None
+    with_grade = grades is not None and observer in ("ekf", "iekf", "ukf", "thesis")
+    t = log["t"].to_numpy(dtype=float)
+    n = len(t)
+    roll = np.empty(n)
+    rate = np.empty(n)
+    ay = np.empty(n)
+    bias = np.empty(n)
+    for k in range(n):
+        if with_grade:
+            obs.step(t[k], z_all[k], banks[k], grades[k])
+        else:
+            obs.step(t[k], z_all[k], banks[k])
+        roll[k] = obs.roll
+        rate[k] = obs.roll_rate
+        ay[k] = getattr(obs, "lateral_acceleration", z_all[k, S.AY])
+        bias[k] = getattr(obs, "gyro_bias", 0.0)
+    out = pd.DataFrame(
+        {
+            "t": t,
+            "roll": roll,
+            "roll_rate": rate,
+            "ay": ay,
+            "yaw_rate": z_all[:, S.YAW_RATE],
+            "vx": z_all[:, S.VX],
+            "gyro_bias": bias,
+        }
+    )
+    # a sensor gap leaves the measured columns NaN: hold the last value and flag it
+    for col in ("ay", "yaw_rate", "vx"):
+        missing_rows = out[col].isna()
+        out[f"{col}_held"] = missing_rows
+        out[col] = out[col].ffill().fillna(last.get(col, 0.0))
+        last[col] = float(out[col].iloc[-1])
+    return out
+
+
 def estimate(
     log: pd.DataFrame, observer: str, vehicle: Vehicle, bank: float | None = None, **options
 ) -> pd.DataFrame:
@@ -98,48 +147,41 @@ def estimate(
     Returns
     -------
     pandas.DataFrame
-        ``t, roll, roll_rate, ay, yaw_rate, vx`` (SI), plus ``gyro_bias`` where estimated.
+        ``t, roll, roll_rate, ay, yaw_rate, vx`` (SI), ``gyro_bias`` where estimated, and
+        ``<column>_held`` flags where a missing sample was held.
     """
-    missing = [c for c in NEEDS.get(observer, ()) if c not in log.columns]
-    if missing:
-        raise EstimationError(f"observer {observer!r} needs column(s) {', '.join(missing)} in the log")
-    obs = make_observer(observer, vehicle, **options)
-    z_all = S.measurement_matrix(log)
-    banks = _bank_series(log, bank)
-    grades = log["road_grade"].fillna(0.0).to_numpy(dtype=float) if "road_grade" in log.columns else None
-    t = log["t"].to_numpy(dtype=float)
-    n = len(t)
-    roll = np.empty(n)
-    rate = np.empty(n)
-    ay = np.empty(n)
-    bias = np.empty(n)
-    for k in range(n):
-        if grades is not None and observer in ("ekf", "iekf", "ukf", "thesis"):
-            obs.step(t[k], z_all[k], banks[k], grades[k])
-        else:
-            obs.step(t[k], z_all[k], banks[k])
-        roll[k] = obs.roll
-        rate[k] = obs.roll_rate
-        ay[k] = getattr(obs, "lateral_acceleration", z_all[k, S.AY])
-        bias[k] = getattr(obs, "gyro_bias", 0.0)
-    out = pd.DataFrame(
-        {
-            "t": t,
-            "roll": roll,
-            "roll_rate": rate,
-            "ay": ay,
-            "yaw_rate": z_all[:, S.YAW_RATE],
-            "vx": z_all[:, S.VX],
-            "gyro_bias": bias,
-        }
-    )
-    # a sensor gap leaves the measured columns NaN: hold the last value, flag it
-    for col in ("ay", "yaw_rate", "vx"):
-        missing_rows = out[col].isna()
-        if missing_rows.any():
-            out[f"{col}_held"] = missing_rows
-            out[col] = out[col].ffill().fillna(0.0)
-    return out
+    _check_needs(log.columns, observer)
+    return _run_chunk(make_observer(observer, vehicle, **options), observer, log, bank, {})
+
+
+def estimate_stream(chunks, observer: str, vehicle: Vehicle, bank: float | None = None, **options):
+    """Run an observer over a log that arrives in chunks (bounded memory).
+
+    Parameters
+    ----------
+    chunks : iterable of pandas.DataFrame
+        Normalised chunks in time order (``rollover.logs.iter_log``).
+    observer : str
+        One of ``OBSERVERS``.
+    vehicle : Vehicle
+        The vehicle.
+    bank : float, optional
+        Known constant road bank [rad].
+    **options
+        Observer options.
+
+    Yields
+    ------
+    pandas.DataFrame
+        The estimates of each chunk, as :func:`estimate` returns them.
+    """
+    obs = None
+    last: dict = {}
+    for chunk in chunks:
+        if obs is None:
+            _check_needs(chunk.columns, observer)
+            obs = make_observer(observer, vehicle, **options)
+        yield _run_chunk(obs, observer, chunk, bank, last)
 
 
 def estimate_cg_height(
