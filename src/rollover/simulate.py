@@ -138,6 +138,42 @@ def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | Non
     return ev
 
 
+def rhs_arguments(p: np.ndarray, road: Road, maneuver: Maneuver, speed: float) -> tuple:
+    """The argument tuple every model right-hand side takes after (t, x), and its parts.
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        Packed parameters.
+    road : Road
+        The road.
+    maneuver : Maneuver
+        Driver inputs.
+    speed : float
+        Entry speed, the speed-hold target [m/s].
+
+    Returns
+    -------
+    tuple
+        (args, settings, switch): the rhs arguments, the maneuver settings vector and the
+        one-element switch-time array inside them (``NEVER`` until the switch fires).
+    """
+    switch = np.array([NEVER])
+    settings = maneuver.settings(speed)
+    args = (
+        p,
+        road.table(),
+        road.by_time,
+        maneuver.steer,
+        maneuver.steer_after,
+        maneuver.brake,
+        maneuver.drive,
+        settings,
+        switch,
+    )
+    return args, settings, switch
+
+
 def _check_inputs(speed: float, dt: float, duration: float, record_every: int) -> None:
     if not (math.isfinite(speed) and 0.0 <= speed <= 100.0):
         raise SimulationError(f"speed must be between 0 and 100 m/s (360 km/h), got {speed!r}")
@@ -255,19 +291,7 @@ def simulate(
     x_init = spec.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x_init.shape != (spec.n_states,) or not np.all(np.isfinite(x_init)):
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
-    switch = np.array([NEVER])
-    settings = maneuver.settings(speed)
-    args = (
-        p,
-        road.table(),
-        road.by_time,
-        maneuver.steer,
-        maneuver.steer_after,
-        maneuver.brake,
-        maneuver.drive,
-        settings,
-        switch,
-    )
+    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
     tab = METHODS[method]
     common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), int(record_every))
     if adaptive:

@@ -21,6 +21,7 @@ from ..integrate import RK4, run_fixed_step, run_switching
 from ..maneuvers import Maneuver
 from ..models import MODELS
 from ..road import Road
+from ..simulate import rhs_arguments
 from ..vehicle import Vehicle
 
 DEFAULT_TAUS = (0.0005, 0.001, 0.002, 0.004, 0.008, 0.016)
@@ -58,19 +59,7 @@ def _setup(vehicle, maneuver, speed, road):
     spec = MODELS["yaw-roll"]
     p = P.pack(vehicle, pitch_locked=True)
     x0 = spec.initial_state(vehicle, speed, p)
-    switch = np.array([NEVER])
-    settings = maneuver.settings(speed)
-    args = (
-        p,
-        road.table(),
-        road.by_time,
-        maneuver.steer,
-        maneuver.steer_after,
-        maneuver.brake,
-        maneuver.drive,
-        settings,
-        switch,
-    )
+    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
     group = MODELS["separated-pitch"].group  # planar rows | body rows of the full-car layout
     return spec, x0, args, settings, switch, group
 
