@@ -43,3 +43,22 @@ def test_bad_prediction_arguments(sedan):
         predict(sedan, x0, 0.1, horizon=-1.0, model="full")
     with pytest.raises(ValueError, match="handwheel"):
         predict(sedan, x0, math.nan, model="full")
+
+
+def test_fast_predictor_agrees_with_the_separated_simulation(sedan):
+    from rollover.models import separated as SEP
+    from rollover.prediction import FastPredictor
+
+    a = M.reference_steer_angle(sedan)
+    man = M.j_turn(8 * a, start=0.5)
+    truth = simulate(sedan, man, 90 / 3.6, model="separated", scheme="monolithic", dt=5e-3, duration=4.0)
+    assert truth.events["rollover"] is not None
+    k = int(round(0.8 / 5e-3))
+    state = truth.table[list(SEP.STATE_NAMES)].iloc[k].to_numpy()
+    fast = FastPredictor(sedan, horizon=3.0, dt=5e-3)
+    ttr, t_lift, roll = fast.predict(state, float(truth.table["handwheel"].iloc[k]))
+    assert ttr == pytest.approx(truth.events["rollover"] - 0.8, abs=1e-2)
+    assert t_lift <= ttr
+    # no rollover ahead when driving straight
+    ttr0, lift0, _ = fast.predict(SEP.initial_state(sedan, 20.0), 0.0)
+    assert ttr0 == math.inf and lift0 == math.inf
