@@ -208,6 +208,7 @@ def _run_inputs(
     curvature,
     road_file,
     duration,
+    dt=None,
 ):
     """Vehicle, maneuver, speed [m/s] and road from the command-line options (degrees, km/h)."""
     vehicle = load_vehicle(vehicle_name)
@@ -287,20 +288,6 @@ def _run_inputs(
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 def simulate_cmd(
-    vehicle_name,
-    maneuver,
-    amplitude,
-    direction,
-    start,
-    rate,
-    table_file,
-    speed,
-    bank,
-    grade,
-    curvature,
-    road_file,
-    duration,
-    dt,
     model_name,
     scheme,
     tau,
@@ -314,24 +301,11 @@ def simulate_cmd(
     sensor_config,
     seed,
     as_json,
+    **run,
 ) -> None:
     """Simulate a vehicle model over a maneuver and summarise the rollover events."""
     try:
-        vehicle, man, v, road = _run_inputs(
-            vehicle_name,
-            maneuver,
-            amplitude,
-            direction,
-            start,
-            rate,
-            table_file,
-            speed,
-            bank,
-            grade,
-            curvature,
-            road_file,
-            duration,
-        )
+        vehicle, man, v, road = _run_inputs(**run)
         limit = None if rollover_angle is None else rollover_angle * DEG
         with err_console.status("simulating (the first run compiles the model, about 20 s)"):
             result = simulate(
@@ -339,8 +313,8 @@ def simulate_cmd(
                 man,
                 v,
                 road,
-                duration=duration,
-                dt=dt,
+                duration=run["duration"],
+                dt=run["dt"],
                 method=method,
                 record_every=record_every,
                 adaptive=adaptive,
@@ -400,23 +374,10 @@ def simulate_cmd(
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the error table as JSON.")
 def compare_models_cmd(
-    vehicle_name,
-    maneuver,
-    amplitude,
-    direction,
-    start,
-    rate,
-    table_file,
-    speed,
-    bank,
-    grade,
-    curvature,
-    road_file,
-    duration,
-    dt,
     models,
     plot,
     as_json,
+    **run,
 ) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
     from .analysis.comparison import compare_models, comparison_figure
@@ -429,23 +390,9 @@ def compare_models_cmd(
             + (f" (unknown: {', '.join(unknown)})" if unknown else "")
         )
     try:
-        vehicle, man, v, road = _run_inputs(
-            vehicle_name,
-            maneuver,
-            amplitude,
-            direction,
-            start,
-            rate,
-            table_file,
-            speed,
-            bank,
-            grade,
-            curvature,
-            road_file,
-            duration,
-        )
+        vehicle, man, v, road = _run_inputs(**run)
         with err_console.status(f"running {len(names)} models (first runs compile them)"):
-            comp = compare_models(vehicle, man, v, road, models=names, duration=duration, dt=dt)
+            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"])
         if plot:
             comparison_figure(comp, plot)
     except USER_ERRORS as exc:
@@ -454,9 +401,8 @@ def compare_models_cmd(
         click.echo(comp.errors.to_json(orient="records"))
         return
     console = Console()
-    title = (
-        f"{vehicle.name}: {man.description} at {speed:.0f} km/h\nRMS / peak error against {comp.reference}"
-    )
+    title = f"{vehicle.name}: {man.description} at {run['speed']:.0f} km/h"
+    title += f"\nRMS / peak error against {comp.reference}"
     table = Table(title=title)
     headers = (
         "model",
