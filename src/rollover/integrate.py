@@ -184,12 +184,10 @@ def run_fixed_step(
         status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
         if status != STATUS_DONE:
             break
-    if status != STATUS_NONFINITE:
-        # the final state and its outputs
-        rhs(t, x, *args, aux, stage)
+    if status != STATUS_NONFINITE:  # the final state and its outputs
+        rhs(t, x, *args, outputs[row], stage)
         times[row] = t
         states[row] = x
-        outputs[row] = aux
         row += 1
     return times, states, outputs, row, status
 
@@ -273,11 +271,10 @@ def run_switching(
         status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
         if status != STATUS_DONE:
             break
-    if status != STATUS_NONFINITE:
-        rhs(t, x, *args, aux, stage)
+    if status != STATUS_NONFINITE:  # the final state and its outputs
+        rhs(t, x, *args, outputs[row], stage)
         times[row] = t
         states[row] = x
-        outputs[row] = aux
         row += 1
     return times, states, outputs, row, status
 

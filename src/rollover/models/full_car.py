@@ -139,6 +139,23 @@ def corner_geometry(p: np.ndarray, i: int) -> tuple[float, float, int, int, int,
 
 
 @jit(inline="always")
+def planar_translation(fx_sum, fy_sum, cr, sr, m, gx, gy, vx_road, vy_road, road_yaw_rate):
+    """Translation in the road plane (2.38)-(2.40) and the CG acceleration (2.39).
+
+    Tire force sums are along and across the heading; (cr, sr) are cos and sin of the
+    relative yaw. Returns (dvx_road, dvy_road, a_x, a_y) with the accelerations in the
+    heading frame.
+    """
+    frx = fx_sum * cr - fy_sum * sr
+    fry = fx_sum * sr + fy_sum * cr
+    dvx_road = frx / m + gx + vy_road * road_yaw_rate
+    dvy_road = fry / m + gy - vx_road * road_yaw_rate
+    arx = dvx_road - vy_road * road_yaw_rate
+    ary = dvy_road + vx_road * road_yaw_rate
+    return dvx_road, dvy_road, arx * cr + ary * sr, -arx * sr + ary * cr
+
+
+@jit(inline="always")
 def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
     """Front-left and front-right road-wheel angles from the mean angle, thesis (2.27).
 
@@ -301,10 +318,9 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         ddpitch = 0.0
 
     # -- translational dynamics in the road frame (2.38)-(2.40) ------------------------------
-    frx = fx_sum * cr - fy_sum * sr
-    fry = fx_sum * sr + fy_sum * cr
-    dvx_road = frx / m + gx + x[VY_ROAD] * road_yaw_rate
-    dvy_road = fry / m + gy - x[VX_ROAD] * road_yaw_rate
+    dvx_road, dvy_road, ahx, ahy = planar_translation(
+        fx_sum, fy_sum, cr, sr, m, gx, gy, x[VX_ROAD], x[VY_ROAD], road_yaw_rate
+    )
     dvz = (fz_sum + m * gz) / p[P.SPRUNG_MASS]  # unsprung masses do not heave
 
     dx[X] = x[VX_ROAD]
@@ -322,11 +338,6 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     dx[ROAD_YAW] = road_yaw_rate
 
     # -- outputs -----------------------------------------------------------------------------
-    # CG acceleration (2.39) in road axes, then heading axes
-    arx = dvx_road - x[VY_ROAD] * road_yaw_rate
-    ary = dvy_road + x[VX_ROAD] * road_yaw_rate
-    ahx = arx * cr + ary * sr
-    ahy = -arx * sr + ary * cr
     # specific force (acceleration minus gravity) in heading, then body axes
     ghx = gx * cr + gy * sr
     ghy = -gx * sr + gy * cr

@@ -32,7 +32,7 @@ from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at
 from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
-from .full_car import BRAKE_SPEED_SCALE
+from .full_car import BRAKE_SPEED_SCALE, planar_translation
 
 # -- yaw model states ------------------------------------------------------------------------
 X, VX_ROAD, Y, VY_ROAD, YAW, YAW_RATE, ROAD_YAW = 0, 1, 2, 3, 4, 5, 6
@@ -245,10 +245,9 @@ def yaw_model_rows(
     ddyaw = (myb / iy - (ix - iz) / iy * droll * r * cf) * sf + (
         mzb / iz - (iy - ix) / iz * droll * r * sf
     ) * cf
-    frx = fx_sum * cr - fy_sum * sr
-    fry = fx_sum * sr + fy_sum * cr
-    dvx_road = frx / m + gx + x[VY_ROAD] * road_yaw_rate
-    dvy_road = fry / m + gy - x[VX_ROAD] * road_yaw_rate
+    dvx_road, dvy_road, ahx, ahy = planar_translation(
+        fx_sum, fy_sum, cr, sr, m, gx, gy, x[VX_ROAD], x[VY_ROAD], road_yaw_rate
+    )
     dx[X] = x[VX_ROAD]
     dx[VX_ROAD] = dvx_road
     dx[Y] = x[VY_ROAD]
@@ -257,11 +256,9 @@ def yaw_model_rows(
     dx[YAW_RATE] = ddyaw
     dx[ROAD_YAW] = road_yaw_rate
 
-    arx = dvx_road - x[VY_ROAD] * road_yaw_rate
-    ary = dvy_road + x[VX_ROAD] * road_yaw_rate
     ghy = -gx * sr + gy * cr
-    aux[AUX_AX] = arx * cr + ary * sr
-    aux[AUX_AY] = -arx * sr + ary * cr
+    aux[AUX_AX] = ahx
+    aux[AUX_AY] = ahy
     aux[AUX_VX] = u
     aux[AUX_VY] = v
     aux[AUX_STEER] = delta
