@@ -45,20 +45,53 @@ def test_bad_prediction_arguments(sedan):
         predict(sedan, x0, math.nan, model="full")
 
 
-def test_fast_predictor_agrees_with_the_separated_simulation(sedan):
-    from rollover.models import separated as SEP
+@pytest.mark.parametrize(
+    ("method", "dt", "free_rolling", "tol"),
+    [("rk4", 1e-3, False, 3e-3), ("heun", 1e-2, True, 0.02), ("rk4", 2e-2, True, 0.02)],
+)
+def test_fast_predictor_agrees_with_the_full_car_simulation(sedan, method, dt, free_rolling, tol):
+    """The monitor's predictor continues a J-turn with the handwheel held: with the wheel
+    spin integrated at 1 ms RK4 it reproduces the simulated rollover time; with the wheels
+    held at free rolling (coasting) it stays within 20 ms at 10-20 ms steps."""
     from rollover.prediction import FastPredictor
 
     a = M.reference_steer_angle(sedan)
-    man = M.j_turn(8 * a, start=0.5)
-    truth = simulate(sedan, man, 90 / 3.6, model="separated", scheme="monolithic", dt=5e-3, duration=4.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
     assert truth.events["rollover"] is not None
-    k = int(round(0.8 / 5e-3))
-    state = truth.table[list(SEP.STATE_NAMES)].iloc[k].to_numpy()
-    fast = FastPredictor(sedan, horizon=3.0, dt=5e-3)
-    ttr, t_lift, roll = fast.predict(state, float(truth.table["handwheel"].iloc[k]))
-    assert ttr == pytest.approx(truth.events["rollover"] - 0.8, abs=1e-2)
-    assert t_lift <= ttr
-    # no rollover ahead when driving straight
-    ttr0, lift0, _ = fast.predict(SEP.initial_state(sedan, 20.0), 0.0)
-    assert ttr0 == math.inf and lift0 == math.inf
+    t_now = 0.8
+    k = int(round(t_now / 1e-3))
+    state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+    fast = FastPredictor(sedan, horizon=3.0, dt=dt, method=method, free_rolling=free_rolling)
+    ttr, t_lift, peak_ltr = fast.predict(state, float(truth.table["handwheel"].iloc[k]))
+    assert ttr == pytest.approx(truth.events["rollover"] - t_now, abs=tol)
+    assert t_lift == pytest.approx(truth.events["two_wheel_lift"] - t_now, abs=tol)
+    assert peak_ltr == pytest.approx(1.0)
+    assert abs(fast.roll[fast.rows - 1]) >= sedan.critical_roll
+    # no rollover ahead when driving straight, and the whole horizon is written
+    ttr0, lift0, ltr0 = fast.predict(FC.initial_state(sedan, 20.0), 0.0)
+    assert ttr0 == math.inf and lift0 == math.inf and ltr0 < 0.01
+    assert fast.t[-1] == pytest.approx(3.0)
+
+
+def test_full_state_from_separated_keeps_the_shared_states(sedan):
+    from rollover import params as P
+    from rollover.models import separated as SEP
+    from rollover.prediction import full_state_from_separated
+
+    sep = SEP.initial_state(sedan, 20.0)
+    sep[SEP.ROLL], sep[SEP.ROLL_RATE], sep[SEP.VY_ROAD] = 0.05, 0.1, 0.3
+    sep[SEP.SUSP_LEFT], sep[SEP.SUSP_RIGHT] = -0.01, 0.01
+    p = P.pack(sedan)
+    full = full_state_from_separated(sep, p)
+    assert full[FC.ROLL] == 0.05 and full[FC.ROLL_RATE] == 0.1 and full[FC.VY_ROAD] == 0.3
+    static = p[P.STATIC_COMPRESSION : P.STATIC_COMPRESSION + 4]
+    np.testing.assert_allclose(full[FC.SPRING : FC.SPRING + 4] - static, [-0.01, 0.01, 0.01, -0.01])
+    corners = np.array([0.002, np.nan, 0.003, 0.004])
+    full = full_state_from_separated(sep, p, corners)
+    np.testing.assert_allclose(full[FC.SPRING : FC.SPRING + 4] - static, [0.002, 0.01, 0.003, 0.004])
+    # at rest the mapped state is the full car's own static equilibrium
+    np.testing.assert_allclose(
+        full_state_from_separated(SEP.initial_state(sedan, 20.0), p),
+        FC.initial_state(sedan, 20.0),
+        atol=1e-12,
+    )

@@ -127,9 +127,9 @@ def cg_section(v, figs):
     rows = [
         "\n## Centre-of-gravity height (Rajamani section V)\n",
         "Constant steer 1.5 A at 80 km/h, thesis sedan (true CG height "
-            f"{true:.2f} m), prior 0.5 m, formulation 1, roll from the `ekf` observer; updates while "
-            "|a_y| > 0.5 m/s^2. (The paper feeds the RLS from tilt sensor + gyro: see the second table.)\n",
-            "| forgetting | time to 90 % [s] | within 3 % for good after [s] | final [m] | std over the last 5 s [m] |",
+        f"{true:.2f} m), prior 0.5 m, formulation 1, roll from the `ekf` observer; updates while "
+        "|a_y| > 0.5 m/s^2. (The paper feeds the RLS from tilt sensor + gyro: see the second table.)\n",
+        "| forgetting | time to 90 % [s] | within 3 % for good after [s] | final [m] | std over the last 5 s [m] |",
         "|---|---|---|---|---|",
     ]
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
@@ -147,7 +147,9 @@ def cg_section(v, figs):
     t90, within = _convergence(t, h, true, t0)
     tail = h[t > t[-1] - 5.0]
     rows.append("\nThe same with the paper's roll source (kinematic observer), variable forgetting:\n")
-    rows.append("| roll source | time to 90 % [s] | within 3 % for good after [s] | final [m] | std over the last 5 s [m] |")
+    rows.append(
+        "| roll source | time to 90 % [s] | within 3 % for good after [s] | final [m] | std over the last 5 s [m] |"
+    )
     rows.append("|---|---|---|---|---|")
     rows.append(f"| kinematic | {t90:.2f} | {within:.2f} | {h[-1]:.3f} | {np.std(tail):.4f} |")
     axes[0].plot(t, h, ":", label="variable, kinematic roll")

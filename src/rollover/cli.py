@@ -610,3 +610,124 @@ def _print_summary(s: dict) -> None:
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
+
+
+# -- the main job ----------------------------------------------------------------------------
+
+
+def _monitor_settings(settings_file: str | None, bank_mode: str, horizon: float, model: str):
+    import tomllib
+
+    from .monitor import MonitorSettings
+
+    data: dict = {}
+    if settings_file:
+        with open(settings_file, "rb") as fh:
+            data = tomllib.load(fh)
+        data = data.get("monitor", data)
+    data.setdefault("horizon", horizon)
+    data.setdefault("model", model)
+    if bank_mode not in ("estimate", "none"):
+        try:
+            data["bank"] = float(bank_mode) * DEG
+        except ValueError:
+            raise click.BadParameter("--bank-mode takes estimate, none or a known bank in deg") from None
+    else:
+        data["bank"] = bank_mode
+    return MonitorSettings.from_dict(data)
+
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.2f} s"
+
+
+@main.command("run")
+@click.argument("log", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "--vehicle",
+    "vehicle_name",
+    default=None,
+    help="Preset name or vehicle TOML file [default: tall_suv for the sample log, else thesis].",
+)
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out/run", show_default=True)
+@click.option("--horizon", type=float, default=2.0, show_default=True, help="Prediction horizon [s].")
+@click.option(
+    "--model",
+    type=click.Choice(["full", "yaw-roll"]),
+    default="full",
+    show_default=True,
+    help="Predictor model: full car (ours) or the thesis's integrated yaw-roll model.",
+)
+@click.option(
+    "--bank-mode",
+    default="estimate",
+    show_default=True,
+    help="Road bank: 'estimate' (online), 'none' (flat) or a known bank [deg].",
+)
+@click.option(
+    "--settings", "settings_file", type=click.Path(exists=True, dir_okay=False), help="Monitor settings TOML."
+)
+@click.option(
+    "--map", "mapping", multiple=True, metavar="COLUMN=NAME", help="Log column mapping (repeatable)."
+)
+@click.option("--unit", "units", multiple=True, metavar="COLUMN=UNIT", help="Log column unit (repeatable).")
+@click.option("--no-plot", is_flag=True, help="Skip the figure.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def run_cmd(
+    log, vehicle_name, out_dir, horizon, model, bank_mode, settings_file, mapping, units, no_plot, as_json
+):
+    """Run the rollover monitor over a sensor LOG (default: the bundled fishhook sample).
+
+    Writes OUT/monitor.csv (one row a sample, SI units: roll in rad, ttr in s, inf when
+    nothing is predicted within the horizon), OUT/summary.json and OUT/monitor.png.
+    """
+    from .logs import LogError, iter_log, parse_pairs
+    from .mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
+    from .monitor import MonitorError
+
+    path = log or str(sample_log_path())
+    name = vehicle_name or (SAMPLE_VEHICLE if log is None else DEFAULT_VEHICLE)
+    try:
+        vehicle = load_vehicle(name)
+        settings = _monitor_settings(settings_file, bank_mode, horizon, model)
+        chunks = iter_log(
+            path, chunk_rows=5000, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit")
+        )
+        with err_console.status("monitoring (the first run compiles the kernels)") as status:
+            summary, series = run_log(
+                chunks,
+                vehicle,
+                out_dir,
+                settings,
+                progress=lambda n: status.update(f"monitoring: {n} samples"),
+            )
+        if not no_plot:
+            figure(series, summary, Path(out_dir) / "monitor.png")
+    except (*USER_ERRORS, LogError, MonitorError) as exc:
+        _fail(exc)
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    console = Console()
+    console.print(
+        f"[bold]rollover monitor[/bold] on {escape(path)} ({vehicle.name}, {summary['samples']} samples)"
+    )
+    table = Table(show_header=True)
+    table.add_column("event")
+    table.add_column("time", justify="right")
+    table.add_row("first caution", _fmt(summary["first_caution"]))
+    table.add_row("first warning", _fmt(summary["first_warning"]))
+    table.add_row("predicted two-wheel lift", _fmt(summary["predicted_two_wheel_lift"]))
+    if "two_wheel_lift" in summary:
+        table.add_row("actual two-wheel lift (log truth)", _fmt(summary["two_wheel_lift"]))
+        table.add_row("actual rollover (log truth)", _fmt(summary.get("rollover")))
+        table.add_row("lead time before two-wheel lift", _fmt(summary["lead_time"]))
+    console.print(table)
+    if summary["samples_with_unhealthy_sensor"]:
+        console.print(
+            f"[yellow]{summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor[/yellow]"
+        )
+    console.print(
+        f"wrote {escape(str(Path(out_dir) / 'monitor.csv'))}, summary.json"
+        + ("" if no_plot else ", monitor.png")
+    )

@@ -5,7 +5,12 @@ estimated state with the current steering held (coasting); here any model of ``r
 serve. :func:`predict` returns the predicted roll angle and load-transfer ratio over the
 horizon, the time to rollover (DESIGN.md: first time the predicted roll reaches the rollover
 angle; infinite when the horizon ends first) and the time to two-wheel lift (|LTR| = 1).
-The streaming monitor and the probability of rollover build on it (issue 5).
+
+:class:`FastPredictor` is the streaming monitor's predictor: the full-car model (or the
+integrated yaw-roll model) integrated by one compiled kernel from the observer's estimate,
+allocation-free, returning the times to rollover and to two-wheel lift and the peak LTR.
+:func:`full_state_from_separated` maps the observers' separated-model state onto the
+21 full-car states.
 """
 
 from __future__ import annotations
@@ -16,7 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import maneuvers as M
+from . import params as P
+from ._jit import jit
 from .indices import time_to_threshold
+from .integrate import HEUN, RK4, all_finite, rk_step
+from .models import full_car as FC
+from .models import separated as SEP
 from .road import Road
 from .simulate import simulate
 from .vehicle import Vehicle
@@ -119,10 +129,121 @@ def predict(
     )
 
 
+def full_state_from_separated(
+    separated: np.ndarray, p: np.ndarray, corner_deflections: np.ndarray | None = None
+) -> np.ndarray:
+    """The 21 full-car states that correspond to a separated-model (observer) state.
+
+    Planar states, heave, roll and wheel spin carry over (front and rear wheel speeds to
+    both wheels of the axle); pitch and pitch rate are zero (the observers do not estimate
+    them); each spring is at its static compression plus its measured deflection, or its
+    side's estimated deflection where the corner's measurement is missing.
+
+    Parameters
+    ----------
+    separated : numpy.ndarray
+        At least the 15 separated-model states (``rollover.models.separated.STATE_NAMES``).
+    p : numpy.ndarray
+        Packed full-car parameters of the vehicle.
+    corner_deflections : numpy.ndarray, optional
+        Measured spring deflections beyond static, FL, FR, RR, RL [m]; NaN where missing.
+
+    Returns
+    -------
+    numpy.ndarray
+        The full-car state.
+    """
+    x = np.zeros(FC.N_STATES)
+    for full_slot, sep_slot in (
+        (FC.X, SEP.X),
+        (FC.VX_ROAD, SEP.VX_ROAD),
+        (FC.Y, SEP.Y),
+        (FC.VY_ROAD, SEP.VY_ROAD),
+        (FC.Z, SEP.Z),
+        (FC.VZ, SEP.VZ),
+        (FC.YAW, SEP.YAW),
+        (FC.YAW_RATE, SEP.YAW_RATE),
+        (FC.ROLL, SEP.ROLL),
+        (FC.ROLL_RATE, SEP.ROLL_RATE),
+        (FC.ROAD_YAW, SEP.ROAD_YAW),
+    ):
+        x[full_slot] = separated[sep_slot]
+    front, rear = separated[SEP.WHEEL_SPEED_FRONT], separated[SEP.WHEEL_SPEED_REAR]
+    side = (
+        separated[SEP.SUSP_LEFT],
+        separated[SEP.SUSP_RIGHT],
+        separated[SEP.SUSP_RIGHT],
+        separated[SEP.SUSP_LEFT],
+    )
+    for i, speed in enumerate((front, front, rear, rear)):  # wheels FL, FR, RR, RL
+        x[FC.WHEEL_SPEED + i] = speed
+        measured = math.nan if corner_deflections is None else corner_deflections[i]
+        deflection = measured if math.isfinite(measured) else side[i]
+        x[FC.SPRING + i] = p[P.STATIC_COMPRESSION + i] + deflection
+    return x
+
+
+@jit
+def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_out):
+    """Integrate the full-car model from ``x0`` with the inputs in ``args``.
+
+    Writes roll and LTR at the start of every step into ``roll_out`` / ``ltr_out`` (length
+    at least ``n_steps + 1``) and stops at rollover or a non-finite state. Returns
+    (time to rollover, time to two-wheel lift, peak |LTR|, peak |roll|, rows written); the
+    times are inf when the event is not reached.
+    """
+    n = x0.shape[0]
+    aux = np.zeros(FC.N_AUX)
+    aux_first = np.zeros(FC.N_AUX)
+    work = np.zeros((b.shape[0], n))
+    stage = np.zeros(n)
+    x = x0.copy()
+    x_new = x0.copy()
+    ttr = np.inf
+    t_lift = np.inf
+    peak_ltr = 0.0
+    peak_roll = 0.0
+    rows = 0
+    for k in range(n_steps + 1):
+        t = k * dt
+        if k < n_steps:
+            rk_step(FC.full_car_rhs, t, x, dt, a, b, c, args, aux, aux_first, work, stage, x_new)
+        else:
+            FC.full_car_rhs(t, x, *args, aux_first, stage)
+        roll = abs(x[FC.ROLL])
+        ltr = aux_first[FC.AUX_LTR]
+        roll_out[k] = x[FC.ROLL]
+        ltr_out[k] = ltr
+        rows = k + 1
+        peak_ltr = max(peak_ltr, abs(ltr))
+        peak_roll = max(peak_roll, roll)
+        if t_lift == np.inf:
+            d = aux_first[FC.AUX_TIRE_DEFL :]
+            if max(d[0], d[3]) <= 0.0 or max(d[1], d[2]) <= 0.0:  # both tires of a side
+                t_lift = t
+        if roll >= rollover_roll:
+            if k == 0:
+                ttr = 0.0
+            else:  # DESIGN.md: first crossing of the rollover angle, interpolated
+                r0 = abs(roll_out[k - 1])
+                ttr = t - dt + (rollover_roll - r0) / (roll - r0) * dt
+            break
+        if k == n_steps or not all_finite(x_new):
+            break
+        x, x_new = x_new, x
+    return ttr, t_lift, peak_ltr, peak_roll, rows
+
+
+PREDICTOR_METHODS = {"heun": HEUN, "rk4": RK4}
+
+
 class FastPredictor:
-    """Allocation-light predictor for the streaming monitor: the separated yaw-roll model
-    (the observers' state layout) integrated with RK4 from the current estimate, handwheel
-    held, returning only the times to rollover and to two-wheel lift.
+    """Allocation-light predictor for the streaming monitor.
+
+    The full-car model (``model="full"``, our improvement: thesis 6.2's yaw-roll-pitch
+    dynamics) or the integrated yaw-roll model (``model="yaw-roll"``, the thesis's
+    predictor of 4.5) integrated by one compiled kernel from a full-car state with the
+    handwheel held and the wheels coasting, on a road of constant bank.
 
     Parameters
     ----------
@@ -131,81 +252,116 @@ class FastPredictor:
     horizon : float
         Prediction horizon [s].
     dt : float
-        RK4 step [s]; 5 ms keeps the wheel-spin mode stable above walking speed.
+        Step [s].
+    method : {"heun", "rk4"}
+        Explicit Runge-Kutta method.
+    model : {"full", "yaw-roll"}
+        Predictor model.
     rollover_roll : float, optional
         Rollover angle [rad]; the static tip angle by default.
+    free_rolling : bool
+        Hold the wheels at free rolling (quasi-static wheel spin, exact for coasting): the
+        wheel-spin mode, several hundred 1/s under load, would otherwise need steps of a
+        few ms.
     """
 
     def __init__(
-        self, vehicle: Vehicle, horizon: float = 2.0, dt: float = 5e-3, rollover_roll: float | None = None
+        self,
+        vehicle: Vehicle,
+        horizon: float = 2.0,
+        dt: float = 0.01,
+        method: str = "heun",
+        model: str = "full",
+        rollover_roll: float | None = None,
+        free_rolling: bool = True,
     ):
-        from . import params as P
-        from .integrate import RK4
-        from .models import separated as SEP
+        from .driver import FREE_ROLLING
+        from .simulate import rhs_arguments
 
         if not (math.isfinite(horizon) and 0 < horizon <= 30):
             raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
+        if not (math.isfinite(dt) and 1e-4 <= dt <= 0.05 and dt < horizon):
+            raise ValueError(f"dt must be in [0.1, 50] ms and below the horizon, got {dt!r} s")
+        if method not in PREDICTOR_METHODS:
+            raise ValueError(f"method must be one of {', '.join(PREDICTOR_METHODS)}, got {method!r}")
+        if model not in ("full", "yaw-roll"):
+            raise ValueError(f"model must be 'full' or 'yaw-roll', got {model!r}")
         self.vehicle = vehicle
+        self.model = model
         self.horizon = float(horizon)
         self.dt = float(dt)
-        self.n_steps = int(round(horizon / dt))
+        self.n_steps = int(math.ceil(horizon / dt - 1e-9))
         self.rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
-        self._sep = SEP
-        self._tab = RK4
-        self.p = P.pack(vehicle, pitch_locked=True)
-        self.steer = np.zeros((2, 1))
-        self.man = M.Maneuver("held", steer=self.steer, duration=self.horizon)
-        self.road = Road.flat()
+        self.tableau = PREDICTOR_METHODS[method]
+        self.p = P.pack(vehicle, pitch_locked=model == "yaw-roll")
+        self.man = M.Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
+        self.road = Road.flat().table().copy()
+        args, settings, _ = rhs_arguments(self.p, Road.flat(), self.man, 0.0)
+        settings[FREE_ROLLING] = 1.0 if free_rolling else 0.0
+        self.steer = args[3]
+        self.args = (self.p, self.road, *args[2:])
+        self.roll = np.zeros(self.n_steps + 1)
+        self.ltr = np.zeros(self.n_steps + 1)
+        self.rows = 0
+
+    @property
+    def t(self) -> np.ndarray:
+        """Times of the last prediction's rows [s]."""
+        return np.arange(self.rows) * self.dt
 
     def predict(
-        self, state: np.ndarray, handwheel: float, bank: float = 0.0
-    ) -> tuple[float, float, np.ndarray]:
-        """Times to rollover and to two-wheel lift from a separated-model state.
+        self,
+        state: np.ndarray,
+        handwheel: float,
+        bank: float = 0.0,
+        handwheel_rate: float = 0.0,
+        rate_time: float = 0.0,
+    ) -> tuple[float, float, float]:
+        """Times to rollover and to two-wheel lift, and the peak |LTR|, from a full-car state.
+
+        The handwheel is held (the thesis's predictor), or continues at ``handwheel_rate``
+        for ``rate_time`` seconds and is held from there.
+
+        The roll and LTR trajectories of the call stay in ``self.roll[: self.rows]`` and
+        ``self.ltr[: self.rows]`` until the next call.
 
         Parameters
         ----------
         state : numpy.ndarray
-            The 15 separated-model states now.
+            The 21 full-car states now.
         handwheel : float
             Handwheel angle held over the horizon [rad].
         bank : float
             Road bank ahead [rad].
+        handwheel_rate : float
+            Handwheel rate now [rad/s].
+        rate_time : float
+            How long the rate is extrapolated [s]; 0 holds the angle.
 
         Returns
         -------
-        (float, float, numpy.ndarray)
-            Time to rollover [s] (inf if none), time to two-wheel lift [s] (inf if none), and
-            the predicted roll angles, one a step.
+        (float, float, float)
+            Time to rollover [s] (inf if none within the horizon), time to two-wheel lift [s]
+            (inf if none), peak |LTR| over the horizon.
         """
-        from .runners import separated_fixed
-        from .simulate import rhs_arguments
+        from .road import ROAD_BANK
 
-        sep = self._sep
-        if bank != self.road.bank[0]:
-            self.road = Road.constant(bank=bank)
+        self.steer[0, 1] = max(rate_time, 1e-6)
         self.steer[1, 0] = handwheel
-        args, settings, switch = rhs_arguments(self.p, self.road, self.man, 0.0)
-        tab = self._tab
-        t, x, out, rows, _ = separated_fixed(
+        self.steer[1, 1] = handwheel + handwheel_rate * rate_time
+        self.road[ROAD_BANK, :] = bank
+        tab = self.tableau
+        ttr, t_lift, peak_ltr, _, rows = predict_kernel(
             np.asarray(state, dtype=float),
-            0.0,
             self.dt,
             self.n_steps,
             tab.a,
             tab.b,
             tab.c,
-            args,
-            switch,
-            settings,
-            sep.N_AUX,
-            sep.ROLL,
-            sep.ROLL_RATE,
-            min(self.rollover_roll + 0.1, math.pi / 2),
-            1,
+            self.args,
+            self.rollover_roll,
+            self.roll,
+            self.ltr,
         )
-        t, roll = t[:rows], x[:rows, sep.ROLL]
-        ttr = time_to_threshold(t, roll, self.rollover_roll)
-        side = np.minimum(out[:rows, sep.AUX_TIRE_DEFL_LEFT], out[:rows, sep.AUX_TIRE_DEFL_RIGHT])
-        lift = np.flatnonzero(side <= 0.0)
-        t_lift = float(t[lift[0]]) if lift.size else math.inf
-        return ttr, t_lift, roll
+        self.rows = rows
+        return float(ttr), float(t_lift), float(peak_ltr)

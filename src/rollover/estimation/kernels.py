@@ -18,10 +18,14 @@ import math
 import numpy as np
 
 from .._jit import jit
+from ..driver import N_SETTINGS
 from ..integrate import rk_step_masked
 from ..models import separated as SEP
 
 N_SUB = 4  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
+# An observer may ask for another number of sub-steps in one extra slot after the maneuver
+# settings (the model right-hand sides read only the slots below N_SETTINGS).
+SUBSTEPS_SLOT = N_SETTINGS
 ROLL_BIAS, YAW_BIAS = 15, 16
 N_FILTER = 17
 
@@ -50,11 +54,12 @@ def _advance(full, dt, group, p, road, steer, settings, switch):
     work = np.zeros((4, n))
     stage = np.zeros(n)
     out = np.zeros(n)
-    h = dt / N_SUB
+    n_sub = N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
+    h = dt / n_sub
     zero = np.zeros((2, 1))
     ta, tb, tc = _rk4_tableau()
     args = (p, road, False, steer, zero, zero, zero, settings, switch)
-    for _ in range(N_SUB):
+    for _ in range(n_sub):
         rk_step_masked(SEP.separated_rhs, 0.0, full, h, ta, tb, tc, args, aux, work, stage, out, group)
         full[:] = out
 

@@ -28,7 +28,7 @@ from ..vehicle import Vehicle
 from . import filters as F
 from . import kernels as K
 from . import signals as S
-from .kernels import N_FILTER, ROLL_BIAS
+from .kernels import N_FILTER, N_SUB, ROLL_BIAS, SUBSTEPS_SLOT
 
 DEG = math.pi / 180
 
@@ -166,6 +166,9 @@ class SeparatedKalmanObserver(_SeparatedBase):
         Relinearisations of the iterated EKF.
     alpha, beta, kappa : float
         UKF sigma-point parameters.
+    substeps : int or "auto", optional
+        RK4 sub-steps of the model a sample, 4 by default. ``"auto"`` (the monitor's setting)
+        takes fewer where the wheel-spin mode allows: 1 above 15 m/s, 2 above 8 m/s.
     """
 
     def __init__(
@@ -177,8 +180,11 @@ class SeparatedKalmanObserver(_SeparatedBase):
         alpha: float = 0.5,
         beta: float = 2.0,
         kappa: float = 0.0,
+        substeps: int | str | None = None,
     ):
         super().__init__(vehicle, speed)
+        if substeps not in (None, "auto") and not (isinstance(substeps, int) and 1 <= substeps <= 50):
+            raise ValueError(f"substeps must be an integer in 1..50, 'auto' or None, got {substeps!r}")
         if kind not in ("ekf", "iekf", "ukf"):
             raise ValueError(f"kind must be ekf, iekf or ukf, got {kind!r}")
         self.kind = kind
@@ -208,6 +214,9 @@ class SeparatedKalmanObserver(_SeparatedBase):
             ]
         )
         self.sigmas = np.zeros((2 * N_FILTER + 1, N_FILTER))
+        # one more settings slot: the RK4 sub-steps a sample (kernels.SUBSTEPS_SLOT)
+        self.settings = np.zeros(N_SETTINGS + 1)
+        self.substeps = substeps
 
     def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
         """Take one sample.
@@ -229,6 +238,7 @@ class SeparatedKalmanObserver(_SeparatedBase):
             self.x[: SEP.N_STATES] = self._initial_full(z)
         zz = np.array([z[S.VX], z[S.AY], z[S.YAW_RATE], z[S.ROLL_RATE], *_side_deflections(z)])
         if dt > 0:
+            self.settings[SUBSTEPS_SLOT] = self._substeps_now()
             kind = 1 if self.kind == "ukf" else 0
             self.repairs += kalman_step_full(
                 kind,
@@ -245,6 +255,12 @@ class SeparatedKalmanObserver(_SeparatedBase):
                 self.kappa,
                 self.sigmas,
             )
+
+    def _substeps_now(self) -> int:
+        if self.substeps == "auto":
+            speed = abs(self.x[SEP.VX_ROAD])
+            return 1 if speed > 15.0 else 2 if speed > 8.0 else N_SUB
+        return N_SUB if self.substeps is None else self.substeps
 
     @property
     def roll(self) -> float:

@@ -22,7 +22,7 @@ import numpy as np
 from .. import params as P
 from .._interp import table_at
 from .._jit import jit
-from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
+from ..driver import FREE_ROLLING, SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at
 from ..suspension import spring_force
 from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
@@ -259,7 +259,10 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         # rolling radius closes an unstable loop through pitch (docs/errata.md, T10)
         re = effective_radius(p, fz0 + p[P.ROLLING_RADIUS_LOAD_SHARE] * (fz - fz0))
         omega = x[WHEEL_SPEED + i]
-        lam = slip_ratio(omega, re, uw)
+        # a coasting prediction may hold the wheels at free rolling: the wheel-spin mode
+        # (several hundred 1/s under load) then no longer limits the step
+        free_rolling = settings[FREE_ROLLING] > 0.5
+        lam = 0.0 if free_rolling else slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
         fa, fb = tire_forces(p, fz, lam, alpha, -x[ROLL])
         # wheel frame -> heading frame (2.28)
@@ -282,7 +285,9 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         t_brake = 0.0
         if brake_total > 0.0:
             t_brake = share_brake * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
-        dx[WHEEL_SPEED + i] = (share_drive * drive_total - t_brake - re * fa) / p[P.WHEEL_INERTIA]
+        dx[WHEEL_SPEED + i] = (
+            0.0 if free_rolling else (share_drive * drive_total - t_brake - re * fa) / p[P.WHEEL_INERTIA]
+        )
 
         aux[AUX_FZ + i] = fz
         aux[AUX_FX + i] = fxi

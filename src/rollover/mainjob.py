@@ -1,0 +1,245 @@
+"""The main job: the monitor over a sensor log, a timeline, a summary and figures.
+
+``rollover run [LOG]`` reads the log in chunks, feeds every sample to a
+:class:`rollover.monitor.RolloverMonitor`, writes each chunk's statuses to
+``monitor.csv`` as it goes (memory stays bounded for long logs) and keeps only the few
+columns the figures need. When the log carries truth columns (``roll``, ``ltr`` from a
+simulation), the summary adds the actual two-wheel lift, rollover and the warning's lead
+time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .io import TableWriter
+from .monitor import LEVELS, MonitorSettings, RolloverMonitor, run_over
+from .vehicle import Vehicle
+
+SAMPLE_LOG = "fishhook_tall_suv_50mph.csv"
+SAMPLE_VEHICLE = "tall_suv"
+LIFT_LTR = 1.0 - 1e-9  # |LTR| = 1 exactly when a side's tires carry nothing
+
+
+def sample_log_path() -> Path:
+    """Path of the bundled sample log (``tall_suv``, NHTSA fishhook at 50 mph, tips up).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    return Path(str(resources.files("rollover") / "data" / SAMPLE_LOG))
+
+
+def _first(t: np.ndarray, mask: np.ndarray) -> float | None:
+    idx = np.flatnonzero(mask)
+    return float(t[idx[0]]) if idx.size else None
+
+
+def run_log(
+    chunks, vehicle: Vehicle, out_dir: str | Path, settings: MonitorSettings | None = None, progress=None
+):
+    """Run the monitor over a chunked log and write ``monitor.csv`` and ``summary.json``.
+
+    Parameters
+    ----------
+    chunks : iterable of pandas.DataFrame
+        Normalised log chunks in time order (``rollover.logs.iter_log``).
+    vehicle : Vehicle
+        The vehicle.
+    out_dir : str or Path
+        Output directory (created).
+    settings : MonitorSettings, optional
+        Monitor settings.
+    progress : callable, optional
+        Called with the number of samples done after each chunk.
+
+    Returns
+    -------
+    (dict, dict)
+        The summary (also in ``summary.json``) and the series the figures use.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    monitor = RolloverMonitor(vehicle, settings)
+    keep: dict[str, list] = {
+        k: []
+        for k in ("t", "roll", "ttr", "time_to_lift", "probability", "level", "truth_roll", "tilt", "ltr")
+    }
+    truth = {"roll": False, "ltr": False}
+    samples = 0
+    unhealthy_samples = 0
+    with TableWriter(out / "monitor.csv") as writer:
+        for chunk in chunks:
+            run_over(monitor, chunk)
+            table = monitor.drain()
+            writer.write(table)
+            samples += len(table)
+            ok = table[[c for c in table.columns if c.startswith("ok_")]].to_numpy()
+            unhealthy_samples += int((~ok).any(axis=1).sum())
+            keep["t"].append(table["t"].to_numpy())
+            keep["roll"].append(table["roll"].to_numpy())
+            keep["ttr"].append(table["ttr"].to_numpy())
+            keep["time_to_lift"].append(table["time_to_lift"].to_numpy())
+            keep["probability"].append(table["probability"].to_numpy())
+            keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
+            for col in ("roll", "ltr"):
+                present = col in chunk.columns
+                truth[col] = truth[col] or present
+                keep["truth_roll" if col == "roll" else "ltr"].append(
+                    chunk[col].to_numpy(dtype=float) if present else np.full(len(chunk), np.nan)
+                )
+            keep["tilt"].append(
+                chunk["meas_tilt"].to_numpy(dtype=float)
+                if "meas_tilt" in chunk.columns
+                else np.full(len(chunk), np.nan)
+            )
+            if progress is not None:
+                progress(samples)
+    series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in keep.items()}
+    series["fan"] = monitor.fan
+    summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor)
+    summary["samples"] = samples
+    summary["samples_with_unhealthy_sensor"] = unhealthy_samples
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary, series
+
+
+def summarise(
+    series: dict, vehicle: Vehicle, has_roll: bool, has_ltr: bool, monitor: RolloverMonitor
+) -> dict:
+    """Timeline of a run: first caution and warning, predicted and actual events.
+
+    Parameters
+    ----------
+    series : dict
+        ``t``, ``level``, ``time_to_lift`` and the truth columns of the run.
+    vehicle : Vehicle
+        The vehicle (its static tip angle is the rollover criterion).
+    has_roll, has_ltr : bool
+        Whether the log carried truth roll and LTR columns.
+    monitor : RolloverMonitor
+        The monitor that ran (for its settings).
+
+    Returns
+    -------
+    dict
+        Times in s, null where the event did not happen.
+    """
+    t, level = series["t"], series["level"]
+    first_caution = _first(t, level >= 1)
+    first_warning = _first(t, level >= 2)
+    predicted_lift = None
+    alert = first_warning if first_warning is not None else first_caution
+    if alert is not None:
+        k = int(np.flatnonzero(t == alert)[0])  # the alert's own prediction of the lift
+        lift_in = float(series["time_to_lift"][k])
+        predicted_lift = alert + lift_in if math.isfinite(lift_in) else None
+    summary = {
+        "vehicle": vehicle.name,
+        "first_caution": first_caution,
+        "first_warning": first_warning,
+        "predicted_two_wheel_lift": predicted_lift,
+        "horizon": monitor.settings.horizon,
+    }
+    if has_ltr:
+        summary["two_wheel_lift"] = _first(t, np.abs(np.nan_to_num(series["ltr"])) >= LIFT_LTR)
+    if has_roll:
+        summary["rollover"] = _first(t, np.abs(np.nan_to_num(series["truth_roll"])) >= vehicle.critical_roll)
+        est = series["roll"]
+        good = np.isfinite(series["truth_roll"])
+        if good.any():
+            summary["rms_roll_error_deg"] = math.degrees(
+                float(np.sqrt(np.mean((est[good] - series["truth_roll"][good]) ** 2)))
+            )
+    if has_ltr or has_roll:
+        event = summary.get("two_wheel_lift")
+        summary["lead_time"] = None if event is None or first_warning is None else event - first_warning
+    return summary
+
+
+def figure(series: dict, summary: dict, path: str | Path) -> None:
+    """Estimate vs measurement, the predicted roll fan at the first warning, TTR over time.
+
+    Parameters
+    ----------
+    series : dict
+        From :func:`run_log`.
+    summary : dict
+        From :func:`run_log`.
+    path : str or Path
+        PNG path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    deg = 180 / math.pi
+    t = series["t"]
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9), constrained_layout=True)
+    a = ax[0]
+    if np.isfinite(series["truth_roll"]).any():
+        a.plot(t, series["truth_roll"] * deg, "k", lw=2, label="roll, truth")
+    if np.isfinite(series["tilt"]).any():
+        a.plot(t, series["tilt"] * deg, color="0.6", lw=0.8, label="tilt sensor (inertial: roll + bank)")
+    a.plot(t, series["roll"] * deg, "C0--", label="roll, monitor estimate")
+    a.set_ylabel("roll [deg]")
+    a.set_title("estimate vs measurement")
+    a.legend(loc="best", fontsize=8)
+    a = ax[1]
+    fan = series.get("fan")
+    if fan is not None:
+        t0 = fan["t0"]
+        for tm, roll in fan["members"]:
+            a.plot(t0 + tm, roll * deg, color="C1", lw=0.8, alpha=0.7)
+        tn, rn = fan["nominal"]
+        a.plot(
+            t0 + tn,
+            rn * deg,
+            "C3",
+            lw=2,
+            label=f"predicted at first warning, t = {t0:.2f} s (nominal; members thin)",
+        )
+        if np.isfinite(series["truth_roll"]).any():
+            sel = (t >= t0 - 0.5) & (t <= t0 + tn[-1] + 0.2)
+            a.plot(t[sel], series["truth_roll"][sel] * deg, "k", lw=2, label="truth")
+        a.legend(loc="best", fontsize=8)
+    else:
+        a.text(0.5, 0.5, "no warning: no prediction fan", ha="center", va="center", transform=a.transAxes)
+    a.set_ylabel("roll [deg]")
+    a.set_title("predicted roll fan at the first warning")
+    a = ax[2]
+    ttr = np.where(np.isfinite(series["ttr"]), series["ttr"], np.nan)
+    a.plot(t, ttr, "C0", label="time to rollover (finite within the horizon)")
+    a.set_ylabel("TTR [s]")
+    a.set_xlabel("t [s]")
+    b = a.twinx()
+    b.plot(t, series["probability"], "C2", lw=1, label="probability")
+    b.set_ylim(-0.05, 1.05)
+    b.set_ylabel("probability of rollover")
+    for key, color in (("first_caution", "gold"), ("first_warning", "red"), ("two_wheel_lift", "k")):
+        if summary.get(key) is not None:
+            for axis in (ax[0], ax[2]):
+                axis.axvline(summary[key], color=color, ls=":", lw=1.2)
+    a.set_title("time to rollover (dotted: first caution, first warning, actual two-wheel lift)")
+    a.legend(loc="upper left", fontsize=8)
+    b.legend(loc="upper right", fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def read_sample() -> pd.DataFrame:
+    """The bundled sample log as a table.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    return pd.read_csv(sample_log_path())
