@@ -731,3 +731,251 @@ def run_cmd(
         f"wrote {escape(str(Path(out_dir) / 'monitor.csv'))}, summary.json"
         + ("" if no_plot else ", monitor.png")
     )
+
+
+@main.command("evaluate")
+@click.option("--battery", "battery_file", type=click.Path(exists=True, dir_okay=False), help="Battery TOML.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out/evaluate", show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def evaluate_cmd(battery_file, out_dir, as_json) -> None:
+    """Run a scenario battery and report detection, false alarms, lead time, prediction error.
+
+    Writes OUT/runs.csv (one row a run), OUT/evaluation.json and OUT/evaluation.png.
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .evaluate import Battery, BatteryError, battery_figure, run_battery
+    from .monitor import MonitorError
+
+    try:
+        battery = Battery.from_toml(battery_file) if battery_file else Battery()
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+        with Progress(*columns, console=err_console, transient=True) as progress:
+            task = progress.add_task("finding critical speeds", total=battery.size)
+
+            def report(message, done, total):
+                progress.update(task, description=message, completed=done, total=total)
+
+            table, summary = run_battery(battery, report)
+        table.to_csv(out / "runs.csv", index=False)
+        (out / "evaluation.json").write_text(json.dumps(summary, indent=2) + "\n")
+        battery_figure(table, out / "evaluation.png")
+    except (*USER_ERRORS, BatteryError, MonitorError) as exc:
+        _fail(exc)
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    console = Console()
+    t = Table(title=f"battery: {summary['runs']} runs ({summary['rollover_runs']} with rollover)")
+    t.add_column("figure")
+    t.add_column("value", justify="right")
+    for key, value in summary.items():
+        if key == "threshold_sweep":
+            continue
+        if isinstance(value, list):
+            value = ", ".join(value) or "none"
+        t.add_row(key, "-" if value is None else (f"{value:.3f}" if isinstance(value, float) else str(value)))
+    console.print(t)
+    console.print(f"wrote {escape(str(out))}/runs.csv, evaluation.json, evaluation.png")
+
+
+# -- observability, sensors, stability ------------------------------------------------------
+
+
+@main.command("observability")
+@click.option(
+    "--vehicle", "vehicle_name", default=DEFAULT_VEHICLE, show_default=True, help="Preset or TOML file."
+)
+@click.option(
+    "--model",
+    type=click.Choice(["yaw", "full"]),
+    default="yaw",
+    show_default=True,
+    help="The yaw model of thesis 4.1 or the 21-state full car.",
+)
+@click.option(
+    "--outputs",
+    default="ay",
+    show_default=True,
+    help="Comma-separated outputs: ay, vx (yaw model); also yaw_rate, roll_rate, susp_fl ... (full car); "
+    "'states' with --trajectory for thesis Table 3.1.",
+)
+@click.option("--speed", type=float, default=90.0, show_default=True, help="Speed [km/h].")
+@click.option(
+    "--handwheel", type=float, default=20.0, show_default=True, help="Handwheel of the steady turn [deg]."
+)
+@click.option("--horizon", type=float, default=2.0, show_default=True, help="Gramian horizon [s].")
+@click.option("--trajectory", default=None, help="Empirical gramian of the full car along this maneuver.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def observability_cmd(vehicle_name, model, outputs, speed, handwheel, horizon, trajectory, as_json) -> None:
+    """Observability gramian and its modes, linear about a steady turn or empirical along a maneuver."""
+    from .analysis.observability import normalised
+    from .analysis.vehicle_observability import full_car_modes, trajectory_gramian, yaw_model_modes
+    from .models import full_car as FC
+
+    names = [o.strip() for o in outputs.split(",") if o.strip()]
+    try:
+        vehicle = load_vehicle(vehicle_name)
+        if trajectory:
+            man = M.build(trajectory, vehicle, speed / 3.6)
+            channels = None if names == ["states"] else names
+            tg = trajectory_gramian(vehicle, man, speed / 3.6, channels)
+            w = normalised(tg.total)
+            cols = [FC.YAW, FC.YAW_RATE, FC.PITCH, FC.PITCH_RATE, FC.ROLL, FC.ROLL_RATE]
+            if as_json:
+                click.echo(
+                    json.dumps(
+                        {
+                            "states": list(tg.names),
+                            "columns": [tg.names[c] for c in cols],
+                            "table": w[:, cols].tolist(),
+                        }
+                    )
+                )
+                return
+            t = Table(
+                title=f"normalised empirical observability gramian along {trajectory} (thesis Table 3.1)"
+            )
+            t.add_column("state")
+            for c in cols:
+                t.add_column(tg.names[c], justify="right")
+            for i, name in enumerate(tg.names):
+                t.add_row(name, *[f"{w[i, c]:.3f}" for c in cols])
+            Console().print(t)
+            return
+        fn = yaw_model_modes if model == "yaw" else full_car_modes
+        m = fn(vehicle, names, speed=speed / 3.6, handwheel=handwheel * DEG, horizon=horizon)
+    except USER_ERRORS as exc:
+        _fail(exc)
+    if as_json:
+        click.echo(
+            json.dumps(
+                {
+                    "states": list(m.names),
+                    "eigenvalues": m.values.tolist(),
+                    "eigenvectors": m.vectors.tolist(),
+                    "observable_modes": m.observable(),
+                }
+            )
+        )
+        return
+    t = Table(
+        title=f"{model} model, outputs {', '.join(names)}: "
+        f"{m.observable()} of {len(m.values)} modes above 1e-9 of the largest"
+    )
+    t.add_column("state")
+    for j in range(len(m.values)):
+        t.add_column(f"{m.values[j]:.2e}", justify="right")
+    for i, name in enumerate(m.names):
+        t.add_row(name, *[f"{m.vectors[i, j]:.3f}" for j in range(len(m.values))])
+    Console().print(t)
+    Console().print(
+        "columns: the gramian's eigenvalues (output energy of a unit initial state along the mode)"
+    )
+
+
+@main.group("sensors")
+def sensors_group() -> None:
+    """Sensor selection (thesis 6.2)."""
+
+
+@sensors_group.command("rank")
+@click.option(
+    "--vehicle", "vehicle_name", default=DEFAULT_VEHICLE, show_default=True, help="Preset or TOML file."
+)
+@click.option(
+    "--check", is_flag=True, help="Also run the EKF with each set and report the roll error it reaches."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the ranking as JSON.")
+def sensors_rank_cmd(vehicle_name, check, as_json) -> None:
+    """Rank candidate sensor sets by the roll and LTR information of their outputs, with cost."""
+    from .analysis.vehicle_observability import achieved_roll_error, rank_sensor_sets, ranking_maneuvers
+
+    try:
+        vehicle = load_vehicle(vehicle_name)
+        maneuvers = ranking_maneuvers(vehicle)
+        with err_console.status("ranking sensor sets"):
+            ranking = rank_sensor_sets(vehicle, maneuvers)
+            if check:
+                for row in ranking:
+                    row["achieved_roll_rms_deg"] = achieved_roll_error(vehicle, maneuvers, row["channels"])
+    except USER_ERRORS as exc:
+        _fail(exc)
+    if as_json:
+        click.echo(json.dumps(ranking))
+        return
+    t = Table(title=f"sensor sets for {vehicle.name}, best roll bound first")
+    for col in (
+        "set",
+        "cost",
+        "roll bound [deg]",
+        "LTR bound",
+        *(["achieved roll RMS [deg]"] if check else []),
+    ):
+        t.add_column(col)
+    for r in ranking:
+        extra = [f"{r['achieved_roll_rms_deg']:.3f}"] if check else []
+        t.add_row(
+            r["name"], f"{r['cost']:.1f}", f"{r['roll_bound_deg']:.4f}", f"{r['ltr_bound']:.3f}", *extra
+        )
+    Console().print(t)
+
+
+@main.command("lyapunov")
+@click.option(
+    "--vehicle",
+    "vehicle_name",
+    default="table-i",
+    show_default=True,
+    help="'table-i' (Rajamani Table I as printed), a preset or a TOML file.",
+)
+@click.option("--strip", type=float, default=None, help="Check this roll strip [deg] only.")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Fig. 9 as a PNG.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
+    """Rajamani's Lyapunov check (19)-(24), corrected: a certificate and its roll range."""
+    from .analysis.lyapunov import RollCoefficients, certified_range, lyapunov_figure, search
+    from .models.roll_plane import RollPlaneParams
+
+    try:
+        if vehicle_name == "table-i":
+            rp, label = RollPlaneParams.table_i(), "Rajamani Table I as printed"
+        else:
+            vehicle = load_vehicle(vehicle_name)
+            rp, label = RollPlaneParams.from_vehicle(vehicle), vehicle.name
+        coef = RollCoefficients.from_roll_plane(rp)
+        cert = search(coef, strip * DEG) if strip else certified_range(coef)
+        if plot:
+            lyapunov_figure(coef, cert, plot, title=f"{label}: both sides of (24)")
+    except USER_ERRORS as exc:
+        _fail(exc)
+    result = {"model": label, "a": coef.a, "b": coef.b, "certificate": None}
+    if cert is not None:
+        result["certificate"] = {
+            "p1": cert.p1,
+            "p2": cert.p2,
+            "p3": cert.p3,
+            "strip_deg": math.degrees(cert.strip),
+            "region_deg": math.degrees(cert.region),
+        }
+    if as_json:
+        click.echo(json.dumps(result))
+        return
+    console = Console()
+    console.print(
+        f"{escape(label)}: phi'' = -a sin(phi) - b phi' cos(phi), "
+        f"a = {coef.a:.4g} 1/s^2, b = {coef.b:.4g} 1/s"
+    )
+    if cert is None:
+        console.print(
+            "[red]no certificate[/red]: "
+            + ("a <= 0, the roll dynamics are unstable" if coef.a <= 0 else "none on this strip")
+        )
+    else:
+        console.print(
+            f"V = {cert.p1:.4g} phi^2 + phi'^2 + 2 x {cert.p3:.4g} phi phi': "
+            f"V' < 0 for |phi| <= {math.degrees(cert.strip):.1f} deg; "
+            f"certified region of attraction reaches {math.degrees(cert.region):.1f} deg at zero roll rate"
+        )

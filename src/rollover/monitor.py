@@ -5,8 +5,9 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
 1. **sensor health** -- each channel is checked for a missing value (NaN), a value outside
    its physical range and a stuck value (the same reading many samples running); an
    unhealthy reading is left out of the update (the filter skips NaN) and flagged;
-2. **estimate** -- the 17-state EKF on the separated yaw-roll model (longitudinal speed,
-   lateral acceleration, yaw and roll rate, suspension deflections);
+2. **estimate** -- an EKF on the full-car model itself, the predictor's own model (23
+   states with the gyro biases; longitudinal speed, lateral acceleration, yaw and roll
+   rate, four suspension deflections), or on the thesis's separated yaw-roll model;
 3. **road bank** -- inertial tilt minus suspension roll, low-passed
    (:class:`rollover.estimation.bank.BankEstimator`), fed back to the EKF and the predictor;
 4. **predict** -- the full-car model from the estimate over the horizon, handwheel held,
@@ -18,7 +19,8 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
    and the CG height: the probability of rollover within the horizon is the share of
    members that reach the rollover angle. Members are refreshed ``sigma_per_update`` a
    sample (all of them when the gate opens), so the figure is at most a few samples old;
-6. **level** -- ``warning`` when the probability reaches ``warning_probability``;
+6. **level** -- ``warning`` when the probability reaches ``warning_probability`` and the
+   nominal prediction itself reaches the rollover angle;
    ``caution`` when it reaches ``caution_probability`` or the nominal prediction lifts two
    wheels within the horizon; ``none`` otherwise.
 
@@ -38,7 +40,7 @@ import pandas as pd
 from . import params as P
 from .estimation import signals as S
 from .estimation.bank import BankEstimator
-from .estimation.model_observers import SeparatedKalmanObserver
+from .estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
 from .models import full_car as FC
 from .models import separated as SEP
 from .prediction import FastPredictor, full_state_from_separated
@@ -65,23 +67,46 @@ SENSOR_RANGE = {
 NEVER_STUCK = ("handwheel",)  # a held handwheel legitimately reads the same value
 
 
-def heading_velocity(separated: np.ndarray) -> tuple[float, float]:
-    """Forward and lateral velocity in the heading frame from a separated-model state.
+def heading_velocity(full: np.ndarray) -> tuple[float, float]:
+    """Forward and lateral velocity in the heading frame from a full-car state.
 
     Parameters
     ----------
-    separated : numpy.ndarray
-        Separated-model state (road-frame velocities, yaw, road yaw).
+    full : numpy.ndarray
+        Full-car state (road-frame velocities, yaw, road yaw).
 
     Returns
     -------
     (float, float)
         u, v [m/s].
     """
-    rel = separated[SEP.YAW] - separated[SEP.ROAD_YAW]
+    rel = full[FC.YAW] - full[FC.ROAD_YAW]
     c, s = math.cos(rel), math.sin(rel)
-    vx, vy = separated[SEP.VX_ROAD], separated[SEP.VY_ROAD]
+    vx, vy = full[FC.VX_ROAD], full[FC.VY_ROAD]
     return float(vx * c + vy * s), float(-vx * s + vy * c)
+
+
+OBSERVERS = ("full", "separated")
+
+
+def _new_observer(kind: str, vehicle: Vehicle):
+    if kind == "full":
+        return FullCarKalmanObserver(vehicle)
+    return SeparatedKalmanObserver(vehicle, substeps="auto")
+
+
+def _full_state(obs, p: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The observer's estimate as full-car states."""
+    if isinstance(obs, FullCarKalmanObserver):
+        return obs.full_state()
+    return full_state_from_separated(obs.x, p, z[S.SUSP_FL : S.SUSP_RL + 1])
+
+
+def _uncertain_covariance(obs) -> np.ndarray:
+    """Covariance of (roll, roll rate, road-frame lateral velocity) of the estimate."""
+    m = FC if isinstance(obs, FullCarKalmanObserver) else SEP
+    slots = (m.ROLL, m.ROLL_RATE, m.VY_ROAD)
+    return obs.cov[np.ix_(slots, slots)].copy()
 
 
 class MonitorError(ValueError):
@@ -102,6 +127,9 @@ class MonitorSettings:
         Predictor integration method.
     model : {"full", "yaw-roll"}
         Predictor model: the full car (ours) or the integrated yaw-roll model (the thesis's).
+    observer : {"full", "separated"}
+        The EKF on the full-car model (the predictor's own model) or on the separated
+        yaw-roll model of thesis 4.1.
     caution_probability : float
         Probability of rollover that raises a caution.
     warning_probability : float
@@ -137,6 +165,7 @@ class MonitorSettings:
     dt: float = 0.01
     method: str = "heun"
     model: str = "full"
+    observer: str = "full"
     caution_probability: float = 0.25
     warning_probability: float = 0.5
     probability_gate_ltr: float = 0.7
@@ -180,6 +209,8 @@ class MonitorSettings:
             raise MonitorError("caution_probability must not exceed warning_probability")
         if self.method not in ("heun", "rk4"):
             raise MonitorError(f"method must be heun or rk4, got {self.method!r}")
+        if self.observer not in OBSERVERS:
+            raise MonitorError(f"observer must be one of {', '.join(OBSERVERS)}, got {self.observer!r}")
         if self.model not in ("full", "yaw-roll"):
             raise MonitorError(f"model must be full or yaw-roll, got {self.model!r}")
         if not (isinstance(self.sigma_per_update, int) and 1 <= self.sigma_per_update <= 8):
@@ -357,7 +388,7 @@ class RolloverMonitor:
         self.settings = settings or MonitorSettings()
         s = self.settings
         self.p = P.pack(vehicle)
-        self.observer = SeparatedKalmanObserver(vehicle, substeps="auto")
+        self.observer = _new_observer(s.observer, vehicle)
         self.bank_estimator = BankEstimator(s.bank_time_constant, max_roll_rate=0.05)
         self.health = SensorHealth(s.stuck_samples)
         self.cg_estimator = None
@@ -443,7 +474,7 @@ class RolloverMonitor:
         z_used = np.where(healthy, z, np.nan)
         dropout = self.t_last is not None and t - self.t_last > s.max_gap
         if dropout:  # restart the observer from the measurements, keep the bank and CG
-            self.observer = SeparatedKalmanObserver(self.vehicle, substeps="auto")
+            self.observer = _new_observer(s.observer, self.vehicle)
         self.t_last = t
         if healthy[S.HANDWHEEL]:
             if self._handwheel_t is not None and t > self._handwheel_t:
@@ -460,19 +491,19 @@ class RolloverMonitor:
         obs.step(t, z_used, bank)
         if not (np.all(np.isfinite(obs.x)) and np.all(np.isfinite(obs.cov))):
             # never let a non-finite estimate through: restart and flag the sample
-            self.observer = obs = SeparatedKalmanObserver(self.vehicle, substeps="auto")
+            self.observer = obs = _new_observer(s.observer, self.vehicle)
             obs.step(t, z_used, bank)
             dropout = True
         if self.cg_estimator is not None:
             self._update_cg(t, obs, z_used)
 
-        x_full = full_state_from_separated(obs.x, self.p, z_used[S.SUSP_FL : S.SUSP_RL + 1])
+        x_full = _full_state(obs, self.p, z_used)
         pred = self.predictor
         ttr, t_lift, peak_ltr = pred.predict(x_full, *self._inputs(bank))
         ltr_now = float(pred.ltr[0])
         probability = self._probability(obs, x_full, bank, peak_ltr)
         level = NONE
-        if probability >= s.warning_probability:
+        if probability >= s.warning_probability and math.isfinite(ttr):
             level = WARNING
         elif probability >= s.caution_probability or math.isfinite(t_lift):
             level = CAUTION
@@ -508,21 +539,24 @@ class RolloverMonitor:
         obs = self.observer
         if obs.t_last is None:
             return self.bank_estimator.bank
-        # the accelerometer's tilt with the EKF's yaw rate and speed (gyro bias removed);
+        # the accelerometer's tilt with the gyro's own yaw rate (the EKF's would have
+        # absorbed the bank into its gyro-bias state) and the EKF's speed;
         # updated only at quasi-steady state, where the sideslip acceleration that the tilt
-        # cannot tell from gravity is small (yaw and sideslip rates low-passed over 50 ms)
-        _, vy = heading_velocity(obs.x)
-        r = float(obs.x[SEP.YAW_RATE])
+        # cannot tell from gravity is small (yaw and sideslip accelerations low-passed over 0.2 s)
+        full = _full_state(obs, self.p, z)
+        u, vy = heading_velocity(full)
+        r = float(full[FC.YAW_RATE])
         dt = t - self._steady_t if self._steady_t is not None else 0.0
         if dt > 0:
-            w = min(dt / 0.05, 1.0)
+            w = min(dt / 0.2, 1.0)
             self._vy_dot += w * ((vy - self._vy_last) / dt - self._vy_dot)
             self._yaw_accel += w * ((r - self._r_last) / dt - self._yaw_accel)
         self._steady_t, self._vy_last, self._r_last = t, vy, r
-        steady = abs(self._vy_dot) < 0.2 and abs(self._yaw_accel) < 0.02 and abs(obs.roll_rate) < 0.03
+        steady = abs(self._vy_dot) < 0.3 and abs(self._yaw_accel) < 0.03 and abs(obs.roll_rate) < 0.03
         if not steady:
             return self.bank_estimator.bank
-        tilt = BankEstimator.tilt(z[S.AY] - self._vy_dot, heading_velocity(obs.x)[0], r)
+        yaw_rate = z[S.YAW_RATE] if math.isfinite(z[S.YAW_RATE]) else r
+        tilt = BankEstimator.tilt(z[S.AY], u, yaw_rate)
         if not math.isfinite(tilt):
             return self.bank_estimator.bank
         return self.bank_estimator.step(t, tilt, obs.roll, obs.roll_rate)
@@ -545,8 +579,7 @@ class RolloverMonitor:
         """The 8 symmetric sigma points: +-2 sigma along the (roll, roll rate, lateral
         velocity) covariance's Cholesky columns and the CG height (n = 4, equal weights)."""
         s = self.settings
-        slots = (SEP.ROLL, SEP.ROLL_RATE, SEP.VY_ROAD)
-        cov = obs.cov[np.ix_(slots, slots)].copy()
+        cov = _uncertain_covariance(obs)
         floors = (s.roll_std_floor, s.roll_rate_std_floor, s.lateral_velocity_std_floor)
         for i, f in enumerate(floors):
             cov[i, i] += f * f

@@ -19,7 +19,8 @@ import numpy as np
 
 from .._jit import jit
 from ..driver import N_SETTINGS
-from ..integrate import rk_step_masked
+from ..integrate import rk_step, rk_step_masked
+from ..models import full_car as FC
 from ..models import separated as SEP
 
 N_SUB = 4  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
@@ -28,11 +29,15 @@ N_SUB = 4  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
 SUBSTEPS_SLOT = N_SETTINGS
 ROLL_BIAS, YAW_BIAS = 15, 16
 N_FILTER = 17
+# the full-car filter: the 21 full-car states, then the gyro biases
+FC_ROLL_BIAS, FC_YAW_BIAS = 21, 22
+N_FC_FILTER = 23
+N_FC_MEAS = 8  # vx, ay_body, yaw rate, roll rate, four suspension deflections
 
 # transition codes
-FX_FULL, FX_GROUP, FX_PENDULUM, FX_LINEAR = 0, 1, 2, 3
+FX_FULL, FX_GROUP, FX_PENDULUM, FX_LINEAR, FX_FULL_CAR = 0, 1, 2, 3, 4
 # measurement codes
-HX_FULL, HX_YAW, HX_ROLL, HX_PENDULUM, HX_LINEAR = 0, 1, 2, 3, 4
+HX_FULL, HX_YAW, HX_ROLL, HX_PENDULUM, HX_LINEAR, HX_FULL_CAR = 0, 1, 2, 3, 4, 5
 
 # (no global arrays inside the kernels: numba would refuse to cache them)
 
@@ -139,6 +144,49 @@ def hx_roll(x, args):
 
 
 @jit
+def fx_full_car(x, dt, args):
+    """Transition of the 23-state full-car filter: the full car over dt by RK4 sub-steps
+    (the settings choose free-rolling wheels and the sub-steps), biases constant."""
+    p, road, steer, settings, switch, _, _ = args
+    n = FC.N_STATES
+    n_sub = N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
+    h = dt / n_sub
+    ta, tb, tc = _rk4_tableau()
+    zero = np.zeros((2, 1))
+    rhs_args = (p, road, False, steer, zero, zero, zero, settings, switch)
+    aux = np.zeros(FC.N_AUX)
+    aux_first = np.zeros(FC.N_AUX)
+    work = np.zeros((4, n))
+    stage = np.zeros(n)
+    state = x[:n].copy()
+    new = np.zeros(n)
+    for _ in range(n_sub):
+        rk_step(FC.full_car_rhs, 0.0, state, h, ta, tb, tc, rhs_args, aux, aux_first, work, stage, new)
+        state[:] = new
+    out = x.copy()
+    out[:n] = state
+    return out
+
+
+@jit
+def hx_full_car(x, args):
+    """[vx, ay_body, yaw_rate_body + bias, roll_rate_body + bias, 4 spring deflections]."""
+    p, road, steer, settings, switch, _, _ = args
+    aux = np.zeros(FC.N_AUX)
+    dx = np.zeros(FC.N_STATES)
+    zero = np.zeros((2, 1))
+    FC.full_car_rhs(0.0, x[: FC.N_STATES], p, road, False, steer, zero, zero, zero, settings, switch, aux, dx)
+    z = np.empty(N_FC_MEAS)
+    z[0] = aux[FC.AUX_VX]
+    z[1] = aux[FC.AUX_AY_BODY]
+    z[2] = aux[FC.AUX_YAW_RATE_BODY] + x[FC_YAW_BIAS]
+    z[3] = aux[FC.AUX_ROLL_RATE_BODY] + x[FC_ROLL_BIAS]
+    for i in range(4):
+        z[4 + i] = aux[FC.AUX_SUSP_DEFL + i]
+    return z
+
+
+@jit
 def pendulum_fx(x, dt, args):
     """Damped pendulum (p[0] = g/L, p[1] = damping) over dt by RK4: the filters' test model."""
     p = args[0]
@@ -192,6 +240,8 @@ def model_fx(code, x, dt, args):
         return fx_group(x, dt, args)
     if code == FX_LINEAR:
         return linear_fx(x, dt, args)
+    if code == FX_FULL_CAR:
+        return fx_full_car(x, dt, args)
     return pendulum_fx(x, dt, args)
 
 
@@ -206,6 +256,8 @@ def model_hx(code, x, args):
         return hx_roll(x, args)
     if code == HX_LINEAR:
         return linear_hx(x, args)
+    if code == HX_FULL_CAR:
+        return hx_full_car(x, args)
     return pendulum_hx(x, args)
 
 

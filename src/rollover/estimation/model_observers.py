@@ -50,6 +50,14 @@ def kalman_step_full(kind, x, cov, z, q, r, dt, args, iterations, alpha, beta, k
 
 
 @jit
+def kalman_step_full_car(x, cov, z, q, r, dt, args):
+    """One EKF predict + update of the 23-state full-car filter."""
+    repaired = F.ekf_predict(K.FX_FULL_CAR, x, cov, q, dt, args)
+    F.ekf_update(K.HX_FULL_CAR, x, cov, z, r, args, 1)
+    return repaired
+
+
+@jit
 def thesis_step(full, cov_yaw, cov_roll, z_yaw, z_roll, q_yaw, q_roll, r_yaw, r_roll, dt, base):
     """One sample of the switching observer: yaw filter, then roll filter. Returns repairs."""
     p, road, steer, settings, switch = base
@@ -84,12 +92,12 @@ _NO_FULL = np.zeros(SEP.N_STATES)
 _NO_ROWS = np.zeros(0, dtype=np.int64)
 
 
-class _SeparatedBase:
+class _ModelObserverBase:
     """Inputs and bookkeeping shared by the model observers."""
 
-    def __init__(self, vehicle: Vehicle, speed: float | None):
+    def __init__(self, vehicle: Vehicle, speed: float | None, pitch_locked: bool = True):
         self.vehicle = vehicle
-        self.p = P.pack(vehicle, pitch_locked=True)
+        self.p = P.pack(vehicle, pitch_locked=pitch_locked)
         self.settings = np.zeros(N_SETTINGS)
         self.switch = np.array([NEVER])
         self.steer = np.zeros((2, 1))
@@ -151,7 +159,7 @@ def _q_full(dt: float) -> np.ndarray:
 R_FULL = np.diag([0.1**2, 0.05**2, (0.2 * DEG) ** 2, (0.2 * DEG) ** 2, 0.5e-3**2 / 2, 0.5e-3**2 / 2])
 
 
-class SeparatedKalmanObserver(_SeparatedBase):
+class SeparatedKalmanObserver(_ModelObserverBase):
     """EKF, iterated EKF or UKF on the separated model with gyro biases (17 states).
 
     Parameters
@@ -283,7 +291,7 @@ class SeparatedKalmanObserver(_SeparatedBase):
         return float(math.sqrt(self.cov[SEP.ROLL, SEP.ROLL]))
 
 
-class ThesisSwitchingObserver(_SeparatedBase):
+class ThesisSwitchingObserver(_ModelObserverBase):
     """The thesis's switching observer: a yaw-model EKF and a roll-model EKF, alternately.
 
     Parameters
@@ -359,8 +367,125 @@ class ThesisSwitchingObserver(_SeparatedBase):
         return float(math.sqrt(self.cov_roll[SEP.ROLL - SEP.N_YAW, SEP.ROLL - SEP.N_YAW]))
 
 
+class FullCarKalmanObserver(_ModelObserverBase):
+    """EKF on the full-car model itself (23 states: the 21 full-car states, gyro biases).
+
+    The monitor's observer: the estimate is the predictor's initial state as it is, in the
+    predictor's own model, so no state is lost or guessed in between. The wheels are held
+    at free rolling (the coasting predictor's setting), which lets the model advance a
+    100 Hz sample in one 10 ms RK4 step; the speed measurement is the heading speed.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    speed : float, optional
+        Initial speed [m/s]; by default the first speed measurement.
+    max_step : float
+        Longest RK4 sub-step of the model [s].
+    """
+
+    name = "ekf-full"
+
+    def __init__(self, vehicle: Vehicle, speed: float | None = None, max_step: float = 0.01):
+        from ..driver import FREE_ROLLING
+        from ..models import full_car as FC
+
+        if not (math.isfinite(max_step) and 1e-4 <= max_step <= 0.05):
+            raise ValueError(f"max_step must be in [0.1, 50] ms, got {max_step!r}")
+        super().__init__(vehicle, speed, pitch_locked=False)
+        self.max_step = max_step
+        self.settings = np.zeros(N_SETTINGS + 1)
+        self.settings[FREE_ROLLING] = 1.0
+        self.x = np.zeros(K.N_FC_FILTER)
+        d2 = DEG**2
+        self.cov = np.diag(
+            [
+                1e-2,
+                1.0,
+                1e-2,
+                1.0,
+                1e-4,
+                1e-2,
+                1e-6,
+                0.01,
+                (1 * DEG) ** 2,
+                1e-3,
+                (2 * DEG) ** 2,
+                (5 * DEG) ** 2,
+            ]
+            + [1e-4]
+            + [1.0] * 4
+            + [1e-4] * 4
+            + [1.5**2 * d2, 1.5**2 * d2]
+        )
+        q = [1e-4, 0.3**2, 1e-4, 0.3**2, 1e-7, 0.05**2, 1e-6, 0.2**2, 1e-7, 0.3**2, 1e-7, 0.3**2, 1e-8]
+        q += [1e-4] * 4 + [0.01**2] * 4 + [(0.05 * DEG) ** 2] * 2
+        self.q_rate = np.array(q)
+        self.r = np.diag([0.1**2, 0.05**2, (0.2 * DEG) ** 2, (0.2 * DEG) ** 2] + [0.5e-3**2] * 4)
+        self._fc = FC
+
+    def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
+        """Take one sample.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        z : numpy.ndarray
+            Measurement vector (``signals.MEAS_NAMES`` order).
+        bank : float
+            Road bank [rad] (known or estimated).
+        grade : float
+            Road grade [rad].
+        """
+        FC = self._fc
+        first, dt = self._inputs(t, z, bank, grade)
+        if first:
+            speed = self.initial_speed
+            if speed is None:
+                speed = z[S.VX] if np.isfinite(z[S.VX]) else 0.0
+            self.x[: FC.N_STATES] = FC.initial_state(self.vehicle, float(speed), self.p)
+            return
+        self.settings[K.SUBSTEPS_SLOT] = max(1, math.ceil(dt / self.max_step - 1e-9))
+        args = (self.p, self.road, self.steer, self.settings, self.switch, _NO_FULL, _NO_ROWS)
+        zz = np.array([z[S.VX], z[S.AY], z[S.YAW_RATE], z[S.ROLL_RATE], *z[S.SUSP_FL : S.SUSP_RL + 1]])
+        self.repairs += kalman_step_full_car(
+            self.x, self.cov, zz, np.diag(self.q_rate * dt), self.r, dt, args
+        )
+
+    def full_state(self) -> np.ndarray:
+        """The 21 full-car states of the estimate.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return self.x[: self._fc.N_STATES].copy()
+
+    @property
+    def roll(self) -> float:
+        """Roll relative to the road [rad]."""
+        return float(self.x[self._fc.ROLL])
+
+    @property
+    def roll_rate(self) -> float:
+        """Roll rate [rad/s]."""
+        return float(self.x[self._fc.ROLL_RATE])
+
+    @property
+    def gyro_bias(self) -> float:
+        """Roll-rate gyro bias estimate [rad/s]."""
+        return float(self.x[K.FC_ROLL_BIAS])
+
+    @property
+    def roll_std(self) -> float:
+        """Standard deviation of the roll estimate [rad]."""
+        return float(math.sqrt(self.cov[self._fc.ROLL, self._fc.ROLL]))
+
+
 def make_model_observer(name: str, vehicle: Vehicle, **options):
-    """Build ``ekf``, ``iekf``, ``ukf`` or ``thesis`` for a vehicle.
+    """Build ``ekf``, ``iekf``, ``ukf``, ``ekf-full`` or ``thesis`` for a vehicle.
 
     Parameters
     ----------
@@ -377,4 +502,6 @@ def make_model_observer(name: str, vehicle: Vehicle, **options):
     """
     if name == "thesis":
         return ThesisSwitchingObserver(vehicle, **options)
+    if name == "ekf-full":
+        return FullCarKalmanObserver(vehicle, **options)
     return SeparatedKalmanObserver(vehicle, kind=name, **options)

@@ -1,0 +1,220 @@
+"""The streaming monitor: warnings against simulated truth, degraded sensors, replay, CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rollover import maneuvers as M
+from rollover import simulate
+from rollover.cli import main
+from rollover.indices import time_to_threshold
+from rollover.mainjob import read_sample, sample_log_path
+from rollover.monitor import MonitorError, MonitorSettings, RolloverMonitor, replay
+from rollover.road import Road
+from rollover.sensors import with_measurements
+
+MPH = 0.44704
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def sample_log():
+    return read_sample()
+
+
+@pytest.fixture(scope="module")
+def sample_replay(suv, sample_log):
+    return replay(sample_log, suv)
+
+
+def test_ttr_on_a_constructed_trajectory():
+    """Roll rising linearly at 10 deg/s from 20 deg crosses 45 deg at exactly 2.5 s."""
+    t = np.linspace(0.0, 4.0, 401)
+    roll = (20 + 10 * t) * DEG
+    assert time_to_threshold(t, roll, 45 * DEG) == pytest.approx(2.5, abs=1e-9)
+    assert time_to_threshold(t, -roll, 45 * DEG) == pytest.approx(2.5, abs=1e-9)  # either side
+    assert time_to_threshold(t, roll, 70 * DEG) == math.inf
+
+
+def test_ltr_is_exactly_one_at_two_wheel_lift(suv):
+    """In simulation |LTR| reaches 1 exactly when a side's tires lift, and not before."""
+    speed = 50 * MPH
+    res = simulate(suv, M.build("fishhook", suv, speed), speed, duration=4.0)
+    df = res.table
+    left = np.maximum(df["tire_defl_fl"], df["tire_defl_rl"]).to_numpy()
+    right = np.maximum(df["tire_defl_fr"], df["tire_defl_rr"]).to_numpy()
+    lifted = (left <= 0) | (right <= 0)
+    ltr = df["ltr"].abs().to_numpy()
+    assert lifted.any()
+    np.testing.assert_allclose(ltr[lifted], 1.0, atol=1e-12)
+    assert ltr[~lifted].max() < 1.0
+
+
+def test_the_sample_fishhook_is_warned_before_the_wheels_lift(sample_replay, sample_log, suv):
+    levels = sample_replay["level"]
+    t = sample_replay["t"].to_numpy()
+    first_warning = t[(levels == "warning").to_numpy()].min()
+    lift = t[(sample_log["ltr"].abs() >= 1 - 1e-9).to_numpy()].min()
+    rollover = t[(sample_log["roll"].abs() >= suv.critical_roll).to_numpy()].min()
+    assert first_warning < lift < rollover
+    # the predicted time to rollover at the warning is the actual one within 0.5 s
+    k = int(np.flatnonzero(t == first_warning)[0])
+    assert sample_replay["ttr"].iloc[k] == pytest.approx(rollover - first_warning, abs=0.5)
+    # the estimate follows the truth
+    err = sample_replay["roll"].to_numpy() - sample_log["roll"].to_numpy()
+    assert np.sqrt(np.mean(err**2)) < 0.5 * DEG
+    assert set(levels) <= {"none", "caution", "warning"}
+
+
+def test_no_warning_without_rollover(suv):
+    """A fishhook below the tip-up speed: no warning, no probability."""
+    speed = 35 * MPH
+    res = simulate(suv, M.build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
+    out = replay(with_measurements(res.table, seed=3), suv)
+    assert res.events["two_wheel_lift"] is None
+    assert (out["level"] != "warning").all()
+    assert out["probability"].max() < 0.5
+
+
+def test_replay_is_deterministic(sample_log, sample_replay, suv):
+    again = replay(sample_log, suv)
+    pd.testing.assert_frame_equal(again, sample_replay)
+
+
+def test_left_and_right_fishhooks_warn_at_the_same_time(suv):
+    """Mirror symmetry through the whole chain: sensors (same seed), EKF, predictor."""
+    speed = 50 * MPH
+    firsts = []
+    for direction in ("left", "right"):
+        man = M.build("fishhook", suv, speed, direction=direction)
+        res = simulate(suv, man, speed, duration=3.0, dt=1e-3, record_every=10)
+        out = replay(with_measurements(res.table, seed=0), suv)
+        firsts.append(out["t"][out["level"] == "warning"].min())
+    assert firsts[0] == pytest.approx(firsts[1], abs=0.05)
+
+
+def test_degraded_log_runs_with_flags_and_no_nan(sample_log, suv):
+    """NaN bursts, a stuck sensor and a dropout: flagged unhealthy, no NaN anywhere, and the
+    rollover still warned before the lift."""
+    log = sample_log.copy()
+    log.loc[50:60, "meas_ay"] = np.nan  # NaN burst
+    log.loc[80:160, "meas_roll_rate"] = log.loc[80, "meas_roll_rate"]  # stuck gyro
+    log.loc[100:103, "meas_susp_fl"] = 5.0  # out of range
+    log = log.drop(index=range(30, 40)).reset_index(drop=True)  # 0.1 s dropout
+    out = replay(log, suv)
+    numeric = out.select_dtypes("number")
+    assert not numeric.isna().any().any()
+    assert not out["ok_ay"].iloc[40:51].any()
+    stuck = out["ok_roll_rate"].to_numpy()
+    assert not stuck[130:150].any() and stuck[:70].all()
+    assert not out["ok_susp_fl"].iloc[90:94].any()
+    lift = log["t"][log["ltr"].abs() >= 1 - 1e-9].min()
+    assert out["t"][out["level"] == "warning"].min() < lift
+
+
+def test_long_gap_restarts_the_observer_and_flags_it(suv):
+    mon = RolloverMonitor(suv)
+    z = {"vx": 20.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0, "handwheel": 0.0}
+    mon.update(0.0, z)
+    mon.update(0.01, z)
+    status = mon.update(2.0, z)
+    assert status.dropout
+    assert not mon.update(2.01, z).dropout
+
+
+def test_monitor_rejects_bad_input(suv):
+    mon = RolloverMonitor(suv)
+    mon.update(0.0, {"vx": 20.0})
+    with pytest.raises(MonitorError, match="time must increase"):
+        mon.update(0.0, {"vx": 20.0})
+    with pytest.raises(MonitorError, match="unknown measurement"):
+        mon.update(0.1, {"speed": 20.0})
+    with pytest.raises(MonitorError, match="entries"):
+        mon.update(0.2, [1.0, 2.0])
+    with pytest.raises(MonitorError, match="finite"):
+        mon.update(math.nan, {"vx": 20.0})
+    with pytest.raises(MonitorError, match="caution_probability"):
+        MonitorSettings(caution_probability=0.9, warning_probability=0.5)
+    with pytest.raises(MonitorError, match="unknown monitor setting"):
+        MonitorSettings.from_dict({"horizn": 2.0})
+    with pytest.raises(MonitorError, match="bank"):
+        MonitorSettings(bank="guess")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.fixed_dictionaries(
+        {
+            "vx": st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True)),
+            "ay": st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True)),
+            "roll_rate": st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True)),
+            "susp_fl": st.one_of(st.none(), st.floats(allow_nan=True, allow_infinity=True)),
+        }
+    )
+)
+def test_any_reading_gives_a_finite_status(suv, reading):
+    mon = RolloverMonitor(suv)
+    good = {"vx": 20.0, "ay": 0.1, "yaw_rate": 0.0, "roll_rate": 0.0, "handwheel": 0.0}
+    mon.update(0.0, good)
+    s = mon.update(0.01, reading)
+    s = mon.update(0.02, good)
+    for value in (s.roll, s.roll_rate, s.ltr, s.probability, s.bank):
+        assert math.isfinite(value)
+    assert s.level in ("none", "caution", "warning")
+
+
+def test_bank_estimate_on_a_banked_road(sedan):
+    """Straight on a 10 deg bank: the monitor finds the bank from tilt minus suspension roll,
+    within the bound the yaw gyro's bias sets: v * bias / g = 2.5 deg at 25 m/s and the
+    sensor model's largest bias, 1 deg/s (docs/evaluation.md)."""
+    bound = 25.0 * 1.0 * DEG / 9.81
+    res = simulate(sedan, M.straight(6.0), 25.0, Road.constant(bank=10 * DEG), dt=1e-3, record_every=10)
+    out = replay(with_measurements(res.table, seed=2), sedan)
+    assert out["bank"].iloc[-1] == pytest.approx(10 * DEG, abs=bound)
+    flat = replay(
+        with_measurements(simulate(sedan, M.straight(3.0), 25.0, record_every=10).table, seed=2), sedan
+    )
+    assert abs(flat["bank"].iloc[-1]) < bound
+
+
+def test_run_command_on_the_sample(tmp_path):
+    out = tmp_path / "run"
+    result = CliRunner().invoke(main, ["run", "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output)
+    for key in (
+        "first_caution",
+        "first_warning",
+        "predicted_two_wheel_lift",
+        "two_wheel_lift",
+        "rollover",
+        "lead_time",
+    ):
+        assert key in summary
+    assert summary["lead_time"] > 0
+    table = pd.read_csv(out / "monitor.csv")
+    for col in ("t", "roll", "roll_rate", "ltr", "ttr", "probability", "level"):
+        assert col in table.columns
+    assert set(table["level"]) <= {"none", "caution", "warning"}
+    assert json.loads((out / "summary.json").read_text()) == summary
+    assert (out / "monitor.png").stat().st_size > 10_000
+
+
+def test_run_command_reports_a_bad_log(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,meas_ay\n0,1\n0,2\n")
+    result = CliRunner().invoke(main, ["run", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code != 0
+    assert "Error" in result.output and "Traceback" not in result.output
+
+
+def test_sample_log_is_bundled():
+    assert sample_log_path().exists()
