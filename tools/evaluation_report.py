@@ -16,6 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from rollover import load_vehicle
@@ -24,6 +25,14 @@ from rollover.evaluate import Battery, battery_figure, run_battery
 from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def _ttr(value: float) -> str:
+    return "no rollover within the horizon" if math.isinf(value) else f"{value:.2f} s"
 
 
 def _f(x, fmt="{:.2f}"):
@@ -73,12 +82,91 @@ def main() -> None:
             text=True,
         ).stdout
     )
-    lines = _page(summary_run, cases, battery, summary, runs, bench)
+    checks = design_checks()
+    lines = _page(summary_run, cases, battery, summary, runs, bench, checks)
     Path(args.out).write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
 
 
-def _page(run, cases, battery, s, runs, bench) -> list[str]:
+def design_checks() -> dict:
+    """The numbers behind the monitor's design choices, measured here."""
+    import numpy as np
+
+    from rollover import maneuvers as M
+    from rollover import simulate
+    from rollover.estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
+    from rollover.estimation.signals import measurement_matrix
+    from rollover.models import full_car as FC
+    from rollover.monitor import MonitorSettings, heading_velocity, replay
+    from rollover.params import pack
+    from rollover.prediction import FastPredictor, full_state_from_separated
+    from rollover.sensors import with_measurements
+
+    out = {}
+    sedan = load_vehicle("thesis")
+    suv = load_vehicle(SAMPLE_VEHICLE)
+    # 1. the wheel-spin eigenvalues on a J-turn and what they do to a 10 ms prediction
+    a = M.reference_steer_angle(sedan)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
+    k = 800
+    x = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+    hw = float(truth.table["handwheel"].iloc[k])
+    pred = FastPredictor(sedan, horizon=3.0, free_rolling=False)
+    pred.steer[1, :] = hw
+
+    def f(xx):
+        dx = np.zeros(FC.N_STATES)
+        FC.full_car_rhs(0.0, xx, *pred.args, np.zeros(FC.N_AUX), dx)
+        return dx
+
+    jac = np.column_stack(
+        [(f(x + 1e-6 * np.eye(21)[j]) - f(x - 1e-6 * np.eye(21)[j])) / 2e-6 for j in range(21)]
+    )
+    eig = np.linalg.eigvals(jac).real
+    out["fastest_modes"] = sorted(eig)[:4]
+    out["truth_ttr"] = truth.events["rollover"] - 0.8
+    out["ttr_spin_10ms"] = pred.predict(x, hw)[0]
+    out["ttr_free_10ms"] = FastPredictor(sedan, horizon=3.0).predict(x, hw)[0]
+    # 2. separated-model EKF against the full-car EKF on the sample log
+    log = pd.read_csv(sample_log_path())
+    speed = 50 * 0.44704
+    full_truth = simulate(suv, M.build("fishhook", suv, speed), speed, duration=3.0, dt=1e-3, record_every=10)
+    tlog = with_measurements(full_truth.table, seed=7)
+    z_all = measurement_matrix(tlog)
+    p = pack(suv)
+    errs = {}
+    for name, obs in (
+        ("separated", SeparatedKalmanObserver(suv, substeps="auto")),
+        ("full", FullCarKalmanObserver(suv)),
+    ):
+        e = []
+        for i, (t, z) in enumerate(zip(tlog["t"].to_numpy(), z_all, strict=True)):
+            obs.step(float(t), z)
+            xe = obs.full_state() if name == "full" else full_state_from_separated(obs.x, p, z[4:8])
+            xt = tlog[list(FC.STATE_NAMES)].iloc[i].to_numpy()
+            e.append([heading_velocity(xe)[1] - heading_velocity(xt)[1], xe[FC.YAW_RATE] - xt[FC.YAW_RATE],
+                      xe[FC.PITCH_RATE] - xt[FC.PITCH_RATE], xe[FC.ROLL] - xt[FC.ROLL]])  # fmt: skip
+        errs[name] = np.sqrt(np.mean(np.array(e) ** 2, axis=0))
+    out["estimator_errors"] = errs
+    # 3. steering extrapolation in a fishhook that only tips up
+    speed = 45 * 0.44704
+    tip = simulate(suv, M.build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
+    tip_log = with_measurements(tip.table, seed=1)
+    out["tip_up_45mph"] = {
+        "two_wheel_lift": tip.events["two_wheel_lift"],
+        "rollover": tip.events["rollover"],
+    }
+    for ext in (0.0, 0.2):
+        bb = replay(tip_log, suv, MonitorSettings(steer_extrapolation=ext))
+        out["tip_up_45mph"][f"warned_at_extrapolation_{ext:g}"] = bool((bb["level"] == "warning").any())
+    # 4. bank error on flat roads
+    banks = [float(np.abs(bb["bank"]).max())]
+    banks.append(float(np.abs(replay(log, suv)["bank"]).max()))
+    out["flat_bank_error_deg"] = [math.degrees(b) for b in banks]
+    return out
+
+
+def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
     L = [
         "# Prediction, warning and evaluation",
         "",
@@ -96,27 +184,42 @@ def _page(run, cases, battery, s, runs, bench) -> list[str]:
         "",
         "**Why the estimator runs the full-car model.** A first version ran the 17-state EKF on",
         "the thesis's separated model and mapped its state onto the full car for the prediction.",
-        "Its roll was good (0.02-0.16 deg RMS), but its lateral velocity, yaw rate and the missing",
-        "pitch rate were off by 0.2-0.3 m/s, about 1 deg/s and 0.04 rad/s during a fishhook, and",
-        "near the threshold these small errors turn a predicted recovery into a predicted rollover.",
-        "Running the EKF in the predictor's own model removes the mapping.",
+        "Over the first 3 s of the sample fishhook (RMS errors against the truth):",
         "",
-        "**Free-rolling wheels in the predictor and the EKF.** Under load the wheel-spin mode of",
-        "the full car has eigenvalues of -200 to -470 1/s. An explicit step of 5 ms or more then",
-        "rings, the slip ratio oscillates, and through the friction ellipse the lateral force",
-        "collapses: at 10 ms the prediction missed rollovers outright. While coasting, a free-",
-        "rolling wheel has no slip, so the predictor holds the wheels at free rolling",
-        "(`driver.FREE_ROLLING`). Against the full model at 1 ms RK4 this moves the predicted",
-        "rollover time by 8 ms (tests/test_prediction.py).",
+        "| EKF on | lateral velocity [m/s] | yaw rate [deg/s] | pitch rate [deg/s] | roll [deg] |",
+        "|---|---|---|---|---|",
+        *[
+            f"| {name} model | {e[0]:.3f} | {math.degrees(e[1]):.2f} | {math.degrees(e[2]):.2f} | {math.degrees(e[3]):.3f} |"
+            for name, e in checks["estimator_errors"].items()
+        ],
+        "",
+        "Near the threshold, errors of this size turn a predicted recovery into a predicted",
+        "rollover. Running the EKF in the predictor's own model removes the mapping and the",
+        "separated model's bias.",
+        "",
+        "**Free-rolling wheels in the predictor and the EKF.**",
+        "",
+        "- Under load the full car's fastest modes are wheel spin, at",
+        f"  {', '.join(f'{v:.0f}' for v in checks['fastest_modes'])} 1/s (the J-turn state at 0.8 s).",
+        "- An explicit step of 10 ms is outside their stability region: the slip ratio rings,",
+        "  and through the friction ellipse the lateral force collapses.",
+        f"- From that state the rollover comes in {checks['truth_ttr']:.2f} s. A 10 ms Heun",
+        f"  prediction with the wheel spin integrated says {_ttr(checks['ttr_spin_10ms'])}; with the",
+        f"  wheels free-rolling it says {checks['ttr_free_10ms']:.2f} s.",
+        "- While coasting, a free-rolling wheel has no slip. So the predictor holds the wheels",
+        "  at free rolling (`driver.FREE_ROLLING`), tested against the full model at 1 ms in",
+        "  tests/test_prediction.py.",
         "",
         "**Defaults, argued:**",
         "",
-        "- Horizon 2 s, as in the issue. The wheels lift 0.4-1.2 s after the decisive steering",
-        "  input in the battery's maneuvers, and a 2 s horizon covers the lift and the tip-over",
-        "  after it.",
+        "- Horizon 2 s, as in the issue. It covers the lift and the tip-over after it in the",
+        "  battery's maneuvers.",
         "- Handwheel held: this is the thesis's predictor. `steer_extrapolation` continues the",
-        "  current handwheel rate for a set time instead. It warns earlier, but it also raised",
-        "  false alarms in fishhooks that only tip up, so it is off by default.",
+        "  current handwheel rate for a set time instead. In the tall_suv fishhook at 45 mph,",
+        f"  which lifts two wheels (at {checks['tip_up_45mph']['two_wheel_lift']:.2f} s) but does not roll",
+        f"  over, does the monitor warn? {_yes(checks['tip_up_45mph']['warned_at_extrapolation_0'])} with the angle",
+        f"  held, {_yes(checks['tip_up_45mph']['warned_at_extrapolation_0.2'])} with 0.2 s of extrapolation. So the",
+        "  extrapolation is off by default.",
         "- Sigma points: +-2 sigma (n = 4) along roll, roll rate and lateral velocity from the EKF",
         "  covariance, plus the CG height at +-2 x 3 cm. Floors of 0.5 deg, 2 deg/s and 0.1 m/s",
         "  stand for model error. The EKF's own covariance (about 0.01 deg) would make the",
@@ -132,10 +235,14 @@ def _page(run, cases, battery, s, runs, bench) -> list[str]:
         "- Bank: the inertial tilt asin((a_y - v_x r)/g), using the gyro's own yaw rate, minus the",
         "  EKF's roll relative to the road, low-passed over 1 s. It updates only at quasi-steady",
         "  state (sideslip acceleration < 0.3 m/s^2, yaw acceleration < 0.03 rad/s^2, roll",
-        "  rate < 0.03 rad/s). Its error is bounded by v x (yaw-gyro bias) / g: 2.5 deg at 25 m/s",
-        "  for the sensor model's largest bias of 1 deg/s, and 0.3-1.7 deg in the fishhooks on",
-        "  a flat road. The EKF's bias-corrected yaw rate cannot be used here: on a straight,",
-        "  banked road the EKF explains the bank's lateral acceleration as gyro bias.",
+        "  rate < 0.03 rad/s).",
+        "  - On a straight road its error is v x (yaw-gyro bias) / g: 2.5 deg at 25 m/s for the",
+        "    sensor model's largest bias of 1 deg/s (tests/test_monitor.py).",
+        "  - In maneuvers, transients that pass the gate add to it. On a flat road the largest",
+        f"    estimate was {checks['flat_bank_error_deg'][0]:.2f} deg in the 45 mph fishhook and",
+        f"    {checks['flat_bank_error_deg'][1]:.2f} deg on the sample.",
+        "  - The EKF's bias-corrected yaw rate cannot be used here: on a straight, banked road",
+        "    the EKF explains the bank's lateral acceleration as gyro bias.",
         "",
         "## Main job on the bundled sample",
         "",

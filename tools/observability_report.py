@@ -123,7 +123,7 @@ def main() -> None:
         "(`tests/test_observability.py` checks this.) The model comparison, though, shows",
         "that the pitch-locked model misses the full car's rollover in the harsh maneuvers",
         "(docs/models.md). A weak correlation along a benign trajectory does not make pitch",
-        "negligible at the limit, which the thesis also suspects for heave.",
+        "negligible at the limit; the thesis says the same of heave.",
         "",
         "Cross-check: on linear systems the empirical gramian equals the analytic one (Van Loan,",
         "and scipy's Lyapunov solver for the infinite horizon) to 1e-6 relative",
@@ -137,6 +137,8 @@ def main() -> None:
         r["achieved"] = achieved_roll_error(sedan, mans, r["channels"])
     rho_roll = spearmanr([r["roll_bound_deg"] for r in ranking], [r["achieved"] for r in ranking]).statistic
     achieved = {r["name"]: r["achieved"] for r in ranking}
+    ekf_sets = [r for r in ranking if set(r["channels"]) not in ({"roll_rate", "tilt"}, {"ay", "roll_rate"})]
+    rho_ekf = spearmanr([r["roll_bound_deg"] for r in ekf_sets], [r["achieved"] for r in ekf_sets]).statistic
     rho_window = {}
     for window in (1.0, 2.0):  # does a longer window rank the sets better?
         longer = rank_sensor_sets(sedan, mans, points=8, window=window)
@@ -155,8 +157,9 @@ def main() -> None:
         "  inverse of gramian + prior bounds the variance of the roll angle and of the",
         "  load-transfer ratio. It is an information bound over a short window, far below any",
         "  filter's steady error. What it is good for is the ranking.",
-        "- Column 'achieved': the monitor's full-car EKF run with only that set (the kinematic",
-        "  observer for gyro + tilt), on the same maneuvers with seeds 1 and 2.",
+        "- Column 'achieved': the observer built for the set, on the same maneuvers with seeds 1",
+        "  and 2. Rajamani's kinematic observer runs the gyro + tilt set and his dynamic observer",
+        "  the accelerometer + gyro set; the monitor's full-car EKF runs the others.",
         "- Costs are ASSUMED relative prices: "
         + ", ".join(f"{k} {v:g}" for k, v in SENSOR_COST.items())
         + ".",
@@ -174,7 +177,8 @@ def main() -> None:
     L += [
         "",
         f"Spearman rank correlation between the bound and the achieved error: **{rho_roll:.2f}**",
-        "(1 means the bound orders the sets exactly as the filter does).",
+        f"over all sets, {rho_ekf:.2f} over the {len(ekf_sets)} sets the same EKF runs (1 means the bound",
+        "orders the sets exactly as the filters do).",
         "",
         f"- Best by the bound: {ranking[0]['name']}. Best achieved: {by_achieved[0]['name']}",
         f"  ({by_achieved[0]['achieved']:.3f} deg at cost {by_achieved[0]['cost']:.1f}); the runner-up is",

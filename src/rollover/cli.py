@@ -723,6 +723,8 @@ def run_cmd(
         table.add_row("actual rollover (log truth)", _fmt(summary.get("rollover")))
         table.add_row("lead time before two-wheel lift", _fmt(summary["lead_time"]))
     console.print(table)
+    if summary["sensors_never_healthy"]:
+        console.print(f"not in the log (or never healthy): {', '.join(summary['sensors_never_healthy'])}")
     if summary["samples_with_unhealthy_sensor"]:
         console.print(
             f"[yellow]{summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor[/yellow]"

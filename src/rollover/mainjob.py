@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .io import TableWriter
-from .monitor import LEVELS, MonitorSettings, RolloverMonitor, run_over
+from .monitor import LEVELS, SENSORS, MonitorSettings, RolloverMonitor, run_over
 from .vehicle import Vehicle
 
 SAMPLE_LOG = "fishhook_tall_suv_50mph.csv"
@@ -74,15 +74,14 @@ def run_log(
     }
     truth = {"roll": False, "ltr": False}
     samples = 0
-    unhealthy_samples = 0
+    health: list[np.ndarray] = []
     with TableWriter(out / "monitor.csv") as writer:
         for chunk in chunks:
             run_over(monitor, chunk)
             table = monitor.drain()
             writer.write(table)
             samples += len(table)
-            ok = table[[c for c in table.columns if c.startswith("ok_")]].to_numpy()
-            unhealthy_samples += int((~ok).any(axis=1).sum())
+            health.append(table[[c for c in table.columns if c.startswith("ok_")]].to_numpy(dtype=bool))
             keep["t"].append(table["t"].to_numpy())
             keep["roll"].append(table["roll"].to_numpy())
             keep["ttr"].append(table["ttr"].to_numpy())
@@ -106,7 +105,12 @@ def run_log(
     series["fan"] = monitor.fan
     summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor)
     summary["samples"] = samples
-    summary["samples_with_unhealthy_sensor"] = unhealthy_samples
+    # a channel never healthy is absent from the log (or dead from the start): name it once
+    # instead of counting every sample against it
+    ok = np.concatenate(health) if health else np.zeros((0, len(SENSORS)), dtype=bool)
+    present = ok.any(axis=0)
+    summary["sensors_never_healthy"] = [name for name, p in zip(SENSORS, present, strict=True) if not p]
+    summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary, series
 

@@ -158,7 +158,9 @@ class MonitorSettings:
     max_gap : float
         Sample gap [s] above which the observer restarts from the measurements.
     record : int
-        Statuses kept in the black box (the most recent ones); 0 keeps none.
+        Statuses kept in the black box, the most recent ones (100 000: about 17 minutes at
+        100 Hz in about 50 MB); 0 keeps none. ``drain()`` empties it for writing in chunks,
+        as ``rollover run`` does, so a long log needs no more.
     """
 
     horizon: float = 2.0
@@ -180,7 +182,7 @@ class MonitorSettings:
     cg_height_online: bool = False
     stuck_samples: int = 50
     max_gap: float = 0.5
-    record: int = 1_000_000
+    record: int = 100_000
 
     def __post_init__(self):
         def positive(name, hi=math.inf):

@@ -513,9 +513,10 @@ def rank_sensor_sets(vehicle: Vehicle, maneuvers, sets=None, **kwargs) -> list[d
 def achieved_roll_error(vehicle: Vehicle, maneuvers, channels, seeds=(1, 2)) -> float:
     """RMS roll error [deg] an observer reaches with only ``channels``, over maneuvers and seeds.
 
-    The full-car EKF of the monitor takes any subset of its channels (the others are left
-    NaN, which the filter skips); the set roll gyro + tilt is Rajamani's kinematic
-    observer, which is the observer built for it.
+    Each set runs the observer built for it: roll gyro + tilt Rajamani's kinematic
+    observer (4)-(5), lateral accelerometer + roll gyro his dynamic observer (16)-(17), any
+    other set the monitor's full-car EKF with the other channels left NaN (the filter skips
+    them).
 
     Parameters
     ----------
@@ -533,16 +534,24 @@ def achieved_roll_error(vehicle: Vehicle, maneuvers, channels, seeds=(1, 2)) -> 
     float
     """
     from ..estimation import signals as S
-    from ..estimation.complementary import KinematicObserver
+    from ..estimation.complementary import DynamicObserver, KinematicObserver
     from ..estimation.model_observers import FullCarKalmanObserver
+    from ..models.roll_plane import RollPlaneParams
     from ..sensors import with_measurements
 
     channels = set(channels)
-    kinematic = "tilt" in channels
-    if kinematic and channels != {"roll_rate", "tilt"}:
+    if "tilt" in channels and channels != {"roll_rate", "tilt"}:
         raise ValueError(
             "a set with a tilt sensor is evaluated only as roll gyro + tilt (the kinematic observer)"
         )
+
+    def observer():
+        if channels == {"roll_rate", "tilt"}:
+            return KinematicObserver()
+        if channels == {"ay", "roll_rate"}:
+            return DynamicObserver(RollPlaneParams.from_vehicle(vehicle))
+        return FullCarKalmanObserver(vehicle)
+
     keep = {f"meas_{c}" for c in channels} | {"meas_handwheel"}
     errors = []
     for man, speed in maneuvers:
@@ -553,7 +562,7 @@ def achieved_roll_error(vehicle: Vehicle, maneuvers, channels, seeds=(1, 2)) -> 
             for i, name in enumerate(S.MEAS_NAMES):
                 if name not in keep:
                     z_all[:, i] = np.nan
-            obs = KinematicObserver() if kinematic else FullCarKalmanObserver(vehicle)
+            obs = observer()
             est = np.empty(len(log))
             for k, (t, z) in enumerate(zip(log["t"].to_numpy(), z_all, strict=True)):
                 obs.step(float(t), z, 0.0)
