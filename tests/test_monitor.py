@@ -218,3 +218,22 @@ def test_run_command_reports_a_bad_log(tmp_path):
 
 def test_sample_log_is_bundled():
     assert sample_log_path().exists()
+
+
+def test_online_cg_height_follows_a_higher_cg(sedan):
+    """With the online estimate on, a truth whose CG is 10 cm higher moves the predictor's
+    CG height up by most of that, against the same run with the nominal truth. (The
+    absolute value carries the roll-plane model's bias; docs/evaluation.md.)"""
+    from rollover.monitor import run_over
+
+    a = M.reference_steer_angle(sedan)
+    man = M.sine_with_dwell(3 * a, duration=8.0)
+    heights = []
+    for dh in (0.0, 0.10):
+        truth_vehicle = sedan.with_changes(body={"cg_height": sedan.body.cg_height + dh})
+        res = simulate(truth_vehicle, man, 80 / 3.6, dt=1e-3, record_every=10)
+        mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+        run_over(mon, with_measurements(res.table, seed=4))
+        assert mon.status.cg_height == mon.cg_height
+        heights.append(mon.cg_height)
+    assert 0.05 < heights[1] - heights[0] < 0.15

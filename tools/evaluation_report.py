@@ -163,10 +163,22 @@ def design_checks() -> dict:
     banks = [float(np.abs(bb["bank"]).max())]
     banks.append(float(np.abs(replay(log, suv)["bank"]).max()))
     out["flat_bank_error_deg"] = [math.degrees(b) for b in banks]
+    # 5. the online CG height: nominal truth and a truth 10 cm higher
+    from rollover.monitor import RolloverMonitor, run_over
+
+    heights = []
+    for dh in (0.0, 0.10):
+        tv = sedan.with_changes(body={"cg_height": sedan.body.cg_height + dh})
+        sine = simulate(tv, M.sine_with_dwell(3 * a, duration=8.0), 80 / 3.6, dt=1e-3, record_every=10)
+        mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+        run_over(mon, with_measurements(sine.table, seed=4))
+        heights.append(mon.cg_height)
+    out["cg_online"] = heights
     return out
 
 
 def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
+    sedan_cg = load_vehicle("thesis").body.cg_height
     L = [
         "# Prediction, warning and evaluation",
         "",
@@ -232,6 +244,12 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "    angle. Without the second condition the +2 sigma members alone warned in runs that",
         "    only tip up.",
         "  - `caution`: probability >= 0.25, or a predicted two-wheel lift within the horizon.",
+        "- CG height online (`cg_height_online`, off by default): Rajamani's RLS on the EKF's roll",
+        "  re-packs the predictor when its estimate moves by more than 1 cm. In a sine with dwell",
+        f"  (3 A, 80 km/h) of the sedan (CG {sedan_cg:.2f} m) it ends at {checks['cg_online'][0]:.3f} m,",
+        f"  and at {checks['cg_online'][1]:.3f} m when the truth's CG is 10 cm higher. It follows a change",
+        "  but carries the roll-plane model's bias against the full car, and that bias is what",
+        "  keeps it off by default.",
         "- Bank: the inertial tilt asin((a_y - v_x r)/g), using the gyro's own yaw rate, minus the",
         "  EKF's roll relative to the road, low-passed over 1 s. It updates only at quasi-steady",
         "  state (sideslip acceleration < 0.3 m/s^2, yaw acceleration < 0.03 rad/s^2, roll",
