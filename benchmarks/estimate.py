@@ -16,7 +16,7 @@ from rollover import maneuvers as M
 from rollover.estimation.runner import estimate
 from rollover.sensors import with_measurements
 
-OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "thesis")
+OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 
 
 def main() -> None:

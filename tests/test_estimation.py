@@ -173,7 +173,7 @@ def test_covariance_guard_repairs_indefinite_matrix():
 
 
 @pytest.mark.parametrize(
-    "observer,limit_deg", [("dynamic", 0.5), ("ekf", 0.1), ("thesis", 0.15), ("ukf", 0.1)]
+    "observer,limit_deg", [("dynamic", 0.5), ("ekf", 0.1), ("thesis", 0.15), ("ukf", 0.1), ("ekf-full", 0.05)]
 )
 def test_observer_tracks_roll_of_the_full_car(sedan, sine_log, observer, limit_deg):
     est = estimate(sine_log.drop(columns=["roll"]), observer, sedan)

@@ -474,7 +474,7 @@ def _read_log(log, mapping, units):
 @log_options
 @click.option(
     "--observer",
-    type=click.Choice(["kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "thesis"]),
+    type=click.Choice(["kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis"]),
     default="ekf",
     show_default=True,
 )

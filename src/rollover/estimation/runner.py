@@ -13,7 +13,7 @@ from . import signals as S
 from .cg_height import CgHeightEstimator, RlsSettings
 from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
 
-OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "thesis")
+OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 
 
 class EstimationError(ValueError):
@@ -27,6 +27,7 @@ NEEDS = {
     "ekf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
     "ukf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
     "iekf": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
+    "ekf-full": ("meas_vx", "meas_ay", "meas_roll_rate", "meas_handwheel"),
     "thesis": (
         "meas_vx",
         "meas_ay",
@@ -62,7 +63,7 @@ def make_observer(name: str, vehicle: Vehicle, **options):
         return DynamicObserver(RollPlaneParams.from_vehicle(vehicle), **options)
     if name == "integrator":
         return GyroIntegrator(**options)
-    if name in ("ekf", "iekf", "ukf", "thesis"):
+    if name in ("ekf", "iekf", "ukf", "ekf-full", "thesis"):
         from .model_observers import make_model_observer
 
         return make_model_observer(name, vehicle, **options)
@@ -90,7 +91,7 @@ def _run_chunk(obs, observer: str, log: pd.DataFrame, bank: float | None, last: 
     z_all = S.measurement_matrix(log)
     banks = _bank_series(log, bank)
     grades = log["road_grade"].fillna(0.0).to_numpy(dtype=float) if "road_grade" in log.columns else None
-    with_grade = grades is not None and observer in ("ekf", "iekf", "ukf", "thesis")
+    with_grade = grades is not None and observer in ("ekf", "iekf", "ukf", "ekf-full", "thesis")
     t = log["t"].to_numpy(dtype=float)
     n = len(t)
     roll = np.empty(n)
