@@ -430,6 +430,20 @@ def compare_models_cmd(
 
 # -- estimation ------------------------------------------------------------------------------
 
+_MAP_OPTION = click.option(
+    "--map",
+    "mapping",
+    multiple=True,
+    metavar="COLUMN=NAME",
+    help="Read our column COLUMN from the log's column NAME (repeatable).",
+)
+_UNIT_OPTION = click.option(
+    "--unit",
+    "units",
+    multiple=True,
+    metavar="COLUMN=UNIT",
+    help="The log gives COLUMN in UNIT (deg, deg/s, g, km/h, mm ...; repeatable).",
+)
 _LOG_OPTIONS = [
     click.argument("log", type=click.Path(dir_okay=False)),
     click.option(
@@ -439,20 +453,8 @@ _LOG_OPTIONS = [
         show_default=True,
         help="Preset name or vehicle TOML file.",
     ),
-    click.option(
-        "--map",
-        "mapping",
-        multiple=True,
-        metavar="COLUMN=NAME",
-        help="Read our column COLUMN from the log's column NAME (repeatable).",
-    ),
-    click.option(
-        "--unit",
-        "units",
-        multiple=True,
-        metavar="COLUMN=UNIT",
-        help="The log gives COLUMN in UNIT (deg, deg/s, g, km/h, mm ...; repeatable).",
-    ),
+    _MAP_OPTION,
+    _UNIT_OPTION,
     click.option("--bank", type=float, default=None, help="Known road bank [deg] (default: 0, unknown)."),
 ]
 
@@ -637,10 +639,6 @@ def _monitor_settings(settings_file: str | None, bank_mode: str, horizon: float,
     return MonitorSettings.from_dict(data)
 
 
-def _fmt(value) -> str:
-    return "-" if value is None else f"{value:.2f} s"
-
-
 @main.command("run")
 @click.argument("log", required=False, type=click.Path(exists=True, dir_okay=False))
 @click.option(
@@ -667,10 +665,8 @@ def _fmt(value) -> str:
 @click.option(
     "--settings", "settings_file", type=click.Path(exists=True, dir_okay=False), help="Monitor settings TOML."
 )
-@click.option(
-    "--map", "mapping", multiple=True, metavar="COLUMN=NAME", help="Log column mapping (repeatable)."
-)
-@click.option("--unit", "units", multiple=True, metavar="COLUMN=UNIT", help="Log column unit (repeatable).")
+@_MAP_OPTION
+@_UNIT_OPTION
 @click.option("--no-plot", is_flag=True, help="Skip the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def run_cmd(
@@ -715,13 +711,13 @@ def run_cmd(
     table = Table(show_header=True)
     table.add_column("event")
     table.add_column("time", justify="right")
-    table.add_row("first caution", _fmt(summary["first_caution"]))
-    table.add_row("first warning", _fmt(summary["first_warning"]))
-    table.add_row("predicted two-wheel lift", _fmt(summary["predicted_two_wheel_lift"]))
+    table.add_row("first caution", _fmt_time(summary["first_caution"]))
+    table.add_row("first warning", _fmt_time(summary["first_warning"]))
+    table.add_row("predicted two-wheel lift", _fmt_time(summary["predicted_two_wheel_lift"]))
     if "two_wheel_lift" in summary:
-        table.add_row("actual two-wheel lift (log truth)", _fmt(summary["two_wheel_lift"]))
-        table.add_row("actual rollover (log truth)", _fmt(summary.get("rollover")))
-        table.add_row("lead time before two-wheel lift", _fmt(summary["lead_time"]))
+        table.add_row("actual two-wheel lift (log truth)", _fmt_time(summary["two_wheel_lift"]))
+        table.add_row("actual rollover (log truth)", _fmt_time(summary.get("rollover")))
+        table.add_row("lead time before two-wheel lift", _fmt_time(summary["lead_time"]))
     console.print(table)
     if summary["sensors_never_healthy"]:
         console.print(f"not in the log (or never healthy): {', '.join(summary['sensors_never_healthy'])}")

@@ -220,6 +220,7 @@ def run_one(vehicle, maneuver: str, bank: float, speed: float, seed: int, batter
     # the estimator's share of the false alarms from the held-input assumption's
     oracle = FastPredictor(vehicle, settings.horizon, settings.dt, settings.method, settings.model)
     true_states = log[list(FC.STATE_NAMES)].to_numpy()
+    true_handwheel = log["handwheel"].to_numpy()
     oracle_first = None
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k])
@@ -231,7 +232,7 @@ def run_one(vehicle, maneuver: str, bank: float, speed: float, seed: int, batter
         if s.level == "warning" and first_warning is None:
             first_warning = s.t
         if oracle_first is None:
-            ttr, _, _ = oracle.predict(true_states[k], float(log["handwheel"].iloc[k]), bank)
+            ttr, _, _ = oracle.predict(true_states[k], float(true_handwheel[k]), bank)
             if math.isfinite(ttr):
                 oracle_first = float(t[k])
         pred = mon.predictor

@@ -240,6 +240,26 @@ def empirical_gramian(
     numpy.ndarray
         W (n x n).
     """
+    return gramian_from_responses(output_responses(simulate_outputs, x0, perturbation), dt)
+
+
+def output_responses(simulate_outputs: Callable, x0: np.ndarray, perturbation: np.ndarray) -> np.ndarray:
+    """Output response to each state's perturbation, ``(y(x + c_i e_i) - y(x - c_i e_i)) / 2 c_i``.
+
+    Parameters
+    ----------
+    simulate_outputs : callable
+        ``simulate_outputs(x0) -> Y`` (n_samples x p), as for :func:`empirical_gramian`.
+    x0 : numpy.ndarray
+        Operating point.
+    perturbation : numpy.ndarray
+        Perturbation size of each state, c_i > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_states, n_samples, p).
+    """
     x0 = np.asarray(x0, dtype=float)
     c = np.asarray(perturbation, dtype=float)
     if c.shape != x0.shape or not np.all(c > 0):
@@ -250,9 +270,26 @@ def empirical_gramian(
         xp[i] += c[i]
         xm[i] -= c[i]
         diffs.append((np.asarray(simulate_outputs(xp)) - np.asarray(simulate_outputs(xm))) / (2 * c[i]))
-    d = np.stack(diffs)  # (n, samples, p)
-    products = np.einsum("isp,jsp->ijs", d, d)
-    return 0.5 * (_integrate(products, dt) + _integrate(products, dt).T)
+    return np.stack(diffs)
+
+
+def gramian_from_responses(responses: np.ndarray, dt: float) -> np.ndarray:
+    """The empirical gramian from :func:`output_responses`.
+
+    Parameters
+    ----------
+    responses : numpy.ndarray
+        (n_states, n_samples, p) output responses.
+    dt : float
+        Sample interval [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        W (n x n).
+    """
+    w = _integrate(np.einsum("isp,jsp->ijs", responses, responses), dt)
+    return 0.5 * (w + w.T)
 
 
 def _integrate(values: np.ndarray, dt: float) -> np.ndarray:

@@ -29,7 +29,7 @@ from ..road import Road
 from ..runners import full_car_fixed
 from ..simulate import rhs_arguments, simulate
 from ..vehicle import Vehicle
-from .observability import Modes, empirical_gramian, gramian, linearize, modes
+from .observability import Modes, gramian, gramian_from_responses, linearize, modes, output_responses
 
 DEG = math.pi / 180
 G = 9.81
@@ -352,35 +352,24 @@ def trajectory_gramian(
             noise = np.array([CHANNELS[c].noise for c in channels])
             return _channel_values(xs, outs, channels) / noise
 
-        w_states = empirical_gramian(run, x_op, FULL_PERTURBATION, dt * record_every)
+        responses = output_responses(run, x_op, FULL_PERTURBATION)  # (states, samples, channels)
+        w_states = gramian_from_responses(responses, dt * record_every)
         w = np.zeros((n, n))
         w[: FC.N_STATES, : FC.N_STATES] = w_states
         if bias_channels:
             # a unit bias adds 1/noise to its channel at every sample: its information
             # column is the integral of the state responses on that channel
-            y_diffs = _state_responses(run, x_op)  # (states, samples, channels)
             duration = n_steps * dt
             for b, name in enumerate(bias_channels):
                 j = channels.index(name)
                 col = FC.N_STATES + b
                 unit = 1.0 / CHANNELS[name].noise
-                cross = np.trapezoid(y_diffs[:, :, j], dx=dt * record_every, axis=1) * unit
+                cross = np.trapezoid(responses[:, :, j], dx=dt * record_every, axis=1) * unit
                 w[: FC.N_STATES, col] = w[col, : FC.N_STATES] = cross
                 w[col, col] = unit**2 * duration
         grams.append(w)
         grads.append(_ltr_gradient(x_op, args, float(t0), n))
     return TrajectoryGramian(times, np.array(grams), names, np.array(grads))
-
-
-def _state_responses(run, x_op: np.ndarray) -> np.ndarray:
-    out = []
-    for i in range(x_op.size):
-        c = FULL_PERTURBATION[i]
-        xp, xm = x_op.copy(), x_op.copy()
-        xp[i] += c
-        xm[i] -= c
-        out.append((run(xp) - run(xm)) / (2 * c))
-    return np.stack(out)
 
 
 def _ltr_gradient(x: np.ndarray, args, t: float, n: int) -> np.ndarray:

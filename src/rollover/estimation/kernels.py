@@ -51,6 +51,12 @@ def _rk4_tableau():
     return a, np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0]), np.array([0.0, 0.5, 0.5, 1.0])
 
 
+@jit(inline="always")
+def _substeps(settings):
+    """RK4 sub-steps a sample: the observer's extra settings slot, else N_SUB."""
+    return N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
+
+
 @jit
 def _advance(full, dt, group, p, road, steer, settings, switch):
     """Advance the rows of ``full`` where group is 1 over dt (others frozen), in place."""
@@ -59,7 +65,7 @@ def _advance(full, dt, group, p, road, steer, settings, switch):
     work = np.zeros((4, n))
     stage = np.zeros(n)
     out = np.zeros(n)
-    n_sub = N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
+    n_sub = _substeps(settings)
     h = dt / n_sub
     zero = np.zeros((2, 1))
     ta, tb, tc = _rk4_tableau()
@@ -149,7 +155,7 @@ def fx_full_car(x, dt, args):
     (the settings choose free-rolling wheels and the sub-steps), biases constant."""
     p, road, steer, settings, switch, _, _ = args
     n = FC.N_STATES
-    n_sub = N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
+    n_sub = _substeps(settings)
     h = dt / n_sub
     ta, tb, tc = _rk4_tableau()
     zero = np.zeros((2, 1))
