@@ -438,6 +438,9 @@ class RolloverMonitor:
             return FastPredictor(v, **args)
 
         self.predictor = at(cg_height)
+        # the state members run on their own predictor, so that the nominal trajectory
+        # stays in ``self.predictor`` after the sample (the fan figure, the evaluation)
+        self.predictor_members = at(cg_height)
         self.predictor_high = at(cg_height + 2.0 * s.cg_height_std)  # sqrt(n) sigma, n = 4
         self.predictor_low = at(max(cg_height - 2.0 * s.cg_height_std, 0.2))
         self.cg_height = cg_height
@@ -599,7 +602,7 @@ class RolloverMonitor:
                 x[FC.ROLL_RATE] += sign * 2.0 * chol[1, j]
                 x[FC.VX_ROAD] += sign * 2.0 * chol[2, j] * across[0]
                 x[FC.VY_ROAD] += sign * 2.0 * chol[2, j] * across[1]
-                members.append((self.predictor, x))
+                members.append((self.predictor_members, x))
         members.append((self.predictor_high, x_full))
         members.append((self.predictor_low, x_full))
         return members
@@ -625,8 +628,7 @@ class RolloverMonitor:
 
     def _fan(self, t: float, obs, x_full: np.ndarray, bank: float) -> dict:
         """Every member's predicted roll at the first warning (for the fan figure)."""
-        nominal = self.predictor
-        nominal.predict(x_full, *self._inputs(bank))
+        nominal = self.predictor  # holds this sample's nominal prediction
         fan = {
             "t0": float(t),
             "nominal": (nominal.t.copy(), nominal.roll[: nominal.rows].copy()),
@@ -635,7 +637,6 @@ class RolloverMonitor:
         for pred, x in self._members(obs, x_full):
             pred.predict(x, *self._inputs(bank))
             fan["members"].append((pred.t.copy(), pred.roll[: pred.rows].copy()))
-        nominal.predict(x_full, *self._inputs(bank))  # leave the nominal trajectory in place
         return fan
 
     # -- black box ----------------------------------------------------------------------------
