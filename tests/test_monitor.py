@@ -147,6 +147,12 @@ def test_monitor_rejects_bad_input(suv):
         MonitorSettings.from_dict({"horizn": 2.0})
     with pytest.raises(MonitorError, match="bank"):
         MonitorSettings(bank="guess")
+    with pytest.raises(MonitorError, match="horizon"):
+        MonitorSettings(horizon=-2.0)
+    with pytest.raises(MonitorError, match="dt"):
+        MonitorSettings(dt=0.0)
+    with pytest.raises(MonitorError, match="observer"):
+        MonitorSettings(observer="crystal-ball")
 
 
 @settings(max_examples=40, deadline=None)

@@ -190,3 +190,29 @@ def test_any_found_certificate_satisfies_the_corrected_inequality(a, b, strip):
     assert cert.p1 * cert.p2 > cert.p3**2
     assert np.all(s["A"] > 0) and np.all(s["B"] > 0)
     assert np.all(np.abs(s["C"]) <= s["rhs"] * (1 + 1e-6))
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["observability", "--outputs", "speed"], "unknown output"),
+        (["observability", "--model", "full", "--outputs", ""], "at least one output"),
+        (["lyapunov", "--strip", "120"], "strip"),
+        (["lyapunov", "--vehicle", "no_such_car"], "no_such_car"),
+    ],
+)
+def test_analysis_commands_name_bad_input(args, message):
+    from click.testing import CliRunner
+
+    from rollover.cli import main
+
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code != 0
+    assert message in result.output and "Traceback" not in result.output
+
+
+def test_infinite_gramian_refuses_an_unstable_system():
+    with pytest.raises(ValueError, match="stable"):
+        gramian(np.array([[0.1]]), np.array([[1.0]]))
+    with pytest.raises(ValueError, match="horizon"):
+        gramian(np.array([[-1.0]]), np.array([[1.0]]), horizon=-1.0)
