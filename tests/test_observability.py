@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from rollover.analysis.lyapunov import RollCoefficients, certified_range, search, sides
@@ -180,6 +180,7 @@ def test_no_certificate_when_the_roll_dynamics_are_unstable():
 
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.5, 80.0), st.floats(0.2, 10.0), st.floats(0.05, 1.4))
+@example(27.3125, 3.8515625, 1.142578125)  # held on the search grid, failed between its points
 def test_any_found_certificate_satisfies_the_corrected_inequality(a, b, strip):
     coef = RollCoefficients(a, b)
     cert = search(coef, strip, n_phi=100, n_p3=100)

@@ -118,6 +118,25 @@ def sides(coef: RollCoefficients, p1: float, p2: float, p3: float, phi: np.ndarr
     return {"C": c, "A": a_, "B": b_, "rhs": rhs, "rhs_printed": printed}
 
 
+def _p1_band(coef: RollCoefficients, p3: float, phi: np.ndarray) -> tuple[float, float] | None:
+    """The open interval of p1 (p2 = 1) that satisfies the corrected (24) at every phi, or None."""
+    sinc = np.sinc(phi / math.pi)
+    a_ = 2 * np.cos(phi) - 2 * p3
+    b_ = 2 * coef.a * p3 * sinc
+    if np.any(a_ <= 0) or np.any(b_ <= 0):
+        return None
+    half = np.sqrt(a_ * b_)  # |C| < 2 sqrt(AB)  <=>  |p1 - m| < sqrt(AB)
+    mid = coef.b * p3 * np.cos(phi) + coef.a * sinc
+    lo = max(float(np.max(mid - half)), p3**2)
+    hi = float(np.min(mid + half))
+    return (lo, hi) if lo < hi else None
+
+
+def _p1_in_band(coef: RollCoefficients, p1: float, p3: float, phi: np.ndarray) -> bool:
+    band = _p1_band(coef, p3, phi)
+    return band is not None and band[0] < p1 < band[1]
+
+
 def search(coef: RollCoefficients, strip: float, n_phi: int = 200, n_p3: int = 400) -> Certificate | None:
     """A certificate (p1, 1, p3) with V' < 0 for every |phi| <= strip, or None.
 
@@ -141,20 +160,17 @@ def search(coef: RollCoefficients, strip: float, n_phi: int = 200, n_p3: int = 4
     if coef.a <= 0 or coef.b < 0:
         return None  # no restoring moment: the upright equilibrium is not stable
     phi = np.linspace(strip / n_phi, strip, n_phi)
-    sinc = np.sinc(phi / math.pi)
+    # the band [lo, hi] is found on the coarse grid; a candidate is kept only if it also holds
+    # on a grid 16 times finer, so a certificate never fails between the coarse points
+    fine = np.linspace(strip / (16 * n_phi), strip, 16 * n_phi)
     best = None
     for p3 in np.linspace(0, math.cos(strip), n_p3 + 2)[1:-1]:
-        a_ = 2 * np.cos(phi) - 2 * p3
-        b_ = 2 * coef.a * p3 * sinc
-        if np.any(a_ <= 0) or np.any(b_ <= 0):
+        band = _p1_band(coef, float(p3), phi)
+        if band is None:
             continue
-        half = np.sqrt(a_ * b_)  # |C| < 2 sqrt(AB)  <=>  |p1 - m| < sqrt(AB)
-        mid = coef.b * p3 * np.cos(phi) + coef.a * sinc
-        lo = max(float(np.max(mid - half)), p3**2)
-        hi = float(np.min(mid + half))
-        if lo >= hi:
+        p1 = 0.5 * (band[0] + band[1])
+        if not _p1_in_band(coef, p1, float(p3), fine):
             continue
-        p1 = 0.5 * (lo + hi)
         region = strip * math.sqrt(max(1.0 - p3**2 / p1, 0.0))
         if best is None or region > best.region:
             best = Certificate(p1, 1.0, float(p3), strip, region)
