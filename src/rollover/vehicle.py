@@ -23,7 +23,7 @@ from typing import Any
 import tomli_w
 from scipy.optimize import brentq
 
-GRAVITY = 9.81  # m/s^2, thesis Table B.1
+from .units import GRAVITY
 
 Poly = tuple[float, float, float]  # c0 + c1*Fz + c2*Fz^2, Fz in N
 
