@@ -6,8 +6,6 @@ import pytest
 
 from rollover.cases import CASES, case_maneuver, run_cases
 
-DEG = 3.141592653589793 / 180
-
 
 @pytest.fixture(scope="module")
 def cases(sedan):

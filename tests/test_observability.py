@@ -21,8 +21,6 @@ from rollover.analysis.observability import (
     observability_matrix,
 )
 
-DEG = math.pi / 180
-
 
 def _stable_system(seed: int, n: int = 4, p: int = 2):
     rng = np.random.default_rng(seed)

@@ -22,8 +22,8 @@ from rollover import maneuvers as M  # noqa: E402
 from rollover.estimation.cg_height import RlsSettings  # noqa: E402
 from rollover.estimation.runner import estimate, estimate_cg_height  # noqa: E402
 from rollover.sensors import sensor_table, with_measurements  # noqa: E402
+from rollover.units import DEG  # noqa: E402
 
-DEG = math.pi / 180
 OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "thesis")
 
 

@@ -10,8 +10,7 @@ from rollover import load_vehicle, simulate
 from rollover import maneuvers as M
 from rollover.mainjob import SAMPLE_VEHICLE, sample_log_path
 from rollover.sensors import with_measurements
-
-MPH = 0.44704
+from rollover.units import MPH
 
 
 def main() -> None:

@@ -17,9 +17,8 @@ from rollover import maneuvers as M
 from rollover import params as P
 from rollover.models import full_car as FC
 from rollover.tire import cornering_stiffness, lateral_curve
+from rollover.units import DEG, GRAVITY
 from rollover.vehicle import spring_force
-
-DEG = math.pi / 180
 
 
 def jacobian_eigenvalues(vehicle, speed):
@@ -55,7 +54,7 @@ def roll_gradient(vehicle):
     a = reference_steer_angle(vehicle)
     r = simulate(vehicle, M.constant_steer(a, start=0.5), speed=80 / 3.6, duration=8.0, record_every=10)
     last = r.table.iloc[-20:]
-    return math.degrees(last["roll"].mean()) / (last["ay"].mean() / 9.81)
+    return math.degrees(last["roll"].mean()) / (last["ay"].mean() / GRAVITY)
 
 
 def main() -> None:

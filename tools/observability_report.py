@@ -30,7 +30,6 @@ from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
 
 ROOT = Path(__file__).resolve().parents[1]
-DEG = math.pi / 180
 
 
 def main() -> None:

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .vehicle import GRAVITY
+from .units import GRAVITY
 
 
 def load_transfer_ratio(fz_left, fz_right):

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-DEG = math.pi / 180.0
+from .units import DEG, GRAVITY
 
 
 class SensorError(ValueError):
@@ -95,7 +95,7 @@ class SensorSpec:
 
 DEFAULT_SENSORS: dict[str, SensorSpec] = {
     "vx": SensorSpec("wheel_speed", noise=0.1, quantization=0.01),
-    "ay": SensorSpec("ay_body", noise=0.05, bias=0.1, bias_walk=0.002, saturation=2.5 * 9.81),
+    "ay": SensorSpec("ay_body", noise=0.05, bias=0.1, bias_walk=0.002, saturation=2.5 * GRAVITY),
     "yaw_rate": SensorSpec(
         "yaw_rate_body", noise=0.2 * DEG, bias=1.0 * DEG, bias_walk=0.02 * DEG, saturation=300 * DEG
     ),
@@ -135,7 +135,7 @@ def derived_truth(table: pd.DataFrame, name: str) -> np.ndarray:
     if name == "tilt":
         # the lateral specific force less the centripetal part is g sin(tilt) in a steady turn
         centripetal = table["vx"].to_numpy() * table["yaw_rate_body"].to_numpy()
-        return np.arcsin(np.clip((table["ay_body"].to_numpy() - centripetal) / 9.81, -1.0, 1.0))
+        return np.arcsin(np.clip((table["ay_body"].to_numpy() - centripetal) / GRAVITY, -1.0, 1.0))
     if name not in table:
         raise SensorError(f"no truth column {name!r} in the trajectory")
     return table[name].to_numpy(dtype=float)

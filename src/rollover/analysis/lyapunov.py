@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..models.roll_plane import RollPlaneParams
+from ..units import GRAVITY
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class RollCoefficients:
         RollCoefficients
         """
         inertia = rp.roll_inertia + rp.mass * rp.cg_height**2
-        a = (0.5 * rp.stiffness * rp.spring_spacing**2 - rp.mass * 9.81 * rp.weight_arm) / inertia
+        a = (0.5 * rp.stiffness * rp.spring_spacing**2 - rp.mass * GRAVITY * rp.weight_arm) / inertia
         b = 0.5 * rp.damping * rp.spring_spacing**2 / inertia
         return cls(a, b)
 

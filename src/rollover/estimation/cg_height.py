@@ -27,7 +27,7 @@ import numpy as np
 
 from .._jit import jit
 from ..models.roll_plane import RollPlaneParams
-from ..vehicle import GRAVITY
+from ..units import GRAVITY
 
 # state slots
 THETA, COV, ALARM, RATE_FILTERED, ACCEL_FILTERED, PREV_RATE, UPDATES = range(7)

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._jit import jit
 from ..models.roll_plane import RollPlaneParams
-from ..vehicle import GRAVITY
+from ..units import GRAVITY
 from . import signals as S
 
 # state slots
