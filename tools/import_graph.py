@@ -1,0 +1,159 @@
+"""Draw the package's import graph by layer and check that every import points down.
+
+The layers are read from the ``layers`` contract in ``pyproject.toml`` (the one
+``lint-imports`` enforces); the graph comes from grimp, the import-linter's own graph
+builder, so the figure shows exactly what the linter checked. Each box is a top-level module
+or sub-package of ``rollover``; an arrow goes from the importer to the imported module.
+
+    python tools/import_graph.py                 # writes docs/figures/import_graph.png
+    python tools/import_graph.py --out graph.png
+
+Exits 1 when an import points up or sideways between independent modules, or when two
+modules import each other through any chain (a cycle).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tomllib
+from pathlib import Path
+
+import grimp
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = "rollover"
+
+
+def layers() -> tuple[list[list[str]], list[bool]]:
+    """The contract's layers, highest first, each a list of module tails, and whether the
+    modules of each layer are independent (``|``: they may not import each other) or not (``:``)."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    contract = next(c for c in config["contracts"] if c["type"] == "layers")
+    rows = [[m.strip() for m in layer.replace(":", "|").split("|")] for layer in contract["layers"]]
+    rows.append(list(contract.get("exhaustive_ignores", [])))  # data packages: below everything
+    return rows, [":" not in layer for layer in contract["layers"]] + [True]
+
+
+def module_graph() -> dict[str, set[str]]:
+    """Imports between every module of the package (the package's own ``__init__`` left out:
+    it re-exports from every layer by design)."""
+    graph = grimp.build_graph(PACKAGE)
+    return {
+        m: {i for i in graph.find_modules_directly_imported_by(m) if i != PACKAGE}
+        for m in graph.modules
+        if m != PACKAGE
+    }
+
+
+def collapsed_graph() -> dict[str, set[str]]:
+    """Imports between the package's top-level modules (sub-packages collapsed)."""
+    graph = grimp.build_graph(PACKAGE)
+    top = lambda m: m.split(".")[1] if m.count(".") else None  # noqa: E731
+    edges: dict[str, set[str]] = {}
+    for module in graph.modules:
+        src = top(module)
+        if src is None:
+            continue
+        edges.setdefault(src, set())
+        for imported in graph.find_modules_directly_imported_by(module):
+            dst = top(imported)
+            if dst is not None and dst != src:
+                edges[src].add(dst)
+    return edges
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """Every elementary cycle found by a depth-first search (small graph, fine)."""
+    found: list[list[str]] = []
+    for start in sorted(edges):
+        stack = [(start, [start])]
+        while stack:
+            node, path = stack.pop()
+            for nxt in sorted(edges.get(node, ())):
+                if nxt == start:
+                    found.append(path)
+                elif nxt not in path and nxt > start:
+                    stack.append((nxt, [*path, nxt]))
+    return found
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "import_graph.png"))
+    args = parser.parse_args()
+    rows, independent = layers()
+    level = {m: i for i, row in enumerate(rows) for m in row}
+    edges = collapsed_graph()
+    missing = sorted(set(edges) - set(level))
+
+    def points_down(a: str, b: str) -> bool:
+        return level[b] > level[a] or (level[b] == level[a] and not independent[level[a]])
+
+    bad = [
+        (a, b)
+        for a, targets in edges.items()
+        for b in targets
+        if a in level and b in level and not points_down(a, b)
+    ]
+    found = cycles(module_graph())
+
+    pos = {}
+    for i, row in enumerate(rows):
+        for j, m in enumerate(row):
+            pos[m] = ((j + 1) / (len(row) + 1), -i)
+    fig, ax = plt.subplots(figsize=(11, 0.75 * len(rows) + 1))
+    for a, targets in edges.items():
+        for b in targets:
+            if a in pos and b in pos:
+                colour = "tab:red" if (a, b) in bad else "0.75"
+                ax.annotate(
+                    "",
+                    xy=pos[b],
+                    xytext=pos[a],
+                    arrowprops={
+                        "arrowstyle": "-|>",
+                        "color": colour,
+                        "lw": 0.6,
+                        "shrinkA": 9,
+                        "shrinkB": 9,
+                        "connectionstyle": "arc3,rad=0.06",
+                    },
+                )
+    for m, (x, y) in pos.items():
+        ax.text(
+            x,
+            y,
+            m,
+            ha="center",
+            va="center",
+            fontsize=8,
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.3"},
+        )
+    for i in range(len(rows)):
+        ax.text(-0.02, -i, f"layer {len(rows) - i}", ha="right", va="center", fontsize=7, color="0.4")
+    ax.set_xlim(-0.12, 1.02)
+    ax.set_ylim(-len(rows) + 0.4, 0.6)
+    ax.axis("off")
+    ax.set_title(
+        f"rollover: imports between modules by layer (grimp); {len(bad)} upward, {len(found)} cycles"
+    )
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out, dpi=130, bbox_inches="tight")
+    n_edges = sum(len(t) for t in edges.values())
+    print(f"{len(edges)} modules, {n_edges} imports between them, {len(rows)} layers -> {args.out}")
+    for m in missing:
+        print(f"not in any layer: {m}")
+    for a, b in sorted(bad):
+        print(f"points up or sideways: {a} -> {b} (layer {len(rows) - level[a]} -> {len(rows) - level[b]})")
+    for c in found:
+        print("cycle: " + " -> ".join([*c, c[0]]))
+    return 1 if (bad or found or missing) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
