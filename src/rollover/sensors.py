@@ -141,7 +141,83 @@ def derived_truth(table: pd.DataFrame, name: str) -> np.ndarray:
     return table[name].to_numpy(dtype=float)
 
 
-def measure(table: pd.DataFrame, sensors: dict[str, SensorSpec] | None = None, seed: int = 0) -> pd.DataFrame:
+@dataclass(frozen=True)
+class ImuMounting:
+    """How the inertial sensors sit on the body: a small misalignment and a scale error.
+
+    The sensor frame is the body frame turned by ``roll`` about x, then ``pitch`` about the
+    turned y; the accelerometers and gyros read the body's specific force and angular rate
+    in that frame, and the accelerometers are off by the factor ``accel_scale``.
+
+    Parameters
+    ----------
+    roll : float
+        Misalignment about the body x axis [rad].
+    pitch : float
+        Misalignment about the body y axis [rad].
+    accel_scale : float
+        Accelerometer scale factor (1: exact).
+    """
+
+    roll: float = 0.0
+    pitch: float = 0.0
+    accel_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("roll", "pitch", "accel_scale"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SensorError(f"IMU mounting: {name} must be a finite number, got {value!r}")
+        if abs(self.roll) > 0.35 or abs(self.pitch) > 0.35:
+            raise SensorError(
+                f"IMU mounting: misalignment beyond 20 deg (roll {math.degrees(self.roll):g} deg, "
+                f"pitch {math.degrees(self.pitch):g} deg) is a mounting, not an error"
+            )
+        if not 0.5 <= self.accel_scale <= 1.5:
+            raise SensorError(f"IMU mounting: accel_scale must be in [0.5, 1.5], got {self.accel_scale!r}")
+
+    def apply(self, table: pd.DataFrame) -> pd.DataFrame:
+        """The trajectory with its body-frame inertial signals as this mounting reads them.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            Full-car trajectory with ``ax_body, ay_body, az_body`` and
+            ``roll_rate_body, pitch_rate_body, yaw_rate_body``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            A copy; the six columns turned into the sensor frame, the accelerations scaled.
+        """
+        out = table.copy()
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
+        # body -> sensor: v_s = Ry(pitch)^T Rx(roll)^T v_b
+        rot = np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]]) @ np.array(
+            [[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]]
+        )
+        for cols, scale in (
+            (IMU_ACCEL_COLUMNS, self.accel_scale),
+            (IMU_GYRO_COLUMNS, 1.0),
+        ):
+            if not all(c in table for c in cols):
+                continue
+            body = table[list(cols)].to_numpy(dtype=float)
+            out[list(cols)] = scale * body @ rot.T
+        return out
+
+
+IMU_ACCEL_COLUMNS = ("ax_body", "ay_body", "az_body")
+IMU_GYRO_COLUMNS = ("roll_rate_body", "pitch_rate_body", "yaw_rate_body")
+
+
+def measure(
+    table: pd.DataFrame,
+    sensors: dict[str, SensorSpec] | None = None,
+    seed: int = 0,
+    mounting: ImuMounting | None = None,
+) -> pd.DataFrame:
     """Sample a trajectory through the sensor models.
 
     Parameters
@@ -152,6 +228,8 @@ def measure(table: pd.DataFrame, sensors: dict[str, SensorSpec] | None = None, s
         Sensor name to spec; the defaults by default.
     seed : int
         Random seed: the same seed gives the same log.
+    mounting : ImuMounting, optional
+        Misalignment and scale error of the inertial sensors; exact by default.
 
     Returns
     -------
@@ -161,6 +239,8 @@ def measure(table: pd.DataFrame, sensors: dict[str, SensorSpec] | None = None, s
     sensors = DEFAULT_SENSORS if sensors is None else sensors
     if not sensors:
         raise SensorError("no sensors configured")
+    if mounting is not None:
+        table = mounting.apply(table)
     rng = np.random.default_rng(seed)
     t_truth = table["t"].to_numpy()
     rate = max(s.rate for s in sensors.values())
@@ -256,7 +336,10 @@ def sensor_table(sensors: dict[str, SensorSpec] | None = None) -> list[dict]:
 
 
 def with_measurements(
-    table: pd.DataFrame, sensors: dict[str, SensorSpec] | None = None, seed: int = 0
+    table: pd.DataFrame,
+    sensors: dict[str, SensorSpec] | None = None,
+    seed: int = 0,
+    mounting: ImuMounting | None = None,
 ) -> pd.DataFrame:
     """The trajectory on the sensors' time base with the ``meas_*`` columns beside the truth.
 
@@ -268,6 +351,9 @@ def with_measurements(
         Sensor specs; the defaults by default.
     seed : int
         Random seed.
+    mounting : ImuMounting, optional
+        Misalignment and scale error of the inertial sensors (the truth columns stay in the
+        body frame); exact by default.
 
     Returns
     -------
@@ -275,7 +361,7 @@ def with_measurements(
         One row a log sample: ``t``, the truth columns (interpolated; booleans held) and the
         measurements. Dropping the truth columns leaves a valid log.
     """
-    log = measure(table, sensors, seed)
+    log = measure(table, sensors, seed, mounting)
     t_truth = table["t"].to_numpy()
     idx = np.clip(np.searchsorted(t_truth, log["t"].to_numpy() - 1e-9), 0, len(t_truth) - 1)
     truth = table.iloc[idx].reset_index(drop=True).drop(columns=["t"])
