@@ -1,0 +1,95 @@
+"""The monitor's statuses, sample by sample, against a replay recorded before the monitor was
+split into a package (issue 10): the refactor must not move a figure.
+
+Regenerate (only when a change is meant to move the figures, and say so in the commit):
+``python tests/test_monitor_replay.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from rollover import load_vehicle
+from rollover.mainjob import SAMPLE_VEHICLE, read_sample
+from rollover.monitor import MonitorSettings, RolloverMonitor, replay, run_over
+
+DATA = Path(__file__).parent / "data"
+EVERY = 10  # the continuous columns are kept every 10th sample, the discrete ones every sample
+EVERY_SAMPLE = ["t", "level", "probability", "dropout"]
+SAMPLED = ["roll", "roll_rate", "ay", "ltr", "ttr", "time_to_lift", "peak_ltr", "bank", "cg_height"]
+
+
+def _degraded(log: pd.DataFrame) -> pd.DataFrame:
+    """The sample log with a NaN burst, a stuck gyro, an out-of-range reading and a dropout."""
+    log = log.copy()
+    log.loc[50:60, "meas_ay"] = np.nan
+    log.loc[80:160, "meas_roll_rate"] = log.loc[80, "meas_roll_rate"]
+    log.loc[100:103, "meas_susp_fl"] = 5.0
+    log.loc[200:210, "meas_handwheel"] = np.nan
+    return log.drop(index=range(30, 90)).reset_index(drop=True)  # a 0.6 s gap: the observer restarts
+
+
+CONFIGS = {
+    "default": (lambda log: log, {}),
+    "separated": (lambda log: log, {"observer": "separated", "steer_extrapolation": 0.2, "method": "rk4"}),
+    "degraded": (_degraded, {"sigma_per_update": 3}),
+    "cg_online": (lambda log: log, {"cg_height_online": True}),
+    "known_bank": (lambda log: log, {"bank": 0.03, "model": "yaw-roll"}),
+}
+
+
+def _replay(name: str) -> pd.DataFrame:
+    prepare, settings = CONFIGS[name]
+    out = replay(prepare(read_sample()), load_vehicle(SAMPLE_VEHICLE), MonitorSettings(**settings))
+    keep = out[EVERY_SAMPLE + SAMPLED].copy()
+    keep.loc[np.arange(len(keep)) % EVERY != 0, SAMPLED] = np.nan
+    return keep
+
+
+def _path(name: str) -> Path:
+    return DATA / f"monitor_replay_{name}.csv"
+
+
+@pytest.mark.parametrize("name", sorted(CONFIGS))
+def test_replay_matches_the_recording(name):
+    """Every status, sample by sample, as recorded: levels and probabilities at every sample,
+    the estimate, predictions, bank and CG height at every 10th, to the last bit."""
+    recorded = pd.read_csv(_path(name))
+    now = _replay(name)
+    assert len(now) == len(recorded)
+    assert now["level"].tolist() == recorded["level"].tolist()
+    for col in ["probability", "dropout", *SAMPLED]:
+        np.testing.assert_array_equal(
+            now[col].to_numpy(dtype=float), recorded[col].to_numpy(dtype=float), err_msg=col
+        )
+
+
+def _fan() -> pd.DataFrame:
+    """The fan at the first warning of the sample: every 20th point of each trajectory."""
+    mon = RolloverMonitor(load_vehicle(SAMPLE_VEHICLE))
+    run_over(mon, read_sample())
+    rows = []
+    for k, (t, roll) in enumerate([mon.fan["nominal"], *mon.fan["members"]]):
+        for i in range(0, len(roll), 20):
+            rows.append((k, mon.fan["t0"], t[i], roll[i]))
+    return pd.DataFrame(rows, columns=["member", "t0", "t", "roll"])
+
+
+def test_fan_matches_the_recording():
+    """The predicted roll fan at the first warning (nominal, then the 8 members), as recorded."""
+    recorded = pd.read_csv(DATA / "monitor_fan_default.csv")
+    now = _fan()
+    assert len(now) == len(recorded)
+    for col in recorded.columns:
+        np.testing.assert_array_equal(now[col].to_numpy(dtype=float), recorded[col].to_numpy(dtype=float))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for key in CONFIGS:
+        _replay(key).to_csv(_path(key), index=False)
+        print("wrote", _path(key))
+    _fan().to_csv(DATA / "monitor_fan_default.csv", index=False)
