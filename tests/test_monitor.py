@@ -249,7 +249,6 @@ def test_the_nominal_prediction_survives_the_ensemble(sample_log, suv):
     """After a sample whose ensemble ran, the predictor still holds the nominal trajectory:
     re-running the nominal prediction from the same estimate gives the same roll."""
     from rollover.estimation import signals as S
-    from rollover.monitor import _full_state
 
     mon = RolloverMonitor(suv)
     z_all = S.measurement_matrix(sample_log)
@@ -258,7 +257,7 @@ def test_the_nominal_prediction_survives_the_ensemble(sample_log, suv):
         status = mon.update(float(t), z)
         if status.probability > 0 and checked < 5:
             kept = mon.predictor.roll[: mon.predictor.rows].copy()
-            x = _full_state(mon.observer, mon.p, z)
+            x = mon.observer.full_state(z)
             ttr, _, _ = mon.predictor.predict(x, *mon._inputs(status.bank))
             np.testing.assert_array_equal(mon.predictor.roll[: mon.predictor.rows], kept)
             assert ttr == status.ttr or (math.isinf(ttr) and math.isinf(status.ttr))

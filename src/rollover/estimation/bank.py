@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-G = 9.81
+from ..vehicle import GRAVITY
 
 
 class BankEstimator:
@@ -26,18 +26,30 @@ class BankEstimator:
         Above this roll rate [rad/s] the estimate is held (the tilt is a transient then).
     limit : float
         Bound on the estimate [rad].
+    max_step : float
+        Longest time the filter advances in one sample [s]: a sample after a long hold
+        counts as one step of this length, not the whole gap.
     """
 
     def __init__(
-        self, time_constant: float = 1.0, max_roll_rate: float = 0.1, limit: float = math.radians(45)
+        self,
+        time_constant: float = 1.0,
+        max_roll_rate: float = 0.1,
+        limit: float = math.radians(45),
+        max_step: float = 0.05,
     ):
-        if not (math.isfinite(time_constant) and time_constant > 0):
-            raise ValueError(f"time_constant must be positive, got {time_constant!r}")
-        if not (math.isfinite(max_roll_rate) and max_roll_rate > 0):
-            raise ValueError(f"max_roll_rate must be positive, got {max_roll_rate!r}")
+        for name, value in (
+            ("time_constant", time_constant),
+            ("max_roll_rate", max_roll_rate),
+            ("limit", limit),
+            ("max_step", max_step),
+        ):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive, got {value!r}")
         self.time_constant = float(time_constant)
         self.max_roll_rate = float(max_roll_rate)
         self.limit = float(limit)
+        self.max_step = float(max_step)
         self.bank = 0.0
         self.t_last: float | None = None
         self.updates = 0
@@ -59,7 +71,7 @@ class BankEstimator:
         -------
         float
         """
-        s = (lateral_acceleration - speed * yaw_rate) / G
+        s = (lateral_acceleration - speed * yaw_rate) / GRAVITY
         return math.asin(min(max(s, -1.0), 1.0)) if math.isfinite(s) else math.nan
 
     def step(self, t: float, tilt: float, roll_relative: float, roll_rate: float) -> float:
@@ -80,8 +92,8 @@ class BankEstimator:
         -------
         float
         """
-        # held samples do not count: the filter advances by at most one 50 ms step a sample
-        dt = 0.0 if self.t_last is None else min(t - self.t_last, 0.05)
+        # held samples do not count: the filter advances by at most one max_step a sample
+        dt = 0.0 if self.t_last is None else min(t - self.t_last, self.max_step)
         self.t_last = t
         if not (math.isfinite(tilt) and math.isfinite(roll_relative)):
             return self.bank

@@ -1,0 +1,98 @@
+"""The streaming rollover monitor: one call a sample, a status back, every status recorded.
+
+Per sample (thesis 4.5, Fig. 4.4, and past it):
+
+1. **sensor health** (:mod:`.health`) -- each channel is checked for a missing value (NaN), a
+   value outside its physical range and a stuck value (the same reading many samples
+   running); an unhealthy reading is left out of the update (the filter skips NaN) and
+   flagged;
+2. **estimate** (:mod:`.observer`) -- an EKF on the full-car model itself, the predictor's
+   own model (23 states with the gyro biases; longitudinal speed, lateral acceleration, yaw
+   and roll rate, four suspension deflections), or on the thesis's separated yaw-roll model,
+   behind one :class:`Observer` protocol; Q, R and P0 by state and measurement name;
+3. **road bank** (:mod:`.road_bank`) -- inertial tilt minus suspension roll, low-passed
+   (:class:`rollover.estimation.bank.BankEstimator`), fed back to the EKF and the predictor;
+4. **predict** -- the full-car model from the estimate over the horizon, handwheel held,
+   coasting (:class:`rollover.prediction.FastPredictor`): time to rollover (TTR), time to
+   two-wheel lift and the peak load-transfer ratio;
+5. **probability** (:mod:`.ensemble`) -- when the nominal prediction comes near lift (peak
+   |LTR| above ``MonitorSettings.probability_gate_ltr``), a symmetric sigma-point ensemble
+   over the estimate's uncertainty (roll, roll rate, lateral velocity, with floors for model
+   error) and the CG height: the probability of rollover within the horizon is the share of
+   members that reach the rollover angle. Members are refreshed ``sigma_per_update`` a
+   sample (all of them when the gate opens), so the figure is at most a few samples old;
+6. **level** -- ``warning`` when the probability reaches ``warning_probability`` and the
+   nominal prediction itself reaches the rollover angle;
+   ``caution`` when it reaches ``caution_probability`` or the nominal prediction lifts two
+   wheels within the horizon; ``none`` otherwise;
+7. **black box** (:mod:`.blackbox`) -- every status kept for the table; :func:`replay` runs a
+   whole log (:mod:`.replay`).
+
+Every threshold and heuristic is a :class:`MonitorSettings` field (:mod:`.settings`); the
+defaults are argued in ``docs/evaluation.md``. :class:`RolloverMonitor` (:mod:`.core`) only
+coordinates. Inside the package the modules import downwards only: ``status`` <
+``health``, ``inputs``, ``observer`` < ``settings`` < ``road_bank``, ``cg_height``,
+``ensemble``, ``blackbox`` < ``core`` < ``replay``.
+"""
+
+from .blackbox import BlackBox, status_table
+from .core import RolloverMonitor
+from .ensemble import Ensemble
+from .health import NEVER_STUCK, SENSOR_RANGE, SensorHealth
+from .observer import (
+    FULL_CAR_MEASUREMENTS,
+    FULL_CAR_STATES,
+    OBSERVER_KINDS,
+    OBSERVERS,
+    Observer,
+    ObserverKind,
+    default_noise,
+    make_observer,
+    register_observer,
+)
+from .replay import replay, run_over
+from .road_bank import heading_velocity
+from .settings import (
+    BankSettings,
+    CgHeightSettings,
+    HandwheelSettings,
+    HealthSettings,
+    MonitorSettings,
+    NoiseSettings,
+)
+from .status import CAUTION, LEVELS, NONE, SENSORS, WARNING, MonitorError, MonitorStatus
+
+__all__ = [
+    "CAUTION",
+    "FULL_CAR_MEASUREMENTS",
+    "FULL_CAR_STATES",
+    "LEVELS",
+    "NEVER_STUCK",
+    "NONE",
+    "OBSERVERS",
+    "OBSERVER_KINDS",
+    "SENSORS",
+    "SENSOR_RANGE",
+    "WARNING",
+    "BankSettings",
+    "BlackBox",
+    "CgHeightSettings",
+    "Ensemble",
+    "HandwheelSettings",
+    "HealthSettings",
+    "MonitorError",
+    "MonitorSettings",
+    "MonitorStatus",
+    "NoiseSettings",
+    "Observer",
+    "ObserverKind",
+    "RolloverMonitor",
+    "SensorHealth",
+    "default_noise",
+    "heading_velocity",
+    "make_observer",
+    "register_observer",
+    "replay",
+    "run_over",
+    "status_table",
+]

@@ -1,0 +1,53 @@
+"""The online CG height the predictors take (Rajamani's recursive least squares on the
+roll-plane model, shifted to the full car's CG)."""
+
+from __future__ import annotations
+
+from ..estimation.cg_height import CgHeightEstimator, RlsSettings
+from ..models.roll_plane import RollPlaneParams
+from ..vehicle import Vehicle
+from .observer import Observer
+from .settings import CgHeightSettings
+
+
+class CgHeightTracker:
+    """The online CG-height estimate, clamped, and whether the predictors need a rebuild.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (its nominal CG height).
+    settings : CgHeightSettings
+        Gate, bounds and rebuild step.
+    """
+
+    def __init__(self, vehicle: Vehicle, settings: CgHeightSettings):
+        rp = RollPlaneParams.from_vehicle(vehicle)
+        self.nominal = vehicle.body.cg_height
+        self.roll_plane_height = rp.cg_height
+        self.settings = settings
+        self.estimator = CgHeightEstimator(rp, RlsSettings(prior=rp.cg_height))
+
+    def step(self, t: float, obs: Observer, current: float) -> float | None:
+        """Take one sample; the new CG height [m] when it moved enough to rebuild, else None.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        obs : Observer
+            The observer, after this sample (roll, roll rate, lateral acceleration).
+        current : float
+            The CG height the predictors take now [m].
+
+        Returns
+        -------
+        float or None
+        """
+        s = self.settings
+        h_rp = self.estimator.step(t, obs.roll, obs.roll_rate, obs.lateral_acceleration)
+        if self.estimator.updates < s.min_updates:
+            return None
+        h = self.nominal + (h_rp - self.roll_plane_height)
+        h = min(max(h, s.min_height), s.max_height)
+        return h if abs(h - current) > s.rebuild_step else None

@@ -1,0 +1,208 @@
+"""The monitor itself: one call a sample, a status back, every status recorded.
+
+:class:`RolloverMonitor` coordinates the concerns, each in its own module: the readings'
+health (:mod:`.health`), the handwheel (:mod:`.inputs`), the road bank (:mod:`.road_bank`),
+the observer (:mod:`.observer`), the online CG height (:mod:`.cg_height`), the prediction
+ensemble (:mod:`.ensemble`) and the black box (:mod:`.blackbox`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from .. import params as P
+from ..estimation import signals as S
+from ..estimation.bank import BankEstimator
+from ..prediction import FastPredictor
+from ..vehicle import Vehicle
+from .blackbox import BlackBox
+from .cg_height import CgHeightTracker
+from .ensemble import Ensemble
+from .health import SensorHealth
+from .inputs import HandwheelTracker, measurement_vector
+from .observer import Observer, make_observer
+from .road_bank import BankTracker
+from .settings import MonitorSettings
+from .status import CAUTION, LEVELS, NONE, WARNING, MonitorError, MonitorStatus
+
+
+class RolloverMonitor:
+    """Streaming rollover monitor with a black box.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    settings : MonitorSettings, optional
+        Thresholds and options.
+
+    Examples
+    --------
+    >>> from rollover import load_vehicle
+    >>> monitor = RolloverMonitor(load_vehicle("thesis"))
+    >>> status = monitor.update(0.0, {"vx": 25.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0})
+    >>> status.level
+    'none'
+    """
+
+    def __init__(self, vehicle: Vehicle, settings: MonitorSettings | None = None):
+        self.vehicle = vehicle
+        self.settings = settings or MonitorSettings()
+        s = self.settings
+        self.p = P.pack(vehicle)
+        self.observer: Observer = self._new_observer()
+        self.bank_tracker = BankTracker(s)
+        self.health = SensorHealth(s.stuck_samples, s.health.ranges, s.health.never_stuck)
+        self.handwheel_tracker = HandwheelTracker(s.handwheel.rate_time_constant, s.handwheel.hold_after)
+        self.cg_tracker = CgHeightTracker(vehicle, s.cg_height_estimate) if s.cg_height_online else None
+        self.ensemble = Ensemble(vehicle, s, vehicle.body.cg_height)
+        self.box = BlackBox(s.record)
+        self.t_last: float | None = None
+        self.fan: dict | None = None
+        self._status: MonitorStatus | None = None
+
+    def _new_observer(self) -> Observer:
+        return make_observer(self.settings.observer, self.vehicle, self.p, self.settings.noise.as_dict())
+
+    # -- what other modules read ----------------------------------------------------------------
+    @property
+    def status(self) -> MonitorStatus | None:
+        """The latest status (None before the first sample)."""
+        return self._status
+
+    @property
+    def predictor(self) -> FastPredictor:
+        """The nominal predictor; after a sample it holds that sample's prediction."""
+        return self.ensemble.nominal
+
+    @property
+    def cg_height(self) -> float:
+        """The CG height the predictors take [m]."""
+        return self.ensemble.cg_height
+
+    @property
+    def bank_estimator(self) -> BankEstimator:
+        """The online road-bank estimator."""
+        return self.bank_tracker.estimator
+
+    @property
+    def handwheel(self) -> float:
+        """The handwheel angle the predictor takes [rad]."""
+        return self.handwheel_tracker.angle
+
+    @property
+    def handwheel_rate(self) -> float:
+        """The low-passed handwheel rate [rad/s]."""
+        return self.handwheel_tracker.rate
+
+    @property
+    def records(self):
+        """The black box's statuses, oldest first."""
+        return self.box.records
+
+    # -- one sample ---------------------------------------------------------------------------
+    def update(self, t: float, measurements, inputs: Mapping | None = None) -> MonitorStatus:
+        """Take one sample and return the status.
+
+        Parameters
+        ----------
+        t : float
+            Time [s]; must increase from sample to sample.
+        measurements : Mapping or array_like
+            Readings by name (``vx``, ``ay``, ``yaw_rate``, ``roll_rate``, ``susp_fl`` ...
+            ``tilt``, ``handwheel``; ``meas_`` prefixes accepted; missing = NaN) or a vector
+            in ``rollover.estimation.signals.MEAS_NAMES`` order.
+        inputs : Mapping, optional
+            Driver inputs known to the system: ``handwheel`` [rad] (overrides the reading).
+
+        Returns
+        -------
+        MonitorStatus
+        """
+        if not math.isfinite(t):
+            raise MonitorError(f"time must be finite, got {t!r}")
+        if self.t_last is not None and not t > self.t_last:
+            raise MonitorError(f"time must increase: {t!r} after {self.t_last!r}")
+        s = self.settings
+        z = measurement_vector(measurements, inputs)
+        healthy = self.health.check(z)
+        z_used = np.where(healthy, z, np.nan)
+        dropout = self.t_last is not None and t - self.t_last > s.max_gap
+        if dropout:  # restart the observer from the measurements, keep the bank and CG
+            self.observer = self._new_observer()
+        self.t_last = t
+        z_used[S.HANDWHEEL] = self.handwheel_tracker.step(t, z[S.HANDWHEEL], bool(healthy[S.HANDWHEEL]))
+
+        bank = self.bank_tracker.step(t, z_used, self.observer)
+        obs = self.observer
+        obs.step(t, z_used, bank)
+        if not obs.finite:
+            # never let a non-finite estimate through: restart and flag the sample
+            self.observer = obs = self._new_observer()
+            obs.step(t, z_used, bank)
+            dropout = True
+        if self.cg_tracker is not None:
+            h = self.cg_tracker.step(t, obs, self.cg_height)
+            if h is not None:
+                self.ensemble.rebuild(h)
+
+        x_full = obs.full_state(z_used)
+        pred = self.predictor
+        inputs_now = self._inputs(bank)
+        ttr, t_lift, peak_ltr = pred.predict(x_full, *inputs_now)
+        ltr_now = float(pred.ltr[0])
+        probability = self.ensemble.probability(obs, x_full, inputs_now, peak_ltr)
+        level = NONE
+        if probability >= s.warning_probability and math.isfinite(ttr):
+            level = WARNING
+        elif probability >= s.caution_probability or math.isfinite(t_lift):
+            level = CAUTION
+        if level == WARNING and self.fan is None:
+            self.fan = self.ensemble.fan(t, obs, x_full, inputs_now)
+        status = MonitorStatus(
+            t=float(t),
+            roll=obs.roll,
+            roll_rate=obs.roll_rate,
+            lateral_acceleration=float(obs.lateral_acceleration),
+            ltr=ltr_now,
+            ttr=ttr,
+            time_to_lift=t_lift,
+            peak_ltr=peak_ltr,
+            probability=probability,
+            level=LEVELS[level],
+            bank=bank,
+            cg_height=self.cg_height,
+            healthy=tuple(bool(h) for h in healthy),
+            dropout=bool(dropout),
+        )
+        self.box.record(status)
+        self._status = status
+        return status
+
+    def _inputs(self, bank: float) -> tuple[float, float, float, float]:
+        """The predictor's driver inputs: handwheel, bank, handwheel rate, extrapolation."""
+        hw = self.handwheel_tracker
+        return hw.angle, bank, hw.rate, self.settings.steer_extrapolation
+
+    # -- black box ----------------------------------------------------------------------------
+    def black_box(self) -> pd.DataFrame:
+        """The recorded statuses as a table (``status_table`` columns).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        return self.box.table()
+
+    def drain(self) -> pd.DataFrame:
+        """The recorded statuses as a table, emptying the black box (for chunked writing).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        return self.box.drain()

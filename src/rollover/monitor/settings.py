@@ -1,0 +1,456 @@
+"""The monitor's settings: thresholds, options and every heuristic, one validated record.
+
+Each heuristic the monitor applies is a field here, with its unit, and its default is the
+value the monitor has always used. The top-level fields are the ones a user tunes; the
+nested records (``bank_estimate``, ``handwheel``, ``cg_height_estimate``, ``health``,
+``noise``) hold the estimator internals. All of it loads from a TOML table
+(:meth:`MonitorSettings.from_dict`, nested records as sub-tables) and writes back
+(:meth:`MonitorSettings.to_dict`)::
+
+    [monitor]
+    horizon = 2.0
+    [monitor.bank_estimate]
+    steady_roll_rate = 0.03
+    [monitor.health.ranges]
+    vx = [-5.0, 80.0]
+    [monitor.noise.measurement]
+    ay = 0.05
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, fields
+
+from .health import NEVER_STUCK, SENSOR_RANGE
+from .observer import NOISE_KINDS, OBSERVER_KINDS, check_noise
+from .status import SENSORS, MonitorError
+
+
+class Table(Mapping):
+    """A read-only, hashable mapping (a settings record stays frozen and hashable).
+
+    Parameters
+    ----------
+    data : Mapping, optional
+        The entries.
+    """
+
+    def __init__(self, data: Mapping | None = None):
+        self._data = dict(data or {})
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(self._data.items())))
+
+    def __repr__(self) -> str:
+        return repr(self._data)
+
+
+def _number(where: str, value, lo: float = 0.0, hi: float = math.inf, lo_closed: bool = False) -> None:
+    """Refuse a value that is not a finite number in (lo, hi] ([lo, hi] if lo_closed)."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if not (ok and (lo <= value if lo_closed else lo < value) and value <= hi):
+        left = "[" if lo_closed else "("
+        raise MonitorError(f"{where} must be in {left}{lo:g}, {hi:g}], got {value!r}")
+
+
+def _integer(where: str, value, lo: int, hi: int | None = None) -> None:
+    ok = (
+        isinstance(value, int) and not isinstance(value, bool) and value >= lo and (hi is None or value <= hi)
+    )
+    if not ok:
+        span = f"in {lo}..{hi}" if hi is not None else f">= {lo}"
+        raise MonitorError(f"{where} must be an integer {span}, got {value!r}")
+
+
+def _record_from(cls, where: str, data):
+    """A nested record from a record or a mapping, naming unknown keys."""
+    if isinstance(data, cls):
+        return data
+    if not isinstance(data, Mapping):
+        raise MonitorError(f"{where} must be a table, got {data!r}")
+    known = [f.name for f in fields(cls)]
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise MonitorError(f"unknown {where} setting(s): {', '.join(unknown)}; known: {', '.join(known)}")
+    return cls(**dict(data))
+
+
+def _plain(value):
+    """A TOML-writable copy: records and tables as dicts, tuples as lists."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "__dataclass_fields__"):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    return value
+
+
+@dataclass(frozen=True)
+class BankSettings:
+    """The online road-bank estimate (``MonitorSettings.bank_estimate``).
+
+    The estimate is updated only at quasi-steady state: low-passed sideslip and yaw
+    accelerations and the roll rate all below their limits.
+
+    Parameters
+    ----------
+    max_roll_rate : float
+        Roll rate above which the estimator holds [rad/s]
+        (:class:`rollover.estimation.bank.BankEstimator`).
+    limit : float
+        Bound on the estimate [rad].
+    max_step : float
+        Longest time the estimate's low-pass advances in one sample [s].
+    steady_time_constant : float
+        Low-pass time constant of the sideslip and yaw accelerations [s].
+    steady_lateral_acceleration : float
+        Largest low-passed sideslip acceleration dv/dt at steady state [m/s^2].
+    steady_yaw_acceleration : float
+        Largest low-passed yaw acceleration at steady state [rad/s^2].
+    steady_roll_rate : float
+        Largest estimated roll rate at steady state [rad/s].
+    """
+
+    max_roll_rate: float = 0.05
+    limit: float = math.radians(45)
+    max_step: float = 0.05
+    steady_time_constant: float = 0.2
+    steady_lateral_acceleration: float = 0.3
+    steady_yaw_acceleration: float = 0.03
+    steady_roll_rate: float = 0.03
+
+    def __post_init__(self):
+        w = "bank_estimate."
+        _number(w + "max_roll_rate", self.max_roll_rate, hi=1.0)
+        _number(w + "limit", self.limit, hi=math.pi / 2)
+        _number(w + "max_step", self.max_step, hi=1.0)
+        _number(w + "steady_time_constant", self.steady_time_constant, hi=10.0)
+        _number(w + "steady_lateral_acceleration", self.steady_lateral_acceleration, hi=10.0)
+        _number(w + "steady_yaw_acceleration", self.steady_yaw_acceleration, hi=10.0)
+        _number(w + "steady_roll_rate", self.steady_roll_rate, hi=1.0)
+
+
+@dataclass(frozen=True)
+class HandwheelSettings:
+    """The handwheel rate the predictor may extrapolate (``MonitorSettings.handwheel``).
+
+    Parameters
+    ----------
+    rate_time_constant : float
+        Low-pass time constant of the handwheel rate [s].
+    hold_after : float
+        With no healthy handwheel reading this long, the rate drops to 0 [s].
+    """
+
+    rate_time_constant: float = 0.03
+    hold_after: float = 0.1
+
+    def __post_init__(self):
+        _number("handwheel.rate_time_constant", self.rate_time_constant, hi=1.0)
+        _number("handwheel.hold_after", self.hold_after, hi=10.0)
+
+
+@dataclass(frozen=True)
+class CgHeightSettings:
+    """CG heights the predictors take (``MonitorSettings.cg_height_estimate``).
+
+    Parameters
+    ----------
+    min_updates : int
+        Recursive-least-squares updates before the online estimate is used.
+    min_height, max_height : float
+        Bounds on the CG height the predictors take [m]: the online estimate's clamp, and
+        ``min_height`` the floor of the ensemble's low-CG member.
+    rebuild_step : float
+        Change of the online estimate that rebuilds the predictors [m].
+    """
+
+    min_updates: int = 50
+    min_height: float = 0.2
+    max_height: float = 2.5
+    rebuild_step: float = 0.01
+
+    def __post_init__(self):
+        _integer("cg_height_estimate.min_updates", self.min_updates, 1)
+        _number("cg_height_estimate.min_height", self.min_height, hi=5.0)
+        _number("cg_height_estimate.max_height", self.max_height, hi=5.0)
+        if self.max_height <= self.min_height:
+            raise MonitorError(
+                f"cg_height_estimate.max_height must exceed min_height, got {self.max_height!r}"
+                f" <= {self.min_height!r}"
+            )
+        _number("cg_height_estimate.rebuild_step", self.rebuild_step, hi=1.0)
+
+
+@dataclass(frozen=True)
+class HealthSettings:
+    """Sensor health checks (``MonitorSettings.health``; ``stuck_samples`` is top-level).
+
+    Parameters
+    ----------
+    ranges : Mapping
+        Channel (``SENSORS``) to its physical (low, high) range in SI units (m/s, m/s^2,
+        rad/s, m, rad); a reading outside is a fault. A channel left out keeps its default
+        (``rollover.monitor.health.SENSOR_RANGE``).
+    never_stuck : tuple of str
+        Channels never flagged stuck (a held handwheel reads the same value).
+    """
+
+    ranges: Mapping = field(default_factory=lambda: Table(SENSOR_RANGE))
+    never_stuck: tuple = NEVER_STUCK
+
+    def __post_init__(self):
+        if not isinstance(self.ranges, Mapping):
+            raise MonitorError(f"health.ranges must be a table of channel = [low, high], got {self.ranges!r}")
+        merged = dict(SENSOR_RANGE)
+        for name, span in self.ranges.items():
+            where = f"health.ranges.{name}"
+            if name not in SENSORS:
+                raise MonitorError(f"health.ranges: unknown channel {name!r}; known: {', '.join(SENSORS)}")
+            if not (isinstance(span, (tuple, list)) and len(span) == 2):
+                raise MonitorError(f"{where} must be [low, high], got {span!r}")
+            lo, hi = span
+            for v in (lo, hi):
+                if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+                    raise MonitorError(f"{where} must be two finite numbers, got {span!r}")
+            if not lo < hi:
+                raise MonitorError(f"{where}: low must be below high, got {span!r}")
+            merged[name] = (float(lo), float(hi))
+        object.__setattr__(self, "ranges", Table(merged))
+        if isinstance(self.never_stuck, str) or not all(isinstance(n, str) for n in self.never_stuck):
+            raise MonitorError(
+                f"health.never_stuck must be a list of channel names, got {self.never_stuck!r}"
+            )
+        unknown = [n for n in self.never_stuck if n not in SENSORS]
+        if unknown:
+            raise MonitorError(
+                f"health.never_stuck: unknown channel(s) {', '.join(unknown)}; known: {', '.join(SENSORS)}"
+            )
+        object.__setattr__(self, "never_stuck", tuple(self.never_stuck))
+
+
+@dataclass(frozen=True)
+class NoiseSettings:
+    """The observer's Q, R and P0 as ``{name: sigma}`` (``MonitorSettings.noise``).
+
+    Keys are the observer's state names (``process``, ``initial``) and measurement names
+    (``measurement``): ``rollover.monitor.observer.FULL_CAR_STATES`` and
+    ``FULL_CAR_MEASUREMENTS`` for the full-car EKF. A name left out keeps the estimator's
+    default (``rollover.monitor.observer.default_noise``); an unknown name is refused with
+    the known ones listed.
+
+    Parameters
+    ----------
+    process : Mapping
+        Process-noise sigma by state [state unit / sqrt(s)]; Q = diag(sigma^2) dt.
+    measurement : Mapping
+        Measurement-noise sigma by measurement [its unit: m/s, m/s^2, rad/s, m].
+    initial : Mapping
+        Initial standard deviation by state [state unit: m, m/s, rad, rad/s].
+    """
+
+    process: Mapping = field(default_factory=Table)
+    measurement: Mapping = field(default_factory=Table)
+    initial: Mapping = field(default_factory=Table)
+
+    def __post_init__(self):
+        for which in NOISE_KINDS:
+            value = getattr(self, which)
+            if not isinstance(value, Mapping):
+                raise MonitorError(f"noise.{which} must be a table of name = sigma, got {value!r}")
+            object.__setattr__(self, which, Table(value))
+
+    def as_dict(self) -> dict[str, Mapping]:
+        """The three mappings by kind.
+
+        Returns
+        -------
+        dict
+        """
+        return {which: getattr(self, which) for which in NOISE_KINDS}
+
+
+NESTED = {
+    "bank_estimate": BankSettings,
+    "handwheel": HandwheelSettings,
+    "cg_height_estimate": CgHeightSettings,
+    "health": HealthSettings,
+    "noise": NoiseSettings,
+}
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """Settings of :class:`RolloverMonitor`.
+
+    Parameters
+    ----------
+    horizon : float
+        Prediction horizon [s].
+    dt : float
+        Predictor step [s].
+    method : {"heun", "rk4"}
+        Predictor integration method.
+    model : {"full", "yaw-roll"}
+        Predictor model: the full car (ours) or the integrated yaw-roll model (the thesis's).
+    observer : {"full", "separated"}
+        The EKF on the full-car model (the predictor's own model) or on the separated
+        yaw-roll model of thesis 4.1 (any kind registered in
+        ``rollover.monitor.observer.OBSERVER_KINDS``).
+    caution_probability : float
+        Probability of rollover that raises a caution.
+    warning_probability : float
+        Probability of rollover that raises a warning.
+    probability_gate_ltr : float
+        Peak predicted |LTR| above which the ensemble runs; below it the probability is 0.
+    sigma_per_update : int
+        Ensemble members refreshed a sample.
+    cg_height_std : float
+        Standard deviation of the CG height in the ensemble [m].
+    roll_std_floor, roll_rate_std_floor, lateral_velocity_std_floor : float
+        Floors on the estimate's standard deviations in the ensemble (model error) [rad,
+        rad/s, m/s].
+    steer_extrapolation : float
+        The predicted handwheel continues at its current rate this long [s], then holds;
+        0 holds the angle (the thesis's predictor).
+    bank : str or float
+        ``"estimate"`` (online estimate), ``"none"`` (flat, the thesis's Case IV) or a known
+        bank [rad].
+    bank_time_constant : float
+        Low-pass time constant of the bank estimate [s].
+    cg_height_online : bool
+        Feed the online CG-height estimate (Rajamani RLS) to the predictor.
+    stuck_samples : int
+        Identical consecutive readings that mark a sensor stuck.
+    max_gap : float
+        Sample gap [s] above which the observer restarts from the measurements.
+    record : int
+        Statuses kept in the black box, the most recent ones (100 000: about 17 minutes at
+        100 Hz in about 50 MB); 0 keeps none. ``drain()`` empties it for writing in chunks,
+        as ``rollover run`` does, so a long log needs no more.
+    bank_estimate : BankSettings
+        The online bank estimate's steady-state limits, gate and bound.
+    handwheel : HandwheelSettings
+        The handwheel rate's low-pass and hold.
+    cg_height_estimate : CgHeightSettings
+        Bounds and gates of the CG heights the predictors take.
+    health : HealthSettings
+        Physical ranges of the channels and those never flagged stuck.
+    noise : NoiseSettings
+        The observer's Q, R and P0 sigmas by state and measurement name.
+    """
+
+    horizon: float = 2.0
+    dt: float = 0.01
+    method: str = "heun"
+    model: str = "full"
+    observer: str = "full"
+    caution_probability: float = 0.25
+    warning_probability: float = 0.5
+    probability_gate_ltr: float = 0.7
+    sigma_per_update: int = 2
+    cg_height_std: float = 0.03
+    roll_std_floor: float = math.radians(0.5)
+    roll_rate_std_floor: float = math.radians(2.0)
+    lateral_velocity_std_floor: float = 0.1
+    steer_extrapolation: float = 0.0
+    bank: str | float = "estimate"
+    bank_time_constant: float = 1.0
+    cg_height_online: bool = False
+    stuck_samples: int = 50
+    max_gap: float = 0.5
+    record: int = 100_000
+    bank_estimate: BankSettings = field(default_factory=BankSettings)
+    handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
+    cg_height_estimate: CgHeightSettings = field(default_factory=CgHeightSettings)
+    health: HealthSettings = field(default_factory=HealthSettings)
+    noise: NoiseSettings = field(default_factory=NoiseSettings)
+
+    def __post_init__(self):
+        def positive(name, hi=math.inf):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v <= hi):
+                raise MonitorError(f"{name} must be in (0, {hi:g}], got {v!r}")
+
+        positive("horizon", 30.0)
+        positive("dt", 0.05)
+        positive("cg_height_std", 1.0)
+        positive("roll_std_floor", 0.5)
+        positive("roll_rate_std_floor", 1.0)
+        positive("lateral_velocity_std_floor", 5.0)
+        positive("bank_time_constant", 100.0)
+        positive("max_gap", 60.0)
+        if not (
+            isinstance(self.steer_extrapolation, (int, float))
+            and 0 <= self.steer_extrapolation <= self.horizon
+        ):
+            raise MonitorError(
+                f"steer_extrapolation must be in [0, horizon], got {self.steer_extrapolation!r}"
+            )
+        for name in ("caution_probability", "warning_probability", "probability_gate_ltr"):
+            positive(name, 1.0)
+        if self.caution_probability > self.warning_probability:
+            raise MonitorError("caution_probability must not exceed warning_probability")
+        if self.method not in ("heun", "rk4"):
+            raise MonitorError(f"method must be heun or rk4, got {self.method!r}")
+        if self.observer not in OBSERVER_KINDS:
+            raise MonitorError(f"observer must be one of {', '.join(OBSERVER_KINDS)}, got {self.observer!r}")
+        if self.model not in ("full", "yaw-roll"):
+            raise MonitorError(f"model must be full or yaw-roll, got {self.model!r}")
+        if not (isinstance(self.sigma_per_update, int) and 1 <= self.sigma_per_update <= 8):
+            raise MonitorError(f"sigma_per_update must be an integer in 1..8, got {self.sigma_per_update!r}")
+        if not (isinstance(self.stuck_samples, int) and self.stuck_samples >= 2):
+            raise MonitorError(f"stuck_samples must be an integer >= 2, got {self.stuck_samples!r}")
+        if not (isinstance(self.record, int) and self.record >= 0):
+            raise MonitorError(f"record must be a non-negative integer, got {self.record!r}")
+        if isinstance(self.bank, str):
+            if self.bank not in ("estimate", "none"):
+                raise MonitorError(f"bank must be 'estimate', 'none' or an angle in rad, got {self.bank!r}")
+        elif not (isinstance(self.bank, (int, float)) and math.isfinite(self.bank) and abs(self.bank) < 1.0):
+            raise MonitorError(f"bank must be 'estimate', 'none' or an angle below 1 rad, got {self.bank!r}")
+        for name, cls in NESTED.items():
+            object.__setattr__(self, name, _record_from(cls, name, getattr(self, name)))
+        check_noise(self.observer, self.noise.as_dict())
+
+    @classmethod
+    def from_dict(cls, data: Mapping) -> MonitorSettings:
+        """Settings from a mapping (a TOML table), naming unknown keys.
+
+        Parameters
+        ----------
+        data : Mapping
+            Field name to value; the nested records (``bank_estimate``, ``handwheel``,
+            ``cg_height_estimate``, ``health``, ``noise``) as sub-tables.
+
+        Returns
+        -------
+        MonitorSettings
+        """
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise MonitorError(
+                f"unknown monitor setting(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}"
+            )
+        return cls(**dict(data))
+
+    def to_dict(self) -> dict:
+        """The settings as a TOML-writable table (``from_dict`` reads it back).
+
+        Returns
+        -------
+        dict
+        """
+        return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
