@@ -24,6 +24,7 @@ class CgHeightTracker:
     def __init__(self, vehicle: Vehicle, settings: CgHeightSettings):
         rp = RollPlaneParams.from_vehicle(vehicle)
         self.nominal = vehicle.body.cg_height
+        self.floor = settings.floor(vehicle)
         self.roll_plane_height = rp.cg_height
         self.settings = settings
         self.estimator = CgHeightEstimator(rp, RlsSettings(prior=rp.cg_height))
@@ -49,5 +50,5 @@ class CgHeightTracker:
         if self.estimator.updates < s.min_updates:
             return None
         h = self.nominal + (h_rp - self.roll_plane_height)
-        h = min(max(h, s.min_height), s.max_height)
+        h = min(max(h, self.floor), s.max_height)
         return h if abs(h - current) > s.rebuild_step else None

@@ -80,7 +80,7 @@ class Ensemble:
         self.members_predictor = at(cg_height)
         spread = SPREAD * s.cg_height_std
         self.high = at(cg_height + spread)
-        self.low = at(max(cg_height - spread, s.cg_height_estimate.min_height))
+        self.low = at(max(cg_height - spread, s.cg_height_estimate.floor(self.vehicle)))
         self.cg_height = cg_height
 
     def members(self, obs: Observer, x_full: np.ndarray) -> list[tuple[FastPredictor, np.ndarray]]:

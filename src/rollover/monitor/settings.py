@@ -23,6 +23,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 
+from ..vehicle import Vehicle
 from .health import NEVER_STUCK, SENSOR_RANGE
 from .observer import NOISE_KINDS, OBSERVER_KINDS, check_noise
 from .status import SENSORS, MonitorError
@@ -175,12 +176,17 @@ class CgHeightSettings:
         ``min_height`` the floor of the ensemble's low-CG member.
     rebuild_step : float
         Change of the online estimate that rebuilds the predictors [m].
+    mount_margin : float
+        A CG height the predictors take stays at least this far above the vehicle's
+        ``body.mount_below_cg`` [m] (a lower CG is no valid vehicle); this floor rules
+        where it is above ``min_height``.
     """
 
     min_updates: int = 50
     min_height: float = 0.2
     max_height: float = 2.5
     rebuild_step: float = 0.01
+    mount_margin: float = 0.01
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
@@ -192,6 +198,21 @@ class CgHeightSettings:
                 f" <= {self.min_height!r}"
             )
         _number("cg_height_estimate.rebuild_step", self.rebuild_step, hi=1.0)
+        _number("cg_height_estimate.mount_margin", self.mount_margin, hi=1.0)
+
+    def floor(self, vehicle: Vehicle) -> float:
+        """The lowest CG height a predictor of this vehicle takes [m].
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle (its suspension mounts).
+
+        Returns
+        -------
+        float
+        """
+        return max(self.min_height, vehicle.body.mount_below_cg + self.mount_margin)
 
 
 @dataclass(frozen=True)

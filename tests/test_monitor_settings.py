@@ -1,0 +1,275 @@
+"""The monitor's settings: every heuristic a validated field, TOML round trip, noise by name,
+the observer protocol and its registry."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+import tomli_w
+
+from rollover.estimation import signals as S
+from rollover.mainjob import read_sample
+from rollover.models import full_car as FC
+from rollover.monitor import (
+    FULL_CAR_MEASUREMENTS,
+    FULL_CAR_STATES,
+    OBSERVER_KINDS,
+    BankSettings,
+    CgHeightSettings,
+    HandwheelSettings,
+    HealthSettings,
+    MonitorError,
+    MonitorSettings,
+    NoiseSettings,
+    Observer,
+    ObserverKind,
+    RolloverMonitor,
+    default_noise,
+    make_observer,
+    register_observer,
+    replay,
+)
+from rollover.monitor.observer import FullCarObserver, SeparatedObserver
+from rollover.params import pack
+
+GOOD = {"vx": 20.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0, "handwheel": 0.0}
+
+
+# -- every new field refuses a bad value, naming the field ----------------------------------
+BAD = [
+    ("bank_estimate", "max_roll_rate", -0.1),
+    ("bank_estimate", "limit", 2.0),
+    ("bank_estimate", "max_step", 0.0),
+    ("bank_estimate", "steady_time_constant", math.inf),
+    ("bank_estimate", "steady_lateral_acceleration", -1.0),
+    ("bank_estimate", "steady_yaw_acceleration", "fast"),
+    ("bank_estimate", "steady_roll_rate", math.nan),
+    ("handwheel", "rate_time_constant", 0.0),
+    ("handwheel", "hold_after", -1.0),
+    ("cg_height_estimate", "min_updates", 0),
+    ("cg_height_estimate", "min_height", -0.2),
+    ("cg_height_estimate", "max_height", 0.1),  # below min_height
+    ("cg_height_estimate", "rebuild_step", 0.0),
+    ("cg_height_estimate", "mount_margin", -0.01),
+    ("health", "ranges", {"vx": [80.0, -5.0]}),
+    ("health", "ranges", {"speed": [0.0, 1.0]}),
+    ("health", "ranges", {"ay": [0.0, math.inf]}),
+    ("health", "never_stuck", ["steering"]),
+    ("noise", "initial", {"rol": 0.01}),
+    ("noise", "process", {"roll": -1.0}),
+    ("noise", "measurement", {"ay": 0.0}),
+    ("noise", "measurement", {"roll": 0.1}),  # a state, not a measurement
+]
+
+
+@pytest.mark.parametrize("record,name,value", BAD, ids=[f"{r}.{n}={v!r}" for r, n, v in BAD])
+def test_a_bad_value_is_refused_naming_the_field(record, name, value):
+    with pytest.raises(MonitorError, match=rf"{record}\.{name}"):
+        MonitorSettings.from_dict({record: {name: value}})
+
+
+@pytest.mark.parametrize("record", ["bank_estimate", "handwheel", "cg_height_estimate", "health", "noise"])
+def test_an_unknown_nested_key_is_refused_with_the_known_ones(record):
+    with pytest.raises(MonitorError, match=rf"unknown {record} setting\(s\): bogus; known: "):
+        MonitorSettings.from_dict({record: {"bogus": 1.0}})
+
+
+def test_unknown_noise_names_list_the_known_ones():
+    with pytest.raises(MonitorError, match="known: x, vx_road, y") as err:
+        MonitorSettings(noise=NoiseSettings(process={"rol_rate": 0.1}))
+    assert "roll_rate_bias" in str(err.value)
+    with pytest.raises(MonitorError, match="known: vx, ay, yaw_rate, roll_rate, susp_fl"):
+        MonitorSettings(noise={"measurement": {"tilt": 0.1}})
+    # the separated observer has its own names, and fixes its Q and R
+    with pytest.raises(MonitorError, match="known: .*wheel_speed_front"):
+        MonitorSettings(observer="separated", noise={"initial": {"wheel_speed_fl": 1.0}})
+    with pytest.raises(MonitorError, match="noise.process: the separated observer fixes"):
+        MonitorSettings(observer="separated", noise={"process": {"roll": 0.1}})
+
+
+def test_the_defaults_are_the_old_literals():
+    """Every heuristic's default is the literal the monitor used before it was a field."""
+    b = BankSettings()
+    assert (b.max_roll_rate, b.max_step, b.steady_time_constant) == (0.05, 0.05, 0.2)
+    assert (b.steady_lateral_acceleration, b.steady_yaw_acceleration, b.steady_roll_rate) == (0.3, 0.03, 0.03)
+    assert b.limit == math.radians(45)
+    h = HandwheelSettings()
+    assert (h.rate_time_constant, h.hold_after) == (0.03, 0.1)
+    c = CgHeightSettings()
+    assert (c.min_updates, c.min_height, c.max_height, c.rebuild_step) == (50, 0.2, 2.5, 0.01)
+    health = HealthSettings()
+    assert health.ranges["vx"] == (-5.0, 80.0) and health.never_stuck == ("handwheel",)
+    s = MonitorSettings()
+    assert s.roll_std_floor == 0.5 * math.pi / 180 and s.roll_rate_std_floor == 2.0 * math.pi / 180
+
+
+def test_toml_round_trip():
+    s = MonitorSettings(
+        horizon=1.5,
+        bank=0.02,
+        bank_estimate=BankSettings(steady_roll_rate=0.02),
+        handwheel={"hold_after": 0.2},
+        cg_height_estimate=CgHeightSettings(max_height=2.0),
+        health={"ranges": {"vx": [-1.0, 60.0]}, "never_stuck": ["handwheel", "tilt"]},
+        noise={"initial": {"roll": 0.05}, "process": {"roll_rate": 0.2}, "measurement": {"ay": 0.1}},
+    )
+    text = tomli_w.dumps({"monitor": s.to_dict()})
+    back = MonitorSettings.from_dict(tomllib.loads(text)["monitor"])
+    assert back == s
+    assert hash(back) == hash(s)
+    assert back.health.ranges["vx"] == (-1.0, 60.0) and back.health.ranges["ay"] == (-40.0, 40.0)
+    assert MonitorSettings.from_dict(tomllib.loads(tomli_w.dumps(MonitorSettings().to_dict()))) == (
+        MonitorSettings()
+    )
+
+
+# -- the fields do what they say ---------------------------------------------------------------
+def test_a_narrower_range_flags_the_channel(suv):
+    narrow = RolloverMonitor(suv, MonitorSettings(health={"ranges": {"vx": [-5.0, 10.0]}}))
+    default = RolloverMonitor(suv)
+    assert set(narrow.update(0.0, GOOD).unhealthy) - set(default.update(0.0, GOOD).unhealthy) == {"vx"}
+
+
+def test_never_stuck_channels_are_not_flagged(suv):
+    held = {**GOOD, "tilt": 0.01}
+    flagged = RolloverMonitor(suv, MonitorSettings(stuck_samples=3))
+    spared = RolloverMonitor(suv, MonitorSettings(stuck_samples=3, health={"never_stuck": ["tilt", "ay"]}))
+    for k in range(4):
+        a, b = flagged.update(0.01 * k, held), spared.update(0.01 * k, held)
+    assert "tilt" in a.unhealthy and "ay" in a.unhealthy
+    assert "tilt" not in b.unhealthy and "ay" not in b.unhealthy
+
+
+def test_the_handwheel_rate_drops_after_hold_after(suv):
+    short = RolloverMonitor(suv, MonitorSettings(handwheel={"hold_after": 0.02}))
+    default = RolloverMonitor(suv)
+    for mon in (short, default):
+        mon.update(0.0, GOOD)
+        mon.update(0.01, {**GOOD, "handwheel": 0.1})
+        mon.update(0.04, {**GOOD, "handwheel": None})  # no reading for 30 ms
+    assert default.handwheel_rate > 1.0 and short.handwheel_rate == 0.0
+
+
+def test_a_strict_steady_state_holds_the_bank(suv):
+    """With an impossible steady-state roll-rate limit the bank estimate keeps its seed (the
+    second sample's, when the fresh observer's roll rate is still exactly 0)."""
+    log = read_sample()
+    strict = replay(log, suv, MonitorSettings(bank_estimate={"steady_roll_rate": 1e-9}))
+    assert strict["bank"].iloc[1:].nunique() == 1
+    assert replay(log, suv)["bank"].iloc[1:].nunique() > 10
+
+
+def test_online_cg_height_stays_a_valid_vehicle(suv):
+    """Regression: the online CG estimate was clamped at 0.2 m, below every preset's
+    suspension mounts, and a wild estimate (a noisy, gapped log) raised VehicleError
+    ('body.mount_below_cg must be less than body.cg_height') mid-run."""
+    log = read_sample()
+    log.loc[50:60, "meas_ay"] = np.nan
+    log.loc[80:160, "meas_roll_rate"] = log.loc[80, "meas_roll_rate"]
+    log.loc[100:103, "meas_susp_fl"] = 5.0
+    log = log.drop(index=range(30, 90)).reset_index(drop=True)
+    out = replay(log, suv, MonitorSettings(cg_height_online=True))
+    floor = suv.body.mount_below_cg + 0.01
+    assert out["cg_height"].min() == pytest.approx(floor)  # it did reach the floor
+    assert (out["cg_height"] >= floor - 1e-12).all()
+
+
+# -- noise by name -------------------------------------------------------------------------------
+def test_noise_lands_in_the_named_slot(suv):
+    p = pack(suv)
+    base = FullCarObserver(suv, p).inner
+    obs = FullCarObserver(
+        suv, p, process={"yaw_rate": 0.7}, measurement={"roll_rate": 0.02}, initial={"roll": 0.1}
+    ).inner
+    assert obs.cov[FC.ROLL, FC.ROLL] == pytest.approx(0.01)
+    assert obs.q_rate[FC.YAW_RATE] == pytest.approx(0.49)
+    assert obs.r[FULL_CAR_MEASUREMENTS.index("roll_rate"), FULL_CAR_MEASUREMENTS.index("roll_rate")] == (
+        pytest.approx(4e-4)
+    )
+    # nothing else moved: a name left out keeps the default
+    changed_cov = np.flatnonzero(np.diag(obs.cov) != np.diag(base.cov))
+    assert changed_cov.tolist() == [FC.ROLL]
+    assert np.flatnonzero(obs.q_rate != base.q_rate).tolist() == [FC.YAW_RATE]
+    assert np.flatnonzero(np.diag(obs.r) != np.diag(base.r)).tolist() == [3]
+    assert FULL_CAR_STATES[FC.ROLL] == "roll" and FULL_CAR_STATES[-2:] == ("roll_rate_bias", "yaw_rate_bias")
+    assert FULL_CAR_MEASUREMENTS[3] == "roll_rate" and S.MEAS_NAMES[S.ROLL_RATE] == "meas_roll_rate"
+
+
+def test_default_noise_gives_back_the_same_observer(suv):
+    """Feeding the listed defaults back sets every slot to what it was (to rounding)."""
+    p = pack(suv)
+    defaults = default_noise("full", suv)
+    assert set(defaults) == {"process", "measurement", "initial"}
+    assert list(defaults["initial"]) == list(FULL_CAR_STATES)
+    assert defaults["initial"]["roll"] == pytest.approx(math.radians(2))
+    base = FullCarObserver(suv, p).inner
+    again = FullCarObserver(suv, p, **defaults).inner
+    np.testing.assert_allclose(np.diag(again.cov), np.diag(base.cov), rtol=1e-12)
+    np.testing.assert_allclose(again.q_rate, base.q_rate, rtol=1e-12)
+    np.testing.assert_allclose(np.diag(again.r), np.diag(base.r), rtol=1e-12)
+    assert list(default_noise("separated", suv)) == ["initial"]
+
+
+def test_measurement_noise_changes_the_estimate(suv):
+    log = read_sample().iloc[:120]
+    trusting = replay(log, suv, MonitorSettings(noise={"measurement": {"susp_fl": 1.0, "susp_fr": 1.0}}))
+    default = replay(log, suv)
+    assert not np.array_equal(trusting["roll"].to_numpy(), default["roll"].to_numpy())
+
+
+# -- the observer protocol and registry --------------------------------------------------------
+def test_the_adapters_satisfy_the_protocol(suv):
+    p = pack(suv)
+    for obs in (FullCarObserver(suv, p), SeparatedObserver(suv, p), make_observer("full", suv, p)):
+        assert isinstance(obs, Observer)
+        obs.step(0.0, np.array([20.0, 0, 0, 0, 0, 0, 0, 0, 0, 0]), 0.0)
+        obs.step(0.01, np.array([20.0, 0, 0, 0, 0, 0, 0, 0, 0, 0]), 0.0)
+        assert obs.full_state().shape == (FC.N_STATES,)
+        assert obs.roll_covariance().shape == (3, 3) and obs.finite
+
+
+class _HeldObserver:
+    """A toy observer: the car drives straight at the first speed reading, exactly known."""
+
+    name = "held"
+    state_names = FC.STATE_NAMES
+    measurement_names = ("vx",)
+
+    def __init__(self, vehicle, p, process=None, measurement=None, initial=None):
+        self.vehicle, self.x, self.t_last, self.lateral_acceleration = vehicle, None, None, 0.0
+        self.p = p
+
+    roll = 0.0
+    roll_rate = 0.0
+    finite = True
+
+    def step(self, t, z, bank):
+        if self.x is None:
+            self.x = FC.initial_state(self.vehicle, float(z[S.VX]), pack(self.vehicle, pitch_locked=False))
+        self.t_last = t
+
+    def full_state(self, z=None):
+        return self.x.copy()
+
+    def roll_covariance(self):
+        return np.zeros((3, 3))
+
+
+def test_an_observer_registered_in_a_test_runs_the_monitor(suv):
+    """Adding an observer is a class with the protocol's members and one registry entry."""
+    register_observer(ObserverKind("held", _HeldObserver, FC.STATE_NAMES, ("vx",), settable=()))
+    try:
+        mon = RolloverMonitor(suv, MonitorSettings(observer="held"))
+        assert isinstance(mon.observer, Observer)
+        for k in range(5):
+            status = mon.update(0.01 * k, GOOD)
+        assert status.level == "none" and status.roll == 0.0 and math.isfinite(status.ltr)
+        with pytest.raises(MonitorError, match="noise.initial: the held observer fixes"):
+            MonitorSettings(observer="held", noise={"initial": {"roll": 0.1}})
+    finally:
+        del OBSERVER_KINDS["held"]
+    with pytest.raises(MonitorError, match="observer must be one of full, separated"):
+        MonitorSettings(observer="held")
