@@ -273,3 +273,26 @@ def test_an_observer_registered_in_a_test_runs_the_monitor(suv):
         del OBSERVER_KINDS["held"]
     with pytest.raises(MonitorError, match="observer must be one of full, separated"):
         MonitorSettings(observer="held")
+
+
+def test_rollover_run_reads_nested_settings_from_toml(tmp_path):
+    """``rollover run --settings`` takes the nested tables; a bad nested value names its field."""
+    from click.testing import CliRunner
+
+    from rollover.cli import main
+
+    good = tmp_path / "monitor.toml"
+    good.write_text(
+        "[monitor]\nhorizon = 1.5\n[monitor.bank_estimate]\nsteady_roll_rate = 0.02\n"
+        "[monitor.noise.measurement]\nay = 0.06\n"
+    )
+    result = CliRunner().invoke(
+        main, ["run", "--settings", str(good), "--out", str(tmp_path / "o"), "--no-plot", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[monitor.handwheel]\nhold_after = -1.0\n")
+    result = CliRunner().invoke(
+        main, ["run", "--settings", str(bad), "--out", str(tmp_path / "b"), "--no-plot"]
+    )
+    assert result.exit_code != 0 and "handwheel.hold_after" in result.output
