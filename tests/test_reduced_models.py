@@ -179,6 +179,25 @@ def test_cli_model_option_and_compare_models():
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)
     assert [r["model"] for r in rows] == ["full", "yaw-roll", "roll-plane"]
-    assert rows[0]["rms_roll [deg]"] == 0.0
+    assert rows[0]["rms_roll_error_deg"] == 0.0
+    assert [r["verdict"] for r in rows][0] == "reference"
     res = runner.invoke(main, ["compare-models", "--models", "full"])
     assert res.exit_code != 0 and "two or more" in res.output
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="defect (issue 10 report): separated.side_loads reports the less deflected of a side's two "
+    "tires (min), so the separated model's two-wheel lift fires when the side's first tire lifts while "
+    "the other still carries load; the fix is max(tf, tr) in side_loads",
+)
+def test_separated_two_wheel_lift_is_the_side_losing_all_its_load(suv):
+    from rollover import reference_steer_angle
+
+    r = simulate(suv, M.fishhook(6.5 * reference_steer_angle(suv)), 80 / 3.6, model="separated")
+    t_lift = r.events["two_wheel_lift"]
+    df = r.table
+    side = "left" if np.interp(t_lift, df["t"], df["roll"]) > 0.0 else "right"  # the raised side
+    t_unloaded = float(df["t"].to_numpy()[np.flatnonzero(df[f"fz_{side}"].to_numpy() <= 0.0)[0]])
+    # both tires of the side off the ground: the side carries no load (to a step)
+    assert t_lift == pytest.approx(t_unloaded, abs=2e-3)
