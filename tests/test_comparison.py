@@ -213,8 +213,8 @@ def test_cli_json_has_verdict_and_reason():
 
 
 @pytest.mark.xfail(
-    reason="the CLI's compare-models table still reads the old column names; the CLI package "
-    "(wt-cli) prints the comparison's columns as they are",
+    reason="the CLI's compare-models table still reads the old column names; the CLI (wt-cli) is to "
+    "print Comparison.summary()'s columns as they are (diff in the issue-10 report)",
     strict=False,
 )
 def test_cli_table_prints_verdict_and_reason():
@@ -231,6 +231,15 @@ def test_cli_table_prints_verdict_and_reason():
             "--models",
             "full,yaw-roll",
         ],
+        env={"COLUMNS": "200"},
     )
     assert res.exit_code == 0, res.output
     assert "verdict" in res.output and "agrees" in res.output
+
+
+def test_summary_is_the_terminal_table(suv_fishhook_80):
+    from rollover.analysis.comparison import SUMMARY_COLUMNS
+
+    summary = suv_fishhook_80.summary()
+    assert tuple(summary.columns) == SUMMARY_COLUMNS
+    assert list(summary["verdict"]) == ["reference", "differs", "agrees"]

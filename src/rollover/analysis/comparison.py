@@ -27,6 +27,18 @@ PEAK_ROLL_ERROR_FRACTION = 0.10
 EVENTS = ("rollover", "two_wheel_lift")
 _EVENT_WORDS = {"rollover": "rollover", "two_wheel_lift": "two-wheel lift"}
 
+#: The columns of :meth:`Comparison.summary`, the table a terminal shows (the rest is in JSON).
+SUMMARY_COLUMNS = (
+    "model",
+    "rms_roll_error_deg",
+    "peak_roll_error_deg",
+    "peak_ay_error_m_s2",
+    "two_wheel_lift_s",
+    "rollover_s",
+    "verdict",
+    "reason",
+)
+
 # column suffixes of the error table: (signal, unit suffix, scale from SI)
 _ERROR_COLUMNS = (
     ("roll", "deg", math.degrees(1.0)),
@@ -111,6 +123,15 @@ class Comparison:
     errors: pd.DataFrame
     reference: str
     criterion: VerdictCriterion = field(default_factory=VerdictCriterion)
+
+    def summary(self) -> pd.DataFrame:
+        """The error table cut to :data:`SUMMARY_COLUMNS`: roll error, events, verdict, reason.
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        return self.errors.loc[:, list(SUMMARY_COLUMNS)]
 
 
 def _on_common_grid(res: SimulationResult, t: np.ndarray, column: str) -> np.ndarray:
@@ -269,7 +290,7 @@ def compare_models(
         row["countersteer_s"] = res.events.get("countersteer")
         row["peak_roll_error_limit_deg"] = criterion.roll_error_limit_deg(ref_peak)
         if name == models[0]:
-            row["verdict"], row["reason"] = "reference", f"the reference; {criterion.text}"
+            row["verdict"], row["reason"] = "reference", "the reference run"
         else:
             row["verdict"], row["reason"] = verdict(
                 ref, res, row["peak_roll_error_deg"], criterion, reference_name=ref_name
