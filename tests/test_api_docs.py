@@ -11,13 +11,17 @@ import pytest
 
 import rollover
 
-SKIP_MODULES = {"rollover.cli"}  # click commands document themselves through --help
+SKIP_MODULES = {"rollover.cli", "rollover.__main__"}  # click commands document themselves through --help
+
+
+def _skipped(name: str) -> bool:
+    return name in SKIP_MODULES or name.startswith("rollover.cli.")
 
 
 def _public_modules():
     for info in pkgutil.walk_packages(rollover.__path__, "rollover."):
         name = info.name
-        if name in SKIP_MODULES or any(part.startswith("_") for part in name.split(".")[1:]):
+        if _skipped(name) or any(part.startswith("_") for part in name.split(".")[1:]):
             continue
         if ".data" in name:
             continue

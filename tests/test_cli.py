@@ -56,10 +56,17 @@ def test_simulate_writes_table_plot_and_json_summary(runner, tmp_path):
         ],
     )
     assert res.exit_code == 0, res.output
-    summary = json.loads(res.output)
-    for key in ("peak_roll_deg", "peak_abs_ltr", "peak_ay", "first_wheel_lift", "two_wheel_lift", "rollover"):
+    summary = json.loads(res.stdout)
+    for key in (
+        "peak_roll_deg",
+        "peak_abs_ltr",
+        "peak_ay_m_s2",
+        "first_wheel_lift_s",
+        "two_wheel_lift_s",
+        "rollover_s",
+    ):
         assert key in summary
-    assert summary["two_wheel_lift"] is not None and summary["rollover"] is None
+    assert summary["two_wheel_lift_s"] is not None and summary["rollover_s"] is None
     df = pd.read_parquet(out)
     assert set(REQUIRED_COLUMNS) <= set(df.columns)
     assert plot.stat().st_size > 10_000
@@ -92,9 +99,9 @@ def test_simulate_csv_on_a_bank_and_a_human_summary(runner, tmp_path):
 def test_vehicles_json_lists_track_cg_and_ssf(runner):
     res = runner.invoke(main, ["vehicles", "--json"])
     assert res.exit_code == 0
-    rows = json.loads(res.output)
+    rows = json.loads(res.stdout)
     thesis = next(r for r in rows if r["name"] == "thesis")
-    assert thesis["default"] and thesis["track"] == 1.45 and thesis["cg_height"] == 0.7
+    assert thesis["default"] and thesis["track_m"] == 1.45 and thesis["cg_height_m"] == 0.7
     assert thesis["static_stability_factor"] == pytest.approx(1.45 / 1.4)
 
 
@@ -120,7 +127,7 @@ def test_vehicle_show_toml_is_what_vehicle_file_loads(runner, tmp_path):
         ],
     )
     assert res.exit_code == 0, res.output
-    assert json.loads(res.output)["vehicle"] == "tall_suv"
+    assert json.loads(res.stdout)["vehicle"] == "tall_suv"
     res = runner.invoke(main, ["vehicle", "show"])
     assert res.exit_code == 0 and "thesis" in res.output
 
@@ -129,13 +136,14 @@ def test_vehicle_show_toml_is_what_vehicle_file_loads(runner, tmp_path):
     "args,message",
     [
         (["--vehicle", "no_such_car"], "no preset or file named"),
-        (["--speed", "-10"], "speed must be between"),
+        (["--speed", "-10"], "'--speed': must be in [0, 360] km/h, got -10 km/h"),
         (["--speed", "nan"], "must be finite"),
-        (["--dt", "0.5"], "dt must be between"),
-        (["--amplitude", "-5"], "--amplitude"),
+        (["--dt", "0.5"], "'--dt': must be in [1e-06, 0.02] s, got 0.5 s"),
+        (["--amplitude", "-5"], "'--amplitude': must be in [0, 1080] deg, got -5 deg"),
+        (["--amplitude", "inf"], "'--amplitude': must be finite, got inf deg"),
         (["--out", "x.txt"], "must end in .csv or .parquet"),
         (["--maneuver", "table"], "needs a CSV file"),
-        (["--bank", "80"], "beyond +-60 deg"),
+        (["--bank", "80"], "'--bank': must be in [-60, 60] deg, got 80 deg"),
     ],
 )
 def test_bad_input_gives_a_clear_error(runner, tmp_path, args, message):
@@ -170,4 +178,4 @@ def test_bad_road_files_are_named(runner, tmp_path, content, message):
 
 def test_rollover_angle_is_checked(runner):
     res = runner.invoke(main, ["simulate", "--rollover-angle", "-5", "--duration", "0.5"])
-    assert res.exit_code != 0 and "between 0 and 90 deg" in res.output
+    assert res.exit_code == 2 and "'--rollover-angle': must be in (0, 90] deg, got -5 deg" in res.output

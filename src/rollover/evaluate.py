@@ -108,7 +108,21 @@ class Battery:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Battery:
-        """Read a battery from a TOML file (keys as the fields; ``[monitor]`` settings).
+        """Read a battery from a TOML file (docs/battery-format.md).
+
+        Keys, every one optional (the default battery's value otherwise):
+
+        - ``vehicles``: list of presets or vehicle TOML files;
+        - ``maneuvers``: list of maneuver names (``rollover.maneuvers.MANEUVER_NAMES``);
+        - ``banks_deg`` (or ``banks``): road banks [deg];
+        - ``speed_factors``: entry speeds as factors of each combination's critical speed;
+        - ``seeds``: sensor-noise seeds (integers);
+        - ``duration_s`` (or ``duration``): simulated time a run [s];
+        - ``min_speed_kmh``, ``max_speed_kmh``: search range of the critical speed [km/h];
+        - ``[monitor]``: ``rollover.monitor.MonitorSettings`` fields.
+
+        The old ``min_speed`` / ``max_speed`` (m/s) are refused with a message naming the new
+        keys, so a speed's unit is never guessed.
 
         Parameters
         ----------
@@ -118,23 +132,76 @@ class Battery:
         Returns
         -------
         Battery
+
+        Raises
+        ------
+        BatteryError
+            An unknown or renamed key, a value of the wrong kind, an empty battery, an unknown
+            maneuver or bad monitor settings; the message names the file.
         """
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - known)
+        try:
+            with open(path, "rb") as fh:
+                data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise BatteryError(f"{path}: not valid TOML: {exc}") from exc
+        for old in ("min_speed", "max_speed"):
+            if old in data:
+                raise BatteryError(
+                    f"{path}: {old} is gone (it was in m/s); give {old}_kmh in km/h, e.g. "
+                    f"{old}_kmh = {float(data[old]) * 3.6:g}"
+                    if isinstance(data[old], (int, float))
+                    else f"{path}: {old} is gone (it was in m/s); give {old}_kmh in km/h"
+                )
+        keys = {
+            "vehicles": "vehicles",
+            "maneuvers": "maneuvers",
+            "banks_deg": "banks",
+            "banks": "banks",
+            "speed_factors": "speed_factors",
+            "seeds": "seeds",
+            "duration_s": "duration",
+            "duration": "duration",
+            "min_speed_kmh": "min_speed",
+            "max_speed_kmh": "max_speed",
+            "monitor": "monitor",
+        }
+        unknown = sorted(set(data) - set(keys))
         if unknown:
             raise BatteryError(
-                f"{path}: unknown battery key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}"
+                f"{path}: unknown battery key(s) {', '.join(unknown)}; known: {', '.join(sorted(keys))}"
             )
-        kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        kwargs: dict = {}
+        for key, value in data.items():
+            name = keys[key]
+            if name in kwargs:
+                raise BatteryError(f"{path}: {name} given twice (as {key} and its other spelling)")
+            if name in ("vehicles", "maneuvers", "banks", "speed_factors", "seeds"):
+                if not isinstance(value, list):
+                    raise BatteryError(f"{path}: {key} must be a list, got {value!r}")
+                value = tuple(value)
+            elif name == "monitor":
+                if not isinstance(value, dict):
+                    raise BatteryError(f"{path}: [monitor] must be a table of monitor settings")
+            else:
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                    raise BatteryError(f"{path}: {key} must be a finite number, got {value!r}")
+                value = float(value) / 3.6 if key.endswith("_kmh") else float(value)
+            kwargs[name] = value
         battery = cls(**kwargs)
         if battery.size == 0:
             raise BatteryError(f"{path}: the battery has no runs")
+        if not 0 < battery.min_speed < battery.max_speed:
+            raise BatteryError(
+                f"{path}: needs 0 < min_speed_kmh < max_speed_kmh, got {battery.min_speed * 3.6:g} and "
+                f"{battery.max_speed * 3.6:g} km/h"
+            )
         for name in battery.maneuvers:
             if name not in M.MANEUVER_NAMES:
                 raise BatteryError(f"{path}: unknown maneuver {name!r}")
-        MonitorSettings.from_dict(battery.monitor)  # fail early on bad monitor settings
+        try:
+            MonitorSettings.from_dict(battery.monitor)  # fail early on bad monitor settings
+        except ValueError as exc:
+            raise BatteryError(f"{path}: [monitor]: {exc}") from exc
         return battery
 
 
@@ -317,6 +384,9 @@ def summarise(runs: pd.DataFrame) -> dict:
     Returns
     -------
     dict
+        snake_case keys, times ending in ``_s`` (``lead_time_median_s``); rates and the
+        roll-prediction errors (relative to the run's peak roll, at horizons named in ms:
+        ``roll_prediction_error_500ms_median``) are dimensionless.
     """
     roll = runs[runs["rollover"].notna()]
     safe = runs[runs["rollover"].isna()]
@@ -328,8 +398,8 @@ def summarise(runs: pd.DataFrame) -> dict:
         "near_threshold_runs": int(runs["near_threshold"].sum()) if "near_threshold" in runs else None,
         "detection_rate": float(roll["detected"].mean()) if len(roll) else None,
         "false_alarm_rate": float(safe["false_alarm"].mean()) if len(safe) else None,
-        "lead_time_median": float(np.median(lead)) if lead.size else None,
-        "lead_time_p5": float(np.percentile(lead, 5)) if lead.size else None,
+        "lead_time_median_s": float(np.median(lead)) if lead.size else None,
+        "lead_time_p5_s": float(np.percentile(lead, 5)) if lead.size else None,
         "tip_up_runs_without_rollover": int(safe["two_wheel_lift"].notna().sum()),
     }
     sweep = []
@@ -346,8 +416,8 @@ def summarise(runs: pd.DataFrame) -> dict:
                 if len(roll)
                 else None,
                 "false_alarm_rate": float(warned[rolled.isna()].notna().mean()) if len(safe) else None,
-                "lead_time_median": float(np.median(lead_q)) if lead_q.size else None,
-                "lead_time_p5": float(np.percentile(lead_q, 5)) if lead_q.size else None,
+                "lead_time_median_s": float(np.median(lead_q)) if lead_q.size else None,
+                "lead_time_p5_s": float(np.percentile(lead_q, 5)) if lead_q.size else None,
             }
         )
     out["threshold_sweep"] = sweep
@@ -361,13 +431,12 @@ def summarise(runs: pd.DataFrame) -> dict:
         out["oracle_detection_rate"] = (
             float((roll["oracle_first_prediction"] <= roll["rollover"]).mean()) if len(roll) else None
         )
-        out["oracle_lead_time_median"] = float(np.median(oracle_lead)) if oracle_lead.size else None
+        out["oracle_lead_time_median_s"] = float(np.median(oracle_lead)) if oracle_lead.size else None
     for h in HORIZONS:
         col = f"roll_error_{h:g}s"
-        out[f"roll_prediction_error_{h:g}s_median"] = float(runs[col].median())
-        out[f"roll_prediction_error_{h:g}s_rollover_runs_median"] = (
-            float(roll[col].median()) if len(roll) else None
-        )
+        key = f"roll_prediction_error_{round(h * 1000)}ms"  # no dot in a key: 0.5 s -> 500ms
+        out[f"{key}_median"] = float(runs[col].median())
+        out[f"{key}_rollover_runs_median"] = float(roll[col].median()) if len(roll) else None
     return out
 
 

@@ -134,7 +134,7 @@ def summarise(
     Returns
     -------
     dict
-        Times in s, null where the event did not happen.
+        Times in s (keys ending in ``_s``), None where the event did not happen.
     """
     t, level = series["t"], series["level"]
     first_caution = _first(t, level >= 1)
@@ -147,15 +147,17 @@ def summarise(
         predicted_lift = alert + lift_in if math.isfinite(lift_in) else None
     summary = {
         "vehicle": vehicle.name,
-        "first_caution": first_caution,
-        "first_warning": first_warning,
-        "predicted_two_wheel_lift": predicted_lift,
-        "horizon": monitor.settings.horizon,
+        "first_caution_s": first_caution,
+        "first_warning_s": first_warning,
+        "predicted_two_wheel_lift_s": predicted_lift,
+        "horizon_s": monitor.settings.horizon,
     }
     if has_ltr:
-        summary["two_wheel_lift"] = _first(t, np.abs(np.nan_to_num(series["ltr"])) >= LIFT_LTR)
+        summary["two_wheel_lift_s"] = _first(t, np.abs(np.nan_to_num(series["ltr"])) >= LIFT_LTR)
     if has_roll:
-        summary["rollover"] = _first(t, np.abs(np.nan_to_num(series["truth_roll"])) >= vehicle.critical_roll)
+        summary["rollover_s"] = _first(
+            t, np.abs(np.nan_to_num(series["truth_roll"])) >= vehicle.critical_roll
+        )
         est = series["roll"]
         good = np.isfinite(series["truth_roll"])
         if good.any():
@@ -163,13 +165,24 @@ def summarise(
                 float(np.sqrt(np.mean((est[good] - series["truth_roll"][good]) ** 2)))
             )
     if has_ltr or has_roll:
-        event = summary.get("two_wheel_lift")
-        summary["lead_time"] = None if event is None or first_warning is None else event - first_warning
+        event = summary.get("two_wheel_lift_s")
+        summary["lead_time_s"] = None if event is None or first_warning is None else event - first_warning
     return summary
+
+
+def _nothing(axis, text: str) -> None:
+    axis.text(0.5, 0.5, text, ha="center", va="center", transform=axis.transAxes, color="0.4")
+
+
+def _finite(values) -> bool:
+    return bool(np.isfinite(np.asarray(values, dtype=float)).any())
 
 
 def figure(series: dict, summary: dict, path: str | Path) -> None:
     """Estimate vs measurement, the predicted roll fan at the first warning, TTR over time.
+
+    A panel without data (no warning, nothing predicted within the horizon, no finite
+    estimate) says so in words; no arithmetic runs on empty or infinite series.
 
     Parameters
     ----------
@@ -185,58 +198,112 @@ def figure(series: dict, summary: dict, path: str | Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    deg = 180 / math.pi
-    t = series["t"]
+    t = np.asarray(series["t"], dtype=float)
+    truth = np.asarray(series["truth_roll"], dtype=float)
+    has_truth = _finite(truth)
     fig, ax = plt.subplots(3, 1, figsize=(9, 9), constrained_layout=True)
     a = ax[0]
-    if np.isfinite(series["truth_roll"]).any():
-        a.plot(t, series["truth_roll"] * deg, "k", lw=2, label="roll, truth")
-    if np.isfinite(series["tilt"]).any():
-        a.plot(t, series["tilt"] * deg, color="0.6", lw=0.8, label="tilt sensor (inertial: roll + bank)")
-    a.plot(t, series["roll"] * deg, "C0--", label="roll, monitor estimate")
+    if has_truth:
+        a.plot(t, np.degrees(truth), "k", lw=2, label="roll, truth")
+    if _finite(series["tilt"]):
+        a.plot(
+            t, np.degrees(series["tilt"]), color="0.6", lw=0.8, label="tilt sensor (inertial: roll + bank)"
+        )
+    if _finite(series["roll"]):
+        a.plot(t, np.degrees(series["roll"]), "C0--", label="roll, monitor estimate")
+    if a.lines:
+        a.legend(loc="best", fontsize=8)
+    else:
+        _nothing(a, "nothing to draw: no finite roll estimate or measurement")
     a.set_ylabel("roll [deg]")
     a.set_title("estimate vs measurement")
-    a.legend(loc="best", fontsize=8)
     a = ax[1]
     fan = series.get("fan")
     if fan is not None:
         t0 = fan["t0"]
         for tm, roll in fan["members"]:
-            a.plot(t0 + tm, roll * deg, color="C1", lw=0.8, alpha=0.7)
+            a.plot(t0 + tm, np.degrees(roll), color="C1", lw=0.8, alpha=0.7)
         tn, rn = fan["nominal"]
         a.plot(
             t0 + tn,
-            rn * deg,
+            np.degrees(rn),
             "C3",
             lw=2,
             label=f"predicted at first warning, t = {t0:.2f} s (nominal; members thin)",
         )
-        if np.isfinite(series["truth_roll"]).any():
+        if has_truth:
             sel = (t >= t0 - 0.5) & (t <= t0 + tn[-1] + 0.2)
-            a.plot(t[sel], series["truth_roll"][sel] * deg, "k", lw=2, label="truth")
+            a.plot(t[sel], np.degrees(truth[sel]), "k", lw=2, label="truth")
         a.legend(loc="best", fontsize=8)
     else:
-        a.text(0.5, 0.5, "no warning: no prediction fan", ha="center", va="center", transform=a.transAxes)
+        _nothing(a, "nothing to draw: no warning, so no prediction fan")
     a.set_ylabel("roll [deg]")
     a.set_title("predicted roll fan at the first warning")
     a = ax[2]
-    ttr = np.where(np.isfinite(series["ttr"]), series["ttr"], np.nan)
-    a.plot(t, ttr, "C0", label="time to rollover (finite within the horizon)")
+    ttr = np.asarray(series["ttr"], dtype=float)
+    b = a.twinx()
+    if _finite(ttr):
+        a.plot(
+            t,
+            np.where(np.isfinite(ttr), ttr, np.nan),
+            "C0",
+            label="time to rollover (finite within the horizon)",
+        )
+        a.legend(loc="upper left", fontsize=8)
+    else:
+        _nothing(a, "nothing to draw: no rollover predicted within the horizon")
     a.set_ylabel("TTR [s]")
     a.set_xlabel("t [s]")
-    b = a.twinx()
-    b.plot(t, series["probability"], "C2", lw=1, label="probability")
+    if len(t):
+        b.plot(t, series["probability"], "C2", lw=1, label="probability")
+        b.legend(loc="upper right", fontsize=8)
     b.set_ylim(-0.05, 1.05)
     b.set_ylabel("probability of rollover")
-    for key, color in (("first_caution", "gold"), ("first_warning", "red"), ("two_wheel_lift", "k")):
+    for key, color in (("first_caution_s", "gold"), ("first_warning_s", "red"), ("two_wheel_lift_s", "k")):
         if summary.get(key) is not None:
             for axis in (ax[0], ax[2]):
                 axis.axvline(summary[key], color=color, ls=":", lw=1.2)
     a.set_title("time to rollover (dotted: first caution, first warning, actual two-wheel lift)")
-    a.legend(loc="upper left", fontsize=8)
-    b.legend(loc="upper right", fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def monitor_settings(
+    settings_file: str | Path | None = None, bank: str | float = "estimate", horizon=None, model=None
+) -> MonitorSettings:
+    """Monitor settings from an optional TOML file and the command line's choices.
+
+    The file's values (top level or a ``[monitor]`` table) win over ``horizon`` and ``model``,
+    which fill in what the file leaves out; ``bank`` always applies.
+
+    Parameters
+    ----------
+    settings_file : str or Path, optional
+        TOML file of ``MonitorSettings`` fields.
+    bank : str or float
+        ``"estimate"`` (online), ``"none"`` (flat) or a known bank [rad].
+    horizon : float, optional
+        Prediction horizon [s].
+    model : str, optional
+        Predictor model.
+
+    Returns
+    -------
+    MonitorSettings
+    """
+    import tomllib
+
+    data: dict = {}
+    if settings_file:
+        with open(settings_file, "rb") as fh:
+            data = tomllib.load(fh)
+        data = data.get("monitor", data)
+    if horizon is not None:
+        data.setdefault("horizon", horizon)
+    if model is not None:
+        data.setdefault("model", model)
+    data["bank"] = bank
+    return MonitorSettings.from_dict(data)
 
 
 def read_sample() -> pd.DataFrame:

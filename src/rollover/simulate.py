@@ -63,28 +63,36 @@ class SimulationResult:
     def summary(self) -> dict:
         """Peak values and event times, JSON-ready (times in s, null when absent).
 
+        Keys are snake_case with the unit as the suffix (``_s``, ``_deg``, ``_m_s2`` ...);
+        dimensionless figures (LTR) carry none.
+
         Returns
         -------
         dict
         """
         df = self.table
         peak = df.loc[df["roll"].abs().idxmax()]
+        lift = self.events["two_wheel_lift"]
+        bank_at_lift = None
+        if lift is not None and "bank" in df:
+            bank_at_lift = math.degrees(float(df["bank"].iloc[(df["t"] - lift).abs().argmin()]))
         return {
             "vehicle": self.vehicle.name,
             "model": self.model,
             "maneuver": self.maneuver.name,
             "description": self.maneuver.description,
             "speed_kmh": round(self.speed * 3.6, 3),
-            "duration": float(df["t"].iloc[-1]),
+            "duration_s": float(df["t"].iloc[-1]),
             "peak_roll_deg": float(np.degrees(peak["roll"])),
             "peak_abs_ltr": float(df["ltr"].abs().max()),
-            "peak_ay": float(df["ay"].abs().max()),
+            "peak_ay_m_s2": float(df["ay"].abs().max()),
             "peak_ay_g": float(df["ay"].abs().max() / 9.81),
-            "first_wheel_lift": self.events["first_wheel_lift"],
-            "two_wheel_lift": self.events["two_wheel_lift"],
-            "rollover": self.events["rollover"],
-            "countersteer": self.events["countersteer"],
+            "first_wheel_lift_s": self.events["first_wheel_lift"],
+            "two_wheel_lift_s": lift,
+            "rollover_s": self.events["rollover"],
+            "countersteer_s": self.events["countersteer"],
             "rollover_threshold_deg": math.degrees(self.rollover_roll),
+            "bank_at_two_wheel_lift_deg": bank_at_lift,
             "stopped": self.stopped,
         }
 

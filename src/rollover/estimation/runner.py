@@ -235,3 +235,120 @@ def estimate_cg_height(
         h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a)
         lam[k] = rls.forgetting_used
     return pd.DataFrame({"t": t, "cg_height": h, "updating": lam > 0, "forgetting": lam})
+
+
+class RollErrorTally:
+    """Running RMS and peak of the roll estimate's error against a log's truth column.
+
+    Chunks add up: the figures over a chunked log equal those over the whole log.
+    """
+
+    def __init__(self) -> None:
+        self.samples = 0
+        self.squared = 0.0
+        self.peak = 0.0
+
+    def add(self, estimate_roll: np.ndarray, truth_roll: np.ndarray) -> None:
+        """Count a chunk's samples where both estimate and truth are finite.
+
+        Parameters
+        ----------
+        estimate_roll : numpy.ndarray
+            Estimated roll [rad].
+        truth_roll : numpy.ndarray
+            True roll [rad], the same samples.
+        """
+        err = np.asarray(estimate_roll, dtype=float) - np.asarray(truth_roll, dtype=float)
+        good = np.isfinite(err)
+        self.squared += float(np.sum(err[good] ** 2))
+        self.peak = max(self.peak, float(np.max(np.abs(err[good]), initial=0.0)))
+        self.samples += int(good.sum())
+
+    def summary(self) -> dict:
+        """RMS and peak error [deg]; empty when no sample had a truth.
+
+        Returns
+        -------
+        dict
+            ``rms_roll_error_deg`` and ``peak_roll_error_deg``.
+        """
+        if not self.samples:
+            return {}
+        return {
+            "rms_roll_error_deg": math.degrees(math.sqrt(self.squared / self.samples)),
+            "peak_roll_error_deg": math.degrees(self.peak),
+        }
+
+
+def estimate_to_file(
+    chunks, observer: str, vehicle: Vehicle, out, bank: float | None = None, progress=None, **options
+) -> dict:
+    """Run an observer over a chunked log, write the estimates and summarise the roll error.
+
+    Parameters
+    ----------
+    chunks : iterable of pandas.DataFrame
+        Normalised chunks in time order (``rollover.logs.iter_log``).
+    observer : str
+        One of ``OBSERVERS``.
+    vehicle : Vehicle
+        The vehicle.
+    out : str or Path
+        Estimates file (``.csv`` or ``.parquet``), written chunk by chunk.
+    bank : float, optional
+        Known constant road bank [rad].
+    progress : callable, optional
+        Called with the number of samples done after each chunk.
+    **options
+        Observer options.
+
+    Returns
+    -------
+    dict
+        ``observer``, ``samples``, ``out`` and, when the log has a ``roll`` column, the RMS
+        and peak roll error [deg] against it.
+    """
+    from ..io import TableWriter
+
+    truth: list = []
+
+    def keep_truth(stream):
+        for chunk in stream:
+            truth.append(chunk["roll"].to_numpy() if "roll" in chunk.columns else None)
+            yield chunk
+
+    tally = RollErrorTally()
+    rows = 0
+    with TableWriter(out) as writer:
+        for est in estimate_stream(keep_truth(chunks), observer, vehicle, bank=bank, **options):
+            writer.write(est)
+            rows += len(est)
+            ref = truth.pop(0)
+            if ref is not None:
+                tally.add(est["roll"].to_numpy(), ref)
+            if progress is not None:
+                progress(rows)
+    return {"observer": observer, "samples": rows, "out": str(out), **tally.summary()}
+
+
+def cg_height_summary(estimates: pd.DataFrame, vehicle: Vehicle) -> dict:
+    """The final CG-height estimate against the vehicle file's.
+
+    Parameters
+    ----------
+    estimates : pandas.DataFrame
+        From :func:`estimate_cg_height`.
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    dict
+        ``final_cg_height_m``, ``updates`` (samples that updated the RLS) and
+        ``vehicle_cg_height_m``.
+    """
+    return {
+        "final_cg_height_m": float(estimates["cg_height"].iloc[-1]),
+        "updates": int(estimates["updating"].sum()),
+        "vehicle_cg_height_m": vehicle.body.cg_height,
+    }

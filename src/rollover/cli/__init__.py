@@ -1,0 +1,48 @@
+"""The ``rollover`` command line: one module a command group, thin commands over the library.
+
+Degrees, km/h and other display units live only here; everything below is SI. The
+conventions every command follows (stdout/stderr, exit codes, ``--json`` keys, tables) are
+in :mod:`rollover.cli._common` and the README's "The command line".
+"""
+
+from __future__ import annotations
+
+import click
+
+from ._common import RolloverGroup
+from .analysis import lyapunov_cmd, observability_cmd, sensors_group
+from .cases import cases_cmd
+from .estimate import estimate_cg_cmd, estimate_cmd
+from .evaluate import evaluate_cmd
+from .run import run_cmd
+from .simulate import compare_models_cmd, simulate_cmd
+from .vehicles import vehicle_group, vehicles_cmd
+
+
+@click.group(cls=RolloverGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="rollover")
+def main() -> None:
+    """Vehicle rollover: simulate, estimate, predict and warn.
+
+    Results go to stdout, progress and warnings to stderr. Exit status: 0 done, 1 the input
+    (a file, a vehicle, a log) or the run failed, 2 a bad option or argument, 130 Ctrl-C.
+    """
+
+
+for _command in (
+    run_cmd,
+    evaluate_cmd,
+    cases_cmd,
+    simulate_cmd,
+    compare_models_cmd,
+    estimate_cmd,
+    estimate_cg_cmd,
+    observability_cmd,
+    sensors_group,
+    lyapunov_cmd,
+    vehicles_cmd,
+    vehicle_group,
+):
+    main.add_command(_command)
+
+__all__ = ["main"]

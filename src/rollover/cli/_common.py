@@ -1,0 +1,316 @@
+"""Shared pieces of the command line: consoles, tables, JSON, errors and user-unit checks.
+
+Conventions (README, "The command line"):
+
+- results go to stdout, progress and warnings to stderr;
+- a user error (bad option value, bad file) exits 1 with ``Error: ...`` naming the option or
+  the file; click's own usage errors (unknown option, a value of the wrong type) exit 2;
+  Ctrl-C exits 130;
+- ``--json`` prints plain JSON (``json.dumps``: no ``\\/`` escapes), keys in snake_case with the
+  unit as the suffix (:data:`KEY_PATTERN`, :data:`UNIT_SUFFIXES`); values that are not finite
+  (no event, nothing predicted) are ``null``;
+- tables fold their cells to the terminal width (or ``COLUMNS`` when piped) and fall back to
+  one ``header: value`` block a row when even folded columns do not fit, so no header loses
+  its unit and no cell is cut.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import sys
+from collections.abc import Iterable, Sequence
+
+import click
+import numpy as np
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+# snake_case, lower-case words of letters and digits
+KEY_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
+# a quantity with a unit ends in one of these (deg/s -> _deg_s, m/s^2 -> _m_s2, 1/m -> _per_m)
+UNIT_SUFFIXES = (
+    "_s",
+    "_ms",
+    "_deg",
+    "_deg_s",
+    "_rad",
+    "_m",
+    "_mm",
+    "_m_s",
+    "_m_s2",
+    "_kmh",
+    "_kg",
+    "_n",
+    "_g",
+    "_per_s",
+    "_per_s2",
+    "_per_m",
+)
+# header unit (as the tables print it) -> key suffix
+_UNIT_KEYS = {
+    "s": "s",
+    "ms": "ms",
+    "deg": "deg",
+    "deg/s": "deg_s",
+    "rad": "rad",
+    "m": "m",
+    "mm": "mm",
+    "m/s": "m_s",
+    "m/s^2": "m_s2",
+    "km/h": "kmh",
+    "kg": "kg",
+    "n": "n",
+    "g": "g",
+    "1/s": "per_s",
+    "1/s^2": "per_s2",
+    "1/m": "per_m",
+}
+
+_SUFFIX_UNITS = {v: k for k, v in _UNIT_KEYS.items()} | {"n": "N"}
+
+err_console = Console(stderr=True)
+
+
+def unit_of(key: str) -> str:
+    """The display unit a JSON key's suffix names (``lead_time_median_s`` -> ``s``), or ``""``."""
+    for suffix in sorted(UNIT_SUFFIXES, key=len, reverse=True):
+        if key.endswith(suffix):
+            return _SUFFIX_UNITS[suffix[1:]]
+    return ""
+
+
+def console() -> Console:
+    """The stdout console: the terminal's width, or ``COLUMNS`` (default 100) when piped."""
+    if sys.stdout.isatty():
+        return Console()
+    try:
+        width = int(os.environ.get("COLUMNS", "100"))
+    except ValueError:
+        width = 100
+    return Console(width=max(width, 20), file=sys.stdout)
+
+
+def json_key(name: str) -> str:
+    """``"rms_roll [deg/s]"`` -> ``"rms_roll_deg_s"``: a table header as a JSON key."""
+    m = re.match(r"^(.*?)\s*\[(.+)\]\s*$", name)
+    base, unit = (m.group(1), m.group(2)) if m else (name, None)
+    key = re.sub(r"[^a-z0-9]+", "_", base.strip().lower()).strip("_")
+    if unit is not None:
+        suffix = _UNIT_KEYS.get(unit.strip().lower())
+        if suffix is None:
+            suffix = re.sub(r"[^a-z0-9]+", "_", unit.lower().replace("^", "")).strip("_")
+        key = f"{key}_{suffix}"
+    return key
+
+
+def plain(value):
+    """A JSON-ready copy: numpy scalars and arrays as Python, non-finite floats as None."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
+
+
+def echo_json(obj) -> None:
+    """Print ``obj`` as one line of JSON on stdout (plain numbers, no ``\\/`` escapes)."""
+    click.echo(json.dumps(plain(obj), allow_nan=False, ensure_ascii=False))
+
+
+_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
+
+
+def _plain_message(text: str) -> str:
+    # a library message that slipped a numpy repr through prints the number alone
+    return _NUMPY_REPR.sub(r"\1", text)
+
+
+def fail(exc: BaseException) -> None:
+    """Raise a click error (exit 1) with the library error's message."""
+    raise click.ClickException(_plain_message(str(exc))) from exc
+
+
+def number(value: float) -> str:
+    """A number as a user reads it: ``-50``, ``0.94``, ``inf``."""
+    v = float(value)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:g}"
+
+
+def check_range(option: str, value: float | None, lo: float, hi: float, unit: str, *, low_open=False):
+    """Refuse a value outside ``[lo, hi]`` (``(lo, hi]`` with ``low_open``), in the user's unit.
+
+    The message names the option and echoes the value as typed, with its unit, and calls a
+    non-finite value what it is.
+    """
+    if value is None:
+        return
+    shown = f"{number(value)} {unit}".rstrip()
+    if not math.isfinite(value):
+        raise click.ClickException(f"{option} must be finite, got {shown}")
+    below = value <= lo if low_open else value < lo
+    if below or value > hi:
+        left = "(" if low_open else "["
+        raise click.ClickException(
+            f"{option} must be between {number(lo)} and {number(hi)} {unit} "
+            f"(in {left}{number(lo)}, {number(hi)}]), got {shown}"
+        )
+
+
+def fmt_time(t: float | None) -> str:
+    """An event time for a table: ``1.234 s`` or ``-``."""
+    return "-" if t is None or not math.isfinite(t) else f"{t:.3f} s"
+
+
+def fmt_s(t: float | None) -> str:
+    """An event time for a column headed ``[s]``: ``1.234`` or ``-``."""
+    return "-" if t is None or not math.isfinite(t) else f"{t:.3f}"
+
+
+def fmt_value(value) -> str:
+    """A summary value for a table cell (floats to 4 significant digits, None as ``-``)."""
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (float, np.floating)):
+        return number(value) if not math.isfinite(value) else f"{float(value):.4g}"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(str(v) for v in value) or "none"
+    return str(value)
+
+
+def print_table(
+    headers: Sequence[str],
+    rows: Iterable[Sequence[str]],
+    title: str | None = None,
+    right: Sequence[bool] | None = None,
+    out: Console | None = None,
+    show_header: bool = True,
+) -> None:
+    """Print a table that stays readable at any width.
+
+    Cells fold (never an ellipsis); when even folded columns cannot fit the width (a header
+    would split inside its unit), each row prints as a block of ``header: value`` lines.
+
+    Parameters
+    ----------
+    headers : sequence of str
+        Column headers, units in brackets.
+    rows : iterable of sequence of str
+        Cells, already formatted.
+    title : str, optional
+        Table title.
+    right : sequence of bool, optional
+        Right-justify the column.
+    out : rich.console.Console, optional
+        Where to print; :func:`console` by default.
+    show_header : bool
+        Print the header row.
+    """
+    out = out or console()
+    rows = [list(r) for r in rows]
+    right = right or [False] * len(headers)
+    table = Table(title=None if title is None else escape(title), show_header=show_header)
+    for h, r in zip(headers, right, strict=True):
+        table.add_column(escape(h), justify="right" if r else "left", overflow="fold")
+    for r in rows:
+        table.add_row(*[escape(c) for c in r])
+    # a column narrower than its longest word would split a header inside its unit: below
+    # that width print blocks instead (3 = padding and rule of a column)
+    need = 1 + sum(
+        3 + max(_longest_word(h), *(_longest_word(r[i]) for r in rows)) for i, h in enumerate(headers)
+    )
+    if show_header and need > out.width:
+        if title:
+            out.print(escape(title), soft_wrap=False)
+        for r in rows:
+            out.print("")
+            for h, c in zip(headers, r, strict=True):
+                out.print(f"  {escape(h)}: {escape(c)}")
+        return
+    out.print(table)
+
+
+def _longest_word(text: str) -> int:
+    return max((len(w) for w in text.split()), default=0)
+
+
+def print_pairs(pairs: Iterable[tuple[str, str]], title: str | None = None, out: Console | None = None):
+    """Print ``(name, value)`` rows as a two-column table without a header.
+
+    Parameters
+    ----------
+    pairs : iterable of (str, str)
+        Names (with units in brackets where the value has none) and formatted values.
+    title : str, optional
+        Table title.
+    out : rich.console.Console, optional
+        Where to print.
+    """
+    print_table(("", ""), pairs, title=title, out=out, show_header=False, right=(False, True))
+
+
+class RolloverGroup(click.Group):
+    """The command group: Ctrl-C exits 130 with a one-line message instead of a traceback."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            ctx.exit(130)
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """The library's user-facing errors (bad vehicle, maneuver, road, log, file ...)."""
+    from ..io import TableFormatError
+    from ..logs import LogError
+    from ..maneuvers import ManeuverError
+    from ..road import RoadError
+    from ..simulate import SimulationError
+    from ..vehicle import VehicleError
+
+    return (
+        VehicleError,
+        ManeuverError,
+        RoadError,
+        SimulationError,
+        TableFormatError,
+        LogError,
+        OSError,
+        ValueError,
+    )
+
+
+class Forgetting(click.ParamType):
+    """A forgetting factor in (0, 1] or the word ``variable``."""
+
+    name = "LAMBDA|variable"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float) or value == "variable":
+            return value
+        try:
+            lam = float(value)
+        except ValueError:
+            self.fail(f"takes a number in (0, 1] or 'variable', got {value!r}", param, ctx)
+        if not (math.isfinite(lam) and 0.0 < lam <= 1.0):
+            self.fail(f"must be in (0, 1] or 'variable', got {number(lam)}", param, ctx)
+        return lam

@@ -1,0 +1,269 @@
+"""Options shared by several commands, checked in the user's units, and their SI translation.
+
+An option's value is checked when click parses it (a callback): a refused value exits 2
+with click's ``Invalid value for '--speed': ...``, naming the option and echoing the value
+in the unit the user typed (km/h, deg, s).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import click
+
+from .. import maneuvers as M
+from ..road import Road
+from ..vehicle import DEFAULT_VEHICLE, load_vehicle
+from ._common import number
+
+# maneuvers whose --amplitude is a handwheel amplitude (ramp and swept: their maximum)
+AMPLITUDE_MANEUVERS = ("step", "constant", "j-turn", "sine-with-dwell", "fishhook", "ramp", "swept")
+
+TABLE_HELP = (
+    "CSV steering table for --maneuver table: a time column 't' (or 'time') [s] and one of "
+    "'handwheel' [rad], 'handwheel_deg', 'steer' [rad, road wheel] or 'steer_deg'; optional "
+    "'brake_torque' and 'drive_torque' [N m]. Linear between rows, held after the last; the run "
+    "lasts to the last time (docs/log-format.md)."
+)
+
+
+def in_range(lo: float, hi: float, unit: str, *, low_open: bool = False, high_open: bool = False):
+    """A click callback refusing values outside ``[lo, hi]`` (ends open on request).
+
+    Parameters
+    ----------
+    lo, hi : float
+        The accepted range, in the option's own unit.
+    unit : str
+        The unit the user typed, echoed in the message.
+    low_open, high_open : bool
+        Exclude that end.
+
+    Returns
+    -------
+    callable
+        ``callback(ctx, param, value)`` for ``click.option``.
+    """
+
+    def check(ctx: click.Context, param: click.Parameter, value):
+        if value is None:
+            return value
+        shown = f"{number(value)} {unit}".rstrip()
+        if not math.isfinite(value):
+            raise click.BadParameter(f"must be finite, got {shown}", ctx, param)
+        if (value <= lo if low_open else value < lo) or (value >= hi if high_open else value > hi):
+            left, right = "(" if low_open else "[", ")" if high_open else "]"
+            raise click.BadParameter(
+                f"must be in {left}{number(lo)}, {number(hi)}{right} {unit}, got {shown}".replace("  ", " "),
+                ctx,
+                param,
+            )
+        return value
+
+    return check
+
+
+def vehicle_option(default: str | None = DEFAULT_VEHICLE, help: str = "Preset name or vehicle TOML file."):
+    """The ``--vehicle`` option.
+
+    Parameters
+    ----------
+    default : str or None
+        Default preset.
+    help : str
+        Help text.
+
+    Returns
+    -------
+    callable
+        A click decorator.
+    """
+    return click.option(
+        "--vehicle", "vehicle_name", default=default, show_default=default is not None, help=help
+    )
+
+
+_RUN_OPTIONS = [
+    vehicle_option(),
+    click.option(
+        "--maneuver",
+        default="fishhook",
+        show_default=True,
+        type=click.Choice([*M.MANEUVER_NAMES, "tilt-table"]),
+        help="Driver input program.",
+    ),
+    click.option(
+        "--amplitude",
+        type=float,
+        default=None,
+        callback=in_range(0.0, 1080.0, "deg"),
+        help="Handwheel amplitude [deg] in [0, 1080] (0: straight ahead); default a multiple of the "
+        "0.3 g reference angle.",
+    ),
+    click.option("--direction", type=click.Choice(["left", "right"]), default="left", show_default=True),
+    click.option(
+        "--start",
+        type=float,
+        default=1.0,
+        show_default=True,
+        callback=in_range(0.0, 3600.0, "s"),
+        help="Start of steer [s].",
+    ),
+    click.option(
+        "--rate",
+        type=float,
+        default=None,
+        callback=in_range(0.0, 7200.0, "deg/s", low_open=True),
+        help="Handwheel rate [deg/s] (ramp, step, J-turn, fishhook; tilt-table: tilt rate).",
+    ),
+    click.option("--table", "table_file", type=click.Path(dir_okay=False), default=None, help=TABLE_HELP),
+    click.option(
+        "--speed",
+        type=float,
+        default=80.0,
+        show_default=True,
+        callback=in_range(0.0, 360.0, "km/h"),
+        help="Entry speed [km/h] (0: at rest).",
+    ),
+    click.option(
+        "--bank",
+        type=float,
+        default=0.0,
+        show_default=True,
+        callback=in_range(-60.0, 60.0, "deg"),
+        help="Road bank [deg], positive lowers the right edge.",
+    ),
+    click.option(
+        "--grade",
+        type=float,
+        default=0.0,
+        show_default=True,
+        callback=in_range(-45.0, 45.0, "deg"),
+        help="Road grade [deg], positive uphill.",
+    ),
+    click.option(
+        "--curvature",
+        type=float,
+        default=0.0,
+        show_default=True,
+        callback=in_range(-1.0, 1.0, "1/m"),
+        help="Road curvature [1/m].",
+    ),
+    click.option(
+        "--road",
+        "road_file",
+        type=click.Path(exists=True, dir_okay=False),
+        default=None,
+        help="Road CSV: 'distance' [m] or 'time' [s], and any of 'bank' [rad] or 'bank_deg', "
+        "'grade' [rad] or 'grade_deg', 'curvature' [1/m].",
+    ),
+    click.option(
+        "--duration",
+        type=float,
+        default=None,
+        callback=in_range(0.0, 36000.0, "s", low_open=True),
+        help="Simulated time [s]; default the maneuver's.",
+    ),
+    click.option(
+        "--dt",
+        type=float,
+        default=1e-3,
+        show_default=True,
+        callback=in_range(1e-6, 0.02, "s"),
+        help="Integration step [s].",
+    ),
+]
+
+
+def run_options(func):
+    """Add the vehicle, maneuver and road options shared by the run commands.
+
+    Parameters
+    ----------
+    func : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+    """
+    for option in reversed(_RUN_OPTIONS):
+        func = option(func)
+    return func
+
+
+def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_file) -> M.Maneuver:
+    """The named maneuver; amplitude 0 is the same program with the handwheel held at zero."""
+    kwargs = {"direction": direction, "start": start, "table": table_file}
+    kwargs["rate"] = None if rate is None else math.radians(rate)
+    if amplitude == 0 and name in AMPLITUDE_MANEUVERS:
+        # the builders refuse a zero amplitude (maneuvers.py): keep the program's length and
+        # speed hold, and drive straight ahead
+        shape = M.build(name, vehicle, speed, amplitude=math.radians(1.0), **kwargs)
+        held = M.straight(duration=shape.duration, speed_hold=shape.speed_hold)
+        return replace(held, name=shape.name, description=f"{name} at 0 deg handwheel (straight ahead)")
+    amp = None if amplitude is None else math.radians(amplitude)
+    return M.build(name, vehicle, speed, amplitude=amp, **kwargs)
+
+
+def run_inputs(
+    vehicle_name,
+    maneuver,
+    amplitude,
+    direction,
+    start,
+    rate,
+    table_file,
+    speed,
+    bank,
+    grade,
+    curvature,
+    road_file,
+    duration,
+    dt=None,
+):
+    """Vehicle, maneuver, speed [m/s] and road from the run options (deg, km/h).
+
+    Parameters
+    ----------
+    vehicle_name, maneuver, amplitude, direction, start, rate, table_file, speed, bank, grade,
+    curvature, road_file, duration, dt
+        The options of :func:`run_options`, in their command-line units.
+
+    Returns
+    -------
+    (Vehicle, Maneuver, float, Road)
+    """
+    vehicle = load_vehicle(vehicle_name)
+    v = speed / 3.6
+    if maneuver == "tilt-table":
+        sign = 1 if direction == "right" else -1
+        road = Road.tilt_table(rate=math.radians(rate or 1.0) * sign, max_bank=math.radians(60), start=start)
+        man = M.Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
+        return vehicle, man, 0.0, road
+    if road_file:
+        road = Road.from_csv(road_file)
+    else:
+        road = Road.constant(math.radians(bank), math.radians(grade), curvature)
+    man = _maneuver(maneuver, vehicle, v, amplitude, direction, start, rate, table_file)
+    return vehicle, man, v, road
+
+
+MAP_OPTION = click.option(
+    "--map",
+    "mapping",
+    multiple=True,
+    metavar="COLUMN=NAME",
+    help="Read our column COLUMN from the log's column NAME (repeatable). COLUMN is one of our "
+    "log column names (t, meas_vx, meas_ay, meas_yaw_rate, meas_roll_rate, meas_susp_fl ... "
+    "meas_tilt, meas_handwheel, road_bank, road_grade, roll, ltr; docs/log-format.md).",
+)
+UNIT_OPTION = click.option(
+    "--unit",
+    "units",
+    multiple=True,
+    metavar="COLUMN=UNIT",
+    help="Our column COLUMN (the same names as --map, after mapping) is in UNIT in the log: "
+    "deg, deg/s, g, km/h, mph, mm, ms, kN ... (repeatable).",
+)

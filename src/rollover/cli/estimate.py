@@ -1,0 +1,155 @@
+"""``rollover estimate`` and ``rollover estimate-cg``."""
+
+from __future__ import annotations
+
+import math
+
+import click
+
+from ._common import Forgetting, console, echo_json, err_console, fail, user_errors
+from ._inputs import MAP_OPTION, UNIT_OPTION, in_range, vehicle_option
+
+_LOG_OPTIONS = [
+    click.argument("log", type=click.Path(dir_okay=False)),
+    vehicle_option(),
+    MAP_OPTION,
+    UNIT_OPTION,
+    click.option(
+        "--bank",
+        type=float,
+        default=None,
+        callback=in_range(-60.0, 60.0, "deg"),
+        help="Known road bank [deg] (default: 0, unknown).",
+    ),
+]
+
+
+def log_options(func):
+    """Add the log, vehicle, mapping and unit options of the estimation commands.
+
+    Parameters
+    ----------
+    func : callable
+        The command function.
+
+    Returns
+    -------
+    callable
+    """
+    for option in reversed(_LOG_OPTIONS):
+        func = option(func)
+    return func
+
+
+@click.command("estimate")
+@log_options
+@click.option(
+    "--observer",
+    type=click.Choice(["kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis"]),
+    default="ekf",
+    show_default=True,
+)
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
+    """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks)."""
+    from ..estimation.runner import estimate_to_file
+    from ..logs import iter_log, parse_pairs
+    from ..vehicle import load_vehicle
+
+    try:
+        vehicle = load_vehicle(vehicle_name)
+        chunks = iter_log(log, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit"))
+        known_bank = None if bank is None else math.radians(bank)
+        with err_console.status("estimating") as status:
+            summary = estimate_to_file(
+                chunks,
+                observer,
+                vehicle,
+                out,
+                bank=known_bank,
+                progress=lambda n: status.update(
+                    f"estimating with {observer}: {n} samples (the first run compiles it)"
+                ),
+            )
+    except user_errors() as exc:
+        fail(exc)
+    if as_json:
+        echo_json(summary)
+        return
+    con = console()
+    con.print(f"{observer}: {summary['samples']} samples -> {out}", highlight=False)
+    if "rms_roll_error_deg" in summary:
+        con.print(
+            f"roll error against the log's truth column: RMS {summary['rms_roll_error_deg']:.3f} deg, "
+            f"peak {summary['peak_roll_error_deg']:.3f} deg",
+            highlight=False,
+        )
+
+
+@click.command("estimate-cg")
+@log_options
+@click.option(
+    "--formulation",
+    type=click.Choice(["1", "2"]),
+    default="2",
+    show_default=True,
+    help="Rajamani formulation 1 (steady state) or 2 (with transients).",
+)
+@click.option(
+    "--forgetting",
+    type=Forgetting(),
+    default="variable",
+    show_default=True,
+    help="A forgetting factor in (0, 1] (0.995, 0.9 ...) or 'variable'.",
+)
+@click.option(
+    "--min-ay",
+    type=float,
+    default=0.5,
+    show_default=True,
+    callback=in_range(0.0, 100.0, "m/s^2"),
+    help="Update only while |a_y| exceeds this [m/s^2].",
+)
+@click.option(
+    "--prior",
+    type=float,
+    default=0.5,
+    show_default=True,
+    callback=in_range(0.0, 5.0, "m", low_open=True),
+    help="Initial CG height [m].",
+)
+@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def estimate_cg_cmd(
+    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, out, as_json
+) -> None:
+    """Estimate the CG height online from a sensor LOG (Rajamani section V)."""
+    from ..estimation.cg_height import RlsSettings
+    from ..estimation.runner import cg_height_summary, estimate_cg_height
+    from ..io import write_table
+    from ..logs import parse_pairs, read_log
+    from ..vehicle import load_vehicle
+
+    try:
+        settings = RlsSettings(
+            formulation=int(formulation), forgetting=forgetting, min_lateral_acceleration=min_ay, prior=prior
+        )
+        vehicle = load_vehicle(vehicle_name)
+        data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
+        with err_console.status("estimating the CG height (the first run compiles the observers)"):
+            est = estimate_cg_height(
+                data, vehicle, settings, bank=None if bank is None else math.radians(bank)
+            )
+        write_table(est[["t", "cg_height"]], out)
+    except user_errors() as exc:
+        fail(exc)
+    summary = {**cg_height_summary(est, vehicle), "out": out}
+    if as_json:
+        echo_json(summary)
+        return
+    console().print(
+        f"CG height {summary['final_cg_height_m']:.3f} m after {summary['updates']} updates (vehicle file: "
+        f"{summary['vehicle_cg_height_m']:.3f} m) -> {out}",
+        highlight=False,
+    )

@@ -1,0 +1,134 @@
+"""``rollover run``: the main job, the monitor over a sensor log."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import click
+
+from ._common import console, echo_json, err_console, fail, fmt_s, number, print_table, user_errors
+from ._inputs import MAP_OPTION, UNIT_OPTION, in_range
+
+
+class BankMode(click.ParamType):
+    """``estimate``, ``none`` or a known road bank in degrees (returned in rad)."""
+
+    name = "estimate|none|DEG"
+
+    def convert(self, value, param, ctx):
+        if value in ("estimate", "none") or isinstance(value, float):
+            return value
+        try:
+            deg = float(value)
+        except ValueError:
+            self.fail(f"takes estimate, none or a known bank in deg, got {value!r}", param, ctx)
+        if not (math.isfinite(deg) and abs(deg) <= 60.0):
+            self.fail(f"a known bank must be within +-60 deg, got {number(deg)} deg", param, ctx)
+        return math.radians(deg)
+
+
+@click.command("run")
+@click.argument("log", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "--vehicle",
+    "vehicle_name",
+    default=None,
+    help="Preset name or vehicle TOML file [default: tall_suv for the sample log, else thesis].",
+)
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out/run", show_default=True)
+@click.option(
+    "--horizon",
+    type=float,
+    default=2.0,
+    show_default=True,
+    callback=in_range(0.0, 10.0, "s", low_open=True),
+    help="Prediction horizon [s].",
+)
+@click.option(
+    "--model",
+    type=click.Choice(["full", "yaw-roll"]),
+    default="full",
+    show_default=True,
+    help="Predictor model: full car (ours) or the thesis's integrated yaw-roll model.",
+)
+@click.option(
+    "--bank-mode",
+    type=BankMode(),
+    default="estimate",
+    show_default=True,
+    help="Road bank: 'estimate' (online), 'none' (flat) or a known bank [deg].",
+)
+@click.option(
+    "--settings",
+    "settings_file",
+    type=click.Path(exists=True, dir_okay=False),
+    help="Monitor settings TOML (rollover.monitor.MonitorSettings fields, top level or [monitor]).",
+)
+@MAP_OPTION
+@UNIT_OPTION
+@click.option("--no-plot", is_flag=True, help="Skip the figure.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def run_cmd(
+    log, vehicle_name, out_dir, horizon, model, bank_mode, settings_file, mapping, units, no_plot, as_json
+):
+    """Run the rollover monitor over a sensor LOG (default: the bundled fishhook sample).
+
+    Writes OUT/monitor.csv (one row a sample, SI units: roll in rad, ttr in s, inf when
+    nothing is predicted within the horizon), OUT/summary.json (the --json summary) and
+    OUT/monitor.png. The log format: docs/log-format.md.
+    """
+    from ..logs import iter_log, parse_pairs
+    from ..mainjob import SAMPLE_VEHICLE, figure, monitor_settings, run_log, sample_log_path
+    from ..vehicle import DEFAULT_VEHICLE, load_vehicle
+
+    path = log or str(sample_log_path())
+    name = vehicle_name or (SAMPLE_VEHICLE if log is None else DEFAULT_VEHICLE)
+    try:
+        vehicle = load_vehicle(name)
+        settings = monitor_settings(settings_file, bank_mode, horizon, model)
+        chunks = iter_log(
+            path, chunk_rows=5000, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit")
+        )
+        with err_console.status("monitoring (the first run compiles the kernels)") as status:
+            summary, series = run_log(
+                chunks,
+                vehicle,
+                out_dir,
+                settings,
+                progress=lambda n: status.update(f"monitoring: {n} samples"),
+            )
+        if not no_plot:
+            figure(series, summary, Path(out_dir) / "monitor.png")
+    except user_errors() as exc:
+        fail(exc)
+    if as_json:
+        echo_json(summary)
+        return
+    con = console()
+    con.print(f"rollover monitor on {path} ({vehicle.name}, {summary['samples']} samples)", markup=False)
+    rows = [
+        ("first caution", fmt_s(summary["first_caution_s"])),
+        ("first warning", fmt_s(summary["first_warning_s"])),
+        ("predicted two-wheel lift", fmt_s(summary["predicted_two_wheel_lift_s"])),
+    ]
+    if "two_wheel_lift_s" in summary:
+        rows += [
+            ("actual two-wheel lift (log truth)", fmt_s(summary["two_wheel_lift_s"])),
+            ("actual rollover (log truth)", fmt_s(summary.get("rollover_s"))),
+            ("lead time before two-wheel lift", fmt_s(summary["lead_time_s"])),
+        ]
+    print_table(("event", "time [s]"), rows, right=(False, True), out=con)
+    if summary["sensors_never_healthy"]:
+        con.print(
+            f"not in the log (or never healthy): {', '.join(summary['sensors_never_healthy'])}", markup=False
+        )
+    if summary["samples_with_unhealthy_sensor"]:
+        click.echo(
+            f"warning: {summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor", err=True
+        )
+    con.print(
+        f"wrote {Path(out_dir) / 'monitor.csv'}, summary.json" + ("" if no_plot else ", monitor.png"),
+        markup=False,
+        highlight=False,
+    )

@@ -1,0 +1,250 @@
+"""``rollover simulate`` and ``rollover compare-models``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..models import MODELS
+from ._common import echo_json, err_console, fail, fmt_time, json_key, print_pairs, print_table, user_errors
+from ._inputs import in_range, run_inputs, run_options
+
+
+@click.command("simulate")
+@run_options
+@click.option(
+    "--model",
+    "model_name",
+    type=click.Choice(list(MODELS)),
+    default="full",
+    show_default=True,
+    help="Vehicle model (docs/models.md).",
+)
+@click.option(
+    "--scheme",
+    type=click.Choice(["monolithic", "switching"]),
+    default=None,
+    help="Integration scheme; the separated models default to switching.",
+)
+@click.option(
+    "--tau",
+    type=float,
+    default=None,
+    callback=in_range(0.0, 1.0, "s", low_open=True),
+    help="Switching interval [s]; default --dt.",
+)
+@click.option(
+    "--method", type=click.Choice(["rk4", "rk3", "heun", "euler"]), default="rk4", show_default=True
+)
+@click.option("--adaptive", is_flag=True, help="Use the adaptive reference solver (LSODA) instead.")
+@click.option(
+    "--record-every", type=click.IntRange(min=1), default=1, show_default=True, help="Keep every n-th step."
+)
+@click.option(
+    "--rollover-angle",
+    type=float,
+    default=None,
+    callback=in_range(0.0, 90.0, "deg", low_open=True),
+    help="Roll angle counted as rollover [deg], in (0, 90]; default atan(T/2h).",
+)
+@click.option(
+    "--out", type=click.Path(dir_okay=False), default=None, help="Trajectory file (.csv or .parquet)."
+)
+@click.option(
+    "--plot", type=click.Path(dir_okay=False), default=None, help="Response figure (.png, .pdf, .svg)."
+)
+@click.option("--sensors", is_flag=True, help="Add sensor columns meas_* (written at the sensors' rate).")
+@click.option(
+    "--sensor-config",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="TOML file overriding the sensor models (docs/estimation.md).",
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
+def simulate_cmd(
+    model_name,
+    scheme,
+    tau,
+    method,
+    adaptive,
+    record_every,
+    rollover_angle,
+    out,
+    plot,
+    sensors,
+    sensor_config,
+    seed,
+    as_json,
+    **run,
+) -> None:
+    """Simulate a vehicle model over a maneuver and summarise the rollover events.
+
+    --amplitude 0 drives straight ahead and --speed 0 starts at rest.
+    """
+    from ..io import write_table
+    from ..simulate import SimulationError, simulate
+
+    if (sensors or sensor_config) and not out:
+        raise click.UsageError("--sensors writes sensor columns into --out FILE; give one")
+    if (sensors or sensor_config) and model_name != "full":
+        raise click.UsageError("--sensors needs the full-car model's outputs (--model full)")
+    try:
+        vehicle, man, v, road = run_inputs(**run)
+        limit = None if rollover_angle is None else math.radians(rollover_angle)
+        with err_console.status("simulating (the first run compiles the model, about 20 s)"):
+            result = simulate(
+                vehicle,
+                man,
+                v,
+                road,
+                duration=run["duration"],
+                dt=run["dt"],
+                method=method,
+                record_every=record_every,
+                adaptive=adaptive,
+                rollover_roll=limit,
+                model=model_name,
+                scheme=scheme,
+                tau=tau,
+            )
+        if out:
+            table = result.table
+            if sensors or sensor_config:
+                from ..sensors import load_sensor_config, with_measurements
+
+                specs = load_sensor_config(sensor_config) if sensor_config else None
+                table = with_measurements(table, specs, seed)
+            write_table(table, out)
+        if plot:
+            if model_name != "full":
+                from ..analysis.comparison import Comparison, comparison_figure
+
+                comparison_figure(Comparison({model_name: result}, None, model_name), plot)
+            else:
+                from ..plots import response_figure
+
+                response_figure(result, plot)
+    except (*user_errors(), SimulationError) as exc:
+        fail(exc)
+    summary = result.summary()
+    if out:
+        summary["out"] = str(Path(out))
+    if plot:
+        summary["plot"] = str(Path(plot))
+    if as_json:
+        echo_json(summary)
+        return
+    print_summary(summary)
+
+
+def print_summary(s: dict) -> None:
+    """Print a simulation summary (:meth:`SimulationResult.summary`) as a table with units.
+
+    Parameters
+    ----------
+    s : dict
+        The summary.
+    """
+    rows = [
+        ("peak roll", f"{s['peak_roll_deg']:.2f} deg"),
+        ("peak |LTR|", f"{s['peak_abs_ltr']:.3f}"),
+        ("peak lateral acceleration", f"{s['peak_ay_m_s2']:.2f} m/s^2 ({s['peak_ay_g']:.2f} g)"),
+        ("first wheel lift", fmt_time(s["first_wheel_lift_s"])),
+        ("two-wheel lift", fmt_time(s["two_wheel_lift_s"])),
+        (f"rollover (|roll| > {s['rollover_threshold_deg']:.1f} deg)", fmt_time(s["rollover_s"])),
+    ]
+    if s.get("countersteer_s") is not None:
+        rows.append(("countersteer (fishhook)", fmt_time(s["countersteer_s"])))
+    if s.get("bank_at_two_wheel_lift_deg") is not None:
+        rows.append(("road bank at two-wheel lift", f"{s['bank_at_two_wheel_lift_deg']:.2f} deg"))
+    if s.get("stopped"):
+        rows.append(("run stopped", f"{s['stopped']} at {s['duration_s']:.3f} s"))
+    for key in ("out", "plot"):
+        if key in s:
+            rows.append(("wrote", s[key]))
+    print_pairs(rows, title=f"{s['vehicle']}: {s['description']} at {s['speed_kmh']:.0f} km/h")
+
+
+@click.command("compare-models")
+@run_options
+@click.option(
+    "--models",
+    default=",".join(MODELS),
+    show_default=True,
+    help="Comma-separated model names; the first is the reference.",
+)
+@click.option(
+    "--plot", type=click.Path(dir_okay=False), default=None, help="Overlay figure (.png, .pdf, .svg)."
+)
+@click.option(
+    "--json",
+    "as_json",
+    is_flag=True,
+    help="Print the error table as JSON (headers as keys: 'rms_roll [deg]' -> rms_roll_deg).",
+)
+def compare_models_cmd(models, plot, as_json, **run) -> None:
+    """Run several models on one maneuver, overlay them and tabulate their errors."""
+    from ..analysis.comparison import compare_models, comparison_figure
+
+    names = [m.strip() for m in models.split(",") if m.strip()]
+    unknown = [m for m in names if m not in MODELS]
+    if unknown or len(names) < 2:
+        raise click.BadParameter(
+            f"needs two or more of {', '.join(MODELS)}; got {models!r}"
+            + (f" (unknown: {', '.join(unknown)})" if unknown else ""),
+            param_hint="'--models'",
+        )
+    try:
+        vehicle, man, v, road = run_inputs(**run)
+        with err_console.status(f"running {len(names)} models (first runs compile them)"):
+            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"])
+        if plot:
+            comparison_figure(comp, plot)
+    except user_errors() as exc:
+        fail(exc)
+    records = comp.errors.to_dict(orient="records")
+    if as_json:
+        echo_json([{json_key(k): val for k, val in r.items()} for r in records])
+        return
+    headers, cells = _error_table(comp.errors)
+    title = f"{vehicle.name}: {man.description} at {run['speed']:.0f} km/h"
+    title += f"\nRMS / peak error against {comp.reference}"
+    print_table(headers, cells, title=title, right=[h != "model" for h in headers])
+    if plot:
+        click.echo(f"wrote {plot}")
+
+
+def _error_table(errors) -> tuple[list[str], list[list[str]]]:
+    """Headers and cells of the comparison table: RMS / peak pairs, then every other column."""
+    headers, pairs, rest = ["model"], [], []
+    for col in errors.columns:
+        if col.startswith("rms_"):
+            peak = "peak_" + col[4:]
+            if peak in errors.columns:
+                pairs.append((col, peak))
+                headers.append(col[4:].replace("_", " "))  # "roll_rate [deg/s]" -> "roll rate [deg/s]"
+                continue
+        if col == "model" or col.startswith("peak_") and "rms_" + col[5:] in errors.columns:
+            continue
+        rest.append(col)
+        headers.append("agrees" if col == "verdict_agrees" else col.replace("_", " "))
+    cells = []
+    for _, row in errors.iterrows():
+        line = [str(row["model"])]
+        line += [f"{row[r]:.3f} / {row[p]:.3f}" for r, p in pairs]
+        for col in rest:
+            val = row[col]
+            if col == "verdict_agrees":
+                line.append("yes" if val else "NO")
+            elif isinstance(val, (bool, np.bool_)):
+                line.append("yes" if val else "no")
+            elif isinstance(val, (float, np.floating)):
+                line.append("-" if math.isnan(val) else f"{val:.3f}")
+            else:
+                line.append(str(val))
+        cells.append(line)
+    return headers, cells
