@@ -285,7 +285,7 @@ def test_log_mapping_units_and_errors(tmp_path):
     )
     assert out["meas_roll_rate"].iloc[2] == pytest.approx(20 * DEG)
     assert out["meas_ay"].iloc[2] == pytest.approx(0.2 * 9.81)
-    with pytest.raises(LogError, match="not strictly increasing at row 4"):
+    with pytest.raises(LogError, match="not strictly increasing at line 4"):
         normalise(pd.DataFrame({"t": [0.0, 0.1, 0.1], "meas_ay": [0, 0, 0]}))
     with pytest.raises(LogError, match="no time column"):
         normalise(pd.DataFrame({"x": [0.0, 0.1]}))

@@ -36,7 +36,7 @@ def test_small_battery_end_to_end(tmp_path):
     # below the critical speed no rollover, above it a rollover -- by construction
     assert runs.sort_values("speed_factor")["rollover"].notna().tolist() == [False, True]
     assert summary["detection_rate"] == 1.0 and summary["false_alarm_rate"] == 0.0
-    assert summary["lead_time_median"] > 0
+    assert summary["lead_time_median_s"] > 0
     assert (out / "evaluation.png").exists()
 
 
@@ -66,4 +66,4 @@ def test_summary_counts():
     )
     s = summarise(runs)
     assert s["detection_rate"] == 0.5 and s["false_alarm_rate"] == 0.5
-    assert s["lead_time_median"] == 0.5 and s["tip_up_runs_without_rollover"] == 1
+    assert s["lead_time_median_s"] == 0.5 and s["tip_up_runs_without_rollover"] == 1

@@ -197,15 +197,15 @@ def test_run_command_on_the_sample(tmp_path):
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output)
     for key in (
-        "first_caution",
-        "first_warning",
-        "predicted_two_wheel_lift",
-        "two_wheel_lift",
-        "rollover",
-        "lead_time",
+        "first_caution_s",
+        "first_warning_s",
+        "predicted_two_wheel_lift_s",
+        "two_wheel_lift_s",
+        "rollover_s",
+        "lead_time_s",
     ):
         assert key in summary
-    assert summary["lead_time"] > 0
+    assert summary["lead_time_s"] > 0
     table = pd.read_csv(out / "monitor.csv")
     for col in ("t", "roll", "roll_rate", "ltr", "ttr", "probability", "level"):
         assert col in table.columns

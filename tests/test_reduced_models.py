@@ -179,6 +179,6 @@ def test_cli_model_option_and_compare_models():
     assert res.exit_code == 0, res.output
     rows = json.loads(res.output)
     assert [r["model"] for r in rows] == ["full", "yaw-roll", "roll-plane"]
-    assert rows[0]["rms_roll [deg]"] == 0.0
+    assert rows[0]["rms_roll_deg"] == 0.0
     res = runner.invoke(main, ["compare-models", "--models", "full"])
     assert res.exit_code != 0 and "two or more" in res.output

@@ -266,12 +266,12 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "",
         f"`rollover run` (tall_suv, fishhook at 50 mph, {run['samples']} samples):",
         "",
-        f"- first caution {_f(run['first_caution'])} s",
-        f"- first warning {_f(run['first_warning'])} s",
-        f"- predicted two-wheel lift {_f(run['predicted_two_wheel_lift'])} s",
-        f"- actual two-wheel lift {_f(run['two_wheel_lift'])} s",
-        f"- rollover {_f(run['rollover'])} s",
-        f"- lead time {_f(run['lead_time'])} s",
+        f"- first caution {_f(run['first_caution_s'])} s",
+        f"- first warning {_f(run['first_warning_s'])} s",
+        f"- predicted two-wheel lift {_f(run['predicted_two_wheel_lift_s'])} s",
+        f"- actual two-wheel lift {_f(run['two_wheel_lift_s'])} s",
+        f"- rollover {_f(run['rollover_s'])} s",
+        f"- lead time {_f(run['lead_time_s'])} s",
         f"- roll estimate RMS error {_f(run['rms_roll_error_deg'], '{:.3f}')} deg",
         "",
         "![monitor on the sample](figures/monitor_sample.png)",
@@ -329,17 +329,17 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "|---|---|---|",
         f"| detection rate (warning before rollover) | every rollover | {_f(s['detection_rate'], '{:.3f}')} |",
         f"| false-alarm rate (warning, no rollover) | <= 2 % | {_f(100 * s['false_alarm_rate'], '{:.1f}')} % |",
-        f"| lead time before two-wheel lift, median | >= 0.75 s | {_f(s['lead_time_median'])} s |",
-        f"| lead time before two-wheel lift, 5th percentile | >= 0.3 s | {_f(s['lead_time_p5'])} s |",
-        f"| roll-prediction error at 0.5 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_0.5s_median'], '{:.0f}')} % |",
-        f"| roll-prediction error at 1 s / peak roll, median | < 10 % | {_f(100 * s['roll_prediction_error_1s_median'], '{:.0f}')} % (rollover runs: {_f(100 * s['roll_prediction_error_1s_rollover_runs_median'], '{:.0f}')} %) |",
-        f"| roll-prediction error at 2 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_2s_median'], '{:.0f}')} % |",
+        f"| lead time before two-wheel lift, median | >= 0.75 s | {_f(s['lead_time_median_s'])} s |",
+        f"| lead time before two-wheel lift, 5th percentile | >= 0.3 s | {_f(s['lead_time_p5_s'])} s |",
+        f"| roll-prediction error at 0.5 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_500ms_median'], '{:.0f}')} % |",
+        f"| roll-prediction error at 1 s / peak roll, median | < 10 % | {_f(100 * s['roll_prediction_error_1000ms_median'], '{:.0f}')} % (rollover runs: {_f(100 * s['roll_prediction_error_1000ms_rollover_runs_median'], '{:.0f}')} %) |",
+        f"| roll-prediction error at 2 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_2000ms_median'], '{:.0f}')} % |",
         "",
         "**The oracle.** The same held-input predictor, started every sample from the *true*",
         "state (the estimator taken out), in the same runs:",
         f"detection {_f(s.get('oracle_detection_rate'), '{:.3f}')},",
         f"false alarms {_f(100 * s['oracle_false_alarm_rate'], '{:.1f}')} %,",
-        f"median lead time {_f(s.get('oracle_lead_time_median'))} s.",
+        f"median lead time {_f(s.get('oracle_lead_time_median_s'))} s.",
         "",
         "**Warning threshold trade-off** (same runs; a warning needs probability >= q and a",
         "nominal predicted rollover):",
@@ -350,7 +350,7 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
     for row in s["threshold_sweep"]:
         L.append(
             f"| {row['warning_probability']:g} | {_f(row['detection_rate'], '{:.3f}')} | "
-            f"{_f(100 * row['false_alarm_rate'], '{:.1f}')} % | {_f(row['lead_time_median'])} | {_f(row['lead_time_p5'])} |"
+            f"{_f(100 * row['false_alarm_rate'], '{:.1f}')} % | {_f(row['lead_time_median_s'])} | {_f(row['lead_time_p5_s'])} |"
         )
     by = runs.groupby(["vehicle", "maneuver"]).agg(
         lead=("lead_time", "median"),

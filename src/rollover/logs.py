@@ -62,6 +62,17 @@ _PLAUSIBLE = {
 }
 
 
+# our column names a log may carry besides the measurements: known road inputs (the
+# model-based observers take them) and truth columns (a simulated log: summaries compare with them)
+EXTRA_COLUMNS = {
+    "road_bank": "known road bank [rad]",
+    "road_grade": "known road grade [rad]",
+    "roll": "true roll angle [rad] (simulated logs)",
+    "ltr": "true load transfer ratio [-] (simulated logs)",
+}
+COLUMNS = ("t", *SIGNALS, *EXTRA_COLUMNS)
+
+
 class LogError(ValueError):
     """A log cannot be used as given; the message names the problem."""
 
@@ -75,9 +86,34 @@ def _read(path: Path) -> pd.DataFrame:
             return pd.read_csv(path)
         if suffix == ".parquet":
             return pd.read_parquet(path)
+    except pd.errors.EmptyDataError as exc:
+        raise LogError(f"{path}: the file is empty (no header line)") from exc
     except Exception as exc:  # pandas and pyarrow raise many types for a broken file
         raise LogError(f"{path}: cannot read the table: {exc}") from exc
     raise LogError(f"{path}: a log must be .csv or .parquet, not {suffix or '(no suffix)'!r}")
+
+
+def _num(value) -> str:
+    """A number as the user wrote it, never a numpy repr."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return repr(value)
+    return "inf" if v == math.inf else "-inf" if v == -math.inf else f"{v:g}"
+
+
+def _check_targets(mapping: dict, units: dict, source: str) -> None:
+    """--map and --unit name our columns: refuse a name we do not know, listing ours."""
+    for what, names in (("--map", mapping), ("--unit", units)):
+        unknown = [c for c in names if c not in COLUMNS]
+        if unknown:
+            hint = ""
+            if what == "--unit" and any(c in mapping.values() for c in unknown):
+                hint = " (--unit takes our name of a mapped column, not the log's)"
+            raise LogError(
+                f"{source}: {what} names unknown column(s) {', '.join(map(repr, unknown))}{hint}; "
+                f"our columns: {', '.join(COLUMNS)}"
+            )
 
 
 def normalise(
@@ -87,6 +123,7 @@ def normalise(
     required: tuple[str, ...] = (),
     source: str = "log",
     min_rows: int = 2,
+    first_line: int = 2,
 ) -> pd.DataFrame:
     """Rename, convert and validate a log table.
 
@@ -95,15 +132,20 @@ def normalise(
     df : pandas.DataFrame
         The raw table.
     mapping : dict, optional
-        Our column name to the log's (``{"t": "Time", "meas_ay": "LatAcc"}``).
+        Our column name (``t``, ``meas_*``, ``road_bank``, ``road_grade``, ``roll``, ``ltr``:
+        :data:`COLUMNS`) to the log's (``{"t": "Time", "meas_ay": "LatAcc"}``).
     units : dict, optional
-        Our column name to its unit in the log (``"deg/s"``, ``"g"``, ``"km/h"``, ``"mm"`` ...).
+        Our column name (the same names as ``mapping``'s keys) to its unit in the log
+        (``"deg/s"``, ``"g"``, ``"km/h"``, ``"mm"`` ...).
     required : tuple of str
         Columns that must be present.
     source : str
-        Name used in messages.
+        Name used in messages (the file's path).
     min_rows : int
         Fewest samples accepted.
+    first_line : int
+        File line of the table's first row, for messages (2: a CSV's first data line under
+        its header, which is line 1).
 
     Returns
     -------
@@ -113,11 +155,20 @@ def normalise(
     Raises
     ------
     LogError
-        Missing or non-numeric columns, NaN or disorder in time, unknown units, values that
-        look like a unit slip.
+        Unknown target columns, missing or non-numeric columns, NaN or disorder in time,
+        unknown units, infinite values, values that look like a unit slip; the message
+        names the file, the line (header = line 1) and the column.
     """
     mapping = mapping or {}
     units = units or {}
+
+    def line(row: int) -> str:
+        return f"line {first_line + row}"
+
+    for col, unit in units.items():
+        if unit.strip().lower() not in UNITS:
+            raise LogError(f"{source}: unknown unit {unit!r} for {col}; known: {', '.join(sorted(UNITS))}")
+    _check_targets(mapping, units, source)
     rename = {}
     for ours, theirs in mapping.items():
         if theirs not in df.columns:
@@ -143,33 +194,39 @@ def normalise(
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise LogError(
-                f"{source}: column {col} has a non-numeric value {out[col].iloc[row]!r} at row {row + 2}"
+                f"{source}: {line(row)}: column {col} has a non-numeric value {out[col].iloc[row]!r}"
             )
         out[col] = values.astype(float)
     for col, unit in units.items():
-        key = unit.strip().lower()
-        if key not in UNITS:
-            raise LogError(f"{source}: unknown unit {unit!r} for {col}; known: {', '.join(sorted(UNITS))}")
         if col not in out.columns:
             raise LogError(f"{source}: unit given for {col}, which is not in the log")
-        out[col] = out[col] * UNITS[key]
+        out[col] = out[col] * UNITS[unit.strip().lower()]
     t = out["t"].to_numpy()
     if len(t) < min_rows:
         raise LogError(f"{source}: needs at least {min_rows} samples, has {len(t)}")
     if not np.all(np.isfinite(t)):
         row = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise LogError(f"{source}: time is missing or not finite at row {row + 2}")
+        what = "missing" if np.isnan(t[row]) else "infinite"
+        raise LogError(f"{source}: {line(row)}: time is {what}")
     dt = np.diff(t)
     if np.any(dt <= 0):
         row = int(np.flatnonzero(dt <= 0)[0])
         raise LogError(
-            f"{source}: time is not strictly increasing at row {row + 3} "
-            f"(t = {t[row + 1]!r} after {t[row]!r})"
+            f"{source}: time is not strictly increasing at {line(row + 1)} "
+            f"(t = {_num(t[row + 1])} after {_num(t[row])})"
         )
+    for col in [c for c in out.columns if c.startswith("meas_") or c in units]:
+        values = out[col].to_numpy(dtype=float)
+        infinite = np.isinf(values)
+        if infinite.any():
+            row = int(np.flatnonzero(infinite)[0])
+            raise LogError(f"{source}: {line(row)}: column {col} is {_num(values[row])} (infinite)")
     for col, limit in _PLAUSIBLE.items():
         if col in out.columns and np.nanmax(np.abs(out[col].to_numpy()), initial=0.0) > limit:
+            values = np.abs(out[col].to_numpy())
+            row = int(np.nanargmax(values))
             raise LogError(
-                f"{source}: {col} reaches {np.nanmax(np.abs(out[col])):.3g}, beyond {limit:g} in SI "
+                f"{source}: {line(row)}: {col} reaches {_num(values[row])}, beyond {limit:g} in SI "
                 f"units: declare its unit (--unit {col}=deg/s, g, km/h ...)"
             )
     return out.reset_index(drop=True)
@@ -199,7 +256,9 @@ def read_log(
     pandas.DataFrame
     """
     path = Path(path)
-    return normalise(_read(path), mapping, units, required, source=str(path))
+    # a CSV's header is line 1; a Parquet file's rows count from 1
+    first = 2 if path.suffix.lower() == ".csv" else 1
+    return normalise(_read(path), mapping, units, required, source=str(path), first_line=first)
 
 
 def iter_log(
@@ -236,24 +295,43 @@ def iter_log(
         raise LogError(f"{path}: no such file")
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        chunks = pd.read_csv(path, chunksize=chunk_rows)
+        try:
+            chunks = pd.read_csv(path, chunksize=chunk_rows)
+        except pd.errors.EmptyDataError as exc:
+            raise LogError(f"{path}: the file is empty (no header line)") from exc
     elif suffix == ".parquet":
         import pyarrow.parquet as pq
 
-        chunks = (b.to_pandas() for b in pq.ParquetFile(path).iter_batches(batch_size=chunk_rows))
+        try:
+            batches = pq.ParquetFile(path).iter_batches(batch_size=chunk_rows)
+        except Exception as exc:  # pyarrow raises several types for a broken file
+            raise LogError(f"{path}: cannot read the table: {exc}") from exc
+        chunks = (b.to_pandas() for b in batches)
     else:
         raise LogError(f"{path}: a log must be .csv or .parquet, not {suffix or '(no suffix)'!r}")
     last_t = -math.inf
     first_row = 0
-    for raw in chunks:
-        if len(raw) == 0:
-            continue
-        chunk = normalise(raw, mapping, units, required, source=f"{path} (rows {first_row + 2}-)", min_rows=1)
-        if chunk["t"].iloc[0] <= last_t:
-            raise LogError(f"{path}: time is not strictly increasing at row {first_row + 2}")
-        last_t = float(chunk["t"].iloc[-1])
-        first_row += len(raw)
-        yield chunk
+    # a CSV's header is line 1, its first sample line 2; a Parquet file has no header line
+    header = 1 if suffix == ".csv" else 0
+    try:
+        for raw in chunks:
+            if len(raw) == 0:
+                continue
+            chunk = normalise(
+                raw, mapping, units, required, source=str(path), min_rows=1, first_line=header + 1 + first_row
+            )
+            if chunk["t"].iloc[0] <= last_t:
+                raise LogError(
+                    f"{path}: time is not strictly increasing at line {header + 1 + first_row} "
+                    f"(t = {_num(chunk['t'].iloc[0])} after {_num(last_t)})"
+                )
+            last_t = float(chunk["t"].iloc[-1])
+            first_row += len(raw)
+            yield chunk
+    except pd.errors.EmptyDataError as exc:
+        raise LogError(f"{path}: the file is empty (no header line)") from exc
+    if first_row == 0:
+        raise LogError(f"{path}: the log has no samples")
 
 
 def parse_pairs(items: tuple[str, ...], what: str) -> dict[str, str]:

@@ -179,10 +179,7 @@ def _finite(values) -> bool:
 
 
 def figure(series: dict, summary: dict, path: str | Path) -> None:
-    """Estimate vs measurement, the predicted roll fan at the first warning, TTR over time.
-
-    A panel without data (no warning, nothing predicted within the horizon, no finite
-    estimate) says so in words; no arithmetic runs on empty or infinite series.
+    """Write :func:`draw` as a PNG.
 
     Parameters
     ----------
@@ -192,6 +189,31 @@ def figure(series: dict, summary: dict, path: str | Path) -> None:
         From :func:`run_log`.
     path : str or Path
         PNG path.
+    """
+    fig = draw(series, summary)  # selects the Agg backend before pyplot loads
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def draw(series: dict, summary: dict):
+    """Estimate vs measurement, the predicted roll fan at the first warning, TTR over time.
+
+    A panel without data (no warning, nothing predicted within the horizon, no finite
+    estimate) says so in words ("nothing to draw: ..."); no arithmetic runs on empty or
+    infinite series.
+
+    Parameters
+    ----------
+    series : dict
+        From :func:`run_log`.
+    summary : dict
+        From :func:`run_log`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     import matplotlib
 
@@ -264,8 +286,7 @@ def figure(series: dict, summary: dict, path: str | Path) -> None:
             for axis in (ax[0], ax[2]):
                 axis.axvline(summary[key], color=color, ls=":", lw=1.2)
     a.set_title("time to rollover (dotted: first caution, first warning, actual two-wheel lift)")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def monitor_settings(

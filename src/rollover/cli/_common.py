@@ -25,6 +25,7 @@ from collections.abc import Iterable, Sequence
 
 import click
 import numpy as np
+from rich import box
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
@@ -227,25 +228,60 @@ def print_table(
     out = out or console()
     rows = [list(r) for r in rows]
     right = right or [False] * len(headers)
-    table = Table(title=None if title is None else escape(title), show_header=show_header)
-    for h, r in zip(headers, right, strict=True):
-        table.add_column(escape(h), justify="right" if r else "left", overflow="fold")
-    for r in rows:
-        table.add_row(*[escape(c) for c in r])
-    # a column narrower than its longest word would split a header inside its unit: below
-    # that width print blocks instead (3 = padding and rule of a column)
-    need = 1 + sum(
-        3 + max(_longest_word(h), *(_longest_word(r[i]) for r in rows)) for i, h in enumerate(headers)
-    )
-    if show_header and need > out.width:
+    shown = headers if show_header else [""] * len(headers)
+    compact = False
+    widths = _column_widths(shown, rows, out.width, _overhead(len(headers), False))
+    if widths is None:  # try without the outer frame
+        compact = True
+        widths = _column_widths(shown, rows, out.width, _overhead(len(headers), True))
+    if widths is None:
+        # even one word a line does not fit: one block of "header: value" lines a row
         if title:
-            out.print(escape(title), soft_wrap=False)
+            out.print(escape(title))
         for r in rows:
             out.print("")
             for h, c in zip(headers, r, strict=True):
-                out.print(f"  {escape(h)}: {escape(c)}")
+                out.print(f"  {escape(h)}: {escape(c)}" if h else f"  {escape(c)}", highlight=False)
         return
-    out.print(table)
+    style = {"box": box.MINIMAL, "show_edge": False, "padding": (0, 0)} if compact else {}
+    table = Table(title=None if title is None else escape(title), show_header=show_header, **style)
+    for i, (h, r) in enumerate(zip(headers, right, strict=True)):
+        table.add_column(
+            escape(h),
+            justify="right" if r else "left",
+            overflow="fold",
+            width=None if widths == "natural" else widths[i],
+        )
+    for r in rows:
+        table.add_row(*[escape(c) for c in r])
+    out.print(table, highlight=False)
+
+
+def _overhead(n: int, compact: bool) -> int:
+    """Characters a table of ``n`` columns spends on rules and padding."""
+    # framed: a rule left, right and between columns, one space of padding a side;
+    # compact: a rule between columns only, no padding
+    return n - 1 if compact else (n + 1) + 2 * n
+
+
+def _column_widths(headers: Sequence[str], rows: list[list[str]], width: int, overhead: int):
+    """Column widths that never split a word, "natural" when everything fits, None if impossible.
+
+    rich shrinks the widest columns first, below their longest word (a header's unit would
+    split); here every column keeps its longest word and shares out the rest.
+    """
+    available = width - overhead
+    cells = [[h, *(r[i] for r in rows)] for i, h in enumerate(headers)]
+    longest = [max(max((len(x) for x in c.splitlines()), default=0) for c in col) for col in cells]
+    if sum(longest) <= available:
+        return "natural"
+    least = [max(max(_longest_word(c) for c in col), 1) for col in cells]
+    spare = available - sum(least)
+    if spare < 0:
+        return None
+    want = [lg - ls for lg, ls in zip(longest, least, strict=True)]
+    total = sum(want) or 1
+    return [ls + (spare * w) // total for ls, w in zip(least, want, strict=True)]
 
 
 def _longest_word(text: str) -> int:

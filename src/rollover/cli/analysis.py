@@ -138,6 +138,21 @@ def sensors_rank_cmd(vehicle_name, check, as_json) -> None:
     if as_json:
         echo_json(ranking)
         return
+    print_ranking(ranking, vehicle.name, check)
+
+
+def print_ranking(ranking: list[dict], vehicle_name: str, check: bool) -> None:
+    """Print the sensor-set ranking as a table with units in the headers.
+
+    Parameters
+    ----------
+    ranking : list of dict
+        From :func:`rollover.analysis.vehicle_observability.rank_sensor_sets`.
+    vehicle_name : str
+        For the title.
+    check : bool
+        Whether the rows carry ``achieved_roll_rms_deg``.
+    """
     headers = [
         "set",
         "cost",
@@ -154,7 +169,7 @@ def sensors_rank_cmd(vehicle_name, check, as_json) -> None:
     print_table(
         headers,
         rows,
-        title=f"sensor sets for {vehicle.name}, best roll bound first",
+        title=f"sensor sets for {vehicle_name}, best roll bound first",
         right=[False] + [True] * (len(headers) - 1),
     )
 

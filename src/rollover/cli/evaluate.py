@@ -61,6 +61,18 @@ def evaluate_cmd(battery_file, out_dir, as_json) -> None:
     if as_json:
         echo_json(summary)
         return
+    print_evaluation(summary)
+    click.echo(f"wrote {out}/runs.csv, evaluation.json, evaluation.png")
+
+
+def print_evaluation(summary: dict) -> None:
+    """Print a battery summary: one row a figure, its value and its unit.
+
+    Parameters
+    ----------
+    summary : dict
+        From :func:`rollover.evaluate.run_battery`.
+    """
     rows = [
         (key, fmt_value(value), unit_of(key)) for key, value in summary.items() if key != "threshold_sweep"
     ]
@@ -70,4 +82,3 @@ def evaluate_cmd(battery_file, out_dir, as_json) -> None:
         title=f"battery: {summary['runs']} runs ({summary['rollover_runs']} with rollover)",
         right=(False, True, False),
     )
-    click.echo(f"wrote {out}/runs.csv, evaluation.json, evaluation.png")
