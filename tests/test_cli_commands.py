@@ -81,6 +81,16 @@ def test_python_dash_m_rollover_is_the_command():
     assert "Usage: rollover" in res.stdout
     for command in ("run", "cases", "simulate", "estimate", "evaluate", "vehicle"):
         assert f"  {command}" in res.stdout
+    assert "..." not in res.stdout.split("Commands:")[1]  # no cut short help
+    res = subprocess.run(
+        [sys.executable, "-m", "rollover.cli", "vehicles", "--json"],
+        capture_output=True,
+        text=True,
+        env=_env(),
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr
+    assert any(r["name"] == "thesis" for r in json.loads(res.stdout))
 
 
 def test_a_car_at_rest_stays_at_rest(runner, tmp_path):

@@ -29,20 +29,23 @@ def main() -> None:
     """
 
 
-for _command in (
-    run_cmd,
-    evaluate_cmd,
-    cases_cmd,
-    simulate_cmd,
-    compare_models_cmd,
-    estimate_cmd,
-    estimate_cg_cmd,
-    observability_cmd,
-    sensors_group,
-    lyapunov_cmd,
-    vehicles_cmd,
-    vehicle_group,
-):
+# one line each in ``rollover --help`` (click would cut the first sentence with "...")
+_SHORT_HELP = {
+    run_cmd: "The rollover monitor over a sensor log (default: the bundled sample).",
+    evaluate_cmd: "A scenario battery: detection, false alarms, lead time.",
+    cases_cmd: "Thesis Cases I-V: the thesis's system against ours.",
+    simulate_cmd: "Simulate a vehicle over a maneuver; rollover events.",
+    compare_models_cmd: "Several models on one maneuver, their errors.",
+    estimate_cmd: "Roll angle and roll rate from a sensor log.",
+    estimate_cg_cmd: "The CG height online from a sensor log.",
+    observability_cmd: "Observability gramian and its modes.",
+    sensors_group: "Sensor selection (thesis 6.2).",
+    lyapunov_cmd: "Rajamani's Lyapunov check, corrected.",
+    vehicles_cmd: "List the bundled vehicle presets.",
+    vehicle_group: "Inspect one vehicle.",
+}
+for _command, _help in _SHORT_HELP.items():
+    _command.short_help = _help
     main.add_command(_command)
 
 __all__ = ["main"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import click
 
@@ -62,6 +63,27 @@ def in_range(lo: float, hi: float, unit: str, *, low_open: bool = False, high_op
         return value
 
     return check
+
+
+def table_path(ctx: click.Context, param: click.Parameter, value):
+    """A click callback: an output table path must end in .csv or .parquet.
+
+    Parameters
+    ----------
+    ctx : click.Context
+        The click context.
+    param : click.Parameter
+        The option.
+    value : str or None
+        The path given.
+
+    Returns
+    -------
+    str or None
+    """
+    if value is not None and Path(value).suffix.lower() not in (".csv", ".parquet"):
+        raise click.BadParameter(f"must end in .csv or .parquet, got {value}", ctx, param)
+    return value
 
 
 def vehicle_option(default: str | None = DEFAULT_VEHICLE, help: str = "Preset name or vehicle TOML file."):
@@ -235,6 +257,8 @@ def run_inputs(
     -------
     (Vehicle, Maneuver, float, Road)
     """
+    if maneuver == "table" and not table_file:
+        raise click.UsageError("--maneuver table needs a CSV file (--table FILE)")
     vehicle = load_vehicle(vehicle_name)
     v = speed / 3.6
     if maneuver == "tilt-table":

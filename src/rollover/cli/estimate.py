@@ -7,7 +7,7 @@ import math
 import click
 
 from ._common import Forgetting, console, echo_json, err_console, fail, user_errors
-from ._inputs import MAP_OPTION, UNIT_OPTION, in_range, vehicle_option
+from ._inputs import MAP_OPTION, UNIT_OPTION, in_range, table_path, vehicle_option
 
 _LOG_OPTIONS = [
     click.argument("log", type=click.Path(dir_okay=False)),
@@ -49,7 +49,13 @@ def log_options(func):
     default="ekf",
     show_default=True,
 )
-@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False),
+    required=True,
+    callback=table_path,
+    help="Estimates (.csv or .parquet).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
     """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks)."""
@@ -119,7 +125,13 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
     callback=in_range(0.0, 5.0, "m", low_open=True),
     help="Initial CG height [m].",
 )
-@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Estimates (.csv or .parquet).")
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False),
+    required=True,
+    callback=table_path,
+    help="Estimates (.csv or .parquet).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cg_cmd(
     log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, out, as_json

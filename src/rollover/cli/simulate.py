@@ -10,7 +10,7 @@ import numpy as np
 
 from ..models import MODELS
 from ._common import echo_json, err_console, fail, fmt_time, json_key, print_pairs, print_table, user_errors
-from ._inputs import in_range, run_inputs, run_options
+from ._inputs import in_range, run_inputs, run_options, table_path
 
 
 @click.command("simulate")
@@ -51,7 +51,11 @@ from ._inputs import in_range, run_inputs, run_options
     help="Roll angle counted as rollover [deg], in (0, 90]; default atan(T/2h).",
 )
 @click.option(
-    "--out", type=click.Path(dir_okay=False), default=None, help="Trajectory file (.csv or .parquet)."
+    "--out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    callback=table_path,
+    help="Trajectory file (.csv or .parquet).",
 )
 @click.option(
     "--plot", type=click.Path(dir_okay=False), default=None, help="Response figure (.png, .pdf, .svg)."
