@@ -440,3 +440,20 @@ def test_parquet_rows_count_from_one(tmp_path):
         read_log(path)
     with pytest.raises(LogError, match="line 3: time is infinite"):
         list(iter_log(path, chunk_rows=2))
+
+
+def test_an_empty_battery_or_a_broken_settings_file_is_named(runner, tmp_path):
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    res = runner.invoke(main, ["evaluate", "--battery", str(empty), "--out", str(tmp_path / "ev")])
+    assert res.exit_code == 1 and str(empty) in res.output and "empty" in res.output
+    broken = tmp_path / "broken.toml"
+    broken.write_text("horizon = [")
+    res = runner.invoke(main, ["run", "--settings", str(broken), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 1 and str(broken) in res.output and "not valid TOML" in res.output
+    res = runner.invoke(main, ["evaluate", "--battery", str(broken), "--out", str(tmp_path / "ev")])
+    assert res.exit_code == 1 and str(broken) in res.output and "not valid TOML" in res.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[monitor]\nhorizon = -1.0\n")
+    res = runner.invoke(main, ["run", "--settings", str(bad), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 1 and str(bad) in res.output and "Traceback" not in res.output

@@ -144,6 +144,11 @@ class Battery:
                 data = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise BatteryError(f"{path}: not valid TOML: {exc}") from exc
+        if not data:
+            # an empty file is almost surely a mistake: the default battery is over 200 runs
+            raise BatteryError(
+                f"{path}: the battery file is empty; leave out --battery for the default battery"
+            )
         for old in ("min_speed", "max_speed"):
             if old in data:
                 raise BatteryError(

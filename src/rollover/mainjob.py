@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .io import TableWriter
-from .monitor import LEVELS, SENSORS, MonitorSettings, RolloverMonitor, run_over
+from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over
 from .vehicle import Vehicle
 
 SAMPLE_LOG = "fishhook_tall_suv_50mph.csv"
@@ -311,20 +311,33 @@ def monitor_settings(
     Returns
     -------
     MonitorSettings
+
+    Raises
+    ------
+    MonitorError
+        A file that is not TOML or holds bad settings; the message names the file.
     """
     import tomllib
 
     data: dict = {}
     if settings_file:
-        with open(settings_file, "rb") as fh:
-            data = tomllib.load(fh)
+        try:
+            with open(settings_file, "rb") as fh:
+                data = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise MonitorError(f"{settings_file}: not valid TOML: {exc}") from exc
         data = data.get("monitor", data)
     if horizon is not None:
         data.setdefault("horizon", horizon)
     if model is not None:
         data.setdefault("model", model)
     data["bank"] = bank
-    return MonitorSettings.from_dict(data)
+    try:
+        return MonitorSettings.from_dict(data)
+    except ValueError as exc:
+        if not settings_file:
+            raise
+        raise MonitorError(f"{settings_file}: {exc}") from exc
 
 
 def read_sample() -> pd.DataFrame:
