@@ -212,11 +212,6 @@ def test_cli_json_has_verdict_and_reason():
     assert rows[1]["rollover_s"] is None and "peak roll error" in rows[1]["reason"]
 
 
-@pytest.mark.xfail(
-    reason="the CLI's compare-models table still reads the old column names; the CLI (wt-cli) is to "
-    "print Comparison.summary()'s columns as they are (diff in the issue-10 report)",
-    strict=False,
-)
 def test_cli_table_prints_verdict_and_reason():
     res = CliRunner().invoke(
         main,
@@ -235,6 +230,7 @@ def test_cli_table_prints_verdict_and_reason():
     )
     assert res.exit_code == 0, res.output
     assert "verdict" in res.output and "agrees" in res.output
+    assert "rms roll error [deg]" in " ".join(res.output.split())  # the unit stays in the header
 
 
 def test_summary_is_the_terminal_table(suv_fishhook_80):

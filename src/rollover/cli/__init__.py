@@ -1,0 +1,51 @@
+"""The ``rollover`` command line: one module a command group, thin commands over the library.
+
+Degrees, km/h and other display units live only here; everything below is SI. The
+conventions every command follows (stdout/stderr, exit codes, ``--json`` keys, tables) are
+in :mod:`rollover.cli._common` and the README's "The command line".
+"""
+
+from __future__ import annotations
+
+import click
+
+from ._common import RolloverGroup
+from .analysis import lyapunov_cmd, observability_cmd, sensors_group
+from .cases import cases_cmd
+from .estimate import estimate_cg_cmd, estimate_cmd
+from .evaluate import evaluate_cmd
+from .run import run_cmd
+from .simulate import compare_models_cmd, simulate_cmd
+from .vehicles import vehicle_group, vehicles_cmd
+
+
+@click.group(cls=RolloverGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="rollover")
+def main() -> None:
+    """Vehicle rollover: simulate, estimate, predict and warn.
+
+    Results go to stdout, progress and warnings to stderr. Exit status: 0 done, 1 the input
+    (a file, a vehicle, a log) or the run failed, 2 a bad option or argument, 130 Ctrl-C.
+    """
+
+
+# one line each in ``rollover --help`` (click would cut the first sentence with "...")
+_SHORT_HELP = {
+    run_cmd: "The rollover monitor over a sensor log (default: the bundled sample).",
+    evaluate_cmd: "A scenario battery: detection, false alarms, lead time.",
+    cases_cmd: "Thesis Cases I-V: the thesis's system against ours.",
+    simulate_cmd: "Simulate a vehicle over a maneuver; rollover events.",
+    compare_models_cmd: "Several models on one maneuver, their errors.",
+    estimate_cmd: "Roll angle and roll rate from a sensor log.",
+    estimate_cg_cmd: "The CG height online from a sensor log.",
+    observability_cmd: "Observability gramian and its modes.",
+    sensors_group: "Sensor selection (thesis 6.2).",
+    lyapunov_cmd: "Rajamani's Lyapunov check, corrected.",
+    vehicles_cmd: "List the bundled vehicle presets.",
+    vehicle_group: "Inspect one vehicle.",
+}
+for _command, _help in _SHORT_HELP.items():
+    _command.short_help = _help
+    main.add_command(_command)
+
+__all__ = ["main"]
