@@ -63,7 +63,11 @@ class BankMode(click.ParamType):
     "--settings",
     "settings_file",
     type=click.Path(exists=True, dir_okay=False),
-    help="Monitor settings TOML (rollover.monitor.MonitorSettings fields, top level or [monitor]).",
+    help=(
+        "Monitor settings TOML: rollover.monitor.MonitorSettings fields, top level or under [monitor], "
+        "nested tables [noise], [bank_estimate], [handwheel], [cg_height_estimate], [health] "
+        "(an example in the rollover.monitor.settings docstring)."
+    ),
 )
 @MAP_OPTION
 @UNIT_OPTION

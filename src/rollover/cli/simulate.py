@@ -198,7 +198,7 @@ def print_summary(s: dict) -> None:
     "--json",
     "as_json",
     is_flag=True,
-    help="Print the error table as JSON (headers as keys: 'rms_roll [deg]' -> rms_roll_deg).",
+    help="Print the whole error table as JSON, one object a model (verdict, reason, unit-suffixed errors).",
 )
 def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
