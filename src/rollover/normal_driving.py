@@ -1,0 +1,302 @@
+"""Normal driving: hard but safe runs on which a rollover monitor must never alert.
+
+Each scenario is a maneuver, an entry speed and a road, with its steering sized from the
+vehicle so that the run reaches a stated peak lateral acceleration (DESIGN.md: lane changes
+and slaloms up to about 0.6 g, highway curves with bank and grade, braking in a curve):
+
+- ``double lane change``: one full sine of steer, 1 s straight, one full sine back (a lane
+  change out and one back), 0.5 Hz, at 0.3 / 0.45 / 0.6 g, 60-100 km/h;
+- ``slalom``: five cycles of sine steer at 0.5 Hz, at 0.3 / 0.45 / 0.6 g, 60-80 km/h;
+- ``highway curve``: a 400 m radius curve at 110 km/h (0.24 g) on a road banked 4 % into
+  the curve and climbing 4 %, and on a road with 2 % adverse camber falling 4 %;
+- ``brake in curve``: a steady turn at 0.4 / 0.5 g, then 0.4 g of braking for 2 s.
+
+The amplitude that gives the target peak lateral acceleration is found by bisection on
+short simulations of the vehicle itself (:func:`amplitude_for_peak_ay`). Whether a run is
+really safe is the truth's to say: a scenario whose truth lifts two wheels is not normal
+driving, and the battery reports the truth's peak |LTR| beside every normal run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+
+from . import maneuvers as M
+from .road import Road
+from .simulate import simulate
+from .units import GRAVITY, KMH
+from .vehicle import Vehicle
+
+FREQUENCY = 0.5  # Hz: a brisk lane change (2 s a full sine)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One normal-driving run.
+
+    Parameters
+    ----------
+    name : str
+        Label for reports.
+    kind : str
+        ``double lane change``, ``slalom``, ``highway curve`` or ``brake in curve``.
+    speed : float
+        Entry speed [m/s].
+    target_ay : float
+        Peak lateral acceleration the steering is sized for [m/s^2].
+    road : Road
+        The road.
+    duration : float
+        Run length [s].
+    """
+
+    name: str
+    kind: str
+    speed: float
+    target_ay: float
+    road: Road
+    duration: float
+
+
+def sine_steer(
+    amplitude: float, cycles: float, start: float = 1.0, frequency: float = FREQUENCY, pause: float = 0.0
+) -> M.Maneuver:
+    """Sine steer: ``cycles`` full periods, optionally two groups with a pause (lane change out and back).
+
+    Parameters
+    ----------
+    amplitude : float
+        Handwheel amplitude [rad] (may be 0).
+    cycles : float
+        Full periods of the sine; with ``pause`` > 0 the first half of them, a pause, then the
+        second half mirrored.
+    start : float
+        Start of steer [s].
+    frequency : float
+        Steer frequency [Hz].
+    pause : float
+        Straight driving between the two groups [s].
+
+    Returns
+    -------
+    Maneuver
+    """
+    if not (math.isfinite(amplitude) and amplitude >= 0 and cycles > 0 and frequency > 0 and pause >= 0):
+        raise M.ManeuverError("sine steer needs amplitude >= 0, cycles > 0, frequency > 0, pause >= 0")
+    period = 1.0 / frequency
+    if pause > 0:
+        half = 0.5 * cycles * period
+        t1 = np.linspace(0.0, half, 40 * max(1, int(math.ceil(cycles))) + 1)
+        out = amplitude * np.sin(2 * math.pi * frequency * t1)
+        t = np.concatenate([[0.0], start + t1, start + half + pause + t1[1:]])
+        hw = np.concatenate([[0.0], out, -out[1:]])
+        total = 2 * half + pause
+    else:
+        total = cycles * period
+        t1 = np.linspace(0.0, total, 40 * max(1, int(math.ceil(cycles))) + 1)
+        t = np.concatenate([[0.0], start + t1])
+        hw = np.concatenate([[0.0], amplitude * np.sin(2 * math.pi * frequency * t1)])
+    return M.Maneuver(
+        "sine-steer",
+        steer=M._table(t, hw),
+        speed_hold=True,
+        duration=start + total + 3.0,
+        description=f"{cycles:g} cycles of {math.degrees(amplitude):.1f} deg sine steer at {frequency:g} Hz",
+    )
+
+
+def brake_in_curve(
+    amplitude: float, brake_torque: float, brake_at: float = 4.0, brake_for: float = 2.0
+) -> M.Maneuver:
+    """A steady turn (quick ramp to ``amplitude``), then constant brake torque for a while.
+
+    Parameters
+    ----------
+    amplitude : float
+        Handwheel angle [rad].
+    brake_torque : float
+        Total brake torque at the wheels [N m].
+    brake_at : float
+        Start of braking [s].
+    brake_for : float
+        Braking time [s].
+
+    Returns
+    -------
+    Maneuver
+    """
+    turn = M.constant_steer(amplitude, start=1.0, duration=brake_at + brake_for + 2.0, speed_hold=False)
+    t = [0.0, brake_at, brake_at + 0.2, brake_at + brake_for, brake_at + brake_for + 0.2]
+    torque = [0.0, 0.0, brake_torque, brake_torque, 0.0]
+    return replace(
+        turn,
+        name="brake-in-curve",
+        brake=M._table(t, torque),
+        description=f"{turn.description}, {brake_torque:.0f} N m braking from {brake_at:g} s",
+    )
+
+
+def _build(kind: str, vehicle: Vehicle, amplitude: float, speed: float) -> M.Maneuver:
+    if kind == "double lane change":
+        return sine_steer(amplitude, 2.0, pause=1.0)
+    if kind == "slalom":
+        return sine_steer(amplitude, 5.0)
+    if kind == "highway curve":
+        m = M.constant_steer(amplitude, start=1.0, duration=8.0)
+        return replace(m, steer=M._table([0.0, 1.0, 3.0], [0.0, 0.0, amplitude]))  # eased in over 2 s
+    if kind == "brake in curve":
+        decel = 0.4 * GRAVITY
+        return brake_in_curve(amplitude, vehicle.body.mass * decel * vehicle.tire.radius)
+    raise ValueError(f"unknown normal-driving scenario kind {kind!r}")
+
+
+def _peak_ay(vehicle: Vehicle, kind: str, amplitude: float, speed: float, road: Road) -> float:
+    man = _build(kind, vehicle, amplitude, speed)
+    # the steering is sized before the braking of a brake-in-curve run starts
+    duration = 3.9 if kind == "brake in curve" else man.duration
+    res = simulate(vehicle, man, speed, road, duration=duration, dt=2e-3, record_every=5)
+    return float(np.max(np.abs(res.table["ay"].to_numpy())))
+
+
+def amplitude_for_peak_ay(
+    vehicle: Vehicle,
+    kind: str,
+    speed: float,
+    target_ay: float,
+    road: Road | None = None,
+    iterations: int = 14,
+) -> float:
+    """Handwheel amplitude [rad] at which a scenario's peak lateral acceleration is ``target_ay``.
+
+    Bisection between 0 and the largest amplitude that stays below the target's double; the
+    peak grows monotonically with the amplitude below the tires' limit.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    kind : str
+        Scenario kind.
+    speed : float
+        Entry speed [m/s].
+    target_ay : float
+        Peak lateral acceleration [m/s^2].
+    road : Road, optional
+        The road (flat by default).
+    iterations : int
+        Bisection steps.
+
+    Returns
+    -------
+    float
+    """
+    return _amplitude_cached(
+        vehicle.to_toml(), kind, float(speed), float(target_ay), road or Road.flat(), iterations
+    )
+
+
+@lru_cache(maxsize=256)
+def _amplitude_cached(
+    toml_text: str, kind: str, speed: float, target_ay: float, road: Road, iterations: int
+) -> float:
+    import tomllib
+
+    from .vehicle import vehicle_from_dict
+
+    vehicle = vehicle_from_dict(tomllib.loads(toml_text))
+    lo, hi = 0.0, 10.0 * math.pi / 180
+    while _peak_ay(vehicle, kind, hi, speed, road) < target_ay:
+        lo, hi = hi, 2.0 * hi
+        if hi > 4 * math.pi:
+            raise ValueError(
+                f"{vehicle.name} cannot reach {target_ay:.2f} m/s^2 in a {kind} at {speed / KMH:.0f} km/h"
+            )
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if _peak_ay(vehicle, kind, mid, speed, road) < target_ay:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def scenarios() -> list[Scenario]:
+    """The default normal-driving scenarios (the same for every vehicle).
+
+    Returns
+    -------
+    list of Scenario
+    """
+    out = []
+    for g_level, kmh in ((0.3, 100), (0.45, 80), (0.6, 60), (0.6, 80)):
+        out.append(
+            Scenario(
+                f"double lane change {g_level:g} g {kmh} km/h",
+                "double lane change",
+                kmh * KMH,
+                g_level * GRAVITY,
+                Road.flat(),
+                9.0,
+            )
+        )
+    for g_level, kmh in ((0.3, 80), (0.45, 70), (0.6, 60)):
+        out.append(
+            Scenario(
+                f"slalom {g_level:g} g {kmh} km/h", "slalom", kmh * KMH, g_level * GRAVITY, Road.flat(), 14.0
+            )
+        )
+    v = 110 * KMH
+    curve = 1.0 / 400.0
+    for bank, grade, label in (
+        (-0.04, 0.04, "banked 4 % into the curve, climbing 4 %"),
+        (0.02, -0.04, "2 % adverse camber, falling 4 %"),
+    ):
+        out.append(
+            Scenario(
+                f"highway curve R 400 m 110 km/h, {label}",
+                "highway curve",
+                v,
+                v**2 * curve,
+                Road.constant(bank=bank, grade=grade, curvature=curve),
+                8.0,
+            )
+        )
+    for g_level in (0.4, 0.5):
+        out.append(
+            Scenario(
+                f"brake in curve {g_level:g} g 80 km/h",
+                "brake in curve",
+                80 * KMH,
+                g_level * GRAVITY,
+                Road.flat(),
+                8.0,
+            )
+        )
+    return out
+
+
+def build(vehicle: Vehicle, scenario: Scenario) -> M.Maneuver:
+    """The scenario's maneuver for a vehicle, its steering sized to the target lateral acceleration.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle the steering is sized on (the monitor's nominal vehicle: the driver
+        steers the same whatever the payload).
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    Maneuver
+    """
+    # size the steering on a flat road: the bank and grade are what the run adds
+    amplitude = amplitude_for_peak_ay(vehicle, scenario.kind, scenario.speed, scenario.target_ay)
+    man = _build(scenario.kind, vehicle, amplitude, scenario.speed)
+    return replace(
+        man, name=scenario.kind.replace(" ", "-"), duration=scenario.duration, description=scenario.name
+    )
