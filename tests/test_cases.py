@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from rollover.cases import CASES, case_maneuver, run_cases
+from rollover.procedures import reference_steer_angle
 
 DEG = 3.141592653589793 / 180
 
@@ -42,9 +43,8 @@ def test_our_system_is_right_in_every_case_and_estimates_better(cases):
 
 def test_case_steering_follows_the_set_up(sedan):
     """Straight until 4 s, settled before the sensors go off at 5 s, held to 8 s."""
-    from rollover import maneuvers as M
 
-    a = M.reference_steer_angle(sedan)
+    a = reference_steer_angle(sedan)
     for case in CASES:
         man = case_maneuver(case, a)
         hw = man.handwheel([3.99, 4.99, 7.99, 9.0])

@@ -10,6 +10,7 @@ import pytest
 from rollover import Road, load_vehicle, preset_names, simulate
 from rollover import maneuvers as M
 from rollover.models import full_car as FC
+from rollover.procedures import reference_steer_angle
 
 DEG = math.pi / 180.0
 RATES = ["vx_road", "vy_road", "vz", "yaw_rate", "pitch_rate", "roll_rate"]
@@ -51,7 +52,7 @@ def test_left_and_right_turns_mirror(sedan, sedan_reference):
 @pytest.mark.parametrize("name", ["thesis", "tall_suv", "rajamani_suv"])
 def test_steady_state_cornering_kinematics_and_outward_roll(name, request):
     v = load_vehicle(name)
-    a_ref = M.reference_steer_angle(v)
+    a_ref = reference_steer_angle(v)
     r = simulate(v, M.constant_steer(a_ref, start=0.5), speed=80 / 3.6, duration=8.0)
     last = r.table.iloc[-200:]
     # steady: a_y = v r (2 %), in the range the reference angle is made for
@@ -112,7 +113,7 @@ def test_wheel_lift_zeroes_load_and_force(sedan_fishhook):
 
 
 def test_tall_suv_rolls_over_in_a_fishhook_near_50_mph(suv):
-    a = M.reference_steer_angle(suv)
+    a = reference_steer_angle(suv)
     verdicts = {}
     for mph in (35.0, 50.0):
         r = simulate(suv, M.fishhook(6.5 * a), speed=mph * 0.44704)

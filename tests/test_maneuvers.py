@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from rollover import maneuvers as M
 from rollover import simulate
 from rollover.maneuvers import ManeuverError
+from rollover.procedures import reference_steer_angle
 
 DEG = math.pi / 180.0
 
@@ -19,7 +20,7 @@ DEG = math.pi / 180.0
 def test_reference_angle_gives_0p3_g(sedan, sedan_reference):
     """A quasi-static sweep (1 deg/s) finds the steady-state angle for 0.3 g; the standard
     13.5 deg/s sweep finds a larger one because the response lags the ramp."""
-    quasi_static = M.reference_steer_angle(sedan, rate=1.0 * DEG)
+    quasi_static = reference_steer_angle(sedan, rate=1.0 * DEG)
     r = simulate(sedan, M.constant_steer(quasi_static, start=0.5), speed=80 / 3.6, duration=8.0)
     assert r.table["ay"].iloc[-100:].mean() == pytest.approx(0.3 * 9.81, rel=0.03)
     assert quasi_static < sedan_reference < 1.3 * quasi_static
@@ -29,8 +30,8 @@ def test_reference_angle_gives_0p3_g(sedan, sedan_reference):
 def test_reference_angle_is_not_hard_coded(sedan):
     """It comes from a run of the same vehicle: twice the steering ratio, twice the angle."""
     slower_steering = sedan.with_changes(steering={"ratio": 2 * sedan.steering.ratio})
-    base = M.reference_steer_angle(sedan, rate=1.0 * DEG)
-    assert M.reference_steer_angle(slower_steering, rate=2.0 * DEG) == pytest.approx(2 * base, rel=0.01)
+    base = reference_steer_angle(sedan, rate=1.0 * DEG)
+    assert reference_steer_angle(slower_steering, rate=2.0 * DEG) == pytest.approx(2 * base, rel=0.01)
 
 
 def test_fishhook_profile_and_roll_rate_trigger(sedan_fishhook, sedan_reference):

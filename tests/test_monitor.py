@@ -18,6 +18,7 @@ from rollover.cli import main
 from rollover.indices import time_to_threshold
 from rollover.mainjob import read_sample, sample_log_path
 from rollover.monitor import MonitorError, MonitorSettings, RolloverMonitor, replay
+from rollover.procedures import build, reference_steer_angle
 from rollover.road import Road
 from rollover.sensors import with_measurements
 
@@ -47,7 +48,7 @@ def test_ttr_on_a_constructed_trajectory():
 def test_ltr_is_exactly_one_at_two_wheel_lift(suv):
     """In simulation |LTR| reaches 1 exactly when a side's tires lift, and not before."""
     speed = 50 * MPH
-    res = simulate(suv, M.build("fishhook", suv, speed), speed, duration=4.0)
+    res = simulate(suv, build("fishhook", suv, speed), speed, duration=4.0)
     df = res.table
     left = np.maximum(df["tire_defl_fl"], df["tire_defl_rl"]).to_numpy()
     right = np.maximum(df["tire_defl_fr"], df["tire_defl_rr"]).to_numpy()
@@ -77,7 +78,7 @@ def test_the_sample_fishhook_is_warned_before_the_wheels_lift(sample_replay, sam
 def test_no_warning_without_rollover(suv):
     """A fishhook below the tip-up speed: no warning, no probability."""
     speed = 35 * MPH
-    res = simulate(suv, M.build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
+    res = simulate(suv, build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
     out = replay(with_measurements(res.table, seed=3), suv)
     assert res.events["two_wheel_lift"] is None
     assert (out["level"] != "warning").all()
@@ -94,7 +95,7 @@ def test_left_and_right_fishhooks_warn_at_the_same_time(suv):
     speed = 50 * MPH
     firsts = []
     for direction in ("left", "right"):
-        man = M.build("fishhook", suv, speed, direction=direction)
+        man = build("fishhook", suv, speed, direction=direction)
         res = simulate(suv, man, speed, duration=3.0, dt=1e-3, record_every=10)
         out = replay(with_measurements(res.table, seed=0), suv)
         firsts.append(out["t"][out["level"] == "warning"].min())
@@ -232,7 +233,7 @@ def test_online_cg_height_follows_a_higher_cg(sedan):
     absolute value carries the roll-plane model's bias; docs/evaluation.md.)"""
     from rollover.monitor import run_over
 
-    a = M.reference_steer_angle(sedan)
+    a = reference_steer_angle(sedan)
     man = M.sine_with_dwell(3 * a, duration=8.0)
     heights = []
     for dh in (0.0, 0.10):

@@ -20,6 +20,7 @@ from rollover.analysis.observability import (
     normalised,
     observability_matrix,
 )
+from rollover.procedures import build
 
 DEG = math.pi / 180
 
@@ -117,11 +118,10 @@ def test_yaw_model_structure_of_tables_4_1_to_4_4(sedan):
 def test_table_3_1_pitch_matters_least_for_roll(sedan):
     """The thesis's conclusion: along a trajectory, pitch and pitch rate correlate least with
     roll among the body's motions."""
-    from rollover import maneuvers as M
     from rollover.analysis.vehicle_observability import trajectory_gramian
     from rollover.models import full_car as FC
 
-    man = M.build("sine-with-dwell", sedan, 80 / 3.6)
+    man = build("sine-with-dwell", sedan, 80 / 3.6)
     w = normalised(trajectory_gramian(sedan, man, 80 / 3.6, None, points=6).total)
     roll = np.abs(w[:, FC.ROLL])
     assert roll[FC.ROLL] == pytest.approx(1.0)
@@ -132,10 +132,9 @@ def test_table_3_1_pitch_matters_least_for_roll(sedan):
 
 def test_sensor_bounds_order_as_information_must(sedan):
     """Adding sensors can only add information: a superset's bound is never worse."""
-    from rollover import maneuvers as M
     from rollover.analysis.vehicle_observability import trajectory_gramian, variance_bounds
 
-    man = M.build("sine-with-dwell", sedan, 80 / 3.6)
+    man = build("sine-with-dwell", sedan, 80 / 3.6)
     small = variance_bounds(trajectory_gramian(sedan, man, 80 / 3.6, ["vx", "ay"], points=4))
     large = variance_bounds(trajectory_gramian(sedan, man, 80 / 3.6, ["vx", "ay", "roll_rate"], points=4))
     assert large[0] <= small[0] * (1 + 1e-9) and large[1] <= small[1] * (1 + 1e-9)

@@ -11,12 +11,13 @@ from rollover import maneuvers as M
 from rollover import simulate
 from rollover.models import full_car as FC
 from rollover.prediction import predict
+from rollover.procedures import reference_steer_angle
 
 
 def test_prediction_with_the_same_model_reproduces_the_simulation(sedan):
     """From a state of a J-turn (steer held afterwards), the full-car predictor continues the
     very trajectory and predicts the rollover at the simulated time."""
-    a = M.reference_steer_angle(sedan)
+    a = reference_steer_angle(sedan)
     man = M.j_turn(8 * a, start=0.5)
     truth = simulate(sedan, man, 90 / 3.6, duration=5.0)
     assert truth.events["rollover"] is not None
@@ -55,7 +56,7 @@ def test_fast_predictor_agrees_with_the_full_car_simulation(sedan, method, dt, f
     held at free rolling (coasting) it stays within 20 ms at 10-20 ms steps."""
     from rollover.prediction import FastPredictor
 
-    a = M.reference_steer_angle(sedan)
+    a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
     assert truth.events["rollover"] is not None
     t_now = 0.8

@@ -4,7 +4,8 @@ The package follows the documents of ``docs/``: the full-car model of Hsu (2006)
 banked, graded, curved road, with the estimation and indices of Rajamani et al. (2011).
 """
 
-from .maneuvers import Maneuver, reference_steer_angle
+from .driver import Maneuver
+from .procedures import build, reference_steer_angle
 from .road import Road
 from .simulate import SimulationResult, simulate
 from .vehicle import DEFAULT_VEHICLE, Vehicle, VehicleError, load_vehicle, preset_names
@@ -18,6 +19,7 @@ __all__ = [
     "SimulationResult",
     "Vehicle",
     "VehicleError",
+    "build",
     "load_vehicle",
     "preset_names",
     "reference_steer_angle",

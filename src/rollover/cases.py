@@ -38,6 +38,7 @@ from .models import full_car as FC
 from .models import separated as SEP
 from .params import pack
 from .prediction import full_state_from_separated
+from .procedures import reference_steer_angle
 from .road import Road
 from .sensors import with_measurements
 from .simulate import simulate
@@ -144,7 +145,9 @@ def case_maneuver(case: Case, reference: float) -> M.Maneuver:
         c = TURN + case.countersteer_after
         times = [0.0, TURN, TURN + ramp, c, c + 2 * ramp, STEER_CHANGE, STEER_CHANGE + 0.5, DURATION]
         values = [0.0, 0.0, -a, -a, a, a, 0.0, 0.0]
-    return M.Maneuver(f"case {case.name}", steer=M._table(times, values), duration=DURATION, speed_hold=False)
+    return M.Maneuver(
+        f"case {case.name}", steer=M.profile(times, values), duration=DURATION, speed_hold=False
+    )
 
 
 def _estimate(case: Case, vehicle: Vehicle, log: pd.DataFrame, ours: bool):
@@ -194,7 +197,7 @@ def run_case(case: Case, vehicle: Vehicle, seed: int = 0, ours: bool = False) ->
     dict
         ``truth`` and ``system`` tables, the verdicts and the errors.
     """
-    reference = M.reference_steer_angle(vehicle)
+    reference = reference_steer_angle(vehicle)
     man = case_maneuver(case, reference)
     road = Road.constant(bank=case.bank * DEG)
     truth = simulate(vehicle, man, SPEED, road, model=case.truth, duration=DURATION, dt=1e-3, record_every=10)
@@ -203,9 +206,7 @@ def run_case(case: Case, vehicle: Vehicle, seed: int = 0, ours: bool = False) ->
     model = "full" if ours else "yaw-roll"
     x0 = state
     handwheel = float(log.loc[log["t"] <= SENSORS_OFF + 1e-9, "meas_handwheel"].iloc[-1])
-    held = M.Maneuver(
-        "held", steer=M._table([0.0], [handwheel]), duration=DURATION - SENSORS_OFF, speed_hold=False
-    )
+    held = M.Maneuver.held(handwheel, duration=DURATION - SENSORS_OFF)
     pred = simulate(
         vehicle,
         held,

@@ -20,6 +20,7 @@ from . import maneuvers as M
 from .io import TableFormatError, write_table
 from .maneuvers import ManeuverError
 from .models import MODELS
+from .procedures import build
 from .road import Road, RoadError
 from .simulate import SimulationError, simulate
 from .vehicle import DEFAULT_VEHICLE, VehicleError, load_vehicle, preset_names
@@ -231,7 +232,7 @@ def _run_inputs(
         man = M.Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
         return vehicle, man, 0.0, road
     road = _road(bank, grade, curvature, road_file)
-    man = M.build(
+    man = build(
         maneuver,
         vehicle,
         v,
@@ -817,7 +818,7 @@ def observability_cmd(vehicle_name, model, outputs, speed, handwheel, horizon, t
     try:
         vehicle = load_vehicle(vehicle_name)
         if trajectory:
-            man = M.build(trajectory, vehicle, speed / 3.6)
+            man = build(trajectory, vehicle, speed / 3.6)
             channels = None if names == ["states"] else names
             tg = trajectory_gramian(vehicle, man, speed / 3.6, channels)
             w = normalised(tg.total)

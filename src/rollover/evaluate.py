@@ -29,6 +29,7 @@ from .estimation import signals as S
 from .models import full_car as FC
 from .monitor import MonitorSettings, RolloverMonitor
 from .prediction import FastPredictor
+from .procedures import build
 from .road import Road
 from .sensors import with_measurements
 from .simulate import simulate
@@ -139,7 +140,7 @@ class Battery:
 
 
 def _rolls_over(vehicle, maneuver: str, bank: float, speed: float, duration: float) -> bool:
-    man = M.build(maneuver, vehicle, speed)
+    man = build(maneuver, vehicle, speed)
     res = simulate(vehicle, man, speed, Road.constant(bank=bank), duration=duration, dt=2e-3)
     return res.events["rollover"] is not None
 
@@ -201,7 +202,7 @@ def run_one(vehicle, maneuver: str, bank: float, speed: float, seed: int, batter
     dict
         The run's outcome (events, first warning, lead time, prediction errors).
     """
-    man = M.build(maneuver, vehicle, speed)
+    man = build(maneuver, vehicle, speed)
     res = simulate(
         vehicle, man, speed, Road.constant(bank=bank), duration=battery.duration, dt=1e-3, record_every=10
     )

@@ -1,10 +1,12 @@
-"""Driver inputs: steering, brake and drive profiles and the standard test maneuvers.
+"""The standard test maneuvers, as pure builders of a :class:`~rollover.driver.Maneuver`.
 
-Every maneuver is a :class:`Maneuver`: tables of handwheel angle (positive turning left),
-brake and drive torque against time, an optional speed hold and an optional countersteer
-switch triggered by roll rate (the NHTSA fishhook). Amplitudes of the standard maneuvers
-are multiples of the handwheel angle that gives 0.3 g in a slowly-increasing-steer run
-of the same vehicle (:func:`reference_steer_angle`), as in FMVSS 126 and NHTSA's tests.
+Every maneuver is a :class:`Maneuver` (defined in :mod:`rollover.driver`): tables of
+handwheel angle (positive turning left), brake and drive torque against time, an optional
+speed hold and an optional countersteer switch triggered by roll rate (the NHTSA fishhook).
+The builders here take their amplitudes as arguments; the standards' defaults, multiples of
+the handwheel angle that gives 0.3 g in a slowly-increasing-steer run of the same vehicle,
+need a simulation and live in :mod:`rollover.procedures` (``reference_steer_angle``,
+``build``).
 
 Angles are radians inside; the CLI converts degrees once.
 """
@@ -12,139 +14,16 @@ Angles are radians inside; the CLI converts degrees once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import driver as D
+from .driver import Maneuver, ManeuverError, profile
 
 DEG = math.pi / 180.0
 KMH = 1.0 / 3.6
-
-
-class ManeuverError(ValueError):
-    """A maneuver description is invalid."""
-
-
-def _table(times, values) -> np.ndarray:
-    t = np.asarray(times, dtype=np.float64)
-    v = np.asarray(values, dtype=np.float64)
-    if t.shape != v.shape or t.ndim != 1 or t.size == 0:
-        raise ManeuverError("a profile needs equally many times and values (at least one)")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
-        raise ManeuverError("a profile contains NaN or infinite values")
-    if t.size > 1 and not np.all(np.diff(t) > 0):
-        raise ManeuverError("profile times must be strictly increasing")
-    out = np.vstack([t, v])
-    out.setflags(write=False)
-    return out
-
-
-_ZERO = _table([0.0], [0.0])
-
-
-@dataclass(frozen=True)
-class Maneuver:
-    """A driver input program.
-
-    Parameters
-    ----------
-    name : str
-        Label used in reports.
-    steer : numpy.ndarray
-        (2, n) table: time [s], handwheel angle [rad].
-    steer_after : numpy.ndarray
-        (2, n) table used once the switch fires: time since the switch [s], handwheel [rad].
-    brake : numpy.ndarray
-        (2, n) table: time [s], total brake torque at the wheels [N m].
-    drive : numpy.ndarray
-        (2, n) table: time [s], total drive torque [N m].
-    speed_hold : bool
-        Hold the entry speed with the drive torque (never brakes).
-    trigger_rate : float
-        Roll rate [rad/s] at or below which the switch fires; NaN for no switch.
-    trigger_armed : float
-        Earliest time the switch may fire [s].
-    trigger_latest : float
-        Time the switch fires at the latest [s].
-    trigger_sign : float
-        Sign applied to the roll rate before comparing (+1 for a first steer to the left).
-    duration : float
-        Suggested simulation length [s].
-    description : str
-        Human-readable summary with the amplitudes used.
-    """
-
-    name: str
-    steer: np.ndarray = field(default_factory=lambda: _ZERO)
-    steer_after: np.ndarray = field(default_factory=lambda: _ZERO)
-    brake: np.ndarray = field(default_factory=lambda: _ZERO)
-    drive: np.ndarray = field(default_factory=lambda: _ZERO)
-    speed_hold: bool = False
-    trigger_rate: float = math.nan
-    trigger_armed: float = 0.0
-    trigger_latest: float = math.inf
-    trigger_sign: float = 1.0
-    duration: float = 10.0
-    description: str = ""
-
-    def settings(self, speed: float) -> np.ndarray:
-        """The packed settings vector for an entry speed [m/s].
-
-        Parameters
-        ----------
-        speed : float
-            Entry speed, the speed-hold target [m/s].
-
-        Returns
-        -------
-        numpy.ndarray
-        """
-        s = np.zeros(D.N_SETTINGS)
-        s[D.SPEED_TARGET] = speed
-        s[D.SPEED_HOLD] = 1.0 if self.speed_hold else 0.0
-        enabled = not math.isnan(self.trigger_rate)
-        s[D.TRIGGER_ENABLED] = 1.0 if enabled else 0.0
-        s[D.TRIGGER_RATE] = self.trigger_rate if enabled else 0.0
-        s[D.TRIGGER_ARMED] = self.trigger_armed
-        s[D.TRIGGER_LATEST] = min(self.trigger_latest, D.NEVER)
-        s[D.TRIGGER_SIGN] = self.trigger_sign
-        return s
-
-    def handwheel(self, t, t_switch: float | None = None) -> np.ndarray:
-        """Handwheel angle [rad] at times ``t`` given the switch time.
-
-        Parameters
-        ----------
-        t : array_like
-            Times [s].
-        t_switch : float, optional
-            Time the switch fired (None if it did not).
-
-        Returns
-        -------
-        numpy.ndarray
-        """
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        ts = D.NEVER if t_switch is None else float(t_switch)
-        return np.array([D.handwheel_at(ti, ts, self.steer, self.steer_after) for ti in t])
-
-    def mirrored(self) -> Maneuver:
-        """The same maneuver to the other side (handwheel negated).
-
-        Returns
-        -------
-        Maneuver
-        """
-        return replace(
-            self,
-            steer=_table(self.steer[0], -self.steer[1]),
-            steer_after=_table(self.steer_after[0], -self.steer_after[1]),
-            trigger_sign=-self.trigger_sign,
-        )
 
 
 def _direction_sign(direction: str) -> float:
@@ -210,9 +89,9 @@ def step_steer(
     t1 = start + amplitude / rate
     return Maneuver(
         "step",
-        steer=_table([0.0, start, t1], [0.0, 0.0, sgn * amplitude])
+        steer=profile([0.0, start, t1], [0.0, 0.0, sgn * amplitude])
         if start > 0
-        else _table([0.0, t1], [0.0, sgn * amplitude]),
+        else profile([0.0, t1], [0.0, sgn * amplitude]),
         speed_hold=speed_hold,
         duration=duration,
         description=f"step steer to {amplitude / DEG:.1f} deg {direction} at {start:g} s",
@@ -286,7 +165,7 @@ def ramp_steer(
     t1 = start + maximum / rate
     return Maneuver(
         "ramp",
-        steer=_table([0.0, start, t1], [0.0, 0.0, sgn * maximum]),
+        steer=profile([0.0, start, t1], [0.0, 0.0, sgn * maximum]),
         speed_hold=speed_hold,
         duration=duration,
         description=f"ramp steer {rate / DEG:.1f} deg/s {direction}",
@@ -404,7 +283,7 @@ def sine_with_dwell(
     values = np.concatenate([[0.0], values]) if start > 0 else values
     return Maneuver(
         "sine-with-dwell",
-        steer=_table(times, values),
+        steer=profile(times, values),
         duration=duration,
         description=f"sine with dwell, {amplitude / DEG:.0f} deg, {frequency:g} Hz, "
         f"{dwell * 1000:.0f} ms dwell",
@@ -459,8 +338,8 @@ def fishhook(
     sgn = _direction_sign(direction)
     t_peak = start + amplitude / rate
     t_cross = 2.0 * amplitude / rate
-    steer = _table([0.0, start, t_peak], [0.0, 0.0, sgn * amplitude])
-    after = _table(
+    steer = profile([0.0, start, t_peak], [0.0, 0.0, sgn * amplitude])
+    after = profile(
         [0.0, t_cross, t_cross + hold, t_cross + hold + return_time],
         [sgn * amplitude, -sgn * amplitude, -sgn * amplitude, 0.0],
     )
@@ -550,7 +429,7 @@ def double_lane_change(
     hw = np.concatenate([[0.0], hw[keep], [0.0]])
     return Maneuver(
         "double-lane-change",
-        steer=_table(times, hw),
+        steer=profile(times, hw),
         speed_hold=True,
         duration=start + 61.0 / speed + 3.0,
         description=f"ISO 3888-2 double lane change at {speed / KMH:.0f} km/h",
@@ -610,72 +489,10 @@ def from_csv(path: str | Path, steering_ratio: float | None = None) -> Maneuver:
             vals = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
             if not np.all(np.isfinite(vals)):
                 raise ManeuverError(f"{path}: column {col} has missing or non-numeric values")
-            kwargs[key] = _table(t, vals)
+            kwargs[key] = profile(t, vals)
     return Maneuver(
-        "table", steer=_table(t, hw), duration=float(t[-1]), description=f"table {Path(path).name}", **kwargs
+        "table", steer=profile(t, hw), duration=float(t[-1]), description=f"table {Path(path).name}", **kwargs
     )
-
-
-# -- the 0.3 g reference angle --------------------------------------------------------------
-
-REFERENCE_SPEED = 80 * KMH
-REFERENCE_ACCEL = 0.3 * 9.81
-
-
-def reference_steer_angle(
-    vehicle, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG, dt: float = 1e-3
-) -> float:
-    """Handwheel angle giving 0.3 g, from slowly-increasing-steer runs (FMVSS 126).
-
-    Runs the swept steer (13.5 deg/s) at ``speed`` to the left and to the right, fits a line
-    to handwheel angle against lateral acceleration between 0.1 g and 0.375 g, takes the
-    angle at 0.3 g and averages the two sides. As in the standard, the response lags the
-    ramp, so the angle is somewhat larger than the steady-state angle for 0.3 g.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    speed : float
-        Test speed [m/s].
-    rate : float
-        Handwheel rate of the ramp [rad/s].
-    dt : float
-        Integration step [s].
-
-    Returns
-    -------
-    float
-        The reference handwheel angle A [rad], positive.
-    """
-    return _reference_cached(vehicle.to_toml(), float(speed), float(rate), float(dt))
-
-
-@lru_cache(maxsize=64)
-def _reference_cached(toml_text: str, speed: float, rate: float, dt: float) -> float:
-    import tomllib
-
-    from .simulate import simulate
-    from .vehicle import vehicle_from_dict
-
-    vehicle = vehicle_from_dict(tomllib.loads(toml_text))
-    angles = []
-    for direction in ("left", "right"):
-        # ramp long enough to pass 0.375 g with margin for an understeering vehicle
-        duration = 0.5 + min(max(8.0, 1.5 / rate), 600.0)
-        m = swept_steer(start=0.5, rate=rate, direction=direction, maximum=rate * (duration - 0.5))
-        res = simulate(vehicle, m, speed=speed, duration=duration, dt=dt, record_every=10)
-        df = res.table
-        ay = np.abs(df["ay"].to_numpy())
-        hw = np.abs(df["handwheel"].to_numpy())
-        sel = (ay >= 0.1 * 9.81) & (ay <= 0.375 * 9.81) & (df["t"].to_numpy() > 0.5)
-        if sel.sum() < 5:
-            raise ManeuverError(
-                f"{vehicle.name}: the slowly increasing steer never reached 0.375 g; no reference angle"
-            )
-        slope, intercept = np.polyfit(ay[sel], hw[sel], 1)
-        angles.append(slope * REFERENCE_ACCEL + intercept)
-    return float(np.mean(angles))
 
 
 MANEUVER_NAMES = (
@@ -690,76 +507,3 @@ MANEUVER_NAMES = (
     "double-lane-change",
     "table",
 )
-
-
-def build(
-    name: str,
-    vehicle,
-    speed: float,
-    *,
-    amplitude: float | None = None,
-    direction: str = "left",
-    start: float = 1.0,
-    rate: float | None = None,
-    table: str | None = None,
-) -> Maneuver:
-    """Build a named maneuver with the defaults of its standard.
-
-    Parameters
-    ----------
-    name : str
-        One of ``MANEUVER_NAMES``.
-    vehicle : Vehicle
-        The vehicle (for the 0.3 g reference angle, ratio and width).
-    speed : float
-        Entry speed [m/s].
-    amplitude : float, optional
-        Handwheel amplitude [rad]; default a multiple of the 0.3 g reference angle A:
-        6.5 A fishhook, 8 A J-turn, 5 A sine with dwell, 1 A step and constant.
-    direction : {"left", "right"}
-        Direction of the first steer.
-    start : float
-        Start of steer [s].
-    rate : float, optional
-        Handwheel rate [rad/s] for ramp/step/J-turn/fishhook/swept.
-    table : str, optional
-        CSV path for ``table``.
-
-    Returns
-    -------
-    Maneuver
-    """
-    defaults = {"fishhook": 6.5, "j-turn": 8.0, "sine-with-dwell": 5.0, "step": 1.0, "constant": 1.0}
-
-    def amp() -> float:
-        if amplitude is not None:
-            return amplitude
-        return defaults[name] * reference_steer_angle(vehicle)
-
-    if name == "straight":
-        return straight()
-    if name == "step":
-        return step_steer(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "constant":
-        return constant_steer(amp(), start, direction=direction)
-    if name == "ramp":
-        return ramp_steer(
-            rate or 50 * DEG, start, direction=direction, **({"maximum": amplitude} if amplitude else {})
-        )
-    if name == "swept":
-        return swept_steer(
-            start, rate or 13.5 * DEG, direction=direction, **({"maximum": amplitude} if amplitude else {})
-        )
-    if name == "j-turn":
-        return j_turn(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "sine-with-dwell":
-        return sine_with_dwell(amp(), start, direction=direction)
-    if name == "fishhook":
-        return fishhook(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "double-lane-change":
-        return double_lane_change(vehicle, speed, start, direction=direction)
-    if name == "table":
-        if table is None:
-            raise ManeuverError("maneuver 'table' needs a CSV file (--table FILE)")
-        return from_csv(table, vehicle.steering.ratio)
-    raise ManeuverError(f"unknown maneuver {name!r}; known: {', '.join(MANEUVER_NAMES)}")

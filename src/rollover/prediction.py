@@ -20,15 +20,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import maneuvers as M
 from . import params as P
+from ._interp import crossing_time
 from ._jit import jit
+from .driver import FREE_ROLLING, Maneuver
 from .indices import time_to_threshold
-from .integrate import HEUN, RK4, all_finite, rk_step
+from .inputs import rhs_arguments
+from .integrate import HEUN, RK4, STATUS_NONFINITE, all_finite, rk_step
+from .models import MODELS
 from .models import full_car as FC
 from .models import separated as SEP
-from .road import Road
-from .simulate import simulate
+from .models.roll_plane import RollPlaneParams
+from .road import ROAD_BANK, Road
+from .runners import FIXED
 from .vehicle import Vehicle
 
 
@@ -100,32 +104,40 @@ def predict(
         raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
     if not math.isfinite(handwheel):
         raise ValueError("handwheel must be finite")
-    man = M.Maneuver("held", steer=M._table([0.0], [float(handwheel)]), duration=horizon, speed_hold=False)
-    res = simulate(
-        vehicle,
-        man,
-        0.0,
-        road,
-        duration=horizon,
-        dt=dt,
-        model=model,
-        x0=np.asarray(state, dtype=float),
-        rollover_roll=rollover_roll,
-        scheme="monolithic",
+    if not (math.isfinite(dt) and 1e-6 <= dt <= 0.02):
+        raise ValueError(f"dt must be between 1e-6 and 0.02 s, got {dt!r}")
+    if model not in MODELS:
+        raise ValueError(f"unknown model {model!r}; known: {', '.join(MODELS)}")
+    spec = MODELS[model]
+    x0 = np.asarray(state, dtype=float).copy()
+    if x0.shape != (spec.n_states,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"state must be {spec.n_states} finite numbers for model {model!r}")
+    rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
+    roll_stop = max(1.2, min(rollover_roll + 0.1, math.pi / 2))  # the simulator's stop rule
+    p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
+    if model == "roll-plane":
+        p = RollPlaneParams.from_vehicle(vehicle).pack_into(p)
+    man = Maneuver.held(handwheel, duration=horizon)
+    args, settings, switch = rhs_arguments(p, road or Road.flat(), man, 0.0)
+    n_steps = int(round(horizon / dt))
+    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), 1)
+    times, states, outputs, rows, status = FIXED[model](
+        x0, 0.0, float(dt), n_steps, RK4.a, RK4.b, RK4.c, args, switch, settings, *common
     )
-    df = res.table
-    t = df["t"].to_numpy()
-    roll = df["roll"].to_numpy()
-    ltr = df["ltr"].to_numpy()
-    ttr = time_to_threshold(t, roll, res.rollover_roll)
-    lift = res.events["two_wheel_lift"]
+    if status == STATUS_NONFINITE:
+        raise ValueError(f"the predicted state became non-finite at t = {times[rows - 1]:.4f} s")
+    t, states, outputs = times[:rows], states[:rows], outputs[:rows]
+    roll = states[:, spec.roll_slot]
+    ltr = outputs[:, spec.aux_names["ltr"]]
+    left, right = spec.side_deflections({name: outputs[:, slot] for name, slot in spec.aux_names.items()})
+    lifts = [c for c in (crossing_time(t, left), crossing_time(t, right)) if c is not None]
     return Prediction(
         t,
         roll,
         ltr,
-        ttr,
-        math.inf if lift is None else float(lift),
-        df[list(res.table.columns[1 : 1 + len(state)])].to_numpy(),
+        time_to_threshold(t, roll, rollover_roll),
+        min(lifts) if lifts else math.inf,
+        states,
     )
 
 
@@ -275,9 +287,6 @@ class FastPredictor:
         rollover_roll: float | None = None,
         free_rolling: bool = True,
     ):
-        from .driver import FREE_ROLLING
-        from .simulate import rhs_arguments
-
         if not (math.isfinite(horizon) and 0 < horizon <= 30):
             raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
         if not (math.isfinite(dt) and 1e-4 <= dt <= 0.05 and dt < horizon):
@@ -294,7 +303,7 @@ class FastPredictor:
         self.rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
         self.tableau = PREDICTOR_METHODS[method]
         self.p = P.pack(vehicle, pitch_locked=model == "yaw-roll")
-        self.man = M.Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
+        self.man = Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
         self.road = Road.flat().table().copy()
         args, settings, _ = rhs_arguments(self.p, Road.flat(), self.man, 0.0)
         settings[FREE_ROLLING] = 1.0 if free_rolling else 0.0
@@ -344,8 +353,6 @@ class FastPredictor:
             Time to rollover [s] (inf if none within the horizon), time to two-wheel lift [s]
             (inf if none), peak |LTR| over the horizon.
         """
-        from .road import ROAD_BANK
-
         self.steer[0, 1] = max(rate_time, 1e-6)
         self.steer[1, 0] = handwheel
         self.steer[1, 1] = handwheel + handwheel_rate * rate_time

@@ -15,9 +15,10 @@ import numpy as np
 import pandas as pd
 
 from . import params as P
-from .driver import NEVER
+from ._interp import crossing_time
+from .driver import NEVER, Maneuver
+from .inputs import rhs_arguments
 from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
-from .maneuvers import Maneuver
 from .models import MODELS, ModelSpec
 from .models.roll_plane import RollPlaneParams
 from .road import Road
@@ -89,19 +90,6 @@ class SimulationResult:
         }
 
 
-def _crossing(t: np.ndarray, f: np.ndarray) -> float | None:
-    """First time f goes from > 0 to <= 0, linearly interpolated; None if never."""
-    idx = np.flatnonzero(f <= 0.0)
-    if idx.size == 0:
-        return None
-    i = int(idx[0])
-    if i == 0:
-        return float(t[0])
-    f0, f1 = f[i - 1], f[i]
-    w = f0 / (f0 - f1) if f0 != f1 else 1.0
-    return float(t[i - 1] + w * (t[i] - t[i - 1]))
-
-
 def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | None = None) -> dict:
     """Wheel-lift, two-wheel-lift and rollover times of a trajectory.
 
@@ -125,53 +113,17 @@ def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | Non
     ev: dict = {}
     # both wheels of one side off the ground: the later of the two lifts, per side
     left, right = spec.side_deflections(table)
-    times = [c for c in (_crossing(t, left), _crossing(t, right)) if c is not None]
+    times = [c for c in (crossing_time(t, left), crossing_time(t, right)) if c is not None]
     ev["two_wheel_lift"] = min(times) if times else None
     if "tire_defl_fl" in table:
         for w in WHEELS:
-            ev[f"wheel_lift_{w}"] = _crossing(t, table[f"tire_defl_{w}"].to_numpy())
+            ev[f"wheel_lift_{w}"] = crossing_time(t, table[f"tire_defl_{w}"].to_numpy())
         lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
         ev["first_wheel_lift"] = min(lifts) if lifts else None
     else:
         ev["first_wheel_lift"] = ev["two_wheel_lift"]
-    ev["rollover"] = _crossing(t, rollover_roll - table["roll"].abs().to_numpy())
+    ev["rollover"] = crossing_time(t, rollover_roll - table["roll"].abs().to_numpy())
     return ev
-
-
-def rhs_arguments(p: np.ndarray, road: Road, maneuver: Maneuver, speed: float) -> tuple:
-    """The argument tuple every model right-hand side takes after (t, x), and its parts.
-
-    Parameters
-    ----------
-    p : numpy.ndarray
-        Packed parameters.
-    road : Road
-        The road.
-    maneuver : Maneuver
-        Driver inputs.
-    speed : float
-        Entry speed, the speed-hold target [m/s].
-
-    Returns
-    -------
-    tuple
-        (args, settings, switch): the rhs arguments, the maneuver settings vector and the
-        one-element switch-time array inside them (``NEVER`` until the switch fires).
-    """
-    switch = np.array([NEVER])
-    settings = maneuver.settings(speed)
-    args = (
-        p,
-        road.table(),
-        road.by_time,
-        maneuver.steer,
-        maneuver.steer_after,
-        maneuver.brake,
-        maneuver.drive,
-        settings,
-        switch,
-    )
-    return args, settings, switch
 
 
 def _check_inputs(speed: float, dt: float, duration: float, record_every: int) -> None:

@@ -16,12 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import params as P
-from ..driver import NEVER
+from ..driver import NEVER, Maneuver
+from ..inputs import rhs_arguments
 from ..integrate import RK4, run_fixed_step, run_switching
-from ..maneuvers import Maneuver
 from ..models import MODELS
 from ..road import Road
-from ..simulate import rhs_arguments
 from ..vehicle import Vehicle
 
 DEFAULT_TAUS = (0.0005, 0.001, 0.002, 0.004, 0.008, 0.016)

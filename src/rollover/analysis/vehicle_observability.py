@@ -22,12 +22,14 @@ import numpy as np
 from .. import maneuvers as M
 from .. import params as P
 from ..driver import NEVER
+from ..inputs import rhs_arguments
 from ..integrate import RK4
 from ..models import full_car as FC
 from ..models import separated as SEP
+from ..procedures import build
 from ..road import Road
 from ..runners import full_car_fixed
-from ..simulate import rhs_arguments, simulate
+from ..simulate import simulate
 from ..vehicle import Vehicle
 from .observability import Modes, gramian, gramian_from_responses, linearize, modes, output_responses
 
@@ -92,7 +94,7 @@ def steady_turn(vehicle: Vehicle, speed: float, handwheel: float, model: str = "
     numpy.ndarray
         The final state.
     """
-    man = M.Maneuver("steady", steer=M._table([0.0, 1.0], [0.0, handwheel]), duration=6.0, speed_hold=True)
+    man = M.Maneuver("steady", steer=M.profile([0.0, 1.0], [0.0, handwheel]), duration=6.0, speed_hold=True)
     scheme = "monolithic" if model == "separated" else None
     res = simulate(vehicle, man, speed, model=model, duration=6.0, dt=2e-3, scheme=scheme)
     names = SEP.STATE_NAMES if model == "separated" else FC.STATE_NAMES
@@ -127,7 +129,7 @@ def yaw_model_modes(
     names = _check_outputs(outputs, ("ay", "vx"))
     x_op = steady_turn(vehicle, speed, handwheel)
     p = P.pack(vehicle, pitch_locked=True)
-    man = M.Maneuver("held", steer=M._table([0.0], [handwheel]), duration=1.0, speed_hold=False)
+    man = M.Maneuver.held(handwheel, duration=1.0)
     args, _, _ = rhs_arguments(p, Road.flat(), man, speed)
     idx = np.array(YAW_STATES)
 
@@ -177,7 +179,7 @@ def full_car_modes(
     """
     names = _check_outputs(outputs, tuple(FULL_OUTPUTS))
     x_op = steady_turn(vehicle, speed, handwheel, model="full")
-    man = M.Maneuver("held", steer=M._table([0.0], [handwheel]), duration=1.0, speed_hold=True)
+    man = M.Maneuver.held(handwheel, duration=1.0, speed_hold=True)
     _, args, _, _ = _full_rhs_args(vehicle, man, speed)
 
     def evaluate(x):
@@ -575,6 +577,6 @@ def ranking_maneuvers(vehicle: Vehicle) -> list[tuple[M.Maneuver, float]]:
     list of (Maneuver, float)
     """
     return [
-        (M.build("sine-with-dwell", vehicle, 80 / 3.6), 80 / 3.6),
-        (M.build("fishhook", vehicle, 60 / 3.6), 60 / 3.6),
+        (build("sine-with-dwell", vehicle, 80 / 3.6), 80 / 3.6),
+        (build("fishhook", vehicle, 60 / 3.6), 60 / 3.6),
     ]

@@ -74,14 +74,14 @@ class ModelSpec:
         return len(self.state_names)
 
 
-def _full_sides(df):
-    left = np.maximum(df["tire_defl_fl"].to_numpy(), df["tire_defl_rl"].to_numpy())
-    right = np.maximum(df["tire_defl_fr"].to_numpy(), df["tire_defl_rr"].to_numpy())
+def _full_sides(columns):
+    left = np.maximum(np.asarray(columns["tire_defl_fl"]), np.asarray(columns["tire_defl_rl"]))
+    right = np.maximum(np.asarray(columns["tire_defl_fr"]), np.asarray(columns["tire_defl_rr"]))
     return left, right
 
 
-def _separated_sides(df):
-    return df["tire_defl_left"].to_numpy(), df["tire_defl_right"].to_numpy()
+def _separated_sides(columns):
+    return np.asarray(columns["tire_defl_left"]), np.asarray(columns["tire_defl_right"])
 
 
 # full car split for the yaw-roll-pitch model: planar rows first group, body rows second

@@ -1,0 +1,148 @@
+"""Standard test procedures that need a simulation: the 0.3 g reference handwheel angle
+(FMVSS 126, NHTSA) and the named maneuvers built with their standards' default amplitudes.
+
+The pure maneuver builders (:mod:`rollover.maneuvers`) take their amplitudes as arguments;
+the standards give them as multiples of the handwheel angle that gives 0.3 g in a
+slowly-increasing-steer run of the same vehicle (:func:`reference_steer_angle`), which needs
+:func:`rollover.simulate.simulate`. This module sits above the simulator for that reason.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from functools import lru_cache
+
+import numpy as np
+
+from . import maneuvers as M
+from .driver import Maneuver, ManeuverError
+from .maneuvers import DEG, KMH
+from .simulate import simulate
+from .vehicle import GRAVITY, vehicle_from_dict
+
+REFERENCE_SPEED = 80 * KMH
+REFERENCE_ACCEL = 0.3 * GRAVITY
+
+
+def reference_steer_angle(
+    vehicle, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG, dt: float = 1e-3
+) -> float:
+    """Handwheel angle giving 0.3 g, from slowly-increasing-steer runs (FMVSS 126).
+
+    Runs the swept steer (13.5 deg/s) at ``speed`` to the left and to the right, fits a line
+    to handwheel angle against lateral acceleration between 0.1 g and 0.375 g, takes the
+    angle at 0.3 g and averages the two sides. As in the standard, the response lags the
+    ramp, so the angle is somewhat larger than the steady-state angle for 0.3 g.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    speed : float
+        Test speed [m/s].
+    rate : float
+        Handwheel rate of the ramp [rad/s].
+    dt : float
+        Integration step [s].
+
+    Returns
+    -------
+    float
+        The reference handwheel angle A [rad], positive.
+    """
+    return _reference_cached(vehicle.to_toml(), float(speed), float(rate), float(dt))
+
+
+@lru_cache(maxsize=64)
+def _reference_cached(toml_text: str, speed: float, rate: float, dt: float) -> float:
+    vehicle = vehicle_from_dict(tomllib.loads(toml_text))
+    angles = []
+    for direction in ("left", "right"):
+        # ramp long enough to pass 0.375 g with margin for an understeering vehicle
+        duration = 0.5 + min(max(8.0, 1.5 / rate), 600.0)
+        m = M.swept_steer(start=0.5, rate=rate, direction=direction, maximum=rate * (duration - 0.5))
+        res = simulate(vehicle, m, speed=speed, duration=duration, dt=dt, record_every=10)
+        df = res.table
+        ay = np.abs(df["ay"].to_numpy())
+        hw = np.abs(df["handwheel"].to_numpy())
+        sel = (ay >= 0.1 * GRAVITY) & (ay <= 0.375 * GRAVITY) & (df["t"].to_numpy() > 0.5)
+        if sel.sum() < 5:
+            raise ManeuverError(
+                f"{vehicle.name}: the slowly increasing steer never reached 0.375 g; no reference angle"
+            )
+        slope, intercept = np.polyfit(ay[sel], hw[sel], 1)
+        angles.append(slope * REFERENCE_ACCEL + intercept)
+    return float(np.mean(angles))
+
+
+def build(
+    name: str,
+    vehicle,
+    speed: float,
+    *,
+    amplitude: float | None = None,
+    direction: str = "left",
+    start: float = 1.0,
+    rate: float | None = None,
+    table: str | None = None,
+) -> Maneuver:
+    """Build a named maneuver with the defaults of its standard.
+
+    Parameters
+    ----------
+    name : str
+        One of ``M.MANEUVER_NAMES``.
+    vehicle : Vehicle
+        The vehicle (for the 0.3 g reference angle, ratio and width).
+    speed : float
+        Entry speed [m/s].
+    amplitude : float, optional
+        Handwheel amplitude [rad]; default a multiple of the 0.3 g reference angle A:
+        6.5 A fishhook, 8 A J-turn, 5 A sine with dwell, 1 A step and constant.
+    direction : {"left", "right"}
+        Direction of the first steer.
+    start : float
+        Start of steer [s].
+    rate : float, optional
+        Handwheel rate [rad/s] for ramp/step/J-turn/fishhook/swept.
+    table : str, optional
+        CSV path for ``table``.
+
+    Returns
+    -------
+    Maneuver
+    """
+    defaults = {"fishhook": 6.5, "j-turn": 8.0, "sine-with-dwell": 5.0, "step": 1.0, "constant": 1.0}
+
+    def amp() -> float:
+        if amplitude is not None:
+            return amplitude
+        return defaults[name] * reference_steer_angle(vehicle)
+
+    if name == "straight":
+        return M.straight()
+    if name == "step":
+        return M.step_steer(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
+    if name == "constant":
+        return M.constant_steer(amp(), start, direction=direction)
+    if name == "ramp":
+        return M.ramp_steer(
+            rate or 50 * DEG, start, direction=direction, **({"maximum": amplitude} if amplitude else {})
+        )
+    if name == "swept":
+        return M.swept_steer(
+            start, rate or 13.5 * DEG, direction=direction, **({"maximum": amplitude} if amplitude else {})
+        )
+    if name == "j-turn":
+        return M.j_turn(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
+    if name == "sine-with-dwell":
+        return M.sine_with_dwell(amp(), start, direction=direction)
+    if name == "fishhook":
+        return M.fishhook(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
+    if name == "double-lane-change":
+        return M.double_lane_change(vehicle, speed, start, direction=direction)
+    if name == "table":
+        if table is None:
+            raise ManeuverError("maneuver 'table' needs a CSV file (--table FILE)")
+        return M.from_csv(table, vehicle.steering.ratio)
+    raise ManeuverError(f"unknown maneuver {name!r}; known: {', '.join(M.MANEUVER_NAMES)}")
