@@ -11,11 +11,11 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import _test_models as TM
 from rollover import Road, simulate
 from rollover import maneuvers as M
 from rollover.cli import main
 from rollover.estimation import filters as F
-from rollover.estimation import kernels as K
 from rollover.estimation import signals as S
 from rollover.estimation.cg_height import CgHeightEstimator, RlsSettings
 from rollover.estimation.complementary import DynamicObserver
@@ -37,13 +37,13 @@ def sine_log(sedan, sedan_reference):
 
 
 def _pendulum_data(n=120, dt=0.02, seed=1):
-    args = K.test_args(np.array([9.81, 0.3, 1.0]))
+    args = TM.filter_args(np.array([9.81, 0.3, 1.0]))
     rng = np.random.default_rng(seed)
     x = np.array([1.0, 0.0])
     zs = []
     for _ in range(n):
-        x = K.pendulum_fx(x, dt, args)
-        zs.append(K.pendulum_hx(x, args) + rng.normal(0, 0.05, 2))
+        x = TM.pendulum_fx(x, dt, args)
+        zs.append(TM.pendulum_hx(x, args) + rng.normal(0, 0.05, 2))
     return args, dt, zs
 
 
@@ -56,16 +56,16 @@ def test_ekf_matches_filterpy():
     ref = ExtendedKalmanFilter(2, 2)
     ref.x, ref.P, ref.Q, ref.R = x.copy(), p.copy(), q, r
     for z in zs:
-        jac = F.numerical_jacobian_f(K.FX_PENDULUM, ref.x.copy(), dt, args)
-        ref.x = K.pendulum_fx(ref.x.copy(), dt, args)
+        jac = F.numerical_jacobian_f(TM.pendulum_fx, ref.x.copy(), dt, args)
+        ref.x = TM.pendulum_fx(ref.x.copy(), dt, args)
         ref.P = jac @ ref.P @ jac.T + q
         ref.update(
             z,
-            lambda s: F.numerical_jacobian_h(K.HX_PENDULUM, s.copy(), args),
-            lambda s: K.pendulum_hx(s.copy(), args),
+            lambda s: F.numerical_jacobian_h(TM.pendulum_hx, s.copy(), args),
+            lambda s: TM.pendulum_hx(s.copy(), args),
         )
-        F.ekf_predict(K.FX_PENDULUM, x, p, q, dt, args)
-        F.ekf_update(K.HX_PENDULUM, x, p, z, r, args, 1)
+        F.ekf_predict(TM.pendulum_fx, x, p, q, dt, args)
+        F.ekf_update(TM.pendulum_hx, x, p, z, r, args, 1)
         np.testing.assert_allclose(x, ref.x, rtol=0, atol=1e-9)
         np.testing.assert_allclose(p, ref.P, rtol=0, atol=1e-9)
 
@@ -80,8 +80,8 @@ def test_ukf_matches_filterpy():
         2,
         2,
         dt,
-        hx=lambda s: K.pendulum_hx(s.copy(), args),
-        fx=lambda s, d: K.pendulum_fx(s.copy(), d, args),
+        hx=lambda s: TM.pendulum_hx(s.copy(), args),
+        fx=lambda s, d: TM.pendulum_fx(s.copy(), d, args),
         points=pts,
     )
     x, p = np.array([0.4, 0.0]), np.eye(2) * 0.5
@@ -90,8 +90,8 @@ def test_ukf_matches_filterpy():
     for z in zs:
         ref.predict()
         ref.update(z)
-        F.ukf_predict(K.FX_PENDULUM, x, p, q, dt, args, 0.5, 2.0, 0.0, sig)
-        F.ukf_update(K.HX_PENDULUM, x, p, z, r, args, 0.5, 2.0, 0.0, sig)
+        F.ukf_predict(TM.pendulum_fx, x, p, q, dt, args, 0.5, 2.0, 0.0, sig)
+        F.ukf_update(TM.pendulum_hx, x, p, z, r, args, 0.5, 2.0, 0.0, sig)
         np.testing.assert_allclose(x, ref.x, rtol=0, atol=1e-9)
         np.testing.assert_allclose(p, ref.P, rtol=0, atol=1e-9)
 
@@ -99,11 +99,11 @@ def test_ukf_matches_filterpy():
 def test_iterated_ekf_equals_ekf_on_a_linear_measurement_and_lowers_the_map_cost_otherwise():
     # linear measurement: relinearising changes nothing
     a = np.array([[1.0, 0.01], [-0.02, 0.99]])
-    args = K.test_args(np.array([1.0, 0.5]), a)
+    args = TM.filter_args(np.array([1.0, 0.5]), a)
     x1, p1 = np.array([1.0, -1.0]), np.eye(2)
     x4, p4 = x1.copy(), p1.copy()
-    F.ekf_update(K.HX_LINEAR, x1, p1, np.array([0.3]), np.array([[0.01]]), args, 1)
-    F.ekf_update(K.HX_LINEAR, x4, p4, np.array([0.3]), np.array([[0.01]]), args, 4)
+    F.ekf_update(TM.linear_hx, x1, p1, np.array([0.3]), np.array([[0.01]]), args, 1)
+    F.ekf_update(TM.linear_hx, x4, p4, np.array([0.3]), np.array([[0.01]]), args, 4)
     np.testing.assert_allclose(x4, x1, atol=1e-12)
     np.testing.assert_allclose(p4, p1, atol=1e-12)
     # nonlinear measurement with a poor prior: the iterated update is a Gauss-Newton step on
@@ -111,16 +111,16 @@ def test_iterated_ekf_equals_ekf_on_a_linear_measurement_and_lowers_the_map_cost
     args, _, _ = _pendulum_data(n=1)
     prior, cov = np.array([0.2, 0.0]), np.diag([0.5, 0.5])
     r = np.eye(2) * 0.01**2
-    z = K.pendulum_hx(np.array([1.2, 0.0]), args)
+    z = TM.pendulum_hx(np.array([1.2, 0.0]), args)
 
     def cost(x):
-        dz = z - K.pendulum_hx(x, args)
+        dz = z - TM.pendulum_hx(x, args)
         dx = x - prior
         return dz @ np.linalg.solve(r, dz) + dx @ np.linalg.solve(cov, dx)
 
     x_ekf, x_iekf = prior.copy(), prior.copy()
-    F.ekf_update(K.HX_PENDULUM, x_ekf, cov.copy(), z, r, args, 1)
-    F.ekf_update(K.HX_PENDULUM, x_iekf, cov.copy(), z, r, args, 6)
+    F.ekf_update(TM.pendulum_hx, x_ekf, cov.copy(), z, r, args, 1)
+    F.ekf_update(TM.pendulum_hx, x_iekf, cov.copy(), z, r, args, 6)
     assert cost(x_iekf) < 0.5 * cost(x_ekf)
     assert abs(x_iekf[0] - 1.2) < abs(x_ekf[0] - 1.2)
 
@@ -128,7 +128,7 @@ def test_iterated_ekf_equals_ekf_on_a_linear_measurement_and_lowers_the_map_cost
 def test_ekf_on_a_linear_system_is_the_kalman_filter():
     a = np.array([[1.0, 0.01], [-0.02, 0.99]])
     h = np.array([1.0, 0.5])
-    args = K.test_args(h, a)
+    args = TM.filter_args(h, a)
     q, r = np.diag([1e-4, 4e-4]), np.array([[0.01]])
     rng = np.random.default_rng(4)
     x, p = np.array([1.0, -1.0]), np.eye(2)
@@ -137,8 +137,8 @@ def test_ekf_on_a_linear_system_is_the_kalman_filter():
     for _ in range(200):
         truth = a @ truth + rng.normal(0, [0.01, 0.02])
         z = np.array([h @ truth + rng.normal(0, 0.1)])
-        F.ekf_predict(K.FX_LINEAR, x, p, q, 0.01, args)
-        F.ekf_update(K.HX_LINEAR, x, p, z, r, args, 1)
+        F.ekf_predict(TM.linear_fx, x, p, q, 0.01, args)
+        F.ekf_update(TM.linear_hx, x, p, z, r, args, 1)
         # the textbook Kalman filter
         xk = a @ xk
         pk = a @ pk @ a.T + q
@@ -155,9 +155,9 @@ def test_missing_measurements_are_skipped():
     args, dt, zs = _pendulum_data(n=3)
     x, p = np.array([0.4, 0.0]), np.eye(2) * 0.5
     before = (x.copy(), p.copy())
-    used = F.ekf_update(K.HX_PENDULUM, x, p, np.array([np.nan, np.nan]), np.eye(2), args, 1)
+    used = F.ekf_update(TM.pendulum_hx, x, p, np.array([np.nan, np.nan]), np.eye(2), args, 1)
     assert used == 0 and np.array_equal(x, before[0]) and np.array_equal(p, before[1])
-    used = F.ekf_update(K.HX_PENDULUM, x, p, np.array([zs[0][0], np.nan]), np.eye(2) * 0.01, args, 1)
+    used = F.ekf_update(TM.pendulum_hx, x, p, np.array([zs[0][0], np.nan]), np.eye(2) * 0.01, args, 1)
     assert used == 1 and np.all(np.isfinite(x))
 
 

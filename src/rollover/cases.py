@@ -173,7 +173,7 @@ def _estimate(case: Case, vehicle: Vehicle, log: pd.DataFrame, ours: bool):
             obs.step(float(t), z, bank)
             x = obs.full
             out.append((t, x[SEP.ROLL], x[SEP.ROLL_RATE], x[SEP.YAW], x[SEP.YAW_RATE], z[S.AY], bank))
-        state = full_state_from_separated(obs.full, pack(vehicle, pitch_locked=True))
+        state = full_state_from_separated(obs.full, pack(vehicle))
     table = pd.DataFrame(out, columns=["t", "roll", "roll_rate", "yaw", "yaw_rate", "ay", "bank"])
     return table, state, bank
 

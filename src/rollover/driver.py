@@ -38,8 +38,7 @@ TRIGGER_LATEST = 3  # s
 TRIGGER_SIGN = 4  # +1 or -1
 SPEED_HOLD = 5  # 1.0: hold SPEED_TARGET with the drive torque
 TRIGGER_ENABLED = 6  # 1.0: the maneuver has a countersteer switch
-FREE_ROLLING = 7  # 1.0: wheel spin quasi-static, no slip (the coasting predictor's setting)
-N_SETTINGS = 8
+N_SETTINGS = 7
 
 
 @jit(inline="always")

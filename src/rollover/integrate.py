@@ -1,5 +1,7 @@
 """Fixed-step explicit Runge-Kutta integration, the solvers' data kept as data.
 
+A right-hand side is ``rhs(t, x, args, aux, dx)``: ``args`` is whatever the model reads
+(the production models take a :class:`rollover.inputs.RhsArgs`), passed through unchanged.
 A method is its Butcher tableau (``a``, ``b``, ``c``); one compiled stepper runs any of
 them, and the tests check each tableau's invariants (``sum(b) == 1``, ``c_i = sum_j a_ij``,
 the order conditions). The run loop records the outputs the right-hand side writes at the
@@ -91,14 +93,14 @@ def all_finite(x: np.ndarray) -> bool:
 
 @jit(cache=False, model=True)
 def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
-    """One explicit Runge-Kutta step of ``rhs(t, x, *args, aux, dx)`` into ``out``.
+    """One explicit Runge-Kutta step of ``rhs(t, x, args, aux, dx)`` into ``out``.
 
     ``k`` (s x n) and ``stage`` (n) are work arrays. The first stage (the start of the step)
     writes its outputs into ``aux_first``, the later stages into ``aux``.
     """
     s = b.shape[0]
     n = x.shape[0]
-    rhs(t, x, *args, aux_first, k[0])
+    rhs(t, x, args, aux_first, k[0])
     for i in range(1, s):
         stage[:] = x
         for j in range(i):
@@ -106,7 +108,7 @@ def rk_step(rhs, t, x, h, a, b, c, args, aux, aux_first, k, stage, out):
             if w != 0.0:
                 for q in range(n):
                     stage[q] += w * k[j, q]
-        rhs(t + c[i] * h, stage, *args, aux, k[i])
+        rhs(t + c[i] * h, stage, args, aux, k[i])
     out[:] = x
     for i in range(s):
         w = h * b[i]
@@ -185,7 +187,7 @@ def run_fixed_step(
         if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:  # the final state and its outputs
-        rhs(t, x, *args, outputs[row], stage)
+        rhs(t, x, args, outputs[row], stage)
         times[row] = t
         states[row] = x
         row += 1
@@ -203,7 +205,7 @@ def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
             for j in range(i):
                 acc += h * a[i, j] * k[j, q] * mask[q]
             stage[q] = acc
-        rhs(t + c[i] * h, stage, *args, aux, k[i])
+        rhs(t + c[i] * h, stage, args, aux, k[i])
     for q in range(n):
         acc = x[q]
         for i in range(s):
@@ -257,7 +259,7 @@ def run_switching(
     status = STATUS_DONE
     for k in range(n_steps):
         if k % record_every == 0:
-            rhs(t, x, *args, aux, stage)
+            rhs(t, x, args, aux, stage)
             times[row] = t
             states[row] = x
             outputs[row] = aux
@@ -272,7 +274,7 @@ def run_switching(
         if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:  # the final state and its outputs
-        rhs(t, x, *args, outputs[row], stage)
+        rhs(t, x, args, outputs[row], stage)
         times[row] = t
         states[row] = x
         row += 1
@@ -280,8 +282,9 @@ def run_switching(
 
 
 @jit(model=True)
-def forced_oscillator_rhs(t, x, w, aux, dx):
-    """x'' + w^2 x = cos t as a first-order system: the integrators' test problem."""
+def forced_oscillator_rhs(t, x, args, aux, dx):
+    """x'' + w^2 x = cos t as a first-order system, ``args = (w,)``: the integrators' test problem."""
+    w = args[0]
     dx[0] = x[1]
     dx[1] = -w * w * x[0] + np.cos(t)
     aux[0] = x[0]

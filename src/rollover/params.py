@@ -62,11 +62,9 @@ STATIC_COMPRESSION = 78  # 4 slots, wheels 1-4
 STATIC_LOAD = 82  # 4 slots, wheels 1-4
 GRAVITY_SLOT = 86
 ROLLING_RADIUS_LOAD_SHARE = 87
-# -- model options (not vehicle data): set by the simulator on a copy ------------------------
-PITCH_LOCKED = 88  # 1.0: Euler pitch neglected, the integrated yaw-roll model (thesis 3.4)
-# roll-plane model of Rajamani (15): m, I_xx, h_R, k, c, l_s, l_w, gravity arm (rollover.models.roll_plane)
-ROLL_PLANE = 89  # 8 slots
-N_PARAMS = 97
+N_PARAMS = 88
+# (model options -- pitch lock, roll-plane parameters, free-rolling wheels -- are not vehicle
+# data: they travel in rollover.inputs.ModelOptions)
 
 # offsets inside a 12-slot tire coefficient block
 COEF_B, COEF_C, COEF_D, COEF_E = 0, 3, 6, 9
@@ -74,15 +72,13 @@ COEF_B, COEF_C, COEF_D, COEF_E = 0, 3, 6, 9
 _DRIVE_SHARE = {"front": 1.0, "rear": 0.0, "all": 0.5}
 
 
-def pack(vehicle: Vehicle, pitch_locked: bool = False) -> np.ndarray:
+def pack(vehicle: Vehicle) -> np.ndarray:
     """Pack a vehicle into the read-only parameter vector of the compiled models.
 
     Parameters
     ----------
     vehicle : Vehicle
         A validated vehicle.
-    pitch_locked : bool
-        Neglect the Euler pitch (the integrated yaw-roll model of thesis 3.4).
 
     Returns
     -------
@@ -136,8 +132,6 @@ def pack(vehicle: Vehicle, pitch_locked: bool = False) -> np.ndarray:
     p[STATIC_LOAD : STATIC_LOAD + 4] = vehicle.static_loads
     p[GRAVITY_SLOT] = GRAVITY
     p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
-    p[PITCH_LOCKED] = 1.0 if pitch_locked else 0.0
-    p[ROLL_PLANE : ROLL_PLANE + 8] = 0.0
     assert np.all(np.isfinite(p)), "every parameter slot must be filled"
     p.setflags(write=False)
     return p

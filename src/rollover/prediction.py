@@ -23,14 +23,13 @@ import numpy as np
 from . import params as P
 from ._interp import crossing_time
 from ._jit import jit
-from .driver import FREE_ROLLING, Maneuver
+from .driver import Maneuver
 from .indices import time_to_threshold
-from .inputs import rhs_arguments
+from .inputs import model_options, rhs_arguments
 from .integrate import HEUN, RK4, STATUS_NONFINITE, all_finite, rk_step
 from .models import MODELS
 from .models import full_car as FC
 from .models import separated as SEP
-from .models.roll_plane import RollPlaneParams
 from .road import ROAD_BANK, Road
 from .runners import FIXED
 from .vehicle import Vehicle
@@ -114,15 +113,12 @@ def predict(
         raise ValueError(f"state must be {spec.n_states} finite numbers for model {model!r}")
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
     roll_stop = max(1.2, min(rollover_roll + 0.1, math.pi / 2))  # the simulator's stop rule
-    p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
-    if model == "roll-plane":
-        p = RollPlaneParams.from_vehicle(vehicle).pack_into(p)
     man = Maneuver.held(handwheel, duration=horizon)
-    args, settings, switch = rhs_arguments(p, road or Road.flat(), man, 0.0)
+    args = rhs_arguments(P.pack(vehicle), road or Road.flat(), man, 0.0, spec.options(vehicle))
     n_steps = int(round(horizon / dt))
     common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), 1)
     times, states, outputs, rows, status = FIXED[model](
-        x0, 0.0, float(dt), n_steps, RK4.a, RK4.b, RK4.c, args, switch, settings, *common
+        x0, 0.0, float(dt), n_steps, RK4.a, RK4.b, RK4.c, args, args.switch, args.settings, *common
     )
     if status == STATUS_NONFINITE:
         raise ValueError(f"the predicted state became non-finite at t = {times[rows - 1]:.4f} s")
@@ -221,7 +217,7 @@ def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_
         if k < n_steps:
             rk_step(FC.full_car_rhs, t, x, dt, a, b, c, args, aux, aux_first, work, stage, x_new)
         else:
-            FC.full_car_rhs(t, x, *args, aux_first, stage)
+            FC.full_car_rhs(t, x, args, aux_first, stage)
         roll = abs(x[FC.ROLL])
         ltr = aux_first[FC.AUX_LTR]
         roll_out[k] = x[FC.ROLL]
@@ -302,13 +298,13 @@ class FastPredictor:
         self.n_steps = int(math.ceil(horizon / dt - 1e-9))
         self.rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
         self.tableau = PREDICTOR_METHODS[method]
-        self.p = P.pack(vehicle, pitch_locked=model == "yaw-roll")
+        self.p = P.pack(vehicle)
         self.man = Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
         self.road = Road.flat().table().copy()
-        args, settings, _ = rhs_arguments(self.p, Road.flat(), self.man, 0.0)
-        settings[FREE_ROLLING] = 1.0 if free_rolling else 0.0
-        self.steer = args[3]
-        self.args = (self.p, self.road, *args[2:])
+        options = model_options(pitch_locked=model == "yaw-roll", free_rolling=free_rolling)
+        args = rhs_arguments(self.p, Road.flat(), self.man, 0.0, options)
+        self.steer = args.steer
+        self.args = args._replace(road=self.road)
         self.roll = np.zeros(self.n_steps + 1)
         self.ltr = np.zeros(self.n_steps + 1)
         self.rows = 0

@@ -3,7 +3,8 @@
 ``rollover.integrate.run_fixed_step`` and ``run_switching`` take the model's right-hand side as
 an argument, which numba cannot cache across processes. These wrappers call them with a fixed
 right-hand side, so their signatures hold no function and numba caches them: a fresh process
-starts a simulation in about two seconds instead of seven.
+starts a simulation in about two seconds instead of seven. Their ``args`` is a
+:class:`rollover.inputs.RhsArgs`.
 """
 
 from __future__ import annotations

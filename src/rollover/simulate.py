@@ -237,13 +237,12 @@ def simulate(
     if not (math.isfinite(roll_stop) and 0.0 < roll_stop <= math.pi / 2):
         raise SimulationError(f"roll_stop must be between 0 and 90 deg, got {math.degrees(roll_stop):g} deg")
     roll_stop = max(roll_stop, min(rollover_roll + 0.1, math.pi / 2))  # stop past the rollover angle
-    p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
-    if model == "roll-plane":
-        p = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack_into(p)
+    p = P.pack(vehicle)
     x_init = spec.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x_init.shape != (spec.n_states,) or not np.all(np.isfinite(x_init)):
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
-    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
+    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
+    settings, switch = args.settings, args.switch
     tab = METHODS[method]
     common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), int(record_every))
     if adaptive:
@@ -322,7 +321,7 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
 
     def f(t, x):
         dx = np.empty(spec.n_states)
-        spec.rhs(t, x, *args, aux, dx)
+        spec.rhs(t, x, args, aux, dx)
         return dx
 
     def roll_limit(t, x):
@@ -374,6 +373,6 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
     outputs = np.empty((len(times), spec.n_aux))
     dx = np.empty(spec.n_states)
     for k in range(len(times)):
-        spec.rhs(times[k], states[k], *args, aux, dx)
+        spec.rhs(times[k], states[k], args, aux, dx)
         outputs[k] = aux
     return times, states, outputs, status

@@ -56,9 +56,10 @@ class SwitchingStudy:
 
 def _setup(vehicle, maneuver, speed, road):
     spec = MODELS["yaw-roll"]
-    p = P.pack(vehicle, pitch_locked=True)
+    p = P.pack(vehicle)
     x0 = spec.initial_state(vehicle, speed, p)
-    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
+    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle))
+    settings, switch = args.settings, args.switch
     group = MODELS["separated-pitch"].group  # planar rows | body rows of the full-car layout
     return spec, x0, args, settings, switch, group
 

@@ -22,7 +22,7 @@ import numpy as np
 from .. import maneuvers as M
 from .. import params as P
 from ..driver import NEVER
-from ..inputs import rhs_arguments
+from ..inputs import model_options, rhs_arguments
 from ..integrate import RK4
 from ..models import full_car as FC
 from ..models import separated as SEP
@@ -128,9 +128,8 @@ def yaw_model_modes(
     """
     names = _check_outputs(outputs, ("ay", "vx"))
     x_op = steady_turn(vehicle, speed, handwheel)
-    p = P.pack(vehicle, pitch_locked=True)
     man = M.Maneuver.held(handwheel, duration=1.0)
-    args, _, _ = rhs_arguments(p, Road.flat(), man, speed)
+    args = rhs_arguments(P.pack(vehicle), Road.flat(), man, speed, model_options(pitch_locked=True))
     idx = np.array(YAW_STATES)
 
     def full(xs):
@@ -138,7 +137,7 @@ def yaw_model_modes(
         x[idx] = xs
         aux = np.zeros(SEP.N_AUX)
         dx = np.zeros(SEP.N_STATES)
-        SEP.separated_rhs(0.0, x, *args, aux, dx)
+        SEP.separated_rhs(0.0, x, args, aux, dx)
         return dx, aux
 
     a, c = linearize(
@@ -151,8 +150,8 @@ def yaw_model_modes(
 
 def _full_rhs_args(vehicle: Vehicle, maneuver: M.Maneuver, speed: float, road: Road | None = None):
     p = P.pack(vehicle)
-    args, settings, switch = rhs_arguments(p, road or Road.flat(), maneuver, speed)
-    return p, args, settings, switch
+    args = rhs_arguments(p, road or Road.flat(), maneuver, speed)
+    return p, args, args.settings, args.switch
 
 
 def full_car_modes(
@@ -185,7 +184,7 @@ def full_car_modes(
     def evaluate(x):
         aux = np.zeros(FC.N_AUX)
         dx = np.zeros(FC.N_STATES)
-        FC.full_car_rhs(0.0, x, *args, aux, dx)
+        FC.full_car_rhs(0.0, x, args, aux, dx)
         return dx, aux
 
     a, c = linearize(
@@ -377,7 +376,7 @@ def trajectory_gramian(
 def _ltr_gradient(x: np.ndarray, args, t: float, n: int) -> np.ndarray:
     def ltr(xx):
         aux = np.zeros(FC.N_AUX)
-        FC.full_car_rhs(t, xx, *args, aux, np.zeros(FC.N_STATES))
+        FC.full_car_rhs(t, xx, args, aux, np.zeros(FC.N_STATES))
         return np.array([aux[FC.AUX_LTR]])
 
     _, c = linearize(lambda xx: np.zeros(FC.N_STATES), ltr, x)

@@ -1,13 +1,16 @@
 """Kalman filters, compiled and generic over a model: EKF, iterated EKF and UKF.
 
-A model is a transition and a measurement, named by integer codes (FX_*, HX_* of
-:mod:`rollover.estimation.kernels`, which dispatches statically so that numba can cache these
-kernels):
+A model is a transition and a measurement, compiled functions passed as arguments:
 
-    model_fx(fx, x, dt, args) -> x_next    (the discrete transition over one sample)
-    model_hx(hx, x, args) -> z             (the measurement prediction)
+    fx(x, dt, args) -> x_next    (the discrete transition over one sample)
+    hx(x, args) -> z             (the measurement prediction)
 
-where ``args`` is the tuple the filter passes through unchanged (parameters, inputs). Missing
+where ``args`` is whatever the model reads (the production models take a
+:class:`rollover.estimation.kernels.FilterArgs`), passed through unchanged. The filters are
+not cached themselves (numba keys a kernel that receives a function from Python by that
+function object, which never matches in another process); the observers' entry points that
+call them with fixed model functions are (:mod:`rollover.estimation.model_observers`). A
+test model can therefore be any compiled function, e.g. ``numba.njit`` without a cache. Missing
 measurements (NaN in z) are left out of the update. Updates are in Joseph form
 P = (I - K H) P (I - K H)^T + K R K^T; after each step the covariance is symmetrised and, if it
 lost definiteness, its eigenvalues are floored (:func:`guard_covariance`), and the step reports
@@ -23,42 +26,41 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit
-from .kernels import model_fx, model_hx
 
 FD_STEP = 1e-6
 
 
-@jit
+@jit(cache=False)
 def numerical_jacobian_f(fx, x, dt, args):
     """d fx / d x by central differences."""
     n = x.shape[0]
-    f0 = model_fx(fx, x, dt, args)
+    f0 = fx(x, dt, args)
     jac = np.empty((f0.shape[0], n))
     xp = x.copy()
     for j in range(n):
         h = FD_STEP * max(1.0, abs(x[j]))
         xp[j] = x[j] + h
-        fp = model_fx(fx, xp, dt, args)
+        fp = fx(xp, dt, args)
         xp[j] = x[j] - h
-        fm = model_fx(fx, xp, dt, args)
+        fm = fx(xp, dt, args)
         xp[j] = x[j]
         jac[:, j] = (fp - fm) / (2.0 * h)
     return jac
 
 
-@jit
+@jit(cache=False)
 def numerical_jacobian_h(hx, x, args):
     """d hx / d x by central differences."""
     n = x.shape[0]
-    z0 = model_hx(hx, x, args)
+    z0 = hx(x, args)
     jac = np.empty((z0.shape[0], n))
     xp = x.copy()
     for j in range(n):
         h = FD_STEP * max(1.0, abs(x[j]))
         xp[j] = x[j] + h
-        zp = model_hx(hx, xp, args)
+        zp = hx(xp, args)
         xp[j] = x[j] - h
-        zm = model_hx(hx, xp, args)
+        zm = hx(xp, args)
         xp[j] = x[j]
         jac[:, j] = (zp - zm) / (2.0 * h)
     return jac
@@ -92,11 +94,11 @@ def guard_covariance(p, floor):
     return True
 
 
-@jit
+@jit(cache=False)
 def ekf_predict(fx, x, p, q, dt, args):
     """EKF prediction: x <- f(x), P <- F P F^T + Q (in place). Returns True if P was repaired."""
     f = numerical_jacobian_f(fx, x, dt, args)
-    x[:] = model_fx(fx, x, dt, args)
+    x[:] = fx(x, dt, args)
     p[:, :] = f @ p @ f.T + q
     return guard_covariance(p, 1e-15)
 
@@ -113,7 +115,7 @@ def _select(z, r):
     return idx[:m]
 
 
-@jit
+@jit(cache=False)
 def ekf_update(hx, x, p, z, r, args, iterations):
     """(Iterated) EKF update with the finite entries of z, Joseph form, in place.
 
@@ -136,7 +138,7 @@ def ekf_update(hx, x, p, z, r, args, iterations):
         hs = h_full[idx]
         s = hs @ p @ hs.T + rs
         k = np.linalg.solve(s, hs @ p).T  # K = P H^T S^-1 (S symmetric)
-        innovation = zs - model_hx(hx, xi, args)[idx] - hs @ (x_prior - xi)
+        innovation = zs - hx(xi, args)[idx] - hs @ (x_prior - xi)
         xi = x_prior + k @ innovation
     x[:] = xi
     i_kh = np.eye(n) - k @ hs
@@ -169,14 +171,14 @@ def merwe_sigma_points(x, p, lam):
     return sig
 
 
-@jit
+@jit(cache=False)
 def ukf_predict(fx, x, p, q, dt, args, alpha, beta, kappa, sigmas_f):
     """UKF prediction in place; sigma points of the prior are left in ``sigmas_f``."""
     n = x.shape[0]
     wm, wc, lam = merwe_weights(n, alpha, beta, kappa)
     sig = merwe_sigma_points(x, p, lam)
     for i in range(2 * n + 1):
-        sigmas_f[i] = model_fx(fx, sig[i], dt, args)
+        sigmas_f[i] = fx(sig[i], dt, args)
     xm = wm @ sigmas_f
     pm = q.copy()
     for i in range(2 * n + 1):
@@ -190,7 +192,7 @@ def ukf_predict(fx, x, p, q, dt, args, alpha, beta, kappa, sigmas_f):
     return repaired
 
 
-@jit
+@jit(cache=False)
 def ukf_update(hx, x, p, z, r, args, alpha, beta, kappa, sigmas_f):
     """UKF update with the finite entries of z, from the prior's sigma points, in place."""
     idx = _select(z, r)
@@ -202,7 +204,7 @@ def ukf_update(hx, x, p, z, r, args, alpha, beta, kappa, sigmas_f):
     ns = 2 * n + 1
     zsig = np.empty((ns, m))
     for i in range(ns):
-        zsig[i] = model_hx(hx, sigmas_f[i], args)[idx]
+        zsig[i] = hx(sigmas_f[i], args)[idx]
     zm = wm @ zsig
     s = r[idx][:, idx].copy()
     pxz = np.zeros((n, m))

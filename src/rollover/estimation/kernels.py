@@ -1,45 +1,117 @@
-"""Compiled model functions of the filters, selected by an integer code.
+"""The filters' model functions: transitions ``fx(x, dt, args)`` and measurements
+``hx(x, args)`` of the separated yaw-roll model and of the full car.
 
-Numba cannot cache a kernel that receives a function as a value, so the filters in
-:mod:`rollover.estimation.filters` take a model *code* and call :func:`model_fx` and
-:func:`model_hx`, which dispatch statically. Every model shares one argument tuple
-
-    args = (p, road, steer, settings, switch, full, rows)
-
-(packed parameters, road table, handwheel table, maneuver settings, switch time, the full
-separated-model state and the rows a group filter estimates); a model ignores what it does
-not use.
+The filters of :mod:`rollover.estimation.filters` take these functions as arguments; the
+observers' cached entry points (:mod:`rollover.estimation.model_observers`) pass them as
+compile-time constants, which keeps them cacheable (a kernel that receives a function from
+Python is keyed by that object and recompiles in every process). Every function here takes
+one :class:`FilterArgs`: the model's :class:`rollover.inputs.RhsArgs` (drive and brake are
+unknown to the observers, zero tables), the full separated-model state and the rows a group
+filter of the switching observer estimates; a function ignores what it does not use.
 """
 
 from __future__ import annotations
 
-import math
+from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import jit
-from ..driver import N_SETTINGS
+from ..inputs import DEFAULT_SUBSTEPS, ModelOptions, RhsArgs
 from ..integrate import rk_step, rk_step_masked
 from ..models import full_car as FC
 from ..models import separated as SEP
 
-N_SUB = 4  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
-# An observer may ask for another number of sub-steps in one extra slot after the maneuver
-# settings (the model right-hand sides read only the slots below N_SETTINGS).
-SUBSTEPS_SLOT = N_SETTINGS
+N_SUB = DEFAULT_SUBSTEPS  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
+# the separated-model filter: the 15 separated-model states, then the gyro biases
 ROLL_BIAS, YAW_BIAS = 15, 16
 N_FILTER = 17
 # the full-car filter: the 21 full-car states, then the gyro biases
 FC_ROLL_BIAS, FC_YAW_BIAS = 21, 22
 N_FC_FILTER = 23
 N_FC_MEAS = 8  # vx, ay_body, yaw rate, roll rate, four suspension deflections
-
-# transition codes
-FX_FULL, FX_GROUP, FX_PENDULUM, FX_LINEAR, FX_FULL_CAR = 0, 1, 2, 3, 4
-# measurement codes
-HX_FULL, HX_YAW, HX_ROLL, HX_PENDULUM, HX_LINEAR, HX_FULL_CAR = 0, 1, 2, 3, 4, 5
+# the thesis observer's two groups of separated-model rows
+YAW_ROWS = np.arange(0, SEP.N_YAW)
+ROLL_ROWS = np.arange(SEP.N_YAW, SEP.N_STATES)
+_NO_FULL = np.zeros(SEP.N_STATES)
+_NO_ROWS = np.zeros(0, dtype=np.int64)
+_ZERO_TABLE = np.zeros((2, 1))  # an unknown input (drive, brake) held at zero
+for _a in (YAW_ROWS, ROLL_ROWS, _NO_FULL, _NO_ROWS, _ZERO_TABLE):
+    _a.setflags(write=False)
 
 # (no global arrays inside the kernels: numba would refuse to cache them)
+
+
+class FilterArgs(NamedTuple):
+    """What the filters' model functions read besides the state.
+
+    Attributes
+    ----------
+    rhs : RhsArgs
+        The model's right-hand-side record (parameters, road, handwheel, settings, options).
+    full : numpy.ndarray
+        The full separated-model state (the group filters of the switching observer).
+    rows : numpy.ndarray
+        The separated-model rows a group filter estimates (int64; empty otherwise).
+    """
+
+    rhs: RhsArgs
+    full: np.ndarray
+    rows: np.ndarray
+
+
+def observer_rhs_arguments(
+    p: np.ndarray,
+    road: np.ndarray,
+    steer: np.ndarray,
+    settings: np.ndarray,
+    switch: np.ndarray,
+    options: ModelOptions,
+) -> RhsArgs:
+    """The right-hand-side record of an observer's model: road by distance, the measured
+    handwheel, drive and brake unknown (zero).
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        Packed vehicle parameters.
+    road : numpy.ndarray
+        Road table (``Road.table()``).
+    steer : numpy.ndarray
+        (2, n) handwheel table.
+    settings : numpy.ndarray
+        Driver settings vector.
+    switch : numpy.ndarray
+        One-element switch time.
+    options : ModelOptions
+        The model's options (sub-steps, free-rolling wheels).
+
+    Returns
+    -------
+    RhsArgs
+    """
+    return RhsArgs(p, road, False, steer, _ZERO_TABLE, _ZERO_TABLE, _ZERO_TABLE, settings, switch, options)
+
+
+def filter_arguments(
+    rhs: RhsArgs, full: np.ndarray | None = None, rows: np.ndarray | None = None
+) -> FilterArgs:
+    """A :class:`FilterArgs` with its field types fixed.
+
+    Parameters
+    ----------
+    rhs : RhsArgs
+        The model's right-hand-side record.
+    full : numpy.ndarray, optional
+        The full separated-model state (group filters only).
+    rows : numpy.ndarray, optional
+        The rows a group filter estimates.
+
+    Returns
+    -------
+    FilterArgs
+    """
+    return FilterArgs(rhs, _NO_FULL if full is None else full, _NO_ROWS if rows is None else rows)
 
 
 @jit
@@ -51,46 +123,36 @@ def _rk4_tableau():
     return a, np.array([1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0]), np.array([0.0, 0.5, 0.5, 1.0])
 
 
-@jit(inline="always")
-def _substeps(settings):
-    """RK4 sub-steps a sample: the observer's extra settings slot, else N_SUB."""
-    return N_SUB if settings.shape[0] <= SUBSTEPS_SLOT else int(settings[SUBSTEPS_SLOT])
-
-
 @jit
-def _advance(full, dt, group, p, road, steer, settings, switch):
+def _advance(full, dt, group, rhs):
     """Advance the rows of ``full`` where group is 1 over dt (others frozen), in place."""
     n = full.shape[0]
     aux = np.zeros(SEP.N_AUX)
     work = np.zeros((4, n))
     stage = np.zeros(n)
     out = np.zeros(n)
-    n_sub = _substeps(settings)
+    n_sub = rhs.options.substeps
     h = dt / n_sub
-    zero = np.zeros((2, 1))
     ta, tb, tc = _rk4_tableau()
-    args = (p, road, False, steer, zero, zero, zero, settings, switch)
     for _ in range(n_sub):
-        rk_step_masked(SEP.separated_rhs, 0.0, full, h, ta, tb, tc, args, aux, work, stage, out, group)
+        rk_step_masked(SEP.separated_rhs, 0.0, full, h, ta, tb, tc, rhs, aux, work, stage, out, group)
         full[:] = out
 
 
 @jit
-def _outputs(full, p, road, steer, settings, switch):
+def _outputs(full, rhs):
     aux = np.zeros(SEP.N_AUX)
     dx = np.zeros(SEP.N_STATES)
-    zero = np.zeros((2, 1))
-    SEP.separated_rhs(0.0, full, p, road, False, steer, zero, zero, zero, settings, switch, aux, dx)
+    SEP.separated_rhs(0.0, full, rhs, aux, dx)
     return aux
 
 
 @jit
 def fx_full(x, dt, args):
     """Transition of the 17-state filter: the separated model over dt, biases constant."""
-    p, road, steer, settings, switch, _, _ = args
     out = x.copy()
     full = x[: SEP.N_STATES].copy()
-    _advance(full, dt, np.ones(SEP.N_STATES), p, road, steer, settings, switch)
+    _advance(full, dt, np.ones(SEP.N_STATES), args.rhs)
     out[: SEP.N_STATES] = full
     return out
 
@@ -98,8 +160,7 @@ def fx_full(x, dt, args):
 @jit
 def hx_full(x, args):
     """[vx, ay_body, yaw_rate + bias, roll_rate + bias, susp_left, susp_right]."""
-    p, road, steer, settings, switch, _, _ = args
-    aux = _outputs(x[: SEP.N_STATES].copy(), p, road, steer, settings, switch)
+    aux = _outputs(x[: SEP.N_STATES].copy(), args.rhs)
     z = np.empty(6)
     z[0] = aux[SEP.AUX_VX]
     z[1] = aux[SEP.AUX_AY_BODY]
@@ -113,13 +174,13 @@ def hx_full(x, args):
 @jit
 def fx_group(x, dt, args):
     """Transition of one sub-filter of the switching observer, the other group frozen."""
-    p, road, steer, settings, switch, full, rows = args
+    full, rows = args.full, args.rows
     work = full.copy()
     group = np.zeros(SEP.N_STATES)
     for i in range(rows.shape[0]):
         work[rows[i]] = x[i]
         group[rows[i]] = 1.0
-    _advance(work, dt, group, p, road, steer, settings, switch)
+    _advance(work, dt, group, args.rhs)
     out = np.empty(rows.shape[0])
     for i in range(rows.shape[0]):
         out[i] = work[rows[i]]
@@ -129,11 +190,11 @@ def fx_group(x, dt, args):
 @jit
 def hx_yaw(x, args):
     """Yaw filter: [vx, ay_body] with the roll states from the roll filter."""
-    p, road, steer, settings, switch, full, rows = args
-    work = full.copy()
+    rows = args.rows
+    work = args.full.copy()
     for i in range(rows.shape[0]):
         work[rows[i]] = x[i]
-    aux = _outputs(work, p, road, steer, settings, switch)
+    aux = _outputs(work, args.rhs)
     z = np.empty(2)
     z[0] = aux[SEP.AUX_VX]
     z[1] = aux[SEP.AUX_AY_BODY]
@@ -152,14 +213,12 @@ def hx_roll(x, args):
 @jit
 def fx_full_car(x, dt, args):
     """Transition of the 23-state full-car filter: the full car over dt by RK4 sub-steps
-    (the settings choose free-rolling wheels and the sub-steps), biases constant."""
-    p, road, steer, settings, switch, _, _ = args
+    (the options choose free-rolling wheels and the sub-steps), biases constant."""
+    rhs_args = args.rhs
     n = FC.N_STATES
-    n_sub = _substeps(settings)
+    n_sub = rhs_args.options.substeps
     h = dt / n_sub
     ta, tb, tc = _rk4_tableau()
-    zero = np.zeros((2, 1))
-    rhs_args = (p, road, False, steer, zero, zero, zero, settings, switch)
     aux = np.zeros(FC.N_AUX)
     aux_first = np.zeros(FC.N_AUX)
     work = np.zeros((4, n))
@@ -177,11 +236,9 @@ def fx_full_car(x, dt, args):
 @jit
 def hx_full_car(x, args):
     """[vx, ay_body, yaw_rate_body + bias, roll_rate_body + bias, 4 spring deflections]."""
-    p, road, steer, settings, switch, _, _ = args
     aux = np.zeros(FC.N_AUX)
     dx = np.zeros(FC.N_STATES)
-    zero = np.zeros((2, 1))
-    FC.full_car_rhs(0.0, x[: FC.N_STATES], p, road, False, steer, zero, zero, zero, settings, switch, aux, dx)
+    FC.full_car_rhs(0.0, x[: FC.N_STATES], args.rhs, aux, dx)
     z = np.empty(N_FC_MEAS)
     z[0] = aux[FC.AUX_VX]
     z[1] = aux[FC.AUX_AY_BODY]
@@ -190,104 +247,3 @@ def hx_full_car(x, args):
     for i in range(4):
         z[4 + i] = aux[FC.AUX_SUSP_DEFL + i]
     return z
-
-
-@jit
-def pendulum_fx(x, dt, args):
-    """Damped pendulum (p[0] = g/L, p[1] = damping) over dt by RK4: the filters' test model."""
-    p = args[0]
-    th, om = x[0], x[1]
-
-    def f(a, b):
-        return b, -p[0] * math.sin(a) - p[1] * b
-
-    k1 = f(th, om)
-    k2 = f(th + 0.5 * dt * k1[0], om + 0.5 * dt * k1[1])
-    k3 = f(th + 0.5 * dt * k2[0], om + 0.5 * dt * k2[1])
-    k4 = f(th + dt * k3[0], om + dt * k3[1])
-    out = np.empty(2)
-    out[0] = th + dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-    out[1] = om + dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-    return out
-
-
-@jit
-def pendulum_hx(x, args):
-    """Bob position (p[2] = length): [L sin(theta), -L cos(theta)]."""
-    p = args[0]
-    z = np.empty(2)
-    z[0] = p[2] * math.sin(x[0])
-    z[1] = -p[2] * math.cos(x[0])
-    return z
-
-
-@jit
-def linear_fx(x, dt, args):
-    """x <- A x with A (n x n, row-major) in args[5] (the ``full`` slot): the linear test model."""
-    n = x.shape[0]
-    return args[5][: n * n].reshape((n, n)) @ x
-
-
-@jit
-def linear_hx(x, args):
-    """z = H x with H (1 x n) in args[0][:n]: the linear test model's measurement."""
-    n = x.shape[0]
-    z = np.empty(1)
-    z[0] = args[0][:n] @ x
-    return z
-
-
-@jit
-def model_fx(code, x, dt, args):
-    """The transition of model ``code`` (FX_*)."""
-    if code == FX_FULL:
-        return fx_full(x, dt, args)
-    if code == FX_GROUP:
-        return fx_group(x, dt, args)
-    if code == FX_LINEAR:
-        return linear_fx(x, dt, args)
-    if code == FX_FULL_CAR:
-        return fx_full_car(x, dt, args)
-    return pendulum_fx(x, dt, args)
-
-
-@jit
-def model_hx(code, x, args):
-    """The measurement of model ``code`` (HX_*)."""
-    if code == HX_FULL:
-        return hx_full(x, args)
-    if code == HX_YAW:
-        return hx_yaw(x, args)
-    if code == HX_ROLL:
-        return hx_roll(x, args)
-    if code == HX_LINEAR:
-        return linear_hx(x, args)
-    if code == HX_FULL_CAR:
-        return hx_full_car(x, args)
-    return pendulum_hx(x, args)
-
-
-def test_args(p: np.ndarray, full: np.ndarray | None = None) -> tuple:
-    """An argument tuple of the common type for the test models (pendulum, linear).
-
-    Parameters
-    ----------
-    p : numpy.ndarray
-        Model parameters (pendulum: g/L, damping, L; linear: H).
-    full : numpy.ndarray, optional
-        The linear model's A, row-major.
-
-    Returns
-    -------
-    tuple
-    """
-    empty = np.zeros((2, 1))
-    return (
-        np.asarray(p, float),
-        np.zeros((4, 1)),
-        empty,
-        np.zeros(7),
-        np.array([1e300]),
-        np.zeros(1) if full is None else np.asarray(full, float).ravel(),
-        np.zeros(0, dtype=np.int64),
-    )

@@ -22,13 +22,14 @@ import numpy as np
 from .. import params as P
 from .._jit import jit
 from ..driver import N_SETTINGS, NEVER
+from ..inputs import model_options
 from ..models import separated as SEP
 from ..road import Road
 from ..vehicle import Vehicle
 from . import filters as F
 from . import kernels as K
 from . import signals as S
-from .kernels import N_FILTER, N_SUB, ROLL_BIAS, SUBSTEPS_SLOT
+from .kernels import N_FILTER, N_SUB, ROLL_BIAS, filter_arguments, observer_rhs_arguments
 
 DEG = math.pi / 180
 
@@ -41,35 +42,36 @@ DEG = math.pi / 180
 def kalman_step_full(kind, x, cov, z, q, r, dt, args, iterations, alpha, beta, kappa, sigmas):
     """One predict + update of the 17-state filter; kind 0 = (iterated) EKF, 1 = UKF."""
     if kind == 1:
-        repaired = F.ukf_predict(K.FX_FULL, x, cov, q, dt, args, alpha, beta, kappa, sigmas)
-        F.ukf_update(K.HX_FULL, x, cov, z, r, args, alpha, beta, kappa, sigmas)
+        repaired = F.ukf_predict(K.fx_full, x, cov, q, dt, args, alpha, beta, kappa, sigmas)
+        F.ukf_update(K.hx_full, x, cov, z, r, args, alpha, beta, kappa, sigmas)
     else:
-        repaired = F.ekf_predict(K.FX_FULL, x, cov, q, dt, args)
-        F.ekf_update(K.HX_FULL, x, cov, z, r, args, iterations)
+        repaired = F.ekf_predict(K.fx_full, x, cov, q, dt, args)
+        F.ekf_update(K.hx_full, x, cov, z, r, args, iterations)
     return repaired
 
 
 @jit
 def kalman_step_full_car(x, cov, z, q, r, dt, args):
     """One EKF predict + update of the 23-state full-car filter."""
-    repaired = F.ekf_predict(K.FX_FULL_CAR, x, cov, q, dt, args)
-    F.ekf_update(K.HX_FULL_CAR, x, cov, z, r, args, 1)
+    repaired = F.ekf_predict(K.fx_full_car, x, cov, q, dt, args)
+    F.ekf_update(K.hx_full_car, x, cov, z, r, args, 1)
     return repaired
 
 
 @jit
-def thesis_step(full, cov_yaw, cov_roll, z_yaw, z_roll, q_yaw, q_roll, r_yaw, r_roll, dt, base):
-    """One sample of the switching observer: yaw filter, then roll filter. Returns repairs."""
-    p, road, steer, settings, switch = base
+def thesis_step(full, cov_yaw, cov_roll, z_yaw, z_roll, q_yaw, q_roll, r_yaw, r_roll, dt, yaw, roll):
+    """One sample of the switching observer: yaw filter, then roll filter. Returns repairs.
+
+    ``yaw`` and ``roll`` are the two groups' :class:`~rollover.estimation.kernels.FilterArgs`,
+    whose ``full`` is ``full`` itself (the yaw filter's update reaches the roll filter).
+    """
     x_yaw = full[: SEP.N_YAW].copy()
-    args = (p, road, steer, settings, switch, full, np.arange(0, SEP.N_YAW))
-    repaired = int(F.ekf_predict(K.FX_GROUP, x_yaw, cov_yaw, q_yaw, dt, args))
-    F.ekf_update(K.HX_YAW, x_yaw, cov_yaw, z_yaw, r_yaw, args, 1)
+    repaired = int(F.ekf_predict(K.fx_group, x_yaw, cov_yaw, q_yaw, dt, yaw))
+    F.ekf_update(K.hx_yaw, x_yaw, cov_yaw, z_yaw, r_yaw, yaw, 1)
     full[: SEP.N_YAW] = x_yaw
     x_roll = full[SEP.N_YAW :].copy()
-    args = (p, road, steer, settings, switch, full, np.arange(SEP.N_YAW, SEP.N_STATES))
-    repaired += int(F.ekf_predict(K.FX_GROUP, x_roll, cov_roll, q_roll, dt, args))
-    F.ekf_update(K.HX_ROLL, x_roll, cov_roll, z_roll, r_roll, args, 1)
+    repaired += int(F.ekf_predict(K.fx_group, x_roll, cov_roll, q_roll, dt, roll))
+    F.ekf_update(K.hx_roll, x_roll, cov_roll, z_roll, r_roll, roll, 1)
     full[SEP.N_YAW :] = x_roll
     return repaired
 
@@ -88,16 +90,13 @@ def _side_deflections(z: np.ndarray) -> tuple[float, float]:
     return float(left), float(right)
 
 
-_NO_FULL = np.zeros(SEP.N_STATES)
-_NO_ROWS = np.zeros(0, dtype=np.int64)
-
-
 class _ModelObserverBase:
     """Inputs and bookkeeping shared by the model observers."""
 
-    def __init__(self, vehicle: Vehicle, speed: float | None, pitch_locked: bool = True):
+    def __init__(self, vehicle: Vehicle, speed: float | None, free_rolling: bool = False):
         self.vehicle = vehicle
-        self.p = P.pack(vehicle, pitch_locked=pitch_locked)
+        self.p = P.pack(vehicle)
+        self.options = model_options(free_rolling=free_rolling)
         self.settings = np.zeros(N_SETTINGS)
         self.switch = np.array([NEVER])
         self.steer = np.zeros((2, 1))
@@ -123,6 +122,9 @@ class _ModelObserverBase:
         if not math.isnan(z[S.AY]):
             self.lateral_acceleration = z[S.AY]
         return first, min(dt, 0.5)
+
+    def _rhs_args(self):
+        return observer_rhs_arguments(self.p, self.road, self.steer, self.settings, self.switch, self.options)
 
     def _initial_full(self, z):
         speed = self.initial_speed
@@ -222,8 +224,6 @@ class SeparatedKalmanObserver(_ModelObserverBase):
             ]
         )
         self.sigmas = np.zeros((2 * N_FILTER + 1, N_FILTER))
-        # one more settings slot: the RK4 sub-steps a sample (kernels.SUBSTEPS_SLOT)
-        self.settings = np.zeros(N_SETTINGS + 1)
         self.substeps = substeps
 
     def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
@@ -241,12 +241,12 @@ class SeparatedKalmanObserver(_ModelObserverBase):
             Known road grade [rad].
         """
         first, dt = self._inputs(t, z, bank, grade)
-        args = (self.p, self.road, self.steer, self.settings, self.switch, _NO_FULL, _NO_ROWS)
         if first:
             self.x[: SEP.N_STATES] = self._initial_full(z)
         zz = np.array([z[S.VX], z[S.AY], z[S.YAW_RATE], z[S.ROLL_RATE], *_side_deflections(z)])
         if dt > 0:
-            self.settings[SUBSTEPS_SLOT] = self._substeps_now()
+            self.options = self.options._replace(substeps=self._substeps_now())
+            args = filter_arguments(self._rhs_args())
             kind = 1 if self.kind == "ukf" else 0
             self.repairs += kalman_step_full(
                 kind,
@@ -334,7 +334,7 @@ class ThesisSwitchingObserver(_ModelObserverBase):
             self.full[:] = self._initial_full(z)
         if dt <= 0:
             return
-        base = (self.p, self.road, self.steer, self.settings, self.switch)
+        rhs = self._rhs_args()
         # yaw model filter (4.1) on speed and lateral acceleration with the roll states frozen,
         # then the roll model filter (4.2) on the suspension deflections with the fresh yaw states
         self.repairs += thesis_step(
@@ -348,7 +348,8 @@ class ThesisSwitchingObserver(_ModelObserverBase):
             self.r_yaw,
             self.r_roll,
             dt,
-            base,
+            filter_arguments(rhs, self.full, K.YAW_ROWS),
+            filter_arguments(rhs, self.full, K.ROLL_ROWS),
         )
 
     @property
@@ -388,15 +389,12 @@ class FullCarKalmanObserver(_ModelObserverBase):
     name = "ekf-full"
 
     def __init__(self, vehicle: Vehicle, speed: float | None = None, max_step: float = 0.01):
-        from ..driver import FREE_ROLLING
         from ..models import full_car as FC
 
         if not (math.isfinite(max_step) and 1e-4 <= max_step <= 0.05):
             raise ValueError(f"max_step must be in [0.1, 50] ms, got {max_step!r}")
-        super().__init__(vehicle, speed, pitch_locked=False)
+        super().__init__(vehicle, speed, free_rolling=True)
         self.max_step = max_step
-        self.settings = np.zeros(N_SETTINGS + 1)
-        self.settings[FREE_ROLLING] = 1.0
         self.x = np.zeros(K.N_FC_FILTER)
         d2 = DEG**2
         self.cov = np.diag(
@@ -447,8 +445,8 @@ class FullCarKalmanObserver(_ModelObserverBase):
                 speed = z[S.VX] if np.isfinite(z[S.VX]) else 0.0
             self.x[: FC.N_STATES] = FC.initial_state(self.vehicle, float(speed), self.p)
             return
-        self.settings[K.SUBSTEPS_SLOT] = max(1, math.ceil(dt / self.max_step - 1e-9))
-        args = (self.p, self.road, self.steer, self.settings, self.switch, _NO_FULL, _NO_ROWS)
+        self.options = self.options._replace(substeps=max(1, math.ceil(dt / self.max_step - 1e-9)))
+        args = filter_arguments(self._rhs_args())
         zz = np.array([z[S.VX], z[S.AY], z[S.YAW_RATE], z[S.ROLL_RATE], *z[S.SUSP_FL : S.SUSP_RL + 1]])
         self.repairs += kalman_step_full_car(
             self.x, self.cov, zz, np.diag(self.q_rate * dt), self.r, dt, args

@@ -22,7 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..inputs import ModelOptions, model_options
 from . import full_car, roll_plane, separated
+from .roll_plane import RollPlaneParams
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,27 @@ class ModelSpec:
     pitch_locked: bool
     group: np.ndarray | None
     side_deflections: Callable
+    uses_roll_plane: bool = False
+
+    def options(self, vehicle, roll_plane=None) -> ModelOptions:
+        """The model's options for a vehicle.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle.
+        roll_plane : RollPlaneParams, optional
+            Parameters of the roll-plane model (models that use one); default the vehicle's
+            equivalent.
+
+        Returns
+        -------
+        ModelOptions
+        """
+        rp = None
+        if self.uses_roll_plane:
+            rp = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack()
+        return model_options(pitch_locked=self.pitch_locked, roll_plane=rp)
 
     @property
     def n_states(self) -> int:
@@ -145,6 +168,7 @@ MODELS: dict[str, ModelSpec] = {
         rhs=roll_plane.roll_plane_rhs,
         pitch_locked=True,
         group=None,
+        uses_roll_plane=True,
         **_SEPARATED,
     ),
 }

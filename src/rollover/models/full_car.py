@@ -22,7 +22,7 @@ import numpy as np
 from .. import params as P
 from .._interp import table_at
 from .._jit import jit
-from ..driver import FREE_ROLLING, SPEED_HOLD, SPEED_TARGET, handwheel_at
+from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at
 from ..suspension import spring_force
 from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
@@ -172,16 +172,21 @@ def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
 
 
 @jit(model=True)
-def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+def full_car_rhs(t, x, args, aux, dx):
     """Right-hand side dx/dt of the full-car model, written into ``dx``; outputs into ``aux``.
 
-    ``switch[0]`` is the time the maneuver's countersteer switch fired (``NEVER`` before).
+    ``args`` is a :class:`rollover.inputs.RhsArgs`; ``args.switch[0]`` is the time the
+    maneuver's countersteer switch fired (``NEVER`` before). ``args.options.pitch_locked``
+    makes it the integrated yaw-roll model, ``args.options.free_rolling`` holds the wheels at
+    free rolling.
     """
+    p = args.p
+    settings = args.settings
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
 
     # -- road (2.37), (2.41) --------------------------------------------------------------
-    bank, grade, curvature = road_at(road, t if road_by_time else x[X])
+    bank, grade, curvature = road_at(args.road, t if args.road_by_time else x[X])
     gx, gy, gz = gravity_in_road_frame(bank, grade, g)
     road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
     rel_yaw = x[YAW] - x[ROAD_YAW]  # epsilon_r of (2.38)
@@ -199,19 +204,22 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     cg_height = p[P.CG_HEIGHT] + x[Z]
 
     # -- driver ----------------------------------------------------------------------------
-    handwheel = handwheel_at(t, switch[0], steer, steer_after)
+    handwheel = handwheel_at(t, args.switch[0], args.steer, args.steer_after)
     delta = handwheel / p[P.STEERING_RATIO]
     dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
     delta = min(max(delta, -dmax), dmax)
     delta_fl, delta_fr = ackermann_angles(p, delta) if delta != 0.0 else (0.0, 0.0)
-    brake_total = max(table_at(brake, t), 0.0)
-    drive_total = table_at(drive, t)
+    brake_total = max(table_at(args.brake, t), 0.0)
+    drive_total = table_at(args.drive, t)
     if settings[SPEED_HOLD] > 0.5:
         # speed hold: proportional drive torque, never braking
         drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
     drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
     front_drive = p[P.DRIVE_FRONT_SHARE]
     front_brake = p[P.BRAKE_FRONT_SHARE]
+    # a coasting prediction may hold the wheels at free rolling: the wheel-spin mode
+    # (several hundred 1/s under load) then no longer limits the step
+    free_rolling = args.options.free_rolling
 
     # -- corners: suspension (2.29)-(2.30), tire (2.31)-(2.35), wheel (2.36) ------------------
     kt = p[P.TIRE_VERTICAL_STIFFNESS]
@@ -259,9 +267,6 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
         # rolling radius closes an unstable loop through pitch (docs/errata.md, T10)
         re = effective_radius(p, fz0 + p[P.ROLLING_RADIUS_LOAD_SHARE] * (fz - fz0))
         omega = x[WHEEL_SPEED + i]
-        # a coasting prediction may hold the wheels at free rolling: the wheel-spin mode
-        # (several hundred 1/s under load) then no longer limits the step
-        free_rolling = settings[FREE_ROLLING] > 0.5
         lam = 0.0 if free_rolling else slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
         fa, fb = tire_forces(p, fz, lam, alpha, -x[ROLL])
@@ -317,7 +322,7 @@ def full_car_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, 
     ddpitch = ey * cf - ez * sf
     ddyaw = (ey * sf + ez * cf) / cp  # with pitch = 0 this is thesis (3.1), second line
     ddroll = ex + ddyaw * sp  # with pitch = 0: (3.1), first line
-    if p[P.PITCH_LOCKED] > 0.5:
+    if args.options.pitch_locked:
         # integrated yaw-roll model (thesis 3.4): Euler pitch and its rate stay zero
         dpitch = 0.0
         ddpitch = 0.0

@@ -126,28 +126,27 @@ class RollPlaneParams:
             b.mass, b.roll_inertia, b.cg_height, 2 * k_roll / t**2, 2 * c_roll / t**2, t, t, b.mount_below_cg
         )
 
-    def pack_into(self, p: np.ndarray) -> np.ndarray:
-        """A copy of a packed parameter vector with these roll-plane slots filled.
-
-        Parameters
-        ----------
-        p : numpy.ndarray
-            Packed vehicle parameters.
+    def pack(self) -> np.ndarray:
+        """The parameters as the compiled model reads them (``RP_*`` slots).
 
         Returns
         -------
         numpy.ndarray
+            Eight float64 values, read-only; the ``roll_plane`` field of
+            :class:`rollover.inputs.ModelOptions`.
         """
-        q = p.copy()
-        q[P.ROLL_PLANE : P.ROLL_PLANE + 8] = (
-            self.mass,
-            self.roll_inertia,
-            self.cg_height,
-            self.stiffness,
-            self.damping,
-            self.spring_spacing,
-            self.track,
-            self.weight_arm,
+        q = np.array(
+            [
+                self.mass,
+                self.roll_inertia,
+                self.cg_height,
+                self.stiffness,
+                self.damping,
+                self.spring_spacing,
+                self.track,
+                self.weight_arm,
+            ],
+            dtype=np.float64,
         )
         q.setflags(write=False)
         return q
@@ -191,45 +190,44 @@ class RollPlaneParams:
 
 
 @jit(inline="always")
-def roll_plane_accel(p, a_y, g_n, phi, dphi):
-    """phi'' of Rajamani (15) from the packed roll-plane slots."""
-    base = P.ROLL_PLANE
-    m = p[base + RP_MASS]
-    h = p[base + RP_HEIGHT]
-    ls2 = p[base + RP_SPACING] ** 2
+def roll_plane_accel(rp, a_y, g_n, phi, dphi):
+    """phi'' of Rajamani (15) from the packed roll-plane parameters ``rp`` (RP_* slots)."""
+    m = rp[RP_MASS]
+    h = rp[RP_HEIGHT]
+    ls2 = rp[RP_SPACING] ** 2
     moment = (
         m * a_y * h * math.cos(phi)
-        + m * g_n * p[base + RP_GRAVITY_ARM] * math.sin(phi)
-        - 0.5 * p[base + RP_STIFFNESS] * ls2 * math.sin(phi)
-        - 0.5 * p[base + RP_DAMPING] * ls2 * math.cos(phi) * dphi
+        + m * g_n * rp[RP_GRAVITY_ARM] * math.sin(phi)
+        - 0.5 * rp[RP_STIFFNESS] * ls2 * math.sin(phi)
+        - 0.5 * rp[RP_DAMPING] * ls2 * math.cos(phi) * dphi
     )
-    return moment / (p[base + RP_INERTIA] + m * h * h)
+    return moment / (rp[RP_INERTIA] + m * h * h)
 
 
 @jit(model=True)
-def roll_plane_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+def roll_plane_rhs(t, x, args, aux, dx):
     """Separated yaw model (bicycle) with Rajamani's roll-plane model for roll (15 states;
-    heave and the side suspensions stay at zero)."""
+    heave and the side suspensions stay at zero). The roll-plane parameters are
+    ``args.options.roll_plane``."""
+    p = args.p
+    rp = args.options.roll_plane
     g = p[P.GRAVITY_SLOT]
-    base = P.ROLL_PLANE
     phi, dphi = x[S.ROLL], x[S.ROLL_RATE]
     m = p[P.MASS]
-    bank, grade, _ = road_at(road, t if road_by_time else x[S.X])
+    bank, grade, _ = road_at(args.road, t if args.road_by_time else x[S.X])
     g_n = -gravity_in_road_frame(bank, grade, g)[2]
     # side loads from the roll-plane's load transfer, Rajamani (2) with the model's a_y
     fz_total = m * g_n
-    fy_sum, gy, gz, ghy = S.yaw_model_rows(
-        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
-    )
+    fy_sum, gy, gz, ghy = S.yaw_model_rows(t, x, args, fz_total, aux, dx)
     f_lat = aux[S.AUX_AY] - ghy  # lateral specific force in the road plane
     dx[S.Z] = 0.0
     dx[S.VZ] = 0.0
     dx[S.ROLL] = dphi
-    dx[S.ROLL_RATE] = roll_plane_accel(p, f_lat, g_n, phi, dphi)
+    dx[S.ROLL_RATE] = roll_plane_accel(rp, f_lat, g_n, phi, dphi)
     dx[S.SUSP_LEFT] = 0.0
     dx[S.SUSP_RIGHT] = 0.0
-    h = p[base + RP_HEIGHT]
-    ltr = 2.0 * h * (f_lat * math.cos(phi) + g_n * math.sin(phi)) / (p[base + RP_TRACK] * g_n)
+    h = rp[RP_HEIGHT]
+    ltr = 2.0 * h * (f_lat * math.cos(phi) + g_n * math.sin(phi)) / (rp[RP_TRACK] * g_n)
     ltr = min(max(ltr, -1.0), 1.0)
     aux[S.AUX_LTR] = ltr
     aux[S.AUX_FZ_LEFT] = 0.5 * fz_total * (1.0 - ltr)
@@ -240,9 +238,10 @@ def roll_plane_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive
 
 
 @jit(model=True)
-def _constant_ay_rhs(t, x, p, a_y, g, aux, dx):
+def _constant_ay_rhs(t, x, args, aux, dx):
+    rp, a_y, g = args
     dx[0] = x[1]
-    dx[1] = roll_plane_accel(p, a_y, g, x[0], x[1])
+    dx[1] = roll_plane_accel(rp, a_y, g, x[0], x[1])
     aux[0] = x[0]
 
 
@@ -270,7 +269,7 @@ def constant_lateral_acceleration_response(
     from ..driver import N_SETTINGS, NEVER
     from ..integrate import RK4, run_fixed_step
 
-    p = params.pack_into(np.zeros(P.N_PARAMS))
+    rp = params.pack()
     n = int(round(duration / dt))
     t, x, _, rows, _ = run_fixed_step(
         _constant_ay_rhs,
@@ -281,7 +280,7 @@ def constant_lateral_acceleration_response(
         RK4.a,
         RK4.b,
         RK4.c,
-        (p, float(lateral_acceleration), GRAVITY),
+        (rp, float(lateral_acceleration), GRAVITY),
         np.array([NEVER]),
         np.zeros(N_SETTINGS),
         1,

@@ -154,16 +154,16 @@ def side_loads(p, z, roll, s_left, s_right, gz):
 
 
 @jit(inline="always")
-def yaw_model_rows(
-    t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_total, aux, dx
-):
+def yaw_model_rows(t, x, args, fz_total, aux, dx):
     """The yaw model (4.1): writes rows 0-8 of dx; roll, roll rate, heave and the total
     normal load ``fz_total`` are its inputs. Returns (total lateral tire force across the
     heading, road-frame gravity gy, gz, the heading-frame gravity across the heading)."""
+    p = args.p
+    settings = args.settings
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
     ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
-    bank, grade, curvature = road_at(road, t if road_by_time else x[X])
+    bank, grade, curvature = road_at(args.road, t if args.road_by_time else x[X])
     gx, gy, gz = gravity_in_road_frame(bank, grade, g)
     road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
     rel_yaw = x[YAW] - x[ROAD_YAW]
@@ -179,12 +179,12 @@ def yaw_model_rows(
     static_rear = p[P.STATIC_LOAD + 2] + p[P.STATIC_LOAD + 3]
     share_front = static_front / (static_front + static_rear)
 
-    handwheel = handwheel_at(t, switch[0], steer, steer_after)
+    handwheel = handwheel_at(t, args.switch[0], args.steer, args.steer_after)
     delta = handwheel / p[P.STEERING_RATIO]
     dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
     delta = min(max(delta, -dmax), dmax)
-    brake_total = max(table_at(brake, t), 0.0)
-    drive_total = table_at(drive, t)
+    brake_total = max(table_at(args.brake, t), 0.0)
+    drive_total = table_at(args.drive, t)
     if settings[SPEED_HOLD] > 0.5:
         drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
     drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
@@ -270,13 +270,14 @@ def yaw_model_rows(
 
 
 @jit(inline="always")
-def roll_model_rows(t, x, p, road, road_by_time, fy_sum, yaw_rate, aux, dx):
+def roll_model_rows(t, x, args, fy_sum, yaw_rate, aux, dx):
     """The roll model (4.2): writes rows 9-14 of dx; the total lateral tire force ``fy_sum``
     (across the heading) and the yaw rate are its inputs. Returns the total normal load."""
+    p = args.p
     ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
     roll = x[ROLL]
     sf, cf = math.sin(roll), math.cos(roll)
-    bank, grade, _ = road_at(road, t if road_by_time else x[X])
+    bank, grade, _ = road_at(args.road, t if args.road_by_time else x[X])
     gz = gravity_in_road_frame(bank, grade, p[P.GRAVITY_SLOT])[2]
     fz_l, fz_r, ds_l, ds_r, defl_l, defl_r, y_l, y_r = side_loads(
         p, x[Z], roll, x[SUSP_LEFT], x[SUSP_RIGHT], gz
@@ -301,20 +302,20 @@ def roll_model_rows(t, x, p, road, road_by_time, fy_sum, yaw_rate, aux, dx):
 
 
 @jit(model=True)
-def separated_rhs(t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+def separated_rhs(t, x, args, aux, dx):
     """Right-hand side of the separated yaw-roll model (yaw rows 0-8, roll rows 9-14).
 
     The yaw model's total normal load is the roll model's, from the current roll states; the
-    roll model's lateral force is the yaw model's, from the current yaw states.
+    roll model's lateral force is the yaw model's, from the current yaw states. ``args`` is a
+    :class:`rollover.inputs.RhsArgs`.
     """
+    p = args.p
     roll = x[ROLL]
-    bank, grade, _ = road_at(road, t if road_by_time else x[X])
+    bank, grade, _ = road_at(args.road, t if args.road_by_time else x[X])
     gz = gravity_in_road_frame(bank, grade, p[P.GRAVITY_SLOT])[2]
     fz_l, fz_r = side_loads(p, x[Z], roll, x[SUSP_LEFT], x[SUSP_RIGHT], gz)[:2]
-    fy_sum, gy, gz, ghy = yaw_model_rows(
-        t, x, p, road, road_by_time, steer, steer_after, brake, drive, settings, switch, fz_l + fz_r, aux, dx
-    )
-    roll_model_rows(t, x, p, road, road_by_time, fy_sum, x[YAW_RATE], aux, dx)
+    fy_sum, gy, gz, ghy = yaw_model_rows(t, x, args, fz_l + fz_r, aux, dx)
+    roll_model_rows(t, x, args, fy_sum, x[YAW_RATE], aux, dx)
     aux[AUX_AY_BODY] = math.cos(roll) * (aux[AUX_AY] - ghy) + math.sin(roll) * (dx[VZ] - gz)
 
 
