@@ -12,6 +12,9 @@ import math
 import numba
 import numpy as np
 
+from rollover.driver import handwheel_at
+from rollover.registry import ModelSpec
+
 # -- filter test models: fx(x, dt, args), hx(x, args) -------------------------------------
 # args = (p, a): pendulum p = (g/L, damping, L); linear p = H (1 x n), a = A (n x n) row-major
 
@@ -76,3 +79,63 @@ def linear_hx(x, args):
     z = np.empty(1)
     z[0] = args[0][:n] @ x
     return z
+
+
+# -- a vehicle model that registers only inside a test ------------------------------------
+# a 2-state roll pendulum driven by the handwheel:
+#   roll'' = -W^2 roll - 2 ZETA W roll' + GAIN handwheel
+ROLL, ROLL_RATE = 0, 1
+ROLL_PENDULUM_STATES = ("roll", "roll_rate")
+AUX_LTR, AUX_AY, AUX_HANDWHEEL, AUX_DEFL_LEFT, AUX_DEFL_RIGHT = 0, 1, 2, 3, 4
+ROLL_PENDULUM_OUTPUTS = {
+    "ltr": AUX_LTR,
+    "ay": AUX_AY,
+    "handwheel": AUX_HANDWHEEL,
+    "tire_defl_left": AUX_DEFL_LEFT,
+    "tire_defl_right": AUX_DEFL_RIGHT,
+}
+W, ZETA, GAIN = 4.0, 0.3, 2.0
+ROLL_AT_LIFT = 0.05  # rad: the pendulum "lifts a side" beyond this roll
+
+
+@numba.njit
+def roll_pendulum_rhs(t, x, args, aux, dx):
+    """The roll pendulum's right-hand side with the production signature."""
+    handwheel = handwheel_at(t, args.switch[0], args.steer, args.steer_after)
+    dx[ROLL] = x[ROLL_RATE]
+    dx[ROLL_RATE] = -W * W * x[ROLL] - 2.0 * ZETA * W * x[ROLL_RATE] + GAIN * handwheel
+    ltr = x[ROLL] / ROLL_AT_LIFT
+    aux[AUX_LTR] = ltr
+    aux[AUX_AY] = GAIN * handwheel
+    aux[AUX_HANDWHEEL] = handwheel
+    aux[AUX_DEFL_LEFT] = 1.0 + ltr
+    aux[AUX_DEFL_RIGHT] = 1.0 - ltr
+
+
+def roll_pendulum_spec(name: str = "test-roll-pendulum", group=None):
+    """The roll pendulum's registry entry.
+
+    Parameters
+    ----------
+    name : str
+        Its model name.
+    group : numpy.ndarray, optional
+        A switching split.
+
+    Returns
+    -------
+    ModelSpec
+    """
+    return ModelSpec(
+        name,
+        "roll pendulum (tests only)",
+        rhs=roll_pendulum_rhs,
+        state_names=ROLL_PENDULUM_STATES,
+        aux_names=ROLL_PENDULUM_OUTPUTS,
+        n_aux=len(ROLL_PENDULUM_OUTPUTS),
+        roll_slot=ROLL,
+        roll_rate_slot=ROLL_RATE,
+        initial_state=lambda vehicle, speed, p: np.zeros(2),
+        side_deflections=lambda c: (np.asarray(c["tire_defl_left"]), np.asarray(c["tire_defl_right"])),
+        group=group,
+    )

@@ -13,8 +13,8 @@ from rollover import maneuvers as M
 from rollover import simulate
 from rollover.analysis.switching import switching_error_study
 from rollover.cli import main
-from rollover.models import MODELS
 from rollover.models.roll_plane import RollPlaneParams, constant_lateral_acceleration_response
+from rollover.registry import MODELS
 
 DEG = math.pi / 180.0
 REDUCED = ["yaw-roll", "separated", "separated-pitch", "roll-plane"]

@@ -19,8 +19,8 @@ from rich.table import Table
 from . import maneuvers as M
 from .io import TableFormatError, write_table
 from .maneuvers import ManeuverError
-from .models import MODELS
 from .procedures import build
+from .registry import MODELS
 from .road import Road, RoadError
 from .simulate import SimulationError, simulate
 from .vehicle import DEFAULT_VEHICLE, VehicleError, load_vehicle, preset_names

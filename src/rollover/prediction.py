@@ -27,11 +27,10 @@ from .driver import Maneuver
 from .indices import time_to_threshold
 from .inputs import model_options, rhs_arguments
 from .integrate import HEUN, RK4, STATUS_NONFINITE, all_finite, rk_step
-from .models import MODELS
 from .models import full_car as FC
 from .models import separated as SEP
+from .registry import get_model
 from .road import ROAD_BANK, Road
-from .runners import FIXED
 from .vehicle import Vehicle
 
 
@@ -81,7 +80,7 @@ def predict(
     vehicle : Vehicle
         The vehicle (use one with the online CG-height estimate when there is one).
     state : array_like
-        The model's state now (its layout: ``rollover.models.MODELS[model].state_names``).
+        The model's state now (its layout: ``rollover.registry.MODELS[model].state_names``).
     handwheel : float
         Handwheel angle held over the horizon [rad].
     horizon : float
@@ -105,9 +104,7 @@ def predict(
         raise ValueError("handwheel must be finite")
     if not (math.isfinite(dt) and 1e-6 <= dt <= 0.02):
         raise ValueError(f"dt must be between 1e-6 and 0.02 s, got {dt!r}")
-    if model not in MODELS:
-        raise ValueError(f"unknown model {model!r}; known: {', '.join(MODELS)}")
-    spec = MODELS[model]
+    spec = get_model(model)
     x0 = np.asarray(state, dtype=float).copy()
     if x0.shape != (spec.n_states,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"state must be {spec.n_states} finite numbers for model {model!r}")
@@ -115,14 +112,9 @@ def predict(
     roll_stop = max(1.2, min(rollover_roll + 0.1, math.pi / 2))  # the simulator's stop rule
     man = Maneuver.held(handwheel, duration=horizon)
     args = rhs_arguments(P.pack(vehicle), road or Road.flat(), man, 0.0, spec.options(vehicle))
-    n_steps = int(round(horizon / dt))
-    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), 1)
-    times, states, outputs, rows, status = FIXED[model](
-        x0, 0.0, float(dt), n_steps, RK4.a, RK4.b, RK4.c, args, args.switch, args.settings, *common
-    )
+    t, states, outputs, status = spec.run_fixed(x0, 0.0, dt, int(round(horizon / dt)), RK4, args, roll_stop)
     if status == STATUS_NONFINITE:
-        raise ValueError(f"the predicted state became non-finite at t = {times[rows - 1]:.4f} s")
-    t, states, outputs = times[:rows], states[:rows], outputs[:rows]
+        raise ValueError(f"the predicted state became non-finite at t = {t[-1]:.4f} s")
     roll = states[:, spec.roll_slot]
     ltr = outputs[:, spec.aux_names["ltr"]]
     left, right = spec.side_deflections({name: outputs[:, slot] for name, slot in spec.aux_names.items()})

@@ -1,4 +1,5 @@
-"""Cached entry points of the runners, one per model and scheme.
+"""Cached entry points of the runners, one per production model and scheme (the registry,
+:mod:`rollover.registry`, hands them out as ``ModelSpec.fixed`` and ``ModelSpec.switching``).
 
 ``rollover.integrate.run_fixed_step`` and ``run_switching`` take the model's right-hand side as
 an argument, which numba cannot cache across processes. These wrappers call them with a fixed
@@ -139,13 +140,3 @@ def roll_plane_fixed(
         stop,
         every,
     )
-
-
-FIXED = {
-    "full": full_car_fixed,
-    "yaw-roll": full_car_fixed,
-    "separated": separated_fixed,
-    "separated-pitch": full_car_fixed,
-    "roll-plane": roll_plane_fixed,
-}
-SWITCHING = {"separated": separated_switching, "separated-pitch": full_car_switching}

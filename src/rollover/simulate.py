@@ -19,10 +19,9 @@ from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
 from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
-from .models import MODELS, ModelSpec
 from .models.roll_plane import RollPlaneParams
+from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
-from .runners import FIXED, SWITCHING
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
@@ -193,8 +192,8 @@ def simulate(
     x0 : numpy.ndarray, optional
         Initial state; static equilibrium at ``speed`` by default.
     model : str
-        One of ``rollover.models.MODELS``: ``full``, ``yaw-roll``, ``separated``,
-        ``separated-pitch``, ``roll-plane``.
+        A registered model (``rollover.registry.MODELS``): ``full``, ``yaw-roll``,
+        ``separated``, ``separated-pitch``, ``roll-plane``.
     scheme : {"monolithic", "switching"}, optional
         Integrate all states together, or by the switching scheme of thesis 4.2 (the
         default for the separated models).
@@ -219,9 +218,10 @@ def simulate(
     _check_inputs(float(speed), float(dt), duration, record_every)
     if method not in METHODS:
         raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    if model not in MODELS:
-        raise SimulationError(f"unknown model {model!r}; known: {', '.join(MODELS)}")
-    spec = MODELS[model]
+    try:
+        spec = get_model(model)
+    except UnknownModelError as exc:
+        raise SimulationError(str(exc)) from None
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
@@ -244,7 +244,6 @@ def simulate(
     args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
     settings, switch = args.settings, args.switch
     tab = METHODS[method]
-    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), int(record_every))
     if adaptive:
         times, states, outputs, status = _run_adaptive(
             spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
@@ -256,28 +255,14 @@ def simulate(
         if not (isinstance(n_inner, int) and n_inner >= 1):
             raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
         n_steps = int(round(duration / tau))
-        times, states, outputs, rows, status = SWITCHING[model](
-            x_init,
-            0.0,
-            tau,
-            n_steps,
-            spec.group,
-            n_inner,
-            tab.a,
-            tab.b,
-            tab.c,
-            args,
-            switch,
-            settings,
-            *common,
+        times, states, outputs, status = spec.run_switching(
+            x_init, 0.0, tau, n_steps, n_inner, tab, args, roll_stop, record_every
         )
-        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     else:
         n_steps = int(round(duration / dt))
-        times, states, outputs, rows, status = FIXED[model](
-            x_init, 0.0, float(dt), n_steps, tab.a, tab.b, tab.c, args, switch, settings, *common
+        times, states, outputs, status = spec.run_fixed(
+            x_init, 0.0, dt, n_steps, tab, args, roll_stop, record_every
         )
-        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     if status == STATUS_NONFINITE:
         raise SimulationError(
             f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "

@@ -19,7 +19,7 @@ from .. import params as P
 from ..driver import NEVER, Maneuver
 from ..inputs import rhs_arguments
 from ..integrate import RK4, run_fixed_step, run_switching
-from ..models import MODELS
+from ..registry import MODELS
 from ..road import Road
 from ..vehicle import Vehicle
 

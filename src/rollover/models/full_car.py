@@ -117,6 +117,12 @@ AUX_NAMES = {
     "yaw_rate_body": AUX_YAW_RATE_BODY,
 }
 
+# the yaw-roll-pitch split of the switching scheme (thesis 6.2): planar rows first, body rows second
+PLANAR_GROUP = np.zeros(N_STATES)
+for _slot in (X, VX_ROAD, Y, VY_ROAD, YAW, YAW_RATE, ROAD_YAW, *range(WHEEL_SPEED, WHEEL_SPEED + 4)):
+    PLANAR_GROUP[_slot] = 1.0
+PLANAR_GROUP.setflags(write=False)
+
 BRAKE_SPEED_SCALE = 0.5  # rad/s: brake torque fades in over this wheel speed (no chatter)
 
 
@@ -400,3 +406,21 @@ def initial_state(vehicle, speed: float, p: np.ndarray | None = None) -> np.ndar
         re = p[P.TIRE_RADIUS] - p[P.STATIC_LOAD + i] / p[P.TIRE_VERTICAL_STIFFNESS]
         x0[WHEEL_SPEED + i] = speed / re
     return x0
+
+
+def side_deflections(columns) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right tire deflections that fall to <= 0 once both tires of a side have lifted.
+
+    Parameters
+    ----------
+    columns : mapping
+        The output columns by name (a trajectory table, or a dict of arrays).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The larger deflection of each side's two tires [m].
+    """
+    left = np.maximum(np.asarray(columns["tire_defl_fl"]), np.asarray(columns["tire_defl_rl"]))
+    right = np.maximum(np.asarray(columns["tire_defl_fr"]), np.asarray(columns["tire_defl_rr"]))
+    return left, right

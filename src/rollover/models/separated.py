@@ -358,3 +358,19 @@ def initial_state(vehicle, speed: float, p: np.ndarray | None = None) -> np.ndar
         re = p[P.TIRE_RADIUS] - p[P.STATIC_LOAD + wheel] / p[P.TIRE_VERTICAL_STIFFNESS]
         x0[axle] = speed / re
     return x0
+
+
+def side_deflections(columns) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right imaginary-tire deflections, <= 0 once the side has lifted.
+
+    Parameters
+    ----------
+    columns : mapping
+        The output columns by name (a trajectory table, or a dict of arrays).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Deflections of the left and right sides.
+    """
+    return np.asarray(columns["tire_defl_left"]), np.asarray(columns["tire_defl_right"])

@@ -1,0 +1,442 @@
+"""The model registry: one :class:`ModelSpec` per command-line model name.
+
+A spec owns everything a runner, the simulator, the predictor or a filter needs to use a
+model: its right-hand side, the state and output layouts, its options, its fixed-step and
+switching runners and its filter functions. ``MODELS`` holds the registered specs:
+
+- ``full``: the 21-state full-car model, thesis ch. 2;
+- ``yaw-roll``: the integrated yaw-roll model, the full car with Euler pitch neglected
+  (thesis 3.4; 21 states with pitch held at zero);
+- ``separated``: the yaw model and the roll model with imaginary tires (thesis 4.1), 15
+  states, integrated by the switching scheme;
+- ``separated-pitch``: thesis 6.2's yaw-roll-pitch model: the full car's own equations split
+  into a planar group (position, yaw, wheel spin) and a body group (heave, roll, pitch,
+  suspensions), integrated by the switching scheme;
+- ``roll-plane``: the yaw model with Rajamani's roll-plane model (15) for roll.
+
+Adding a model is one module (its rhs, slots and initial state, see ``docs/architecture.md``)
+and one :func:`register_model` call; :func:`registered` does it for the length of a ``with``
+block (the tests' extra models). An unknown name raises :class:`UnknownModelError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from functools import partial
+from types import MappingProxyType
+
+import numpy as np
+
+from .estimation import kernels as K
+from .inputs import ModelOptions, RhsArgs, model_options
+from .integrate import ButcherTableau, run_fixed_step, run_switching
+from .models import full_car, roll_plane, separated
+from .models.roll_plane import RollPlaneParams
+from .runners import (
+    full_car_fixed,
+    full_car_switching,
+    roll_plane_fixed,
+    separated_fixed,
+    separated_switching,
+)
+
+
+class UnknownModelError(KeyError, ValueError):
+    """No model is registered under a name."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """How to run one model.
+
+    Parameters
+    ----------
+    name : str
+        Command-line name.
+    description : str
+        One line for reports.
+    rhs : callable
+        Compiled right-hand side ``rhs(t, x, args, aux, dx)``, ``args`` a
+        :class:`~rollover.inputs.RhsArgs`.
+    state_names : tuple of str
+        Names of the state slots, in slot order.
+    aux_names : mapping
+        Output name to slot of the output vector ``aux``.
+    n_aux : int
+        Length of the output vector.
+    roll_slot, roll_rate_slot : int
+        Slots of roll and roll rate (the runners stop on roll and fire the switch on its rate).
+    initial_state : callable
+        ``(vehicle, speed, p) -> x0``: straight-ahead equilibrium at ``speed``.
+    side_deflections : callable
+        ``columns -> (left, right)`` arrays that fall to <= 0 when a side's tires have lifted.
+    pitch_locked : bool
+        Run with Euler pitch neglected (``ModelOptions.pitch_locked``).
+    uses_roll_plane : bool
+        The model reads roll-plane parameters (``ModelOptions.roll_plane``).
+    group : numpy.ndarray, optional
+        1.0 for the rows of the first switching group; None for a monolithic model.
+    fixed : callable, optional
+        Cached fixed-step runner: ``run_fixed_step`` of ``rhs`` without its first argument.
+        By default ``run_fixed_step`` itself with ``rhs`` bound (compiled once per process).
+    switching : callable, optional
+        Cached switching runner (``run_switching`` of ``rhs``); by default ``run_switching``
+        with ``rhs`` bound when the model has a ``group``.
+    filters : mapping, optional
+        The model's filter functions by name: ``(fx, hx)`` pairs of
+        :mod:`rollover.estimation.kernels` that the observers' cached steps call.
+    """
+
+    name: str
+    description: str
+    rhs: Callable
+    state_names: tuple[str, ...]
+    aux_names: Mapping[str, int]
+    n_aux: int
+    roll_slot: int
+    roll_rate_slot: int
+    initial_state: Callable
+    side_deflections: Callable
+    pitch_locked: bool = False
+    uses_roll_plane: bool = False
+    group: np.ndarray | None = None
+    fixed: Callable | None = None
+    switching: Callable | None = None
+    filters: Mapping[str, tuple[Callable, Callable]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.name or not isinstance(self.name, str):
+            raise ValueError(f"a model needs a name, got {self.name!r}")
+        if len(set(self.state_names)) != len(self.state_names):
+            raise ValueError(f"model {self.name!r}: state names must be unique")
+        if not (0 <= self.roll_slot < self.n_states and 0 <= self.roll_rate_slot < self.n_states):
+            raise ValueError(f"model {self.name!r}: roll and roll-rate slots must be state slots")
+        if self.aux_names and max(self.aux_names.values()) >= self.n_aux:
+            raise ValueError(f"model {self.name!r}: an output slot lies beyond n_aux = {self.n_aux}")
+        if self.group is not None and np.shape(self.group) != (self.n_states,):
+            raise ValueError(f"model {self.name!r}: the switching group needs one entry a state")
+        if self.fixed is None:
+            object.__setattr__(self, "fixed", partial(run_fixed_step, self.rhs))
+        if self.switching is None and self.group is not None:
+            object.__setattr__(self, "switching", partial(run_switching, self.rhs))
+        object.__setattr__(self, "aux_names", MappingProxyType(dict(self.aux_names)))
+        object.__setattr__(self, "filters", MappingProxyType(dict(self.filters)))
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return len(self.state_names)
+
+    def options(self, vehicle, roll_plane: RollPlaneParams | None = None) -> ModelOptions:
+        """The model's options for a vehicle.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle.
+        roll_plane : RollPlaneParams, optional
+            Parameters of the roll-plane model (models that use one); default the vehicle's
+            equivalent.
+
+        Returns
+        -------
+        ModelOptions
+        """
+        rp = None
+        if self.uses_roll_plane:
+            rp = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack()
+        return model_options(pitch_locked=self.pitch_locked, roll_plane=rp)
+
+    def run_fixed(
+        self,
+        x0: np.ndarray,
+        t0: float,
+        dt: float,
+        n_steps: int,
+        tableau: ButcherTableau,
+        args: RhsArgs,
+        roll_stop: float,
+        record_every: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Integrate fixed steps of an explicit Runge-Kutta method.
+
+        Parameters
+        ----------
+        x0 : numpy.ndarray
+            Initial state.
+        t0 : float
+            Initial time [s].
+        dt : float
+            Step [s].
+        n_steps : int
+            Number of steps.
+        tableau : ButcherTableau
+            The method.
+        args : RhsArgs
+            The right-hand side's record; ``args.switch`` receives the switch time.
+        roll_stop : float
+            Stop when |roll| exceeds this [rad].
+        record_every : int
+            Keep every n-th step.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
+            Times, states and outputs of the recorded rows, and the run status
+            (``rollover.integrate.STATUS_*``).
+        """
+        t, x, out, rows, status = self.fixed(
+            x0,
+            float(t0),
+            float(dt),
+            int(n_steps),
+            tableau.a,
+            tableau.b,
+            tableau.c,
+            args,
+            args.switch,
+            args.settings,
+            self.n_aux,
+            self.roll_slot,
+            self.roll_rate_slot,
+            float(roll_stop),
+            int(record_every),
+        )
+        return t[:rows], x[:rows], out[:rows], int(status)
+
+    def run_switching(
+        self,
+        x0: np.ndarray,
+        t0: float,
+        tau: float,
+        n_steps: int,
+        n_inner: int,
+        tableau: ButcherTableau,
+        args: RhsArgs,
+        roll_stop: float,
+        record_every: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Integrate by the switching scheme of thesis 4.2 over the model's ``group`` split.
+
+        Parameters
+        ----------
+        x0 : numpy.ndarray
+            Initial state.
+        t0 : float
+            Initial time [s].
+        tau : float
+            Switching interval [s].
+        n_steps : int
+            Number of intervals.
+        n_inner : int
+            Steps of ``tableau`` each group takes inside one interval.
+        tableau : ButcherTableau
+            The inner method.
+        args : RhsArgs
+            The right-hand side's record.
+        roll_stop : float
+            Stop when |roll| exceeds this [rad].
+        record_every : int
+            Keep every n-th interval.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
+            As :meth:`run_fixed`.
+        """
+        if self.switching is None:
+            raise ValueError(f"model {self.name!r} has no switching split")
+        t, x, out, rows, status = self.switching(
+            x0,
+            float(t0),
+            float(tau),
+            int(n_steps),
+            self.group,
+            int(n_inner),
+            tableau.a,
+            tableau.b,
+            tableau.c,
+            args,
+            args.switch,
+            args.settings,
+            self.n_aux,
+            self.roll_slot,
+            self.roll_rate_slot,
+            float(roll_stop),
+            int(record_every),
+        )
+        return t[:rows], x[:rows], out[:rows], int(status)
+
+
+MODELS: dict[str, ModelSpec] = {}
+"""The registered models by command-line name (read it; change it through register_model)."""
+
+
+def register_model(spec: ModelSpec, replace: bool = False) -> ModelSpec:
+    """Register a model under ``spec.name``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    replace : bool
+        Allow replacing a model of the same name.
+
+    Returns
+    -------
+    ModelSpec
+        ``spec``.
+
+    Raises
+    ------
+    ValueError
+        If the name is taken and ``replace`` is false.
+    """
+    if spec.name in MODELS and not replace:
+        raise ValueError(f"a model named {spec.name!r} is already registered")
+    MODELS[spec.name] = spec
+    return spec
+
+
+def unregister_model(name: str) -> ModelSpec:
+    """Remove a registered model.
+
+    Parameters
+    ----------
+    name : str
+        Its name.
+
+    Returns
+    -------
+    ModelSpec
+        The removed spec.
+
+    Raises
+    ------
+    UnknownModelError
+        If no model has that name.
+    """
+    spec = get_model(name)
+    del MODELS[name]
+    return spec
+
+
+@contextmanager
+def registered(spec: ModelSpec) -> Iterator[ModelSpec]:
+    """Register a model for the length of a ``with`` block.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model; its name must be free.
+
+    Yields
+    ------
+    ModelSpec
+        ``spec``.
+    """
+    register_model(spec)
+    try:
+        yield spec
+    finally:
+        MODELS.pop(spec.name, None)
+
+
+def get_model(name: str) -> ModelSpec:
+    """The registered model of a name.
+
+    Parameters
+    ----------
+    name : str
+        Command-line name.
+
+    Returns
+    -------
+    ModelSpec
+
+    Raises
+    ------
+    UnknownModelError
+        Naming the known models.
+    """
+    try:
+        return MODELS[name]
+    except (KeyError, TypeError):
+        raise UnknownModelError(f"unknown model {name!r}; known: {', '.join(MODELS)}") from None
+
+
+# -- the production models ---------------------------------------------------------------------
+
+_FULL = {
+    "rhs": full_car.full_car_rhs,
+    "state_names": full_car.STATE_NAMES,
+    "aux_names": full_car.AUX_NAMES,
+    "n_aux": full_car.N_AUX,
+    "roll_slot": full_car.ROLL,
+    "roll_rate_slot": full_car.ROLL_RATE,
+    "initial_state": full_car.initial_state,
+    "side_deflections": full_car.side_deflections,
+    "fixed": full_car_fixed,
+    "switching": full_car_switching,
+}
+_SEPARATED = {
+    "state_names": separated.STATE_NAMES,
+    "aux_names": separated.AUX_NAMES,
+    "n_aux": separated.N_AUX,
+    "roll_slot": separated.ROLL,
+    "roll_rate_slot": separated.ROLL_RATE,
+    "initial_state": separated.initial_state,
+    "side_deflections": separated.side_deflections,
+    "pitch_locked": True,
+}
+
+register_model(
+    ModelSpec(
+        "full",
+        "full-car model (21 states)",
+        filters={"full-car": (K.fx_full_car, K.hx_full_car)},
+        **_FULL,
+    )
+)
+register_model(
+    ModelSpec("yaw-roll", "integrated yaw-roll model (pitch neglected)", pitch_locked=True, **_FULL)
+)
+register_model(
+    ModelSpec(
+        "separated",
+        "separated yaw-roll model (switching)",
+        rhs=separated.separated_rhs,
+        group=separated.YAW_GROUP,
+        fixed=separated_fixed,
+        switching=separated_switching,
+        filters={
+            "separated": (K.fx_full, K.hx_full),
+            "yaw": (K.fx_group, K.hx_yaw),
+            "roll": (K.fx_group, K.hx_roll),
+        },
+        **_SEPARATED,
+    )
+)
+register_model(
+    ModelSpec(
+        "separated-pitch",
+        "separated yaw-roll-pitch model (switching)",
+        group=full_car.PLANAR_GROUP,
+        **_FULL,
+    )
+)
+register_model(
+    ModelSpec(
+        "roll-plane",
+        "yaw model + Rajamani roll-plane model (15)",
+        rhs=roll_plane.roll_plane_rhs,
+        uses_roll_plane=True,
+        fixed=roll_plane_fixed,
+        **_SEPARATED,
+    )
+)
