@@ -78,6 +78,16 @@ def test_unknown_model_names_raise_and_name_the_known_ones(sedan):
         unregister_model("bicycle")
 
 
+def test_filter_functions_belong_to_their_model_and_unknown_ones_raise():
+    from rollover.estimation import kernels as K
+
+    assert get_model("separated").filter("separated") == (K.fx_full, K.hx_full)
+    assert get_model("full").filter("full-car") == (K.fx_full_car, K.hx_full_car)
+    with pytest.raises(KeyError, match="no filter 'pendulum'"):
+        get_model("separated").filter("pendulum")
+    assert not hasattr(K, "pendulum_fx") and not hasattr(K, "model_fx")  # test models live in tests/
+
+
 def test_registering_a_taken_name_raises_unless_replacing():
     spec = TM.roll_pendulum_spec("full")
     with pytest.raises(ValueError, match="already registered"):

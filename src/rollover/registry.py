@@ -132,6 +132,30 @@ class ModelSpec:
         """Number of states."""
         return len(self.state_names)
 
+    def filter(self, name: str) -> tuple[Callable, Callable]:
+        """The ``(fx, hx)`` pair of one of the model's filters.
+
+        Parameters
+        ----------
+        name : str
+            The filter's name (a key of ``filters``).
+
+        Returns
+        -------
+        (callable, callable)
+            Transition ``fx(x, dt, args)`` and measurement ``hx(x, args)``.
+
+        Raises
+        ------
+        KeyError
+            Naming the model's filters when it has none of that name.
+        """
+        try:
+            return self.filters[name]
+        except KeyError:
+            known = ", ".join(self.filters) or "none"
+            raise KeyError(f"model {self.name!r} has no filter {name!r}; its filters: {known}") from None
+
     def options(self, vehicle, roll_plane: RollPlaneParams | None = None) -> ModelOptions:
         """The model's options for a vehicle.
 
