@@ -22,17 +22,16 @@ from rollover import Road, load_vehicle, reference_steer_angle, simulate
 from rollover import maneuvers as M
 from rollover import params as P
 from rollover.driver import NEVER
+from rollover.inputs import rhs_arguments
 from rollover.integrate import RK4, run_fixed_step
 from rollover.models import full_car as FC
 
 
 @njit(cache=False)
-def _rhs_batch(n, t0, x, p, road, by_time, steer, steer_after, brake, drive, settings, switch, aux, dx):
+def _rhs_batch(n, t0, x, args, aux, dx):
     acc = 0.0
     for k in range(n):
-        FC.full_car_rhs(
-            t0 + 1e-4 * k, x, p, road, by_time, steer, steer_after, brake, drive, settings, switch, aux, dx
-        )
+        FC.full_car_rhs(t0 + 1e-4 * k, x, args, aux, dx)
         acc += dx[FC.ROLL_RATE]
     return acc
 
@@ -50,9 +49,8 @@ def main() -> None:
     p = P.pack(vehicle)
     road = Road.flat()
     x0 = FC.initial_state(vehicle, speed, p)
-    settings = man.settings(speed)
-    switch = np.array([NEVER])
-    rhs_args = (p, road.table(), False, man.steer, man.steer_after, man.brake, man.drive, settings, switch)
+    rhs_args = rhs_arguments(p, road, man, speed)
+    settings, switch = rhs_args.settings, rhs_args.switch
     n_steps = 10_000
 
     def integrate() -> float:
@@ -88,12 +86,12 @@ def main() -> None:
     x_mid[FC.ROLL] = 0.05
     x_mid[FC.YAW_RATE] = 0.3
     x_mid[FC.VY_ROAD] = -0.5
-    _rhs_batch(10, 1.2, x_mid, *rhs_args, aux, dx)
+    _rhs_batch(10, 1.2, x_mid, rhs_args, aux, dx)
     batch = 200_000
     per_call = []
     for _ in range(7):
         t = time.perf_counter()
-        _rhs_batch(batch, 1.2, x_mid, *rhs_args, aux, dx)
+        _rhs_batch(batch, 1.2, x_mid, rhs_args, aux, dx)
         per_call.append((time.perf_counter() - t) / batch)
     rhs_us = statistics.median(per_call) * 1e6
 

@@ -92,8 +92,8 @@ def design_checks() -> dict:
     """The numbers behind the monitor's design choices, measured here."""
     import numpy as np
 
+    from rollover import build, reference_steer_angle, simulate
     from rollover import maneuvers as M
-    from rollover import simulate
     from rollover.estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
     from rollover.estimation.signals import measurement_matrix
     from rollover.models import full_car as FC
@@ -106,7 +106,7 @@ def design_checks() -> dict:
     sedan = load_vehicle("thesis")
     suv = load_vehicle(SAMPLE_VEHICLE)
     # 1. the wheel-spin eigenvalues on a J-turn and what they do to a 10 ms prediction
-    a = M.reference_steer_angle(sedan)
+    a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
     k = 800
     x = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
@@ -116,7 +116,7 @@ def design_checks() -> dict:
 
     def f(xx):
         dx = np.zeros(FC.N_STATES)
-        FC.full_car_rhs(0.0, xx, *pred.args, np.zeros(FC.N_AUX), dx)
+        FC.full_car_rhs(0.0, xx, pred.args, np.zeros(FC.N_AUX), dx)
         return dx
 
     jac = np.column_stack(
@@ -130,7 +130,7 @@ def design_checks() -> dict:
     # 2. separated-model EKF against the full-car EKF on the sample log
     log = pd.read_csv(sample_log_path())
     speed = 50 * 0.44704
-    full_truth = simulate(suv, M.build("fishhook", suv, speed), speed, duration=3.0, dt=1e-3, record_every=10)
+    full_truth = simulate(suv, build("fishhook", suv, speed), speed, duration=3.0, dt=1e-3, record_every=10)
     tlog = with_measurements(full_truth.table, seed=7)
     z_all = measurement_matrix(tlog)
     p = pack(suv)
@@ -150,7 +150,7 @@ def design_checks() -> dict:
     out["estimator_errors"] = errs
     # 3. steering extrapolation in a fishhook that only tips up
     speed = 45 * 0.44704
-    tip = simulate(suv, M.build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
+    tip = simulate(suv, build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
     tip_log = with_measurements(tip.table, seed=1)
     out["tip_up_45mph"] = {
         "two_wheel_lift": tip.events["two_wheel_lift"],
@@ -219,7 +219,7 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         f"  prediction with the wheel spin integrated says {_ttr(checks['ttr_spin_10ms'])}; with the",
         f"  wheels free-rolling it says {checks['ttr_free_10ms']:.2f} s.",
         "- While coasting, a free-rolling wheel has no slip. So the predictor holds the wheels",
-        "  at free rolling (`driver.FREE_ROLLING`), tested against the full model at 1 ms in",
+        "  at free rolling (`ModelOptions.free_rolling`), tested against the full model at 1 ms in",
         "  tests/test_prediction.py.",
         "",
         "**Defaults, argued:**",

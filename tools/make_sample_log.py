@@ -6,8 +6,7 @@ Run: python tools/make_sample_log.py
 
 from __future__ import annotations
 
-from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
+from rollover import build, load_vehicle, simulate
 from rollover.mainjob import SAMPLE_VEHICLE, sample_log_path
 from rollover.sensors import with_measurements
 from rollover.units import MPH
@@ -16,7 +15,7 @@ from rollover.units import MPH
 def main() -> None:
     v = load_vehicle(SAMPLE_VEHICLE)
     speed = 50 * MPH
-    res = simulate(v, M.build("fishhook", v, speed), speed, duration=6.0, dt=1e-3, record_every=10)
+    res = simulate(v, build("fishhook", v, speed), speed, duration=6.0, dt=1e-3, record_every=10)
     log = with_measurements(res.table, seed=7)
     cols = ["t", *[c for c in log.columns if c.startswith("meas_")], "roll", "ltr"]
     path = sample_log_path()

@@ -15,6 +15,7 @@ import numpy as np
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
 from rollover import maneuvers as M
 from rollover import params as P
+from rollover.inputs import rhs_arguments
 from rollover.models import full_car as FC
 from rollover.tire import cornering_stiffness, lateral_curve
 from rollover.units import DEG, GRAVITY
@@ -25,21 +26,11 @@ def jacobian_eigenvalues(vehicle, speed):
     p = P.pack(vehicle)
     man = M.straight(speed_hold=False)
     x0 = FC.initial_state(vehicle, speed, p)
-    args = (
-        p,
-        Road.flat().table(),
-        False,
-        man.steer,
-        man.steer_after,
-        man.brake,
-        man.drive,
-        man.settings(speed),
-        np.array([1e300]),
-    )
+    args = rhs_arguments(p, Road.flat(), man, speed)
     aux, dx = np.zeros(FC.N_AUX), np.zeros(FC.N_STATES)
 
     def f(x):
-        FC.full_car_rhs(0.0, x, *args, aux, dx)
+        FC.full_car_rhs(0.0, x, args, aux, dx)
         return dx.copy()
 
     jac = np.zeros((FC.N_STATES, FC.N_STATES))

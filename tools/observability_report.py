@@ -14,8 +14,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
-from rollover import load_vehicle
-from rollover import maneuvers as M
+from rollover import build, load_vehicle
 from rollover.analysis.lyapunov import RollCoefficients, certified_range, lyapunov_figure, search
 from rollover.analysis.observability import normalised
 from rollover.analysis.vehicle_observability import (
@@ -82,7 +81,7 @@ def main() -> None:
         "",
     ]
     # Table 3.1
-    man = M.build("sine-with-dwell", sedan, 80 / 3.6)
+    man = build("sine-with-dwell", sedan, 80 / 3.6)
     tg = trajectory_gramian(sedan, man, 80 / 3.6, None, points=12)
     w = normalised(tg.total)
     cols = [FC.YAW, FC.YAW_RATE, FC.PITCH, FC.PITCH_RATE, FC.ROLL, FC.ROLL_RATE]

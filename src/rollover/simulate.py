@@ -15,13 +15,13 @@ import numpy as np
 import pandas as pd
 
 from . import params as P
-from .driver import NEVER
+from ._interp import crossing_time
+from .driver import NEVER, Maneuver
+from .inputs import rhs_arguments
 from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
-from .maneuvers import Maneuver
-from .models import MODELS, ModelSpec
 from .models.roll_plane import RollPlaneParams
+from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
-from .runners import FIXED, SWITCHING
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
@@ -97,19 +97,6 @@ class SimulationResult:
         }
 
 
-def _crossing(t: np.ndarray, f: np.ndarray) -> float | None:
-    """First time f goes from > 0 to <= 0, linearly interpolated; None if never."""
-    idx = np.flatnonzero(f <= 0.0)
-    if idx.size == 0:
-        return None
-    i = int(idx[0])
-    if i == 0:
-        return float(t[0])
-    f0, f1 = f[i - 1], f[i]
-    w = f0 / (f0 - f1) if f0 != f1 else 1.0
-    return float(t[i - 1] + w * (t[i] - t[i - 1]))
-
-
 def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | None = None) -> dict:
     """Wheel-lift, two-wheel-lift and rollover times of a trajectory.
 
@@ -133,53 +120,17 @@ def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | Non
     ev: dict = {}
     # both wheels of one side off the ground: the later of the two lifts, per side
     left, right = spec.side_deflections(table)
-    times = [c for c in (_crossing(t, left), _crossing(t, right)) if c is not None]
+    times = [c for c in (crossing_time(t, left), crossing_time(t, right)) if c is not None]
     ev["two_wheel_lift"] = min(times) if times else None
     if "tire_defl_fl" in table:
         for w in WHEELS:
-            ev[f"wheel_lift_{w}"] = _crossing(t, table[f"tire_defl_{w}"].to_numpy())
+            ev[f"wheel_lift_{w}"] = crossing_time(t, table[f"tire_defl_{w}"].to_numpy())
         lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
         ev["first_wheel_lift"] = min(lifts) if lifts else None
     else:
         ev["first_wheel_lift"] = ev["two_wheel_lift"]
-    ev["rollover"] = _crossing(t, rollover_roll - table["roll"].abs().to_numpy())
+    ev["rollover"] = crossing_time(t, rollover_roll - table["roll"].abs().to_numpy())
     return ev
-
-
-def rhs_arguments(p: np.ndarray, road: Road, maneuver: Maneuver, speed: float) -> tuple:
-    """The argument tuple every model right-hand side takes after (t, x), and its parts.
-
-    Parameters
-    ----------
-    p : numpy.ndarray
-        Packed parameters.
-    road : Road
-        The road.
-    maneuver : Maneuver
-        Driver inputs.
-    speed : float
-        Entry speed, the speed-hold target [m/s].
-
-    Returns
-    -------
-    tuple
-        (args, settings, switch): the rhs arguments, the maneuver settings vector and the
-        one-element switch-time array inside them (``NEVER`` until the switch fires).
-    """
-    switch = np.array([NEVER])
-    settings = maneuver.settings(speed)
-    args = (
-        p,
-        road.table(),
-        road.by_time,
-        maneuver.steer,
-        maneuver.steer_after,
-        maneuver.brake,
-        maneuver.drive,
-        settings,
-        switch,
-    )
-    return args, settings, switch
 
 
 def _check_inputs(speed: float, dt: float, duration: float, record_every: int) -> None:
@@ -249,8 +200,8 @@ def simulate(
     x0 : numpy.ndarray, optional
         Initial state; static equilibrium at ``speed`` by default.
     model : str
-        One of ``rollover.models.MODELS``: ``full``, ``yaw-roll``, ``separated``,
-        ``separated-pitch``, ``roll-plane``.
+        A registered model (``rollover.registry.MODELS``): ``full``, ``yaw-roll``,
+        ``separated``, ``separated-pitch``, ``roll-plane``.
     scheme : {"monolithic", "switching"}, optional
         Integrate all states together, or by the switching scheme of thesis 4.2 (the
         default for the separated models).
@@ -275,9 +226,10 @@ def simulate(
     _check_inputs(float(speed), float(dt), duration, record_every)
     if method not in METHODS:
         raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
-    if model not in MODELS:
-        raise SimulationError(f"unknown model {model!r}; known: {', '.join(MODELS)}")
-    spec = MODELS[model]
+    try:
+        spec = get_model(model)
+    except UnknownModelError as exc:
+        raise SimulationError(str(exc)) from None
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
@@ -293,15 +245,13 @@ def simulate(
     if not (math.isfinite(roll_stop) and 0.0 < roll_stop <= math.pi / 2):
         raise SimulationError(f"roll_stop must be between 0 and 90 deg, got {math.degrees(roll_stop):g} deg")
     roll_stop = max(roll_stop, min(rollover_roll + 0.1, math.pi / 2))  # stop past the rollover angle
-    p = P.pack(vehicle, pitch_locked=spec.pitch_locked)
-    if model == "roll-plane":
-        p = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack_into(p)
+    p = P.pack(vehicle)
     x_init = spec.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x_init.shape != (spec.n_states,) or not np.all(np.isfinite(x_init)):
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
-    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
+    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
+    settings, switch = args.settings, args.switch
     tab = METHODS[method]
-    common = (spec.n_aux, spec.roll_slot, spec.roll_rate_slot, float(roll_stop), int(record_every))
     if adaptive:
         times, states, outputs, status = _run_adaptive(
             spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
@@ -313,28 +263,14 @@ def simulate(
         if not (isinstance(n_inner, int) and n_inner >= 1):
             raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
         n_steps = int(round(duration / tau))
-        times, states, outputs, rows, status = SWITCHING[model](
-            x_init,
-            0.0,
-            tau,
-            n_steps,
-            spec.group,
-            n_inner,
-            tab.a,
-            tab.b,
-            tab.c,
-            args,
-            switch,
-            settings,
-            *common,
+        times, states, outputs, status = spec.run_switching(
+            x_init, 0.0, tau, n_steps, n_inner, tab, args, roll_stop, record_every
         )
-        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     else:
         n_steps = int(round(duration / dt))
-        times, states, outputs, rows, status = FIXED[model](
-            x_init, 0.0, float(dt), n_steps, tab.a, tab.b, tab.c, args, switch, settings, *common
+        times, states, outputs, status = spec.run_fixed(
+            x_init, 0.0, dt, n_steps, tab, args, roll_stop, record_every
         )
-        times, states, outputs = times[:rows], states[:rows], outputs[:rows]
     if status == STATUS_NONFINITE:
         raise SimulationError(
             f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "
@@ -378,7 +314,7 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
 
     def f(t, x):
         dx = np.empty(spec.n_states)
-        spec.rhs(t, x, *args, aux, dx)
+        spec.rhs(t, x, args, aux, dx)
         return dx
 
     def roll_limit(t, x):
@@ -430,6 +366,6 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
     outputs = np.empty((len(times), spec.n_aux))
     dx = np.empty(spec.n_states)
     for k in range(len(times)):
-        spec.rhs(times[k], states[k], *args, aux, dx)
+        spec.rhs(times[k], states[k], args, aux, dx)
         outputs[k] = aux
     return times, states, outputs, status

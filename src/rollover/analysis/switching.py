@@ -16,12 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import params as P
-from ..driver import NEVER
+from ..driver import NEVER, Maneuver
+from ..inputs import rhs_arguments
 from ..integrate import RK4, run_fixed_step, run_switching
-from ..maneuvers import Maneuver
-from ..models import MODELS
+from ..registry import MODELS
 from ..road import Road
-from ..simulate import rhs_arguments
 from ..vehicle import Vehicle
 
 DEFAULT_TAUS = (0.0005, 0.001, 0.002, 0.004, 0.008, 0.016)
@@ -57,9 +56,10 @@ class SwitchingStudy:
 
 def _setup(vehicle, maneuver, speed, road):
     spec = MODELS["yaw-roll"]
-    p = P.pack(vehicle, pitch_locked=True)
+    p = P.pack(vehicle)
     x0 = spec.initial_state(vehicle, speed, p)
-    args, settings, switch = rhs_arguments(p, road, maneuver, speed)
+    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle))
+    settings, switch = args.settings, args.switch
     group = MODELS["separated-pitch"].group  # planar rows | body rows of the full-car layout
     return spec, x0, args, settings, switch, group
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from .. import maneuvers as M
+from ..procedures import build
 from ..road import Road
 from ..vehicle import DEFAULT_VEHICLE, load_vehicle
 from ._common import number
@@ -222,11 +223,11 @@ def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_fil
     if amplitude == 0 and name in AMPLITUDE_MANEUVERS:
         # the builders refuse a zero amplitude (maneuvers.py): keep the program's length and
         # speed hold, and drive straight ahead
-        shape = M.build(name, vehicle, speed, amplitude=math.radians(1.0), **kwargs)
+        shape = build(name, vehicle, speed, amplitude=math.radians(1.0), **kwargs)
         held = M.straight(duration=shape.duration, speed_hold=shape.speed_hold)
         return replace(held, name=shape.name, description=f"{name} at 0 deg handwheel (straight ahead)")
     amp = None if amplitude is None else math.radians(amplitude)
-    return M.build(name, vehicle, speed, amplitude=amp, **kwargs)
+    return build(name, vehicle, speed, amplitude=amp, **kwargs)
 
 
 def run_inputs(

@@ -54,17 +54,17 @@ from ._inputs import in_range, vehicle_option
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def observability_cmd(vehicle_name, model, outputs, speed, handwheel, horizon, trajectory, as_json) -> None:
     """Observability gramian and its modes, linear about a steady turn or empirical along a maneuver."""
-    from .. import maneuvers as M
     from ..analysis.observability import normalised
     from ..analysis.vehicle_observability import full_car_modes, trajectory_gramian, yaw_model_modes
     from ..models import full_car as FC
+    from ..procedures import build
     from ..vehicle import load_vehicle
 
     names = [o.strip() for o in outputs.split(",") if o.strip()]
     try:
         vehicle = load_vehicle(vehicle_name)
         if trajectory:
-            man = M.build(trajectory, vehicle, speed / 3.6)
+            man = build(trajectory, vehicle, speed / 3.6)
             channels = None if names == ["states"] else names
             tg = trajectory_gramian(vehicle, man, speed / 3.6, channels)
             w = normalised(tg.total)

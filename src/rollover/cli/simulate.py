@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..models import MODELS
+from ..registry import MODELS
 from ._common import (
     echo_json,
     err_console,
