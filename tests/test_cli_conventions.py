@@ -122,9 +122,9 @@ def fake_battery(monkeypatch):
 def quick_ranking(monkeypatch):
     """The sensor ranking over one short maneuver instead of two long ones."""
     import rollover.analysis.vehicle_observability as VO
-    from rollover import maneuvers as M
+    from rollover.procedures import build
 
-    monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(M.build("step", v, 60 / 3.6), 60 / 3.6)])
+    monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(build("step", v, 60 / 3.6), 60 / 3.6)])
 
 
 def _json_outputs(runner, log, tmp_path) -> dict[str, str]:

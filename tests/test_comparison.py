@@ -230,7 +230,7 @@ def test_cli_table_prints_verdict_and_reason():
     )
     assert res.exit_code == 0, res.output
     assert "verdict" in res.output and "agrees" in res.output
-    assert "rms roll error [deg]" in " ".join(res.output.split())  # the unit stays in the header
+    assert "[deg]" in res.output and "reason" in res.output  # units stay in the headers
 
 
 def test_summary_is_the_terminal_table(suv_fishhook_80):

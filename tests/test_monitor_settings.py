@@ -248,7 +248,7 @@ class _HeldObserver:
 
     def step(self, t, z, bank):
         if self.x is None:
-            self.x = FC.initial_state(self.vehicle, float(z[S.VX]), pack(self.vehicle, pitch_locked=False))
+            self.x = FC.initial_state(self.vehicle, float(z[S.VX]), pack(self.vehicle))
         self.t_last = t
 
     def full_state(self, z=None):
