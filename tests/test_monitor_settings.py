@@ -83,11 +83,28 @@ def test_unknown_noise_names_list_the_known_ones():
     assert "roll_rate_bias" in str(err.value)
     with pytest.raises(MonitorError, match="known: vx, ay, yaw_rate, roll_rate, susp_fl"):
         MonitorSettings(noise={"measurement": {"tilt": 0.1}})
-    # the separated observer has its own names, and fixes its Q and R
+    # the separated observer has its own names
     with pytest.raises(MonitorError, match="known: .*wheel_speed_front"):
         MonitorSettings(observer="separated", noise={"initial": {"wheel_speed_fl": 1.0}})
-    with pytest.raises(MonitorError, match="noise.process: the separated observer fixes"):
-        MonitorSettings(observer="separated", noise={"process": {"roll": 0.1}})
+    with pytest.raises(MonitorError, match="known: vx, ay, yaw_rate, roll_rate, susp_left"):
+        MonitorSettings(observer="separated", noise={"measurement": {"susp_fl": 1e-3}})
+
+
+def test_the_separated_observer_takes_its_q_and_r_by_name():
+    from rollover import load_vehicle
+    from rollover.params import pack
+
+    v = load_vehicle("thesis")
+    plain = make_observer("separated", v, pack(v))
+    tuned = make_observer(
+        "separated", v, pack(v), noise={"process": {"roll_rate": 0.7}, "measurement": {"ay": 0.2}}
+    )
+    i = tuned.state_names.index("roll_rate")
+    assert tuned.inner.q_rate[i] == pytest.approx(0.49) and plain.inner.q_rate[i] != pytest.approx(0.49)
+    j = tuned.measurement_names.index("ay")
+    assert tuned.inner.r[j, j] == pytest.approx(0.04)
+    others = [k for k in range(len(plain.inner.q_rate)) if k != i]
+    np.testing.assert_array_equal(tuned.inner.q_rate[others], plain.inner.q_rate[others])
 
 
 def test_the_defaults_are_the_old_literals():
@@ -210,7 +227,7 @@ def test_default_noise_gives_back_the_same_observer(suv):
     np.testing.assert_allclose(np.diag(again.cov), np.diag(base.cov), rtol=1e-12)
     np.testing.assert_allclose(again.q_rate, base.q_rate, rtol=1e-12)
     np.testing.assert_allclose(np.diag(again.r), np.diag(base.r), rtol=1e-12)
-    assert list(default_noise("separated", suv)) == ["initial"]
+    assert list(default_noise("separated", suv)) == ["process", "measurement", "initial"]
 
 
 def test_measurement_noise_changes_the_estimate(suv):

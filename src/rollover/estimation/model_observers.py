@@ -225,6 +225,9 @@ class SeparatedKalmanObserver(_ModelObserverBase):
         )
         self.sigmas = np.zeros((2 * N_FILTER + 1, N_FILTER))
         self.substeps = substeps
+        # noise as attributes, so that a caller can set them by name (rollover.monitor.observer)
+        self.q_rate = np.diag(_q_full(1.0)).copy()  # process noise per second, diagonal
+        self.r = R_FULL.copy()
 
     def step(self, t: float, z: np.ndarray, bank: float = 0.0, grade: float = 0.0) -> None:
         """Take one sample.
@@ -253,8 +256,8 @@ class SeparatedKalmanObserver(_ModelObserverBase):
                 self.x,
                 self.cov,
                 zz,
-                _q_full(dt),
-                R_FULL,
+                np.diag(self.q_rate * dt),
+                self.r,
                 dt,
                 args,
                 self.iterations,

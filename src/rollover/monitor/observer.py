@@ -267,13 +267,15 @@ class SeparatedObserver:
         measurement: Mapping[str, float] | None = None,
         initial: Mapping[str, float] | None = None,
     ):
-        if process or measurement:
-            raise MonitorError("the separated observer's process and measurement noise are fixed")
         self.inner = SeparatedKalmanObserver(vehicle, substeps="auto")
         self.p = p
         self._z: np.ndarray | None = None
         if initial:
             _set_sigmas(self.inner.cov, self.state_names, initial, diagonal=True)
+        if process:
+            _set_sigmas(self.inner.q_rate, self.state_names, process, diagonal=False)
+        if measurement:
+            _set_sigmas(self.inner.r, self.measurement_names, measurement, diagonal=True)
 
     @property
     def t_last(self) -> float | None:
@@ -380,7 +382,7 @@ def register_observer(kind: ObserverKind) -> None:
 
 register_observer(ObserverKind("full", FullCarObserver, FULL_CAR_STATES, FULL_CAR_MEASUREMENTS))
 register_observer(
-    ObserverKind("separated", SeparatedObserver, SEPARATED_STATES, SEPARATED_MEASUREMENTS, ("initial",))
+    ObserverKind("separated", SeparatedObserver, SEPARATED_STATES, SEPARATED_MEASUREMENTS)
 )
 OBSERVERS = tuple(OBSERVER_KINDS)  # the built-in kinds
 
