@@ -10,6 +10,7 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
@@ -108,7 +109,7 @@ def test_a_car_at_rest_stays_at_rest(runner, tmp_path):
     assert df["roll"].abs().max() < 1e-5 and df["yaw_rate"].abs().max() < 1e-6
     assert df["handwheel"].abs().max() == 0.0
     human = runner.invoke(main, args)
-    assert human.exit_code == 0 and "straight ahead" in human.stdout
+    assert human.exit_code == 0 and "constant steer 0.0 deg" in human.stdout
 
 
 @pytest.mark.parametrize("maneuver", ["step", "fishhook", "ramp"])
@@ -131,7 +132,18 @@ def test_amplitude_zero_drives_straight(runner, maneuver):
     assert res.exit_code == 0, res.output
     s = json.loads(res.stdout)
     assert abs(s["peak_roll_deg"]) < 1e-3 and s["peak_ay_m_s2"] < 1e-3
-    assert "0 deg handwheel" in s["description"]
+    assert s["speed_kmh"] == pytest.approx(80.0)
+
+
+@pytest.mark.parametrize("builder", ["step_steer", "constant_steer", "j_turn", "sine_with_dwell", "fishhook"])
+def test_the_library_builders_take_amplitude_zero_and_refuse_negative(builder):
+    from rollover import maneuvers as M
+
+    man = getattr(M, builder)(0.0)
+    assert np.all(man.steer[1] == 0.0) and np.all(man.steer_after[1] == 0.0)
+    assert np.all(np.diff(man.steer[0]) > 0)
+    with pytest.raises(M.ManeuverError, match="amplitude"):
+        getattr(M, builder)(-0.1)
 
 
 def test_run_on_a_quiet_log_is_warning_free(runner, quiet_log, tmp_path):

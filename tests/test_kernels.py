@@ -23,3 +23,23 @@ def test_sin_matches_libm_on_its_range_and_falls_back_beyond():
         assert abs(K.sin(y) - math.sin(y)) <= 1e-15
     for y in (4.0, -7.5, 100.0):
         assert K.sin(y) == math.sin(y)
+
+
+def test_kernel_caches_are_stamped_with_every_compiled_module(tmp_path):
+    """A cached runner must not keep an edited model's old code (numba stamps a cache with its
+    own file's mtime only): our caches carry one fingerprint of all compiled modules."""
+    from numba.core import caching
+
+    from rollover import _jit
+    from rollover.models import full_car
+
+    (tmp_path / "_jit.py").write_text("# decorator\n")
+    (tmp_path / "model.py").write_text("from ._jit import jit\n")
+    (tmp_path / "cli.py").write_text("print('no kernels here')\n")
+    before = _jit.compiled_sources_fingerprint(tmp_path)
+    (tmp_path / "cli.py").write_text("print('still none')\n")
+    assert _jit.compiled_sources_fingerprint(tmp_path) == before  # no compiled code: no recompile
+    (tmp_path / "model.py").write_text("from ._jit import jit\nX = 1\n")
+    assert _jit.compiled_sources_fingerprint(tmp_path) != before
+    impl = caching.CompileResultCacheImpl(full_car.full_car_rhs.py_func)
+    assert impl.locator.get_source_stamp() == _jit.compiled_sources_fingerprint()

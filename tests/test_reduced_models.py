@@ -185,12 +185,6 @@ def test_cli_model_option_and_compare_models():
     assert res.exit_code != 0 and "two or more" in res.output
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="defect (issue 10 report): separated.side_loads reports the less deflected of a side's two "
-    "tires (min), so the separated model's two-wheel lift fires when the side's first tire lifts while "
-    "the other still carries load; the fix is max(tf, tr) in side_loads",
-)
 def test_separated_two_wheel_lift_is_the_side_losing_all_its_load(suv):
     from rollover import reference_steer_angle
 

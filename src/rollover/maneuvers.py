@@ -37,6 +37,22 @@ def _check_positive(name: str, value: float) -> None:
         raise ManeuverError(f"{name} must be a positive finite number, got {value!r}")
 
 
+def _check_amplitude(value: float) -> None:
+    # zero is straight driving (or a car at rest): a valid request; negative is a sign slip
+    if not (math.isfinite(value) and value >= 0):
+        raise ManeuverError(
+            f"amplitude must be a finite number >= 0 (the direction sets the side), got {value!r}"
+        )
+
+
+_ZERO_RAMP = 1e-3  # s: the length a zero-amplitude ramp keeps, so profile times stay increasing
+
+
+def _ramp_time(amplitude: float, rate: float) -> float:
+    """Time to ramp to ``amplitude`` at ``rate``; a short fixed time when the amplitude is zero."""
+    return amplitude / rate if amplitude > 0 else _ZERO_RAMP
+
+
 def straight(duration: float = 10.0, speed_hold: bool = True) -> Maneuver:
     """Straight ahead, no steering.
 
@@ -83,10 +99,10 @@ def step_steer(
     -------
     Maneuver
     """
-    _check_positive("amplitude", amplitude)
+    _check_amplitude(amplitude)
     _check_positive("rate", rate)
     sgn = _direction_sign(direction)
-    t1 = start + amplitude / rate
+    t1 = start + _ramp_time(amplitude, rate)
     return Maneuver(
         "step",
         steer=profile([0.0, start, t1], [0.0, 0.0, sgn * amplitude])
@@ -124,9 +140,9 @@ def constant_steer(
     -------
     Maneuver
     """
-    m = step_steer(
-        amplitude, start, rate=amplitude / 1.0, direction=direction, duration=duration, speed_hold=speed_hold
-    )
+    _check_amplitude(amplitude)
+    rate = amplitude / 1.0 if amplitude > 0 else 1.0  # a 1 s ramp (straight ahead at 0)
+    m = step_steer(amplitude, start, rate=rate, direction=direction, duration=duration, speed_hold=speed_hold)
     return replace(m, name="constant", description=f"constant steer {amplitude / DEG:.1f} deg {direction}")
 
 
@@ -160,9 +176,10 @@ def ramp_steer(
     Maneuver
     """
     _check_positive("rate", rate)
-    _check_positive("maximum", maximum)
+    if not (math.isfinite(maximum) and maximum >= 0):
+        raise ManeuverError(f"maximum must be a finite number >= 0, got {maximum!r}")
     sgn = _direction_sign(direction)
-    t1 = start + maximum / rate
+    t1 = start + _ramp_time(maximum, rate)
     return Maneuver(
         "ramp",
         steer=profile([0.0, start, t1], [0.0, 0.0, sgn * maximum]),
@@ -264,7 +281,7 @@ def sine_with_dwell(
     -------
     Maneuver
     """
-    _check_positive("amplitude", amplitude)
+    _check_amplitude(amplitude)
     _check_positive("frequency", frequency)
     if not dwell >= 0:
         raise ManeuverError("dwell must be >= 0")
@@ -332,12 +349,12 @@ def fishhook(
     -------
     Maneuver
     """
-    _check_positive("amplitude", amplitude)
+    _check_amplitude(amplitude)
     _check_positive("rate", rate)
     _check_positive("trigger_rate", trigger_rate)
     sgn = _direction_sign(direction)
-    t_peak = start + amplitude / rate
-    t_cross = 2.0 * amplitude / rate
+    t_peak = start + _ramp_time(amplitude, rate)
+    t_cross = 2.0 * _ramp_time(amplitude, rate)
     steer = profile([0.0, start, t_peak], [0.0, 0.0, sgn * amplitude])
     after = profile(
         [0.0, t_cross, t_cross + hold, t_cross + hold + return_time],

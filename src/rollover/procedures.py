@@ -127,11 +127,17 @@ def build(
         return M.constant_steer(amp(), start, direction=direction)
     if name == "ramp":
         return M.ramp_steer(
-            rate or 50 * DEG, start, direction=direction, **({"maximum": amplitude} if amplitude else {})
+            rate or 50 * DEG,
+            start,
+            direction=direction,
+            **({"maximum": amplitude} if amplitude is not None else {}),
         )
     if name == "swept":
         return M.swept_steer(
-            start, rate or 13.5 * DEG, direction=direction, **({"maximum": amplitude} if amplitude else {})
+            start,
+            rate or 13.5 * DEG,
+            direction=direction,
+            **({"maximum": amplitude} if amplitude is not None else {}),
         )
     if name == "j-turn":
         return M.j_turn(amp(), start, **({"rate": rate} if rate else {}), direction=direction)

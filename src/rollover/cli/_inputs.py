@@ -8,7 +8,6 @@ in the unit the user typed (km/h, deg, s).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import click
@@ -217,15 +216,9 @@ def run_options(func):
 
 
 def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_file) -> M.Maneuver:
-    """The named maneuver; amplitude 0 is the same program with the handwheel held at zero."""
+    """The named maneuver; amplitude 0 is the same program with the handwheel at zero."""
     kwargs = {"direction": direction, "start": start, "table": table_file}
     kwargs["rate"] = None if rate is None else math.radians(rate)
-    if amplitude == 0 and name in AMPLITUDE_MANEUVERS:
-        # the builders refuse a zero amplitude (maneuvers.py): keep the program's length and
-        # speed hold, and drive straight ahead
-        shape = build(name, vehicle, speed, amplitude=math.radians(1.0), **kwargs)
-        held = M.straight(duration=shape.duration, speed_hold=shape.speed_hold)
-        return replace(held, name=shape.name, description=f"{name} at 0 deg handwheel (straight ahead)")
     amp = None if amplitude is None else math.radians(amplitude)
     return build(name, vehicle, speed, amplitude=amp, **kwargs)
 

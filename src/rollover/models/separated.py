@@ -75,7 +75,8 @@ AUX_LTR = 11
 AUX_VX, AUX_VY = 12, 13
 AUX_STEER, AUX_HANDWHEEL = 14, 15
 AUX_BANK, AUX_GRADE, AUX_CURVATURE = 16, 17, 18
-AUX_TIRE_DEFL_LEFT, AUX_TIRE_DEFL_RIGHT = 19, 20  # the less deflected of the side's two tires
+# the more deflected of the side's two tires: <= 0 only when both have lifted
+AUX_TIRE_DEFL_LEFT, AUX_TIRE_DEFL_RIGHT = 19, 20
 AUX_SLIP_ANGLE_FRONT, AUX_SLIP_ANGLE_REAR = 21, 22
 N_AUX = 23
 
@@ -148,7 +149,7 @@ def side_loads(p, z, roll, s_left, s_right, gz):
         f_spring += arb * (s - s_opp)
         out[k] = fz
         out[2 + k] = (fz + unsprung * gz - f_spring) / damping
-        out[4 + k] = min(tf, tr)
+        out[4 + k] = max(tf, tr)  # <= 0 only when both of the side's tires are off the ground
         out[6 + k] = myh
     return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]
 

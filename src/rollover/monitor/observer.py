@@ -381,9 +381,7 @@ def register_observer(kind: ObserverKind) -> None:
 
 
 register_observer(ObserverKind("full", FullCarObserver, FULL_CAR_STATES, FULL_CAR_MEASUREMENTS))
-register_observer(
-    ObserverKind("separated", SeparatedObserver, SEPARATED_STATES, SEPARATED_MEASUREMENTS)
-)
+register_observer(ObserverKind("separated", SeparatedObserver, SEPARATED_STATES, SEPARATED_MEASUREMENTS))
 OBSERVERS = tuple(OBSERVER_KINDS)  # the built-in kinds
 
 
