@@ -15,6 +15,7 @@ from rollover import load_vehicle, reference_steer_angle, simulate
 from rollover import maneuvers as M
 from rollover.estimation.runner import estimate
 from rollover.sensors import with_measurements
+from rollover.units import KMH
 
 OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 
@@ -26,7 +27,7 @@ def main() -> None:
     args = ap.parse_args()
     v = load_vehicle("thesis")
     a = reference_steer_angle(v)
-    res = simulate(v, M.sine_with_dwell(3 * a, duration=10.0), 80 / 3.6)
+    res = simulate(v, M.sine_with_dwell(3 * a, duration=10.0), 80 * KMH)
     log = with_measurements(res.table, seed=1).drop(columns=["roll"])
     out = {}
     for obs in OBSERVERS:

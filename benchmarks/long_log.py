@@ -25,6 +25,7 @@ from rollover.estimation.runner import estimate_stream
 from rollover.io import TableWriter
 from rollover.logs import iter_log
 from rollover.sensors import measure
+from rollover.units import KMH
 
 
 def main() -> None:
@@ -35,7 +36,7 @@ def main() -> None:
     args = ap.parse_args()
     v = load_vehicle("thesis")
     a = reference_steer_angle(v)
-    res = simulate(v, M.sine_with_dwell(2 * a, duration=60.0), 80 / 3.6, record_every=10)
+    res = simulate(v, M.sine_with_dwell(2 * a, duration=60.0), 80 * KMH, record_every=10)
     block = measure(res.table, seed=1)
     block = block.iloc[:-1]
     period = float(block["t"].iloc[-1] - block["t"].iloc[0]) + 0.01

@@ -25,6 +25,7 @@ from rollover.driver import NEVER
 from rollover.inputs import rhs_arguments
 from rollover.integrate import RK4, run_fixed_step
 from rollover.models import full_car as FC
+from rollover.units import KMH
 
 
 @njit(cache=False)
@@ -44,7 +45,7 @@ def main() -> None:
     args = ap.parse_args()
 
     vehicle = load_vehicle(args.vehicle)
-    speed = 80 / 3.6
+    speed = 80 * KMH
     man = M.fishhook(6.5 * reference_steer_angle(vehicle), duration=10.0)
     p = P.pack(vehicle)
     road = Road.flat()

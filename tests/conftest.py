@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from rollover import load_vehicle, reference_steer_angle, simulate
 from rollover import maneuvers as M
-
-DEG = math.pi / 180.0
+from rollover.units import KMH
 
 
 @pytest.fixture(scope="session")
@@ -30,4 +27,4 @@ def sedan_reference(sedan):
 @pytest.fixture(scope="session")
 def sedan_fishhook(sedan, sedan_reference):
     """Fishhook at 80 km/h: the default sedan lifts two wheels."""
-    return simulate(sedan, M.fishhook(6.5 * sedan_reference), speed=80 / 3.6)
+    return simulate(sedan, M.fishhook(6.5 * sedan_reference), speed=80 * KMH)

@@ -18,13 +18,15 @@ from hypothesis import strategies as st
 from rollover.cli import main
 from rollover.cli._common import KEY_PATTERN, UNIT_SUFFIXES, fail, json_key
 from rollover.logs import LogError, iter_log, read_log
+from rollover.units import GRAVITY, KMH
 
 # a float (or null) whose key names one of these is a time or duration: it ends in _s
 TIME_WORDS = ("time", "lift", "rollover", "caution", "warning", "countersteer", "duration", "horizon", "lead")
 # dimensionless figures: no unit suffix (README, "The command line")
 DIMENSIONLESS = re.compile(
     r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability"
-    r"|(oracle_)?(detection|false_alarm)_rate|roll_prediction_error_\d+ms(_rollover_runs)?_median)$"
+    r"|[a-z_]*_rate|brier_score(_lift)?|(caution|warning)_auc|[a-z_]*peak_abs_ltr|threshold"
+    r"|low|high|mean_predicted|observed|roll_prediction_error_\d+ms(_rollover_runs)?_median)$"
 )
 
 
@@ -83,25 +85,40 @@ def log(tmp_path_factory):
 
 
 def _fake_battery_runs() -> pd.DataFrame:
-    return pd.DataFrame(
-        {
-            "vehicle": ["tall_suv"] * 4,
-            "maneuver": ["fishhook"] * 4,
-            "speed_factor": [0.9, 0.95, 1.05, 1.1],
-            "rollover": [None, None, 2.0, 1.9],
-            "two_wheel_lift": [None, 1.6, 1.5, 1.4],
-            "first_warning": [None, 1.2, 1.1, 1.0],
-            "first_warning_p0.5": [None, 1.2, 1.1, 1.0],
-            "oracle_first_prediction": [None, None, 1.0, 0.9],
-            "detected": [False, False, True, True],
-            "false_alarm": [False, True, False, False],
-            "lead_time": [None, None, 0.4, 0.4],
-            "near_threshold": [False, True, True, False],
-            "roll_error_0.5s": [0.1] * 4,
-            "roll_error_1s": [0.2] * 4,
-            "roll_error_2s": [0.3] * 4,
+    """A made-up run table of the columns rollover.evaluate.run_one writes."""
+    from rollover.evaluate import THRESHOLDS
+    from rollover.scoring import judge_run
+
+    rows = []
+    events = [(None, None, None, None), (1.6, None, 1.2, 1.2), (1.5, 2.0, 1.1, 1.1), (1.4, 1.9, 1.0, 1.0)]
+    factors = (0.9, 0.95, 1.05, 1.1)
+    for i, ((lift, roll, caution, warning), factor) in enumerate(zip(events, factors, strict=True)):
+        row = {
+            "index": i,
+            "kind": "threshold",
+            "vehicle": "tall_suv",
+            "maneuver": "fishhook",
+            "speed_factor": factor,
+            "near_threshold": abs(factor - 1) <= 0.05,
+            "mismatched": i % 2 == 1,
+            "two_wheel_lift": lift,
+            "rollover": roll,
+            "peak_abs_ltr": 0.95 if lift is None else 1.0,
+            "first_caution": caution,
+            "first_warning": warning,
+            **judge_run(lift, roll, caution, warning).as_dict(),
+            "caution_score": 0.0 if caution is None else 0.9,
+            "warning_score": 0.0 if warning is None else 0.8,
+            "oracle_first_prediction": None if roll is None else 0.9,
+            "roll_error_0.5s": 0.1,
+            "roll_error_1s": 0.2,
+            "roll_error_2s": 0.3,
         }
-    )
+        for q in THRESHOLDS:
+            row[f"first_lift_p{q:g}"] = caution
+            row[f"first_rollover_p{q:g}"] = warning
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 @pytest.fixture
@@ -109,10 +126,11 @@ def fake_battery(monkeypatch):
     """run_battery replaced by the summary of a made-up table (the summary code is the real one)."""
     import rollover.evaluate as E
 
-    def run_battery(battery, progress=None):
+    def run_battery(battery, progress=None, workers=None):
         table = _fake_battery_runs()
         summary = E.summarise(table)
         summary["left_out_never_roll_over"] = ["tall_suv j-turn bank 0 deg"]
+        summary["_samples"] = pd.DataFrame({"run": [2], "t": [1.0], "p_lift": [0.5], "p_rollover": [0.4]})
         return table, summary
 
     monkeypatch.setattr(E, "run_battery", run_battery)
@@ -124,7 +142,7 @@ def quick_ranking(monkeypatch):
     import rollover.analysis.vehicle_observability as VO
     from rollover.procedures import build
 
-    monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(build("step", v, 60 / 3.6), 60 / 3.6)])
+    monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(build("step", v, 60 * KMH), 60 * KMH)])
 
 
 def _json_outputs(runner, log, tmp_path) -> dict[str, str]:
@@ -231,7 +249,7 @@ def test_evaluate_and_ranking_tables_keep_their_units(capsys, monkeypatch, colum
     out = capsys.readouterr().out
     _check_readable(out, [], ["lead_time_median_s", "roll_prediction_error_1000ms_rollover_runs_median"])
     if columns == "200":  # a table row: figure, value, unit
-        assert re.search(r"lead_time_median_s\W+0\.4\W+s\b", out)
+        assert re.search(r"lead_time_median_s\W+0\.4\W.*\bs\W*$", out, flags=re.M)
     ranking = [
         {
             "name": "ay + roll rate + suspension",
@@ -324,7 +342,7 @@ def test_map_refuses_an_unknown_target_and_unit_uses_our_names(runner, log, tmp_
     assert res.exit_code == 1 and "'meas_lat'" in res.output and "meas_ay" in res.output
     assert str(log) in res.output
     df = pd.read_csv(log).rename(columns={"meas_ay": "LatAcc"})
-    df["LatAcc"] = df["LatAcc"] / 9.81
+    df["LatAcc"] = df["LatAcc"] / GRAVITY
     theirs = tmp_path / "theirs.csv"
     df.to_csv(theirs, index=False)
     res = runner.invoke(

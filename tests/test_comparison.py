@@ -25,13 +25,14 @@ from rollover.analysis.comparison import (
     verdict,
 )
 from rollover.cli import main
+from rollover.units import KMH
 
 
 @pytest.fixture(scope="module")
 def suv_fishhook_80(suv):
     """The issue's run: tall SUV, 6.5 A fishhook at 80 km/h, full car and separated model."""
     man = M.fishhook(6.5 * reference_steer_angle(suv))
-    return compare_models(suv, man, 80 / 3.6, models=("full", "separated", "separated-pitch"))
+    return compare_models(suv, man, 80 * KMH, models=("full", "separated", "separated-pitch"))
 
 
 def _row(comp, model: str) -> pd.Series:
@@ -67,7 +68,7 @@ def test_separated_pitch_model_agrees_in_the_80_kmh_fishhook(suv_fishhook_80):
 
 def test_mild_run_agrees(suv):
     man = M.step_steer(reference_steer_angle(suv), start=0.5)
-    comp = compare_models(suv, man, 80 / 3.6, models=("full", "yaw-roll", "separated", "separated-pitch"))
+    comp = compare_models(suv, man, 80 * KMH, models=("full", "yaw-roll", "separated", "separated-pitch"))
     rows = comp.errors.set_index("model")
     assert (rows.loc[["yaw-roll", "separated", "separated-pitch"], "verdict"] == "agrees").all()
     assert rows["rollover_s"].isna().all() and rows["two_wheel_lift_s"].isna().all()
@@ -87,8 +88,8 @@ def _swap_sides(text: str) -> str:
 )
 def test_mirrored_maneuver_gives_the_same_verdict(suv, label, amplitude, models):
     man = M.fishhook(amplitude * reference_steer_angle(suv))
-    left = compare_models(suv, man, 80 / 3.6, models=models).errors
-    right = compare_models(suv, man.mirrored(), 80 / 3.6, models=models).errors
+    left = compare_models(suv, man, 80 * KMH, models=models).errors
+    right = compare_models(suv, man.mirrored(), 80 * KMH, models=models).errors
     assert list(left["verdict"]) == list(right["verdict"]), label
     for side in ("two_wheel_lift_side", "rollover_side"):
         assert [_swap_sides(s) if isinstance(s, str) else s for s in left[side]] == list(right[side])

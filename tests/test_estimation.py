@@ -23,13 +23,12 @@ from rollover.estimation.runner import estimate
 from rollover.logs import LogError, normalise, read_log
 from rollover.models.roll_plane import RollPlaneParams
 from rollover.sensors import DEFAULT_SENSORS, SensorSpec, measure, with_measurements
-
-DEG = math.pi / 180
+from rollover.units import DEG, GRAVITY, KMH
 
 
 @pytest.fixture(scope="module")
 def sine_log(sedan, sedan_reference):
-    r = simulate(sedan, M.sine_with_dwell(3 * sedan_reference), 80 / 3.6)
+    r = simulate(sedan, M.sine_with_dwell(3 * sedan_reference), 80 * KMH)
     return with_measurements(r.table, seed=11)
 
 
@@ -37,7 +36,7 @@ def sine_log(sedan, sedan_reference):
 
 
 def _pendulum_data(n=120, dt=0.02, seed=1):
-    args = TM.filter_args(np.array([9.81, 0.3, 1.0]))
+    args = TM.filter_args(np.array([GRAVITY, 0.3, 1.0]))
     rng = np.random.default_rng(seed)
     x = np.array([1.0, 0.0])
     zs = []
@@ -205,7 +204,7 @@ def test_observers_converge_from_a_wrong_initial_state(sedan, sine_log):
 
 
 def test_gyro_bias_makes_integration_drift_but_not_the_dynamic_observer(sedan, sedan_reference):
-    r = simulate(sedan, M.constant_steer(sedan_reference, duration=30.0), 80 / 3.6)
+    r = simulate(sedan, M.constant_steer(sedan_reference, duration=30.0), 80 * KMH)
     sensors = dict(DEFAULT_SENSORS)
     sensors["roll_rate"] = SensorSpec("roll_rate_body", noise=0.2 * DEG, bias=0.0)
     log = with_measurements(r.table, sensors, seed=2)
@@ -267,7 +266,7 @@ def test_accelerometer_and_tilt_read_the_bank_at_rest(sedan):
     log = with_measurements(r.table, quiet, seed=0)
     last = log.iloc[-1]
     assert last["meas_tilt"] == pytest.approx(10 * DEG + last["roll"], abs=0.05 * DEG)
-    assert last["meas_ay"] == pytest.approx(9.81 * math.sin(10 * DEG + last["roll"]), rel=1e-3)
+    assert last["meas_ay"] == pytest.approx(GRAVITY * math.sin(10 * DEG + last["roll"]), rel=1e-3)
 
 
 def test_dropouts_blank_the_signal(sedan_fishhook):
@@ -284,7 +283,7 @@ def test_log_mapping_units_and_errors(tmp_path):
         {"meas_roll_rate": "deg/s", "meas_ay": "g"},
     )
     assert out["meas_roll_rate"].iloc[2] == pytest.approx(20 * DEG)
-    assert out["meas_ay"].iloc[2] == pytest.approx(0.2 * 9.81)
+    assert out["meas_ay"].iloc[2] == pytest.approx(0.2 * GRAVITY)
     with pytest.raises(LogError, match="not strictly increasing at line 4"):
         normalise(pd.DataFrame({"t": [0.0, 0.1, 0.1], "meas_ay": [0, 0, 0]}))
     with pytest.raises(LogError, match="no time column"):
@@ -345,7 +344,7 @@ def test_cli_estimate_and_estimate_cg(tmp_path, sine_log):
 
 def test_thesis_observer_takes_bank_and_grade_as_known_inputs(sedan, sedan_reference):
     road = Road.constant(bank=5 * DEG, grade=4 * DEG)
-    r = simulate(sedan, M.constant_steer(sedan_reference, start=1.0, duration=6.0), 70 / 3.6, road)
+    r = simulate(sedan, M.constant_steer(sedan_reference, start=1.0, duration=6.0), 70 * KMH, road)
     log = with_measurements(r.table, seed=9)
     truth = log["roll"].to_numpy()
     known = log.drop(columns=["roll"]).assign(road_bank=5 * DEG, road_grade=4 * DEG)

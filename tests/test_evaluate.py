@@ -1,43 +1,159 @@
-"""The scenario battery: its plan straddles the threshold, and the figures follow the runs."""
+"""The scenario battery: its plan, mismatch and normal driving reach the runs, the figures
+follow the runs, and the result does not depend on the worker count."""
 
 from __future__ import annotations
 
 import json
+import math
 
+import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.evaluate import Battery, BatteryError, near_threshold, summarise
+from rollover.evaluate import (
+    NEAR_HIGH,
+    NEAR_LOW,
+    THRESHOLDS,
+    Battery,
+    BatteryError,
+    RunSpec,
+    near_threshold,
+    run_battery,
+    run_one,
+    summarise,
+)
+from rollover.normal_driving import scenarios
+from rollover.scoring import judge_run
+from rollover.units import KMH
 
 
-def test_default_battery_has_at_least_200_runs_half_near_the_threshold():
+def test_default_battery_composition():
     b = Battery()
     # two of the eight combinations (tall_suv J-turn, both banks) never roll over: left out
-    assert b.size * 6 / 8 >= 200
+    threshold = 6 * len(b.speed_factors) * len(b.seeds) * len(b.mismatch)
+    normal = len(b.vehicles) * len(scenarios()) * len(b.normal_seeds) * len(b.mismatch)
+    assert threshold >= 400 and normal >= 40
+    assert True in b.mismatch and False in b.mismatch  # every run with and without mismatch
     near = [f for f in b.speed_factors if near_threshold(f)]
-    assert len(near) / len(b.speed_factors) >= 0.5
+    assert len(near) / len(b.speed_factors) >= 0.45
     assert any(f < 1 for f in near) and any(f > 1 for f in near)
+    assert sum(NEAR_LOW <= f <= NEAR_HIGH for f in b.speed_factors) >= 4
+
+
+def _small(tmp_path, text: str) -> tuple[dict, pd.DataFrame]:
+    battery = tmp_path / "b.toml"
+    battery.write_text(text)
+    out = tmp_path / "ev"
+    result = CliRunner().invoke(
+        main, ["evaluate", "--battery", str(battery), "--out", str(out), "--workers", "1", "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    return json.loads(result.output), pd.read_csv(out / "runs.csv")
 
 
 def test_small_battery_end_to_end(tmp_path):
-    battery = tmp_path / "b.toml"
-    battery.write_text(
-        'vehicles = ["tall_suv"]\nmaneuvers = ["fishhook"]\nbanks = [0.0]\nspeed_factors = [0.9, 1.1]\n'
-        "seeds = [1]\nduration = 5.0\n"
+    summary, runs = _small(
+        tmp_path,
+        'vehicles = ["tall_suv"]\nmaneuvers = ["fishhook"]\nbanks_deg = [0.0]\nspeed_factors = [0.85, 1.1]\n'
+        "seeds = [1]\nduration_s = 5.0\nmismatch = [false]\nnormal_driving = false\n",
     )
-    out = tmp_path / "ev"
-    result = CliRunner().invoke(main, ["evaluate", "--battery", str(battery), "--out", str(out), "--json"])
-    assert result.exit_code == 0, result.output
-    summary = json.loads(result.output)
-    runs = pd.read_csv(out / "runs.csv")
     assert summary["runs"] == len(runs) == 2
     # below the critical speed no rollover, above it a rollover -- by construction
     assert runs.sort_values("speed_factor")["rollover"].notna().tolist() == [False, True]
-    assert summary["detection_rate"] == 1.0 and summary["false_alarm_rate"] == 0.0
-    assert summary["lead_time_median_s"] > 0
-    assert (out / "evaluation.png").exists()
+    for key in (
+        "tip_up_detection_rate",
+        "rollover_warned_before_lift_rate",
+        "lead_time_median_s",
+        "lead_time_p5_s",
+        "nuisance_rate",
+        "normal_driving_alerts",
+        "over_warning_rate",
+        "brier_score",
+    ):
+        assert key in summary
+    assert summary["rollover_warned_before_rollover_rate"] == 1.0
+    assert 0.0 <= summary["brier_score"] <= 1.0
+    assert (tmp_path / "ev" / "evaluation.png").exists() and (tmp_path / "ev" / "calibration.png").exists()
+
+
+def test_mismatched_runs_differ_from_the_nominal_and_repeat_from_the_seed():
+    b = Battery(vehicles=("tall_suv",), maneuvers=("fishhook",), banks=(0.0,), duration=4.0)
+    speed = 70 * KMH
+    common = dict(
+        kind="threshold", vehicle="tall_suv", maneuver="fishhook", bank=0.0, speed=speed, speed_factor=0.9
+    )
+    nominal, _ = run_one(RunSpec(0, **common, seed=3, mismatched=False), b)
+    drawn, _ = run_one(RunSpec(1, **common, seed=3, mismatched=True), b)
+    again, _ = run_one(RunSpec(2, **common, seed=3, mismatched=True), b)
+    assert nominal["mismatch_payload_kg"] == 0.0 and drawn["mismatch_payload_kg"] != 0.0
+    assert drawn["peak_roll_deg"] != nominal["peak_roll_deg"]  # the truth itself moved
+    assert {k: v for k, v in drawn.items() if k != "index"} == {
+        k: v for k, v in again.items() if k != "index"
+    }
+
+
+def test_results_do_not_depend_on_the_worker_count():
+    b = Battery(
+        vehicles=("tall_suv",),
+        maneuvers=("fishhook",),
+        banks=(0.0,),
+        speed_factors=(0.9, 1.05),
+        seeds=(1,),
+        duration=4.0,
+        normal_driving=False,
+    )
+    one, s1 = run_battery(b, workers=1)
+    two, s2 = run_battery(b, workers=2)
+    pd.testing.assert_frame_equal(one, two)
+    pd.testing.assert_frame_equal(s1.pop("_samples"), s2.pop("_samples"))
+    assert json.dumps(s1, default=str) == json.dumps(s2, default=str)
+
+
+def _row(**kw) -> dict:
+    base = {
+        "index": kw.pop("index"),
+        "kind": "threshold",
+        "speed_factor": kw.pop("speed_factor", 0.9),
+        "near_threshold": False,
+        "mismatched": kw.pop("mismatched", False),
+        "peak_abs_ltr": kw.pop("peak_abs_ltr", 0.9),
+        "caution_score": kw.pop("caution_score", 0.0),
+        "warning_score": kw.pop("warning_score", 0.0),
+        "oracle_first_prediction": None,
+        **{f"roll_error_{h}s": 0.1 for h in ("0.5", "1", "2")},
+    }
+    lift, roll, caution, warning = kw["lift"], kw["roll"], kw["caution"], kw["warning"]
+    base.update(two_wheel_lift=lift, rollover=roll, first_caution=caution, first_warning=warning)
+    base.update(judge_run(lift, roll, caution, warning).as_dict())
+    for q in THRESHOLDS:
+        base[f"first_lift_p{q:g}"] = caution
+        base[f"first_rollover_p{q:g}"] = warning
+    return base
+
+
+def test_summary_counts_on_constructed_runs():
+    rows = [
+        _row(index=0, lift=2.0, roll=3.0, caution=1.0, warning=1.5),  # rollover warned 0.5 s before lift
+        _row(index=1, lift=2.0, roll=3.0, caution=1.9, warning=2.2),  # warned after the lift
+        _row(index=2, lift=2.0, roll=None, caution=1.2, warning=1.4),  # over-warning
+        _row(index=3, lift=None, roll=None, caution=2.0, warning=None, peak_abs_ltr=0.97),  # nuisance
+        _row(index=4, lift=None, roll=None, caution=None, warning=None),
+        {
+            **_row(index=5, lift=None, roll=None, caution=None, warning=None),
+            "kind": "normal",
+            "speed_factor": math.nan,
+        },
+    ]
+    s = summarise(pd.DataFrame(rows))
+    assert s["lift_runs"] == 3 and s["rollover_runs"] == 2 and s["no_lift_runs"] == 2
+    assert s["tip_up_detection_rate"] == 1.0
+    assert s["rollover_warned_before_lift_rate"] == 0.5 and s["rollover_warned_before_rollover_rate"] == 1.0
+    assert s["nuisance_rate"] == 0.5 and s["nuisance_peak_abs_ltr"] == [0.97]
+    assert s["over_warning_rate"] == 1.0
+    assert s["normal_driving_runs"] == 1 and s["normal_driving_alerts"] == 0
+    np.testing.assert_allclose(s["lead_time_median_s"], 0.8)  # leads 1.0, 0.1, 0.8
 
 
 def test_bad_battery_is_named(tmp_path):
@@ -48,22 +164,12 @@ def test_bad_battery_is_named(tmp_path):
     bad.write_text('maneuvers = ["moonwalk"]\n')
     with pytest.raises(BatteryError, match="moonwalk"):
         Battery.from_toml(bad)
-
-
-def test_summary_counts():
-    runs = pd.DataFrame(
-        {
-            "rollover": [3.0, None, 2.0, None],
-            "two_wheel_lift": [2.0, 1.5, 1.5, None],
-            "detected": [True, False, False, False],
-            "false_alarm": [False, True, False, False],
-            "lead_time": [0.5, None, None, None],
-            "near_threshold": [True, True, False, False],
-            "roll_error_0.5s": [0.1] * 4,
-            "roll_error_1s": [0.2] * 4,
-            "roll_error_2s": [0.3] * 4,
-        }
-    )
-    s = summarise(runs)
-    assert s["detection_rate"] == 0.5 and s["false_alarm_rate"] == 0.5
-    assert s["lead_time_median_s"] == 0.5 and s["tip_up_runs_without_rollover"] == 1
+    bad.write_text("mismatch = [1]\n")
+    with pytest.raises(BatteryError, match="mismatch"):
+        Battery.from_toml(bad)
+    bad.write_text("[mismatch_factors]\ncg_height = 3.0\n")
+    with pytest.raises(BatteryError, match="cg_height"):
+        Battery.from_toml(bad)
+    bad.write_text('normal_driving = "yes"\n')
+    with pytest.raises(BatteryError, match="normal_driving"):
+        Battery.from_toml(bad)

@@ -11,8 +11,8 @@ from rollover import Road, load_vehicle, preset_names, simulate
 from rollover import maneuvers as M
 from rollover.models import full_car as FC
 from rollover.procedures import reference_steer_angle
+from rollover.units import DEG, GRAVITY, KMH, MPH
 
-DEG = math.pi / 180.0
 RATES = ["vx_road", "vy_road", "vz", "yaw_rate", "pitch_rate", "roll_rate"]
 
 
@@ -53,20 +53,20 @@ def test_left_and_right_turns_mirror(sedan, sedan_reference):
 def test_steady_state_cornering_kinematics_and_outward_roll(name, request):
     v = load_vehicle(name)
     a_ref = reference_steer_angle(v)
-    r = simulate(v, M.constant_steer(a_ref, start=0.5), speed=80 / 3.6, duration=8.0)
+    r = simulate(v, M.constant_steer(a_ref, start=0.5), speed=80 * KMH, duration=8.0)
     last = r.table.iloc[-200:]
     # steady: a_y = v r (2 %), in the range the reference angle is made for
     ay, vr = last["ay"].mean(), (last["vx"] * last["yaw_rate"]).mean()
     assert ay == pytest.approx(vr, rel=0.02)
-    assert 0.25 * 9.81 < ay < 0.45 * 9.81
+    assert 0.25 * GRAVITY < ay < 0.45 * GRAVITY
     assert last["ay"].std() < 1e-3 * abs(ay)
     # a left turn rolls the body right side down (positive roll), outward, and loads the right
     assert last["roll"].mean() > 0 and last["ltr"].mean() > 0
     # roll gradient in the range of real cars (2-12 deg/g with no roll centre above ground)
-    gradient = math.degrees(last["roll"].mean()) / (ay / 9.81)
+    gradient = math.degrees(last["roll"].mean()) / (ay / GRAVITY)
     assert 2.0 < gradient < 12.0
     # load transfer of a rigid vehicle 2 a h / (T g) plus the roll's CG shift, not less
-    rigid = 2 * ay * v.body.cg_height / (v.track * 9.81)
+    rigid = 2 * ay * v.body.cg_height / (v.track * GRAVITY)
     assert rigid <= last["ltr"].mean() < 1.25 * rigid
 
 
@@ -92,7 +92,7 @@ def test_bank_at_rest_loads_the_low_side(sedan):
     # the body leans further toward the low side on its springs (positive roll), and the
     # accelerometer on it reads the gravity component of bank + roll, leftward
     assert last["roll"] > 0
-    assert last["ay_body"] == pytest.approx(9.81 * math.sin(10 * DEG + last["roll"]), rel=0.01)
+    assert last["ay_body"] == pytest.approx(GRAVITY * math.sin(10 * DEG + last["roll"]), rel=0.01)
 
 
 def test_wheel_lift_zeroes_load_and_force(sedan_fishhook):
@@ -116,7 +116,7 @@ def test_tall_suv_rolls_over_in_a_fishhook_near_50_mph(suv):
     a = reference_steer_angle(suv)
     verdicts = {}
     for mph in (35.0, 50.0):
-        r = simulate(suv, M.fishhook(6.5 * a), speed=mph * 0.44704)
+        r = simulate(suv, M.fishhook(6.5 * a), speed=mph * MPH)
         verdicts[mph] = r.events["rollover"] is not None
         if verdicts[mph]:
             assert r.events["two_wheel_lift"] < r.events["rollover"]
@@ -131,7 +131,7 @@ def test_grade_decelerates_a_coasting_car(sedan):
     # (m + 4 I_wheel / r_e^2) a = m g sin(grade): the wheels' rotary inertia adds to the mass
     re = sedan.tire.radius - np.array(sedan.static_loads) / sedan.tire.vertical_stiffness
     m_eff = sedan.body.mass + (sedan.tire.wheel_inertia / re**2).sum()
-    assert decel == pytest.approx(9.81 * math.sin(5 * DEG) * sedan.body.mass / m_eff, rel=0.01)
+    assert decel == pytest.approx(GRAVITY * math.sin(5 * DEG) * sedan.body.mass / m_eff, rel=0.01)
 
 
 def test_curved_road_rotates_the_road_frame(sedan):

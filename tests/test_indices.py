@@ -10,6 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from rollover import indices as I
+from rollover.units import GRAVITY, KMH
 
 
 def test_ltr_limits_and_symmetry():
@@ -29,10 +30,10 @@ def test_ltr_of_the_simulation_matches_its_tire_loads(sedan_fishhook):
 
 def test_rollover_index_reduces_to_rigid_vehicle_and_approximation():
     h, t = 0.7, 1.45
-    ay = 0.5 * 9.81
+    ay = 0.5 * GRAVITY
     assert I.rollover_index(ay, 0.0, h, t) == pytest.approx(I.rollover_index_approx(ay, h, t))
     # tip-up of a rigid vehicle: a_y / g = SSF gives R = 1
-    assert I.rollover_index_approx(I.static_stability_factor(t, h) * 9.81, h, t) == pytest.approx(1.0)
+    assert I.rollover_index_approx(I.static_stability_factor(t, h) * GRAVITY, h, t) == pytest.approx(1.0)
     # roll adds to R in the direction of the turn
     assert I.rollover_index(ay, 0.05, h, t) > I.rollover_index_approx(ay, h, t)
     assert I.critical_roll(t, h) == pytest.approx(math.atan(t / (2 * h)))
@@ -46,7 +47,7 @@ def test_rollover_index_against_the_full_car_in_a_steady_turn(sedan, sedan_refer
     from rollover import maneuvers as M
     from rollover import simulate
 
-    r = simulate(sedan, M.constant_steer(2 * sedan_reference, start=0.5), 80 / 3.6, duration=6.0)
+    r = simulate(sedan, M.constant_steer(2 * sedan_reference, start=0.5), 80 * KMH, duration=6.0)
     last = r.table.iloc[-1]
     est = I.rollover_index(last["ay"], last["roll"], sedan.body.cg_height, sedan.track)
     assert est == pytest.approx(last["ltr"], rel=0.08)

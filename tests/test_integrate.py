@@ -12,6 +12,7 @@ from rollover import simulate
 from rollover.driver import N_SETTINGS, NEVER
 from rollover.integrate import METHODS, forced_oscillator_rhs, run_fixed_step
 from rollover.models import full_car as FC
+from rollover.units import KMH
 
 
 @pytest.mark.parametrize("tab", list(METHODS.values()), ids=list(METHODS))
@@ -97,8 +98,8 @@ def test_rk4_fourth_order_on_the_full_car_model(sedan, sedan_reference):
 
 def test_adaptive_reference_agrees_with_rk4(sedan, sedan_reference):
     man = M.sine_with_dwell(2.0 * sedan_reference)
-    fixed = simulate(sedan, man, speed=80 / 3.6, duration=4.0, dt=1e-3)
-    ref = simulate(sedan, man, speed=80 / 3.6, duration=4.0, dt=1e-3, adaptive=True, rtol=1e-9, atol=1e-11)
+    fixed = simulate(sedan, man, speed=80 * KMH, duration=4.0, dt=1e-3)
+    ref = simulate(sedan, man, speed=80 * KMH, duration=4.0, dt=1e-3, adaptive=True, rtol=1e-9, atol=1e-11)
     n = min(len(fixed.table), len(ref.table))
     diff = np.abs(fixed.table["roll"].to_numpy()[:n] - ref.table["roll"].to_numpy()[:n])
     assert diff.max() < math.radians(0.01)

@@ -42,4 +42,4 @@ def test_kernel_caches_are_stamped_with_every_compiled_module(tmp_path):
     (tmp_path / "model.py").write_text("from ._jit import jit\nX = 1\n")
     assert _jit.compiled_sources_fingerprint(tmp_path) != before
     impl = caching.CompileResultCacheImpl(full_car.full_car_rhs.py_func)
-    assert impl.locator.get_source_stamp() == _jit.compiled_sources_fingerprint()
+    assert impl.locator.get_source_stamp() == _jit._FINGERPRINT  # (fixed at import)

@@ -13,16 +13,15 @@ from rollover import maneuvers as M
 from rollover import simulate
 from rollover.maneuvers import ManeuverError
 from rollover.procedures import reference_steer_angle
-
-DEG = math.pi / 180.0
+from rollover.units import DEG, GRAVITY, KMH
 
 
 def test_reference_angle_gives_0p3_g(sedan, sedan_reference):
     """A quasi-static sweep (1 deg/s) finds the steady-state angle for 0.3 g; the standard
     13.5 deg/s sweep finds a larger one because the response lags the ramp."""
     quasi_static = reference_steer_angle(sedan, rate=1.0 * DEG)
-    r = simulate(sedan, M.constant_steer(quasi_static, start=0.5), speed=80 / 3.6, duration=8.0)
-    assert r.table["ay"].iloc[-100:].mean() == pytest.approx(0.3 * 9.81, rel=0.03)
+    r = simulate(sedan, M.constant_steer(quasi_static, start=0.5), speed=80 * KMH, duration=8.0)
+    assert r.table["ay"].iloc[-100:].mean() == pytest.approx(0.3 * GRAVITY, rel=0.03)
     assert quasi_static < sedan_reference < 1.3 * quasi_static
     assert 5 * DEG < sedan_reference < 60 * DEG
 
@@ -81,7 +80,7 @@ def test_iso_lane_change_geometry():
 
 
 def test_double_lane_change_follows_the_course_curvature(sedan):
-    speed = 40 / 3.6
+    speed = 40 * KMH
     m = M.double_lane_change(sedan, speed, lead=0.0)
     s, y = M.iso_lane_change_path(sedan.body.track_front + 0.2)
     # handwheel = ratio * atan(L * curvature) at the time the course reaches each point

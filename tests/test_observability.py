@@ -21,6 +21,7 @@ from rollover.analysis.observability import (
     observability_matrix,
 )
 from rollover.procedures import build
+from rollover.units import KMH
 
 
 def _stable_system(seed: int, n: int = 4, p: int = 2):
@@ -119,8 +120,8 @@ def test_table_3_1_pitch_matters_least_for_roll(sedan):
     from rollover.analysis.vehicle_observability import trajectory_gramian
     from rollover.models import full_car as FC
 
-    man = build("sine-with-dwell", sedan, 80 / 3.6)
-    w = normalised(trajectory_gramian(sedan, man, 80 / 3.6, None, points=6).total)
+    man = build("sine-with-dwell", sedan, 80 * KMH)
+    w = normalised(trajectory_gramian(sedan, man, 80 * KMH, None, points=6).total)
     roll = np.abs(w[:, FC.ROLL])
     assert roll[FC.ROLL] == pytest.approx(1.0)
     pitch = min(roll[FC.PITCH], roll[FC.PITCH_RATE])
@@ -132,9 +133,9 @@ def test_sensor_bounds_order_as_information_must(sedan):
     """Adding sensors can only add information: a superset's bound is never worse."""
     from rollover.analysis.vehicle_observability import trajectory_gramian, variance_bounds
 
-    man = build("sine-with-dwell", sedan, 80 / 3.6)
-    small = variance_bounds(trajectory_gramian(sedan, man, 80 / 3.6, ["vx", "ay"], points=4))
-    large = variance_bounds(trajectory_gramian(sedan, man, 80 / 3.6, ["vx", "ay", "roll_rate"], points=4))
+    man = build("sine-with-dwell", sedan, 80 * KMH)
+    small = variance_bounds(trajectory_gramian(sedan, man, 80 * KMH, ["vx", "ay"], points=4))
+    large = variance_bounds(trajectory_gramian(sedan, man, 80 * KMH, ["vx", "ay", "roll_rate"], points=4))
     assert large[0] <= small[0] * (1 + 1e-9) and large[1] <= small[1] * (1 + 1e-9)
 
 

@@ -15,8 +15,8 @@ from rollover.analysis.switching import switching_error_study
 from rollover.cli import main
 from rollover.models.roll_plane import RollPlaneParams, constant_lateral_acceleration_response
 from rollover.registry import MODELS
+from rollover.units import KMH
 
-DEG = math.pi / 180.0
 REDUCED = ["yaw-roll", "separated", "separated-pitch", "roll-plane"]
 
 
@@ -67,7 +67,7 @@ def test_switching_scheme_orders_and_stability(sedan, sedan_reference):
     study = switching_error_study(
         sedan,
         M.sine_with_dwell(2 * sedan_reference, start=0.5),
-        80 / 3.6,
+        80 * KMH,
         taus=(0.001, 0.002, 0.004, 0.008),
         duration=3.0,
     )
@@ -82,18 +82,18 @@ def test_switching_scheme_orders_and_stability(sedan, sedan_reference):
 def test_explicit_euler_switching_is_stable_at_default_tau(sedan, sedan_reference):
     """(4.7): Euler with switching at tau = 1 ms stays bounded and near the RK4 solution."""
     man = M.sine_with_dwell(2 * sedan_reference, start=0.5)
-    euler = simulate(sedan, man, 80 / 3.6, model="separated", method="euler", tau=1e-3, duration=4.0)
-    rk4 = simulate(sedan, man, 80 / 3.6, model="separated", method="rk4", tau=1e-3, duration=4.0)
+    euler = simulate(sedan, man, 80 * KMH, model="separated", method="euler", tau=1e-3, duration=4.0)
+    rk4 = simulate(sedan, man, 80 * KMH, model="separated", method="rk4", tau=1e-3, duration=4.0)
     diff = np.abs(euler.table["roll"].to_numpy() - rk4.table["roll"].to_numpy())
     assert np.isfinite(diff).all() and diff.max() < math.radians(0.2)
 
 
 def test_separated_model_approaches_integrated_as_tau_shrinks(sedan, sedan_reference):
     man = M.sine_with_dwell(2 * sedan_reference, start=0.5)
-    ref = simulate(sedan, man, 80 / 3.6, model="yaw-roll", duration=4.0).table
+    ref = simulate(sedan, man, 80 * KMH, model="yaw-roll", duration=4.0).table
     errs = []
     for tau in (0.008, 0.004, 0.002, 0.001):
-        r = simulate(sedan, man, 80 / 3.6, model="separated", tau=tau, duration=4.0).table
+        r = simulate(sedan, man, 80 * KMH, model="separated", tau=tau, duration=4.0).table
         d = np.interp(ref["t"], r["t"], r["roll"]) - ref["roll"]
         errs.append(float(np.sqrt(np.mean(d**2))))
     assert all(a >= b for a, b in zip(errs, errs[1:], strict=False))  # shrinks with tau
@@ -103,13 +103,13 @@ def test_separated_model_approaches_integrated_as_tau_shrinks(sedan, sedan_refer
 
 def test_separated_pitch_converges_to_full_car(sedan, sedan_reference):
     man = M.sine_with_dwell(3 * sedan_reference, start=0.5)
-    full = simulate(sedan, man, 80 / 3.6, duration=3.0, dt=5e-4).table
+    full = simulate(sedan, man, 80 * KMH, duration=3.0, dt=5e-4).table
     errs = []
     for tau in (0.004, 0.002, 0.001):
         r = simulate(
             sedan,
             man,
-            80 / 3.6,
+            80 * KMH,
             model="separated-pitch",
             tau=tau,
             n_inner=max(1, int(tau / 5e-4)),
@@ -188,7 +188,7 @@ def test_cli_model_option_and_compare_models():
 def test_separated_two_wheel_lift_is_the_side_losing_all_its_load(suv):
     from rollover import reference_steer_angle
 
-    r = simulate(suv, M.fishhook(6.5 * reference_steer_angle(suv)), 80 / 3.6, model="separated")
+    r = simulate(suv, M.fishhook(6.5 * reference_steer_angle(suv)), 80 * KMH, model="separated")
     t_lift = r.events["two_wheel_lift"]
     df = r.table
     side = "left" if np.interp(t_lift, df["t"], df["roll"]) > 0.0 else "right"  # the raised side

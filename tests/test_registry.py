@@ -27,6 +27,7 @@ from rollover.registry import (
 )
 from rollover.road import Road
 from rollover.simulate import SimulationError
+from rollover.units import KMH
 
 HANDWHEEL = 0.1
 
@@ -110,7 +111,7 @@ def test_model_options_are_not_vehicle_data_nor_driver_settings(sedan):
     assert args.settings.shape == (N_SETTINGS,) and args.p is p
     assert args.options.pitch_locked and not args.options.free_rolling
     # the yaw-roll model is the full car with the pitch lock in its options
-    res = simulate(sedan, M.fishhook(1.5), 80 / 3.6, model="yaw-roll", duration=2.0)
+    res = simulate(sedan, M.fishhook(1.5), 80 * KMH, model="yaw-roll", duration=2.0)
     assert np.all(res.table["pitch"] == 0.0) and np.all(res.table["pitch_rate"] == 0.0)
     assert get_model("yaw-roll").options(sedan).pitch_locked
     assert not get_model("full").options(sedan).pitch_locked

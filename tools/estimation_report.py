@@ -22,7 +22,7 @@ from rollover import maneuvers as M  # noqa: E402
 from rollover.estimation.cg_height import RlsSettings  # noqa: E402
 from rollover.estimation.runner import estimate, estimate_cg_height  # noqa: E402
 from rollover.sensors import sensor_table, with_measurements  # noqa: E402
-from rollover.units import DEG  # noqa: E402
+from rollover.units import DEG, KMH  # noqa: E402
 
 OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "thesis")
 
@@ -31,21 +31,21 @@ def cases(v):
     a = reference_steer_angle(v)
     bank_road = Road.piecewise([0.0, 30.0], bank=[0.0, 25 * DEG])
     return [
-        ("constant steer 1.5 A", M.constant_steer(1.5 * a, duration=10.0), 80 / 3.6, None, 0.0),
+        ("constant steer 1.5 A", M.constant_steer(1.5 * a, duration=10.0), 80 * KMH, None, 0.0),
         (
             "ramp steer 10 deg/s to 3 A",
             M.ramp_steer(10 * DEG, maximum=3 * a, duration=10.0),
-            80 / 3.6,
+            80 * KMH,
             None,
             0.0,
         ),
-        ("swept steer 13.5 deg/s to 3 A", M.swept_steer(maximum=3 * a, duration=10.0), 80 / 3.6, None, 0.0),
-        ("double lane change, 60 km/h", M.double_lane_change(v, 60 / 3.6), 60 / 3.6, None, 0.0),
-        ("sine with dwell 3 A", M.sine_with_dwell(3 * a), 80 / 3.6, None, 0.0),
+        ("swept steer 13.5 deg/s to 3 A", M.swept_steer(maximum=3 * a, duration=10.0), 80 * KMH, None, 0.0),
+        ("double lane change, 60 km/h", M.double_lane_change(v, 60 * KMH), 60 * KMH, None, 0.0),
+        ("sine with dwell 3 A", M.sine_with_dwell(3 * a), 80 * KMH, None, 0.0),
         (
             "turn on a 25 deg bank (known)",
             M.constant_steer(a, start=2.0, duration=8.0),
-            80 / 3.6,
+            80 * KMH,
             bank_road,
             25 * DEG,
         ),
@@ -121,7 +121,7 @@ def _convergence(t, h, true, t_start):
 def cg_section(v, figs):
     a = reference_steer_angle(v)
     true = v.body.cg_height
-    res = simulate(v, M.constant_steer(1.5 * a, start=1.0, duration=20.0), 80 / 3.6)
+    res = simulate(v, M.constant_steer(1.5 * a, start=1.0, duration=20.0), 80 * KMH)
     log = with_measurements(res.table, seed=3)
     t = log["t"].to_numpy()
     rows = [
@@ -159,7 +159,7 @@ def cg_section(v, figs):
     axes[0].set_ylabel("estimated CG height [m]")
     axes[0].legend()
     # formulation 1 vs 2 in swept steer
-    res = simulate(v, M.swept_steer(maximum=3 * a, duration=14.0), 80 / 3.6)
+    res = simulate(v, M.swept_steer(maximum=3 * a, duration=14.0), 80 * KMH)
     log = with_measurements(res.table, seed=4)
     rows.append(
         "\nSwept steer 13.5 deg/s to 3 A, variable forgetting: formulation 1 (steady state) against "

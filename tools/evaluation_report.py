@@ -23,6 +23,7 @@ from rollover import load_vehicle
 from rollover.cases import CASES, case_figure, run_cases
 from rollover.evaluate import Battery, battery_figure, run_battery
 from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
+from rollover.units import KMH, MPH
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -107,7 +108,7 @@ def design_checks() -> dict:
     suv = load_vehicle(SAMPLE_VEHICLE)
     # 1. the wheel-spin eigenvalues on a J-turn and what they do to a 10 ms prediction
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 * KMH, duration=5.0)
     k = 800
     x = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
     hw = float(truth.table["handwheel"].iloc[k])
@@ -129,7 +130,7 @@ def design_checks() -> dict:
     out["ttr_free_10ms"] = FastPredictor(sedan, horizon=3.0).predict(x, hw)[0]
     # 2. separated-model EKF against the full-car EKF on the sample log
     log = pd.read_csv(sample_log_path())
-    speed = 50 * 0.44704
+    speed = 50 * MPH
     full_truth = simulate(suv, build("fishhook", suv, speed), speed, duration=3.0, dt=1e-3, record_every=10)
     tlog = with_measurements(full_truth.table, seed=7)
     z_all = measurement_matrix(tlog)
@@ -149,7 +150,7 @@ def design_checks() -> dict:
         errs[name] = np.sqrt(np.mean(np.array(e) ** 2, axis=0))
     out["estimator_errors"] = errs
     # 3. steering extrapolation in a fishhook that only tips up
-    speed = 45 * 0.44704
+    speed = 45 * MPH
     tip = simulate(suv, build("fishhook", suv, speed), speed, duration=6.0, dt=1e-3, record_every=10)
     tip_log = with_measurements(tip.table, seed=1)
     out["tip_up_45mph"] = {
@@ -169,7 +170,7 @@ def design_checks() -> dict:
     heights = []
     for dh in (0.0, 0.10):
         tv = sedan.with_changes(body={"cg_height": sedan.body.cg_height + dh})
-        sine = simulate(tv, M.sine_with_dwell(3 * a, duration=8.0), 80 / 3.6, dt=1e-3, record_every=10)
+        sine = simulate(tv, M.sine_with_dwell(3 * a, duration=8.0), 80 * KMH, dt=1e-3, record_every=10)
         mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
         run_over(mon, with_measurements(sine.table, seed=4))
         heights.append(mon.cg_height)
@@ -317,7 +318,7 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "deg; entry speeds at",
         f"{', '.join(f'{f:g}' for f in battery.speed_factors)} times each combination's critical speed",
         f"(found by bisection on the truth); sensor seeds {', '.join(str(x) for x in battery.seeds)}. Left out",
-        f"because they never roll over below {battery.max_speed * 3.6:.0f} km/h:",
+        f"because they never roll over below {battery.max_speed / KMH:.0f} km/h:",
         f"{', '.join(s['left_out_never_roll_over']) or 'none'}.",
         "",
         f"- runs: {s['runs']}",

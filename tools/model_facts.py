@@ -18,7 +18,7 @@ from rollover import params as P
 from rollover.inputs import rhs_arguments
 from rollover.models import full_car as FC
 from rollover.tire import cornering_stiffness, lateral_curve
-from rollover.units import DEG, GRAVITY
+from rollover.units import DEG, GRAVITY, KMH, MPH
 from rollover.vehicle import spring_force
 
 
@@ -43,7 +43,7 @@ def jacobian_eigenvalues(vehicle, speed):
 
 def roll_gradient(vehicle):
     a = reference_steer_angle(vehicle)
-    r = simulate(vehicle, M.constant_steer(a, start=0.5), speed=80 / 3.6, duration=8.0, record_every=10)
+    r = simulate(vehicle, M.constant_steer(a, start=0.5), speed=80 * KMH, duration=8.0, record_every=10)
     last = r.table.iloc[-20:]
     return math.degrees(last["roll"].mean()) / (last["ay"].mean() / GRAVITY)
 
@@ -106,7 +106,7 @@ def main() -> None:
         a = reference_steer_angle(v)
         print(f"  {name} (A = {math.degrees(a):.1f} deg)")
         for mph in (35, 40, 45, 47.5, 50):
-            r = simulate(v, M.fishhook(6.5 * a), speed=mph * 0.44704)
+            r = simulate(v, M.fishhook(6.5 * a), speed=mph * MPH)
             e = r.events
             fmt = lambda t: "-" if t is None else f"{t:.2f} s"  # noqa: E731
             print(

@@ -27,6 +27,7 @@ from rollover.analysis.comparison import (
 )
 from rollover.analysis.switching import switching_error_study, switching_figure
 from rollover.tire import lateral_curve
+from rollover.units import KMH, MPH
 
 
 def scenarios():
@@ -38,7 +39,7 @@ def scenarios():
             "gentle turn: thesis sedan, constant steer 1 A, 80 km/h",
             sedan,
             M.constant_steer(a_sedan, start=1.0, duration=6.0),
-            80 / 3.6,
+            80 * KMH,
             None,
         ),
         (
@@ -46,7 +47,7 @@ def scenarios():
             "quick turn that rolls over: thesis sedan, J-turn 8 A at 1000 deg/s, 90 km/h",
             sedan,
             M.j_turn(8 * a_sedan, duration=5.0),
-            90 / 3.6,
+            90 * KMH,
             None,
         ),
         (
@@ -54,10 +55,10 @@ def scenarios():
             "turn on a 25 deg bank (outer edge low): thesis sedan, constant steer 1 A, 90 km/h",
             sedan,
             M.constant_steer(a_sedan, start=1.0, duration=6.0),
-            90 / 3.6,
+            90 * KMH,
             Road.constant(bank=math.radians(25)),
         ),
-        ("fishhook", "fishhook: tall SUV, 6.5 A, 50 mph", suv, M.fishhook(6.5 * a_suv), 50 * 0.44704, None),
+        ("fishhook", "fishhook: tall SUV, 6.5 A, 50 mph", suv, M.fishhook(6.5 * a_suv), 50 * MPH, None),
     ]
 
 
@@ -117,7 +118,7 @@ def criterion_section(event_runs) -> str:
     lines = [head, "|---|---|" + "---|" * len(models)]
     worst = dict.fromkeys(models, 0.0)
     for title, vehicle, man in normal_runs():
-        comp = compare_models(vehicle, man, 80 / 3.6)
+        comp = compare_models(vehicle, man, 80 * KMH)
         ref_peak = math.degrees(float(comp.results["full"].table["roll"].abs().max()))
         cells = [title, f"{ref_peak:.2f}"]
         for m in models:
@@ -190,7 +191,7 @@ def fishhook_study(speed_kmh: float = 80.0) -> dict:
     suv = load_vehicle("tall_suv")
     a = reference_steer_angle(suv)
     man = M.fishhook(6.5 * a)
-    v = speed_kmh / 3.6
+    v = speed_kmh * KMH
     t_armed = man.trigger_armed
     variants = [
         ("full car", "full", {}),
@@ -349,7 +350,7 @@ def main() -> None:
     parts.append(SWITCHING_INTRO)
     sedan = load_vehicle("thesis")
     a = reference_steer_angle(sedan)
-    study = switching_error_study(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 / 3.6)
+    study = switching_error_study(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 * KMH)
     switching_figure(study, figs / "switching_error.png")
     rows = [
         "| tau [ms] | global: roll error over 4 s [deg] | local: roll-rate error after one tau [deg/s] | stable |",
@@ -370,7 +371,7 @@ def main() -> None:
         "![switching error](figures/switching_error.png)\n"
     )
     # the separated model as tau -> 0
-    ref = simulate(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 / 3.6, model="yaw-roll", duration=4.0)
+    ref = simulate(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 * KMH, model="yaw-roll", duration=4.0)
     lines = [
         "\n### The separated model as tau shrinks\n",
         "Roll-angle error of the separated yaw-roll model (imaginary tires, switching with RK4) against "
@@ -382,7 +383,7 @@ def main() -> None:
         res = simulate(
             sedan,
             M.sine_with_dwell(2 * a, start=0.5),
-            80 / 3.6,
+            80 * KMH,
             model="separated",
             tau=tau,
             dt=min(tau, 1e-3),

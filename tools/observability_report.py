@@ -27,6 +27,7 @@ from rollover.analysis.vehicle_observability import (
 )
 from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
+from rollover.units import KMH
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,7 +57,7 @@ def main() -> None:
     ]
     tables = {}
     for outs in (["ay"], ["vx"], ["ay", "vx"]):
-        m = yaw_model_modes(sedan, outs, speed=90 / 3.6)
+        m = yaw_model_modes(sedan, outs, speed=90 * KMH)
         tables[tuple(outs)] = m
         L += [
             f"**Outputs: {', '.join(outs)}**: {m.observable()} of 8 modes above 1e-9 of the strongest.",
@@ -81,8 +82,8 @@ def main() -> None:
         "",
     ]
     # Table 3.1
-    man = build("sine-with-dwell", sedan, 80 / 3.6)
-    tg = trajectory_gramian(sedan, man, 80 / 3.6, None, points=12)
+    man = build("sine-with-dwell", sedan, 80 * KMH)
+    tg = trajectory_gramian(sedan, man, 80 * KMH, None, points=12)
     w = normalised(tg.total)
     cols = [FC.YAW, FC.YAW_RATE, FC.PITCH, FC.PITCH_RATE, FC.ROLL, FC.ROLL_RATE]
     L += [

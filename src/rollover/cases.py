@@ -42,10 +42,10 @@ from .procedures import reference_steer_angle
 from .road import Road
 from .sensors import with_measurements
 from .simulate import simulate
+from .units import DEG, KMH
 from .vehicle import Vehicle
 
-DEG = math.pi / 180
-SPEED = 90 / 3.6
+SPEED = 90 * KMH
 SENSORS_OFF = 5.0
 STEER_CHANGE = 8.0
 DURATION = 10.0

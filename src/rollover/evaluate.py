@@ -1,24 +1,32 @@
-"""Scenario batteries: detection rate, false alarms, warning lead time, prediction error.
+"""Scenario batteries: does the monitor warn before the wheels lift, and never otherwise?
 
-A battery is vehicles x maneuvers x banks x speeds x sensor-noise seeds. Speeds are given
-as factors of each (vehicle, maneuver, bank) combination's *critical speed* -- the lowest
-entry speed at which the simulated truth rolls over, found by bisection -- so that the
-default battery puts most of its runs within 5 % of the threshold on both sides. Each run
-simulates the full car (truth), adds the sensors, and replays the monitor over the log.
+A battery is vehicles x maneuvers x banks x speeds x sensor-noise seeds x model mismatch,
+plus a set of normal-driving runs. Speeds are factors of each (vehicle, maneuver, bank)
+combination's *critical speed* -- the lowest entry speed at which the nominal vehicle rolls
+over, found by bisection -- so most runs lie near the threshold on both sides. Each run
+simulates the truth (the nominal vehicle, or with ``mismatch`` one drawn from the seed:
+payload, CG, inertia, stiffness, tires, road friction, IMU mounting; rollover.mismatch),
+adds the sensors, and replays the monitor, which keeps the nominal vehicle, over the log.
 
-Definitions (DESIGN.md): a run is a *rollover run* when the truth's roll passes the static
-tip angle; it is *detected* when the first warning comes before that; the *lead time* is
-the truth's two-wheel lift minus the first warning; a *false alarm* is any warning in a
-run without rollover. The roll-prediction error at horizon tau is the RMS over samples of
-(nominal predicted roll at t + tau) - (true roll at t + tau), relative to the run's peak
-|roll|.
+What a run is judged by (rollover.scoring, docs/evaluation.md): tip-up detection (first
+alert before the two-wheel lift) and its lead time; rollover detection (first *warning*
+before the lift); nuisance alerts (any alert in a run that never lifts) and over-warning (a
+warning in a run that lifts but does not roll over); normal-driving alerts; the calibration
+of the monitor's probabilities (Brier score and reliability, sampled every
+``CALIBRATION_STEP`` from the start of steer); ROC curves of each tier over its threshold;
+and the roll-prediction error at horizon tau, the RMS over samples of (nominal predicted
+roll at t + tau) - (true roll at t + tau), relative to the run's peak |roll|.
 """
 
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import tomllib
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -26,20 +34,30 @@ import pandas as pd
 
 from . import maneuvers as M
 from .estimation import signals as S
+from .mismatch import MismatchDraw, MismatchError, MismatchSpec
+from .mismatch import draw as mismatch_draw
 from .models import full_car as FC
 from .monitor import MonitorSettings, RolloverMonitor
+from .normal_driving import build as build_normal
+from .normal_driving import scenarios
 from .prediction import FastPredictor
 from .procedures import build
 from .road import Road
+from .scoring import auc, brier_score, judge_run, reliability, roc_curve
 from .sensors import with_measurements
 from .simulate import simulate
+from .units import DEG, KMH
 from .vehicle import load_vehicle
 
-DEG = math.pi / 180
-MPH = 0.44704
 HORIZONS = (0.5, 1.0, 2.0)
 NEAR = 0.05  # "near the threshold": within 5 % of the critical speed
-SWEEP = (0.25, 0.5, 0.75, 1.0)  # warning probabilities of the trade-off table
+# probability thresholds of the ROC curves and the lead-time / nuisance trade-off
+THRESHOLDS = (0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
+CALIBRATION_STEP = 0.1  # s between a run's calibration samples (the monitor runs at 100 Hz)
+STEER_START = 1.0  # s: every battery maneuver starts steering here; calibration starts with it
+NEAR_LOW, NEAR_HIGH = 0.8, 0.97  # the no-lift runs the nuisance figure is about
+# the road friction of the mismatch needs the road to carry friction (rollover.road)
+_ROAD_HAS_FRICTION = "friction" in Road.constant.__code__.co_varnames
 
 
 def near_threshold(factor: float) -> bool:
@@ -84,28 +102,58 @@ class Battery:
         below ``max_speed`` is left out (and listed in the summary).
     monitor : dict
         Monitor settings (``rollover.monitor.MonitorSettings`` fields).
+    mismatch : tuple of bool
+        The mismatch axis: each threshold and normal-driving run once for every entry, the
+        truth the nominal vehicle (False) or one drawn from the run's seed (True).
+    mismatch_factors : dict
+        The mismatch ranges (``rollover.mismatch.MismatchSpec.from_dict``; a factor set to
+        ``false`` is off); the defaults of ``MismatchSpec`` when empty.
+    normal_driving : bool
+        Add the normal-driving runs (``rollover.normal_driving.scenarios()``) per vehicle.
+    normal_seeds : tuple of int
+        Seeds of the normal-driving runs.
     """
 
     vehicles: tuple = ("tall_suv", "thesis")
     maneuvers: tuple = ("fishhook", "j-turn")
     banks: tuple = (0.0, 4.0)
-    speed_factors: tuple = (0.8, 0.9, 0.95, 0.97, 0.99, 1.01, 1.03, 1.05, 1.1, 1.2)
+    speed_factors: tuple = (0.8, 0.85, 0.9, 0.95, 0.97, 0.99, 1.01, 1.03, 1.05, 1.1, 1.2)
     seeds: tuple = (1, 2, 3, 4)
     duration: float = 6.0
     min_speed: float = 10.0
     max_speed: float = 40.0
     monitor: dict = field(default_factory=dict)
+    mismatch: tuple = (False, True)
+    mismatch_factors: dict = field(default_factory=dict)
+    normal_driving: bool = True
+    normal_seeds: tuple = (1, 2)
+
+    def __post_init__(self) -> None:
+        if not self.mismatch or any(not isinstance(m, bool) for m in self.mismatch):
+            raise BatteryError(f"mismatch must be a non-empty list of true/false, got {self.mismatch!r}")
+        try:
+            MismatchSpec.from_dict(dict(self.mismatch_factors))
+        except MismatchError as exc:
+            raise BatteryError(f"[mismatch_factors]: {exc}") from exc
+
+    @property
+    def mismatch_spec(self) -> MismatchSpec:
+        """The mismatch ranges of the battery."""
+        return MismatchSpec.from_dict(dict(self.mismatch_factors))
 
     @property
     def size(self) -> int:
-        """Number of runs."""
-        return (
+        """Number of runs (threshold runs of the combinations that roll over, at most, and
+        normal-driving runs)."""
+        threshold = (
             len(self.vehicles)
             * len(self.maneuvers)
             * len(self.banks)
             * len(self.speed_factors)
             * len(self.seeds)
         )
+        normal = len(self.vehicles) * len(scenarios()) * len(self.normal_seeds) if self.normal_driving else 0
+        return (threshold + normal) * len(self.mismatch)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Battery:
@@ -154,7 +202,7 @@ class Battery:
             if old in data:
                 raise BatteryError(
                     f"{path}: {old} is gone (it was in m/s); give {old}_kmh in km/h, e.g. "
-                    f"{old}_kmh = {float(data[old]) * 3.6:g}"
+                    f"{old}_kmh = {float(data[old]) / KMH:g}"
                     if isinstance(data[old], (int, float))
                     else f"{path}: {old} is gone (it was in m/s); give {old}_kmh in km/h"
                 )
@@ -170,6 +218,10 @@ class Battery:
             "min_speed_kmh": "min_speed",
             "max_speed_kmh": "max_speed",
             "monitor": "monitor",
+            "mismatch": "mismatch",
+            "mismatch_factors": "mismatch_factors",
+            "normal_driving": "normal_driving",
+            "normal_seeds": "normal_seeds",
         }
         unknown = sorted(set(data) - set(keys))
         if unknown:
@@ -181,25 +233,39 @@ class Battery:
             name = keys[key]
             if name in kwargs:
                 raise BatteryError(f"{path}: {name} given twice (as {key} and its other spelling)")
-            if name in ("vehicles", "maneuvers", "banks", "speed_factors", "seeds"):
+            if name in (
+                "vehicles",
+                "maneuvers",
+                "banks",
+                "speed_factors",
+                "seeds",
+                "mismatch",
+                "normal_seeds",
+            ):
                 if not isinstance(value, list):
                     raise BatteryError(f"{path}: {key} must be a list, got {value!r}")
                 value = tuple(value)
-            elif name == "monitor":
+            elif name in ("monitor", "mismatch_factors"):
                 if not isinstance(value, dict):
-                    raise BatteryError(f"{path}: [monitor] must be a table of monitor settings")
+                    raise BatteryError(f"{path}: [{key}] must be a table")
+            elif name == "normal_driving":
+                if not isinstance(value, bool):
+                    raise BatteryError(f"{path}: normal_driving must be true or false, got {value!r}")
             else:
                 if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                     raise BatteryError(f"{path}: {key} must be a finite number, got {value!r}")
-                value = float(value) / 3.6 if key.endswith("_kmh") else float(value)
+                value = float(value) * KMH if key.endswith("_kmh") else float(value)
             kwargs[name] = value
-        battery = cls(**kwargs)
+        try:
+            battery = cls(**kwargs)
+        except BatteryError as exc:
+            raise BatteryError(f"{path}: {exc}") from exc
         if battery.size == 0:
             raise BatteryError(f"{path}: the battery has no runs")
         if not 0 < battery.min_speed < battery.max_speed:
             raise BatteryError(
-                f"{path}: needs 0 < min_speed_kmh < max_speed_kmh, got {battery.min_speed * 3.6:g} and "
-                f"{battery.max_speed * 3.6:g} km/h"
+                f"{path}: needs 0 < min_speed_kmh < max_speed_kmh, got {battery.min_speed / KMH:g} and "
+                f"{battery.max_speed / KMH:g} km/h"
             )
         for name in battery.maneuvers:
             if name not in M.MANEUVER_NAMES:
@@ -251,67 +317,137 @@ def critical_speed(vehicle, maneuver: str, bank: float, battery: Battery, tol: f
     return hi
 
 
-def run_one(vehicle, maneuver: str, bank: float, speed: float, seed: int, battery: Battery) -> dict:
-    """Simulate, sense and monitor one scenario.
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a battery.
 
     Parameters
     ----------
-    vehicle : Vehicle
-        The vehicle.
+    index : int
+        Position in the battery (the output's row order).
+    kind : str
+        ``threshold`` (a maneuver near the critical speed) or ``normal`` (normal driving).
+    vehicle : str
+        Preset or file of the nominal vehicle.
     maneuver : str
-        Maneuver name.
+        Maneuver name, or the normal-driving scenario's name.
     bank : float
-        Road bank [rad].
+        Road bank [rad] (threshold runs; a normal-driving scenario brings its own road).
     speed : float
         Entry speed [m/s].
     seed : int
-        Sensor-noise seed.
+        Sensor-noise and mismatch seed.
+    speed_factor : float
+        Entry speed / critical speed (NaN for normal driving).
+    mismatched : bool
+        Whether the truth is drawn away from the nominal vehicle.
+    """
+
+    index: int
+    kind: str
+    vehicle: str
+    maneuver: str
+    bank: float
+    speed: float
+    seed: int
+    speed_factor: float
+    mismatched: bool
+
+
+@lru_cache(maxsize=32)
+def _vehicle(name: str):
+    return load_vehicle(name)
+
+
+def _scenario(name: str):
+    for sc in scenarios():
+        if sc.name == name:
+            return sc
+    raise BatteryError(f"unknown normal-driving scenario {name!r}")
+
+
+def _first_crossings(t: np.ndarray, score: np.ndarray) -> dict[float, float | None]:
+    """First time the score reaches each of ``THRESHOLDS`` (None when it never does)."""
+    out: dict[float, float | None] = {}
+    for q in THRESHOLDS:
+        hit = np.flatnonzero(score >= q)
+        out[q] = float(t[hit[0]]) if hit.size else None
+    return out
+
+
+def _peak_before(t: np.ndarray, score: np.ndarray, before: float | None) -> float:
+    sel = t < before if before is not None else np.ones_like(t, dtype=bool)
+    return float(np.max(score[sel])) if sel.any() else 0.0
+
+
+def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
+    """Simulate, sense and monitor one run, and judge it.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
     battery : Battery
-        Run duration and monitor settings.
+        Duration, monitor settings and mismatch ranges.
 
     Returns
     -------
-    dict
-        The run's outcome (events, first warning, lead time, prediction errors).
+    (dict, pandas.DataFrame)
+        The run's row (events, alerts, verdicts, scores, prediction errors, the drawn
+        mismatch) and its calibration samples (``t``, the probabilities of lift and of
+        rollover within the horizon, and whether each happened within the horizon).
     """
-    man = build(maneuver, vehicle, speed)
-    res = simulate(
-        vehicle, man, speed, Road.constant(bank=bank), duration=battery.duration, dt=1e-3, record_every=10
-    )
-    log = with_measurements(res.table, seed=seed)
+    nominal = _vehicle(spec.vehicle)
     settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
-    mon = RolloverMonitor(vehicle, settings)
+    draw = mismatch_draw(nominal, battery.mismatch_spec, spec.seed) if spec.mismatched else MismatchDraw()
+    truth_vehicle = draw.vehicle(nominal)
+    road_kwargs = {"friction": draw.friction} if _ROAD_HAS_FRICTION else {}
+    if spec.kind == "normal":
+        sc = _scenario(spec.maneuver)
+        man = build_normal(nominal, sc)  # the driver steers for the nominal car
+        road = sc.road
+        if _ROAD_HAS_FRICTION and draw.friction != 1.0:
+            road = road.with_friction(draw.friction)
+        duration = sc.duration
+    else:
+        man = build(spec.maneuver, nominal, spec.speed)
+        road = Road.constant(bank=spec.bank, **road_kwargs)
+        duration = battery.duration
+    res = simulate(truth_vehicle, man, spec.speed, road, duration=duration, dt=1e-3, record_every=10)
+    log = with_measurements(res.table, seed=spec.seed, mounting=None if draw.is_nominal else draw.mounting())
+    mon = RolloverMonitor(nominal, settings)
     t = log["t"].to_numpy()
     z_all = S.measurement_matrix(log)
     truth = log["roll"].to_numpy()
     n = len(t)
     steps = {h: int(round(h / settings.dt)) for h in HORIZONS}
     predicted = {h: np.full(n, np.nan) for h in HORIZONS}
-    first_caution = first_warning = None
-    first_at = dict.fromkeys(SWEEP)
-    # the oracle: the same held-input predictor started from the true state, which tells
-    # the estimator's share of the false alarms from the held-input assumption's
-    oracle = FastPredictor(vehicle, settings.horizon, settings.dt, settings.method, settings.model)
+    p_roll = np.zeros(n)
+    p_lift = np.zeros(n)
+    levels = np.zeros(n, dtype=np.int8)
+    oracle = FastPredictor(nominal, settings.horizon, settings.dt, settings.method, settings.model)
     true_states = log[list(FC.STATE_NAMES)].to_numpy()
     true_handwheel = log["handwheel"].to_numpy()
     oracle_first = None
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k])
-        for q in SWEEP:
-            if first_at[q] is None and s.probability >= q and math.isfinite(s.ttr):
-                first_at[q] = s.t
-        if s.level != "none" and first_caution is None:
-            first_caution = s.t
-        if s.level == "warning" and first_warning is None:
-            first_warning = s.t
+        p_roll[k] = s.probability
+        # the lift probability where the monitor gives one; else the nominal prediction's lift
+        lift_p = getattr(s, "probability_lift", None)
+        p_lift[k] = lift_p if lift_p is not None else (1.0 if math.isfinite(s.time_to_lift) else 0.0)
+        levels[k] = LEVEL_RANK[s.level]
         if oracle_first is None:
-            ttr, _, _ = oracle.predict(true_states[k], float(true_handwheel[k]), bank)
+            ttr, _, _ = oracle.predict(true_states[k], float(true_handwheel[k]), spec.bank)
             if math.isfinite(ttr):
                 oracle_first = float(t[k])
         pred = mon.predictor
         for h, i in steps.items():
             predicted[h][k] = pred.roll[min(i, pred.rows - 1)]
     ev = res.events
+    lift, roll_t = ev["two_wheel_lift"], ev["rollover"]
+    first_caution = float(t[np.argmax(levels >= 1)]) if np.any(levels >= 1) else None
+    first_warning = float(t[np.argmax(levels >= 2)]) if np.any(levels >= 2) else None
+    judged = judge_run(lift, roll_t, first_caution, first_warning)
     peak = float(np.max(np.abs(truth)))
     errors = {}
     sample_dt = float(np.median(np.diff(t)))
@@ -322,33 +458,65 @@ def run_one(vehicle, maneuver: str, bank: float, speed: float, seed: int, batter
             continue
         e = predicted[h][: n - shift] - truth[shift:]
         errors[h] = float(np.sqrt(np.mean(e**2)) / peak) if peak > 0 else 0.0
-    lift, roll_t = ev["two_wheel_lift"], ev["rollover"]
-    return {
-        "vehicle": vehicle.name,
-        "maneuver": maneuver,
-        "bank_deg": bank / DEG,
-        "speed_kmh": speed * 3.6,
-        "seed": seed,
+    # the tiers' scores: the highest probability before the event they are meant to precede
+    caution_score = _peak_before(t, p_lift, lift)
+    warning_score = _peak_before(t, p_roll, lift)
+    first_lift_p = _first_crossings(t, p_lift)
+    first_roll_p = _first_crossings(t, p_roll)
+    row = {
+        "index": spec.index,
+        "kind": spec.kind,
+        "vehicle": nominal.name,
+        "maneuver": spec.maneuver,
+        "bank_deg": spec.bank / DEG,
+        "speed_kmh": spec.speed / KMH,
+        "speed_factor": spec.speed_factor,
+        "near_threshold": near_threshold(spec.speed_factor),
+        "seed": spec.seed,
+        "mismatched": spec.mismatched,
         "two_wheel_lift": lift,
         "rollover": roll_t,
+        "peak_abs_ltr": float(np.max(np.abs(res.table["ltr"].to_numpy()))),
+        "peak_roll_deg": peak / DEG,
         "first_caution": first_caution,
         "first_warning": first_warning,
-        "detected": roll_t is not None and first_warning is not None and first_warning <= roll_t,
-        "false_alarm": roll_t is None and first_warning is not None,
-        "lead_time": None
-        if (lift is None or first_warning is None or roll_t is None)
-        else lift - first_warning,
-        "peak_roll_deg": peak / DEG,
-        **{f"first_warning_p{q:g}": first_at[q] for q in SWEEP},
+        **judged.as_dict(),
+        "caution_score": caution_score,
+        "warning_score": warning_score,
+        **{f"first_lift_p{q:g}": first_lift_p[q] for q in THRESHOLDS},
+        **{f"first_rollover_p{q:g}": first_roll_p[q] for q in THRESHOLDS},
         "oracle_first_prediction": oracle_first,
         **{f"roll_error_{h:g}s": errors[h] for h in HORIZONS},
+        **draw.as_dict(),
     }
+    samples = _calibration_samples(t, p_lift, p_roll, lift, roll_t, settings.horizon, spec.index)
+    return row, samples
 
 
-def plan(battery: Battery, progress=None) -> tuple[list[tuple], list[str]]:
+LEVEL_RANK = {"none": 0, "caution": 1, "warning": 2}
+
+
+def _calibration_samples(t, p_lift, p_roll, lift, roll_t, horizon, index) -> pd.DataFrame:
+    """Every ``CALIBRATION_STEP`` from the start of steer: the forecasts and what happened.
+
+    A lift forecast counts until the lift (after it, "lift within the horizon" asks nothing);
+    a rollover forecast until the rollover.
+    """
+    step = max(1, int(round(CALIBRATION_STEP / float(np.median(np.diff(t))))))
+    k = np.arange(np.searchsorted(t, STEER_START), len(t), step)
+    tk = t[k]
+    out = pd.DataFrame({"run": index, "t": tk, "p_lift": p_lift[k], "p_rollover": p_roll[k]})
+    lift_t = math.inf if lift is None else lift
+    roll_time = math.inf if roll_t is None else roll_t
+    out["lift_within_horizon"] = (lift_t > tk) & (lift_t <= tk + horizon)
+    out["rollover_within_horizon"] = (roll_time > tk) & (roll_time <= tk + horizon)
+    out["lift_open"] = tk < lift_t
+    out["rollover_open"] = tk < roll_time
+    return out
+
+
+def plan(battery: Battery, progress=None) -> tuple[list[RunSpec], list[str]]:
     """The battery's runs and the combinations left out because they never roll over.
-
-    Each run is (vehicle, maneuver, bank [rad], speed [m/s], seed, speed factor).
 
     Parameters
     ----------
@@ -359,11 +527,16 @@ def plan(battery: Battery, progress=None) -> tuple[list[tuple], list[str]]:
 
     Returns
     -------
-    (list of tuple, list of str)
+    (list of RunSpec, list of str)
     """
-    runs, skipped = [], []
+    runs: list[RunSpec] = []
+    skipped: list[str] = []
+
+    def add(**kw) -> None:
+        runs.append(RunSpec(index=len(runs), **kw))
+
     for vname in battery.vehicles:
-        vehicle = load_vehicle(vname)
+        vehicle = _vehicle(vname)
         for maneuver in battery.maneuvers:
             for bank_deg in battery.banks:
                 bank = bank_deg * DEG
@@ -375,79 +548,203 @@ def plan(battery: Battery, progress=None) -> tuple[list[tuple], list[str]]:
                     continue
                 for factor in battery.speed_factors:
                     for seed in battery.seeds:
-                        runs.append((vehicle, maneuver, bank, vc * factor, seed, factor))
+                        for mism in battery.mismatch:
+                            add(
+                                kind="threshold",
+                                vehicle=vname,
+                                maneuver=maneuver,
+                                bank=bank,
+                                speed=vc * factor,
+                                seed=seed,
+                                speed_factor=factor,
+                                mismatched=mism,
+                            )
+        if battery.normal_driving:
+            for sc in scenarios():
+                for seed in battery.normal_seeds:
+                    for mism in battery.mismatch:
+                        add(
+                            kind="normal",
+                            vehicle=vname,
+                            maneuver=sc.name,
+                            bank=0.0,
+                            speed=sc.speed,
+                            seed=seed,
+                            speed_factor=math.nan,
+                            mismatched=mism,
+                        )
     return runs, skipped
 
 
-def summarise(runs: pd.DataFrame) -> dict:
-    """Battery figures from the per-run table.
+def _rate(mask: pd.Series) -> float | None:
+    return float(mask.mean()) if len(mask) else None
+
+
+def _quantile(values: np.ndarray, q: float) -> float | None:
+    return float(np.percentile(values, q)) if values.size else None
+
+
+def summarise(runs: pd.DataFrame, samples: pd.DataFrame | None = None) -> dict:
+    """Battery figures from the per-run table (and the calibration samples).
 
     Parameters
     ----------
     runs : pandas.DataFrame
-        One row a run (:func:`run_one` dicts).
+        One row a run (:func:`run_one` rows).
+    samples : pandas.DataFrame, optional
+        Calibration samples of the runs (:func:`run_one`); without them no Brier score.
 
     Returns
     -------
     dict
-        snake_case keys, times ending in ``_s`` (``lead_time_median_s``); rates and the
-        roll-prediction errors (relative to the run's peak roll, at horizons named in ms:
-        ``roll_prediction_error_500ms_median``) are dimensionless.
+        snake_case keys, times ending in ``_s``; rates, scores and the roll-prediction errors
+        (relative to the run's peak roll, at horizons named in ms) are dimensionless. The
+        figures over all runs, then ``by_mismatch`` with the same figures for the nominal and
+        the mismatched truth.
     """
-    roll = runs[runs["rollover"].notna()]
-    safe = runs[runs["rollover"].isna()]
-    lead = roll["lead_time"].dropna().to_numpy(dtype=float)
-    out = {
-        "runs": int(len(runs)),
-        "rollover_runs": int(len(roll)),
-        "non_rollover_runs": int(len(safe)),
-        "near_threshold_runs": int(runs["near_threshold"].sum()) if "near_threshold" in runs else None,
-        "detection_rate": float(roll["detected"].mean()) if len(roll) else None,
-        "false_alarm_rate": float(safe["false_alarm"].mean()) if len(safe) else None,
-        "lead_time_median_s": float(np.median(lead)) if lead.size else None,
-        "lead_time_p5_s": float(np.percentile(lead, 5)) if lead.size else None,
-        "tip_up_runs_without_rollover": int(safe["two_wheel_lift"].notna().sum()),
-    }
-    sweep = []
-    for q in SWEEP:
-        col = f"first_warning_p{q:g}"
-        if col not in runs:
-            continue
-        warned, rolled = runs[col], runs["rollover"]
-        lead_q = (roll["two_wheel_lift"] - roll[col]).dropna().to_numpy(dtype=float)
-        sweep.append(
-            {
-                "warning_probability": q,
-                "detection_rate": float((warned[rolled.notna()] <= rolled[rolled.notna()]).mean())
-                if len(roll)
-                else None,
-                "false_alarm_rate": float(warned[rolled.isna()].notna().mean()) if len(safe) else None,
-                "lead_time_median_s": float(np.median(lead_q)) if lead_q.size else None,
-                "lead_time_p5_s": float(np.percentile(lead_q, 5)) if lead_q.size else None,
-            }
-        )
-    out["threshold_sweep"] = sweep
-    if "oracle_first_prediction" in runs:
-        oracle_lead = (
-            (roll["two_wheel_lift"] - roll["oracle_first_prediction"]).dropna().to_numpy(dtype=float)
-        )
-        out["oracle_false_alarm_rate"] = (
-            float(safe["oracle_first_prediction"].notna().mean()) if len(safe) else None
-        )
-        out["oracle_detection_rate"] = (
-            float((roll["oracle_first_prediction"] <= roll["rollover"]).mean()) if len(roll) else None
-        )
-        out["oracle_lead_time_median_s"] = float(np.median(oracle_lead)) if oracle_lead.size else None
-    for h in HORIZONS:
-        col = f"roll_error_{h:g}s"
-        key = f"roll_prediction_error_{round(h * 1000)}ms"  # no dot in a key: 0.5 s -> 500ms
-        out[f"{key}_median"] = float(runs[col].median())
-        out[f"{key}_rollover_runs_median"] = float(roll[col].median()) if len(roll) else None
+    out = _figures(runs, samples)
+    if "mismatched" in runs and runs["mismatched"].nunique() > 1:
+        out["by_mismatch"] = {}
+        for label, flag in (("nominal", False), ("mismatched", True)):
+            sel = runs[runs["mismatched"] == flag]
+            sub = None if samples is None else samples[samples["run"].isin(sel["index"])]
+            out["by_mismatch"][label] = _figures(sel, sub)
     return out
 
 
-def run_battery(battery: Battery, progress=None) -> tuple[pd.DataFrame, dict]:
-    """Plan and run a battery.
+def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
+    kind = runs["kind"] if "kind" in runs else pd.Series("threshold", index=runs.index)
+    thr = runs[kind == "threshold"]
+    normal = runs[kind == "normal"]
+    lifted = thr[thr["two_wheel_lift"].notna()]
+    rolled = thr[thr["rollover"].notna()]
+    no_lift = thr[thr["two_wheel_lift"].isna()]
+    lift_only = lifted[lifted["rollover"].isna()]
+    near = no_lift[
+        (no_lift["speed_factor"] >= NEAR_LOW - 1e-9) & (no_lift["speed_factor"] <= NEAR_HIGH + 1e-9)
+    ]
+    lead = lifted["lead_time"].dropna().to_numpy(dtype=float)
+    out = {
+        "runs": int(len(runs)),
+        "threshold_runs": int(len(thr)),
+        "lift_runs": int(len(lifted)),
+        "rollover_runs": int(len(rolled)),
+        "no_lift_runs": int(len(no_lift)),
+        "no_lift_runs_near_threshold": int(len(near)),
+        "near_threshold_runs": int(thr["near_threshold"].sum()) if "near_threshold" in thr else None,
+        "tip_up_detection_rate": _rate(lifted["tip_up_detected"].astype(bool)) if len(lifted) else None,
+        "rollover_warned_before_lift_rate": _rate(rolled["rollover_warned_before_lift"].astype(bool))
+        if len(rolled)
+        else None,
+        "rollover_warned_before_rollover_rate": _rate(rolled["rollover_warned_before_rollover"].astype(bool))
+        if len(rolled)
+        else None,
+        "lead_time_median_s": _quantile(lead, 50),
+        "lead_time_p5_s": _quantile(lead, 5),
+        "nuisance_rate": _rate(no_lift["nuisance"].astype(bool)) if len(no_lift) else None,
+        "nuisance_runs": int(no_lift["nuisance"].sum()) if len(no_lift) else 0,
+        "nuisance_peak_abs_ltr": [
+            round(float(v), 3) for v in no_lift.loc[no_lift["nuisance"], "peak_abs_ltr"]
+        ],
+        "over_warning_rate": _rate(lift_only["over_warning"].astype(bool)) if len(lift_only) else None,
+        "normal_driving_runs": int(len(normal)),
+        "normal_driving_alerts": int(normal["first_alert"].notna().sum()) if len(normal) else 0,
+        "normal_driving_peak_abs_ltr": float(normal["peak_abs_ltr"].max()) if len(normal) else None,
+    }
+    if samples is not None and len(samples):
+        lift_s = samples[samples["lift_open"]]
+        roll_s = samples[samples["rollover_open"]]
+        out["brier_score"] = brier_score(roll_s["p_rollover"], roll_s["rollover_within_horizon"])
+        out["brier_score_lift"] = brier_score(lift_s["p_lift"], lift_s["lift_within_horizon"])
+        out["calibration_samples"] = int(len(roll_s))
+        out["reliability_rollover"] = _reliability_rows(roll_s, "p_rollover", "rollover_within_horizon")
+        out["reliability_lift"] = _reliability_rows(lift_s, "p_lift", "lift_within_horizon")
+    if len(lifted) and len(no_lift):
+        out["caution_auc"] = auc(roc_curve(thr["caution_score"], thr["two_wheel_lift"].notna()))
+    if len(rolled) and len(thr) > len(rolled):
+        out["warning_auc"] = auc(roc_curve(thr["warning_score"], thr["rollover"].notna()))
+    out["tradeoff"] = _tradeoff(thr)
+    if "oracle_first_prediction" in thr and len(lifted):
+        oracle_lead = (lifted["two_wheel_lift"] - lifted["oracle_first_prediction"]).dropna().to_numpy(float)
+        out["oracle_lead_time_median_s"] = _quantile(oracle_lead, 50)
+        out["oracle_nuisance_rate"] = (
+            _rate(no_lift["oracle_first_prediction"].notna()) if len(no_lift) else None
+        )
+    for h in HORIZONS:
+        col = f"roll_error_{h:g}s"
+        ms = int(round(h * 1000))
+        if col in thr:
+            out[f"roll_prediction_error_{ms}ms_median"] = float(thr[col].median()) if len(thr) else None
+            out[f"roll_prediction_error_{ms}ms_rollover_runs_median"] = (
+                float(rolled[col].median()) if len(rolled) else None
+            )
+    return out
+
+
+def _reliability_rows(samples: pd.DataFrame, p_col: str, o_col: str) -> list[dict]:
+    """Reliability bins, each with the number of distinct runs that fall in it."""
+    table = reliability(samples[p_col], samples[o_col].astype(bool), bins=10)
+    index = np.minimum((samples[p_col].to_numpy() * 10).astype(int), 9)
+    run_ids = samples["run"].to_numpy()
+    runs_in = [int(np.unique(run_ids[index == b]).size) for b in range(10)]
+    rows = []
+    for b, r in table.iterrows():
+        rows.append(
+            {
+                "low": float(r["low"]),
+                "high": float(r["high"]),
+                "samples": int(r["runs"]),
+                "runs": runs_in[b],
+                "mean_predicted": None if math.isnan(r["mean_predicted"]) else float(r["mean_predicted"]),
+                "observed": None if math.isnan(r["observed"]) else float(r["observed"]),
+            }
+        )
+    return rows
+
+
+def _tradeoff(thr: pd.DataFrame) -> list[dict]:
+    """Per threshold of each tier: detection, lead time and false alerts, if it were the level."""
+    lifted = thr[thr["two_wheel_lift"].notna()]
+    rolled = thr[thr["rollover"].notna()]
+    no_lift = thr[thr["two_wheel_lift"].isna()]
+    rows = []
+    for q in THRESHOLDS:
+        col = f"first_lift_p{q:g}"
+        if col not in thr:
+            break
+        first = lifted[col]
+        lead = (lifted["two_wheel_lift"] - first).dropna().to_numpy(float)
+        warned = rolled[f"first_rollover_p{q:g}"]
+        rows.append(
+            {
+                "threshold": q,
+                "tip_up_detection_rate": _rate((first < lifted["two_wheel_lift"]).fillna(False))
+                if len(lifted)
+                else None,
+                "lead_time_median_s": _quantile(lead, 50),
+                "lead_time_p5_s": _quantile(lead, 5),
+                "nuisance_rate": _rate(no_lift[col].notna()) if len(no_lift) else None,
+                "rollover_warned_before_lift_rate": _rate((warned < rolled["two_wheel_lift"]).fillna(False))
+                if len(rolled)
+                else None,
+                "warning_nuisance_rate": _rate(
+                    thr.loc[thr["rollover"].isna(), f"first_rollover_p{q:g}"].notna()
+                ),
+            }
+        )
+    return rows
+
+
+def _run_chunk(args: tuple[list[RunSpec], Battery]) -> list[tuple[dict, pd.DataFrame]]:
+    specs, battery = args
+    return [run_one(spec, battery) for spec in specs]
+
+
+def run_battery(battery: Battery, progress=None, workers: int | None = None) -> tuple[pd.DataFrame, dict]:
+    """Plan and run a battery, on a process pool.
+
+    The result does not depend on the number of workers: each run's randomness comes from its
+    own seed, and the rows are sorted by the run's index.
 
     Parameters
     ----------
@@ -455,33 +752,56 @@ def run_battery(battery: Battery, progress=None) -> tuple[pd.DataFrame, dict]:
         The battery.
     progress : callable, optional
         ``progress(message, done, total)`` after each step.
+    workers : int, optional
+        Processes (default: the machine's cores); 1 runs in this process.
 
     Returns
     -------
     (pandas.DataFrame, dict)
-        One row a run, and the summary (:func:`summarise` plus the combinations left out).
+        One row a run, and the summary (:func:`summarise` plus the combinations left out);
+        the calibration samples are in ``summary["_samples"]`` (a DataFrame, not for JSON).
     """
     runs, skipped = plan(
         battery, progress=None if progress is None else lambda m: progress(m, 0, battery.size)
     )
-    if not runs:
+    if not any(r.kind == "threshold" for r in runs):
         raise BatteryError("no combination of the battery rolls over below max_speed: nothing to evaluate")
-    rows = []
-    for i, (vehicle, maneuver, bank, speed, seed, factor) in enumerate(runs):
-        if progress is not None:
-            progress(f"{vehicle.name} {maneuver} {speed * 3.6:.0f} km/h seed {seed}", i, len(runs))
-        row = run_one(vehicle, maneuver, bank, speed, seed, battery)
-        row["speed_factor"] = factor
-        row["near_threshold"] = near_threshold(factor)
-        rows.append(row)
-    table = pd.DataFrame(rows)
-    summary = summarise(table)
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    if workers < 1:
+        raise BatteryError(f"workers must be at least 1, got {workers}")
+    results: list[tuple[dict, pd.DataFrame]] = []
+    if workers == 1:
+        for i, spec in enumerate(runs):
+            if progress is not None:
+                progress(
+                    f"{spec.vehicle} {spec.maneuver} {spec.speed / KMH:.0f} km/h seed {spec.seed}",
+                    i,
+                    len(runs),
+                )
+            results.append(run_one(spec, battery))
+    else:
+        # chunks of a few runs keep the pool busy without pickling a run at a time
+        chunks = [runs[i : i + 4] for i in range(0, len(runs), 4)]
+        ctx = multiprocessing.get_context("spawn")  # fresh interpreters: numba and fork do not mix
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = [pool.submit(_run_chunk, (chunk, battery)) for chunk in chunks]
+            done = 0
+            for fut in as_completed(futures):
+                results.extend(fut.result())
+                done += 4
+                if progress is not None:
+                    progress(f"{min(done, len(runs))} of {len(runs)} runs", min(done, len(runs)), len(runs))
+    results.sort(key=lambda r: r[0]["index"])
+    table = pd.DataFrame([r[0] for r in results])
+    samples = pd.concat([r[1] for r in results], ignore_index=True)
+    summary = summarise(table, samples)
     summary["left_out_never_roll_over"] = skipped
+    summary["_samples"] = samples
     return table, summary
 
 
 def battery_figure(table: pd.DataFrame, path) -> None:
-    """Lead-time histogram and the share of runs rolled over / warned against speed factor.
+    """Lead-time histogram and the share of runs lifted / alerted against speed factor.
 
     Parameters
     ----------
@@ -495,27 +815,90 @@ def battery_figure(table: pd.DataFrame, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    thr = table[table["kind"] == "threshold"] if "kind" in table else table
     fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    lead = table["lead_time"].dropna()
-    ax[0].hist(lead, bins=20, color="C0")
-    ax[0].set_xlabel("warning lead time before two-wheel lift [s]")
-    ax[0].set_ylabel("rollover runs")
-    for i, ((veh, man), grp) in enumerate(table.groupby(["vehicle", "maneuver"])):
+    for label, flag, colour in (("nominal truth", False, "C0"), ("mismatched truth", True, "C3")):
+        sel = thr[thr["mismatched"] == flag] if "mismatched" in thr else thr
+        lead = sel["lead_time"].dropna()
+        if len(lead):
+            bins = 20 if lead.max() - lead.min() > 1e-9 else 1  # one bar when every lead is the same
+            ax[0].hist(lead, bins=bins, alpha=0.6, color=colour, label=label)
+    ax[0].axvline(0.0, color="k", lw=0.8)
+    ax[0].set_xlabel("first alert before two-wheel lift [s]")
+    ax[0].set_ylabel("runs that lift")
+    ax[0].legend(fontsize=8)
+    for i, ((veh, man), grp) in enumerate(thr.groupby(["vehicle", "maneuver"])):
         g = grp.groupby("speed_factor")
         ax[1].plot(
-            g["rollover"].apply(lambda s: s.notna().mean()),
+            g["two_wheel_lift"].apply(lambda s: s.notna().mean()),
             "o-",
             color=f"C{i}",
-            label=f"{veh} {man}: rolled over",
+            label=f"{veh} {man}: lifted",
         )
         ax[1].plot(
-            g["first_warning"].apply(lambda s: s.notna().mean()),
+            g["first_alert"].apply(lambda s: s.notna().mean()),
             "x--",
             color=f"C{i}",
-            label=f"{veh} {man}: warned",
+            label=f"{veh} {man}: alerted",
         )
     ax[1].set_xlabel("entry speed / critical speed")
     ax[1].set_ylabel("share of runs")
     ax[1].legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def calibration_figure(summary: dict, table: pd.DataFrame, path) -> None:
+    """Reliability diagrams (lift, rollover) and the ROC curve of each tier.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`run_battery`'s summary (its reliability tables).
+    table : pandas.DataFrame
+        One row a run (the tiers' scores).
+    path : str or Path
+        PNG path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    thr = table[table["kind"] == "threshold"]
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4.3), constrained_layout=True)
+    for a, key, label in (
+        (ax[0], "reliability_lift", "two-wheel lift"),
+        (ax[1], "reliability_rollover", "rollover"),
+    ):
+        a.plot([0, 1], [0, 1], "k:", lw=0.8, label="calibrated")
+        for group, style in (("nominal", "o-"), ("mismatched", "s--")):
+            rows = summary.get("by_mismatch", {}).get(group, summary).get(key, [])
+            pts = [(r["mean_predicted"], r["observed"], r["runs"]) for r in rows if r["observed"] is not None]
+            if pts:
+                x, y, n = zip(*pts, strict=True)
+                a.plot(x, y, style, label=f"{group} truth")
+                for xi, yi, ni in pts:
+                    a.annotate(str(ni), (xi, yi), fontsize=6, xytext=(3, -8), textcoords="offset points")
+        a.set_xlabel(f"predicted probability of {label} within the horizon")
+        a.set_ylabel("observed frequency")
+        a.set_title(f"reliability: {label} (numbers: runs in the bin)", fontsize=9)
+        a.legend(fontsize=8)
+    ax[2].plot([0, 1], [0, 1], "k:", lw=0.8, label="chance")
+    for label, score, truth_col in (
+        ("caution (lift)", "caution_score", "two_wheel_lift"),
+        ("warning (rollover)", "warning_score", "rollover"),
+    ):
+        y = thr[truth_col].notna()
+        if y.all() or not y.any():
+            continue
+        roc = roc_curve(thr[score], y)
+        ax[2].plot(
+            roc["false_positive_rate"], roc["true_positive_rate"], "-", label=f"{label}: AUC {auc(roc):.3f}"
+        )
+    ax[2].set_xlabel("false-positive rate (runs without the event)")
+    ax[2].set_ylabel("true-positive rate (event runs alerted before lift)")
+    ax[2].set_title("ROC per tier over its threshold", fontsize=9)
+    ax[2].legend(fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-DEG = math.pi / 180.0
+from .units import DEG, GRAVITY, KMH, MPH
 
 # unit name -> factor to SI
 UNITS = {
@@ -31,9 +31,9 @@ UNITS = {
     "deg": DEG,
     "deg/s": DEG,
     "mm": 1e-3,
-    "km/h": 1 / 3.6,
-    "mph": 0.44704,
-    "g": 9.81,
+    "km/h": 1 * KMH,
+    "mph": MPH,
+    "g": GRAVITY,
     "ms": 1e-3,
     "kn": 1e3,
 }

@@ -21,9 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .driver import Maneuver, ManeuverError, profile
-
-DEG = math.pi / 180.0
-KMH = 1.0 / 3.6
+from .units import DEG, KMH
 
 
 def _direction_sign(direction: str) -> float:

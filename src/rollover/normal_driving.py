@@ -26,9 +26,10 @@ from functools import lru_cache
 import numpy as np
 
 from . import maneuvers as M
+from .driver import profile
 from .road import Road
 from .simulate import simulate
-from .units import GRAVITY, KMH
+from .units import DEG, GRAVITY, KMH
 from .vehicle import Vehicle
 
 FREQUENCY = 0.5  # Hz: a brisk lane change (2 s a full sine)
@@ -92,8 +93,9 @@ def sine_steer(
         half = 0.5 * cycles * period
         t1 = np.linspace(0.0, half, 40 * max(1, int(math.ceil(cycles))) + 1)
         out = amplitude * np.sin(2 * math.pi * frequency * t1)
-        t = np.concatenate([[0.0], start + t1, start + half + pause + t1[1:]])
-        hw = np.concatenate([[0.0], out, -out[1:]])
+        # the second group starts from the centre after the pause (its first point at zero)
+        t = np.concatenate([[0.0], start + t1, start + half + pause + t1])
+        hw = np.concatenate([[0.0], out, -out])
         total = 2 * half + pause
     else:
         total = cycles * period
@@ -102,7 +104,7 @@ def sine_steer(
         hw = np.concatenate([[0.0], amplitude * np.sin(2 * math.pi * frequency * t1)])
     return M.Maneuver(
         "sine-steer",
-        steer=M._table(t, hw),
+        steer=profile(t, hw),
         speed_hold=True,
         duration=start + total + 3.0,
         description=f"{cycles:g} cycles of {math.degrees(amplitude):.1f} deg sine steer at {frequency:g} Hz",
@@ -135,7 +137,7 @@ def brake_in_curve(
     return replace(
         turn,
         name="brake-in-curve",
-        brake=M._table(t, torque),
+        brake=profile(t, torque),
         description=f"{turn.description}, {brake_torque:.0f} N m braking from {brake_at:g} s",
     )
 
@@ -147,7 +149,7 @@ def _build(kind: str, vehicle: Vehicle, amplitude: float, speed: float) -> M.Man
         return sine_steer(amplitude, 5.0)
     if kind == "highway curve":
         m = M.constant_steer(amplitude, start=1.0, duration=8.0)
-        return replace(m, steer=M._table([0.0, 1.0, 3.0], [0.0, 0.0, amplitude]))  # eased in over 2 s
+        return replace(m, steer=profile([0.0, 1.0, 3.0], [0.0, 0.0, amplitude]))  # eased in over 2 s
     if kind == "brake in curve":
         decel = 0.4 * GRAVITY
         return brake_in_curve(amplitude, vehicle.body.mass * decel * vehicle.tire.radius)
@@ -208,7 +210,7 @@ def _amplitude_cached(
     from .vehicle import vehicle_from_dict
 
     vehicle = vehicle_from_dict(tomllib.loads(toml_text))
-    lo, hi = 0.0, 10.0 * math.pi / 180
+    lo, hi = 0.0, 10.0 * DEG
     while _peak_ay(vehicle, kind, hi, speed, road) < target_ay:
         lo, hi = hi, 2.0 * hi
         if hi > 4 * math.pi:

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .simulate import WHEELS, SimulationResult  # noqa: E402
+from .units import GRAVITY, KMH
 
 _EVENT_STYLE = {
     "first_wheel_lift": ("tab:orange", "first wheel lift"),
@@ -46,7 +47,7 @@ def response_figure(result: SimulationResult, path: str | Path | None = None, ti
     grid = fig.add_gridspec(3, 3, height_ratios=[1, 1, 1.1])
     panels = [
         (0, 0, np.degrees(df["handwheel"]), "steering wheel angle [deg]"),
-        (1, 0, df["ay"] / 9.81, "lateral acceleration [g]"),
+        (1, 0, df["ay"] / GRAVITY, "lateral acceleration [g]"),
         (0, 1, np.degrees(df["roll"]), "roll angle [deg]"),
         (1, 1, np.degrees(df["roll_rate"]), "roll rate [deg/s]"),
         (0, 2, np.degrees(df["yaw"]), "yaw angle [deg]"),
@@ -81,7 +82,7 @@ def response_figure(result: SimulationResult, path: str | Path | None = None, ti
         )
     for ax in axes[:-1]:
         ax.set_xlabel("time [s]")
-    speed = result.speed * 3.6
+    speed = result.speed / KMH
     fig.suptitle(title or f"{result.vehicle.name}: {result.maneuver.description} at {speed:.0f} km/h")
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)

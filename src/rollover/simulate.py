@@ -22,6 +22,7 @@ from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
+from .units import GRAVITY, KMH
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
@@ -81,12 +82,12 @@ class SimulationResult:
             "model": self.model,
             "maneuver": self.maneuver.name,
             "description": self.maneuver.description,
-            "speed_kmh": round(self.speed * 3.6, 3),
+            "speed_kmh": round(self.speed / KMH, 3),
             "duration_s": float(df["t"].iloc[-1]),
             "peak_roll_deg": float(np.degrees(peak["roll"])),
             "peak_abs_ltr": float(df["ltr"].abs().max()),
             "peak_ay_m_s2": float(df["ay"].abs().max()),
-            "peak_ay_g": float(df["ay"].abs().max() / 9.81),
+            "peak_ay_g": float(df["ay"].abs().max() / GRAVITY),
             "first_wheel_lift_s": self.events["first_wheel_lift"],
             "two_wheel_lift_s": lift,
             "rollover_s": self.events["rollover"],

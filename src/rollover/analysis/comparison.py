@@ -11,6 +11,7 @@ import pandas as pd
 from ..maneuvers import Maneuver
 from ..road import Road
 from ..simulate import SimulationResult, simulate
+from ..units import KMH
 from ..vehicle import Vehicle
 
 SIGNALS = {"roll": "rad", "roll_rate": "rad/s", "ay": "m/s^2", "yaw_rate": "rad/s"}
@@ -351,7 +352,7 @@ def comparison_figure(comp: Comparison, path=None, title: str | None = None):
     axes[0, 0].legend(fontsize=8)
     first = next(iter(comp.results.values()))
     fig.suptitle(
-        title or f"{first.vehicle.name}: {first.maneuver.description} at {first.speed * 3.6:.0f} km/h"
+        title or f"{first.vehicle.name}: {first.maneuver.description} at {first.speed / KMH:.0f} km/h"
     )
     if path is not None:
         from pathlib import Path

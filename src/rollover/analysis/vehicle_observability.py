@@ -30,11 +30,9 @@ from ..procedures import build
 from ..road import Road
 from ..runners import full_car_fixed
 from ..simulate import simulate
+from ..units import DEG, GRAVITY, KMH
 from ..vehicle import Vehicle
 from .observability import Modes, gramian, gramian_from_responses, linearize, modes, output_responses
-
-DEG = math.pi / 180
-G = 9.81
 
 YAW_STATES = (
     SEP.X,
@@ -233,7 +231,7 @@ def _channel_values(states: np.ndarray, outputs: np.ndarray, names) -> np.ndarra
     cols = []
     for name in names:
         if name == "tilt":  # the static tilt of the accelerometer: asin((a_y - u r) / g)
-            s = (outputs[:, FC.AUX_AY_BODY] - outputs[:, FC.AUX_VX] * states[:, FC.YAW_RATE]) / G
+            s = (outputs[:, FC.AUX_AY_BODY] - outputs[:, FC.AUX_VX] * states[:, FC.YAW_RATE]) / GRAVITY
             cols.append(np.arcsin(np.clip(s, -1.0, 1.0)))
         else:
             cols.append(outputs[:, FULL_OUTPUTS[name]])
@@ -576,6 +574,6 @@ def ranking_maneuvers(vehicle: Vehicle) -> list[tuple[M.Maneuver, float]]:
     list of (Maneuver, float)
     """
     return [
-        (build("sine-with-dwell", vehicle, 80 / 3.6), 80 / 3.6),
-        (build("fishhook", vehicle, 60 / 3.6), 60 / 3.6),
+        (build("sine-with-dwell", vehicle, 80 * KMH), 80 * KMH),
+        (build("fishhook", vehicle, 60 * KMH), 60 * KMH),
     ]

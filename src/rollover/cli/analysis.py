@@ -6,6 +6,7 @@ import math
 
 import click
 
+from ..units import KMH
 from ._common import console, echo_json, err_console, fail, print_table, user_errors
 from ._inputs import in_range, vehicle_option
 
@@ -64,13 +65,13 @@ def observability_cmd(vehicle_name, model, outputs, speed, handwheel, horizon, t
     try:
         vehicle = load_vehicle(vehicle_name)
         if trajectory:
-            man = build(trajectory, vehicle, speed / 3.6)
+            man = build(trajectory, vehicle, speed * KMH)
             channels = None if names == ["states"] else names
-            tg = trajectory_gramian(vehicle, man, speed / 3.6, channels)
+            tg = trajectory_gramian(vehicle, man, speed * KMH, channels)
             w = normalised(tg.total)
         else:
             fn = yaw_model_modes if model == "yaw" else full_car_modes
-            m = fn(vehicle, names, speed=speed / 3.6, handwheel=math.radians(handwheel), horizon=horizon)
+            m = fn(vehicle, names, speed=speed * KMH, handwheel=math.radians(handwheel), horizon=horizon)
     except user_errors() as exc:
         fail(exc)
     if trajectory:

@@ -11,20 +11,29 @@ from ._common import echo_json, err_console, fail, fmt_value, plain, print_table
 
 BATTERY_HELP = """Battery TOML (docs/battery-format.md), every key optional: vehicles (list of presets
 or files), maneuvers (list of names), banks_deg (road banks [deg]), speed_factors (entry speeds as
-factors of each combination's critical speed), seeds (sensor-noise seeds), duration_s (a run [s]),
-min_speed_kmh and max_speed_kmh (search range of the critical speed [km/h]), and a [monitor] table
-of monitor settings."""
+factors of each combination's critical speed), seeds (sensor-noise and mismatch seeds), duration_s
+(a run [s]), min_speed_kmh and max_speed_kmh (search range of the critical speed [km/h]), mismatch
+(list of true/false: runs with the truth drawn away from the monitor's vehicle, without, or both),
+a [mismatch_factors] table (mass, cg_height, roll_inertia, ... ranges, false to switch one off),
+normal_driving (true/false) and normal_seeds, and a [monitor] table of monitor settings."""
 
 
 @click.command("evaluate")
 @click.option("--battery", "battery_file", type=click.Path(exists=True, dir_okay=False), help=BATTERY_HELP)
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out/evaluate", show_default=True)
+@click.option(
+    "--workers",
+    type=click.IntRange(1, 256),
+    default=None,
+    help="Processes running the battery (default: every core). Results do not depend on it.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def evaluate_cmd(battery_file, out_dir, as_json) -> None:
+def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
     """Run a scenario battery and report detection, false alarms, lead time, prediction error.
 
-    Writes OUT/runs.csv (one row a run), OUT/evaluation.json (the --json summary) and
-    OUT/evaluation.png. Without --battery the default battery runs (over 200 runs: long).
+    Writes OUT/runs.csv (one row a run), OUT/calibration.csv (the probability samples),
+    OUT/evaluation.json (the --json summary), OUT/evaluation.png and OUT/calibration.png.
+    Without --battery the default battery runs (over 600 runs: ten minutes or more).
 
     \b
     Example battery (docs/battery-format.md):
@@ -39,7 +48,7 @@ def evaluate_cmd(battery_file, out_dir, as_json) -> None:
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..evaluate import Battery, battery_figure, run_battery
+    from ..evaluate import Battery, battery_figure, calibration_figure, run_battery
 
     try:
         battery = Battery.from_toml(battery_file) if battery_file else Battery()
@@ -52,33 +61,41 @@ def evaluate_cmd(battery_file, out_dir, as_json) -> None:
             def report(message, done, total):
                 progress.update(task, description=message, completed=done, total=total)
 
-            table, summary = run_battery(battery, report)
+            table, summary = run_battery(battery, report, workers=workers)
+        samples = summary.pop("_samples")
         table.to_csv(out / "runs.csv", index=False)
+        samples.to_csv(out / "calibration.csv", index=False)
         (out / "evaluation.json").write_text(json.dumps(plain(summary), indent=2) + "\n")
         battery_figure(table, out / "evaluation.png")
+        calibration_figure(summary, table, out / "calibration.png")
     except user_errors() as exc:
         fail(exc)
     if as_json:
         echo_json(summary)
         return
     print_evaluation(summary)
-    click.echo(f"wrote {out}/runs.csv, evaluation.json, evaluation.png")
+    click.echo(f"wrote {out}/runs.csv, calibration.csv, evaluation.json, evaluation.png, calibration.png")
 
 
 def print_evaluation(summary: dict) -> None:
-    """Print a battery summary: one row a figure, its value and its unit.
+    """Print a battery summary: one row a figure, over all runs and (when the battery has both)
+    with the nominal and the mismatched truth side by side, and its unit.
 
     Parameters
     ----------
     summary : dict
         From :func:`rollover.evaluate.run_battery`.
     """
-    rows = [
-        (key, fmt_value(value), unit_of(key)) for key, value in summary.items() if key != "threshold_sweep"
-    ]
+    groups = summary.get("by_mismatch", {})
+    headers = ["figure", "all runs", *(f"{g} truth" for g in groups), "unit"]
+    rows = []
+    for key, value in summary.items():
+        if isinstance(value, (dict, list)) and not (isinstance(value, list) and key.endswith("_ltr")):
+            continue  # tables (trade-off, reliability) are in the JSON and the figures
+        rows.append((key, fmt_value(value), *(fmt_value(g.get(key)) for g in groups.values()), unit_of(key)))
     print_table(
-        ("figure", "value", "unit"),
+        headers,
         rows,
         title=f"battery: {summary['runs']} runs ({summary['rollover_runs']} with rollover)",
-        right=(False, True, False),
+        right=(False, *([True] * (len(headers) - 2)), False),
     )

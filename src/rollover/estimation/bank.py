@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..vehicle import GRAVITY
+from ..units import GRAVITY
 
 
 class BankEstimator:

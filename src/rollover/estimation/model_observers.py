@@ -25,13 +25,12 @@ from ..driver import N_SETTINGS, NEVER
 from ..inputs import model_options
 from ..models import separated as SEP
 from ..road import Road
+from ..units import DEG
 from ..vehicle import Vehicle
 from . import filters as F
 from . import kernels as K
 from . import signals as S
 from .kernels import N_FILTER, N_SUB, ROLL_BIAS, filter_arguments, observer_rhs_arguments
-
-DEG = math.pi / 180
 
 # -- cached entry points: no function-typed arguments, so numba can cache them ----------------
 # (a kernel that takes a function as an argument is keyed by that function object and

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..models.roll_plane import RollPlaneParams
+from ..units import GRAVITY
 from ..vehicle import Vehicle
 from . import signals as S
 from .cg_height import CgHeightEstimator, RlsSettings
@@ -231,7 +232,7 @@ def estimate_cg_height(
         a = z_all[k, S.AY]
         if not math.isnan(a):
             # the body accelerometer's gravity share removed: the road-plane lateral force
-            a = (a - 9.81 * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
+            a = (a - GRAVITY * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
         h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a)
         lam[k] = rls.forgetting_used
     return pd.DataFrame({"t": t, "cg_height": h, "updating": lam > 0, "forgetting": lam})
