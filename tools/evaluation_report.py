@@ -21,7 +21,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from rollover import load_vehicle
 from rollover.cases import CASES, case_figure, run_cases
-from rollover.evaluate import Battery, battery_figure, run_battery
+from rollover.evaluate import Battery, battery_figure, calibration_figure, run_battery, tradeoff_figure
 from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
 from rollover.units import KMH, MPH
 
@@ -71,9 +71,14 @@ def main() -> None:
         runs, summary = run_battery(
             battery, lambda m, done, total: progress.update(task, description=m, completed=done, total=total)
         )
+    samples = summary.pop("_samples")
     battery_figure(runs, fig_dir / "evaluation.png")
+    calibration_figure(summary, runs, fig_dir / "calibration.png")
+    tradeoff_figure(summary, fig_dir / "tradeoff.png")
     (ROOT / "out").mkdir(exist_ok=True)
     runs.to_csv(ROOT / "out" / "evaluation_runs.csv", index=False)
+    samples.to_csv(ROOT / "out" / "evaluation_calibration.csv", index=False)
+    (ROOT / "out" / "evaluation.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
 
     bench = json.loads(
         subprocess.run(
@@ -311,91 +316,199 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "",
         "(figures/case_I.png ... case_V.png for the rest.)",
         "",
-        "## Scenario battery",
-        "",
-        f"`rollover evaluate` with its default battery: vehicles {', '.join(battery.vehicles)}; maneuvers",
-        f"{', '.join(battery.maneuvers)} at their standard amplitudes; banks {', '.join(f'{b:g}' for b in battery.banks)}",
-        "deg; entry speeds at",
-        f"{', '.join(f'{f:g}' for f in battery.speed_factors)} times each combination's critical speed",
-        f"(found by bisection on the truth); sensor seeds {', '.join(str(x) for x in battery.seeds)}. Left out",
-        f"because they never roll over below {battery.max_speed / KMH:.0f} km/h:",
-        f"{', '.join(s['left_out_never_roll_over']) or 'none'}.",
-        "",
-        f"- runs: {s['runs']}",
-        f"  - {s['rollover_runs']} with rollover and {s['non_rollover_runs']} without;",
-        f"  - {s['tip_up_runs_without_rollover']} of those without rollover tip up (two-wheel lift) and come back;",
-        f"  - {s['near_threshold_runs']} within 5 % of the critical speed.",
-        "",
-        "| figure | goal | measured |",
-        "|---|---|---|",
-        f"| detection rate (warning before rollover) | every rollover | {_f(s['detection_rate'], '{:.3f}')} |",
-        f"| false-alarm rate (warning, no rollover) | <= 2 % | {_f(100 * s['false_alarm_rate'], '{:.1f}')} % |",
-        f"| lead time before two-wheel lift, median | >= 0.75 s | {_f(s['lead_time_median_s'])} s |",
-        f"| lead time before two-wheel lift, 5th percentile | >= 0.3 s | {_f(s['lead_time_p5_s'])} s |",
-        f"| roll-prediction error at 0.5 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_500ms_median'], '{:.0f}')} % |",
-        f"| roll-prediction error at 1 s / peak roll, median | < 10 % | {_f(100 * s['roll_prediction_error_1000ms_median'], '{:.0f}')} % (rollover runs: {_f(100 * s['roll_prediction_error_1000ms_rollover_runs_median'], '{:.0f}')} %) |",
-        f"| roll-prediction error at 2 s / peak roll, median | - | {_f(100 * s['roll_prediction_error_2000ms_median'], '{:.0f}')} % |",
-        "",
-        "**The oracle.** The same held-input predictor, started every sample from the *true*",
-        "state (the estimator taken out), in the same runs:",
-        f"detection {_f(s.get('oracle_detection_rate'), '{:.3f}')},",
-        f"false alarms {_f(100 * s['oracle_false_alarm_rate'], '{:.1f}')} %,",
-        f"median lead time {_f(s.get('oracle_lead_time_median_s'))} s.",
-        "",
-        "**Warning threshold trade-off** (same runs; a warning needs probability >= q and a",
-        "nominal predicted rollover):",
-        "",
-        "| q | detection | false alarms | lead median [s] | lead p5 [s] |",
-        "|---|---|---|---|---|",
     ]
-    for row in s["threshold_sweep"]:
-        L.append(
-            f"| {row['warning_probability']:g} | {_f(row['detection_rate'], '{:.3f}')} | "
-            f"{_f(100 * row['false_alarm_rate'], '{:.1f}')} % | {_f(row['lead_time_median_s'])} | {_f(row['lead_time_p5_s'])} |"
-        )
-    by = runs.groupby(["vehicle", "maneuver"]).agg(
-        lead=("lead_time", "median"),
-        fa=("false_alarm", "mean"),
-        rolls=("rollover", lambda x: x.notna().sum()),
-    )
-    L += ["", "By combination (median lead time of the rollover runs, false-alarm share of all runs):", ""]
+    L += _battery_section(battery, s, runs)
     L += [
-        "| vehicle | maneuver | rollover runs | lead median [s] | false-alarm share |",
-        "|---|---|---|---|---|",
-    ]
-    for (veh, man), r in by.iterrows():
-        L.append(f"| {veh} | {man} | {r.rolls} | {_f(r.lead)} | {100 * r.fa:.0f} % |")
-    L += [
-        "",
-        "![battery](figures/evaluation.png)",
-        "",
-        "**Reading the figures.**",
-        "",
-        "- Every rollover is warned before the vehicle tips over.",
-        "- The goals for false alarms and the 1 s prediction error are **not met**, and the",
-        "  median lead time is below 0.75 s. The runs show why:",
-        "  - The false alarms sit in the runs within a few per cent below the critical speed.",
-        "    The vehicle lifts two wheels and nearly rolls over, and the outcome there turns on",
-        "    errors of 0.02 rad/s in pitch rate or 0.3 deg/s in yaw rate, far below the sensors'",
-        "    noise.",
-        "  - The oracle above separates the estimator's share of the false alarms from that",
-        "    of the held-input assumption. What the oracle still gets wrong is the assumption's;",
-        "    the rest is estimation error at the threshold.",
-        "  - Raising the warning probability trades false alarms against lead time, as the table",
-        "    above shows.",
-        "- The lead time is bounded by the maneuver. A predictor that holds the driver's",
-        "  current input cannot see the fishhook's countersteer before it starts, and the wheels",
-        "  lift 0.4-0.6 s after it. In the J-turn they lift about 0.45 s after the ramp.",
-        "- The prediction error at 1-2 s is dominated by the driver's later inputs: the",
-        "  fishhook's countersteer and its return to straight. The held-input prediction cannot",
-        "  know them. In the rollover runs, whose roll grows monotonically, the error is",
-        "  smaller. The thesis's journal version reports 27 %.",
-        "",
         "## Cost",
         "",
         "`python benchmarks/monitor.py`: `RolloverMonitor.update` with a 2 s prediction every sample, over the",
         f"sample log ({bench['samples']} timed samples): median **{bench['median_ms']:.3f} ms**, p99",
         f"**{bench['p99_ms']:.3f} ms**, max {bench['max_ms']:.2f} ms (target: median <= 1 ms, p99 <= 3 ms).",
+        "",
+    ]
+    return L
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f} %"
+
+
+def _goal_row(label, goal, key, s, fmt=_pct) -> str:
+    by = s.get("by_mismatch", {})
+    cells = [fmt(by.get(g, {}).get(key)) for g in ("nominal", "mismatched")]
+    return f"| {label} | {goal} | {cells[0]} | {cells[1]} | {fmt(s.get(key))} |"
+
+
+def _secs(x) -> str:
+    return "-" if x is None else f"{x:.2f} s"
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.3f}"
+
+
+def _battery_section(battery, s, runs) -> list[str]:
+    from rollover.evaluate import NEAR_HIGH, NEAR_LOW
+    from rollover.mismatch import MismatchSpec
+
+    spec = MismatchSpec.from_dict(dict(battery.mismatch_factors))
+    thr = runs[runs["kind"] == "threshold"]
+    normal = runs[runs["kind"] == "normal"]
+    by = s.get("by_mismatch", {})
+    L = [
+        "## Scenario battery",
+        "",
+        "### What an alert is judged against",
+        "",
+        '- **caution** means "two-wheel lift is likely within the horizon"; **warning** means',
+        '  "rollover is likely". An *alert* is either (`rollover.scoring`).',
+        "- **Tip-up detection**: in every run whose truth lifts two wheels, the first alert comes",
+        "  before the lift. **Lead time** = lift time - first alert (negative: late).",
+        "- **Rollover detection**: in every run that rolls over, the first *warning* comes before",
+        "  the two-wheel lift (so that an intervention can still act), and in any case before the",
+        "  rollover.",
+        "- **Nuisance alert**: any alert in a run whose truth never lifts two wheels (its peak |LTR|",
+        "  is listed below). **Over-warning** (a warning in a run that lifts but does not roll over)",
+        "  is reported apart: the car did lift.",
+        "- **Normal driving** must never alert.",
+        "- **Model mismatch**: the truth differs from what the monitor is told. Every figure is",
+        "  given with the nominal truth (the monitor's own vehicle: self-consistency) and with a",
+        "  truth drawn per run from its seed (`rollover.mismatch`), side by side.",
+        "",
+        "### The battery",
+        "",
+        f"`rollover evaluate` with its default battery ({s['runs']} runs):",
+        "",
+        f"- **threshold runs** ({s['threshold_runs']}): vehicles {', '.join(battery.vehicles)}; maneuvers",
+        f"  {', '.join(battery.maneuvers)} at their standard amplitudes; banks {', '.join(f'{b:g}' for b in battery.banks)} deg;",
+        f"  entry speeds at {', '.join(f'{f:g}' for f in battery.speed_factors)} times each combination's critical",
+        "  speed (the nominal vehicle's lowest rollover speed, by bisection); seeds",
+        f"  {', '.join(str(x) for x in battery.seeds)}; each run with the nominal and with a mismatched truth. Left out",
+        f"  because they never roll over below {battery.max_speed / KMH:.0f} km/h: {', '.join(s['left_out_never_roll_over']) or 'none'}.",
+        f"  - {s['lift_runs']} lift two wheels, {s['rollover_runs']} of them roll over; {s['no_lift_runs']} never lift,",
+        f"    {s['no_lift_runs_near_threshold']} of those between {NEAR_LOW:g} and {NEAR_HIGH:g} of the critical speed",
+        f"    (their peak |LTR| is {thr.loc[thr['two_wheel_lift'].isna(), 'peak_abs_ltr'].min():.2f}-{thr.loc[thr['two_wheel_lift'].isna(), 'peak_abs_ltr'].max():.2f}: close to lift).",
+        f"- **normal driving** ({s['normal_driving_runs']} runs, `rollover.normal_driving`): double lane changes and",
+        "  slaloms at 0.3-0.6 g, highway curves (400 m, 110 km/h) with bank and grade, braking in a",
+        f"  curve at 0.4-0.5 g; seeds {', '.join(str(x) for x in battery.normal_seeds)}, nominal and mismatched;",
+        f"  peak |LTR| of the truth at most {_num(s['normal_driving_peak_abs_ltr'])}.",
+        f"- **mismatch** (uniform draws): payload +-{100 * spec.mass:.0f} % of the mass {spec.payload_height:.1f} m above the CG (the CG",
+        f"  and roll inertia move with it), CG height +-{100 * spec.cg_height:.0f} cm, roll inertia +-{100 * spec.roll_inertia:.0f} %,",
+        f"  roll stiffness +-{100 * spec.roll_stiffness:.0f} % (on the anti-roll bars), damping +-{100 * spec.roll_damping:.0f} %, cornering",
+        f"  stiffness +-{100 * spec.cornering_stiffness:.0f} %, road friction {spec.friction[0]:g}-{spec.friction[1]:g}, accelerometer scale",
+        f"  +-{100 * spec.accel_scale:.0f} %, IMU misalignment +-{math.degrees(spec.mount_roll):.0f} deg in roll and pitch. The monitor keeps the",
+        "  nominal vehicle. The driver steers the nominal car's standard amplitude.",
+        "",
+        "### The figures",
+        "",
+        "| figure | goal | nominal truth | mismatched truth | all runs |",
+        "|---|---|---|---|---|",
+        _goal_row("tip-up detection (first alert before the lift)", "100 %", "tip_up_detection_rate", s),
+        _goal_row("rollover warned before the lift", "100 %", "rollover_warned_before_lift_rate", s),
+        _goal_row("rollover warned before the rollover", "100 %", "rollover_warned_before_rollover_rate", s),
+        _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", s, _secs),
+        _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", s, _secs),
+        _goal_row("nuisance alerts (of the no-lift runs)", "<= 2 %", "nuisance_rate", s),
+        _goal_row("over-warning (of the runs that lift, no rollover)", "-", "over_warning_rate", s),
+        _goal_row(
+            "normal-driving runs with an alert",
+            "0",
+            "normal_driving_alerts",
+            s,
+            lambda x: "-" if x is None else str(x),
+        ),
+        _goal_row("Brier score, rollover within the horizon", "<= 0.1", "brier_score", s, _num),
+        _goal_row("Brier score, lift within the horizon", "-", "brier_score_lift", s, _num),
+        _goal_row("caution ROC area (lift)", "-", "caution_auc", s, _num),
+        _goal_row("warning ROC area (rollover)", "-", "warning_auc", s, _num),
+        _goal_row(
+            "roll-prediction error at 1 s / peak roll, rollover runs",
+            "< 10 %",
+            "roll_prediction_error_1000ms_rollover_runs_median",
+            s,
+        ),
+        _goal_row(
+            "roll-prediction error at 1 s / peak roll, all runs",
+            "-",
+            "roll_prediction_error_1000ms_median",
+            s,
+        ),
+        _goal_row("oracle (true state, held input): lead median", "-", "oracle_lead_time_median_s", s, _secs),
+        _goal_row("oracle: nuisance", "-", "oracle_nuisance_rate", s),
+        "",
+        f"Nuisance runs' peak |LTR| (all runs): {', '.join(f'{v:.3f}' for v in s['nuisance_peak_abs_ltr']) or 'none'}.",
+        "",
+        "![battery](figures/evaluation.png)",
+        "",
+        "### Calibration and ROC",
+        "",
+        "The probabilities are sampled every 0.1 s from the start of steer; a lift forecast counts",
+        "until the lift, a rollover forecast until the rollover. Reliability by decile (bins with at",
+        "least 10 runs; the figure gives every bin):",
+        "",
+        "| forecast | truth | bin | samples | runs | mean predicted | observed | within 0.1 |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for key, label in (("reliability_rollover", "rollover"), ("reliability_lift", "lift")):
+        for group in ("nominal", "mismatched"):
+            for r in by.get(group, {}).get(key, []):
+                if r["runs"] < 10 or r["observed"] is None:
+                    continue
+                ok = abs(r["observed"] - r["mean_predicted"]) <= 0.1
+                L.append(
+                    f"| {label} | {group} | {r['low']:.1f}-{r['high']:.1f} | {r['samples']} | {r['runs']} | "
+                    f"{r['mean_predicted']:.3f} | {r['observed']:.3f} | {'yes' if ok else '**no**'} |"
+                )
+    L += [
+        "",
+        "![calibration and ROC](figures/calibration.png)",
+        "",
+        "**Trade-off per tier over its threshold** (all threshold runs; what each threshold would",
+        "give if it alone set the level: caution on the lift probability, warning on the rollover",
+        "probability):",
+        "",
+        "| threshold | tip-up detection | lead median | lead p5 | nuisance | rollover warned before lift | warning in a run without rollover |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in s["tradeoff"]:
+        L.append(
+            f"| {r['threshold']:g} | {_pct(r['tip_up_detection_rate'])} | {_secs(r['lead_time_median_s'])} | "
+            f"{_secs(r['lead_time_p5_s'])} | {_pct(r['nuisance_rate'])} | {_pct(r['rollover_warned_before_lift_rate'])} | "
+            f"{_pct(r['warning_nuisance_rate'])} |"
+        )
+    L += ["", "![trade-off](figures/tradeoff.png)", ""]
+    combo = thr.groupby(["vehicle", "maneuver", "mismatched"]).agg(
+        runs=("index", "size"),
+        lifts=("two_wheel_lift", lambda x: x.notna().sum()),
+        rolls=("rollover", lambda x: x.notna().sum()),
+        lead=("lead_time", "median"),
+        nuisance=("nuisance", "sum"),
+    )
+    L += [
+        "By combination:",
+        "",
+        "| vehicle | maneuver | truth | runs | lift | rollover | lead median | nuisance runs |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (veh, man, mism), r in combo.iterrows():
+        L.append(
+            f"| {veh} | {man} | {'mismatched' if mism else 'nominal'} | {int(r.runs)} | {int(r.lifts)} | {int(r.rolls)} | "
+            f"{_secs(None if math.isnan(r.lead) else float(r.lead))} | {int(r.nuisance)} |"
+        )
+    alerts = normal[normal["first_alert"].notna()]
+    L += [
+        "",
+        f"Normal driving: {len(alerts)} of {len(normal)} runs alerted"
+        + (
+            ": "
+            + "; ".join(
+                f"{r.vehicle} {r.maneuver} ({'mismatched' if r.mismatched else 'nominal'}, peak |LTR| {r.peak_abs_ltr:.2f})"
+                for r in alerts.itertuples()
+            )
+            if len(alerts)
+            else ""
+        )
+        + ".",
         "",
     ]
     return L

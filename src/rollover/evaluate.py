@@ -902,3 +902,57 @@ def calibration_figure(summary: dict, table: pd.DataFrame, path) -> None:
     ax[2].legend(fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def tradeoff_figure(summary: dict, path) -> None:
+    """Lead time against nuisance alerts over the caution threshold, and rollover detection
+    against warnings in runs without rollover over the warning threshold.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`run_battery`'s summary (its ``tradeoff`` rows, overall and by mismatch).
+    path : str or Path
+        PNG path.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    groups = summary.get("by_mismatch") or {"all": summary}
+    for (group, s), style, colour in zip(groups.items(), ("o-", "s--", "^-."), ("C0", "C3", "C2"), strict=False):
+        rows = [
+            r
+            for r in s.get("tradeoff", [])
+            if r["lead_time_median_s"] is not None and r["nuisance_rate"] is not None
+        ]
+        if rows:
+            x = [100 * r["nuisance_rate"] for r in rows]
+            ax[0].plot(x, [r["lead_time_median_s"] for r in rows], style, color=colour, label=f"{group}: median")
+            p5 = [r["lead_time_p5_s"] for r in rows]
+            ax[0].plot(x, p5, style, color=colour, alpha=0.35, label=f"{group}: 5th percentile")
+            for r, xi in zip(rows, x, strict=True):
+                ax[0].annotate(f"{r['threshold']:g}", (xi, r["lead_time_median_s"]), fontsize=6)
+        rows = [r for r in s.get("tradeoff", []) if r["rollover_warned_before_lift_rate"] is not None]
+        if rows:
+            ax[1].plot(
+                [100 * (r["warning_nuisance_rate"] or 0.0) for r in rows],
+                [100 * r["rollover_warned_before_lift_rate"] for r in rows],
+                style,
+                color=colour,
+                label=group,
+            )
+    ax[0].axhline(0.75, color="k", ls=":", lw=0.8, label="goal 0.75 s")
+    ax[0].axvline(2.0, color="k", ls="--", lw=0.8, label="goal 2 % nuisance")
+    ax[0].set_xlabel("nuisance alerts [% of the runs that never lift]")
+    ax[0].set_ylabel("first alert before lift [s]")
+    ax[0].set_title("caution tier over its threshold (labels)", fontsize=9)
+    ax[0].legend(fontsize=7)
+    ax[1].set_xlabel("warning in a run without rollover [%]")
+    ax[1].set_ylabel("rollover warned before lift [%]")
+    ax[1].set_title("warning tier over its threshold", fontsize=9)
+    ax[1].legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
