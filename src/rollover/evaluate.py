@@ -922,7 +922,9 @@ def tradeoff_figure(summary: dict, path) -> None:
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     groups = summary.get("by_mismatch") or {"all": summary}
-    for (group, s), style, colour in zip(groups.items(), ("o-", "s--", "^-."), ("C0", "C3", "C2"), strict=False):
+    for (group, s), style, colour in zip(
+        groups.items(), ("o-", "s--", "^-."), ("C0", "C3", "C2"), strict=False
+    ):
         rows = [
             r
             for r in s.get("tradeoff", [])
@@ -930,7 +932,9 @@ def tradeoff_figure(summary: dict, path) -> None:
         ]
         if rows:
             x = [100 * r["nuisance_rate"] for r in rows]
-            ax[0].plot(x, [r["lead_time_median_s"] for r in rows], style, color=colour, label=f"{group}: median")
+            ax[0].plot(
+                x, [r["lead_time_median_s"] for r in rows], style, color=colour, label=f"{group}: median"
+            )
             p5 = [r["lead_time_p5_s"] for r in rows]
             ax[0].plot(x, p5, style, color=colour, alpha=0.35, label=f"{group}: 5th percentile")
             for r, xi in zip(rows, x, strict=True):
