@@ -173,3 +173,18 @@ def test_bad_battery_is_named(tmp_path):
     bad.write_text('normal_driving = "yes"\n')
     with pytest.raises(BatteryError, match="normal_driving"):
         Battery.from_toml(bad)
+
+
+def test_the_documented_battery_example_loads(tmp_path):
+    import re
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "battery-format.md").read_text()
+    example = re.search(r"```toml\n(.*?)```", doc, flags=re.S).group(1)
+    path = tmp_path / "example.toml"
+    path.write_text(example)
+    b = Battery.from_toml(path)
+    assert b.mismatch == (False, True) and not b.normal_driving
+    spec = b.mismatch_spec
+    assert spec.friction == (1.0, 1.0) and spec.cg_height == pytest.approx(0.05)
+    assert b.size == 4
