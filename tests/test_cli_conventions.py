@@ -23,7 +23,7 @@ from rollover.logs import LogError, iter_log, read_log
 TIME_WORDS = ("time", "lift", "rollover", "caution", "warning", "countersteer", "duration", "horizon", "lead")
 # dimensionless figures: no unit suffix (README, "The command line")
 DIMENSIONLESS = re.compile(
-    r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability"
+    r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability|friction"
     r"|(oracle_)?(detection|false_alarm)_rate|roll_prediction_error_\d+ms(_rollover_runs)?_median)$"
 )
 

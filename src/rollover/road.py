@@ -1,4 +1,5 @@
-"""Road geometry: bank, grade and curvature as functions of travelled distance (thesis 2.4).
+"""Road geometry and grip: bank, grade, curvature and friction as functions of travelled
+distance (thesis 2.4).
 
 The road frame follows the road's centreline: x along the road, y to the left, z along the
 road normal. Its orientation is the road heading (yaw about the vertical, driven by the
@@ -7,6 +8,10 @@ positive lowering the right edge: the same sense as the vehicle's roll).
 
 A road is a table of breakpoints keyed by distance along the road (or, for a tilt table,
 by time) with linear interpolation between them and constant values beyond the ends.
+
+The friction factor mu scales the tires' grip as the Magic Formula's lambda_mu does: 1 is
+the tire's own friction (its Table B.3-B.5 coefficients), 0.5 a wet or snowy road with half
+the peak force at the same cornering stiffness (docs/model.md, "Road friction").
 """
 
 from __future__ import annotations
@@ -22,6 +27,11 @@ from ._jit import jit
 
 # rows of the packed road table
 ROAD_KEY, ROAD_BANK, ROAD_GRADE, ROAD_CURVATURE = 0, 1, 2, 3
+ROAD_FRICTION = 4  # friction factor mu, dimensionless (1: the tire's own friction)
+N_ROAD_ROWS = 5
+
+# the friction factors a road accepts: below 0.05 is ice beyond any tire data, above 2 no road
+FRICTION_MIN, FRICTION_MAX = 0.05, 2.0
 
 
 class RoadError(ValueError):
@@ -30,7 +40,7 @@ class RoadError(ValueError):
 
 @dataclass(frozen=True)
 class Road:
-    """Bank, grade and curvature of a road, tabulated against distance or time.
+    """Bank, grade, curvature and friction of a road, tabulated against distance or time.
 
     Parameters
     ----------
@@ -45,6 +55,9 @@ class Road:
         Curvature of the centreline [1/m]; positive turns left.
     by_time : bool
         Key the table by time instead of distance (tilt tables, moving platforms).
+    friction : array_like, optional
+        Friction factor mu at each breakpoint, dimensionless, in [0.05, 2]: it multiplies the
+        tires' peak forces (1, the tire's own friction, everywhere when omitted).
     """
 
     key: tuple[float, ...]
@@ -52,14 +65,20 @@ class Road:
     grade: tuple[float, ...]
     curvature: tuple[float, ...]
     by_time: bool = False
+    friction: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.key)
         if n == 0:
             raise RoadError("a road needs at least one breakpoint")
-        for name in ("bank", "grade", "curvature"):
+        if self.friction is None:
+            object.__setattr__(self, "friction", (1.0,) * n)
+        else:
+            object.__setattr__(self, "friction", tuple(float(v) for v in self.friction))
+        for name in ("bank", "grade", "curvature", "friction"):
             if len(getattr(self, name)) != n:
                 raise RoadError(f"road {name} has {len(getattr(self, name))} values for {n} breakpoints")
+        check_friction(self.friction)
         arr = self.table()
         if not np.all(np.isfinite(arr)):
             raise RoadError("road table contains NaN or infinite values")
@@ -75,13 +94,13 @@ class Road:
             raise RoadError("road curvature beyond 1 1/m (radius below 1 m)")
 
     def table(self) -> np.ndarray:
-        """Packed (4, n) float array: key, bank, grade, curvature rows.
+        """Packed (5, n) float array: key, bank, grade, curvature, friction rows (``ROAD_*``).
 
         Returns
         -------
         numpy.ndarray
         """
-        return np.array([self.key, self.bank, self.grade, self.curvature], dtype=np.float64)
+        return np.array([self.key, self.bank, self.grade, self.curvature, self.friction], dtype=np.float64)
 
     def at(self, key: float) -> tuple[float, float, float]:
         """Bank, grade and curvature at a distance (or time).
@@ -98,6 +117,21 @@ class Road:
         """
         return road_at(self.table(), float(key))
 
+    def friction_at(self, key: float) -> float:
+        """Friction factor mu at a distance (or time).
+
+        Parameters
+        ----------
+        key : float
+            Distance along the road [m] (time [s] for a time-keyed road).
+
+        Returns
+        -------
+        float
+            mu, dimensionless.
+        """
+        return float(road_profile_at(self.table(), float(key))[3])
+
     # -- constructors --------------------------------------------------------------------
     @classmethod
     def flat(cls) -> Road:
@@ -110,8 +144,10 @@ class Road:
         return cls.constant()
 
     @classmethod
-    def constant(cls, bank: float = 0.0, grade: float = 0.0, curvature: float = 0.0) -> Road:
-        """A road of constant bank, grade and curvature.
+    def constant(
+        cls, bank: float = 0.0, grade: float = 0.0, curvature: float = 0.0, friction: float = 1.0
+    ) -> Road:
+        """A road of constant bank, grade, curvature and friction.
 
         Parameters
         ----------
@@ -121,16 +157,20 @@ class Road:
             Grade angle [rad].
         curvature : float
             Curvature [1/m].
+        friction : float
+            Friction factor mu, dimensionless, in [0.05, 2] (1: the tire's own friction).
 
         Returns
         -------
         Road
         """
-        return cls((0.0,), (float(bank),), (float(grade),), (float(curvature),))
+        return cls((0.0,), (float(bank),), (float(grade),), (float(curvature),), False, (float(friction),))
 
     @classmethod
-    def piecewise(cls, breakpoints, bank=None, grade=None, curvature=None, by_time=False) -> Road:
-        """A road linear between breakpoints; missing profiles are zero.
+    def piecewise(
+        cls, breakpoints, bank=None, grade=None, curvature=None, by_time=False, friction=None
+    ) -> Road:
+        """A road linear between breakpoints; missing profiles are zero (friction: 1).
 
         Parameters
         ----------
@@ -140,6 +180,8 @@ class Road:
             Values at the breakpoints [rad, rad, 1/m].
         by_time : bool
             Key by time instead of distance.
+        friction : array_like, optional
+            Friction factor mu at the breakpoints, in [0.05, 2]; 1 everywhere when omitted.
 
         Returns
         -------
@@ -151,10 +193,13 @@ class Road:
         def tup(a):
             return zeros if a is None else tuple(float(v) for v in a)
 
-        return cls(tuple(float(v) for v in breakpoints), tup(bank), tup(grade), tup(curvature), by_time)
+        mu = None if friction is None else tuple(float(v) for v in friction)
+        return cls(tuple(float(v) for v in breakpoints), tup(bank), tup(grade), tup(curvature), by_time, mu)
 
     @classmethod
-    def tilt_table(cls, rate: float, max_bank: float = math.radians(60), start: float = 0.0) -> Road:
+    def tilt_table(
+        cls, rate: float, max_bank: float = math.radians(60), start: float = 0.0, friction: float = 1.0
+    ) -> Road:
         """A tilt table: bank raised at a constant rate in time, vehicle at rest.
 
         Parameters
@@ -165,6 +210,8 @@ class Road:
             Final bank angle [rad].
         start : float
             Time the tilt starts [s].
+        friction : float
+            Friction factor mu of the table's surface, in [0.05, 2] (1: the tire's own).
 
         Returns
         -------
@@ -173,12 +220,18 @@ class Road:
         if rate == 0:
             raise RoadError("tilt rate must be non-zero")
         t_end = start + abs(max_bank / rate)
-        return cls.piecewise([start, t_end], bank=[0.0, math.copysign(max_bank, rate)], by_time=True)
+        return cls.piecewise(
+            [start, t_end],
+            bank=[0.0, math.copysign(max_bank, rate)],
+            by_time=True,
+            friction=[float(friction)] * 2,
+        )
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Road:
         """Read a road table: columns ``distance`` (or ``time``) and any of ``bank``,
-        ``grade`` (radians) or ``bank_deg``, ``grade_deg``, and ``curvature`` [1/m].
+        ``grade`` (radians) or ``bank_deg``, ``grade_deg``, ``curvature`` [1/m] and
+        ``friction`` (the friction factor mu, dimensionless, in [0.05, 2]; 1 when absent).
 
         Parameters
         ----------
@@ -213,25 +266,77 @@ class Road:
                 cols[name] = np.radians(df[f"{name}_deg"].to_numpy(float))
         if "curvature" in df:
             cols["curvature"] = df["curvature"].to_numpy(float)
+        if "friction" in df:
+            mu = df["friction"].to_numpy(float)
+            bad = np.flatnonzero(~((mu >= FRICTION_MIN) & (mu <= FRICTION_MAX)))
+            if bad.size:
+                row = int(bad[0])
+                raise RoadError(
+                    f"{path}: friction {float(mu[row])!r} at row {row + 2} is outside "
+                    f"[{FRICTION_MIN:g}, {FRICTION_MAX:g}] (a dimensionless factor, 1: the tire's own)"
+                )
+            cols["friction"] = mu
         return cls.piecewise(key.to_numpy(float), by_time=by_time, **cols)
+
+    @property
+    def uniform_friction(self) -> float | None:
+        """The friction factor when it is the same at every breakpoint, else None.
+
+        Returns
+        -------
+        float or None
+        """
+        first = self.friction[0]
+        return first if all(v == first for v in self.friction) else None
+
+
+def check_friction(values) -> None:
+    """Refuse friction factors that are not finite or lie outside [0.05, 2].
+
+    Parameters
+    ----------
+    values : iterable of float
+        Friction factors mu.
+
+    Raises
+    ------
+    RoadError
+        Naming the first bad value.
+    """
+    for v in values:
+        if not (math.isfinite(v) and FRICTION_MIN <= v <= FRICTION_MAX):
+            raise RoadError(
+                f"road friction {v!r} is outside [{FRICTION_MIN:g}, {FRICTION_MAX:g}] "
+                "(a dimensionless factor on the tire's grip, 1: the tire's own friction)"
+            )
 
 
 @jit(inline="always")
-def road_at(table: np.ndarray, key: float) -> tuple[float, float, float]:
-    """Bank, grade, curvature at ``key`` by linear interpolation, clamped at the ends."""
+def road_profile_at(table: np.ndarray, key: float) -> tuple[float, float, float, float]:
+    """Bank, grade, curvature and friction at ``key`` by linear interpolation, clamped at the
+    ends: one table search for all four."""
     keys = table[ROAD_KEY]
     n = keys.shape[0]
     if n == 1 or key <= keys[0]:
-        return table[ROAD_BANK, 0], table[ROAD_GRADE, 0], table[ROAD_CURVATURE, 0]
+        return table[ROAD_BANK, 0], table[ROAD_GRADE, 0], table[ROAD_CURVATURE, 0], table[ROAD_FRICTION, 0]
     if key >= keys[n - 1]:
-        return table[ROAD_BANK, n - 1], table[ROAD_GRADE, n - 1], table[ROAD_CURVATURE, n - 1]
+        j = n - 1
+        return table[ROAD_BANK, j], table[ROAD_GRADE, j], table[ROAD_CURVATURE, j], table[ROAD_FRICTION, j]
     i = np.searchsorted(keys, key) - 1
     w = (key - keys[i]) / (keys[i + 1] - keys[i])
     return (
         table[ROAD_BANK, i] + w * (table[ROAD_BANK, i + 1] - table[ROAD_BANK, i]),
         table[ROAD_GRADE, i] + w * (table[ROAD_GRADE, i + 1] - table[ROAD_GRADE, i]),
         table[ROAD_CURVATURE, i] + w * (table[ROAD_CURVATURE, i + 1] - table[ROAD_CURVATURE, i]),
+        table[ROAD_FRICTION, i] + w * (table[ROAD_FRICTION, i + 1] - table[ROAD_FRICTION, i]),
     )
+
+
+@jit(inline="always")
+def road_at(table: np.ndarray, key: float) -> tuple[float, float, float]:
+    """Bank, grade, curvature at ``key`` by linear interpolation, clamped at the ends."""
+    bank, grade, curvature, _ = road_profile_at(table, key)
+    return bank, grade, curvature
 
 
 @jit(inline="always")

@@ -48,13 +48,17 @@ def peak_force(p: np.ndarray, block: int, fz: float) -> float:
 
 
 @jit(inline="always")
-def block_force(p: np.ndarray, block: int, fz: float, slip: float) -> tuple[float, float]:
-    """Force and peak force D of one coefficient block (lateral, tracking or braking)."""
+def block_force(
+    p: np.ndarray, block: int, fz: float, slip: float, mu: float, inv_mu: float
+) -> tuple[float, float]:
+    """Force and peak force D of one coefficient block (lateral, tracking or braking) on a
+    road of friction factor ``mu`` (``inv_mu`` = 1 / mu): D scaled by mu and B by 1 / mu,
+    the Magic Formula's lambda_mu, so that the slip stiffness B C D stays the tire's own."""
     if fz <= 0.0:
         return 0.0, 0.0
-    b = load_poly(p, block + P.COEF_B, fz)
+    b = load_poly(p, block + P.COEF_B, fz) * inv_mu
     c = load_poly(p, block + P.COEF_C, fz)
-    d = peak_force(p, block, fz)
+    d = peak_force(p, block, fz) * mu
     e = load_poly(p, block + P.COEF_E, fz)
     return magic_formula(slip, b, c, d, e), d
 
@@ -63,7 +67,8 @@ def block_force(p: np.ndarray, block: int, fz: float, slip: float) -> tuple[floa
 def tire_forces(
     p: np.ndarray, fz: float, slip_long: float, slip_lat: float, camber: float
 ) -> tuple[float, float]:
-    """Longitudinal and lateral force in the wheel frame (2.32)-(2.33).
+    """Longitudinal and lateral force in the wheel frame (2.32)-(2.33), the tire's own
+    friction (:func:`tire_forces_mu` with mu = 1).
 
     Parameters are the packed vehicle, the normal load [N], the slip ratio, the slip angle
     [rad] and the camber angle [rad] (wheel top leaning to the left positive). A lifted
@@ -71,11 +76,27 @@ def tire_forces(
     positive slip ratio, the braking set for negative. With the friction ellipse enabled,
     the combined force is scaled back onto the ellipse of the two peak forces.
     """
+    return tire_forces_mu(p, fz, slip_long, slip_lat, camber, 1.0)
+
+
+@jit(inline="always")
+def tire_forces_mu(
+    p: np.ndarray, fz: float, slip_long: float, slip_lat: float, camber: float, mu: float
+) -> tuple[float, float]:
+    """Longitudinal and lateral force in the wheel frame (2.32)-(2.33) on a road of friction
+    factor ``mu`` (``rollover.road``, 1: the tire's own friction).
+
+    As :func:`tire_forces`; the peak D of the lateral and of the longitudinal (tracking and
+    braking) sets is multiplied by mu and their stiffness factor B divided by it (the Magic
+    Formula's lambda_mu): the slip stiffnesses B C D are unchanged, the grip limit and the
+    friction ellipse's peaks move with mu. Camber thrust is a stiffness and stays.
+    """
     if fz <= 0.0:
         return 0.0, 0.0
+    inv_mu = 1.0 / mu
     long_block = P.TIRE_TRACKING if slip_long >= 0.0 else P.TIRE_BRAKING
-    fa, dx = block_force(p, long_block, fz, slip_long)
-    fb, dy = block_force(p, P.TIRE_LATERAL, fz, slip_lat)
+    fa, dx = block_force(p, long_block, fz, slip_long, mu, inv_mu)
+    fb, dy = block_force(p, P.TIRE_LATERAL, fz, slip_lat, mu, inv_mu)
     # camber thrust (2.33), scaled with load so that it vanishes as the wheel lifts
     fb += p[P.CAMBER_THRUST] * camber * fz / p[P.NOMINAL_LOAD]
     if p[P.FRICTION_ELLIPSE] > 0.5 and dx > 0.0 and dy > 0.0:
@@ -107,7 +128,7 @@ def effective_radius(p: np.ndarray, fz: float) -> float:
     return p[P.TIRE_RADIUS] - max(fz, 0.0) / p[P.TIRE_VERTICAL_STIFFNESS]
 
 
-def lateral_curve(vehicle, fz: float, slip_angles) -> np.ndarray:
+def lateral_curve(vehicle, fz: float, slip_angles, friction: float = 1.0) -> np.ndarray:
     """Pure lateral force over slip angles at one load (for plots and checks).
 
     Parameters
@@ -118,6 +139,8 @@ def lateral_curve(vehicle, fz: float, slip_angles) -> np.ndarray:
         Normal load [N].
     slip_angles : array_like
         Slip angles [rad].
+    friction : float
+        Road friction factor mu (1: the tire's own friction).
 
     Returns
     -------
@@ -125,7 +148,36 @@ def lateral_curve(vehicle, fz: float, slip_angles) -> np.ndarray:
         Lateral force [N] at each slip angle, camber zero, no longitudinal slip.
     """
     p = P.pack(vehicle)
-    return np.array([tire_forces(p, float(fz), 0.0, float(a), 0.0)[1] for a in np.atleast_1d(slip_angles)])
+    mu = float(friction)
+    return np.array(
+        [tire_forces_mu(p, float(fz), 0.0, float(a), 0.0, mu)[1] for a in np.atleast_1d(slip_angles)]
+    )
+
+
+def longitudinal_curve(vehicle, fz: float, slip_ratios, friction: float = 1.0) -> np.ndarray:
+    """Pure longitudinal force over slip ratios at one load (for plots and checks).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle whose tire to evaluate.
+    fz : float
+        Normal load [N].
+    slip_ratios : array_like
+        Slip ratios (negative braking: the braking set, positive: the tracking set).
+    friction : float
+        Road friction factor mu (1: the tire's own friction).
+
+    Returns
+    -------
+    numpy.ndarray
+        Longitudinal force [N] at each slip ratio, camber and slip angle zero.
+    """
+    p = P.pack(vehicle)
+    mu = float(friction)
+    return np.array(
+        [tire_forces_mu(p, float(fz), float(s), 0.0, 0.0, mu)[0] for s in np.atleast_1d(slip_ratios)]
+    )
 
 
 def cornering_stiffness(vehicle, fz: float) -> float:

@@ -14,7 +14,7 @@ import click
 
 from .. import maneuvers as M
 from ..procedures import build
-from ..road import Road
+from ..road import FRICTION_MAX, FRICTION_MIN, Road
 from ..vehicle import DEFAULT_VEHICLE, load_vehicle
 from ._common import number
 
@@ -63,6 +63,34 @@ def in_range(lo: float, hi: float, unit: str, *, low_open: bool = False, high_op
         return value
 
     return check
+
+
+def friction_factor(ctx: click.Context, param: click.Parameter, value):
+    """A click callback: a road friction factor must be finite and in [0.05, 2].
+
+    Parameters
+    ----------
+    ctx : click.Context
+        The click context.
+    param : click.Parameter
+        The option.
+    value : float or None
+        The friction factor given (dimensionless).
+
+    Returns
+    -------
+    float or None
+    """
+    if value is None:
+        return value
+    if not (math.isfinite(value) and FRICTION_MIN <= value <= FRICTION_MAX):
+        raise click.BadParameter(
+            f"must be a finite friction factor in [{number(FRICTION_MIN)}, {number(FRICTION_MAX)}] "
+            f"(1: the tire's own friction), got {number(value)}",
+            ctx,
+            param,
+        )
+    return value
 
 
 def table_path(ctx: click.Context, param: click.Parameter, value):
@@ -173,12 +201,22 @@ _RUN_OPTIONS = [
         help="Road curvature [1/m].",
     ),
     click.option(
+        "--friction",
+        type=float,
+        default=None,
+        callback=friction_factor,
+        help="Road friction factor mu in [0.05, 2] (dimensionless; 1, the default, is the tire's own "
+        "friction; 0.5 halves the grip at the same cornering stiffness). With --road, sets the friction "
+        "of a file without a 'friction' column.",
+    ),
+    click.option(
         "--road",
         "road_file",
         type=click.Path(exists=True, dir_okay=False),
         default=None,
         help="Road CSV: 'distance' [m] or 'time' [s], and any of 'bank' [rad] or 'bank_deg', "
-        "'grade' [rad] or 'grade_deg', 'curvature' [1/m].",
+        "'grade' [rad] or 'grade_deg', 'curvature' [1/m], 'friction' (the friction factor, in "
+        "[0.05, 2]; 1 when absent). Linear between rows, held beyond the ends (docs/model.md).",
     ),
     click.option(
         "--duration",
@@ -238,6 +276,7 @@ def run_inputs(
     road_file,
     duration,
     dt=None,
+    friction=None,
 ):
     """Vehicle, maneuver, speed [m/s] and road from the run options (deg, km/h).
 
@@ -246,6 +285,9 @@ def run_inputs(
     vehicle_name, maneuver, amplitude, direction, start, rate, table_file, speed, bank, grade,
     curvature, road_file, duration, dt
         The options of :func:`run_options`, in their command-line units.
+    friction : float, optional
+        ``--friction``: the road's friction factor (1 when omitted); with ``--road`` only for
+        a file without a ``friction`` column.
 
     Returns
     -------
@@ -257,15 +299,47 @@ def run_inputs(
     v = speed / 3.6
     if maneuver == "tilt-table":
         sign = 1 if direction == "right" else -1
-        road = Road.tilt_table(rate=math.radians(rate or 1.0) * sign, max_bank=math.radians(60), start=start)
+        road = Road.tilt_table(
+            rate=math.radians(rate or 1.0) * sign,
+            max_bank=math.radians(60),
+            start=start,
+            friction=1.0 if friction is None else friction,
+        )
         man = M.Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
         return vehicle, man, 0.0, road
     if road_file:
         road = Road.from_csv(road_file)
+        if friction is not None:
+            if "friction" in road_columns(road_file):
+                raise click.UsageError(
+                    f"{road_file} has a 'friction' column: give the friction there or with "
+                    "--friction, not both"
+                )
+            road = Road.piecewise(
+                road.key, road.bank, road.grade, road.curvature, road.by_time, [friction] * len(road.key)
+            )
     else:
-        road = Road.constant(math.radians(bank), math.radians(grade), curvature)
+        mu = 1.0 if friction is None else friction
+        road = Road.constant(math.radians(bank), math.radians(grade), curvature, friction=mu)
     man = _maneuver(maneuver, vehicle, v, amplitude, direction, start, rate, table_file)
     return vehicle, man, v, road
+
+
+def road_columns(path) -> list[str]:
+    """The column names of a road CSV (its header line).
+
+    Parameters
+    ----------
+    path : str or Path
+        The road file.
+
+    Returns
+    -------
+    list of str
+    """
+    import pandas as pd
+
+    return [str(c).strip() for c in pd.read_csv(path, nrows=0).columns]
 
 
 MAP_OPTION = click.option(

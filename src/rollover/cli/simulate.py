@@ -145,6 +145,8 @@ def simulate_cmd(
     except (*user_errors(), SimulationError) as exc:
         fail(exc)
     summary = result.summary()
+    # the road's friction factor: its value, or the lowest along a road file that varies it
+    summary["friction"] = road.uniform_friction if road.uniform_friction is not None else min(road.friction)
     if out:
         summary["out"] = str(Path(out))
     if plot:
@@ -173,6 +175,8 @@ def print_summary(s: dict) -> None:
     ]
     if s.get("countersteer_s") is not None:
         rows.append(("countersteer (fishhook)", fmt_time(s["countersteer_s"])))
+    if s.get("friction") is not None and s["friction"] != 1.0:
+        rows.append(("road friction factor", f"{s['friction']:.3g}"))
     if s.get("bank_at_two_wheel_lift_deg") is not None:
         rows.append(("road bank at two-wheel lift", f"{s['bank_at_two_wheel_lift_deg']:.2f} deg"))
     if s.get("stopped"):

@@ -23,9 +23,9 @@ from .. import params as P
 from .._interp import table_at
 from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
-from ..road import gravity_in_road_frame, road_at
+from ..road import gravity_in_road_frame, road_profile_at
 from ..suspension import spring_force
-from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
+from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces_mu
 
 STATE_NAMES = (
     "x",
@@ -191,8 +191,8 @@ def full_car_rhs(t, x, args, aux, dx):
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
 
-    # -- road (2.37), (2.41) --------------------------------------------------------------
-    bank, grade, curvature = road_at(args.road, t if args.road_by_time else x[X])
+    # -- road (2.37), (2.41); its friction factor scales every tire's grip -----------------
+    bank, grade, curvature, mu = road_profile_at(args.road, t if args.road_by_time else x[X])
     gx, gy, gz = gravity_in_road_frame(bank, grade, g)
     road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
     rel_yaw = x[YAW] - x[ROAD_YAW]  # epsilon_r of (2.38)
@@ -275,7 +275,7 @@ def full_car_rhs(t, x, args, aux, dx):
         omega = x[WHEEL_SPEED + i]
         lam = 0.0 if free_rolling else slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
-        fa, fb = tire_forces(p, fz, lam, alpha, -x[ROLL])
+        fa, fb = tire_forces_mu(p, fz, lam, alpha, -x[ROLL], mu)
         # wheel frame -> heading frame (2.28)
         fxi = fa * cd - fb * sd
         fyi = fa * sd + fb * cd

@@ -10,7 +10,8 @@ linearised roll stiffness and damping of springs, anti-roll bars and tires).
 
 In a simulation (``--model roll-plane``) the lateral acceleration comes from the separated
 model's yaw model (the bicycle), whose roll inputs come back from this model; on a banked
-road the roll-plane sees the lateral specific force a_y - g_y and the normal gravity g_n.
+road the roll-plane sees the lateral specific force a_y - g_y and the normal gravity g_n. The
+road's friction factor acts on the yaw model's tires (it bounds a_y), not on the roll plane.
 """
 
 from __future__ import annotations

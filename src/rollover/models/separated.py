@@ -30,8 +30,8 @@ from .. import params as P
 from .._interp import table_at
 from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
-from ..road import gravity_in_road_frame, road_at
-from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces
+from ..road import gravity_in_road_frame, road_at, road_profile_at
+from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces_mu
 from .full_car import BRAKE_SPEED_SCALE, planar_translation
 
 # -- yaw model states ------------------------------------------------------------------------
@@ -164,7 +164,8 @@ def yaw_model_rows(t, x, args, fz_total, aux, dx):
     g = p[P.GRAVITY_SLOT]
     m = p[P.MASS]
     ix, iy, iz = p[P.ROLL_INERTIA], p[P.PITCH_INERTIA], p[P.YAW_INERTIA]
-    bank, grade, curvature = road_at(args.road, t if args.road_by_time else x[X])
+    # the road's friction factor scales the imaginary tires' grip
+    bank, grade, curvature, mu = road_profile_at(args.road, t if args.road_by_time else x[X])
     gx, gy, gz = gravity_in_road_frame(bank, grade, g)
     road_yaw_rate = x[VX_ROAD] * curvature  # (2.41)
     rel_yaw = x[YAW] - x[ROAD_YAW]
@@ -221,7 +222,7 @@ def yaw_model_rows(t, x, args, fz_total, aux, dx):
         lam = slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
         # the imaginary tire: the axle's two tires with the mean slips, half the load each
-        fa, fb = tire_forces(p, 0.5 * fz_axle, lam, alpha, -roll)
+        fa, fb = tire_forces_mu(p, 0.5 * fz_axle, lam, alpha, -roll, mu)
         fa *= 2.0
         fb *= 2.0
         fxi = fa * cd - fb * sd
