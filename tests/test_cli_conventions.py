@@ -24,7 +24,7 @@ from rollover.units import GRAVITY, KMH
 TIME_WORDS = ("time", "lift", "rollover", "caution", "warning", "countersteer", "duration", "horizon", "lead")
 # dimensionless figures: no unit suffix (README, "The command line")
 DIMENSIONLESS = re.compile(
-    r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability"
+    r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability|friction"
     r"|[a-z_]*_rate|brier_score(_lift)?|(caution|warning)_auc|[a-z_]*peak_abs_ltr|threshold"
     r"|low|high|mean_predicted|observed|roll_prediction_error_\d+ms(_rollover_runs)?_median)$"
 )
