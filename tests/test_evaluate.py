@@ -188,3 +188,30 @@ def test_the_documented_battery_example_loads(tmp_path):
     spec = b.mismatch_spec
     assert spec.friction == (1.0, 1.0) and spec.cg_height == pytest.approx(0.05)
     assert b.size == 4
+
+
+def test_the_drawn_road_friction_reaches_the_truth():
+    """Only the friction factor on (0.5): the truth's grip falls, the monitor's vehicle stays."""
+    factors = {
+        k: False
+        for k in (
+            "mass",
+            "cg_height",
+            "roll_inertia",
+            "roll_stiffness",
+            "roll_damping",
+            "cornering_stiffness",
+            "accel_scale",
+            "mount_roll_deg",
+            "mount_pitch_deg",
+        )
+    }
+    b = Battery(duration=4.0, mismatch_factors={**factors, "friction": [0.5, 0.5]})
+    common = dict(
+        kind="threshold", vehicle="tall_suv", maneuver="fishhook", bank=0.0, speed=75 * KMH, speed_factor=0.95
+    )
+    nominal, _ = run_one(RunSpec(0, **common, seed=2, mismatched=False), b)
+    slippery, _ = run_one(RunSpec(1, **common, seed=2, mismatched=True), b)
+    assert slippery["mismatch_friction"] == 0.5 and slippery["mismatch_payload_kg"] == 0.0
+    assert slippery["peak_abs_ltr"] < 0.8 * nominal["peak_abs_ltr"]  # half the grip: far from lift
+    assert nominal["two_wheel_lift"] is not None or nominal["peak_abs_ltr"] > 0.95

@@ -25,7 +25,7 @@ import multiprocessing
 import os
 import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -401,17 +401,17 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
     draw = mismatch_draw(nominal, battery.mismatch_spec, spec.seed) if spec.mismatched else MismatchDraw()
     truth_vehicle = draw.vehicle(nominal)
-    road_kwargs = {"friction": draw.friction} if _ROAD_HAS_FRICTION else {}
     if spec.kind == "normal":
         sc = _scenario(spec.maneuver)
         man = build_normal(nominal, sc)  # the driver steers for the nominal car
-        road = sc.road
-        if _ROAD_HAS_FRICTION and draw.friction != 1.0:
-            road = road.with_friction(draw.friction)
+        # the scenario's road, with the drawn friction everywhere
+        road = replace(
+            sc.road, friction=None if draw.friction == 1.0 else (draw.friction,) * len(sc.road.key)
+        )
         duration = sc.duration
     else:
         man = build(spec.maneuver, nominal, spec.speed)
-        road = Road.constant(bank=spec.bank, **road_kwargs)
+        road = Road.constant(bank=spec.bank, friction=draw.friction)
         duration = battery.duration
     res = simulate(truth_vehicle, man, spec.speed, road, duration=duration, dt=1e-3, record_every=10)
     log = with_measurements(res.table, seed=spec.seed, mounting=None if draw.is_nominal else draw.mounting())
