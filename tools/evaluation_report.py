@@ -1,6 +1,7 @@
 """Generate docs/evaluation.md: the thesis cases, the scenario battery, the monitor's cost.
 
-Run: python tools/evaluation_report.py [--out docs/evaluation.md]
+Run: python tools/evaluation_report.py [--out docs/evaluation.md] [--workers N]
+     python tools/evaluation_report.py --battery-from DIR   # DIR from `rollover evaluate --out DIR`
 
 Every number and figure on the page comes from this script (about ten minutes on two
 cores): `rollover cases` and `rollover evaluate` with their defaults, and
@@ -43,6 +44,15 @@ def _f(x, fmt="{:.2f}"):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "evaluation.md"))
+    ap.add_argument(
+        "--battery-from",
+        default=None,
+        help="a directory written by `rollover evaluate --out DIR` (runs.csv, evaluation.json) "
+        "with the default battery: the page is written from it instead of running the battery again",
+    )
+    ap.add_argument(
+        "--workers", type=int, default=None, help="processes for the battery (default every core)"
+    )
     args = ap.parse_args()
     fig_dir = ROOT / "docs" / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -65,13 +75,23 @@ def main() -> None:
 
     # battery
     battery = Battery()
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    with Progress(*columns, transient=True) as progress:
-        task = progress.add_task("battery", total=battery.size)
-        runs, summary = run_battery(
-            battery, lambda m, done, total: progress.update(task, description=m, completed=done, total=total)
-        )
-    samples = summary.pop("_samples")
+    if args.battery_from:
+        src = Path(args.battery_from)
+        runs = pd.read_csv(src / "runs.csv")
+        summary = json.loads((src / "evaluation.json").read_text())
+        samples = pd.read_csv(src / "calibration.csv")
+        if summary.get("runs") != len(runs):
+            sys.exit(f"{src}: evaluation.json and runs.csv disagree on the number of runs")
+    else:
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+        with Progress(*columns, transient=True) as progress:
+            task = progress.add_task("battery", total=battery.size)
+            runs, summary = run_battery(
+                battery,
+                lambda m, done, total: progress.update(task, description=m, completed=done, total=total),
+                workers=args.workers,
+            )
+        samples = summary.pop("_samples")
     battery_figure(runs, fig_dir / "evaluation.png")
     calibration_figure(summary, runs, fig_dir / "calibration.png")
     tradeoff_figure(summary, fig_dir / "tradeoff.png")
