@@ -109,7 +109,10 @@ def main() -> None:
         ).stdout
     )
     checks = design_checks()
-    lines = _page(summary_run, cases, battery, summary, runs, bench, checks)
+    baseline = None
+    if args.baseline_from:
+        baseline = json.loads((Path(args.baseline_from) / "evaluation.json").read_text())
+    lines = _page(summary_run, cases, battery, summary, runs, bench, checks, baseline)
     Path(args.out).write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
 
@@ -203,7 +206,7 @@ def design_checks() -> dict:
     return out
 
 
-def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
+def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[str]:
     sedan_cg = load_vehicle("thesis").body.cg_height
     L = [
         "# Prediction, warning and evaluation",
@@ -337,7 +340,7 @@ def _page(run, cases, battery, s, runs, bench, checks) -> list[str]:
         "(figures/case_I.png ... case_V.png for the rest.)",
         "",
     ]
-    L += _battery_section(battery, s, runs)
+    L += _battery_section(battery, s, runs, baseline)
     L += [
         "## Cost",
         "",
@@ -367,7 +370,43 @@ def _num(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
 
-def _battery_section(battery, s, runs) -> list[str]:
+def _baseline_rows(b) -> list[str]:
+    """The same figures for the monitor before the change (held input), when given."""
+    if not b:
+        return []
+    return [
+        "**Before: the held-input monitor on the same runs** (the monitor of the first wave:",
+        "handwheel held, sigma-point floors, caution on any predicted lift; the battery run",
+        "with that code, `rollover evaluate --out DIR`, and the page written with",
+        "`--baseline-from DIR`):",
+        "",
+        "| figure | goal | nominal truth | mismatched truth | all runs |",
+        "|---|---|---|---|---|",
+        _goal_row("tip-up detection", "100 %", "tip_up_detection_rate", b),
+        _goal_row("rollover warned before the lift", "100 %", "rollover_warned_before_lift_rate", b),
+        _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", b, _secs),
+        _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", b, _secs),
+        _goal_row("nuisance alerts", "<= 2 %", "nuisance_rate", b),
+        _goal_row("over-warning", "-", "over_warning_rate", b),
+        _goal_row(
+            "normal-driving runs with an alert",
+            "0",
+            "normal_driving_alerts",
+            b,
+            lambda x: "-" if x is None else str(x),
+        ),
+        _goal_row("Brier score, rollover", "<= 0.1", "brier_score", b, _num),
+        _goal_row(
+            "roll-prediction error at 1 s, rollover runs",
+            "< 10 %",
+            "roll_prediction_error_1000ms_rollover_runs_median",
+            b,
+        ),
+        "",
+    ]
+
+
+def _battery_section(battery, s, runs, baseline=None) -> list[str]:
     from rollover.evaluate import NEAR_HIGH, NEAR_LOW
     from rollover.mismatch import MismatchSpec
 
@@ -456,10 +495,11 @@ def _battery_section(battery, s, runs) -> list[str]:
         _goal_row("oracle (true state, held input): lead median", "-", "oracle_lead_time_median_s", s, _secs),
         _goal_row("oracle: nuisance", "-", "oracle_nuisance_rate", s),
         "",
-        f"Nuisance runs' peak |LTR| (all runs): {', '.join(f'{v:.3f}' for v in s['nuisance_peak_abs_ltr']) or 'none'}.",
+        f"Nuisance runs' peak |LTR| (all runs): {', '.join(f'{v:.3f}' for v in sorted(s['nuisance_peak_abs_ltr'])) or 'none'}.",
         "",
         "![battery](figures/evaluation.png)",
         "",
+        *_baseline_rows(baseline),
         "### Calibration and ROC",
         "",
         "The probabilities are sampled every 0.1 s from the start of steer; a lift forecast counts",
