@@ -112,6 +112,8 @@ def main() -> None:
     baseline = None
     if args.baseline_from:
         baseline = json.loads((Path(args.baseline_from) / "evaluation.json").read_text())
+        commit = Path(args.baseline_from) / "commit.txt"
+        baseline["_commit"] = commit.read_text().strip() if commit.exists() else "?"
     lines = _page(summary_run, cases, battery, summary, runs, bench, checks, baseline)
     Path(args.out).write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out}")
@@ -377,8 +379,8 @@ def _baseline_rows(b) -> list[str]:
     return [
         "**Before: the held-input monitor on the same runs** (the monitor of the first wave:",
         "handwheel held, sigma-point floors, caution on any predicted lift; the battery run",
-        "with that code, `rollover evaluate --out DIR`, and the page written with",
-        "`--baseline-from DIR`):",
+        f"with the code of commit {b.get('_commit', '?')} by `rollover evaluate --out DIR`, and this page",
+        "written with `--baseline-from DIR`):",
         "",
         "| figure | goal | nominal truth | mismatched truth | all runs |",
         "|---|---|---|---|---|",
