@@ -96,3 +96,69 @@ def test_full_state_from_separated_keeps_the_shared_states(sedan):
         FC.initial_state(sedan, 20.0),
         atol=1e-12,
     )
+
+
+def test_a_held_profile_is_the_held_prediction_bit_for_bit(sedan):
+    """The handwheel continuation "hold" (one breakpoint) gives today's held prediction exactly."""
+    from rollover.prediction import FastPredictor
+
+    a = reference_steer_angle(sedan)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0)
+    k = int(round(0.8 / 1e-3))
+    state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+    hw = float(truth.table["handwheel"].iloc[k])
+    fast = FastPredictor(sedan, horizon=2.0)
+    held = fast.predict(state, hw, 0.02)
+    roll_held = fast.roll[: fast.rows].copy()
+    assert fast.predict_profile(state, (0.0,), (hw,), 0.02) == held
+    np.testing.assert_array_equal(fast.roll[: fast.rows], roll_held)
+    # a ramp that ends where it starts is holding too, and the held call is unchanged after it
+    assert fast.predict_profile(state, (0.0, 0.3), (hw, hw), 0.02) == held
+    assert fast.predict(state, hw, 0.02) == held
+
+
+def test_a_reversal_profile_predicts_the_fishhooks_countersteer(suv):
+    """From the true state at the countersteer's start, the reversal profile (the maneuver's
+    own countersteer as breakpoints) predicts the two-wheel lift of the simulated fishhook
+    within 30 ms; the held handwheel does not see it."""
+    from rollover.prediction import FastPredictor
+
+    man = M.fishhook(6.5 * reference_steer_angle(suv))
+    res = simulate(suv, man, 50 * 0.44704, duration=6.0)
+    t_cs, lift = res.events["countersteer"], res.events["two_wheel_lift"]
+    assert t_cs is not None and lift is not None and lift > t_cs
+    table = res.table
+    k = int(np.searchsorted(table["t"].to_numpy(), t_cs))
+    state = table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+    t0 = float(table["t"].iloc[k])
+    after = man.steer_after
+    fast = FastPredictor(suv, horizon=2.0)
+    shift = t0 - t_cs  # the state is up to one step after the switch
+    times = [0.0, *(float(x) - shift for x in after[0, 1:])]
+    _, t_lift, peak = fast.predict_profile(state, times, after[1].tolist())
+    assert t_lift == pytest.approx(lift - t0, abs=0.03)
+    _, t_lift_held, _ = fast.predict(state, float(table["handwheel"].iloc[k]))
+    assert not (t_lift_held == pytest.approx(lift - t0, abs=0.03))
+
+
+def test_stop_at_lift_and_a_short_horizon(sedan):
+    """``stop_at_lift`` ends the prediction at the lift (same lift time); a shorter horizon
+    ends it there."""
+    from rollover.prediction import FastPredictor
+
+    a = reference_steer_angle(sedan)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0)
+    k = int(round(0.8 / 1e-3))
+    state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+    hw = float(truth.table["handwheel"].iloc[k])
+    fast = FastPredictor(sedan, horizon=2.0)
+    _, lift, _ = fast.predict_profile(state, (0.0,), (hw,))
+    full_rows = fast.rows
+    _, lift_stop, _ = fast.predict_profile(state, (0.0,), (hw,), stop_at_lift=True)
+    assert lift_stop == lift and fast.rows < full_rows
+    fast.predict_profile(FC.initial_state(sedan, 20.0), (0.0,), (0.0,), horizon=0.5)
+    assert fast.t[-1] == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="increase"):
+        fast.predict_profile(state, (0.0, 0.2, 0.1), (0.0, 0.1, 0.2))
+    with pytest.raises(ValueError, match="breakpoints"):
+        fast.predict_profile(state, tuple(range(7)), (0.0,) * 7)

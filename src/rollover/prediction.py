@@ -184,11 +184,12 @@ def full_state_from_separated(
 
 
 @jit
-def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_out):
+def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_out, stop_at_lift=False):
     """Integrate the full-car model from ``x0`` with the inputs in ``args``.
 
     Writes roll and LTR at the start of every step into ``roll_out`` / ``ltr_out`` (length
-    at least ``n_steps + 1``) and stops at rollover or a non-finite state. Returns
+    at least ``n_steps + 1``) and stops at rollover or a non-finite state, and at the
+    two-wheel lift when ``stop_at_lift`` (the reachable set needs no more). Returns
     (time to rollover, time to two-wheel lift, peak |LTR|, peak |roll|, rows written); the
     times are inf when the event is not reached.
     """
@@ -221,6 +222,8 @@ def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_
             d = aux_first[FC.AUX_TIRE_DEFL :]
             if max(d[0], d[3]) <= 0.0 or max(d[1], d[2]) <= 0.0:  # both tires of a side
                 t_lift = t
+                if stop_at_lift:
+                    break
         if roll >= rollover_roll:
             if k == 0:
                 ttr = 0.0
@@ -235,6 +238,10 @@ def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_
 
 
 PREDICTOR_METHODS = {"heun": HEUN, "rk4": RK4}
+# breakpoints of the predictor's handwheel table: enough for hold, a ramp to an angle and a
+# reversal with its hold (the continuations and the reachable set's bang-bang family)
+N_STEER_BREAKS = 6
+FAR = 1.0e3  # [s] keys of unused breakpoints: past any horizon, the last angle is held
 
 
 class FastPredictor:
@@ -297,6 +304,11 @@ class FastPredictor:
         args = rhs_arguments(self.p, Road.flat(), self.man, 0.0, options)
         self.steer = args.steer
         self.args = args._replace(road=self.road)
+        # the profiles' table has its own record: a held or extrapolated handwheel keeps the
+        # two-breakpoint table, bit for bit the thesis's predictor
+        self.profile_steer = np.zeros((2, N_STEER_BREAKS))
+        self.profile_steer[0] = FAR * np.arange(N_STEER_BREAKS)
+        self.profile_args = self.args._replace(steer=self.profile_steer)
         self.roll = np.zeros(self.n_steps + 1)
         self.ltr = np.zeros(self.n_steps + 1)
         self.rows = 0
@@ -344,19 +356,78 @@ class FastPredictor:
         self.steer[0, 1] = max(rate_time, 1e-6)
         self.steer[1, 0] = handwheel
         self.steer[1, 1] = handwheel + handwheel_rate * rate_time
+        return self._run(state, bank, self.n_steps, False, self.args)
+
+    def predict_profile(
+        self,
+        state: np.ndarray,
+        times,
+        angles,
+        bank: float = 0.0,
+        horizon: float | None = None,
+        stop_at_lift: bool = False,
+    ) -> tuple[float, float, float]:
+        """Like :meth:`predict`, with the handwheel a piecewise-linear profile.
+
+        The profile is at most ``N_STEER_BREAKS`` breakpoints (times from now, angles),
+        held after the last; it is written into the predictor's own steer table, so the
+        compiled kernel allocates nothing for it.
+
+        Parameters
+        ----------
+        state : numpy.ndarray
+            The 21 full-car states now.
+        times : sequence of float
+            Strictly increasing breakpoint times from now [s], the first 0.
+        angles : sequence of float
+            Handwheel angles at those times [rad].
+        bank : float
+            Road bank ahead [rad].
+        horizon : float, optional
+            A shorter horizon for this call [s]; the predictor's by default.
+        stop_at_lift : bool
+            Stop at the two-wheel lift (the peak |LTR| and the time to rollover then cover
+            only the time up to it).
+
+        Returns
+        -------
+        (float, float, float)
+            Time to rollover [s], time to two-wheel lift [s] (inf if none), peak |LTR|.
+        """
+        m = len(times)
+        if not (1 <= m <= N_STEER_BREAKS and len(angles) == m):
+            raise ValueError(f"a handwheel profile has 1 to {N_STEER_BREAKS} breakpoints with an angle each")
+        steer = self.profile_steer
+        last_t = 0.0
+        for i in range(m):
+            ti = float(times[i])
+            if i and not ti > last_t:
+                raise ValueError(f"profile times must increase, got {list(times)!r}")
+            steer[0, i], steer[1, i] = ti, float(angles[i])
+            last_t = ti
+        for i in range(m, N_STEER_BREAKS):
+            steer[0, i], steer[1, i] = last_t + FAR * i, steer[1, m - 1]
+        steer[0, 0] = 0.0
+        n_steps = self.n_steps
+        if horizon is not None:
+            n_steps = min(n_steps, int(math.ceil(horizon / self.dt - 1e-9)))
+        return self._run(state, bank, n_steps, stop_at_lift, self.profile_args)
+
+    def _run(self, state: np.ndarray, bank: float, n_steps: int, stop_at_lift: bool, args) -> tuple:
         self.road[ROAD_BANK, :] = bank
         tab = self.tableau
         ttr, t_lift, peak_ltr, _, rows = predict_kernel(
             np.asarray(state, dtype=float),
             self.dt,
-            self.n_steps,
+            n_steps,
             tab.a,
             tab.b,
             tab.c,
-            self.args,
+            args,
             self.rollover_roll,
             self.roll,
             self.ltr,
+            stop_at_lift,
         )
         self.rows = rows
         return float(ttr), float(t_lift), float(peak_ltr)
