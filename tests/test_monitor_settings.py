@@ -49,6 +49,22 @@ BAD = [
     ("bank_estimate", "steady_roll_rate", math.nan),
     ("handwheel", "rate_time_constant", 0.0),
     ("handwheel", "hold_after", -1.0),
+    ("driver_model", "fast_rate", 0.0),
+    ("driver_model", "large_steer", -1.0),
+    ("driver_model", "memory", math.inf),
+    ("driver_model", "reverse_weight", 1.5),
+    ("driver_model", "centre_weight", -0.1),
+    ("driver_model", "reversal_dwell", -0.1),
+    ("driver_model", "min_rate", 0.0),
+    ("driver_model", "min_weight", 2.0),
+    ("driver_model", "same_angle", math.nan),
+    ("reachable", "horizon", 0.0),
+    ("reachable", "rate", -1.0),
+    ("reachable", "angle", "largest"),
+    ("reachable", "angle_limit", 0.0),
+    ("reachable", "switch_times", [0.2, -0.1]),
+    ("reachable", "per_update", 0),
+    ("reachable", "gate_ltr", 1.5),
     ("cg_height_estimate", "min_updates", 0),
     ("cg_height_estimate", "min_height", -0.2),
     ("cg_height_estimate", "max_height", 0.1),  # below min_height
@@ -71,7 +87,10 @@ def test_a_bad_value_is_refused_naming_the_field(record, name, value):
         MonitorSettings.from_dict({record: {name: value}})
 
 
-@pytest.mark.parametrize("record", ["bank_estimate", "handwheel", "cg_height_estimate", "health", "noise"])
+@pytest.mark.parametrize(
+    "record",
+    ["bank_estimate", "handwheel", "driver_model", "reachable", "cg_height_estimate", "health", "noise"],
+)
 def test_an_unknown_nested_key_is_refused_with_the_known_ones(record):
     with pytest.raises(MonitorError, match=rf"unknown {record} setting\(s\): bogus; known: "):
         MonitorSettings.from_dict({record: {"bogus": 1.0}})
@@ -120,7 +139,10 @@ def test_the_defaults_are_the_old_literals():
     health = HealthSettings()
     assert health.ranges["vx"] == (-5.0, 80.0) and health.never_stuck == ("handwheel",)
     s = MonitorSettings()
-    assert s.roll_std_floor == 0.5 * math.pi / 180 and s.roll_rate_std_floor == 2.0 * math.pi / 180
+    # issue 11: the ensemble's spread is the EKF's covariance and the parameter priors, the
+    # floors (0.5 deg, 2 deg/s, 0.1 m/s before) are off by default
+    assert (s.roll_std_floor, s.roll_rate_std_floor, s.lateral_velocity_std_floor) == (0.0, 0.0, 0.0)
+    assert (s.cg_height_std, s.mass_std, s.friction_std) == (0.05, 0.06, 0.0)
 
 
 def test_toml_round_trip():

@@ -149,6 +149,8 @@ def summarise(
         "vehicle": vehicle.name,
         "first_caution_s": first_caution,
         "first_warning_s": first_warning,
+        # issue 11: the first alert (caution or warning), what tip-up detection is judged by
+        "first_alert_s": _first(t, level >= 1),
         "predicted_two_wheel_lift_s": predicted_lift,
         "horizon_s": monitor.settings.horizon,
     }

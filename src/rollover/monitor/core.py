@@ -2,8 +2,14 @@
 
 :class:`RolloverMonitor` coordinates the concerns, each in its own module: the readings'
 health (:mod:`.health`), the handwheel (:mod:`.inputs`), the road bank (:mod:`.road_bank`),
-the observer (:mod:`.observer`), the online CG height (:mod:`.cg_height`), the prediction
-ensemble (:mod:`.ensemble`) and the black box (:mod:`.blackbox`).
+the observer (:mod:`.observer`), the online CG height (:mod:`.cg_height`), the driver's
+handwheel continuations (:mod:`.driver_model`), the prediction ensemble (:mod:`.ensemble`),
+the reachable-set bound (:mod:`.reachable`) and the black box (:mod:`.blackbox`).
+
+Levels: ``caution`` when the probability of two-wheel lift within the horizon reaches
+``caution_probability`` or (``reachable_caution``) the reachable-set bound lifts within
+``reachable.horizon``; ``warning`` when the probability of rollover within the horizon
+reaches ``warning_probability``.
 """
 
 from __future__ import annotations
@@ -21,10 +27,12 @@ from ..prediction import FastPredictor
 from ..vehicle import Vehicle
 from .blackbox import BlackBox
 from .cg_height import CgHeightTracker
+from .driver_model import DriverModel
 from .ensemble import Ensemble
 from .health import SensorHealth
 from .inputs import HandwheelTracker, measurement_vector
 from .observer import Observer, make_observer
+from .reachable import ReachableSet
 from .road_bank import BankTracker
 from .settings import MonitorSettings
 from .status import CAUTION, LEVELS, NONE, WARNING, MonitorError, MonitorStatus
@@ -60,6 +68,8 @@ class RolloverMonitor:
         self.handwheel_tracker = HandwheelTracker(s.handwheel.rate_time_constant, s.handwheel.hold_after)
         self.cg_tracker = CgHeightTracker(vehicle, s.cg_height_estimate) if s.cg_height_online else None
         self.ensemble = Ensemble(vehicle, s, vehicle.body.cg_height)
+        self.driver_model = DriverModel(s.driver_model)
+        self.reachable = ReachableSet(s.reachable)
         self.box = BlackBox(s.record)
         self.t_last: float | None = None
         self.fan: dict | None = None
@@ -155,11 +165,40 @@ class RolloverMonitor:
         inputs_now = self._inputs(bank)
         ttr, t_lift, peak_ltr = pred.predict(x_full, *inputs_now)
         ltr_now = float(pred.ltr[0])
-        probability = self.ensemble.probability(obs, x_full, inputs_now, peak_ltr)
+        hw = self.handwheel_tracker
+        self.driver_model.step(t, hw.angle, hw.rate)
+        continuations = None
+        gate_ltr = peak_ltr
+        if s.continuations:
+            continuations = self.driver_model.continuations(t, hw.angle)
+            reverse = [c for c in continuations if c.name == "reverse"]
+            if reverse and peak_ltr < s.probability_gate_ltr:
+                # the gate also opens on the nominal reversal (the held input may not come near)
+                r = reverse[0]
+                _, _, peak_rev = self.ensemble.members_predictor.predict_profile(
+                    x_full, r.times, r.angles, bank
+                )
+                gate_ltr = max(peak_ltr, peak_rev)
+        probability = self.ensemble.probability(obs, x_full, inputs_now, gate_ltr, continuations)
+        probability_lift = self.ensemble.probability_lift
+        reach = math.inf
+        if s.reachable_caution:
+            dm = self.driver_model
+            reach = self.reachable.step(
+                t,
+                self.ensemble.members_predictor,
+                x_full,
+                hw.angle,
+                bank,
+                dm.peak_angle,
+                dm.peak_rate,
+                t_lift,
+                peak_ltr,
+            )
         level = NONE
-        if probability >= s.warning_probability and math.isfinite(ttr):
+        if probability >= s.warning_probability:
             level = WARNING
-        elif probability >= s.caution_probability or math.isfinite(t_lift):
+        elif probability_lift >= s.caution_probability or reach <= s.reachable.horizon:
             level = CAUTION
         if level == WARNING and self.fan is None:
             self.fan = self.ensemble.fan(t, obs, x_full, inputs_now)
@@ -173,6 +212,8 @@ class RolloverMonitor:
             time_to_lift=t_lift,
             peak_ltr=peak_ltr,
             probability=probability,
+            probability_lift=probability_lift,
+            reachable_time_to_lift=reach,
             level=LEVELS[level],
             bank=bank,
             cg_height=self.cg_height,

@@ -1,13 +1,21 @@
-"""The prediction ensemble: the nominal prediction, the sigma-point members over the
-estimate's uncertainty and the CG height, the probability of rollover and the fan.
+"""The prediction ensemble: the nominal prediction, the sigma-point members over what is
+unknown, the probabilities of two-wheel lift and of rollover within the horizon, and the fan.
 
-When the nominal prediction comes near lift (peak |LTR| above
-``MonitorSettings.probability_gate_ltr``), 8 symmetric sigma points (n = 4, equal weights):
-+-2 sigma (sqrt(n)) along the Cholesky columns of the (roll, roll rate, lateral velocity)
-covariance, floored for model error, and the CG height +-2 ``cg_height_std``. The
-probability is the share of members that reach the rollover angle within the horizon.
-Members are refreshed ``sigma_per_update`` a sample (all of them when the gate opens), so
-the figure is at most a few samples old.
+What is unknown, and how it enters (one axis each, symmetric sigma points at +-sqrt(n) sigma
+with equal weights, n the number of axes):
+
+- the estimate: roll, roll rate and lateral velocity along the Cholesky columns of their
+  EKF covariance (plus the optional floors, 0 by default);
+- the vehicle: the CG height (``cg_height_std``), the mass (``mass_std``, the sprung mass
+  and roll inertia with it) and, once the road table has a friction row, the road
+  friction (``friction_std``).
+
+Each member is predicted under each of the driver model's handwheel continuations
+(:mod:`.driver_model`); the probability of lift (of rollover) is the sum over the
+continuations of their weight times the share of members that lift (roll over) within the
+horizon. The ensemble runs while the nominal peak |LTR| reaches
+``MonitorSettings.probability_gate_ltr``; every pair is run when the gate opens and
+``sigma_per_update`` pairs a sample after that, so the figures are at most a few samples old.
 """
 
 from __future__ import annotations
@@ -16,15 +24,40 @@ import math
 
 import numpy as np
 
+from .. import road as road_module
 from ..models import full_car as FC
 from ..prediction import FastPredictor
 from ..vehicle import Vehicle
+from .driver_model import CONTINUATIONS, Continuation
 from .observer import Observer
 from .settings import MonitorSettings
 
-N_UNCERTAIN = 4  # roll, roll rate, lateral velocity, CG height
-SPREAD = math.sqrt(N_UNCERTAIN)  # symmetric sigma points with equal weights sit at sqrt(n) sigma
-N_MEMBERS = 2 * N_UNCERTAIN
+N_STATE_AXES = 3  # roll, roll rate, lateral velocity
+
+
+def with_mass(vehicle: Vehicle, factor: float) -> Vehicle:
+    """The vehicle with its mass scaled by ``factor`` (the sprung mass and roll inertia with it).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    factor : float
+        Mass factor.
+
+    Returns
+    -------
+    Vehicle
+    """
+    b = vehicle.body
+    extra = (factor - 1.0) * b.mass
+    return vehicle.with_changes(
+        body={
+            "mass": b.mass + extra,
+            "sprung_mass": b.sprung_mass + extra,
+            "roll_inertia": b.roll_inertia * (b.sprung_mass + extra) / b.sprung_mass,
+        }
+    )
 
 
 class Ensemble:
@@ -43,11 +76,23 @@ class Ensemble:
     def __init__(self, vehicle: Vehicle, settings: MonitorSettings, cg_height: float):
         self.vehicle = vehicle
         self.settings = settings
-        self.n_members = N_MEMBERS
-        self.member_rolls = np.zeros(N_MEMBERS, dtype=bool)
-        self.member_fresh = False
-        self.next_member = 0
+        s = settings
+        self.axes = N_STATE_AXES + 2 + (1 if s.friction_std > 0 else 0)
+        self.spread = math.sqrt(self.axes)
+        self.n_members = 2 * self.axes
+        n_cont = len(CONTINUATIONS)
+        self.lifts = np.zeros((self.n_members, n_cont), dtype=bool)
+        self.rolls = np.zeros((self.n_members, n_cont), dtype=bool)
+        self.fresh = np.zeros(n_cont, dtype=bool)
+        self.next_pair = 0
+        self.probability_lift = 0.0
         self.rebuild(cg_height)
+
+    # the old name of the outcome flags (the share of members that roll over, held input)
+    @property
+    def member_rolls(self) -> np.ndarray:
+        """Whether each member rolls over with the handwheel held (last evaluation)."""
+        return self.rolls[:, 0]
 
     def rebuild(self, cg_height: float) -> None:
         """Build the predictors at a CG height.
@@ -65,26 +110,38 @@ class Ensemble:
             "model": s.model,
             "rollover_roll": self.vehicle.critical_roll,
         }
+        base = (
+            self.vehicle
+            if cg_height == self.vehicle.body.cg_height
+            else self.vehicle.with_changes(body={"cg_height": cg_height})
+        )
 
         def at(h):
-            v = (
-                self.vehicle
-                if h == self.vehicle.body.cg_height
-                else self.vehicle.with_changes(body={"cg_height": h})
-            )
+            v = base if h == cg_height else base.with_changes(body={"cg_height": h})
             return FastPredictor(v, **args)
 
         self.nominal = at(cg_height)
         # the state members run on their own predictor, so that the nominal trajectory
         # stays in ``self.nominal`` after the sample (the fan figure, the evaluation)
         self.members_predictor = at(cg_height)
-        spread = SPREAD * s.cg_height_std
-        self.high = at(cg_height + spread)
-        self.low = at(max(cg_height - spread, s.cg_height_estimate.floor(self.vehicle)))
+        d = self.spread * s.cg_height_std
+        self.high = at(cg_height + d)
+        self.low = at(max(cg_height - d, s.cg_height_estimate.floor(self.vehicle)))
+        m = min(self.spread * s.mass_std, 0.9)
+        self.heavy = FastPredictor(with_mass(base, 1.0 + m), **args)
+        self.light = FastPredictor(with_mass(base, 1.0 - m), **args)
+        self.parameter_members = [self.high, self.low, self.heavy, self.light]
+        if s.friction_std > 0:  # the road friction hook (needs rollover.road.ROAD_FRICTION)
+            row = road_module.ROAD_FRICTION
+            for sign in (1.0, -1.0):
+                pred = at(cg_height)
+                pred.road[row, :] = max(1.0 + sign * self.spread * s.friction_std, 0.05)
+                self.parameter_members.append(pred)
         self.cg_height = cg_height
+        self.fresh[:] = False
 
     def members(self, obs: Observer, x_full: np.ndarray) -> list[tuple[FastPredictor, np.ndarray]]:
-        """The 8 sigma points, each with the predictor to run it on.
+        """The sigma points, each with the predictor to run it on.
 
         Parameters
         ----------
@@ -108,21 +165,31 @@ class Ensemble:
             chol = np.diag(np.sqrt(np.maximum(np.diag(cov), 0.0)))
         rel_yaw = x_full[FC.YAW] - x_full[FC.ROAD_YAW]
         across = (-math.sin(rel_yaw), math.cos(rel_yaw))  # the heading frame's y in road axes
+        k = self.spread
         out = []
-        for j in range(3):
+        for j in range(N_STATE_AXES):
             for sign in (1.0, -1.0):
                 x = x_full.copy()
-                x[FC.ROLL] += sign * SPREAD * chol[0, j]
-                x[FC.ROLL_RATE] += sign * SPREAD * chol[1, j]
-                x[FC.VX_ROAD] += sign * SPREAD * chol[2, j] * across[0]
-                x[FC.VY_ROAD] += sign * SPREAD * chol[2, j] * across[1]
+                x[FC.ROLL] += sign * k * chol[0, j]
+                x[FC.ROLL_RATE] += sign * k * chol[1, j]
+                x[FC.VX_ROAD] += sign * k * chol[2, j] * across[0]
+                x[FC.VY_ROAD] += sign * k * chol[2, j] * across[1]
                 out.append((self.members_predictor, x))
-        out.append((self.high, x_full))
-        out.append((self.low, x_full))
+        out.extend((pred, x_full) for pred in self.parameter_members)
         return out
 
-    def probability(self, obs: Observer, x_full: np.ndarray, inputs: tuple, peak_ltr: float) -> float:
+    def probability(
+        self,
+        obs: Observer,
+        x_full: np.ndarray,
+        inputs: tuple,
+        peak_ltr: float,
+        continuations: list[Continuation] | None = None,
+    ) -> float:
         """Probability of rollover within the horizon (0 while the gate is shut).
+
+        The probability of two-wheel lift within the horizon is left in
+        ``self.probability_lift``.
 
         Parameters
         ----------
@@ -133,7 +200,9 @@ class Ensemble:
         inputs : tuple
             The predictor's driver inputs (handwheel, bank, handwheel rate, extrapolation).
         peak_ltr : float
-            Peak |LTR| of the nominal prediction.
+            Peak |LTR| of the nominal prediction (the largest over the continuations).
+        continuations : list of Continuation, optional
+            The driver model's continuations; the held handwheel (``inputs``) alone by default.
 
         Returns
         -------
@@ -141,21 +210,44 @@ class Ensemble:
         """
         s = self.settings
         if peak_ltr < s.probability_gate_ltr:
-            self.member_fresh = False
-            self.member_rolls[:] = False
+            self.fresh[:] = False
+            self.lifts[:] = False
+            self.rolls[:] = False
+            self.probability_lift = 0.0
             return 0.0
+        if continuations is None:
+            continuations = [Continuation("hold", 1.0, (0.0,), (inputs[0],))]
         members = self.members(obs, x_full)
-        if not self.member_fresh:  # the gate just opened: run every member once
-            todo = range(self.n_members)
-            self.member_fresh = True
-        else:
-            todo = [(self.next_member + k) % self.n_members for k in range(s.sigma_per_update)]
-            self.next_member = (self.next_member + s.sigma_per_update) % self.n_members
-        for i in todo:
-            pred, x = members[i]
-            ttr, _, _ = pred.predict(x, *inputs)
-            self.member_rolls[i] = math.isfinite(ttr)
-        return float(np.mean(self.member_rolls))
+        active = [CONTINUATIONS.index(c.name) for c in continuations]
+        pairs = []
+        stale = []
+        for c in active:
+            if not self.fresh[c]:  # the gate just opened, or a continuation just appeared
+                pairs.extend((m, c) for m in range(self.n_members))
+                self.fresh[c] = True
+            else:
+                stale.extend((m, c) for m in range(self.n_members))
+        if stale:
+            n = len(stale)
+            start = self.next_pair % n
+            pairs.extend(stale[(start + k) % n] for k in range(min(s.sigma_per_update, n)))
+            self.next_pair = (start + s.sigma_per_update) % n
+        for c in set(range(len(CONTINUATIONS))) - set(active):
+            self.fresh[c] = False
+        by_index = dict(zip(active, continuations, strict=True))
+        for m, c in pairs:
+            pred, x = members[m]
+            cont = by_index[c]
+            if cont.name == "hold":
+                ttr, lift, _ = pred.predict(x, *inputs)
+            else:
+                ttr, lift, _ = pred.predict_profile(x, cont.times, cont.angles, inputs[1])
+            self.lifts[m, c] = math.isfinite(lift)
+            self.rolls[m, c] = math.isfinite(ttr)
+        p_lift = sum(cont.weight * float(np.mean(self.lifts[:, c])) for c, cont in by_index.items())
+        p_roll = sum(cont.weight * float(np.mean(self.rolls[:, c])) for c, cont in by_index.items())
+        self.probability_lift = float(min(max(p_lift, 0.0), 1.0))
+        return float(min(max(p_roll, 0.0), 1.0))
 
     def fan(self, t: float, obs: Observer, x_full: np.ndarray, inputs: tuple) -> dict:
         """Every member's predicted roll, and the nominal's (for the fan figure).

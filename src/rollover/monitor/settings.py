@@ -2,8 +2,8 @@
 
 Each heuristic the monitor applies is a field here, with its unit, and its default is the
 value the monitor has always used. The top-level fields are the ones a user tunes; the
-nested records (``bank_estimate``, ``handwheel``, ``cg_height_estimate``, ``health``,
-``noise``) hold the estimator internals. All of it loads from a TOML table
+nested records (``bank_estimate``, ``handwheel``, ``driver_model``, ``reachable``,
+``cg_height_estimate``, ``health``, ``noise``) hold the estimator internals. All of it loads from a TOML table
 (:meth:`MonitorSettings.from_dict`, nested records as sub-tables) and writes back
 (:meth:`MonitorSettings.to_dict`)::
 
@@ -23,6 +23,7 @@ import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 
+from .. import road as road_module
 from ..vehicle import Vehicle
 from .health import NEVER_STUCK, SENSOR_RANGE
 from .observer import NOISE_KINDS, OBSERVER_KINDS, check_noise
@@ -161,6 +162,115 @@ class HandwheelSettings:
     def __post_init__(self):
         _number("handwheel.rate_time_constant", self.rate_time_constant, hi=1.0)
         _number("handwheel.hold_after", self.hold_after, hi=10.0)
+
+
+@dataclass(frozen=True)
+class DriverModelSettings:
+    """The driver model that weights the handwheel continuations (``MonitorSettings.driver_model``).
+
+    See :mod:`rollover.monitor.driver_model` for the model.
+
+    Parameters
+    ----------
+    fast_rate : float
+        Handwheel rate above which the driver is steering fast [rad/s] (230 deg/s: a lane
+        change at 0.6 g stays near it, an evasive steer is well above).
+    large_steer : float
+        A fast episode that moves the handwheel this far is a large steer [rad].
+    memory : float
+        Time constant of the reversal and return weights after the large steer [s].
+    reverse_weight : float
+        Weight of the reversal right after a large steer.
+    centre_weight : float
+        Weight of the return to centre right after a large steer.
+    reversal_dwell : float
+        The reversal starts this long after the large steer ended [s].
+    min_rate : float
+        Slowest rate a continuation steers at [rad/s].
+    min_weight : float
+        A continuation with less weight is merged into holding (not predicted).
+    same_angle : float
+        A continuation that moves the handwheel less than this is merged into holding [rad].
+    """
+
+    fast_rate: float = 4.0
+    large_steer: float = 0.5
+    memory: float = 1.0
+    reverse_weight: float = 0.5
+    centre_weight: float = 0.2
+    reversal_dwell: float = 0.25
+    min_rate: float = 4.0
+    min_weight: float = 0.02
+    same_angle: float = math.radians(1.0)
+
+    def __post_init__(self):
+        w = "driver_model."
+        _number(w + "fast_rate", self.fast_rate, hi=100.0)
+        _number(w + "large_steer", self.large_steer, hi=20.0)
+        _number(w + "memory", self.memory, hi=60.0)
+        _number(w + "reverse_weight", self.reverse_weight, hi=1.0, lo_closed=True)
+        _number(w + "centre_weight", self.centre_weight, hi=1.0, lo_closed=True)
+        if self.reverse_weight + self.centre_weight > 1.0:
+            raise MonitorError("driver_model.reverse_weight + centre_weight must not exceed 1")
+        _number(w + "reversal_dwell", self.reversal_dwell, hi=10.0, lo_closed=True)
+        _number(w + "min_rate", self.min_rate, hi=100.0)
+        _number(w + "min_weight", self.min_weight, hi=1.0, lo_closed=True)
+        _number(w + "same_angle", self.same_angle, hi=1.0, lo_closed=True)
+
+
+@dataclass(frozen=True)
+class ReachableSettings:
+    """The reachable-set bound for ``caution`` (``MonitorSettings.reachable``).
+
+    See :mod:`rollover.monitor.reachable`.
+
+    Parameters
+    ----------
+    horizon : float
+        The bound looks this far ahead; a lift within it raises a caution [s].
+    rate : float
+        Handwheel rate bound [rad/s] (720 deg/s, the NHTSA steering robot's; the largest
+        rate seen if higher).
+    angle : str or float
+        Angle bound: ``"seen"`` (the largest |handwheel| seen in the run) or an angle [rad].
+    angle_limit : float
+        The steering's own limit [rad] (about 1.5 turns lock to centre).
+    switch_times : tuple of float
+        Reversal times of the bang-bang family [s] (each in both directions, plus never).
+    per_update : int
+        Members refreshed a sample (all of them when the gate opens).
+    gate_ltr : float
+        Nominal peak |LTR| above which the bound is searched; below it the bound is the
+        held-input prediction's own lift.
+    """
+
+    horizon: float = 1.0
+    rate: float = math.radians(720.0)
+    angle: str | float = "seen"
+    angle_limit: float = math.radians(540.0)
+    switch_times: tuple = (0.2, 0.4, 0.6)
+    per_update: int = 2
+    gate_ltr: float = 0.6
+
+    def __post_init__(self):
+        w = "reachable."
+        _number(w + "horizon", self.horizon, hi=30.0)
+        _number(w + "rate", self.rate, hi=100.0)
+        if isinstance(self.angle, str):
+            if self.angle != "seen":
+                raise MonitorError(f"reachable.angle must be 'seen' or an angle in rad, got {self.angle!r}")
+        else:
+            _number(w + "angle", self.angle, hi=20.0)
+        _number(w + "angle_limit", self.angle_limit, hi=20.0)
+        times = self.switch_times
+        if isinstance(times, str) or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x >= 0
+            for x in times
+        ):
+            raise MonitorError(f"reachable.switch_times must be a list of times >= 0 s, got {times!r}")
+        object.__setattr__(self, "switch_times", tuple(float(x) for x in times))
+        _integer(w + "per_update", self.per_update, 1, 64)
+        _number(w + "gate_ltr", self.gate_ltr, hi=1.0, lo_closed=True)
 
 
 @dataclass(frozen=True)
@@ -306,6 +416,8 @@ class NoiseSettings:
 NESTED = {
     "bank_estimate": BankSettings,
     "handwheel": HandwheelSettings,
+    "driver_model": DriverModelSettings,
+    "reachable": ReachableSettings,
     "cg_height_estimate": CgHeightSettings,
     "health": HealthSettings,
     "noise": NoiseSettings,
@@ -331,18 +443,30 @@ class MonitorSettings:
         yaw-roll model of thesis 4.1 (any kind registered in
         ``rollover.monitor.observer.OBSERVER_KINDS``).
     caution_probability : float
-        Probability of rollover that raises a caution.
+        Probability of two-wheel lift within the horizon that raises a caution.
     warning_probability : float
-        Probability of rollover that raises a warning.
+        Probability of rollover within the horizon that raises a warning.
     probability_gate_ltr : float
-        Peak predicted |LTR| above which the ensemble runs; below it the probability is 0.
+        Peak predicted |LTR| (over the nominal continuations) above which the ensemble
+        runs; below it both probabilities are 0.
     sigma_per_update : int
-        Ensemble members refreshed a sample.
+        Ensemble (member, continuation) pairs refreshed a sample (all when the gate opens).
     cg_height_std : float
-        Standard deviation of the CG height in the ensemble [m].
+        Prior standard deviation of the CG height [m]: a roof load of 10 % of the mass
+        0.6 m above the CG lifts it 5.5 cm, and the CG itself is known to a few cm.
+    mass_std : float
+        Prior relative standard deviation of the mass (payload; +-10 % uniform is 5.8 %).
+    friction_std : float
+        Prior standard deviation of the road friction factor (1 = nominal). Needs the road
+        table's friction row (``rollover.road.ROAD_FRICTION``); refused without it.
     roll_std_floor, roll_rate_std_floor, lateral_velocity_std_floor : float
-        Floors on the estimate's standard deviations in the ensemble (model error) [rad,
-        rad/s, m/s].
+        Floors added to the estimate's standard deviations in the ensemble [rad, rad/s,
+        m/s]; 0 by default: the spread is the EKF's covariance and the parameter priors.
+    continuations : bool
+        Weight the driver model's handwheel continuations (hold, return, reversal) into the
+        probabilities; off: the handwheel is held (the thesis's predictor).
+    reachable_caution : bool
+        Raise a caution when the reachable-set bound lifts within ``reachable.horizon``.
     steer_extrapolation : float
         The predicted handwheel continues at its current rate this long [s], then holds;
         0 holds the angle (the thesis's predictor).
@@ -365,6 +489,10 @@ class MonitorSettings:
         The online bank estimate's steady-state limits, gate and bound.
     handwheel : HandwheelSettings
         The handwheel rate's low-pass and hold.
+    driver_model : DriverModelSettings
+        The driver model that weights the continuations.
+    reachable : ReachableSettings
+        The reachable-set bound's steering bounds and family.
     cg_height_estimate : CgHeightSettings
         Bounds and gates of the CG heights the predictors take.
     health : HealthSettings
@@ -382,10 +510,14 @@ class MonitorSettings:
     warning_probability: float = 0.5
     probability_gate_ltr: float = 0.7
     sigma_per_update: int = 2
-    cg_height_std: float = 0.03
-    roll_std_floor: float = math.radians(0.5)
-    roll_rate_std_floor: float = math.radians(2.0)
-    lateral_velocity_std_floor: float = 0.1
+    cg_height_std: float = 0.05
+    mass_std: float = 0.06
+    friction_std: float = 0.0
+    roll_std_floor: float = 0.0
+    roll_rate_std_floor: float = 0.0
+    lateral_velocity_std_floor: float = 0.0
+    continuations: bool = True
+    reachable_caution: bool = True
     steer_extrapolation: float = 0.0
     bank: str | float = "estimate"
     bank_time_constant: float = 1.0
@@ -395,6 +527,8 @@ class MonitorSettings:
     record: int = 100_000
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
+    driver_model: DriverModelSettings = field(default_factory=DriverModelSettings)
+    reachable: ReachableSettings = field(default_factory=ReachableSettings)
     cg_height_estimate: CgHeightSettings = field(default_factory=CgHeightSettings)
     health: HealthSettings = field(default_factory=HealthSettings)
     noise: NoiseSettings = field(default_factory=NoiseSettings)
@@ -408,9 +542,20 @@ class MonitorSettings:
         positive("horizon", 30.0)
         positive("dt", 0.05)
         positive("cg_height_std", 1.0)
-        positive("roll_std_floor", 0.5)
-        positive("roll_rate_std_floor", 1.0)
-        positive("lateral_velocity_std_floor", 5.0)
+        _number("mass_std", self.mass_std, hi=0.5, lo_closed=True)
+        _number("friction_std", self.friction_std, hi=0.5, lo_closed=True)
+        if self.friction_std > 0 and not hasattr(road_module, "ROAD_FRICTION"):
+            # hook for the road friction (issue 11): used once rollover.road has the row
+            raise MonitorError(
+                "friction_std needs the road table's friction row (rollover.road.ROAD_FRICTION),"
+                " which this version does not have; leave friction_std at 0"
+            )
+        _number("roll_std_floor", self.roll_std_floor, hi=0.5, lo_closed=True)
+        _number("roll_rate_std_floor", self.roll_rate_std_floor, hi=1.0, lo_closed=True)
+        _number("lateral_velocity_std_floor", self.lateral_velocity_std_floor, hi=5.0, lo_closed=True)
+        for name in ("continuations", "reachable_caution", "cg_height_online"):
+            if not isinstance(getattr(self, name), bool):
+                raise MonitorError(f"{name} must be true or false, got {getattr(self, name)!r}")
         positive("bank_time_constant", 100.0)
         positive("max_gap", 60.0)
         if not (
@@ -430,8 +575,8 @@ class MonitorSettings:
             raise MonitorError(f"observer must be one of {', '.join(OBSERVER_KINDS)}, got {self.observer!r}")
         if self.model not in ("full", "yaw-roll"):
             raise MonitorError(f"model must be full or yaw-roll, got {self.model!r}")
-        if not (isinstance(self.sigma_per_update, int) and 1 <= self.sigma_per_update <= 8):
-            raise MonitorError(f"sigma_per_update must be an integer in 1..8, got {self.sigma_per_update!r}")
+        if not (isinstance(self.sigma_per_update, int) and 1 <= self.sigma_per_update <= 64):
+            raise MonitorError(f"sigma_per_update must be an integer in 1..64, got {self.sigma_per_update!r}")
         if not (isinstance(self.stuck_samples, int) and self.stuck_samples >= 2):
             raise MonitorError(f"stuck_samples must be an integer >= 2, got {self.stuck_samples!r}")
         if not (isinstance(self.record, int) and self.record >= 0):

@@ -37,6 +37,11 @@ class MonitorStatus:
         Peak predicted |LTR| over the horizon.
     probability : float
         Probability of rollover within the horizon.
+    probability_lift : float
+        Probability of two-wheel lift within the horizon.
+    reachable_time_to_lift : float
+        Reachable-set bound: the earliest two-wheel lift any admissible steering could
+        cause [s]; inf when none within ``reachable.horizon`` or the bound is off.
     level : str
         ``none``, ``caution`` or ``warning``.
     bank : float
@@ -58,6 +63,8 @@ class MonitorStatus:
     time_to_lift: float
     peak_ltr: float
     probability: float
+    probability_lift: float
+    reachable_time_to_lift: float
     level: str
     bank: float
     cg_height: float
