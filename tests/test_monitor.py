@@ -66,9 +66,12 @@ def test_the_sample_fishhook_is_warned_before_the_wheels_lift(sample_replay, sam
     lift = t[(sample_log["ltr"].abs() >= 1 - 1e-9).to_numpy()].min()
     rollover = t[(sample_log["roll"].abs() >= suv.critical_roll).to_numpy()].min()
     assert first_warning < lift < rollover
-    # the predicted time to rollover at the warning is the actual one within 0.5 s
-    k = int(np.flatnonzero(t == first_warning)[0])
-    assert sample_replay["ttr"].iloc[k] == pytest.approx(rollover - first_warning, abs=0.5)
+    # issue 11: the warning comes from the ensemble's probability, before the nominal (held)
+    # prediction itself sees the rollover; once it does, its time to rollover is the actual
+    # one within 0.5 s
+    assert lift - first_warning > 0.3
+    k = int(np.flatnonzero(np.isfinite(sample_replay["ttr"].to_numpy()))[0])
+    assert sample_replay["ttr"].iloc[k] == pytest.approx(rollover - t[k], abs=0.5)
     # the estimate follows the truth
     err = sample_replay["roll"].to_numpy() - sample_log["roll"].to_numpy()
     assert np.sqrt(np.mean(err**2)) < 0.5 * DEG
@@ -143,7 +146,7 @@ def test_monitor_rejects_bad_input(suv):
     with pytest.raises(MonitorError, match="finite"):
         mon.update(math.nan, {"vx": 20.0})
     with pytest.raises(MonitorError, match="caution_probability"):
-        MonitorSettings(caution_probability=0.9, warning_probability=0.5)
+        MonitorSettings(caution_probability=1.5)
     with pytest.raises(MonitorError, match="unknown monitor setting"):
         MonitorSettings.from_dict({"horizn": 2.0})
     with pytest.raises(MonitorError, match="bank"):

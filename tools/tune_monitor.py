@@ -182,8 +182,9 @@ def score(runs: list[dict], variant: str, qc: float, qw: float, reach_t: float |
         lift_t = run["lift"] if run["lift"] is not None else math.inf
         p_all.append(s["p_roll"][keep])
         o_all.append((roll_t > t[keep]) & (roll_t <= t[keep] + horizon))
-        pl_all.append(s["p_lift"][keep])
-        ol_all.append((lift_t > t[keep]) & (lift_t <= t[keep] + horizon))
+        before_lift = t < lift_t  # after the lift, "lift within the horizon" is moot
+        pl_all.append(s["p_lift"][before_lift])
+        ol_all.append(lift_t <= t[before_lift] + horizon)
     man = judged["maneuver"]
 
     def rate(rows, key, cond):
@@ -264,8 +265,13 @@ def main() -> None:
                     results.append({"variant": variant, "qc": qc, "qw": qw, "reach_t": rt, **f})
                     if not args.json:
                         print(line(variant, qc, qw, rt, f))
+    d = MonitorSettings()
+    chosen = score(runs, "both", d.caution_probability, d.warning_probability, d.reachable.horizon)
     if args.json:
-        print(json.dumps(results, default=str))
+        print(json.dumps({"sweep": results, "defaults": chosen}, default=str))
+        return
+    print("defaults (MonitorSettings()):")
+    print(line("both", d.caution_probability, d.warning_probability, d.reachable.horizon, chosen))
 
 
 if __name__ == "__main__":

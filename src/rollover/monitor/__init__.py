@@ -15,16 +15,19 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
 4. **predict** -- the full-car model from the estimate over the horizon, handwheel held,
    coasting (:class:`rollover.prediction.FastPredictor`): time to rollover (TTR), time to
    two-wheel lift and the peak load-transfer ratio;
-5. **probability** (:mod:`.ensemble`) -- when the nominal prediction comes near lift (peak
-   |LTR| above ``MonitorSettings.probability_gate_ltr``), a symmetric sigma-point ensemble
-   over the estimate's uncertainty (roll, roll rate, lateral velocity, with floors for model
-   error) and the CG height: the probability of rollover within the horizon is the share of
-   members that reach the rollover angle. Members are refreshed ``sigma_per_update`` a
-   sample (all of them when the gate opens), so the figure is at most a few samples old;
-6. **level** -- ``warning`` when the probability reaches ``warning_probability`` and the
-   nominal prediction itself reaches the rollover angle;
-   ``caution`` when it reaches ``caution_probability`` or the nominal prediction lifts two
-   wheels within the horizon; ``none`` otherwise;
+5. **probability** (:mod:`.ensemble`, :mod:`.driver_model`) -- when the nominal prediction
+   comes near lift (peak |LTR| above ``MonitorSettings.probability_gate_ltr``), a symmetric
+   sigma-point ensemble over what is unknown (the EKF's covariance of roll, roll rate and
+   lateral velocity; the CG height and mass priors), each member predicted under the driver
+   model's handwheel continuations (hold, return to centre, reversal): the probabilities of
+   two-wheel lift and of rollover within the horizon are the continuation-weighted shares of
+   members that lift / roll over. Pairs are refreshed ``sigma_per_update`` a sample (all of
+   them when the gate opens), so the figures are at most a few samples old; the reachable
+   set (:mod:`.reachable`) bounds the earliest lift any admissible steering could cause;
+6. **level** -- ``warning`` when the probability of rollover reaches
+   ``warning_probability``; ``caution`` when the probability of lift reaches
+   ``caution_probability`` or the reachable-set bound lifts within ``reachable.horizon``;
+   ``none`` otherwise;
 7. **black box** (:mod:`.blackbox`) -- every status kept for the table; :func:`replay` runs a
    whole log (:mod:`.replay`).
 
@@ -32,7 +35,7 @@ Every threshold and heuristic is a :class:`MonitorSettings` field (:mod:`.settin
 defaults are argued in ``docs/evaluation.md``. :class:`RolloverMonitor` (:mod:`.core`) only
 coordinates. Inside the package the modules import downwards only: ``status`` <
 ``health``, ``inputs``, ``observer`` < ``settings`` < ``road_bank``, ``cg_height``,
-``ensemble``, ``blackbox`` < ``core`` < ``replay``.
+``ensemble``, ``blackbox``, ``driver_model``, ``reachable`` < ``core`` < ``replay``.
 """
 
 from .blackbox import BlackBox, status_table

@@ -227,7 +227,8 @@ class ReachableSettings:
     Parameters
     ----------
     horizon : float
-        The bound looks this far ahead; a lift within it raises a caution [s].
+        The bound looks this far ahead; a lift within it raises a caution [s] (0.25 s: on
+        the tuning set a longer look raised the nuisance rate, tools/tune_monitor.py).
     rate : float
         Handwheel rate bound [rad/s] (720 deg/s, the NHTSA steering robot's; the largest
         rate seen if higher).
@@ -244,7 +245,7 @@ class ReachableSettings:
         held-input prediction's own lift.
     """
 
-    horizon: float = 1.0
+    horizon: float = 0.25
     rate: float = math.radians(720.0)
     angle: str | float = "seen"
     angle_limit: float = math.radians(540.0)
@@ -443,7 +444,8 @@ class MonitorSettings:
         yaw-roll model of thesis 4.1 (any kind registered in
         ``rollover.monitor.observer.OBSERVER_KINDS``).
     caution_probability : float
-        Probability of two-wheel lift within the horizon that raises a caution.
+        Probability of two-wheel lift within the horizon that raises a caution (a different
+        quantity from the warning's: it may exceed ``warning_probability``).
     warning_probability : float
         Probability of rollover within the horizon that raises a warning.
     probability_gate_ltr : float
@@ -506,8 +508,8 @@ class MonitorSettings:
     method: str = "heun"
     model: str = "full"
     observer: str = "full"
-    caution_probability: float = 0.25
-    warning_probability: float = 0.5
+    caution_probability: float = 0.5
+    warning_probability: float = 0.3
     probability_gate_ltr: float = 0.7
     sigma_per_update: int = 2
     cg_height_std: float = 0.05
@@ -567,8 +569,6 @@ class MonitorSettings:
             )
         for name in ("caution_probability", "warning_probability", "probability_gate_ltr"):
             positive(name, 1.0)
-        if self.caution_probability > self.warning_probability:
-            raise MonitorError("caution_probability must not exceed warning_probability")
         if self.method not in ("heun", "rk4"):
             raise MonitorError(f"method must be heun or rk4, got {self.method!r}")
         if self.observer not in OBSERVER_KINDS:
