@@ -105,7 +105,7 @@ def test_the_reachable_bound_is_never_later_than_holding(sedan, j_turn_state):
     state, hw = j_turn_state
     fast = FastPredictor(sedan, horizon=2.0)
     ttr, lift, peak = fast.predict(state, hw)
-    settings = ReachableSettings(gate_ltr=0.0)
+    settings = ReachableSettings(gate_ltr=0.0, horizon=1.0)
     for bound in (hw, 1.5 * hw, 3.0 * hw):
         reach = ReachableSet(settings)
         t_reach = reach.step(0.0, FastPredictor(sedan), state, hw, 0.0, bound, 0.0, lift, peak)
