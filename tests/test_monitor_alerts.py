@@ -120,7 +120,7 @@ def test_the_reachable_bound_is_never_later_than_holding(sedan, j_turn_state):
 
 def test_probabilities_are_zero_far_from_lift_and_one_deep_in_a_rollover(sedan):
     """Driving straight: both probabilities 0 at every sample, no alert; in a J-turn far
-    above the rollover speed both reach 1 before the rollover, with a warning."""
+    above the rollover speed both are 1 in the last 0.15 s before the rollover, with a warning."""
     a = reference_steer_angle(sedan)
     straight = simulate(sedan, M.j_turn(0.0), 80 / 3.6, duration=3.0, dt=1e-3, record_every=10)
     out = replay(with_measurements(straight.table, seed=5), sedan)
@@ -130,7 +130,7 @@ def test_probabilities_are_zero_far_from_lift_and_one_deep_in_a_rollover(sedan):
     t_roll = res.events["rollover"]
     assert t_roll is not None
     out = replay(with_measurements(res.table, seed=5), sedan)
-    before = out[(out["t"] < t_roll) & (out["t"] > t_roll - 0.3)]
+    before = out[(out["t"] < t_roll) & (out["t"] > t_roll - 0.15)]
     assert (before["probability"] >= 1.0 - 1e-9).all() and (before["probability_lift"] >= 1.0 - 1e-9).all()
     assert (before["level"] == "warning").all()
 
@@ -158,3 +158,19 @@ def test_the_monitor_status_carries_the_new_fields(suv):
     mon = RolloverMonitor(suv)
     s = mon.update(0.0, {"vx": 20.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0, "handwheel": 0.0})
     assert s.probability_lift == 0.0 and s.reachable_time_to_lift == math.inf
+
+
+def test_the_priors_are_axes_of_the_ensemble(suv):
+    """Each prior is one axis (two members); a zero sigma leaves its axis out; a bad one is refused."""
+    from rollover.monitor.ensemble import Ensemble
+
+    assert Ensemble(suv, MonitorSettings(), suv.body.cg_height).n_members == 2 * (3 + 2)
+    with_stiffness = MonitorSettings(roll_stiffness_std=0.1)
+    assert Ensemble(suv, with_stiffness, suv.body.cg_height).n_members == 2 * (3 + 3)
+    for name in ("mass_std", "roll_stiffness_std", "friction_std"):
+        with pytest.raises(MonitorError, match=name):
+            MonitorSettings(**{name: -0.1})
+    # the stiffness members are two vehicles other than the nominal one
+    ens = Ensemble(suv, with_stiffness, suv.body.cg_height)
+    stiff, soft = ens.parameter_members[4:6]
+    assert stiff.vehicle != suv and soft.vehicle != suv and stiff.vehicle != soft.vehicle

@@ -142,7 +142,7 @@ def test_the_defaults_are_the_old_literals():
     # issue 11: the ensemble's spread is the EKF's covariance and the parameter priors, the
     # floors (0.5 deg, 2 deg/s, 0.1 m/s before) are off by default
     assert (s.roll_std_floor, s.roll_rate_std_floor, s.lateral_velocity_std_floor) == (0.0, 0.0, 0.0)
-    assert (s.cg_height_std, s.mass_std, s.friction_std) == (0.05, 0.06, 0.0)
+    assert (s.cg_height_std, s.mass_std, s.roll_stiffness_std, s.friction_std) == (0.05, 0.06, 0.0, 0.0)
 
 
 def test_toml_round_trip():

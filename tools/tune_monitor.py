@@ -12,7 +12,8 @@ and the monitor variants are run on the same log:
 - ``held``: the held handwheel only (the thesis's predictor, today's monitor);
 - ``continuations``: the driver model's continuations weighted into the probabilities;
 - ``reachable``: the held handwheel, plus the reachable-set bound for caution;
-- ``both``: continuations and the reachable-set bound.
+- ``both``: continuations and the reachable-set bound (the defaults);
+- ``both, stiffness prior``: the same with a roll-stiffness prior of 10 % in the ensemble.
 
 Every sample's probabilities and reachable-set bound are kept, so the thresholds are swept
 afterwards without running the monitor again (the levels have no memory). Printed per
@@ -56,6 +57,7 @@ SEEDS = (101, 102, 103)
 FACTORS = (0.85, 0.93, 0.98, 1.02, 1.08)
 VARIANTS = {
     "held": {"continuations": False, "reachable_caution": False},
+    "both, stiffness prior": {"continuations": True, "reachable_caution": True, "roll_stiffness_std": 0.1},
     "continuations": {"continuations": True, "reachable_caution": False},
     "reachable": {"continuations": False, "reachable_caution": True},
     "both": {"continuations": True, "reachable_caution": True},
@@ -256,6 +258,8 @@ def main() -> None:
     results = []
     for variant in VARIANTS:
         reach_opts = (None, *REACH_T) if VARIANTS[variant]["reachable_caution"] else (None,)
+        if "," in variant:
+            reach_opts = reach_opts[:1] + reach_opts[1:2]
         for rt in reach_opts:
             for qc in CAUTION_Q:
                 for qw in WARNING_Q:

@@ -7,8 +7,9 @@ with equal weights, n the number of axes):
 - the estimate: roll, roll rate and lateral velocity along the Cholesky columns of their
   EKF covariance (plus the optional floors, 0 by default);
 - the vehicle: the CG height (``cg_height_std``), the mass (``mass_std``, the sprung mass
-  and roll inertia with it) and, once the road table has a friction row, the road
-  friction (``friction_std``).
+  and roll inertia with it), the roll stiffness (``roll_stiffness_std``, on the anti-roll
+  bars as ``rollover.mismatch`` realises it) and, once the road table has a friction row,
+  the road friction (``friction_std``).
 
 Each member is predicted under each of the driver model's handwheel continuations
 (:mod:`.driver_model`); the probability of lift (of rollover) is the sum over the
@@ -25,6 +26,7 @@ import math
 import numpy as np
 
 from .. import road as road_module
+from ..mismatch import MismatchDraw
 from ..models import full_car as FC
 from ..prediction import FastPredictor
 from ..vehicle import Vehicle
@@ -77,7 +79,9 @@ class Ensemble:
         self.vehicle = vehicle
         self.settings = settings
         s = settings
-        self.axes = N_STATE_AXES + 2 + (1 if s.friction_std > 0 else 0)
+        self.axes = (
+            N_STATE_AXES + 2 + (1 if s.roll_stiffness_std > 0 else 0) + (1 if s.friction_std > 0 else 0)
+        )
         self.spread = math.sqrt(self.axes)
         self.n_members = 2 * self.axes
         n_cont = len(CONTINUATIONS)
@@ -131,6 +135,11 @@ class Ensemble:
         self.heavy = FastPredictor(with_mass(base, 1.0 + m), **args)
         self.light = FastPredictor(with_mass(base, 1.0 - m), **args)
         self.parameter_members = [self.high, self.low, self.heavy, self.light]
+        if s.roll_stiffness_std > 0:  # springs and bars as the mismatch draws them (on the bars)
+            k = min(self.spread * s.roll_stiffness_std, 0.9)
+            for sign in (1.0, -1.0):
+                stiff = MismatchDraw(roll_stiffness_factor=1.0 + sign * k).vehicle(base)
+                self.parameter_members.append(FastPredictor(stiff, **args))
         if s.friction_std > 0:  # the road friction hook (needs rollover.road.ROAD_FRICTION)
             row = road_module.ROAD_FRICTION
             for sign in (1.0, -1.0):

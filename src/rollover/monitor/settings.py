@@ -458,6 +458,11 @@ class MonitorSettings:
         0.6 m above the CG lifts it 5.5 cm, and the CG itself is known to a few cm.
     mass_std : float
         Prior relative standard deviation of the mass (payload; +-10 % uniform is 5.8 %).
+    roll_stiffness_std : float
+        Prior relative standard deviation of the roll stiffness (worn springs and bushes,
+        other bars: +-20 % uniform is 11.5 %); 0 (the default) leaves the axis out: on the
+        tuning set 0.1 widened the spread (sqrt(6) sigma points) and lowered both the
+        rollover detection and the nuisance figures (tools/tune_monitor.py).
     friction_std : float
         Prior standard deviation of the road friction factor (1 = nominal). Needs the road
         table's friction row (``rollover.road.ROAD_FRICTION``); refused without it.
@@ -514,6 +519,7 @@ class MonitorSettings:
     sigma_per_update: int = 2
     cg_height_std: float = 0.05
     mass_std: float = 0.06
+    roll_stiffness_std: float = 0.0
     friction_std: float = 0.0
     roll_std_floor: float = 0.0
     roll_rate_std_floor: float = 0.0
@@ -545,6 +551,7 @@ class MonitorSettings:
         positive("dt", 0.05)
         positive("cg_height_std", 1.0)
         _number("mass_std", self.mass_std, hi=0.5, lo_closed=True)
+        _number("roll_stiffness_std", self.roll_stiffness_std, hi=0.5, lo_closed=True)
         _number("friction_std", self.friction_std, hi=0.5, lo_closed=True)
         if self.friction_std > 0 and not hasattr(road_module, "ROAD_FRICTION"):
             # hook for the road friction (issue 11): used once rollover.road has the row
