@@ -3,9 +3,11 @@
 Run: python benchmarks/monitor.py [--json]
 
 Over the bundled sample log (tall_suv fishhook at 50 mph, 100 Hz, tips up): every sample
-runs the EKF, the bank estimate and the nominal 2 s full-car prediction; near lift the
-sigma-point members run as well (2 a sample, all 8 when the gate opens). Compile time is
-excluded (one warm-up pass). Target: median <= 1 ms, p99 <= 3 ms.
+runs the EKF, the bank estimate and the nominal 2 s full-car prediction; after a large steer
+the nominal reversal continuation; near lift the ensemble's (member, continuation) pairs
+(``sigma_per_update`` a sample, all of them when the gate opens: the max) and the
+reachable-set family (``reachable.per_update`` a sample, 0.25 s, stopping at lift). Compile
+time is excluded (one warm-up pass). Target: median <= 1 ms, p99 <= 3 ms.
 """
 
 from __future__ import annotations
