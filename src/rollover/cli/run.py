@@ -112,6 +112,7 @@ def run_cmd(
     con = console()
     con.print(f"rollover monitor on {path} ({vehicle.name}, {summary['samples']} samples)", markup=False)
     rows = [
+        ("first alert", fmt_s(summary.get("first_alert_s"))),
         ("first caution", fmt_s(summary["first_caution_s"])),
         ("first warning", fmt_s(summary["first_warning_s"])),
         ("predicted two-wheel lift", fmt_s(summary["predicted_two_wheel_lift_s"])),
