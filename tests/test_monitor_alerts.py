@@ -169,9 +169,10 @@ def test_the_priors_are_axes_of_the_ensemble(suv):
     """Each prior is one axis (two members); a zero sigma leaves its axis out; a bad one is refused."""
     from rollover.monitor.ensemble import Ensemble
 
-    assert Ensemble(suv, MonitorSettings(), suv.body.cg_height).n_members == 2 * (3 + 2)
+    # roll, roll rate, lateral velocity; CG height, mass, road friction
+    assert Ensemble(suv, MonitorSettings(), suv.body.cg_height).n_members == 2 * (3 + 3)
     with_stiffness = MonitorSettings(roll_stiffness_std=0.1)
-    assert Ensemble(suv, with_stiffness, suv.body.cg_height).n_members == 2 * (3 + 3)
+    assert Ensemble(suv, with_stiffness, suv.body.cg_height).n_members == 2 * (3 + 4)
     for name in ("mass_std", "roll_stiffness_std", "friction_std"):
         with pytest.raises(MonitorError, match=name):
             MonitorSettings(**{name: -0.1})

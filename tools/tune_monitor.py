@@ -46,11 +46,6 @@ from rollover.road import Road
 from rollover.scoring import brier_score, judge_run
 from rollover.sensors import with_measurements
 
-if not hasattr(ND.M, "_table"):  # normal_driving (wip on main) calls a helper the registry merge renamed
-    from rollover.driver import profile as _profile
-
-    ND.M._table = _profile
-
 VEHICLES = ("tall_suv", "thesis")
 MANEUVERS = ("fishhook", "j-turn")
 SEEDS = (101, 102, 103)
