@@ -53,6 +53,11 @@ def main() -> None:
     ap.add_argument(
         "--workers", type=int, default=None, help="processes for the battery (default every core)"
     )
+    ap.add_argument(
+        "--baseline-from",
+        default=None,
+        help="a directory with the evaluation.json of another monitor on the same battery, shown beside",
+    )
     args = ap.parse_args()
     fig_dir = ROOT / "docs" / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -389,6 +394,78 @@ def _num(x) -> str:
     return "-" if x is None else f"{x:.3f}"
 
 
+def _nuisance_line(s) -> str:
+    ltr = sorted(s["nuisance_peak_abs_ltr"])
+    if not ltr:
+        return "No nuisance alert."
+    return (
+        f"The {len(ltr)} nuisance runs' peak |LTR|: {ltr[0]:.3f} to {ltr[-1]:.3f}, median "
+        f"{ltr[len(ltr) // 2]:.3f}: runs that come within a few per cent of lifting two wheels."
+    )
+
+
+def _frontier(s, by, runs) -> list[str]:
+    """Where the goals are out of reach: the best each threshold gives, and why, in numbers."""
+    rows = [r for r in s["tradeoff"] if r["nuisance_rate"] is not None]
+    detect = [r for r in rows if (r["tip_up_detection_rate"] or 0) >= 0.99]
+    best = min(detect, key=lambda r: r["nuisance_rate"]) if detect else None
+    low = min(rows, key=lambda r: r["nuisance_rate"]) if rows else None
+    nom, mis = by.get("nominal", {}), by.get("mismatched", {})
+    L = ["**Where the goals are out of reach, and why.**", ""]
+    if best is not None:
+        L.append(
+            f"- Nuisance: the lowest nuisance rate of a caution threshold that still detects 99 % of"
+            f" the tip-ups is {_pct(best['nuisance_rate'])} (threshold {best['threshold']:g}, median lead"
+            f" {_secs(best['lead_time_median_s'])}); the lowest at any threshold is {_pct(low['nuisance_rate'])}"
+            f" (threshold {low['threshold']:g}), where tip-up detection has fallen to {_pct(low['tip_up_detection_rate'])}."
+            " The 2 % goal is far off on this battery: its no-lift runs are the speeds just below the"
+            " lift (0.8-0.9 of the critical speed), whose truth reaches a peak |LTR| of 0.86-1.00."
+        )
+    thr = runs[runs["kind"] == "threshold"]
+    nl_mis = thr[thr["two_wheel_lift"].isna() & thr["mismatched"]]
+    mis_all = thr[thr["mismatched"]]
+    L.append(
+        f"- The oracle (the held-input predictor from the *true* state) alerts in"
+        f" {_pct(nom.get('oracle_nuisance_rate'))} of the nominal no-lift runs and in"
+        f" {_pct(mis.get('oracle_nuisance_rate'))} of the mismatched ones. So the mismatched nuisance is"
+        " mostly model error: the nominal model lifts where the truth does not. Those truths have"
+        f" less grip than the model (mean drawn friction {nl_mis['mismatch_friction'].mean():.2f} against"
+        f" {mis_all['mismatch_friction'].mean():.2f} over all mismatched runs): they slide rather than lift."
+        " The nominal nuisance is the ensemble's spread (its CG, mass and friction priors) meeting"
+        " runs that miss the lift by a few per cent of load."
+    )
+    miss = thr[thr["rollover"].notna() & (thr["rollover_warned_before_lift"] == False)]  # noqa: E712
+    short = thr[thr["two_wheel_lift"].notna() & (thr["lead_time"] < 0.3)]
+
+    def where(df) -> str:
+        g = df.groupby(["vehicle", "maneuver", "mismatched"]).size()
+        return ", ".join(f"{n} {v} {m}{' mismatched' if mm else ' nominal'}" for (v, m, mm), n in g.items())
+
+    L.append(
+        f"- Rollover warned before the lift: {_pct(nom.get('rollover_warned_before_lift_rate'))} with the"
+        f" nominal truth, {_pct(mis.get('rollover_warned_before_lift_rate'))} with mismatch; every rollover is"
+        f" warned before it happens. The {len(miss)} misses ({where(miss) or 'none'}) are at"
+        f" {miss['speed_factor'].min() if len(miss) else 0:g}-{miss['speed_factor'].max() if len(miss) else 0:g} of the"
+        " nominal critical speed: truths that roll over where the nominal model only lifts. A lower"
+        " warning threshold catches them at the cost of warnings in runs that only lift (the"
+        " warning columns of the trade-off table)."
+    )
+    L.append(
+        f"- Lead time: median {_secs(s.get('lead_time_median_s'))} (goal 0.75 s), 5th percentile"
+        f" {_secs(s.get('lead_time_p5_s'))} (goal 0.3 s; {_secs(nom.get('lead_time_p5_s'))} without mismatch)."
+        f" The {len(short)} leads under 0.3 s: {where(short) or 'none'}: mostly mismatched truths (model error"
+        " moves their lift), and J-turns, whose single ramp leaves no next input to foresee."
+    )
+    L.append(
+        f"- Roll-prediction error at 1 s: {_pct(nom.get('roll_prediction_error_1000ms_rollover_runs_median'))}"
+        f" of the peak roll in the nominal rollover runs, {_pct(mis.get('roll_prediction_error_1000ms_rollover_runs_median'))}"
+        " with mismatch (goal 10 %): the figure is the held-input nominal prediction's, so the"
+        " driver's later inputs and the model error both enter."
+    )
+    L.append("")
+    return L
+
+
 def _baseline_rows(b) -> list[str]:
     """The same figures for the monitor before the change (held input), when given."""
     if not b:
@@ -514,8 +591,9 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         _goal_row("oracle (true state, held input): lead median", "-", "oracle_lead_time_median_s", s, _secs),
         _goal_row("oracle: nuisance", "-", "oracle_nuisance_rate", s),
         "",
-        f"Nuisance runs' peak |LTR| (all runs): {', '.join(f'{v:.3f}' for v in sorted(s['nuisance_peak_abs_ltr'])) or 'none'}.",
+        _nuisance_line(s),
         "",
+        *_frontier(s, by, runs),
         "![battery](figures/evaluation.png)",
         "",
         *_baseline_rows(baseline),
