@@ -140,7 +140,78 @@ def _set_sigmas(target: np.ndarray, names: tuple[str, ...], sigmas: Mapping[str,
             target[i] = float(sigma) ** 2
 
 
-class FullCarObserver:
+class _KalmanAdapter:
+    """What both EKF adapters share: the inner estimator's noise set by name, its readings,
+    and the covariance the ensemble spreads (slots ``_slots`` of the inner state)."""
+
+    name: str
+    state_names: tuple[str, ...]
+    measurement_names: tuple[str, ...]
+    _slots: tuple[int, int, int]
+
+    def _set_noise(
+        self,
+        process: Mapping[str, float] | None,
+        measurement: Mapping[str, float] | None,
+        initial: Mapping[str, float] | None,
+    ) -> None:
+        if initial:
+            _set_sigmas(self.inner.cov, self.state_names, initial, diagonal=True)
+        if process:
+            _set_sigmas(self.inner.q_rate, self.state_names, process, diagonal=False)
+        if measurement:
+            _set_sigmas(self.inner.r, self.measurement_names, measurement, diagonal=True)
+
+    @property
+    def t_last(self) -> float | None:
+        """Time of the last sample [s]."""
+        return self.inner.t_last
+
+    @property
+    def lateral_acceleration(self) -> float:
+        """The last healthy lateral-acceleration reading [m/s^2]."""
+        return self.inner.lateral_acceleration
+
+    @property
+    def roll(self) -> float:
+        """Roll relative to the road [rad]."""
+        return self.inner.roll
+
+    @property
+    def roll_rate(self) -> float:
+        """Roll rate [rad/s]."""
+        return self.inner.roll_rate
+
+    @property
+    def finite(self) -> bool:
+        """Whether the estimate and its covariance are finite."""
+        return bool(np.all(np.isfinite(self.inner.x)) and np.all(np.isfinite(self.inner.cov)))
+
+    def step(self, t: float, z: np.ndarray, bank: float) -> None:
+        """Take one sample.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        z : numpy.ndarray
+            Measurement vector (``signals.MEAS_NAMES`` order).
+        bank : float
+            Road bank [rad].
+        """
+        self.inner.step(t, z, bank)
+
+    def roll_covariance(self) -> np.ndarray:
+        """Covariance of (roll, roll rate, road-frame lateral velocity).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return self.inner.cov[np.ix_(self._slots, self._slots)].copy()
+
+
+class FullCarObserver(_KalmanAdapter):
     """The EKF on the full-car model (the predictor's own model, 23 states with the gyro
     biases): :class:`rollover.estimation.model_observers.FullCarKalmanObserver`.
 
@@ -168,51 +239,7 @@ class FullCarObserver:
         initial: Mapping[str, float] | None = None,
     ):
         self.inner = FullCarKalmanObserver(vehicle)
-        if initial:
-            _set_sigmas(self.inner.cov, self.state_names, initial, diagonal=True)
-        if process:
-            _set_sigmas(self.inner.q_rate, self.state_names, process, diagonal=False)
-        if measurement:
-            _set_sigmas(self.inner.r, self.measurement_names, measurement, diagonal=True)
-
-    @property
-    def t_last(self) -> float | None:
-        """Time of the last sample [s]."""
-        return self.inner.t_last
-
-    @property
-    def lateral_acceleration(self) -> float:
-        """The last healthy lateral-acceleration reading [m/s^2]."""
-        return self.inner.lateral_acceleration
-
-    @property
-    def roll(self) -> float:
-        """Roll relative to the road [rad]."""
-        return self.inner.roll
-
-    @property
-    def roll_rate(self) -> float:
-        """Roll rate [rad/s]."""
-        return self.inner.roll_rate
-
-    @property
-    def finite(self) -> bool:
-        """Whether the estimate and its covariance are finite."""
-        return bool(np.all(np.isfinite(self.inner.x)) and np.all(np.isfinite(self.inner.cov)))
-
-    def step(self, t: float, z: np.ndarray, bank: float) -> None:
-        """Take one sample.
-
-        Parameters
-        ----------
-        t : float
-            Time [s].
-        z : numpy.ndarray
-            Measurement vector (``signals.MEAS_NAMES`` order).
-        bank : float
-            Road bank [rad].
-        """
-        self.inner.step(t, z, bank)
+        self._set_noise(process, measurement, initial)
 
     def full_state(self, z: np.ndarray | None = None) -> np.ndarray:
         """The 21 full-car states of the estimate.
@@ -228,17 +255,8 @@ class FullCarObserver:
         """
         return self.inner.full_state()
 
-    def roll_covariance(self) -> np.ndarray:
-        """Covariance of (roll, roll rate, road-frame lateral velocity).
 
-        Returns
-        -------
-        numpy.ndarray
-        """
-        return self.inner.cov[np.ix_(self._slots, self._slots)].copy()
-
-
-class SeparatedObserver:
+class SeparatedObserver(_KalmanAdapter):
     """The EKF on the separated yaw-roll model of thesis 4.1 (17 states with the gyro
     biases): :class:`rollover.estimation.model_observers.SeparatedKalmanObserver`, sub-steps
     ``"auto"``. Its full-car state takes pitch zero and the springs from the readings.
@@ -250,8 +268,7 @@ class SeparatedObserver:
     p : numpy.ndarray
         Packed full-car parameters (for the full-car state).
     process, measurement, initial : Mapping, optional
-        Q, R and P0 sigmas over the estimator's defaults; this estimator fixes its Q and R
-        (:data:`NOISE_SETTABLE`), so only ``initial`` may be given.
+        Q, R and P0 sigmas by state or measurement name, over the estimator's defaults.
     """
 
     name = "separated"
@@ -270,40 +287,10 @@ class SeparatedObserver:
         self.inner = SeparatedKalmanObserver(vehicle, substeps="auto")
         self.p = p
         self._z: np.ndarray | None = None
-        if initial:
-            _set_sigmas(self.inner.cov, self.state_names, initial, diagonal=True)
-        if process:
-            _set_sigmas(self.inner.q_rate, self.state_names, process, diagonal=False)
-        if measurement:
-            _set_sigmas(self.inner.r, self.measurement_names, measurement, diagonal=True)
-
-    @property
-    def t_last(self) -> float | None:
-        """Time of the last sample [s]."""
-        return self.inner.t_last
-
-    @property
-    def lateral_acceleration(self) -> float:
-        """The last healthy lateral-acceleration reading [m/s^2]."""
-        return self.inner.lateral_acceleration
-
-    @property
-    def roll(self) -> float:
-        """Roll relative to the road [rad]."""
-        return self.inner.roll
-
-    @property
-    def roll_rate(self) -> float:
-        """Roll rate [rad/s]."""
-        return self.inner.roll_rate
-
-    @property
-    def finite(self) -> bool:
-        """Whether the estimate and its covariance are finite."""
-        return bool(np.all(np.isfinite(self.inner.x)) and np.all(np.isfinite(self.inner.cov)))
+        self._set_noise(process, measurement, initial)
 
     def step(self, t: float, z: np.ndarray, bank: float) -> None:
-        """Take one sample.
+        """Take one sample (kept for the full-car state's springs).
 
         Parameters
         ----------
@@ -314,7 +301,7 @@ class SeparatedObserver:
         bank : float
             Road bank [rad].
         """
-        self.inner.step(t, z, bank)
+        super().step(t, z, bank)
         self._z = z
 
     def full_state(self, z: np.ndarray | None = None) -> np.ndarray:
@@ -332,15 +319,6 @@ class SeparatedObserver:
         z = self._z if z is None else z
         corners = None if z is None else z[S.SUSP_FL : S.SUSP_RL + 1]
         return full_state_from_separated(self.inner.x, self.p, corners)
-
-    def roll_covariance(self) -> np.ndarray:
-        """Covariance of (roll, roll rate, road-frame lateral velocity).
-
-        Returns
-        -------
-        numpy.ndarray
-        """
-        return self.inner.cov[np.ix_(self._slots, self._slots)].copy()
 
 
 @dataclass(frozen=True)
