@@ -142,9 +142,14 @@ def summarise(
     predicted_lift = None
     alert = first_warning if first_warning is not None else first_caution
     if alert is not None:
-        k = int(np.flatnonzero(t == alert)[0])  # the alert's own prediction of the lift
-        lift_in = float(series["time_to_lift"][k])
-        predicted_lift = alert + lift_in if math.isfinite(lift_in) else None
+        # the held-input prediction's lift from the alert on: with the driver continuations the
+        # alert can come before the held input itself foresees the lift
+        k0 = int(np.flatnonzero(t == alert)[0])
+        ttl = np.asarray(series["time_to_lift"][k0:], dtype=float)
+        seen = np.flatnonzero(np.isfinite(ttl))
+        if seen.size:
+            k = k0 + int(seen[0])
+            predicted_lift = float(t[k] + ttl[seen[0]])
     summary = {
         "vehicle": vehicle.name,
         "first_caution_s": first_caution,

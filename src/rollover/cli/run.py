@@ -115,7 +115,7 @@ def run_cmd(
         ("first alert", fmt_s(summary.get("first_alert_s"))),
         ("first caution", fmt_s(summary["first_caution_s"])),
         ("first warning", fmt_s(summary["first_warning_s"])),
-        ("predicted two-wheel lift", fmt_s(summary["predicted_two_wheel_lift_s"])),
+        ("predicted two-wheel lift (held input)", fmt_s(summary["predicted_two_wheel_lift_s"])),
     ]
     if "two_wheel_lift_s" in summary:
         rows += [
