@@ -331,7 +331,9 @@ def test_cli_estimate_and_estimate_cg(tmp_path, sine_log):
     res = runner.invoke(main, ["estimate-cg", str(log), "--out", str(tmp_path / "cg.csv"), "--json"])
     assert res.exit_code == 0, res.output
     cg = pd.read_csv(tmp_path / "cg.csv")
-    assert list(cg.columns) == ["t", "cg_height"] and cg["cg_height"].notna().all()
+    assert list(cg.columns)[:3] == ["t", "cg_height", "cg_height_sigma"] and cg["cg_height"].notna().all()
+    # the README's example: a sine with dwell barely informs it, but the value stays plausible
+    assert 0.3 <= cg["cg_height"].min() and cg["cg_height"].max() <= 1.7 and cg["valid"].all()
     bad = tmp_path / "bad.csv"
     bad.write_text("t,meas_roll_rate\n0,0\n0,1\n")
     res = runner.invoke(main, ["estimate", str(bad), "--observer", "integrator", "--out", str(out)])

@@ -105,14 +105,14 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
 @click.option(
     "--forgetting",
     type=Forgetting(),
-    default="variable",
+    default="0.995",
     show_default=True,
     help="A forgetting factor in (0, 1] (0.995, 0.9 ...) or 'variable'.",
 )
 @click.option(
     "--min-ay",
     type=float,
-    default=0.5,
+    default=1.5,
     show_default=True,
     callback=in_range(0.0, 100.0, "m/s^2"),
     help="Update only while |a_y| exceeds this [m/s^2].",
@@ -120,10 +120,9 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
 @click.option(
     "--prior",
     type=float,
-    default=0.5,
-    show_default=True,
+    default=None,
     callback=in_range(0.0, 5.0, "m", low_open=True),
-    help="Initial CG height [m].",
+    help="Initial CG height above the ground [m] (default: the vehicle file's).",
 )
 @click.option(
     "--out",
@@ -136,7 +135,13 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
 def estimate_cg_cmd(
     log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, out, as_json
 ) -> None:
-    """Estimate the CG height online from a sensor LOG (Rajamani section V)."""
+    """Estimate the CG height above the ground online from a sensor LOG (Rajamani section V).
+
+    Only informative samples update it: |a_y| above --min-ay and below 6 m/s^2 (no tire
+    saturation, no lift-off), |roll| above 0.5 deg, |roll rate| below 20 deg/s; the log
+    needs several seconds of cornering at 0.15-0.6 g (a steady turn or a slow slalom).
+    The roll axis is the vehicle geometry's (on the ground for the full car).
+    """
     from ..estimation.cg_height import RlsSettings
     from ..estimation.runner import cg_height_summary, estimate_cg_height
     from ..io import write_table
@@ -144,24 +149,50 @@ def estimate_cg_cmd(
     from ..vehicle import load_vehicle
 
     try:
-        settings = RlsSettings(
-            formulation=int(formulation), forgetting=forgetting, min_lateral_acceleration=min_ay, prior=prior
-        )
         vehicle = load_vehicle(vehicle_name)
+        settings = RlsSettings(
+            formulation=int(formulation),
+            forgetting=forgetting,
+            min_lateral_acceleration=min_ay,
+            prior=vehicle.body.cg_height if prior is None else prior,
+        )
         data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             est = estimate_cg_height(
                 data, vehicle, settings, bank=None if bank is None else math.radians(bank)
             )
-        write_table(est[["t", "cg_height"]], out)
+        columns = [
+            "t",
+            "cg_height",
+            "cg_height_sigma",
+            "cg_height_above_roll_axis",
+            "ssf",
+            "excited",
+            "valid",
+        ]
+        write_table(est[columns], out)
     except user_errors() as exc:
         fail(exc)
     summary = {**cg_height_summary(est, vehicle), "out": out}
+    if not summary["informative"]:
+        err_console.print(
+            "warning: the log was never informative enough (no sample with |a_y| in "
+            f"{min_ay:g}-6 m/s^2, |roll| > 0.5 deg and a bounded roll rate); the CG height is the prior",
+            highlight=False,
+        )
+    elif summary["informative_s"] < 2.0:
+        err_console.print(
+            f"warning: only {summary['informative_s']:.1f} s of the log were informative; the estimate stays "
+            "close to the prior (a steady turn at 0.15-0.6 g for 5 s or more pins it down)",
+            highlight=False,
+        )
     if as_json:
         echo_json(summary)
         return
     console().print(
-        f"CG height {summary['final_cg_height_m']:.3f} m after {summary['updates']} updates (vehicle file: "
+        f"CG height {summary['final_cg_height_m']:.3f} +- {summary['final_cg_height_sigma_m']:.3f} m above "
+        f"the ground (SSF {summary['final_ssf']:.2f}; roll axis from the {summary['roll_axis_source']}) "
+        f"after {summary['updates']} updates, informative {summary['informative_s']:.1f} s (vehicle file: "
         f"{summary['vehicle_cg_height_m']:.3f} m) -> {out}",
         highlight=False,
     )

@@ -8,8 +8,11 @@ Formulation 2 (30), transients kept:
 
 RLS (31)-(35) with a forgetting factor lambda, or the variable forgetting factor: the alarm
 a_k = max(a_{k-1} + |e_k| - d, 0) (a_0 = 0) switches to the small factor while a_k > h. The
-update runs only while |a_y| exceeds a threshold (0.5 m/s^2): at zero roll both sides of (27)
-vanish. Before the first update the estimate holds the prior, so the output has no NaN.
+update runs only on informative samples (:meth:`CgHeightEstimator.is_excited`: |a_y| and
+|roll| beyond thresholds, |a_y| below a ceiling short of tire saturation and lift-off, the roll
+rate bounded): at zero roll both sides of (27) vanish. An update that would leave the physical
+bounds (below the wheel centre, above the roof) is rejected. Before the first update the
+estimate holds the prior, so the output has no NaN.
 
 We divide y and psi by m g, so that psi is dimensionless (about a_y / g + roll) and theta, P,
 the prior and the thresholds are in metres of height, independent of the vehicle's size. The
@@ -43,7 +46,9 @@ class RlsSettings:
     formulation : int
         1 (steady state, (29)) or 2 (with transients, (30)).
     forgetting : float or str
-        A fixed forgetting factor in (0, 1], or ``"variable"``.
+        A fixed forgetting factor in (0, 1] (default 0.995: about 2 s of memory at 100 Hz),
+        or ``"variable"`` (Rajamani's alarm; on the full car's transients its small factor
+        forgets everything but the last few noisy samples and the estimate runs off).
     large, small : float
         The variable factor's two values.
     alarm_d : float
@@ -51,7 +56,23 @@ class RlsSettings:
     alarm_h : float
         Alarm level that switches to the small factor [m].
     min_lateral_acceleration : float
-        Update only while |a_y| exceeds this [m/s^2].
+        Update only while |a_y| exceeds this [m/s^2]. 1.5 m/s^2 (0.15 g) gives a roll of
+        about 1 deg on a passenger car, ten times the tilt sensor's noise; below it the
+        regressor psi is mostly noise and the bias of the roll estimate dominates.
+    min_roll : float
+        Update only while |roll| exceeds this [rad]; 0.5 deg, for the same reason.
+    max_lateral_acceleration : float
+        No update while |a_y| exceeds this [m/s^2]: 6 m/s^2 (0.6 g) stays below the tire
+        saturation of the magic-formula tire and well below the tip-up range of a car
+        (SSF g >= 9 m/s^2), where a wheel lifts and the linear roll model no longer holds.
+    max_roll_rate : float
+        No update while |roll rate| exceeds this [rad/s]: 0.35 rad/s (20 deg/s) keeps
+        the regression out of the fast transients where the damping and inertia terms,
+        known only nominally, outweigh the stiffness term.
+    min_height, max_height : float
+        Physical bounds of the estimate [m]: an update that would leave them is rejected
+        (the estimate holds, :attr:`CgHeightEstimator.rejected` counts it). The runner sets
+        them from the vehicle: the wheel centre (tire radius) and the roof.
     tau : float
         Time constant of the filtered derivative s/(tau s + 1) of formulation 2 [s].
     prior : float
@@ -61,12 +82,17 @@ class RlsSettings:
     """
 
     formulation: int = 2
-    forgetting: float | str = "variable"
+    forgetting: float | str = 0.995
     large: float = 0.995
     small: float = 0.9
     alarm_d: float = 0.02
     alarm_h: float = 0.05
-    min_lateral_acceleration: float = 0.5
+    min_lateral_acceleration: float = 1.5
+    min_roll: float = 0.5 * math.pi / 180.0
+    max_lateral_acceleration: float = 6.0
+    max_roll_rate: float = 0.35
+    min_height: float = 0.0
+    max_height: float = math.inf
     tau: float = 0.05
     prior: float = 0.5
     prior_covariance: float = 0.03**2
@@ -81,10 +107,25 @@ class RlsSettings:
         for name in ("large", "small"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} forgetting factor must be in (0, 1]")
-        for name in ("alarm_d", "alarm_h", "min_lateral_acceleration", "tau", "prior", "prior_covariance"):
+        for name in (
+            "alarm_d",
+            "alarm_h",
+            "min_lateral_acceleration",
+            "min_roll",
+            "tau",
+            "prior",
+            "prior_covariance",
+            "min_height",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        for name in ("max_lateral_acceleration", "max_roll_rate", "max_height"):
+            v = getattr(self, name)
+            if math.isnan(v) or v <= 0:
+                raise ValueError(f"{name} must be > 0, got {v!r}")
+        if not self.min_height < self.max_height:
+            raise ValueError(f"min_height {self.min_height} must be below max_height {self.max_height}")
 
 
 @jit
@@ -162,6 +203,42 @@ class CgHeightEstimator:
         self.state[COV] = self.settings.prior_covariance
         self.t_last: float | None = None
         self.forgetting_used = 0.0
+        self.excited = False
+        self.rejected = 0
+
+    @property
+    def sigma(self) -> float:
+        """Standard deviation of the estimate [m], from the RLS covariance."""
+        return math.sqrt(max(float(self.state[COV]), 0.0))
+
+    def is_excited(self, roll: float, roll_rate: float, lateral_acceleration: float) -> bool:
+        """Whether a sample is informative enough to update the estimate.
+
+        Parameters
+        ----------
+        roll : float
+            Roll angle [rad].
+        roll_rate : float
+            Roll rate [rad/s] (NaN counts as zero).
+        lateral_acceleration : float
+            Lateral acceleration [m/s^2].
+
+        Returns
+        -------
+        bool
+            |a_y| and |roll| above their thresholds, |a_y| below the ceiling and the roll
+            rate bounded (see :class:`RlsSettings`).
+        """
+        s = self.settings
+        if math.isnan(roll) or math.isnan(lateral_acceleration):
+            return False
+        rate = 0.0 if math.isnan(roll_rate) else abs(roll_rate)
+        a = abs(lateral_acceleration)
+        return (
+            s.min_lateral_acceleration < a < s.max_lateral_acceleration
+            and abs(roll) > s.min_roll
+            and rate < s.max_roll_rate
+        )
 
     @property
     def cg_height(self) -> float:
@@ -197,6 +274,10 @@ class CgHeightEstimator:
             raise ValueError(f"time must increase: {t} after {self.t_last}")
         self.t_last = t
         s, p = self.settings, self.params
+        self.excited = self.is_excited(roll, roll_rate, lateral_acceleration)
+        saved = self.state.copy()
+        if not self.excited:
+            lateral_acceleration = math.nan  # the derivative filter still runs, no update
         variable = s.forgetting == "variable"
         lam_fixed = 1.0 if variable else float(s.forgetting)
         self.forgetting_used = rls_step(
@@ -220,4 +301,10 @@ class CgHeightEstimator:
             s.min_lateral_acceleration,
             s.tau,
         )
+        if self.excited and not s.min_height <= self.state[THETA] <= s.max_height:
+            # a physically impossible value is never the estimate: the update is rejected
+            self.state[[THETA, COV, ALARM, UPDATES]] = saved[[THETA, COV, ALARM, UPDATES]]
+            self.rejected += 1
+            self.excited = False
+            self.forgetting_used = 0.0
         return self.cg_height

@@ -186,14 +186,91 @@ def estimate_stream(chunks, observer: str, vehicle: Vehicle, bank: float | None 
         yield _run_chunk(obs, observer, chunk, bank, last)
 
 
+ROLL_AXIS_SOURCE = "geometry"
+
+
+def roll_axis_height(vehicle: Vehicle) -> float:
+    """Height of the roll axis above the ground [m], from the vehicle's geometry.
+
+    :meth:`rollover.models.roll_plane.RollPlaneParams.from_vehicle` rolls the full car about
+    an axis on the ground (the tire patches), with the weight's arm at the mounts' depth below
+    the CG (``gravity_arm``); its h_R is therefore the CG height above that axis.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    float
+        0.0 for the full-car model of this package.
+    """
+    return 0.0
+
+
+def cg_height_bounds(vehicle: Vehicle) -> tuple[float, float]:
+    """The physically possible CG heights above the ground [m].
+
+    Below the wheel centre (the tire radius) no car carries its CG; above the smaller of
+    2.5 x the track (an SSF of 0.2, a car that tips over standing) and the vehicle file's CG
+    + 1 m (a roof load cannot lift the CG of the whole car by more) it is no estimate either.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``.
+    """
+    return vehicle.tire.radius, min(2.5 * vehicle.track, vehicle.body.cg_height + 1.0)
+
+
+def tilt_roll(log: pd.DataFrame, time_constant: float = 0.5) -> np.ndarray:
+    """Roll from the tilt sensor blended with the integrated roll-rate gyro.
+
+    A complementary filter: the gyro carries the roll above 1 / ``time_constant`` and the
+    tilt reading the rest. It does not depend on the vehicle model or its CG height.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log with ``t``, ``meas_tilt`` and ``meas_roll_rate``.
+    time_constant : float
+        Crossover time constant [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        Roll [rad] per sample (NaN until the first tilt reading).
+    """
+    t = log["t"].to_numpy(dtype=float)
+    tilt = log["meas_tilt"].to_numpy(dtype=float)
+    rate = log["meas_roll_rate"].to_numpy(dtype=float) if "meas_roll_rate" in log else np.zeros(len(t))
+    out = np.full(len(t), np.nan)
+    x = math.nan
+    for k in range(len(t)):
+        dt = t[k] - t[k - 1] if k else 0.0
+        if not math.isnan(x) and not math.isnan(rate[k]):
+            x += rate[k] * dt
+        if not math.isnan(tilt[k]):
+            w = math.exp(-dt / time_constant)
+            x = tilt[k] if math.isnan(x) else w * x + (1.0 - w) * tilt[k]
+        out[k] = x
+    return out
+
+
 def estimate_cg_height(
     log: pd.DataFrame,
     vehicle: Vehicle,
     settings: RlsSettings | None = None,
-    roll_source: str = "kinematic",
+    roll_source: str = "tilt",
     bank: float | None = None,
 ) -> pd.DataFrame:
-    """CG height over a log: a roll observer feeding the RLS of Rajamani section V.
+    """CG height above the ground over a log: a roll observer feeding the RLS of Rajamani V.
 
     Parameters
     ----------
@@ -202,20 +279,34 @@ def estimate_cg_height(
     vehicle : Vehicle
         The vehicle (m, k, c, l_s, I_xx of its roll-plane equivalent).
     settings : RlsSettings, optional
-        RLS settings.
+        RLS settings; the physical bounds default to :func:`cg_height_bounds`; without
+        settings the prior is the vehicle file's CG height with a sigma of 10 cm.
     roll_source : str
-        Observer that supplies roll (``kinematic``: tilt + gyro, as in the paper, which does
-        not depend on the CG height itself), or ``truth`` to use a log's ``roll`` column.
+        Where the roll comes from: ``tilt`` (:func:`tilt_roll`, the default: model-free),
+        any observer of :func:`estimate` (``kinematic`` ...), or ``truth`` for a log's
+        ``roll`` column.
     bank : float, optional
         Known road bank [rad].
 
     Returns
     -------
     pandas.DataFrame
-        ``t, cg_height`` (NaN-free), ``updating`` and the ``forgetting`` factor used.
+        ``t, cg_height`` (above the ground, NaN-free), ``cg_height_sigma``,
+        ``cg_height_above_roll_axis``, ``roll_axis_height``, ``ssf`` (track / (2 cg_height)),
+        ``excited`` (the sample updated the estimate), ``valid`` (the estimate lies within
+        the physical bounds), ``updating`` (as ``excited``) and the ``forgetting`` factor
+        used. ``attrs["roll_axis_source"]`` is ``"geometry"``.
     """
+    import dataclasses
+
     params = RollPlaneParams.from_vehicle(vehicle)
-    settings = settings or RlsSettings(prior=vehicle.body.cg_height * 0 + RlsSettings().prior)
+    axis = roll_axis_height(vehicle)
+    low, high = cg_height_bounds(vehicle)
+    if settings is None:
+        # the file's CG is known to about +-10 cm (passengers, a roof load): the prior's sigma
+        settings = RlsSettings(prior=vehicle.body.cg_height - axis, prior_covariance=0.1**2)
+    if settings.min_height == 0.0 and math.isinf(settings.max_height):
+        settings = dataclasses.replace(settings, min_height=max(low - axis, 0.0), max_height=high - axis)
     rls = CgHeightEstimator(params, settings)
     t = log["t"].to_numpy(dtype=float)
     z_all = S.measurement_matrix(log)
@@ -223,19 +314,45 @@ def estimate_cg_height(
         if "roll" not in log.columns:
             raise EstimationError("roll_source 'truth' needs a 'roll' column")
         roll = log["roll"].to_numpy(dtype=float)
+    elif roll_source == "tilt":
+        if "meas_tilt" not in log.columns:
+            raise EstimationError("roll_source 'tilt' needs a 'meas_tilt' column")
+        roll = tilt_roll(log)
     else:
         roll = estimate(log, roll_source, vehicle, bank=bank)["roll"].to_numpy()
     banks = _bank_series(log, bank)
-    h = np.empty(len(t))
-    lam = np.empty(len(t))
-    for k in range(len(t)):
+    n = len(t)
+    h = np.empty(n)
+    sigma = np.empty(n)
+    lam = np.empty(n)
+    excited = np.zeros(n, dtype=bool)
+    for k in range(n):
         a = z_all[k, S.AY]
-        if not math.isnan(a):
+        if not math.isnan(a) and not math.isnan(roll[k]):
             # the body accelerometer's gravity share removed: the road-plane lateral force
             a = (a - GRAVITY * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
         h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a)
+        sigma[k] = rls.sigma
         lam[k] = rls.forgetting_used
-    return pd.DataFrame({"t": t, "cg_height": h, "updating": lam > 0, "forgetting": lam})
+        excited[k] = rls.excited
+    above = h + axis
+    out = pd.DataFrame(
+        {
+            "t": t,
+            "cg_height": above,
+            "cg_height_sigma": sigma,
+            "cg_height_above_roll_axis": h,
+            "roll_axis_height": np.full(n, axis),
+            "ssf": vehicle.track / (2.0 * above),
+            "excited": excited,
+            "valid": (above >= low) & (above <= high),
+            "updating": excited,
+            "forgetting": lam,
+        }
+    )
+    out.attrs["roll_axis_source"] = ROLL_AXIS_SOURCE
+    out.attrs["rejected"] = rls.rejected
+    return out
 
 
 class RollErrorTally:
@@ -345,11 +462,23 @@ def cg_height_summary(estimates: pd.DataFrame, vehicle: Vehicle) -> dict:
     Returns
     -------
     dict
-        ``final_cg_height_m``, ``updates`` (samples that updated the RLS) and
-        ``vehicle_cg_height_m``.
+        ``final_cg_height_m`` (above the ground), ``final_cg_height_sigma_m``, ``final_ssf``,
+        ``roll_axis_source``, ``roll_axis_height_m``, ``updates`` (samples that updated the
+        RLS), ``informative_s`` (their total duration), ``informative`` (any update),
+        ``rejected`` (updates refused as physically impossible) and ``vehicle_cg_height_m``.
     """
+    t = estimates["t"].to_numpy(dtype=float)
+    dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.0))
+    excited = estimates["excited"].to_numpy(dtype=bool)
     return {
         "final_cg_height_m": float(estimates["cg_height"].iloc[-1]),
-        "updates": int(estimates["updating"].sum()),
+        "final_cg_height_sigma_m": float(estimates["cg_height_sigma"].iloc[-1]),
+        "final_ssf": float(estimates["ssf"].iloc[-1]),
+        "roll_axis_source": estimates.attrs.get("roll_axis_source", ROLL_AXIS_SOURCE),
+        "roll_axis_height_m": float(estimates["roll_axis_height"].iloc[-1]),
+        "updates": int(excited.sum()),
+        "informative_s": float(dt[excited].sum()),
+        "informative": bool(excited.any()),
+        "rejected": int(estimates.attrs.get("rejected", 0)),
         "vehicle_cg_height_m": vehicle.body.cg_height,
     }
