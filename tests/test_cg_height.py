@@ -47,8 +47,9 @@ def test_steady_cornering_tracks_a_raised_cg_the_estimator_was_not_told_about(th
     h = truth.body.cg_height
     after = _seconds_of(np.abs(log["ay"].to_numpy()) > 2.0, log["t"].to_numpy()) >= 5.0
     err = np.abs(est["cg_height"].to_numpy()[after] - h) / h
-    # measured: 9.6 % low 5 s into the turn, 4.4 % at the end; the nominal file is 12.5 % low
-    assert err.max() < 0.11 and err[-1] < 0.06
+    # measured: 10 % low 5 s into the turn (the gyro-bias loop settling), +0.5 % at the end
+    # of 12 s; the nominal file is 12.5 % low
+    assert err.max() < 0.13 and err[-1] < 0.03
     assert abs(est["cg_height"].iloc[-1] - h) < abs(thesis.body.cg_height - h)
     assert est["ssf"].iloc[-1] == pytest.approx(thesis.track / (2 * est["cg_height"].iloc[-1]))
     assert est["valid"].all() and est["excited"].sum() > 500

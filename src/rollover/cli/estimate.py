@@ -155,6 +155,7 @@ def estimate_cg_cmd(
             forgetting=forgetting,
             min_lateral_acceleration=min_ay,
             prior=vehicle.body.cg_height if prior is None else prior,
+            prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
         )
         data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
         with err_console.status("estimating the CG height (the first run compiles the observers)"):

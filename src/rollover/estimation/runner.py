@@ -229,11 +229,14 @@ def cg_height_bounds(vehicle: Vehicle) -> tuple[float, float]:
     return vehicle.tire.radius, min(2.5 * vehicle.track, vehicle.body.cg_height + 1.0)
 
 
-def tilt_roll(log: pd.DataFrame, time_constant: float = 0.5) -> np.ndarray:
+def tilt_roll(log: pd.DataFrame, time_constant: float = 1.0, tilt_lag: float = 0.3) -> np.ndarray:
     """Roll from the tilt sensor blended with the integrated roll-rate gyro.
 
     A complementary filter: the gyro carries the roll above 1 / ``time_constant`` and the
-    tilt reading the rest. It does not depend on the vehicle model or its CG height.
+    tilt reading the rest. The tilt sensor's first-order lag is modelled (the filter compares
+    the reading with its own estimate passed through that lag), so the roll does not trail
+    in a transient; an integral term estimates the gyro's bias (critically damped with the
+    crossover). It does not depend on the vehicle model or its CG height.
 
     Parameters
     ----------
@@ -241,6 +244,8 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 0.5) -> np.ndarray:
         Normalised log with ``t``, ``meas_tilt`` and ``meas_roll_rate``.
     time_constant : float
         Crossover time constant [s].
+    tilt_lag : float
+        The tilt sensor's first-order lag [s] (0.3 s in ``rollover.sensors``).
 
     Returns
     -------
@@ -251,14 +256,28 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 0.5) -> np.ndarray:
     tilt = log["meas_tilt"].to_numpy(dtype=float)
     rate = log["meas_roll_rate"].to_numpy(dtype=float) if "meas_roll_rate" in log else np.zeros(len(t))
     out = np.full(len(t), np.nan)
-    x = math.nan
+    x = math.nan  # roll
+    m = math.nan  # the roll seen through the tilt sensor's lag
+    bias = 0.0
+    integral = 4.0 * time_constant**2  # s^2: s^2 + s / tau + 1 / (4 tau^2), critically damped
     for k in range(len(t)):
         dt = t[k] - t[k - 1] if k else 0.0
-        if not math.isnan(x) and not math.isnan(rate[k]):
-            x += rate[k] * dt
+        if not math.isnan(x):
+            if not math.isnan(rate[k]):
+                x += (rate[k] - bias) * dt
+            if tilt_lag > 0.0:
+                m += (x - m) * (1.0 - math.exp(-dt / tilt_lag))
+            else:
+                m = x
         if not math.isnan(tilt[k]):
-            w = math.exp(-dt / time_constant)
-            x = tilt[k] if math.isnan(x) else w * x + (1.0 - w) * tilt[k]
+            if math.isnan(x):
+                x = m = tilt[k]
+            else:
+                innovation = tilt[k] - m
+                bias -= innovation * dt / integral
+                c = (1.0 - math.exp(-dt / time_constant)) * innovation
+                x += c
+                m += c
         out[k] = x
     return out
 
