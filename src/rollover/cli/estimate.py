@@ -192,7 +192,8 @@ def estimate_cg_cmd(
         return
     console().print(
         f"CG height {summary['final_cg_height_m']:.3f} +- {summary['final_cg_height_sigma_m']:.3f} m above "
-        f"the ground (SSF {summary['final_ssf']:.2f}; roll axis from the {summary['roll_axis_source']}) "
+        f"the ground (SSF {summary['static_stability_factor']:.2f}; "
+        f"roll axis from the {summary['roll_axis_source']}) "
         f"after {summary['updates']} updates, informative {summary['informative_s']:.1f} s (vehicle file: "
         f"{summary['vehicle_cg_height_m']:.3f} m) -> {out}",
         highlight=False,

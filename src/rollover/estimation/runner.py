@@ -481,10 +481,11 @@ def cg_height_summary(estimates: pd.DataFrame, vehicle: Vehicle) -> dict:
     Returns
     -------
     dict
-        ``final_cg_height_m`` (above the ground), ``final_cg_height_sigma_m``, ``final_ssf``,
-        ``roll_axis_source``, ``roll_axis_height_m``, ``updates`` (samples that updated the
-        RLS), ``informative_s`` (their total duration), ``informative`` (any update),
-        ``rejected`` (updates refused as physically impossible) and ``vehicle_cg_height_m``.
+        ``final_cg_height_m`` (above the ground), ``final_cg_height_sigma_m``,
+        ``static_stability_factor`` (of the final estimate), ``roll_axis_source``,
+        ``roll_axis_height_m``, ``updates`` (samples that updated the RLS), ``informative_s``
+        (their total duration), ``informative`` (any update), ``rejected`` (updates refused
+        as physically impossible) and ``vehicle_cg_height_m``.
     """
     t = estimates["t"].to_numpy(dtype=float)
     dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.0))
@@ -492,7 +493,7 @@ def cg_height_summary(estimates: pd.DataFrame, vehicle: Vehicle) -> dict:
     return {
         "final_cg_height_m": float(estimates["cg_height"].iloc[-1]),
         "final_cg_height_sigma_m": float(estimates["cg_height_sigma"].iloc[-1]),
-        "final_ssf": float(estimates["ssf"].iloc[-1]),
+        "static_stability_factor": float(estimates["ssf"].iloc[-1]),
         "roll_axis_source": estimates.attrs.get("roll_axis_source", ROLL_AXIS_SOURCE),
         "roll_axis_height_m": float(estimates["roll_axis_height"].iloc[-1]),
         "updates": int(excited.sum()),
