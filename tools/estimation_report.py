@@ -141,7 +141,9 @@ def cg_section(v, figs):
         tail = h[t > t[-1] - 5.0]
         rows.append(f"| {lam} | {t90:.2f} | {within:.2f} | {h[-1]:.3f} | {np.std(tail):.4f} |")
         axes[0].plot(t, h, style, label=f"lambda = {lam}")
-    est = estimate_cg_height(log, v, RlsSettings(formulation=1), roll_source="kinematic")
+    est = estimate_cg_height(
+        log, v, RlsSettings(formulation=1, forgetting="variable"), roll_source="kinematic"
+    )
     h = est["cg_height"].to_numpy()
     t0 = float(est.loc[est["updating"], "t"].iloc[0])
     t90, within = _convergence(t, h, true, t0)
@@ -167,7 +169,9 @@ def cg_section(v, figs):
     )
     rows.append("| formulation | mean [m] | min / max [m] | RMS error [m] |\n|---|---|---|---|")
     for form, style in ((1, "-"), (2, "--")):
-        est = estimate_cg_height(log, v, RlsSettings(formulation=form), roll_source="ekf")
+        est = estimate_cg_height(
+            log, v, RlsSettings(formulation=form, forgetting="variable"), roll_source="ekf"
+        )
         sel = est["t"] > est["t"].iloc[-1] - 6.0
         h = est.loc[sel, "cg_height"].to_numpy()
         rows.append(

@@ -70,7 +70,7 @@ class RlsSettings:
         the regression out of the fast transients where the damping and inertia terms,
         known only nominally, outweigh the stiffness term.
     min_height, max_height : float
-        Physical bounds of the estimate [m]: an update that would leave them is rejected
+        Physical bounds of the estimate [m] (-inf, inf: none): an update that would leave them is rejected
         (the estimate holds, :attr:`CgHeightEstimator.rejected` counts it). The runner sets
         them from the vehicle: the wheel centre (tire radius) and the roof.
     tau : float
@@ -115,7 +115,6 @@ class RlsSettings:
             "tau",
             "prior",
             "prior_covariance",
-            "min_height",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -124,6 +123,8 @@ class RlsSettings:
             v = getattr(self, name)
             if math.isnan(v) or v <= 0:
                 raise ValueError(f"{name} must be > 0, got {v!r}")
+        if math.isnan(self.min_height) or self.min_height == math.inf:
+            raise ValueError(f"min_height must be a number below max_height, got {self.min_height!r}")
         if not self.min_height < self.max_height:
             raise ValueError(f"min_height {self.min_height} must be below max_height {self.max_height}")
 

@@ -3,6 +3,8 @@ roll-plane model, shifted to the full car's CG)."""
 
 from __future__ import annotations
 
+import math
+
 from ..estimation.cg_height import CgHeightEstimator, RlsSettings
 from ..models.roll_plane import RollPlaneParams
 from ..vehicle import Vehicle
@@ -27,7 +29,22 @@ class CgHeightTracker:
         self.floor = settings.floor(vehicle)
         self.roll_plane_height = rp.cg_height
         self.settings = settings
-        self.estimator = CgHeightEstimator(rp, RlsSettings(prior=rp.cg_height))
+        # the monitor's RLS is the paper's (variable forgetting, |a_y| > 0.5 m/s^2) without the
+        # log estimator's excitation gates and bounds: it is fed the EKF's roll, and the monitor
+        # bounds its estimate itself (the suspension mounts' floor)
+        self.estimator = CgHeightEstimator(
+            rp,
+            RlsSettings(
+                prior=rp.cg_height,
+                forgetting="variable",
+                min_lateral_acceleration=0.5,
+                min_roll=0.0,
+                max_lateral_acceleration=math.inf,
+                max_roll_rate=math.inf,
+                min_height=-math.inf,
+                max_height=math.inf,
+            ),
+        )
 
     def step(self, t: float, obs: Observer, current: float) -> float | None:
         """Take one sample; the new CG height [m] when it moved enough to rebuild, else None.
