@@ -60,7 +60,7 @@ def _path(name: str) -> Path:
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_replay_matches_the_recording(name):
     """Every status, sample by sample, as recorded: levels and probabilities at every sample,
-    the estimate, predictions, bank and CG height at every 10th, to the last bit."""
+    the estimate, predictions, bank and CG height at every 10th, to rounding."""
     recorded = pd.read_csv(_path(name))
     now = _replay(name)
     assert len(now) == len(recorded)
@@ -79,9 +79,15 @@ def test_replay_matches_the_recording(name):
             )
         return
     assert now["level"].tolist() == recorded["level"].tolist()
+    # fast-math kernels compiled on another CPU round differently in the last bits (seen: 4e-9
+    # relative in the online CG's fixture); a behaviour change moves these by far more
     for col in ["probability", "dropout", *SAMPLED]:
-        np.testing.assert_array_equal(
-            now[col].to_numpy(dtype=float), recorded[col].to_numpy(dtype=float), err_msg=col
+        np.testing.assert_allclose(
+            now[col].to_numpy(dtype=float),
+            recorded[col].to_numpy(dtype=float),
+            rtol=1e-6,
+            atol=1e-9,
+            err_msg=col,
         )
 
 
@@ -102,7 +108,9 @@ def test_fan_matches_the_recording():
     now = _fan()
     assert len(now) == len(recorded)
     for col in recorded.columns:
-        np.testing.assert_array_equal(now[col].to_numpy(dtype=float), recorded[col].to_numpy(dtype=float))
+        np.testing.assert_allclose(
+            now[col].to_numpy(dtype=float), recorded[col].to_numpy(dtype=float), rtol=1e-6, atol=1e-9
+        )
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .command import open_loop_command
 from .driver import NEVER, Maneuver
 from .road import Road
 
@@ -98,6 +99,10 @@ class RhsArgs(NamedTuple):
         write it.
     options : ModelOptions
         The model's options.
+    command : numpy.ndarray
+        The closed loop's commands (``rollover.command`` slots); a closed loop writes them
+        between integration segments, :func:`rollover.command.open_loop_command` leaves the
+        maneuver in charge.
     """
 
     p: np.ndarray
@@ -110,6 +115,7 @@ class RhsArgs(NamedTuple):
     settings: np.ndarray
     switch: np.ndarray
     options: ModelOptions
+    command: np.ndarray
 
 
 def rhs_arguments(
@@ -133,7 +139,8 @@ def rhs_arguments(
     Returns
     -------
     RhsArgs
-        With a fresh settings vector and a fresh switch (``NEVER`` until the switch fires).
+        With a fresh settings vector, a fresh switch (``NEVER`` until the switch fires) and
+        an open-loop command vector.
     """
     return RhsArgs(
         p,
@@ -146,4 +153,5 @@ def rhs_arguments(
         maneuver.settings(speed),
         np.array([NEVER]),
         model_options() if options is None else options,
+        open_loop_command(),
     )

@@ -9,6 +9,7 @@ two-wheel lift, rollover) and a summary.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +19,7 @@ from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
-from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
+from .integrate import METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
@@ -26,6 +27,11 @@ from .units import GRAVITY, KMH
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
+CLOSED_LOOP_MODELS = ("full", "yaw-roll")  # the models that read rollover.command
+
+# controller(t, state, outputs, command): reads the model's state and outputs at the start of
+# a control interval, writes ``command`` (rollover.command slots) for the interval
+Controller = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
 
 
 class SimulationError(RuntimeError):
@@ -166,6 +172,8 @@ def simulate(
     tau: float | None = None,
     n_inner: int = 1,
     roll_plane: RollPlaneParams | None = None,
+    controller: Controller | None = None,
+    control_dt: float = 0.01,
 ) -> SimulationResult:
     """Simulate a vehicle model over a maneuver.
 
@@ -212,6 +220,15 @@ def simulate(
         Steps of ``method`` each group takes inside one switching interval.
     roll_plane : RollPlaneParams, optional
         Parameters of the roll-plane model; default the vehicle's equivalent.
+    controller : callable, optional
+        A closed loop, ``controller(t, state, outputs, command)``: called at the start of
+        every control interval with the model's state and outputs (the ``spec.aux_names``
+        slots) there, it writes ``command`` (``rollover.command`` slots), which holds over
+        the interval. It sees the truth: a driver model may use it, a stability controller
+        must read only its sensors (wrap them in the callable). Fixed step, full-car models
+        only (``CLOSED_LOOP_MODELS``).
+    control_dt : float
+        The control interval [s], a whole number of steps ``dt``.
 
     Returns
     -------
@@ -238,6 +255,10 @@ def simulate(
         raise SimulationError(f"model {model!r} has no switching split; use the monolithic scheme")
     if scheme == "switching" and adaptive:
         raise SimulationError("the adaptive solver integrates monolithically; drop the switching scheme")
+    if controller is not None and (adaptive or scheme == "switching" or model not in CLOSED_LOOP_MODELS):
+        raise SimulationError(
+            f"a controller runs with the fixed-step monolithic scheme on {' or '.join(CLOSED_LOOP_MODELS)}"
+        )
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
     if not (math.isfinite(rollover_roll) and 0.0 < rollover_roll < math.pi / 2):
         raise SimulationError(
@@ -267,6 +288,10 @@ def simulate(
         times, states, outputs, status = spec.run_switching(
             x_init, 0.0, tau, n_steps, n_inner, tab, args, roll_stop, record_every
         )
+    elif controller is not None:
+        times, states, outputs, status = _run_closed_loop(
+            spec, x_init, duration, dt, tab, args, roll_stop, record_every, controller, control_dt
+        )
     else:
         n_steps = int(round(duration / dt))
         times, states, outputs, status = spec.run_fixed(
@@ -284,6 +309,41 @@ def simulate(
     return SimulationResult(
         table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
     )
+
+
+def _run_closed_loop(spec, x0, duration, dt, tab, args, roll_stop, record_every, controller, control_dt):
+    """Integrate one control interval at a time, the controller writing ``args.command``
+    between intervals; the intervals' records joined into one trajectory."""
+    steps_per = int(round(control_dt / dt))
+    if not (math.isfinite(control_dt) and steps_per >= 1 and abs(steps_per * dt - control_dt) < 1e-9):
+        raise SimulationError(f"control_dt must be a whole number of steps dt = {dt:g} s, got {control_dt!r}")
+    if steps_per % record_every != 0:
+        raise SimulationError(
+            f"record_every ({record_every}) must divide the steps of a control interval ({steps_per})"
+        )
+    n_intervals = int(round(duration / control_dt))
+    # the outputs at the start (zero steps: the state and its outputs)
+    _, x_rec, out_rec, _ = spec.run_fixed(x0, 0.0, dt, 0, tab, args, roll_stop, 1)
+    x, out = x_rec[-1], out_rec[-1]
+    times, states, outputs = [], [], []
+    status = STATUS_DONE
+    t = 0.0
+    for k in range(n_intervals):
+        t = k * control_dt
+        controller(t, x.copy(), out.copy(), args.command)
+        seg_t, seg_x, seg_out, status = spec.run_fixed(
+            x, t, dt, steps_per, tab, args, roll_stop, record_every
+        )
+        last = status == STATUS_DONE and k < n_intervals - 1
+        # an interval's last row is the next one's first
+        keep = slice(0, len(seg_t) - 1) if last else slice(0, len(seg_t))
+        times.append(seg_t[keep])
+        states.append(seg_x[keep])
+        outputs.append(seg_out[keep])
+        if status != STATUS_DONE:
+            break
+        x, out = seg_x[-1], seg_out[-1]
+    return np.concatenate(times), np.concatenate(states), np.concatenate(outputs), status
 
 
 def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:

@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._jit import jit
+from ..command import open_loop_command
 from ..inputs import DEFAULT_SUBSTEPS, ModelOptions, RhsArgs
 from ..integrate import rk_step, rk_step_masked
 from ..models import full_car as FC
@@ -36,6 +37,7 @@ ROLL_ROWS = np.arange(SEP.N_YAW, SEP.N_STATES)
 _NO_FULL = np.zeros(SEP.N_STATES)
 _NO_ROWS = np.zeros(0, dtype=np.int64)
 _ZERO_TABLE = np.zeros((2, 1))  # an unknown input (drive, brake) held at zero
+_OPEN_LOOP = open_loop_command()  # an observer's model runs open loop
 for _a in (YAW_ROWS, ROLL_ROWS, _NO_FULL, _NO_ROWS, _ZERO_TABLE):
     _a.setflags(write=False)
 
@@ -90,7 +92,9 @@ def observer_rhs_arguments(
     -------
     RhsArgs
     """
-    return RhsArgs(p, road, False, steer, _ZERO_TABLE, _ZERO_TABLE, _ZERO_TABLE, settings, switch, options)
+    return RhsArgs(
+        p, road, False, steer, _ZERO_TABLE, _ZERO_TABLE, _ZERO_TABLE, settings, switch, options, _OPEN_LOOP
+    )
 
 
 def filter_arguments(

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from .. import command as C
 from .. import params as P
 from .._interp import table_at
 from .._jit import jit
@@ -210,17 +211,24 @@ def full_car_rhs(t, x, args, aux, dx):
     cg_height = p[P.CG_HEIGHT] + x[Z]
 
     # -- driver ----------------------------------------------------------------------------
-    handwheel = handwheel_at(t, args.switch[0], args.steer, args.steer_after)
+    command = args.command
+    if command[C.STEER_ACTIVE] > 0.5:  # a closed-loop driver steers
+        handwheel = command[C.HANDWHEEL]
+    else:
+        handwheel = handwheel_at(t, args.switch[0], args.steer, args.steer_after)
     delta = handwheel / p[P.STEERING_RATIO]
     dmax = p[P.MAX_ROAD_WHEEL_ANGLE]
     delta = min(max(delta, -dmax), dmax)
     delta_fl, delta_fr = ackermann_angles(p, delta) if delta != 0.0 else (0.0, 0.0)
     brake_total = max(table_at(args.brake, t), 0.0)
-    drive_total = table_at(args.drive, t)
-    if settings[SPEED_HOLD] > 0.5:
-        # speed hold: proportional drive torque, never braking
-        drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
-    drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE])
+    if command[C.DRIVE_ACTIVE] > 0.5:  # a closed-loop speed controller drives
+        drive_total = command[C.DRIVE]
+    else:
+        drive_total = table_at(args.drive, t)
+        if settings[SPEED_HOLD] > 0.5:
+            # speed hold: proportional drive torque, never braking
+            drive_total += p[P.SPEED_HOLD_GAIN] * m * p[P.TIRE_RADIUS] * (settings[SPEED_TARGET] - u)
+    drive_total = min(max(drive_total, 0.0), p[P.MAX_DRIVE_TORQUE], command[C.DRIVE_LIMIT])
     front_drive = p[P.DRIVE_FRONT_SHARE]
     front_brake = p[P.BRAKE_FRONT_SHARE]
     # a coasting prediction may hold the wheels at free rolling: the wheel-spin mode
@@ -237,6 +245,7 @@ def full_car_rhs(t, x, args, aux, dx):
     mz = 0.0
     fz_left = 0.0
     fz_right = 0.0
+    brake_applied = 0.0
     for i in range(4):
         xi, yi, spring_slot, damp_slot, arb_slot, opp = corner_geometry(p, i)
         # mount point (xi, yi, -hm) in heading axes
@@ -293,9 +302,11 @@ def full_car_rhs(t, x, args, aux, dx):
         # wheel spin (2.36)
         share_drive = 0.5 * (front_drive if i < 2 else 1.0 - front_drive)
         share_brake = 0.5 * (front_brake if i < 2 else 1.0 - front_brake)
+        wheel_brake = share_brake * brake_total + max(command[C.BRAKE + i], 0.0)
         t_brake = 0.0
-        if brake_total > 0.0:
-            t_brake = share_brake * brake_total * math.tanh(omega / BRAKE_SPEED_SCALE)
+        if wheel_brake > 0.0:
+            t_brake = wheel_brake * math.tanh(omega / BRAKE_SPEED_SCALE)
+        brake_applied += wheel_brake
         dx[WHEEL_SPEED + i] = (
             0.0 if free_rolling else (share_drive * drive_total - t_brake - re * fa) / p[P.WHEEL_INERTIA]
         )
@@ -374,7 +385,7 @@ def full_car_rhs(t, x, args, aux, dx):
     aux[AUX_VY] = v
     aux[AUX_HANDWHEEL] = handwheel
     aux[AUX_DRIVE] = drive_total
-    aux[AUX_BRAKE] = brake_total
+    aux[AUX_BRAKE] = brake_applied
     aux[AUX_ROLL_RATE_BODY] = wx
     aux[AUX_PITCH_RATE_BODY] = wy
     aux[AUX_YAW_RATE_BODY] = wz
