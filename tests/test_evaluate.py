@@ -22,6 +22,7 @@ from rollover.evaluate import (
     near_threshold,
     run_battery,
     run_one,
+    simplify_profile,
     summarise,
 )
 from rollover.normal_driving import scenarios
@@ -215,3 +216,34 @@ def test_the_drawn_road_friction_reaches_the_truth():
     assert slippery["mismatch_friction"] == 0.5 and slippery["mismatch_payload_kg"] == 0.0
     assert slippery["peak_abs_ltr"] < 0.8 * nominal["peak_abs_ltr"]  # half the grip: far from lift
     assert nominal["two_wheel_lift"] is not None or nominal["peak_abs_ltr"] > 0.95
+
+
+def test_simplify_profile_keeps_the_corners_of_a_piecewise_linear_profile():
+    # a fishhook-like handwheel: ramp, hold, reversal, hold (5 corners)
+    t = np.linspace(0.0, 2.0, 201)
+    corners_t = [0.0, 0.3, 0.9, 1.4, 2.0]
+    corners_v = [0.0, 4.0, 4.0, -4.0, -4.0]
+    v = np.interp(t, corners_t, corners_v)
+    kt, kv = simplify_profile(t, v, 6)
+    np.testing.assert_allclose(np.interp(t, kt, kv), v, atol=1e-9)
+    assert kt[0] == 0.0 and kt[-1] == 2.0 and len(kt) <= 6
+    # with fewer breakpoints than corners, each added point lowers the largest error
+    errors = []
+    for breaks in (2, 3, 4):
+        kt, kv = simplify_profile(t, v, breaks)
+        assert len(kt) == breaks and np.all(np.diff(kt) > 0)
+        errors.append(np.max(np.abs(np.interp(t, kt, kv) - v)))
+    assert errors[0] > errors[1] > errors[2]
+
+
+def test_the_informed_oracle_is_summarised_per_run():
+    rows = [
+        {**_row(index=0, lift=2.0, roll=3.0, caution=1.0, warning=1.5), "informed_oracle_first_lift": 0.5},
+        {**_row(index=1, lift=2.0, roll=None, caution=1.0, warning=None), "informed_oracle_first_lift": None},
+        {**_row(index=2, lift=None, roll=None, caution=None, warning=None), "informed_oracle_first_lift": 1.0},
+        {**_row(index=3, lift=None, roll=None, caution=None, warning=None), "informed_oracle_first_lift": None},
+    ]
+    s = summarise(pd.DataFrame(rows))
+    assert s["informed_oracle_tip_up_detection_rate"] == 0.5
+    assert s["informed_oracle_lead_time_median_s"] == pytest.approx(1.5)
+    assert s["informed_oracle_nuisance_rate"] == 0.5

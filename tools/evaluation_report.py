@@ -406,6 +406,37 @@ def _nuisance_line(s) -> str:
     )
 
 
+LTR_BANDS = (0.0, 0.9, 0.95, 0.98, 1.0)
+
+
+def _nuisance_by_ltr(runs) -> list[str]:
+    """Nuisance alerts of the no-lift threshold runs by how close their truth came to the lift."""
+    thr = runs[(runs["kind"] == "threshold") & runs["two_wheel_lift"].isna()]
+    if thr.empty:
+        return []
+    L = [
+        "Nuisance by how close the truth came to the lift (no-lift threshold runs, by their peak"
+        " |LTR|; alerted / runs):",
+        "",
+        "| truth's peak \\|LTR\\| | nominal truth | mismatched truth | informed oracle, nominal | informed oracle, mismatched |",
+        "|---|---|---|---|---|",
+    ]
+    for lo, hi in zip(LTR_BANDS[:-1], LTR_BANDS[1:], strict=True):
+        band = thr[(thr["peak_abs_ltr"] >= lo) & (thr["peak_abs_ltr"] < hi + (1e-9 if hi == 1.0 else 0.0))]
+        cells = []
+        for col in ("nuisance", "informed_oracle_first_lift"):
+            for flag in (False, True):
+                sel = band[band["mismatched"] == flag]
+                if col not in sel:
+                    cells.append("-")
+                    continue
+                hits = sel[col].astype(bool) if col == "nuisance" else sel[col].notna()
+                cells.append(f"{int(hits.sum())} / {len(sel)}")
+        L.append(f"| {lo:.2f}-{hi:.2f} | " + " | ".join(cells) + " |")
+    L.append("")
+    return L
+
+
 def _frontier(s, by, runs) -> list[str]:
     """Where the goals are out of reach: the best each threshold gives, and why, in numbers."""
     rows = [r for r in s["tradeoff"] if r["nuisance_rate"] is not None]
@@ -436,6 +467,23 @@ def _frontier(s, by, runs) -> list[str]:
         " The nominal nuisance is the ensemble's spread (its CG, mass and friction priors) meeting"
         " runs that miss the lift by a few per cent of load."
     )
+    if mis.get("informed_oracle_nuisance_rate") is not None:
+        L.append(
+            "- The *informed* oracle is the floor of any predictor on the nominal vehicle: it starts"
+            " from the true state and is told the driver's actual handwheel over the horizon, so"
+            " neither the estimate nor the driver's next input is unknown, only the vehicle. It"
+            f" alerts in {_pct(nom.get('informed_oracle_nuisance_rate'))} of the nominal no-lift runs"
+            f" (lead median {_secs(nom.get('informed_oracle_lead_time_median_s'))}) and in"
+            f" {_pct(mis.get('informed_oracle_nuisance_rate'))} of the mismatched ones (lead median"
+            f" {_secs(mis.get('informed_oracle_lead_time_median_s'))}, tip-up detection"
+            f" {_pct(mis.get('informed_oracle_tip_up_detection_rate'))}). With mismatch the 2 % goal is"
+            " out of reach for a monitor that keeps the nominal vehicle: the truth's own parameters"
+            " have to be learnt from the drive (docs/estimation.md). Its roll error at 1 s in the"
+            " rollover runs is"
+            f" {_pct(nom.get('informed_oracle_roll_prediction_error_1000ms_rollover_runs_median'))} nominal"
+            f" and {_pct(mis.get('informed_oracle_roll_prediction_error_1000ms_rollover_runs_median'))}"
+            " mismatched: the part of the roll-prediction error that the model error alone causes."
+        )
     miss = thr[thr["rollover"].notna() & (thr["rollover_warned_before_lift"] == False)]  # noqa: E712
     short = thr[thr["two_wheel_lift"].notna() & (thr["lead_time"] < 0.3)]
 
@@ -592,9 +640,25 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         ),
         _goal_row("oracle (true state, held input): lead median", "-", "oracle_lead_time_median_s", s, _secs),
         _goal_row("oracle: nuisance", "-", "oracle_nuisance_rate", s),
+        _goal_row(
+            "informed oracle (true state, the driver's actual handwheel): lead median",
+            "-",
+            "informed_oracle_lead_time_median_s",
+            s,
+            _secs,
+        ),
+        _goal_row("informed oracle: lead 5th percentile", "-", "informed_oracle_lead_time_p5_s", s, _secs),
+        _goal_row("informed oracle: nuisance", "-", "informed_oracle_nuisance_rate", s),
+        _goal_row(
+            "informed oracle: roll error at 1 s / peak roll, rollover runs",
+            "-",
+            "informed_oracle_roll_prediction_error_1000ms_rollover_runs_median",
+            s,
+        ),
         "",
         _nuisance_line(s),
         "",
+        *_nuisance_by_ltr(runs),
         *_frontier(s, by, runs),
         "![battery](figures/evaluation.png)",
         "",

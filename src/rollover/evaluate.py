@@ -40,7 +40,7 @@ from .models import full_car as FC
 from .monitor import MonitorSettings, RolloverMonitor
 from .normal_driving import build as build_normal
 from .normal_driving import scenarios
-from .prediction import FastPredictor
+from .prediction import N_STEER_BREAKS, FastPredictor
 from .procedures import build
 from .road import Road
 from .scoring import auc, brier_score, judge_run, reliability, roc_curve
@@ -380,6 +380,47 @@ def _peak_before(t: np.ndarray, score: np.ndarray, before: float | None) -> floa
     return float(np.max(score[sel])) if sel.any() else 0.0
 
 
+def simplify_profile(times: np.ndarray, values: np.ndarray, breaks: int) -> tuple[np.ndarray, np.ndarray]:
+    """At most ``breaks`` breakpoints of a sampled profile, chosen greedily: each added
+    point is the sample farthest from the piecewise-linear profile through the points so far.
+
+    Parameters
+    ----------
+    times : numpy.ndarray
+        Increasing sample times.
+    values : numpy.ndarray
+        The profile at those times.
+    breaks : int
+        Most breakpoints kept (at least 2: the two ends).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The kept times and values, in time order.
+    """
+    keep = [0, len(times) - 1] if len(times) > 1 else [0]
+    while len(keep) < breaks:
+        idx = sorted(keep)
+        error = np.abs(values - np.interp(times, times[idx], values[idx]))
+        worst = int(np.argmax(error))
+        if error[worst] <= 1e-9:
+            break
+        keep.append(worst)
+    idx = sorted(keep)
+    return times[idx], values[idx]
+
+
+def _informed_prediction(predictor, state, hw_t, hw, t_now, horizon, bank) -> bool:
+    """Whether the nominal model, started from the true state and told the driver's actual
+    handwheel over the horizon, predicts a two-wheel lift within it (its roll trajectory
+    stays in the predictor)."""
+    sel = (hw_t >= t_now - 1e-9) & (hw_t <= t_now + horizon + 1e-9)
+    times, angles = simplify_profile(hw_t[sel] - t_now, hw[sel], N_STEER_BREAKS)
+    times[0] = 0.0
+    _, t_lift, _ = predictor.predict_profile(state, times, angles, bank)
+    return math.isfinite(t_lift)
+
+
 def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     """Simulate, sense and monitor one run, and judge it.
 
@@ -429,6 +470,13 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     true_states = log[list(FC.STATE_NAMES)].to_numpy()
     true_handwheel = log["handwheel"].to_numpy()
     oracle_first = None
+    # the informed oracle: the true state and the driver's actual future handwheel, the
+    # nominal model; what no predictor on the nominal vehicle can beat
+    informed = FastPredictor(nominal, settings.horizon, settings.dt, settings.method, settings.model)
+    hw_t = np.arange(0.0, t[-1] + settings.horizon + 0.01, 0.01)
+    hw = man.handwheel(hw_t, res.events.get("countersteer"))
+    informed_first = None
+    informed_roll = {h: np.full(n, np.nan) for h in HORIZONS}
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k])
         p_roll[k] = s.probability
@@ -440,6 +488,13 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
             ttr, _, _ = oracle.predict(true_states[k], float(true_handwheel[k]), spec.bank)
             if math.isfinite(ttr):
                 oracle_first = float(t[k])
+        lifts = _informed_prediction(
+            informed, true_states[k], hw_t, hw, float(t[k]), settings.horizon, spec.bank
+        )
+        if informed_first is None and lifts:
+            informed_first = float(t[k])
+        for h, i in steps.items():
+            informed_roll[h][k] = informed.roll[min(i, informed.rows - 1)]
         pred = mon.predictor
         for h, i in steps.items():
             predicted[h][k] = pred.roll[min(i, pred.rows - 1)]
@@ -449,15 +504,9 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     first_warning = float(t[np.argmax(levels >= 2)]) if np.any(levels >= 2) else None
     judged = judge_run(lift, roll_t, first_caution, first_warning)
     peak = float(np.max(np.abs(truth)))
-    errors = {}
     sample_dt = float(np.median(np.diff(t)))
-    for h in HORIZONS:
-        shift = int(round(h / sample_dt))
-        if shift >= n:
-            errors[h] = math.nan
-            continue
-        e = predicted[h][: n - shift] - truth[shift:]
-        errors[h] = float(np.sqrt(np.mean(e**2)) / peak) if peak > 0 else 0.0
+    errors = _roll_errors(predicted, truth, peak, sample_dt)
+    informed_errors = _roll_errors(informed_roll, truth, peak, sample_dt)
     # the tiers' scores: the highest probability before the event they are meant to precede
     caution_score = _peak_before(t, p_lift, lift)
     warning_score = _peak_before(t, p_roll, lift)
@@ -486,7 +535,9 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         **{f"first_lift_p{q:g}": first_lift_p[q] for q in THRESHOLDS},
         **{f"first_rollover_p{q:g}": first_roll_p[q] for q in THRESHOLDS},
         "oracle_first_prediction": oracle_first,
+        "informed_oracle_first_lift": informed_first,
         **{f"roll_error_{h:g}s": errors[h] for h in HORIZONS},
+        **{f"informed_oracle_roll_error_{h:g}s": informed_errors[h] for h in HORIZONS},
         **draw.as_dict(),
     }
     samples = _calibration_samples(t, p_lift, p_roll, lift, roll_t, settings.horizon, spec.index)
@@ -494,6 +545,21 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
 
 
 LEVEL_RANK = {"none": 0, "caution": 1, "warning": 2}
+
+
+def _roll_errors(predicted: dict, truth: np.ndarray, peak: float, sample_dt: float) -> dict[float, float]:
+    """RMS error of the roll predicted ``h`` ahead against the truth there, over the run's
+    peak roll, for each horizon."""
+    n = len(truth)
+    errors = {}
+    for h, series in predicted.items():
+        shift = int(round(h / sample_dt))
+        if shift >= n:
+            errors[h] = math.nan
+            continue
+        e = series[: n - shift] - truth[shift:]
+        errors[h] = float(np.sqrt(np.mean(e**2)) / peak) if peak > 0 else 0.0
+    return errors
 
 
 def _calibration_samples(t, p_lift, p_roll, lift, roll_t, horizon, index) -> pd.DataFrame:
@@ -670,6 +736,17 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
         out["oracle_nuisance_rate"] = (
             _rate(no_lift["oracle_first_prediction"].notna()) if len(no_lift) else None
         )
+    if "informed_oracle_first_lift" in thr and len(lifted):
+        informed = thr["informed_oracle_first_lift"]
+        informed_lead = (lifted["two_wheel_lift"] - informed[lifted.index]).dropna().to_numpy(float)
+        out["informed_oracle_tip_up_detection_rate"] = _rate(
+            (lifted["two_wheel_lift"] - informed[lifted.index]).fillna(-1.0) > 0.0
+        )
+        out["informed_oracle_lead_time_median_s"] = _quantile(informed_lead, 50)
+        out["informed_oracle_lead_time_p5_s"] = _quantile(informed_lead, 5)
+        out["informed_oracle_nuisance_rate"] = (
+            _rate(informed[no_lift.index].notna()) if len(no_lift) else None
+        )
     for h in HORIZONS:
         col = f"roll_error_{h:g}s"
         ms = int(round(h * 1000))
@@ -677,6 +754,11 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
             out[f"roll_prediction_error_{ms}ms_median"] = float(thr[col].median()) if len(thr) else None
             out[f"roll_prediction_error_{ms}ms_rollover_runs_median"] = (
                 float(rolled[col].median()) if len(rolled) else None
+            )
+        informed_col = f"informed_oracle_{col}"
+        if informed_col in thr and len(rolled):
+            out[f"informed_oracle_roll_prediction_error_{ms}ms_rollover_runs_median"] = float(
+                rolled[informed_col].median()
             )
     return out
 
