@@ -237,11 +237,15 @@ def test_simplify_profile_keeps_the_corners_of_a_piecewise_linear_profile():
 
 
 def test_the_informed_oracle_is_summarised_per_run():
+    cases = [  # (lift, rollover, caution, warning, the informed oracle's first lift)
+        (2.0, 3.0, 1.0, 1.5, 0.5),
+        (2.0, None, 1.0, None, None),
+        (None, None, None, None, 1.0),
+        (None, None, None, None, None),
+    ]
     rows = [
-        {**_row(index=0, lift=2.0, roll=3.0, caution=1.0, warning=1.5), "informed_oracle_first_lift": 0.5},
-        {**_row(index=1, lift=2.0, roll=None, caution=1.0, warning=None), "informed_oracle_first_lift": None},
-        {**_row(index=2, lift=None, roll=None, caution=None, warning=None), "informed_oracle_first_lift": 1.0},
-        {**_row(index=3, lift=None, roll=None, caution=None, warning=None), "informed_oracle_first_lift": None},
+        {**_row(index=i, lift=lift, roll=roll, caution=c, warning=w), "informed_oracle_first_lift": first}
+        for i, (lift, roll, c, w, first) in enumerate(cases)
     ]
     s = summarise(pd.DataFrame(rows))
     assert s["informed_oracle_tip_up_detection_rate"] == 0.5
