@@ -1,0 +1,461 @@
+"""A path-following driver: preview (pure-pursuit) steering and a speed controller.
+
+The driver is a closed loop for :func:`rollover.simulate.simulate` (``controller=``). Each
+control interval it
+
+- projects the CG onto the path (a polyline, :class:`Path`) to get the lateral error;
+- takes the goal point on the path at the chord distance ``d = preview_distance +
+  preview_time * speed`` ahead, and the angle ``alpha`` between the CG's course (the
+  direction of its velocity, which a driver reads from the road's flow) and the goal;
+- asks for the curvature of the arc through the goal, ``kappa = 2 sin(alpha) / d``, and
+  turns it into a road-wheel angle with the vehicle's understeer:
+  ``delta = atan(L kappa) + K v^2 kappa`` (``K`` the understeer gradient [rad/(m/s^2)]);
+- delays that demand by the reaction time and passes it through the handwheel's angle and
+  rate limits;
+- holds the target speed with a PI loop on the speed error whose output is a wheel torque
+  demand, given to a :class:`WheelTorque` actuator (drive override, or brakes when the
+  demand is negative). A powertrain can later replace the actuator (it takes the same
+  torque demand and writes throttle instead).
+
+With the exact understeer gradient, pure pursuit on the course angle holds a circle with no
+steady lateral error; with a steering gain off by a factor ``g`` (actual over demanded
+curvature) the CG settles on the concentric circle ``r^2 = R^2 - d^2 (1 - 1/g)``. On a
+straight line the linearised error obeys ``e'' + (2/d) e' + (2/d^2) e = 0`` in distance:
+``e(s) = e0 exp(-s/d) (cos(s/d) + sin(s/d))`` from an offset ``e0`` with the heading on the
+line. Both are tested (tests/test_path_driver.py).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import command as C
+from .models.full_car import VX_ROAD, VY_ROAD, X, Y, YAW
+from .units import DEG
+
+
+class PathError(ValueError):
+    """A path or driver setting that cannot be followed."""
+
+
+@dataclass(frozen=True)
+class Path:
+    """A polyline path in the road plane: points ``x``, ``y`` [m] in driving order.
+
+    Attributes
+    ----------
+    x, y : numpy.ndarray
+        The points [m].
+    s : numpy.ndarray
+        Distance along the path at each point [m].
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    s: np.ndarray = field(repr=False)
+
+    @classmethod
+    def from_points(cls, x, y) -> Path:
+        """A path through the points ``(x, y)``.
+
+        Parameters
+        ----------
+        x, y : array_like
+            Coordinates [m], at least two points, no two consecutive points equal.
+
+        Returns
+        -------
+        Path
+        """
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        if x.ndim != 1 or x.shape != y.shape or len(x) < 2:
+            raise PathError("a path needs two equally long 1-D coordinate arrays of at least 2 points")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise PathError("path coordinates must be finite")
+        ds = np.hypot(np.diff(x), np.diff(y))
+        if np.any(ds <= 0):
+            raise PathError("consecutive path points must differ")
+        return cls(x, y, np.concatenate([[0.0], np.cumsum(ds)]))
+
+    @property
+    def length(self) -> float:
+        """Length of the path [m]."""
+        return float(self.s[-1])
+
+    def project(self, px: float, py: float, hint: int = 0, window: int = 200) -> tuple[int, float, float]:
+        """The path point nearest to ``(px, py)``.
+
+        Parameters
+        ----------
+        px, py : float
+            The point [m].
+        hint : int
+            Segment to search around (the last projection); the whole path when the nearest
+            point lies at the window's edge.
+        window : int
+            Segments searched on either side of ``hint``.
+
+        Returns
+        -------
+        (int, float, float)
+            Segment index, distance along the path [m], and the signed lateral offset of the
+            point from the path [m], positive to the left of the driving direction.
+        """
+        n = len(self.x) - 1
+        lo, hi = max(0, hint - window), min(n, hint + window)
+        k, s, e = self._nearest(px, py, lo, hi)
+        if (k == lo and lo > 0) or (k == hi - 1 and hi < n):
+            k, s, e = self._nearest(px, py, 0, n)
+        return k, s, e
+
+    def _nearest(self, px: float, py: float, lo: int, hi: int) -> tuple[int, float, float]:
+        x0, y0 = self.x[lo:hi], self.y[lo:hi]
+        dx, dy = self.x[lo + 1 : hi + 1] - x0, self.y[lo + 1 : hi + 1] - y0
+        seg2 = dx * dx + dy * dy
+        u = np.clip(((px - x0) * dx + (py - y0) * dy) / seg2, 0.0, 1.0)
+        qx, qy = x0 + u * dx, y0 + u * dy
+        d2 = (px - qx) ** 2 + (py - qy) ** 2
+        i = int(np.argmin(d2))
+        k = lo + i
+        seg = math.sqrt(seg2[i])
+        lateral = (dx[i] * (py - y0[i]) - dy[i] * (px - x0[i])) / seg
+        return k, float(self.s[k] + u[i] * seg), float(lateral)
+
+    def goal(self, px: float, py: float, k: int, distance: float) -> tuple[float, float]:
+        """The first path point from segment ``k`` on at the chord ``distance`` from ``(px, py)``.
+
+        Parameters
+        ----------
+        px, py : float
+            The vehicle's point [m].
+        k : int
+            Segment to start from (the projection's).
+        distance : float
+            Chord distance [m].
+
+        Returns
+        -------
+        (float, float)
+            The goal point [m]; past the path's end, the end extended along its last segment.
+        """
+        n = len(self.x) - 1
+        d2 = distance * distance
+        for j in range(k, n):
+            bx, by = self.x[j + 1] - px, self.y[j + 1] - py
+            if bx * bx + by * by >= d2:
+                ax, ay = self.x[j] - px, self.y[j] - py
+                dx, dy = bx - ax, by - ay
+                # |a + u (b - a)| = distance, the larger root in [0, 1]
+                qa = dx * dx + dy * dy
+                qb = 2.0 * (ax * dx + ay * dy)
+                qc = ax * ax + ay * ay - d2
+                u = (-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa)
+                u = min(max(u, 0.0), 1.0)
+                return float(self.x[j] + u * dx), float(self.y[j] + u * dy)
+        # beyond the end: extend the last segment
+        dx, dy = self.x[-1] - self.x[-2], self.y[-1] - self.y[-2]
+        seg = math.hypot(dx, dy)
+        ex, ey = self.x[-1] - px, self.y[-1] - py
+        along = ex * dx / seg + ey * dy / seg
+        across2 = max(ex * ex + ey * ey - along * along, 0.0)
+        extra = math.sqrt(max(d2 - across2, 0.0)) - along
+        extra = max(extra, 0.0)
+        return float(self.x[-1] + extra * dx / seg), float(self.y[-1] + extra * dy / seg)
+
+
+def straight_path(length: float, lateral: float = 0.0, spacing: float = 0.5) -> Path:
+    """A straight line along x at the lateral offset ``lateral``.
+
+    Parameters
+    ----------
+    length : float
+        Length [m].
+    lateral : float
+        Its y [m].
+    spacing : float
+        Point spacing [m].
+
+    Returns
+    -------
+    Path
+    """
+    if not (length > 0 and spacing > 0):
+        raise PathError("length and spacing must be positive")
+    x = np.arange(0.0, length + 0.5 * spacing, spacing)
+    return Path.from_points(x, np.full_like(x, lateral))
+
+
+def circle_path(radius: float, turns: float = 1.5, direction: str = "left", spacing: float = 0.25) -> Path:
+    """A circle entered at the origin heading along x, turning ``direction``.
+
+    Parameters
+    ----------
+    radius : float
+        Radius [m].
+    turns : float
+        Number of laps.
+    direction : {"left", "right"}
+        Side of the centre.
+    spacing : float
+        Point spacing along the arc [m].
+
+    Returns
+    -------
+    Path
+    """
+    if not (radius > 0 and turns > 0 and spacing > 0):
+        raise PathError("radius, turns and spacing must be positive")
+    if direction not in ("left", "right"):
+        raise PathError(f"direction must be 'left' or 'right', got {direction!r}")
+    sign = 1.0 if direction == "left" else -1.0
+    theta = np.arange(0.0, 2 * math.pi * turns, spacing / radius)
+    return Path.from_points(radius * np.sin(theta), sign * radius * (1.0 - np.cos(theta)))
+
+
+@dataclass(frozen=True)
+class DriverSettings:
+    """The driver's gains, limits and delay.
+
+    Attributes
+    ----------
+    preview_distance : float
+        Fixed part of the preview chord [m].
+    preview_time : float
+        Speed-proportional part of the preview [s].
+    reaction_delay : float
+        Delay between what the driver sees and the handwheel [s].
+    max_handwheel : float
+        Handwheel angle limit [rad].
+    max_handwheel_rate : float
+        Handwheel rate limit [rad/s].
+    understeer_gradient : float or None
+        K [rad/(m/s^2)] in the steering law; None: the vehicle's linear estimate
+        (:func:`linear_understeer_gradient`).
+    speed_gain : float
+        Speed loop proportional gain: demanded acceleration per speed error [1/s].
+    speed_integral_gain : float
+        Speed loop integral gain [1/s^2].
+    """
+
+    preview_distance: float = 4.0
+    preview_time: float = 0.6
+    reaction_delay: float = 0.05
+    max_handwheel: float = 720 * DEG
+    max_handwheel_rate: float = 1000 * DEG
+    understeer_gradient: float | None = None
+    speed_gain: float = 1.5
+    speed_integral_gain: float = 0.3
+
+    def __post_init__(self) -> None:
+        for name in ("preview_time", "reaction_delay", "understeer_gradient"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise PathError(f"{name} must be a finite number >= 0, got {value!r}")
+        for name in ("preview_distance", "max_handwheel", "max_handwheel_rate"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise PathError(f"{name} must be a positive finite number, got {value!r}")
+        for name in ("speed_gain", "speed_integral_gain"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise PathError(f"{name} must be a finite number >= 0")
+
+
+def linear_understeer_gradient(vehicle) -> float:
+    """The linear single-track understeer gradient at the static loads [rad/(m/s^2)].
+
+    ``K = m (l2 C_r - l1 C_f) / (L C_f C_r)`` per axle, the cornering stiffness of each tire
+    the slope of its magic formula at zero slip (B C D at the static load). It leaves out
+    roll steer and load transfer, so the driver's steering gain is close, not exact.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    float
+    """
+    from .vehicle import poly
+
+    fz = vehicle.static_loads
+    tire = vehicle.tire
+
+    def stiffness(load: float) -> float:
+        return poly(tire.lateral_b, load) * poly(tire.lateral_c, load) * poly(tire.lateral_d, load)
+
+    c_front = stiffness(fz[0]) + stiffness(fz[1])
+    c_rear = stiffness(fz[2]) + stiffness(fz[3])
+    l1, l2 = vehicle.body.cg_to_front_axle, vehicle.body.cg_to_rear_axle
+    return float(vehicle.body.mass * (l2 * c_rear - l1 * c_front) / ((l1 + l2) * c_front * c_rear))
+
+
+class WheelTorque:
+    """The longitudinal actuator: a total wheel-torque demand [N m] into the command vector.
+
+    A positive demand overrides the drive torque (``DRIVE``), a negative one brakes the
+    four wheels with the vehicle's front/rear split. A powertrain with throttle and brake
+    hydraulics can take its place: it has to provide the same :meth:`apply`.
+
+    Parameters
+    ----------
+    brake_front_share : float
+        Fraction of the brake torque on the front axle.
+    """
+
+    def __init__(self, brake_front_share: float = 0.65) -> None:
+        self.brake_front_share = float(brake_front_share)
+
+    def apply(self, command: np.ndarray, torque: float, coast: bool = False) -> None:
+        """Write ``torque`` into ``command``.
+
+        Parameters
+        ----------
+        command : numpy.ndarray
+            The ``rollover.command`` vector.
+        torque : float
+            Total wheel torque demand [N m], negative to brake.
+        coast : bool
+            Throttle released and no brake (the standards' "coast"), whatever ``torque`` is.
+        """
+        command[C.DRIVE_ACTIVE] = 1.0
+        if coast:
+            command[C.DRIVE] = 0.0
+            command[C.BRAKE : C.BRAKE + 4] = 0.0
+            return
+        command[C.DRIVE] = max(torque, 0.0)
+        brake = max(-torque, 0.0)
+        front, rear = 0.5 * self.brake_front_share * brake, 0.5 * (1 - self.brake_front_share) * brake
+        command[C.BRAKE : C.BRAKE + 4] = (front, front, rear, rear)
+
+
+class PathFollower:
+    """The driver: ``PathFollower(vehicle, path, speed)`` is a ``simulate`` controller.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (steering ratio, wheelbase, mass, tire radius).
+    path : Path
+        The path to follow.
+    target_speed : float or callable
+        Target speed [m/s], or a function of the distance along the path giving it.
+    settings : DriverSettings, optional
+        Gains, limits and delay.
+    coast_after : float, optional
+        Distance along the path [m] past which the driver releases the throttle and does
+        not brake (coasting, as the standards' tests ask).
+    actuator : WheelTorque, optional
+        Where the speed loop's torque demand goes.
+
+    Attributes
+    ----------
+    log : dict of lists
+        Per control call: ``t``, ``s`` [m], ``lateral_error`` [m], ``handwheel`` [rad]
+        (applied), ``wheel_torque`` [N m] (demanded).
+    """
+
+    def __init__(
+        self,
+        vehicle,
+        path: Path,
+        target_speed,
+        settings: DriverSettings | None = None,
+        coast_after: float | None = None,
+        actuator: WheelTorque | None = None,
+    ) -> None:
+        self.vehicle = vehicle
+        self.path = path
+        self.settings = settings or DriverSettings()
+        self.target_speed = target_speed if callable(target_speed) else (lambda s, v=float(target_speed): v)
+        self.coast_after = math.inf if coast_after is None else float(coast_after)
+        self.actuator = actuator or WheelTorque(vehicle.drivetrain.brake_front_share)
+        k = self.settings.understeer_gradient
+        self.understeer_gradient = linear_understeer_gradient(vehicle) if k is None else k
+        self._hint = 0
+        self._integral = 0.0
+        self._handwheel = 0.0
+        self._t_last: float | None = None
+        self._queue: deque[tuple[float, float]] = deque()
+        self.log: dict[str, list[float]] = {
+            k: [] for k in ("t", "s", "lateral_error", "handwheel", "wheel_torque")
+        }
+
+    def steering_demand(self, px: float, py: float, course: float, speed: float) -> tuple[float, float, float]:
+        """The handwheel angle the preview law asks for at this instant (before delay and limits).
+
+        Parameters
+        ----------
+        px, py : float
+            CG position [m].
+        course : float
+            Direction of the CG's velocity [rad].
+        speed : float
+            CG speed [m/s].
+
+        Returns
+        -------
+        (float, float, float)
+            Handwheel [rad], distance along the path [m], lateral error [m].
+        """
+        st = self.settings
+        k, s, lateral = self.path.project(px, py, self._hint)
+        self._hint = k
+        d = st.preview_distance + st.preview_time * speed
+        gx, gy = self.path.goal(px, py, k, d)
+        ex, ey = gx - px, gy - py
+        chord = max(math.hypot(ex, ey), 1e-6)
+        sin_alpha = (math.cos(course) * ey - math.sin(course) * ex) / chord
+        curvature = 2.0 * sin_alpha / chord
+        wheelbase = self.vehicle.wheelbase
+        road_wheel = math.atan(wheelbase * curvature) + self.understeer_gradient * speed * speed * curvature
+        return road_wheel * self.vehicle.steering.ratio, s, lateral
+
+    def __call__(self, t: float, state: np.ndarray, outputs: np.ndarray, command: np.ndarray) -> None:
+        """One control step: read the state, write steering and wheel torque into ``command``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        state : numpy.ndarray
+            The full-car state (``rollover.models.full_car.STATE_NAMES``).
+        outputs : numpy.ndarray
+            The model's outputs (unused; the driver sees the road, not the sensors).
+        command : numpy.ndarray
+            The command vector to write.
+        """
+        st = self.settings
+        vx, vy = state[VX_ROAD], state[VY_ROAD]
+        speed = math.hypot(vx, vy)
+        course = math.atan2(vy, vx) if speed > 0.5 else state[YAW]
+        demand, s, lateral = self.steering_demand(state[X], state[Y], course, speed)
+        # reaction delay: act on what was seen reaction_delay ago
+        self._queue.append((t, demand))
+        while len(self._queue) > 1 and self._queue[1][0] <= t - st.reaction_delay + 1e-9:
+            self._queue.popleft()
+        delayed = self._queue[0][1] if self._queue[0][0] <= t - st.reaction_delay + 1e-9 else 0.0
+        dt = 0.0 if self._t_last is None else t - self._t_last
+        self._t_last = t
+        step = st.max_handwheel_rate * dt
+        target = min(max(delayed, -st.max_handwheel), st.max_handwheel)
+        self._handwheel += min(max(target - self._handwheel, -step), step)
+        command[C.STEER_ACTIVE] = 1.0
+        command[C.HANDWHEEL] = self._handwheel
+        # speed loop: PI on the speed error, as a wheel torque
+        coast = s >= self.coast_after
+        error = self.target_speed(s) - speed
+        if not coast:
+            self._integral += error * dt
+        accel = st.speed_gain * error + st.speed_integral_gain * self._integral
+        torque = accel * self.vehicle.body.mass * self.vehicle.tire.radius
+        self.actuator.apply(command, torque, coast)
+        for key, value in zip(
+            self.log, (t, s, lateral, self._handwheel, 0.0 if coast else torque), strict=True
+        ):
+            self.log[key].append(float(value))
