@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from rollover.maneuvers import constant_steer, iso_lane_change_path, straight
+from rollover.maneuvers import constant_steer, straight
 from rollover.path_driver import (
     DriverSettings,
     Path,
@@ -17,6 +18,7 @@ from rollover.path_driver import (
     straight_path,
 )
 from rollover.simulate import simulate
+from rollover.standards.iso3888_2 import course_line, driver_settings
 from rollover.units import DEG, KMH
 from rollover.vehicle import load_vehicle
 
@@ -29,7 +31,7 @@ def car():
 def test_an_offset_on_a_straight_line_decays_as_linear_pure_pursuit(car):
     # e'' + (2/d) e' + (2/d^2) e = 0 in distance: e0 exp(-s/d) (cos(s/d) + sin(s/d))
     speed, e0 = 40 * KMH, 0.5
-    settings = DriverSettings(reaction_delay=0.0)
+    settings = DriverSettings(reaction_delay=0.0, lead_time=0.0)
     driver = PathFollower(car, straight_path(200.0, lateral=e0), speed, settings)
     simulate(car, straight(8.0, speed_hold=False), speed, controller=driver)
     d = settings.preview_distance + settings.preview_time * speed
@@ -42,8 +44,9 @@ def test_an_offset_on_a_straight_line_decays_as_linear_pure_pursuit(car):
 
 def test_on_a_circle_the_steady_error_follows_the_steering_gain(car):
     radius, speed = 40.0, 50 * KMH
-    # a driver steering kinematically (K = 0) settles on r^2 = R^2 + d^2 K v^2 / L
-    settings = DriverSettings(understeer_gradient=0.0)
+    # a driver steering kinematically (K = 0) gets g = L / (L + K v^2) of the curvature it
+    # asks and settles D outside: g (1/R + 2 D / d^2) = 1 / (R + D)
+    settings = DriverSettings(understeer_gradient=0.0, lead_time=0.0)
     driver = PathFollower(car, circle_path(radius, turns=1.2), speed, settings)
     run = simulate(car, straight(10.0, speed_hold=False), speed, controller=driver).table
     v = math.hypot(run["vx_road"].iloc[-1], run["vy_road"].iloc[-1])
@@ -54,7 +57,10 @@ def test_on_a_circle_the_steady_error_follows_the_steering_gain(car):
     ss = simulate(car, constant_steer(steer, start=0.2, duration=8.0), v, record_every=10).table.iloc[-1]
     ay = ss["vx"] * ss["yaw_rate"]
     understeer = (steer / car.steering.ratio - car.wheelbase * ss["yaw_rate"] / ss["vx"]) / ay
-    expected = math.sqrt(radius**2 + d**2 * understeer * v**2 / car.wheelbase) - radius
+    g = car.wheelbase / (car.wheelbase + understeer * v**2)
+    # g (2/d^2) D^2 + g (1/R + 2R/d^2) D + g - 1 = 0
+    qa, qb, qc = 2 * g / d**2, g * (1 / radius + 2 * radius / d**2), g - 1
+    expected = (-qb + math.sqrt(qb * qb - 4 * qa * qc)) / (2 * qa)
     error = np.array(driver.log["lateral_error"])
     assert -error[-1] == pytest.approx(expected, rel=0.1)  # outside the circle
     assert abs(error[-1] - error[-100]) < 1e-3  # converged
@@ -66,15 +72,15 @@ def test_on_a_circle_the_steady_error_follows_the_steering_gain(car):
 
 
 def test_a_lane_change_is_followed_and_the_limits_hold(car):
-    speed = 60 * KMH
-    s, y = iso_lane_change_path(car.body.track_front + 0.2)
-    path = Path.from_points(np.concatenate([[-30.0], s, [120.0]]), np.concatenate([[0.0], y, [0.0]]))
-    settings = DriverSettings(max_handwheel=90 * DEG, max_handwheel_rate=400 * DEG, reaction_delay=0.1)
+    speed = 40 * KMH
+    line = course_line(car, speed)
+    path = Path.from_points(line.x - line.x[0], line.y)
+    settings = replace(driver_settings(), max_handwheel=90 * DEG, max_handwheel_rate=400 * DEG)
     driver = PathFollower(car, path, speed, settings)
-    run = simulate(car, straight(6.0, speed_hold=False), speed, controller=driver, x0=None).table
+    run = simulate(car, straight(10.0, speed_hold=False), speed, controller=driver).table
     error = np.abs(driver.log["lateral_error"])
-    assert error.max() < 0.5  # within the lane margins of the course
-    assert error[-1] < 0.02  # back on the line
+    assert error.max() < 0.15  # well within lane 3's 0.5 m spare width a side
+    assert error[-1] < 0.01  # converged back onto the line
     hw = np.array(driver.log["handwheel"])
     assert np.abs(hw).max() <= 90 * DEG + 1e-12
     assert np.abs(np.diff(hw)).max() <= 400 * DEG * 0.01 + 1e-12

@@ -1,15 +1,19 @@
-"""A path-following driver: preview (pure-pursuit) steering and a speed controller.
+"""A path-following driver: preview steering and a speed controller.
 
 The driver is a closed loop for :func:`rollover.simulate.simulate` (``controller=``). Each
 control interval it
 
-- projects the CG onto the path (a polyline, :class:`Path`) to get the lateral error;
-- takes the goal point on the path at the chord distance ``d = preview_distance +
-  preview_time * speed`` ahead, and the angle ``alpha`` between the CG's course (the
-  direction of its velocity, which a driver reads from the road's flow) and the goal;
-- asks for the curvature of the arc through the goal, ``kappa = 2 sin(alpha) / d``, and
-  turns it into a road-wheel angle with the vehicle's understeer:
-  ``delta = atan(L kappa) + K v^2 kappa`` (``K`` the understeer gradient [rad/(m/s^2)]);
+- projects the CG onto the path (a polyline, :class:`Path`): the lateral error ``e``
+  (positive left of the path) and the course error ``psi_e`` (the direction of the CG's
+  velocity, which a driver reads from the road's flow, less the path's direction there);
+- looks ``lead_time`` ahead (the look-ahead that makes up for its own delay and the
+  vehicle's lag): the path's curvature ``kappa_p`` at ``lead_time * speed`` beyond the
+  projection, and the errors ``e``, ``psi_e`` predicted there with the vehicle going on at
+  its present curvature (yaw rate over speed);
+- asks for the curvature ``kappa = kappa_p - (2/d^2) e - (2/d) psi_e`` with the preview
+  distance ``d = preview_distance + preview_time * speed``, and turns it into a road-wheel
+  angle with the vehicle's understeer: ``delta = atan(L kappa) + K v^2 kappa`` (``K`` the
+  understeer gradient [rad/(m/s^2)]);
 - delays that demand by the reaction time and passes it through the handwheel's angle and
   rate limits;
 - holds the target speed with a PI loop on the speed error whose output is a wheel torque
@@ -17,12 +21,13 @@ control interval it
   demand is negative). A powertrain can later replace the actuator (it takes the same
   torque demand and writes throttle instead).
 
-With the exact understeer gradient, pure pursuit on the course angle holds a circle with no
-steady lateral error; with a steering gain off by a factor ``g`` (actual over demanded
-curvature) the CG settles on the concentric circle ``r^2 = R^2 - d^2 (1 - 1/g)``. On a
-straight line the linearised error obeys ``e'' + (2/d) e' + (2/d^2) e = 0`` in distance:
-``e(s) = e0 exp(-s/d) (cos(s/d) + sin(s/d))`` from an offset ``e0`` with the heading on the
-line. Both are tested (tests/test_path_driver.py).
+The feedback gains are those of linearised pure pursuit with the chord ``d``: without the
+lead (``lead_time = 0``), on a straight line the error obeys ``e'' + (2/d) e' + (2/d^2) e = 0`` in distance, so from an offset
+``e0`` with the course on the line ``e(s) = e0 exp(-s/d) (cos(s/d) + sin(s/d))``. On a circle
+of radius R with the exact understeer gradient the steady error is zero; without the lead, when the vehicle
+turns only ``g`` times the curvature it is asked (``g < 1`` understeer the law leaves out),
+the CG settles a distance D outside, ``g (1/R + 2 D/d^2) = 1/(R + D)``. Both are tested
+(tests/test_path_driver.py).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import command as C
-from .models.full_car import VX_ROAD, VY_ROAD, X, Y, YAW
+from .models.full_car import VX_ROAD, VY_ROAD, X, Y, YAW, YAW_RATE
 from .units import DEG
 
 
@@ -57,6 +62,8 @@ class Path:
     x: np.ndarray
     y: np.ndarray
     s: np.ndarray = field(repr=False)
+    _curvature: np.ndarray = field(init=False, repr=False, compare=False)
+    _heading: np.ndarray = field(init=False, repr=False, compare=False)
 
     @classmethod
     def from_points(cls, x, y) -> Path:
@@ -83,11 +90,48 @@ class Path:
         return cls(x, y, np.concatenate([[0.0], np.cumsum(ds)]))
 
     @property
+    def heading(self) -> np.ndarray:
+        """Direction of each segment [rad]."""
+        return np.arctan2(np.diff(self.y), np.diff(self.x))
+
+    @property
+    def curvature(self) -> np.ndarray:
+        """Curvature at each point [1/m]: the turn of the heading over the neighbouring
+        half-segments (zero at the ends)."""
+        heading = np.unwrap(self.heading)
+        ds = np.diff(self.s)
+        kappa = np.zeros(len(self.x))
+        kappa[1:-1] = np.diff(heading) / (0.5 * (ds[1:] + ds[:-1]))
+        return kappa
+
+    def curvature_at(self, s: float) -> float:
+        """Curvature at distance ``s`` along the path [1/m] (zero beyond the ends).
+
+        Parameters
+        ----------
+        s : float
+            Distance along the path [m].
+
+        Returns
+        -------
+        float
+        """
+        if s <= 0.0 or s >= self.s[-1]:
+            return 0.0
+        return float(np.interp(s, self.s, self._curvature))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_curvature", self.curvature)
+        object.__setattr__(self, "_heading", self.heading)
+
+    @property
     def length(self) -> float:
         """Length of the path [m]."""
         return float(self.s[-1])
 
-    def project(self, px: float, py: float, hint: int = 0, window: int = 200) -> tuple[int, float, float]:
+    def project(
+        self, px: float, py: float, hint: int = 0, window: int = 200
+    ) -> tuple[int, float, float]:
         """The path point nearest to ``(px, py)``.
 
         Parameters
@@ -125,47 +169,6 @@ class Path:
         seg = math.sqrt(seg2[i])
         lateral = (dx[i] * (py - y0[i]) - dy[i] * (px - x0[i])) / seg
         return k, float(self.s[k] + u[i] * seg), float(lateral)
-
-    def goal(self, px: float, py: float, k: int, distance: float) -> tuple[float, float]:
-        """The first path point from segment ``k`` on at the chord ``distance`` from ``(px, py)``.
-
-        Parameters
-        ----------
-        px, py : float
-            The vehicle's point [m].
-        k : int
-            Segment to start from (the projection's).
-        distance : float
-            Chord distance [m].
-
-        Returns
-        -------
-        (float, float)
-            The goal point [m]; past the path's end, the end extended along its last segment.
-        """
-        n = len(self.x) - 1
-        d2 = distance * distance
-        for j in range(k, n):
-            bx, by = self.x[j + 1] - px, self.y[j + 1] - py
-            if bx * bx + by * by >= d2:
-                ax, ay = self.x[j] - px, self.y[j] - py
-                dx, dy = bx - ax, by - ay
-                # |a + u (b - a)| = distance, the larger root in [0, 1]
-                qa = dx * dx + dy * dy
-                qb = 2.0 * (ax * dx + ay * dy)
-                qc = ax * ax + ay * ay - d2
-                u = (-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa)
-                u = min(max(u, 0.0), 1.0)
-                return float(self.x[j] + u * dx), float(self.y[j] + u * dy)
-        # beyond the end: extend the last segment
-        dx, dy = self.x[-1] - self.x[-2], self.y[-1] - self.y[-2]
-        seg = math.hypot(dx, dy)
-        ex, ey = self.x[-1] - px, self.y[-1] - py
-        along = ex * dx / seg + ey * dy / seg
-        across2 = max(ex * ex + ey * ey - along * along, 0.0)
-        extra = math.sqrt(max(d2 - across2, 0.0)) - along
-        extra = max(extra, 0.0)
-        return float(self.x[-1] + extra * dx / seg), float(self.y[-1] + extra * dy / seg)
 
 
 def straight_path(length: float, lateral: float = 0.0, spacing: float = 0.5) -> Path:
@@ -227,6 +230,8 @@ class DriverSettings:
         Fixed part of the preview chord [m].
     preview_time : float
         Speed-proportional part of the preview [s].
+    lead_time : float
+        How far ahead the path's curvature is read, in time at the current speed [s].
     reaction_delay : float
         Delay between what the driver sees and the handwheel [s].
     max_handwheel : float
@@ -244,6 +249,7 @@ class DriverSettings:
 
     preview_distance: float = 4.0
     preview_time: float = 0.6
+    lead_time: float = 0.25
     reaction_delay: float = 0.05
     max_handwheel: float = 720 * DEG
     max_handwheel_rate: float = 1000 * DEG
@@ -252,7 +258,7 @@ class DriverSettings:
     speed_integral_gain: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("preview_time", "reaction_delay", "understeer_gradient"):
+        for name in ("preview_time", "lead_time", "reaction_delay", "understeer_gradient"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0):
                 raise PathError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -386,7 +392,9 @@ class PathFollower:
             k: [] for k in ("t", "s", "lateral_error", "handwheel", "wheel_torque")
         }
 
-    def steering_demand(self, px: float, py: float, course: float, speed: float) -> tuple[float, float, float]:
+    def steering_demand(
+        self, px: float, py: float, course: float, speed: float, vehicle_curvature: float = 0.0
+    ) -> tuple[float, float, float]:
         """The handwheel angle the preview law asks for at this instant (before delay and limits).
 
         Parameters
@@ -397,6 +405,8 @@ class PathFollower:
             Direction of the CG's velocity [rad].
         speed : float
             CG speed [m/s].
+        vehicle_curvature : float
+            Curvature of the CG's path now, yaw rate over speed [1/m].
 
         Returns
         -------
@@ -404,14 +414,18 @@ class PathFollower:
             Handwheel [rad], distance along the path [m], lateral error [m].
         """
         st = self.settings
-        k, s, lateral = self.path.project(px, py, self._hint)
+        path = self.path
+        k, s, lateral = path.project(px, py, self._hint)
         self._hint = k
         d = st.preview_distance + st.preview_time * speed
-        gx, gy = self.path.goal(px, py, k, d)
-        ex, ey = gx - px, gy - py
-        chord = max(math.hypot(ex, ey), 1e-6)
-        sin_alpha = (math.cos(course) * ey - math.sin(course) * ex) / chord
-        curvature = 2.0 * sin_alpha / chord
+        course_error = math.remainder(course - path._heading[k], 2 * math.pi)
+        # the errors predicted lead_time ahead, the vehicle going on at its present curvature
+        ahead = st.lead_time * speed
+        path_curvature = path.curvature_at(s)
+        bend = vehicle_curvature - path_curvature
+        lateral_ahead = lateral + ahead * course_error + 0.5 * ahead * ahead * bend
+        course_ahead = course_error + ahead * bend
+        curvature = path.curvature_at(s + ahead) - 2.0 * lateral_ahead / d**2 - 2.0 * course_ahead / d
         wheelbase = self.vehicle.wheelbase
         road_wheel = math.atan(wheelbase * curvature) + self.understeer_gradient * speed * speed * curvature
         return road_wheel * self.vehicle.steering.ratio, s, lateral
@@ -434,7 +448,8 @@ class PathFollower:
         vx, vy = state[VX_ROAD], state[VY_ROAD]
         speed = math.hypot(vx, vy)
         course = math.atan2(vy, vx) if speed > 0.5 else state[YAW]
-        demand, s, lateral = self.steering_demand(state[X], state[Y], course, speed)
+        kappa = state[YAW_RATE] / speed if speed > 0.5 else 0.0
+        demand, s, lateral = self.steering_demand(state[X], state[Y], course, speed, kappa)
         # reaction delay: act on what was seen reaction_delay ago
         self._queue.append((t, demand))
         while len(self._queue) > 1 and self._queue[1][0] <= t - st.reaction_delay + 1e-9:

@@ -56,23 +56,49 @@ def reference_steer_angle(
 @lru_cache(maxsize=64)
 def _reference_cached(toml_text: str, speed: float, rate: float, dt: float) -> float:
     vehicle = vehicle_from_dict(tomllib.loads(toml_text))
-    angles = []
-    for direction in ("left", "right"):
-        # ramp long enough to pass 0.375 g with margin for an understeering vehicle
-        duration = 0.5 + min(max(8.0, 1.5 / rate), 600.0)
-        m = M.swept_steer(start=0.5, rate=rate, direction=direction, maximum=rate * (duration - 0.5))
-        res = simulate(vehicle, m, speed=speed, duration=duration, dt=dt, record_every=10)
-        df = res.table
-        ay = np.abs(df["ay"].to_numpy())
-        hw = np.abs(df["handwheel"].to_numpy())
-        sel = (ay >= 0.1 * GRAVITY) & (ay <= 0.375 * GRAVITY) & (df["t"].to_numpy() > 0.5)
-        if sel.sum() < 5:
-            raise ManeuverError(
-                f"{vehicle.name}: the slowly increasing steer never reached 0.375 g; no reference angle"
-            )
-        slope, intercept = np.polyfit(ay[sel], hw[sel], 1)
-        angles.append(slope * REFERENCE_ACCEL + intercept)
-    return float(np.mean(angles))
+    return float(np.mean([reference_angle_one_side(vehicle, d, speed, rate, dt) for d in ("left", "right")]))
+
+
+def reference_angle_one_side(
+    vehicle, direction: str, speed: float = REFERENCE_SPEED, rate: float = 13.5 * DEG, dt: float = 1e-3
+) -> float:
+    """The 0.3 g handwheel angle of one slowly-increasing-steer run to one side.
+
+    A line fitted to handwheel angle against lateral acceleration between 0.1 g and
+    0.375 g, evaluated at 0.3 g (FMVSS 126 S7.6; NHTSA's fishhook uses the same run).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    direction : {"left", "right"}
+        Side of the ramp.
+    speed : float
+        Test speed [m/s].
+    rate : float
+        Handwheel rate of the ramp [rad/s].
+    dt : float
+        Integration step [s].
+
+    Returns
+    -------
+    float
+        The handwheel angle [rad], positive.
+    """
+    # ramp long enough to pass 0.375 g with margin for an understeering vehicle
+    duration = 0.5 + min(max(8.0, 1.5 / rate), 600.0)
+    m = M.swept_steer(start=0.5, rate=rate, direction=direction, maximum=rate * (duration - 0.5))
+    res = simulate(vehicle, m, speed=speed, duration=duration, dt=dt, record_every=10)
+    df = res.table
+    ay = np.abs(df["ay"].to_numpy())
+    hw = np.abs(df["handwheel"].to_numpy())
+    sel = (ay >= 0.1 * GRAVITY) & (ay <= 0.375 * GRAVITY) & (df["t"].to_numpy() > 0.5)
+    if sel.sum() < 5:
+        raise ManeuverError(
+            f"{vehicle.name}: the slowly increasing steer never reached 0.375 g; no reference angle"
+        )
+    slope, intercept = np.polyfit(ay[sel], hw[sel], 1)
+    return float(slope * REFERENCE_ACCEL + intercept)
 
 
 def build(

@@ -16,6 +16,7 @@ from .estimate import estimate_cg_cmd, estimate_cmd
 from .evaluate import evaluate_cmd
 from .run import run_cmd
 from .simulate import compare_models_cmd, simulate_cmd
+from .standards import report_cmd, test_cmd
 from .vehicles import vehicle_group, vehicles_cmd
 
 
@@ -41,6 +42,8 @@ _SHORT_HELP = {
     observability_cmd: "Observability gramian and its modes.",
     sensors_group: "Sensor selection (thesis 6.2).",
     lyapunov_cmd: "Rajamani's Lyapunov check, corrected.",
+    test_cmd: "A standard test procedure (NCAP fishhook, FMVSS 126, ISO).",
+    report_cmd: "A vehicle report: the four procedures on one HTML page.",
     vehicles_cmd: "List the bundled vehicle presets.",
     vehicle_group: "Inspect one vehicle.",
 }
