@@ -94,8 +94,10 @@ def test_the_reaction_delay_shifts_the_steering(car):
     slow = PathFollower(car, path, speed, DriverSettings(reaction_delay=0.2))
     for driver in (quick, slow):
         simulate(car, straight(0.5, speed_hold=False), speed, controller=driver)
-    assert np.all(np.array(slow.log["handwheel"])[:20] == 0.0)
-    assert slow.log["handwheel"][25] == pytest.approx(quick.log["handwheel"][5], rel=0.05)
+    first = [int(np.flatnonzero(np.array(d.log["handwheel"]) != 0.0)[0]) for d in (quick, slow)]
+    assert first == [1, 20]  # the rate limit starts with the first interval; 0.2 s at 10 ms a step
+    # what the slow driver does then is what the quick one did from the same (initial) view
+    assert slow.log["handwheel"][first[1]] == pytest.approx(quick.log["handwheel"][first[0]], rel=1e-9)
 
 
 def test_the_speed_loop_brakes_to_a_lower_target(car):
