@@ -100,9 +100,13 @@ def test_iso3888_course_and_the_driver(thesis):
     assert lanes[2][3] == pytest.approx(max(1.3 * width + 0.25, 3.0))
     # lane 3's right edge is 1 m left of lane 1's left edge
     assert lanes[1][2] - 0.5 * lanes[1][3] == pytest.approx(0.5 * lanes[0][3] + 1.0)
-    slow = iso3888_2.run(thesis, speed_kmh=40.0).as_dict()
-    assert slow["cleared"] and slow["cones_hit"] == 0
-    assert {"peak_ay_g", "peak_roll_deg", "peak_abs_ltr", "cones_hit"} <= set(slow)
+    for speed in (40.0, 60.0):  # the driver clears the course with the sedan at 60 km/h
+        run = iso3888_2.run(thesis, speed_kmh=speed).as_dict()
+        assert run["cleared"] and run["cones_hit"] == 0 and run["two_wheel_lift_s"] is None, speed
+    assert {"peak_ay_g", "peak_roll_deg", "peak_abs_ltr", "cones_hit"} <= set(run)
+    assert 0.6 < run["peak_ay_g"] < 1.0  # a severe lane change
+    # at 70 km/h the course asks more than the tyres give: cones go down
+    assert not iso3888_2.run(thesis, speed_kmh=70.0).run["cleared"]
 
 
 def test_a_cone_inside_the_outline_is_hit(thesis):

@@ -230,8 +230,12 @@ class DriverSettings:
         Fixed part of the preview chord [m].
     preview_time : float
         Speed-proportional part of the preview [s].
-    lead_time : float
-        How far ahead the path's curvature is read, in time at the current speed [s].
+    lead_time : float or None
+        How far ahead the driver looks for the path's curvature and predicts the errors, in
+        time at the current speed [s]; None: the reaction delay plus ``lag_factor`` times
+        the vehicle's lateral time constant ``m v / (sum of the cornering stiffnesses)``.
+    lag_factor : float
+        Multiple of the lateral time constant in the automatic lead.
     reaction_delay : float
         Delay between what the driver sees and the handwheel [s].
     max_handwheel : float
@@ -248,8 +252,9 @@ class DriverSettings:
     """
 
     preview_distance: float = 4.0
-    preview_time: float = 0.6
-    lead_time: float = 0.25
+    preview_time: float = 0.4
+    lead_time: float | None = None
+    lag_factor: float = 1.0
     reaction_delay: float = 0.05
     max_handwheel: float = 720 * DEG
     max_handwheel_rate: float = 1000 * DEG
@@ -258,7 +263,7 @@ class DriverSettings:
     speed_integral_gain: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("preview_time", "lead_time", "reaction_delay", "understeer_gradient"):
+        for name in ("preview_time", "lead_time", "lag_factor", "reaction_delay", "understeer_gradient"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0):
                 raise PathError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -269,6 +274,19 @@ class DriverSettings:
         for name in ("speed_gain", "speed_integral_gain"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise PathError(f"{name} must be a finite number >= 0")
+
+
+def _axle_stiffness(vehicle) -> tuple[float, float]:
+    """Front and rear axle cornering stiffness at the static loads [N/rad] (B C D per tire)."""
+    from .vehicle import poly
+
+    fz = vehicle.static_loads
+    tire = vehicle.tire
+
+    def stiffness(load: float) -> float:
+        return poly(tire.lateral_b, load) * poly(tire.lateral_c, load) * poly(tire.lateral_d, load)
+
+    return stiffness(fz[0]) + stiffness(fz[1]), stiffness(fz[2]) + stiffness(fz[3])
 
 
 def linear_understeer_gradient(vehicle) -> float:
@@ -287,16 +305,7 @@ def linear_understeer_gradient(vehicle) -> float:
     -------
     float
     """
-    from .vehicle import poly
-
-    fz = vehicle.static_loads
-    tire = vehicle.tire
-
-    def stiffness(load: float) -> float:
-        return poly(tire.lateral_b, load) * poly(tire.lateral_c, load) * poly(tire.lateral_d, load)
-
-    c_front = stiffness(fz[0]) + stiffness(fz[1])
-    c_rear = stiffness(fz[2]) + stiffness(fz[3])
+    c_front, c_rear = _axle_stiffness(vehicle)
     l1, l2 = vehicle.body.cg_to_front_axle, vehicle.body.cg_to_rear_axle
     return float(vehicle.body.mass * (l2 * c_rear - l1 * c_front) / ((l1 + l2) * c_front * c_rear))
 
@@ -358,6 +367,11 @@ class PathFollower:
         not brake (coasting, as the standards' tests ask).
     actuator : WheelTorque, optional
         Where the speed loop's torque demand goes.
+    steer_map : (array_like, array_like), optional
+        The vehicle's steady-state steering the driver knows: lateral accelerations [m/s^2]
+        (increasing, from 0) and the road-wheel angle beyond Ackermann each needs [rad]
+        (e.g. from ISO 4138 runs). It replaces the linear ``K v^2 kappa`` term, mirrored
+        for negative accelerations and held beyond the table's end.
 
     Attributes
     ----------
@@ -374,6 +388,7 @@ class PathFollower:
         settings: DriverSettings | None = None,
         coast_after: float | None = None,
         actuator: WheelTorque | None = None,
+        steer_map: tuple | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.path = path
@@ -383,6 +398,13 @@ class PathFollower:
         self.actuator = actuator or WheelTorque(vehicle.drivetrain.brake_front_share)
         k = self.settings.understeer_gradient
         self.understeer_gradient = linear_understeer_gradient(vehicle) if k is None else k
+        self.steer_map = None
+        if steer_map is not None:
+            ay, excess = (np.asarray(v, dtype=float) for v in steer_map)
+            if ay.ndim != 1 or ay.shape != excess.shape or len(ay) < 2 or np.any(np.diff(ay) <= 0):
+                raise PathError("steer_map needs two equally long arrays, accelerations increasing")
+            self.steer_map = (ay, excess)
+        self._lateral_time_per_speed = vehicle.body.mass / sum(_axle_stiffness(vehicle))  # s / (m/s)
         self._hint = 0
         self._integral = 0.0
         self._handwheel = 0.0
@@ -420,14 +442,24 @@ class PathFollower:
         d = st.preview_distance + st.preview_time * speed
         course_error = math.remainder(course - path._heading[k], 2 * math.pi)
         # the errors predicted lead_time ahead, the vehicle going on at its present curvature
-        ahead = st.lead_time * speed
+        lead = st.lead_time
+        if lead is None:
+            lead = st.reaction_delay + st.lag_factor * self._lateral_time_per_speed * speed
+        ahead = lead * speed
         path_curvature = path.curvature_at(s)
         bend = vehicle_curvature - path_curvature
         lateral_ahead = lateral + ahead * course_error + 0.5 * ahead * ahead * bend
         course_ahead = course_error + ahead * bend
         curvature = path.curvature_at(s + ahead) - 2.0 * lateral_ahead / d**2 - 2.0 * course_ahead / d
         wheelbase = self.vehicle.wheelbase
-        road_wheel = math.atan(wheelbase * curvature) + self.understeer_gradient * speed * speed * curvature
+        lateral_acceleration = speed * speed * curvature
+        if self.steer_map is None:
+            excess = self.understeer_gradient * lateral_acceleration
+        else:
+            excess = math.copysign(
+                float(np.interp(abs(lateral_acceleration), *self.steer_map)), lateral_acceleration
+            )
+        road_wheel = math.atan(wheelbase * curvature) + excess
         return road_wheel * self.vehicle.steering.ratio, s, lateral
 
     def __call__(self, t: float, state: np.ndarray, outputs: np.ndarray, command: np.ndarray) -> None:

@@ -6,8 +6,8 @@ transition, lane 5 (12 m, 1.3 b + 0.25 wide, at least 3 m), 61 m in all (the rep
 ``rollover.maneuvers.iso_lane_change_path`` geometry, lane 5 centred on lane 1). Cones stand
 on the lane edges at the start, middle and end of each lane. The driver enters at the test
 speed and releases the throttle at the course entry (coasting through), following a line
-through the lanes that keeps the least curvature (a linear program over the corridor the
-lanes leave the CG, less a safety margin). A cone counts as hit when it lies inside the
+that keeps the body off the cones with the least curvature (:func:`course_line`), with the
+vehicle's steady-state steering learnt from ISO 4138 circle runs (:func:`steady_steer_map`). A cone counts as hit when it lies inside the
 vehicle's outline (width b, the axles plus 0.9 m overhangs) at any recorded instant.
 
 The course is cleared when no cone is hit and no two wheels of a side lift.
@@ -16,7 +16,9 @@ The course is cleared when no cone is hit and no two wheels of a side lift.
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -24,6 +26,7 @@ from ..path_driver import DriverSettings, Path, PathFollower
 from ..maneuvers import straight
 from ..simulate import simulate
 from ..units import GRAVITY, KMH
+from ..vehicle import vehicle_from_dict
 from .tasks import run_tasks
 
 LANES = ((0.0, 12.0), (25.5, 36.5), (49.0, 61.0))  # start, end along the course [m]
@@ -85,7 +88,7 @@ def cones(width: float) -> np.ndarray:
     return np.array(pts)
 
 
-def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.12, spacing: float = 0.5) -> Path:
+def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing: float = 0.5) -> Path:
     """The driver's line: a smooth, least-curvature line that keeps the body off the cones.
 
     Two linear programs over the CG's ``y`` at ``spacing``: the least peak curvature ``c* =
@@ -230,8 +233,8 @@ def cones_hit(table, vehicle, width: float) -> list[tuple[float, float]]:
 
 
 def driver_settings() -> DriverSettings:
-    """The driver the course is run with: preview 4 m + 0.6 s, lead 0.1 s, 0.05 s reaction,
-    800 deg/s.
+    """The driver the course is run with: preview 4 m + 0.4 s, 0.05 s reaction, the lead its
+    delay plus the vehicle's lateral time constant, 800 deg/s.
 
     Returns
     -------
@@ -239,11 +242,49 @@ def driver_settings() -> DriverSettings:
     """
     return DriverSettings(
         preview_distance=4.0,
-        preview_time=0.6,
-        lead_time=0.1,
+        preview_time=0.4,
         reaction_delay=0.05,
+        lag_factor=1.0,
         max_handwheel_rate=800 * math.pi / 180,
     )
+
+
+STEER_MAP_G = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85)
+
+
+def steady_steer_map(vehicle, runner=run_tasks, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """The vehicle's steady-state steering the driver knows, from ISO 4138 circle runs.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    runner : callable
+        Task runner.
+    dt : float
+        Integration step [s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Lateral acceleration [m/s^2] from 0, and the road-wheel angle beyond Ackermann [rad].
+    """
+    return _steer_map_cached(vehicle.to_toml(), dt, runner)
+
+
+@lru_cache(maxsize=16)
+def _steer_map_cached(toml_text: str, dt: float, runner) -> tuple[np.ndarray, np.ndarray]:
+    from .iso4138 import RADIUS, circle_point
+
+    vehicle = vehicle_from_dict(tomllib.loads(toml_text))
+    points = runner(circle_point, [(vehicle, RADIUS, g, dt) for g in STEER_MAP_G])
+    ackermann = math.atan(vehicle.wheelbase / RADIUS)
+    ay = [0.0] + [p["ay_g"] * GRAVITY for p in points]
+    excess = [0.0] + [math.radians(p["road_wheel_deg"]) - ackermann for p in points]
+    order = np.argsort(ay)
+    ay, excess = np.asarray(ay)[order], np.asarray(excess)[order]
+    keep = np.concatenate([[True], np.diff(ay) > 1e-6])
+    return ay[keep], excess[keep]
 
 
 def course_run(vehicle, speed_kmh: float, dt: float = 1e-3) -> dict:
@@ -270,7 +311,9 @@ def course_run(vehicle, speed_kmh: float, dt: float = 1e-3) -> dict:
     # the simulation starts at the origin: the line moved by the run-up (course x = x - RUN_UP)
     line = Path.from_points(course.x + RUN_UP, course.y)
     speed = speed_kmh * KMH
-    driver = PathFollower(vehicle, line, speed, driver_settings(), coast_after=RUN_UP)
+    driver = PathFollower(
+        vehicle, line, speed, driver_settings(), coast_after=RUN_UP, steer_map=steady_steer_map(vehicle, dt=dt)
+    )
     duration = (RUN_UP + 61.0 + 15.0) / speed
     run = simulate(
         vehicle,

@@ -58,7 +58,8 @@ def circle_point(vehicle, radius: float, target_g: float, dt: float = 1e-3) -> d
     """
     speed = math.sqrt(target_g * GRAVITY * radius)
     turns = SETTLE * speed / (2 * math.pi * radius) + 0.5
-    driver = PathFollower(vehicle, circle_path(radius, turns), speed, DriverSettings(reaction_delay=0.0))
+    settings = DriverSettings(preview_time=0.6, lead_time=0.25, reaction_delay=0.0)  # steady: no hurry
+    driver = PathFollower(vehicle, circle_path(radius, turns), speed, settings)
     run = simulate(vehicle, straight(SETTLE, speed_hold=False), speed, dt=dt, controller=driver, record_every=10)
     tab = run.table
     last = tab[tab["t"] >= tab["t"].iloc[-1] - 1.0]
