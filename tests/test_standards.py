@@ -18,7 +18,6 @@ from rollover.standards.common import two_wheel_lift_height
 from rollover.standards.tasks import run_tasks
 from rollover.units import DEG, GRAVITY, INCH
 from rollover.vehicle import load_vehicle, preset_names
-
 from test_cli_conventions import key_problems
 
 
@@ -38,7 +37,9 @@ def test_tall_suv_tips_up_in_the_fishhook_and_the_sedan_does_not():
     # each direction stops at its first tip-up
     for direction in ("left", "right"):
         runs = [r for r in doc["runs"] if r["direction"] == direction]
-        assert [r["tip_up"] for r in runs].count(True) <= 1 and (not runs[-1]["tip_up"] or runs[-1] is runs[-1])
+        assert [r["tip_up"] for r in runs].count(True) <= 1 and (
+            not runs[-1]["tip_up"] or runs[-1] is runs[-1]
+        )
     sedan = ncap_fishhook.run(load_vehicle("thesis"), repeats=1, speeds_mph=(50.0,))
     assert not sedan.tip_up and sedan.lowest_tip_up_speed_mph is None
     assert "no tip-up" in sedan.verdict() and "SSF 1.04" in sedan.verdict()
@@ -48,8 +49,12 @@ def test_the_lift_height_is_the_negative_tire_deflection():
     import pandas as pd
 
     table = pd.DataFrame(
-        {"tire_defl_fl": [0.01, -0.06], "tire_defl_rl": [0.01, -0.05], "tire_defl_fr": [0.02, 0.03],
-         "tire_defl_rr": [0.02, 0.03]}
+        {
+            "tire_defl_fl": [0.01, -0.06],
+            "tire_defl_rl": [0.01, -0.05],
+            "tire_defl_fr": [0.02, 0.03],
+            "tire_defl_rr": [0.02, 0.03],
+        }
     )
     np.testing.assert_allclose(two_wheel_lift_height(table), [0.0, 0.05])
 
@@ -137,3 +142,12 @@ def test_rollover_test_writes_json_with_unit_keys(tmp_path):
     missing = CliRunner().invoke(main, ["test", "iso4138", "--vehicle", "nope", "--out", str(tmp_path)])
     assert missing.exit_code == 1 and "Traceback" not in missing.output
     assert re.search(r"nope", missing.output)
+
+
+def test_a_vehicle_that_drives_past_the_offset_lane_misses_its_gates(thesis):
+    import pandas as pd
+
+    width = iso3888_2.vehicle_width(thesis)
+    straight_on = pd.DataFrame({"x": np.linspace(-5.0, 70.0, 200), "y": np.zeros(200)})
+    assert iso3888_2.gates_missed(straight_on, width) == [25.5, 31.0, 36.5]
+    assert iso3888_2.cones_hit(straight_on.assign(yaw=0.0), thesis, width) == []

@@ -22,7 +22,8 @@ control interval it
   torque demand and writes throttle instead).
 
 The feedback gains are those of linearised pure pursuit with the chord ``d``: without the
-lead (``lead_time = 0``), on a straight line the error obeys ``e'' + (2/d) e' + (2/d^2) e = 0`` in distance, so from an offset
+lead (``lead_time = 0``), on a straight line the error obeys
+``e'' + (2/d) e' + (2/d^2) e = 0`` in distance, so from an offset
 ``e0`` with the course on the line ``e(s) = e0 exp(-s/d) (cos(s/d) + sin(s/d))``. On a circle
 of radius R with the exact understeer gradient the steady error is zero; without the lead, when the vehicle
 turns only ``g`` times the curvature it is asked (``g < 1`` understeer the law leaves out),
@@ -39,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import command as C
-from .models.full_car import VX_ROAD, VY_ROAD, X, Y, YAW, YAW_RATE
+from .models.full_car import VX_ROAD, VY_ROAD, YAW, YAW_RATE, X, Y
 from .units import DEG
 
 
@@ -129,9 +130,7 @@ class Path:
         """Length of the path [m]."""
         return float(self.s[-1])
 
-    def project(
-        self, px: float, py: float, hint: int = 0, window: int = 200
-    ) -> tuple[int, float, float]:
+    def project(self, px: float, py: float, hint: int = 0, window: int = 200) -> tuple[int, float, float]:
         """The path point nearest to ``(px, py)``.
 
         Parameters

@@ -23,16 +23,23 @@ def _write(out: Path, name: str, result) -> None:
 @click.command("test")
 @click.argument("procedure", type=click.Choice(list(PROCEDURES)))
 @vehicle_option()
-@click.option("--out", type=click.Path(file_okay=False), required=True, help="Directory for PROCEDURE.json and .png.")
+@click.option(
+    "--out", type=click.Path(file_okay=False), required=True, help="Directory for PROCEDURE.json and .png."
+)
 @click.option(
     "--speed",
     type=click.FloatRange(min=1.0, max=250.0),
     default=None,
     help="iso3888-2: entry speed [km/h] (default 60); with --search, ignored.",
 )
-@click.option("--search", is_flag=True, help="iso3888-2: the highest clearing speed by bisection (40-120 km/h).")
 @click.option(
-    "--repeats", type=click.IntRange(min=1, max=10), default=3, show_default=True,
+    "--search", is_flag=True, help="iso3888-2: the highest clearing speed by bisection (40-120 km/h)."
+)
+@click.option(
+    "--repeats",
+    type=click.IntRange(min=1, max=10),
+    default=3,
+    show_default=True,
     help="Slowly-increasing-steer runs each side (ncap-fishhook, fmvss126).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the result as one JSON object.")
@@ -63,7 +70,9 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, as_json) -> N
     if as_json:
         echo_json(result.as_dict())
         return
-    print_pairs([("vehicle", vehicle.name), ("verdict", result.verdict()), ("written", str(Path(out)))], procedure)
+    print_pairs(
+        [("vehicle", vehicle.name), ("verdict", result.verdict()), ("written", str(Path(out)))], procedure
+    )
 
 
 @click.command("report")
@@ -95,4 +104,6 @@ def report_cmd(vehicle_name, out, quick, as_json) -> None:
     if as_json:
         echo_json(doc)
         return
-    print_pairs([("vehicle", vehicle.name), *((n, r.verdict()) for n, r in results.items()), ("page", str(page))])
+    print_pairs(
+        [("vehicle", vehicle.name), *((n, r.verdict()) for n, r in results.items()), ("page", str(page))]
+    )

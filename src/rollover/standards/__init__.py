@@ -34,7 +34,12 @@ def run_procedure(name: str, vehicle, runner=None, **options):
     from . import fmvss126, iso3888_2, iso4138, ncap_fishhook
     from .tasks import run_tasks
 
-    modules = {"ncap-fishhook": ncap_fishhook, "fmvss126": fmvss126, "iso3888-2": iso3888_2, "iso4138": iso4138}
+    modules = {
+        "ncap-fishhook": ncap_fishhook,
+        "fmvss126": fmvss126,
+        "iso3888-2": iso3888_2,
+        "iso4138": iso4138,
+    }
     if name not in modules:
         raise ValueError(f"unknown procedure {name!r}; known: {', '.join(PROCEDURES)}")
     return modules[name].run(vehicle, runner=runner or run_tasks, **options)

@@ -36,8 +36,12 @@ def sis_angles(vehicle, speed: float, repeats: int = 3, runner=run_tasks, dt: fl
     if not (isinstance(repeats, int) and repeats >= 1):
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
     directions = ["left"] * repeats + ["right"] * repeats
-    angles = runner(reference_angle_one_side, [(vehicle, d, speed, 13.5 * np.pi / 180, dt) for d in directions])
-    return [{"direction": d, "angle_deg": float(np.degrees(a))} for d, a in zip(directions, angles, strict=True)]
+    angles = runner(
+        reference_angle_one_side, [(vehicle, d, speed, 13.5 * np.pi / 180, dt) for d in directions]
+    )
+    return [
+        {"direction": d, "angle_deg": float(np.degrees(a))} for d, a in zip(directions, angles, strict=True)
+    ]
 
 
 def wheel_lift(table: pd.DataFrame) -> dict[str, np.ndarray]:

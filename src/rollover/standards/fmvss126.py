@@ -185,9 +185,7 @@ class Fmvss126Result:
             "limits": {
                 "yaw_ratio_1s": YAW_RATIO_1S,
                 "yaw_ratio_1_75s": YAW_RATIO_175S,
-                "lateral_displacement_m": MIN_DISPLACEMENT[
-                    "heavy" if self.mass > HEAVY_MASS else "light"
-                ],
+                "lateral_displacement_m": MIN_DISPLACEMENT["heavy" if self.mass > HEAVY_MASS else "light"],
             },
             "runs": [{k: v for k, v in r.items() if not k.startswith("_")} for r in self.runs],
         }

@@ -7,7 +7,8 @@ transition, lane 5 (12 m, 1.3 b + 0.25 wide, at least 3 m), 61 m in all (the rep
 on the lane edges at the start, middle and end of each lane. The driver enters at the test
 speed and releases the throttle at the course entry (coasting through), following a line
 that keeps the body off the cones with the least curvature (:func:`course_line`), with the
-vehicle's steady-state steering learnt from ISO 4138 circle runs (:func:`steady_steer_map`). A cone counts as hit when it lies inside the
+vehicle's steady-state steering learnt from ISO 4138 circle runs (:func:`steady_steer_map`).
+A cone counts as hit when it lies inside the
 vehicle's outline (width b, the axles plus 0.9 m overhangs) at any recorded instant.
 
 The course is cleared when no cone is hit and no two wheels of a side lift.
@@ -22,8 +23,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..path_driver import DriverSettings, Path, PathFollower
 from ..maneuvers import straight
+from ..path_driver import DriverSettings, Path, PathFollower
 from ..simulate import simulate
 from ..units import GRAVITY, KMH
 from ..vehicle import vehicle_from_dict
@@ -117,9 +118,7 @@ def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing:
         From ``-RUN_UP`` to ``61 + RUN_OUT`` m.
     """
     from scipy.optimize import linprog
-    from scipy.sparse import diags, hstack, identity, vstack
-
-    from scipy.sparse import lil_matrix
+    from scipy.sparse import diags, hstack, identity, lil_matrix, vstack
 
     width = vehicle_width(vehicle)
     if not 0.0 <= safety < 0.25:
@@ -135,7 +134,9 @@ def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing:
     lo[s < -RUN_UP + 10.0] = hi[s < -RUN_UP + 10.0] = 0.0
     bounds_y = list(zip(lo, hi, strict=True))
     # the body's sides clear the cones: side(x_c) = y_i + (y_i+1 - y_i-1) / 2h * a +- b/2
-    stations = np.arange(-(vehicle.body.cg_to_rear_axle + OVERHANG), vehicle.body.cg_to_front_axle + OVERHANG, spacing)
+    stations = np.arange(
+        -(vehicle.body.cg_to_rear_axle + OVERHANG), vehicle.body.cg_to_front_axle + OVERHANG, spacing
+    )
     rows, limits = [], []
     sideslip_gain = _sideslip_gain(vehicle, speed)  # beta = gain * curvature
     centres = {round(x0, 3): c for x0, x1, c, _ in lanes(width) for x0 in (x0, 0.5 * (x0 + x1), x1)}
@@ -162,7 +163,13 @@ def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing:
     a_ub = vstack([hstack([second, -ones]), hstack([-second, -ones]), hstack([cone_rows, no_t])]).tocsr()
     cost = np.zeros(n + 1)
     cost[-1] = 1.0
-    res = linprog(cost, A_ub=a_ub, b_ub=np.concatenate([np.zeros(2 * (n - 2)), limits]), bounds=[*bounds_y, (0, None)], method="highs")
+    res = linprog(
+        cost,
+        A_ub=a_ub,
+        b_ub=np.concatenate([np.zeros(2 * (n - 2)), limits]),
+        bounds=[*bounds_y, (0, None)],
+        method="highs",
+    )
     if res.status != 0:
         raise ValueError(f"no line through the course: {res.message}")
     peak = PEAK_SHARE * res.x[-1]
@@ -200,6 +207,34 @@ def _sideslip_gain(vehicle, speed: float) -> float:
     c_rear = stiffness(fz[2]) + stiffness(fz[3])
     b = vehicle.body
     return b.cg_to_rear_axle - b.mass * b.cg_to_front_axle * speed**2 / (vehicle.wheelbase * c_rear)
+
+
+def gates_missed(table, width: float) -> list[float]:
+    """The cone stations the CG passes outside its lane (a vehicle that goes round the course).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A trajectory in course coordinates (``x``, ``y``).
+    width : float
+        Vehicle width b [m].
+
+    Returns
+    -------
+    list of float
+        The stations x [m] where the CG's y lies outside the lane's edges.
+    """
+    x, y = table["x"].to_numpy(), table["y"].to_numpy()
+    missed = []
+    for start, end, centre, w in lanes(width):
+        for station in (start, 0.5 * (start + end), end):
+            if station > x[-1]:
+                missed.append(float(station))
+                continue
+            at = float(np.interp(station, x, y))
+            if abs(at - centre) > 0.5 * w:
+                missed.append(float(station))
+    return missed
 
 
 def cones_hit(table, vehicle, width: float) -> list[tuple[float, float]]:
@@ -302,7 +337,7 @@ def course_run(vehicle, speed_kmh: float, dt: float = 1e-3) -> dict:
     Returns
     -------
     dict
-        ``speed_kmh``, ``cleared``, ``cones_hit``, ``cone_positions_m``, ``peak_ay_g``,
+        ``speed_kmh``, ``cleared``, ``cones_hit``, ``gates_missed``, ``cone_positions_m``, ``peak_ay_g``,
         ``peak_roll_deg``, ``peak_abs_ltr``, ``two_wheel_lift_s``, ``max_lateral_error_m``,
         ``exit_speed_kmh`` and the trajectory under ``_table``.
     """
@@ -312,7 +347,12 @@ def course_run(vehicle, speed_kmh: float, dt: float = 1e-3) -> dict:
     line = Path.from_points(course.x + RUN_UP, course.y)
     speed = speed_kmh * KMH
     driver = PathFollower(
-        vehicle, line, speed, driver_settings(), coast_after=RUN_UP, steer_map=steady_steer_map(vehicle, dt=dt)
+        vehicle,
+        line,
+        speed,
+        driver_settings(),
+        coast_after=RUN_UP,
+        steer_map=steady_steer_map(vehicle, dt=dt),
     )
     duration = (RUN_UP + 61.0 + 15.0) / speed
     run = simulate(
@@ -328,14 +368,16 @@ def course_run(vehicle, speed_kmh: float, dt: float = 1e-3) -> dict:
     tab["x"] = tab["x"] - RUN_UP  # course coordinates: the entry at x = 0
     inside = (tab["x"] >= -1.0) & (tab["x"] <= 62.0)
     hit = cones_hit(tab[inside], vehicle, width)
+    missed = gates_missed(tab, width)
     on = tab[inside]
     on_course = np.array(driver.log["s"]) >= RUN_UP
     err = np.array(driver.log["lateral_error"])[on_course]
     lifted = run.events["two_wheel_lift"] is not None
     return {
         "speed_kmh": float(speed_kmh),
-        "cleared": not hit and not lifted and run.stopped is None,
+        "cleared": not hit and not missed and not lifted and run.stopped is None,
         "cones_hit": len(hit),
+        "gates_missed": len(missed),
         "cone_positions_m": [list(c) for c in hit],
         "peak_ay_g": float(on["ay"].abs().max() / GRAVITY),
         "peak_roll_deg": float(np.degrees(on["roll"].abs().max())),
@@ -401,8 +443,10 @@ class Iso3888Result:
         r = self.run
         state = "cleared" if r["cleared"] else "not cleared"
         text = (
-            f"{state} at {r['speed_kmh']:.1f} km/h: {r['cones_hit']} cones hit, peak lateral acceleration "
-            f"{r['peak_ay_g']:.2f} g, peak roll {r['peak_roll_deg']:.1f} deg, peak |LTR| {r['peak_abs_ltr']:.2f}"
+            f"{state} at {r['speed_kmh']:.1f} km/h: {r['cones_hit']} cones hit, {r['gates_missed']} gates "
+            f"missed, peak lateral acceleration "
+            f"{r['peak_ay_g']:.2f} g, peak roll {r['peak_roll_deg']:.1f} deg, "
+            f"peak abs(LTR) {r['peak_abs_ltr']:.2f}"
         )
         if r["two_wheel_lift_s"] is not None:
             text += f", two-wheel lift at {r['two_wheel_lift_s']:.2f} s"
@@ -432,7 +476,9 @@ class Iso3888Result:
             axes[0].plot(cx, cy, "x", color="r", ms=10)
         axes[0].plot(line_x, line_y, "k:", lw=0.8, label="driver's line")
         axes[0].plot(tab["x"], tab["y"], lw=1.2, label=f"CG at {self.run['speed_kmh']:.0f} km/h")
-        axes[0].set(ylabel="y [m]", xlim=(-10, 75), title=f"{self.vehicle}: ISO 3888-2, {self.verdict()[:70]}")
+        axes[0].set(
+            ylabel="y [m]", xlim=(-10, 75), title=f"{self.vehicle}: ISO 3888-2, {self.verdict()[:70]}"
+        )
         axes[0].legend(fontsize=7)
         axes[1].plot(tab["x"], tab["ay"] / GRAVITY, label="ay [g]")
         axes[1].plot(tab["x"], np.degrees(tab["roll"]) / 10, label="roll [10 deg]")
@@ -443,7 +489,15 @@ class Iso3888Result:
         return fig
 
 
-def run(vehicle, *, runner=run_tasks, speed_kmh: float | None = 60.0, search=(40.0, 120.0), tolerance_kmh=1.0, dt=1e-3):
+def run(
+    vehicle,
+    *,
+    runner=run_tasks,
+    speed_kmh: float | None = 60.0,
+    search=(40.0, 120.0),
+    tolerance_kmh=1.0,
+    dt=1e-3,
+):
     """ISO 3888-2 at one speed, or the highest clearing speed by bisection.
 
     Parameters

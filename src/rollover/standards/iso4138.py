@@ -60,7 +60,9 @@ def circle_point(vehicle, radius: float, target_g: float, dt: float = 1e-3) -> d
     turns = SETTLE * speed / (2 * math.pi * radius) + 0.5
     settings = DriverSettings(preview_time=0.6, lead_time=0.25, reaction_delay=0.0)  # steady: no hurry
     driver = PathFollower(vehicle, circle_path(radius, turns), speed, settings)
-    run = simulate(vehicle, straight(SETTLE, speed_hold=False), speed, dt=dt, controller=driver, record_every=10)
+    run = simulate(
+        vehicle, straight(SETTLE, speed_hold=False), speed, dt=dt, controller=driver, record_every=10
+    )
     tab = run.table
     last = tab[tab["t"] >= tab["t"].iloc[-1] - 1.0]
     err = np.abs(driver.log["lateral_error"][-100:]).max()
@@ -181,7 +183,9 @@ class Iso4138Result:
         return fig
 
 
-def run(vehicle, *, runner=run_tasks, radius: float = RADIUS, accelerations_g=ACCELERATIONS_G, dt: float = 1e-3):
+def run(
+    vehicle, *, runner=run_tasks, radius: float = RADIUS, accelerations_g=ACCELERATIONS_G, dt: float = 1e-3
+):
     """ISO 4138, constant radius.
 
     Parameters
@@ -205,5 +209,3 @@ def run(vehicle, *, runner=run_tasks, radius: float = RADIUS, accelerations_g=AC
         raise ValueError(f"the radius must be at least 10 m, got {radius!r}")
     points = runner(circle_point, [(vehicle, float(radius), float(a), dt) for a in accelerations_g])
     return Iso4138Result(vehicle.name, float(radius), points)
-
-

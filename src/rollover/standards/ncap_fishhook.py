@@ -142,7 +142,8 @@ class NcapFishhookResult:
             )
         worst = max(self.runs, key=lambda r: r["max_two_wheel_lift_mm"])
         return (
-            f"no tip-up up to {max(SPEEDS_MPH):g} mph either way: at most {worst['max_two_wheel_lift_mm']:.0f} mm "
+            f"no tip-up up to {max(r['speed_mph'] for r in self.runs):g} mph either way: at most "
+            f"{worst['max_two_wheel_lift_mm']:.0f} mm "
             f"two-wheel lift (limit {TIP_UP_LIFT * 1000:.0f} mm), peak roll "
             f"{max(r['max_roll_deg'] for r in self.runs):.1f} deg; SSF {self.ssf:.2f}"
         )
@@ -168,7 +169,9 @@ class NcapFishhookResult:
             axes[1].plot(tab["t"], tab["two_wheel_lift"] * 1000, style, lw=1, label=label)
         axes[1].axhline(TIP_UP_LIFT * 1000, color="k", lw=0.8, ls=":", label="2 in")
         axes[0].set(xlabel="t [s]", ylabel="roll [deg]", title=f"{self.vehicle}: fishhook 6.5 A")
-        axes[1].set(xlabel="t [s]", ylabel="two-wheel lift [mm]", title="tip-up" if self.tip_up else "no tip-up")
+        axes[1].set(
+            xlabel="t [s]", ylabel="two-wheel lift [mm]", title="tip-up" if self.tip_up else "no tip-up"
+        )
         axes[1].set_ylim(0, max(4 * TIP_UP_LIFT * 1000, 1))
         axes[0].legend(fontsize=6, ncol=2)
         fig.tight_layout()

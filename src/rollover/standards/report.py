@@ -12,7 +12,6 @@ import html
 import math
 from pathlib import Path
 
-
 from .common import png_bytes
 from .tasks import run_tasks
 
@@ -131,20 +130,44 @@ def write_report(vehicle, results: dict, out_dir: str | Path, tilt_angle: float 
     for name, result in results.items():
         d = result.as_dict()
         if name == "ncap-fishhook":
-            rows = _table(d["runs"], ["speed_mph", "direction", "tip_up", "max_roll_deg", "max_two_wheel_lift_mm"])
-            extra = f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg, fishhook amplitude {d['amplitude_deg']:.0f} deg.</p>"
+            rows = _table(
+                d["runs"], ["speed_mph", "direction", "tip_up", "max_roll_deg", "max_two_wheel_lift_mm"]
+            )
+            extra = (
+                f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg, "
+                f"fishhook amplitude {d['amplitude_deg']:.0f} deg.</p>"
+            )
         elif name == "fmvss126":
             rows = _table(
                 d["runs"],
-                ["amplitude_deg", "direction", "yaw_ratio_1s", "yaw_ratio_1_75s", "lateral_displacement_m", "pass", "reason"],
+                [
+                    "amplitude_deg",
+                    "direction",
+                    "yaw_ratio_1s",
+                    "yaw_ratio_1_75s",
+                    "lateral_displacement_m",
+                    "pass",
+                    "reason",
+                ],
             )
             extra = f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg. The model has no ESC.</p>"
         elif name == "iso3888-2":
-            keys = ["speed_kmh", "cleared", "cones_hit", "peak_ay_g", "peak_roll_deg", "peak_abs_ltr", "exit_speed_kmh"]
+            keys = [
+                "speed_kmh",
+                "cleared",
+                "cones_hit",
+                "gates_missed",
+                "peak_ay_g",
+                "peak_roll_deg",
+                "peak_abs_ltr",
+                "exit_speed_kmh",
+            ]
             rows = _table([d], keys)
             extra = f"<p>Vehicle width b = {d['vehicle_width_m']:.2f} m.</p>"
         else:
-            rows = _table(d["points"], ["speed_kmh", "ay_g", "road_wheel_deg", "roll_deg", "sideslip_deg", "held"])
+            rows = _table(
+                d["points"], ["speed_kmh", "ay_g", "road_wheel_deg", "roll_deg", "sideslip_deg", "held"]
+            )
             extra = (
                 f"<p>Understeer gradient {d['understeer_gradient_deg_g']:.2f} deg/g, roll gradient "
                 f"{d['roll_gradient_deg_g']:.2f} deg/g, lateral acceleration limit "
@@ -174,7 +197,7 @@ img {{ max-width: 100%; }}
 <p class="key">Static stability factor SSF = T/2h = <b id="ssf">{ssf:.3f}</b>;
 tilt-table angle (simulated, both wheels of the lower side lifted) = <b id="tilt">{tilt}</b>.</p>
 <h2>Verdicts</h2>{summary}
-{''.join(sections)}
+{"".join(sections)}
 <h2>Parameters</h2>{_params(vehicle)}
 <p>Written by <code>rollover report --vehicle {html.escape(vehicle.name)}</code>; every figure is simulated
 with the full-car model (docs/procedures.md).</p>
@@ -183,5 +206,3 @@ with the full-car model (docs/procedures.md).</p>
     path = out / "report.html"
     path.write_text(page, encoding="utf-8")
     return path
-
-
