@@ -79,3 +79,12 @@ def test_the_page_renders_in_headless_chromium(report, tmp_path):
     iso4138 = results["iso4138"]
     assert re.search(rf"roll gradient {iso4138.roll_gradient:.2f} deg/g", text)
     assert np.isfinite(iso4138.roll_gradient)
+
+
+def test_every_procedures_json_keys_follow_the_cli_rule(report):
+    from rollover.cli._common import plain
+    from test_cli_conventions import key_problems
+
+    _, results, _ = report
+    for name, result in results.items():
+        assert key_problems(plain(result.as_dict())) == [], name
