@@ -522,3 +522,61 @@ MANEUVER_NAMES = (
     "double-lane-change",
     "table",
 )
+
+
+def accelerate_brake(
+    drive_torque: float = 1500.0,
+    brake_torque: float = 2000.0,
+    start: float = 1.0,
+    drive_time: float = 3.0,
+    coast_time: float = 1.0,
+    brake_time: float = 2.0,
+    cycles: int = 2,
+) -> Maneuver:
+    """Straight ahead: drive, coast, brake, coast, repeated (excites the mass estimate).
+
+    Parameters
+    ----------
+    drive_torque : float
+        Total drive torque at the wheels while accelerating [N m].
+    brake_torque : float
+        Total brake torque while braking [N m].
+    start : float
+        Time of the first drive phase [s].
+    drive_time, coast_time, brake_time : float
+        Lengths of the phases [s].
+    cycles : int
+        Number of drive-coast-brake-coast cycles.
+
+    Returns
+    -------
+    Maneuver
+        Drive and brake tables (ramped over 0.2 s), no speed hold, straight handwheel.
+    """
+    for name, value in (
+        ("drive_torque", drive_torque),
+        ("brake_torque", brake_torque),
+        ("drive_time", drive_time),
+        ("coast_time", coast_time),
+        ("brake_time", brake_time),
+    ):
+        _check_positive(name, value)
+    if not (isinstance(cycles, int) and cycles >= 1):
+        raise ManeuverError(f"cycles must be an integer >= 1, got {cycles!r}")
+    ramp = 0.2
+    dt_, dv, bt, bv = [0.0], [0.0], [0.0], [0.0]
+    t0 = start
+    for _ in range(cycles):
+        dt_ += [t0, t0 + ramp, t0 + drive_time, t0 + drive_time + ramp]
+        dv += [0.0, drive_torque, drive_torque, 0.0]
+        b0 = t0 + drive_time + ramp + coast_time
+        bt += [b0, b0 + ramp, b0 + brake_time, b0 + brake_time + ramp]
+        bv += [0.0, brake_torque, brake_torque, 0.0]
+        t0 = b0 + brake_time + ramp + coast_time
+    return Maneuver(
+        "accelerate-brake",
+        drive=profile(dt_, dv),
+        brake=profile(bt, bv),
+        duration=t0 + 1.0,
+        description=f"drive {drive_torque:.0f} N m, brake {brake_torque:.0f} N m, {cycles} cycles",
+    )

@@ -140,9 +140,18 @@ def estimate_cg_cmd(
     Only informative samples update it: |a_y| above --min-ay and below 6 m/s^2 (no tire
     saturation, no lift-off), |roll| above 0.5 deg, |roll rate| below 20 deg/s; the log
     needs several seconds of cornering at 0.15-0.6 g (a steady turn or a slow slalom).
-    The roll axis is the vehicle geometry's (on the ground for the full car).
+    The roll axis is the vehicle geometry's (on the ground for the full car); the roll comes
+    from the four suspension-deflection sensors (the tires' share added).
+
+    The mass comes first, from the drive and brake torques against the wheel-speed
+    acceleration driving straight (columns drive_torque, brake_torque; |dv/dt| > 0.5 m/s^2):
+    a few seconds of accelerating and braking pin it within a few per cent. Without them
+    the mass is the vehicle file's, and a payload reads as a raised CG.
     """
     from ..estimation.cg_height import RlsSettings
+    import numpy as np
+
+    from ..estimation.mass import estimate_mass
     from ..estimation.runner import cg_height_summary, estimate_cg_height
     from ..io import write_table
     from ..logs import parse_pairs, read_log
@@ -159,8 +168,18 @@ def estimate_cg_cmd(
         )
         data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
+            mass = estimate_mass(data, vehicle)
             est = estimate_cg_height(
-                data, vehicle, settings, bank=None if bank is None else math.radians(bank)
+                data,
+                vehicle,
+                settings,
+                bank=None if bank is None else math.radians(bank),
+                mass=mass["mass"].to_numpy(),
+            )
+            est["mass"] = mass["mass"].to_numpy()
+            est["mass_sigma"] = mass["mass_sigma"].to_numpy()
+            est.attrs["mass_informative_s"] = float(
+                np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[mass["mass_excited"].to_numpy()].sum()
             )
         columns = [
             "t",
@@ -170,11 +189,20 @@ def estimate_cg_cmd(
             "ssf",
             "excited",
             "valid",
+            "mass",
+            "mass_sigma",
         ]
         write_table(est[columns], out)
     except user_errors() as exc:
         fail(exc)
-    summary = {**cg_height_summary(est, vehicle), "out": out}
+    summary = {
+        **cg_height_summary(est, vehicle),
+        "final_mass_kg": float(est["mass"].iloc[-1]),
+        "final_mass_sigma_kg": float(est["mass_sigma"].iloc[-1]),
+        "mass_informative_s": est.attrs["mass_informative_s"],
+        "vehicle_mass_kg": vehicle.body.mass,
+        "out": out,
+    }
     if not summary["informative"]:
         err_console.print(
             "warning: the log was never informative enough (no sample with |a_y| in "
@@ -195,6 +223,8 @@ def estimate_cg_cmd(
         f"the ground (SSF {summary['static_stability_factor']:.2f}; "
         f"roll axis from the {summary['roll_axis_source']}) "
         f"after {summary['updates']} updates, informative {summary['informative_s']:.1f} s (vehicle file: "
-        f"{summary['vehicle_cg_height_m']:.3f} m) -> {out}",
+        f"{summary['vehicle_cg_height_m']:.3f} m); mass {summary['final_mass_kg']:.0f} +- "
+        f"{summary['final_mass_sigma_kg']:.0f} kg, informative {summary['mass_informative_s']:.1f} s "
+        f"(vehicle file: {summary['vehicle_mass_kg']:.0f} kg) -> {out}",
         highlight=False,
     )

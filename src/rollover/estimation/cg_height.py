@@ -34,7 +34,8 @@ from ..units import GRAVITY
 
 # state slots
 THETA, COV, ALARM, RATE_FILTERED, ACCEL_FILTERED, PREV_RATE, UPDATES = range(7)
-N_RLS = 7
+RESIDUAL_VAR, INFORMATION, PRIOR_WEIGHT = range(7, 10)  # the honest sigma's running sums
+N_RLS = 10
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,13 @@ class RlsSettings:
         Initial estimate [m].
     prior_covariance : float
         Initial covariance [m^2] of the normalised regression.
+    correlation_samples : float
+        Samples over which the regression's residuals are correlated: the data's variance
+        R / sum(psi^2) is inflated by it (at 100 Hz the model-error residuals of a roll
+        transient last about half a second).
+    model_error : float
+        Relative floor of the sigma [-]: the nominal roll stiffness, damping and the
+        accelerometer's bias stay in every estimate (about 2 % of the height on the thesis car).
     """
 
     formulation: int = 2
@@ -96,6 +104,8 @@ class RlsSettings:
     tau: float = 0.05
     prior: float = 0.5
     prior_covariance: float = 0.03**2
+    correlation_samples: float = 50.0
+    model_error: float = 0.02
 
     def __post_init__(self) -> None:
         if self.formulation not in (1, 2):
@@ -115,6 +125,8 @@ class RlsSettings:
             "tau",
             "prior",
             "prior_covariance",
+            "correlation_samples",
+            "model_error",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -177,12 +189,51 @@ def rls_step(
     if variable:
         state[ALARM] = max(state[ALARM] + abs(e) / max(abs(psi), 0.02) - alarm_d, 0.0)
         lam = lam_small if state[ALARM] > alarm_h else lam_large
+    # the honest sigma's sums: residual variance (the a-priori residual, seeded by the first)
+    # and the data's information, both with the same forgetting
+    if state[UPDATES] == 0.0:
+        state[RESIDUAL_VAR] = e * e
+        state[PRIOR_WEIGHT] = 1.0
+    else:
+        state[RESIDUAL_VAR] = lam * state[RESIDUAL_VAR] + (1.0 - lam) * e * e
+    state[INFORMATION] = lam * state[INFORMATION] + psi * psi
+    state[PRIOR_WEIGHT] *= lam
     p = state[COV]
     gain = p * psi / (lam + psi * p * psi)  # (33)
     state[COV] = (p - p * psi * psi * p / (lam + psi * p * psi)) / lam  # (34)
     state[THETA] += gain * e  # (35)
     state[UPDATES] += 1.0
     return lam
+
+
+def loaded_roll_inertia(
+    mass: float, cg_height: float, roll_inertia: float, loaded_mass: float, loaded_cg_height: float
+) -> float:
+    """Roll inertia about the CG once a payload has changed the mass and the CG height.
+
+    The payload ``loaded_mass - mass`` is a point mass at the height that moves the CG from
+    ``cg_height`` to ``loaded_cg_height``; the empty car's inertia is moved to the new CG
+    (parallel axes), as :class:`rollover.mismatch.MismatchDraw` builds a truth vehicle. A
+    payload lighter than 1 kg, or a lighter car, leaves the inertia as it is.
+
+    Parameters
+    ----------
+    mass, cg_height, roll_inertia : float
+        The nominal vehicle's mass [kg], CG height [m] and roll inertia [kg m^2].
+    loaded_mass, loaded_cg_height : float
+        The loaded vehicle's mass [kg] and CG height [m].
+
+    Returns
+    -------
+    float
+        Roll inertia [kg m^2].
+    """
+    payload = loaded_mass - mass
+    if not payload > 1.0:
+        return roll_inertia
+    dz = loaded_cg_height - cg_height
+    arm = max(min(loaded_mass * dz / payload - dz, 2.0), -2.0)  # payload above the new CG
+    return roll_inertia + mass * dz**2 + payload * arm**2
 
 
 class CgHeightEstimator:
@@ -209,8 +260,20 @@ class CgHeightEstimator:
 
     @property
     def sigma(self) -> float:
-        """Standard deviation of the estimate [m], from the RLS covariance."""
-        return math.sqrt(max(float(self.state[COV]), 0.0))
+        """Standard deviation of the estimate [m], calibrated on the residuals.
+
+        The prior's variance (forgotten as the data come in) combined with the data's,
+        R_hat N_c / sum(psi^2) (R_hat the running residual variance, N_c the residuals'
+        correlation length in samples), plus the model-error share of the height. Before
+        the first update it is the prior's sigma.
+        """
+        s, st = self.settings, self.state
+        if st[UPDATES] == 0.0:
+            return math.sqrt(s.prior_covariance)
+        prior_info = st[PRIOR_WEIGHT] / max(s.prior_covariance, 1e-12)
+        data_info = st[INFORMATION] / max(st[RESIDUAL_VAR] * s.correlation_samples, 1e-12)
+        var = 1.0 / max(prior_info + data_info, 1e-12)
+        return math.sqrt(var + (s.model_error * abs(float(st[THETA]))) ** 2)
 
     def is_excited(self, roll: float, roll_rate: float, lateral_acceleration: float) -> bool:
         """Whether a sample is informative enough to update the estimate.
@@ -251,7 +314,9 @@ class CgHeightEstimator:
         """Number of samples that updated the estimate."""
         return int(self.state[UPDATES])
 
-    def step(self, t: float, roll: float, roll_rate: float, lateral_acceleration: float) -> float:
+    def step(
+        self, t: float, roll: float, roll_rate: float, lateral_acceleration: float, mass: float | None = None
+    ) -> float:
         """Take one sample and return the current estimate.
 
         Parameters
@@ -264,6 +329,9 @@ class CgHeightEstimator:
             Roll rate [rad/s].
         lateral_acceleration : float
             Lateral acceleration a_y [m/s^2].
+        mass : float, optional
+            The vehicle's mass [kg] (an estimate of it); default the model's. The roll inertia
+            follows it and the current height as a payload would (:func:`loaded_roll_inertia`).
 
         Returns
         -------
@@ -279,6 +347,8 @@ class CgHeightEstimator:
         saved = self.state.copy()
         if not self.excited:
             lateral_acceleration = math.nan  # the derivative filter still runs, no update
+        m = p.mass if mass is None or not math.isfinite(mass) or mass <= 0 else float(mass)
+        inertia = loaded_roll_inertia(p.mass, p.cg_height, p.roll_inertia, m, self.cg_height)
         variable = s.forgetting == "variable"
         lam_fixed = 1.0 if variable else float(s.forgetting)
         self.forgetting_used = rls_step(
@@ -287,10 +357,10 @@ class CgHeightEstimator:
             roll,
             roll_rate,
             lateral_acceleration,
-            p.mass,
+            m,
             p.roll_stiffness,
             0.5 * p.damping * p.spring_spacing**2,
-            p.roll_inertia,
+            inertia,
             -1.0 if p.gravity_arm is None else p.gravity_arm,
             s.formulation,
             variable,

@@ -282,12 +282,51 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 1.0, tilt_lag: float = 0
     return out
 
 
+def suspension_roll(log: pd.DataFrame, vehicle: Vehicle) -> np.ndarray:
+    """Body roll from the four suspension-deflection sensors, the tires' share added.
+
+    Each axle's suspension roll is asin((left - right) / track) (compression positive, a
+    roll to the right compresses the left); the tires, in series, deflect under the same
+    roll moment, adding K_susp / K_tire of it (springs' local rate and bars against the
+    tires' vertical stiffness, from the vehicle file). Unlike the tilt sensor it does not read
+    the sideslip's rate, so it holds in transients; it is the roll relative to the road.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log with ``meas_susp_fl``, ``meas_susp_fr``, ``meas_susp_rr``, ``meas_susp_rl``.
+    vehicle : Vehicle
+        The vehicle (tracks, roll stiffness of springs and bars, tire stiffness).
+
+    Returns
+    -------
+    numpy.ndarray
+        Roll [rad] per sample (NaN where a reading is missing).
+    """
+    from ..mismatch import axle_roll_stiffness
+
+    sf, bf, sr, br = axle_roll_stiffness(vehicle)
+    kt = vehicle.tire.vertical_stiffness
+    b = vehicle.body
+    rolls = []
+    for (left, right), track, k_susp in (
+        (("fl", "fr"), b.track_front, sf + bf),
+        (("rl", "rr"), b.track_rear, sr + br),
+    ):
+        dl = log[f"meas_susp_{left}"].to_numpy(dtype=float)
+        dr = log[f"meas_susp_{right}"].to_numpy(dtype=float)
+        k_tire = 0.5 * kt * track**2
+        rolls.append(-np.arcsin(np.clip((dl - dr) / track, -1.0, 1.0)) * (1.0 + k_susp / k_tire))
+    return 0.5 * (rolls[0] + rolls[1])
+
+
 def estimate_cg_height(
     log: pd.DataFrame,
     vehicle: Vehicle,
     settings: RlsSettings | None = None,
-    roll_source: str = "tilt",
+    roll_source: str = "suspension",
     bank: float | None = None,
+    mass: float | np.ndarray | None = None,
 ) -> pd.DataFrame:
     """CG height above the ground over a log: a roll observer feeding the RLS of Rajamani V.
 
@@ -301,11 +340,18 @@ def estimate_cg_height(
         RLS settings; the physical bounds default to :func:`cg_height_bounds`; without
         settings the prior is the vehicle file's CG height with a sigma of 10 cm.
     roll_source : str
-        Where the roll comes from: ``tilt`` (:func:`tilt_roll`, the default: model-free),
+        Where the roll comes from: ``suspension`` (:func:`suspension_roll`, the default: it
+        holds in transients), ``tilt`` (:func:`tilt_roll`: model-free, but the tilt sensor reads
+        the sideslip's rate and the estimate runs 15-25 % low in a sine with dwell),
         any observer of :func:`estimate` (``kinematic`` ...), or ``truth`` for a log's
         ``roll`` column.
     bank : float, optional
         Known road bank [rad].
+    mass : float or numpy.ndarray, optional
+        The vehicle's mass [kg], fixed or per sample (from :func:`rollover.estimation.mass.estimate_mass`);
+        default the vehicle file's. The roll moment is m a_y h: a payload the estimator is not told
+        about reads as a CG raised by the payload's share of the mass. The roll inertia moves with
+        the mass and the estimate as a payload would (:func:`rollover.estimation.cg_height.loaded_roll_inertia`).
 
     Returns
     -------
@@ -333,6 +379,10 @@ def estimate_cg_height(
         if "roll" not in log.columns:
             raise EstimationError("roll_source 'truth' needs a 'roll' column")
         roll = log["roll"].to_numpy(dtype=float)
+    elif roll_source == "suspension":
+        if not {"meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl"} <= set(log.columns):
+            raise EstimationError("roll_source 'suspension' needs the four meas_susp_* columns")
+        roll = suspension_roll(log, vehicle)
     elif roll_source == "tilt":
         if "meas_tilt" not in log.columns:
             raise EstimationError("roll_source 'tilt' needs a 'meas_tilt' column")
@@ -341,6 +391,7 @@ def estimate_cg_height(
         roll = estimate(log, roll_source, vehicle, bank=bank)["roll"].to_numpy()
     banks = _bank_series(log, bank)
     n = len(t)
+    masses = np.full(n, vehicle.body.mass) if mass is None else np.broadcast_to(np.asarray(mass, dtype=float), (n,))
     h = np.empty(n)
     sigma = np.empty(n)
     lam = np.empty(n)
@@ -350,7 +401,7 @@ def estimate_cg_height(
         if not math.isnan(a) and not math.isnan(roll[k]):
             # the body accelerometer's gravity share removed: the road-plane lateral force
             a = (a - GRAVITY * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
-        h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a)
+        h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a, mass=masses[k])
         sigma[k] = rls.sigma
         lam[k] = rls.forgetting_used
         excited[k] = rls.excited
