@@ -148,9 +148,9 @@ def estimate_cg_cmd(
     a few seconds of accelerating and braking pin it within a few per cent. Without them
     the mass is the vehicle file's, and a payload reads as a raised CG.
     """
-    from ..estimation.cg_height import RlsSettings
     import numpy as np
 
+    from ..estimation.cg_height import RlsSettings
     from ..estimation.mass import estimate_mass
     from ..estimation.runner import cg_height_summary, estimate_cg_height
     from ..io import write_table
@@ -179,7 +179,9 @@ def estimate_cg_cmd(
             est["mass"] = mass["mass"].to_numpy()
             est["mass_sigma"] = mass["mass_sigma"].to_numpy()
             est.attrs["mass_informative_s"] = float(
-                np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[mass["mass_excited"].to_numpy()].sum()
+                np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[
+                    mass["mass_excited"].to_numpy()
+                ].sum()
             )
         columns = [
             "t",

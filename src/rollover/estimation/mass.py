@@ -77,13 +77,13 @@ class MassSettings:
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
         for name in (
-        "min_acceleration",
-        "min_speed",
-        "max_handwheel",
-        "max_lateral_acceleration",
-        "max_yaw_rate",
-        "model_error",
-    ):
+            "min_acceleration",
+            "min_speed",
+            "max_handwheel",
+            "max_lateral_acceleration",
+            "max_yaw_rate",
+            "model_error",
+        ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
@@ -208,7 +208,9 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
     grade = np.zeros(n)
     excited = np.zeros(n, dtype=bool)
     if not {"drive_torque", "brake_torque", "meas_vx"} <= set(log.columns):
-        return pd.DataFrame({"t": t, "mass": mass, "mass_sigma": sigma, "grade": grade, "mass_excited": excited})
+        return pd.DataFrame(
+            {"t": t, "mass": mass, "mass_sigma": sigma, "grade": grade, "mass_excited": excited}
+        )
     drive = log["drive_torque"].to_numpy(dtype=float)
     brake = log["brake_torque"].to_numpy(dtype=float)
     # the wheels' surface speed over (1 + slip): the car's speed

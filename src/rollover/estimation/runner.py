@@ -351,7 +351,8 @@ def estimate_cg_height(
         The vehicle's mass [kg], fixed or per sample (from :func:`rollover.estimation.mass.estimate_mass`);
         default the vehicle file's. The roll moment is m a_y h: a payload the estimator is not told
         about reads as a CG raised by the payload's share of the mass. The roll inertia moves with
-        the mass and the estimate as a payload would (:func:`rollover.estimation.cg_height.loaded_roll_inertia`).
+        the mass and the estimate as a payload would
+        (:func:`rollover.estimation.cg_height.loaded_roll_inertia`).
 
     Returns
     -------
@@ -391,7 +392,11 @@ def estimate_cg_height(
         roll = estimate(log, roll_source, vehicle, bank=bank)["roll"].to_numpy()
     banks = _bank_series(log, bank)
     n = len(t)
-    masses = np.full(n, vehicle.body.mass) if mass is None else np.broadcast_to(np.asarray(mass, dtype=float), (n,))
+    masses = (
+        np.full(n, vehicle.body.mass)
+        if mass is None
+        else np.broadcast_to(np.asarray(mass, dtype=float), (n,))
+    )
     h = np.empty(n)
     sigma = np.empty(n)
     lam = np.empty(n)
