@@ -13,9 +13,17 @@ from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
 from rollover.driver import Maneuver, profile
-from rollover.estimation.cg_height import CgHeightEstimator, RlsSettings, loaded_roll_inertia
+from rollover.estimation.cg_height import ACCEL_FILTERED, CgHeightEstimator, RlsSettings, loaded_roll_inertia
 from rollover.estimation.mass import estimate_mass, wheel_force
-from rollover.estimation.runner import cg_height_bounds, cg_height_summary, estimate_cg_height
+from rollover.estimation.runner import (
+    cg_height_bounds,
+    cg_height_summary,
+    effective_roll_damping,
+    estimate_cg_height,
+    suspension_near_stops,
+    suspension_roll,
+    suspension_roll_gains,
+)
 from rollover.mismatch import MismatchDraw
 from rollover.models.roll_plane import RollPlaneParams
 from rollover.sensors import with_measurements
@@ -203,15 +211,67 @@ def test_cg_height_of_a_loaded_car_with_the_estimated_mass(thesis, loaded, maneu
     h = truth.body.cg_height
     after = _seconds_of(np.abs(log["ay"].to_numpy()) > 2.0, log["t"].to_numpy()) >= 5.0
     err = np.abs(est["cg_height"].to_numpy()[after] - h) / h
-    # measured on seeds 1-6 (not this draw): 1.4-4.8 % low in steady cornering, 2-6 % in the
-    # sine with dwell (the issue's 3 % is not met everywhere); without the mass the payload
-    # read 11-13 % high, with the tilt roll the sine with dwell 13-24 % low
-    assert after.any() and err.max() < 0.07
+    # the issue's goal: within 3 % after 5 s of |a_y| > 2 m/s^2 (measured on this draw 1.1 %
+    # steady, 1.6 % sine with dwell; on seeds 1-6 of the report at most 2.6 % and 3.6 %);
+    # told the file's mass the payload read 11-13 % high, with the tilt roll the sine with
+    # dwell read 13-24 % low
+    assert after.any() and err.max() < 0.03
     excited = est["excited"].to_numpy()
     inside = np.abs(est["cg_height"].to_numpy() - h) <= 3 * est["cg_height_sigma"].to_numpy()
     assert inside[excited].mean() >= 0.95
     nominal = estimate_cg_height(log, thesis)  # told the file's mass: the payload reads as height
     assert abs(nominal["cg_height"].iloc[-1] - h) > abs(est["cg_height"].iloc[-1] - h)
+
+
+def test_a_violent_double_lane_change_holds_the_estimate_and_says_so(thesis, loaded):
+    """The ISO DLC lifts wheels and hits the bump stops: little of it is informative."""
+    truth, drive = loaded
+    mass = float(estimate_mass(drive, thesis)["mass"].iloc[-1])
+    one = M.double_lane_change(truth, 50 * KMH)
+    t, v = one.steer
+    times = np.concatenate([t + (t[-1] + 1.0) * i for i in range(3)])
+    times, idx = np.unique(times, return_index=True)
+    man = Maneuver("dlc-x3", steer=profile(times, np.tile(v, 3)[idx]), duration=22, speed_hold=True)
+    log = with_measurements(simulate(truth, man, 50 * KMH).table, seed=13)
+    est = estimate_cg_height(log, thesis, mass=mass)
+    h = truth.body.cg_height
+    prior_error = abs(thesis.body.cg_height - h)
+    # measured: 59 informative samples of 2200, the estimate within 1 cm of the prior's error
+    assert est["excited"].sum() < 200
+    assert (np.abs(est["cg_height"] - h) <= prior_error + 0.02).all()
+    assert est["cg_height_sigma"].iloc[-1] > 0.05  # it says how little it knows
+    excited = est["excited"].to_numpy()
+    inside = np.abs(est["cg_height"].to_numpy() - h) <= 3 * est["cg_height_sigma"].to_numpy()
+    assert inside[excited].mean() >= 0.95
+
+
+def test_gates_near_the_stops_and_in_a_violent_reversal(thesis):
+    log = pd.DataFrame(
+        {
+            "meas_susp_fl": [0.0, 0.7 * thesis.suspension.bump_travel + 1e-3, 0.0],
+            "meas_susp_fr": [0.0, 0.0, -0.7 * thesis.suspension.rebound_travel - 1e-3],
+            "meas_susp_rr": [0.0, 0.0, 0.0],
+            "meas_susp_rl": [0.0, 0.0, 0.0],
+        }
+    )
+    assert suspension_near_stops(log, thesis, 0.7).tolist() == [False, True, True]
+    rls = CgHeightEstimator(RollPlaneParams.table_i(), RlsSettings())
+    rls.state[ACCEL_FILTERED] = 3.0  # rad/s^2: the roll rate reversing
+    assert not rls.is_excited(2 * DEG, 0.0, 3.0)
+
+
+def test_suspension_roll_and_the_effective_damping_are_the_series_tires(thesis):
+    log = simulate(thesis, M.constant_steer(40 * DEG, duration=6), 60 * KMH).table
+    log = log.assign(**{f"meas_susp_{c}": log[f"susp_defl_{c}"] for c in ("fl", "fr", "rr", "rl")})
+    roll = suspension_roll(log, thesis)
+    # the body's roll relative to the road, tires included: within 1 % at the held steer
+    assert roll[-1] == pytest.approx(log["roll"].iloc[-1], rel=0.01)
+    gains = suspension_roll_gains(thesis)
+    b, s = thesis.body, thesis.suspension
+    c = s.damping_front * b.track_front**2 / 2 / gains[0] ** 2
+    c += s.damping_rear * b.track_rear**2 / 2 / gains[1] ** 2
+    assert effective_roll_damping(thesis) == pytest.approx(c)
+    assert 0.4 < c / (0.5 * (s.damping_front + s.damping_rear) * thesis.track**2) < 0.6
 
 
 def test_loaded_roll_inertia_is_the_mismatch_payloads(thesis):

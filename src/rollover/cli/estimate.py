@@ -138,8 +138,12 @@ def estimate_cg_cmd(
     """Estimate the CG height above the ground online from a sensor LOG (Rajamani section V).
 
     Only informative samples update it: |a_y| above --min-ay and below 6 m/s^2 (no tire
-    saturation, no lift-off), |roll| above 0.5 deg, |roll rate| below 20 deg/s; the log
-    needs several seconds of cornering at 0.15-0.6 g (a steady turn or a slow slalom).
+    saturation, no lift-off), |roll| above 0.5 deg, |roll rate| below 20 deg/s, the roll
+    acceleration below 2 rad/s^2 and every suspension within 70 % of its travel; the log
+    needs several seconds of cornering at 0.15-0.6 g (a steady turn, a slow slalom, a sine
+    with dwell below lift-off). A violent maneuver (the ISO lane change, the README's sine
+    with dwell that lifts wheels) carries well under a second of such samples: the estimate
+    stays near the prior and its sigma says so.
     The roll axis is the vehicle geometry's (on the ground for the full car); the roll comes
     from the four suspension-deflection sensors (the tires' share added).
 

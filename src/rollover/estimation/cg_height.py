@@ -70,6 +70,15 @@ class RlsSettings:
         No update while |roll rate| exceeds this [rad/s]: 0.35 rad/s (20 deg/s) keeps
         the regression out of the fast transients where the damping and inertia terms,
         known only nominally, outweigh the stiffness term.
+    max_roll_acceleration : float
+        No update while the filtered roll acceleration exceeds this [rad/s^2]: where the roll
+        rate crosses zero in a violent reversal (a double lane change) the rate gate passes
+        while the inertia term, known only nominally and seen through the derivative's lag,
+        carries a third of the moment.
+    max_travel_share : float
+        No update while a suspension deflection (the log's ``meas_susp_*``) uses more than this
+        share of its bump or rebound travel [-]: on the stops the roll stiffness is no longer
+        the springs' and bars' (and a wheel about to lift has run out of rebound).
     min_height, max_height : float
         Physical bounds of the estimate [m] (-inf, inf: none): an update that would leave them is rejected
         (the estimate holds, :attr:`CgHeightEstimator.rejected` counts it). The runner sets
@@ -80,6 +89,11 @@ class RlsSettings:
         Initial estimate [m].
     prior_covariance : float
         Initial covariance [m^2] of the normalised regression.
+    regression_noise : float
+        Standard deviation of the normalised regression's residual [m] that weighs the data
+        against the prior (Rajamani's RLS takes 1, which with a prior of +-10 cm holds the prior
+        for hundreds of samples: in a double lane change, with 1-2 s of informative samples,
+        the estimate moved a quarter of the way). 1 keeps the paper's behaviour.
     correlation_samples : float
         Samples over which the regression's residuals are correlated: the data's variance
         R / sum(psi^2) is inflated by it (at 100 Hz the model-error residuals of a roll
@@ -99,11 +113,14 @@ class RlsSettings:
     min_roll: float = 0.5 * math.pi / 180.0
     max_lateral_acceleration: float = 6.0
     max_roll_rate: float = 0.35
+    max_roll_acceleration: float = 2.0
+    max_travel_share: float = 0.7
     min_height: float = 0.0
     max_height: float = math.inf
     tau: float = 0.05
     prior: float = 0.5
     prior_covariance: float = 0.03**2
+    regression_noise: float = 1.0
     correlation_samples: float = 50.0
     model_error: float = 0.02
 
@@ -127,11 +144,18 @@ class RlsSettings:
             "prior_covariance",
             "correlation_samples",
             "model_error",
+            "regression_noise",
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        for name in ("max_lateral_acceleration", "max_roll_rate", "max_height"):
+        for name in (
+            "max_lateral_acceleration",
+            "max_roll_rate",
+            "max_roll_acceleration",
+            "max_height",
+            "max_travel_share",
+        ):
             v = getattr(self, name)
             if math.isnan(v) or v <= 0:
                 raise ValueError(f"{name} must be > 0, got {v!r}")
@@ -162,6 +186,7 @@ def rls_step(
     alarm_h,
     min_ay,
     tau,
+    noise_var=1.0,
 ):
     """One sample of the CG-height RLS; returns the forgetting factor used (0 if no update)."""
     # filtered derivative of the roll rate, s/(tau s + 1), by exact first-order discretisation
@@ -199,8 +224,8 @@ def rls_step(
     state[INFORMATION] = lam * state[INFORMATION] + psi * psi
     state[PRIOR_WEIGHT] *= lam
     p = state[COV]
-    gain = p * psi / (lam + psi * p * psi)  # (33)
-    state[COV] = (p - p * psi * psi * p / (lam + psi * p * psi)) / lam  # (34)
+    gain = p * psi / (lam * noise_var + psi * p * psi)  # (33), with the residual's variance
+    state[COV] = (p - p * psi * psi * p / (lam * noise_var + psi * p * psi)) / lam  # (34)
     state[THETA] += gain * e  # (35)
     state[UPDATES] += 1.0
     return lam
@@ -290,8 +315,8 @@ class CgHeightEstimator:
         Returns
         -------
         bool
-            |a_y| and |roll| above their thresholds, |a_y| below the ceiling and the roll
-            rate bounded (see :class:`RlsSettings`).
+            |a_y| and |roll| above their thresholds, |a_y| below the ceiling, the roll rate
+            and the (filtered, last sample's) roll acceleration bounded (see :class:`RlsSettings`).
         """
         s = self.settings
         if math.isnan(roll) or math.isnan(lateral_acceleration):
@@ -302,6 +327,7 @@ class CgHeightEstimator:
             s.min_lateral_acceleration < a < s.max_lateral_acceleration
             and abs(roll) > s.min_roll
             and rate < s.max_roll_rate
+            and abs(self.state[ACCEL_FILTERED]) < s.max_roll_acceleration
         )
 
     @property
@@ -315,7 +341,14 @@ class CgHeightEstimator:
         return int(self.state[UPDATES])
 
     def step(
-        self, t: float, roll: float, roll_rate: float, lateral_acceleration: float, mass: float | None = None
+        self,
+        t: float,
+        roll: float,
+        roll_rate: float,
+        lateral_acceleration: float,
+        mass: float | None = None,
+        roll_stiffness: float | None = None,
+        roll_damping: float | None = None,
     ) -> float:
         """Take one sample and return the current estimate.
 
@@ -332,6 +365,12 @@ class CgHeightEstimator:
         mass : float, optional
             The vehicle's mass [kg] (an estimate of it); default the model's. The roll inertia
             follows it and the current height as a payload would (:func:`loaded_roll_inertia`).
+        roll_stiffness : float, optional
+            The roll stiffness [N m/rad] at that load (progressive springs stiffen under a
+            payload); default the model's.
+        roll_damping : float, optional
+            The roll damping [N m s/rad] the body's roll rate sees; default the model's
+            (0.5 c l_s^2).
 
         Returns
         -------
@@ -358,8 +397,8 @@ class CgHeightEstimator:
             roll_rate,
             lateral_acceleration,
             m,
-            p.roll_stiffness,
-            0.5 * p.damping * p.spring_spacing**2,
+            p.roll_stiffness if roll_stiffness is None else float(roll_stiffness),
+            0.5 * p.damping * p.spring_spacing**2 if roll_damping is None else float(roll_damping),
             inertia,
             -1.0 if p.gravity_arm is None else p.gravity_arm,
             s.formulation,
@@ -371,6 +410,7 @@ class CgHeightEstimator:
             s.alarm_h,
             s.min_lateral_acceleration,
             s.tau,
+            s.regression_noise**2,
         )
         if self.excited and not s.min_height <= self.state[THETA] <= s.max_height:
             # a physically impossible value is never the estimate: the update is rejected

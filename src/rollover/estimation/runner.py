@@ -282,7 +282,7 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 1.0, tilt_lag: float = 0
     return out
 
 
-def suspension_roll(log: pd.DataFrame, vehicle: Vehicle) -> np.ndarray:
+def suspension_roll(log: pd.DataFrame, vehicle: Vehicle, gains=None) -> np.ndarray:
     """Body roll from the four suspension-deflection sensors, the tires' share added.
 
     Each axle's suspension roll is asin((left - right) / track) (compression positive, a
@@ -297,27 +297,159 @@ def suspension_roll(log: pd.DataFrame, vehicle: Vehicle) -> np.ndarray:
         Normalised log with ``meas_susp_fl``, ``meas_susp_fr``, ``meas_susp_rr``, ``meas_susp_rl``.
     vehicle : Vehicle
         The vehicle (tracks, roll stiffness of springs and bars, tire stiffness).
+    gains : tuple of numpy.ndarray or float, optional
+        Front and rear body roll per suspension roll (per sample, for a changing load);
+        default :func:`suspension_roll_gains` of the vehicle.
 
     Returns
     -------
     numpy.ndarray
         Roll [rad] per sample (NaN where a reading is missing).
     """
+    b = vehicle.body
+    if gains is None:
+        gains = suspension_roll_gains(vehicle)
+    rolls = []
+    for (left, right), track, gain in (
+        (("fl", "fr"), b.track_front, gains[0]),
+        (("rl", "rr"), b.track_rear, gains[1]),
+    ):
+        dl = log[f"meas_susp_{left}"].to_numpy(dtype=float)
+        dr = log[f"meas_susp_{right}"].to_numpy(dtype=float)
+        rolls.append(-np.arcsin(np.clip((dl - dr) / track, -1.0, 1.0)) * gain)
+    return 0.5 * (rolls[0] + rolls[1])
+
+
+def loaded_vehicle(vehicle: Vehicle, mass: float) -> Vehicle:
+    """The vehicle carrying ``mass - vehicle mass`` as sprung payload at its CG.
+
+    The springs are progressive: a payload compresses them into a stiffer range, raising the
+    roll stiffness and the suspension's share of the roll (2-4 % for 300 kg on the thesis car).
+    The CG height is left as it is (it is what the estimator is after).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The nominal vehicle.
+    mass : float
+        The loaded mass [kg].
+
+    Returns
+    -------
+    Vehicle
+        The vehicle itself when the mass is within 1 kg of its own or the springs cannot carry it.
+    """
+    from ..vehicle import VehicleError
+
+    b = vehicle.body
+    payload = float(mass) - b.mass
+    if not math.isfinite(payload) or abs(payload) < 1.0:
+        return vehicle
+    try:
+        loaded = vehicle.with_changes(body={"mass": b.mass + payload, "sprung_mass": b.sprung_mass + payload})
+        loaded.static_compressions  # noqa: B018 (the springs must carry it)
+    except (VehicleError, ValueError):
+        return vehicle
+    return loaded
+
+
+def effective_roll_damping(vehicle: Vehicle) -> float:
+    """The roll damping the body's roll rate sees through the tires [N m s/rad].
+
+    A damper in parallel with the suspension's roll stiffness K_s, in series with the tires'
+    K_t, acts at low frequency as C_s / (1 + K_s / K_t)^2: the damper moves with the
+    suspension's share of the roll only, and its moment reaches the road through the tires'
+    deflection. On the thesis car that is 0.48 of C_s; a regression of the full car's roll
+    moment on the roll rate and acceleration finds 0.44-0.53 (docs/estimation.md).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    float
+        Sum over the axles of c_axle T^2 / 2 / gain^2.
+    """
+    b, s = vehicle.body, vehicle.suspension
+    gains = suspension_roll_gains(vehicle)
+    return (
+        s.damping_front * b.track_front**2 / 2 / gains[0] ** 2
+        + s.damping_rear * b.track_rear**2 / 2 / gains[1] ** 2
+    )
+
+
+class _LoadedModels:
+    """Roll stiffness, damping and suspension-roll gains at a mass, cached in 5 kg steps."""
+
+    def __init__(self, vehicle: Vehicle) -> None:
+        self.vehicle = vehicle
+        self.cache: dict[int, tuple[float, float, float, float]] = {}
+
+    def at(self, mass: float) -> tuple[float, float, float, float]:
+        """(roll stiffness, roll damping, front and rear suspension-roll gains) at ``mass``."""
+        key = round(mass / 5.0)
+        if key not in self.cache:
+            v = loaded_vehicle(self.vehicle, key * 5.0)
+            self.cache[key] = (
+                RollPlaneParams.from_vehicle(v).roll_stiffness,
+                effective_roll_damping(v),
+                *suspension_roll_gains(v),
+            )
+        return self.cache[key]
+
+
+def suspension_near_stops(log: pd.DataFrame, vehicle: Vehicle, share: float) -> np.ndarray:
+    """Whether any suspension deflection reading uses more than ``share`` of its travel.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log; without the ``meas_susp_*`` columns nothing is near the stops.
+    vehicle : Vehicle
+        The vehicle (bump and rebound travel beyond static).
+    share : float
+        Share of the travel [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean per sample.
+    """
+    n = len(log)
+    near = np.zeros(n, dtype=bool)
+    s = vehicle.suspension
+    for corner in ("fl", "fr", "rr", "rl"):
+        col = f"meas_susp_{corner}"
+        if col in log.columns:
+            d = log[col].to_numpy(dtype=float)
+            near |= (d > share * s.bump_travel) | (d < -share * s.rebound_travel)
+    return near
+
+
+def suspension_roll_gains(vehicle: Vehicle) -> tuple[float, float]:
+    """Body roll per suspension roll, front and rear: 1 + K_susp / K_tire per axle.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (springs' local rate at its static load, bars, tire stiffness).
+
+    Returns
+    -------
+    tuple of float
+        ``(front, rear)``.
+    """
     from ..mismatch import axle_roll_stiffness
 
     sf, bf, sr, br = axle_roll_stiffness(vehicle)
     kt = vehicle.tire.vertical_stiffness
     b = vehicle.body
-    rolls = []
-    for (left, right), track, k_susp in (
-        (("fl", "fr"), b.track_front, sf + bf),
-        (("rl", "rr"), b.track_rear, sr + br),
-    ):
-        dl = log[f"meas_susp_{left}"].to_numpy(dtype=float)
-        dr = log[f"meas_susp_{right}"].to_numpy(dtype=float)
-        k_tire = 0.5 * kt * track**2
-        rolls.append(-np.arcsin(np.clip((dl - dr) / track, -1.0, 1.0)) * (1.0 + k_susp / k_tire))
-    return 0.5 * (rolls[0] + rolls[1])
+    return (
+        1.0 + (sf + bf) / (0.5 * kt * b.track_front**2),
+        1.0 + (sr + br) / (0.5 * kt * b.track_rear**2),
+    )
 
 
 def estimate_cg_height(
@@ -367,6 +499,14 @@ def estimate_cg_height(
 
     params = RollPlaneParams.from_vehicle(vehicle)
     axis = roll_axis_height(vehicle)
+    t = log["t"].to_numpy(dtype=float)
+    n = len(t)
+    masses = np.full(n, vehicle.body.mass)
+    if mass is not None:
+        masses = np.broadcast_to(np.asarray(mass, dtype=float), (n,))
+    models = _LoadedModels(vehicle)
+    loaded = np.array([models.at(m) if math.isfinite(m) else models.at(vehicle.body.mass) for m in masses])
+    stiffness, damping, gain_front, gain_rear = loaded.T
     low, high = cg_height_bounds(vehicle)
     if settings is None:
         # the file's CG is known to about +-10 cm (passengers, a roof load): the prior's sigma
@@ -374,7 +514,6 @@ def estimate_cg_height(
     if settings.min_height == 0.0 and math.isinf(settings.max_height):
         settings = dataclasses.replace(settings, min_height=max(low - axis, 0.0), max_height=high - axis)
     rls = CgHeightEstimator(params, settings)
-    t = log["t"].to_numpy(dtype=float)
     z_all = S.measurement_matrix(log)
     if roll_source == "truth":
         if "roll" not in log.columns:
@@ -383,7 +522,7 @@ def estimate_cg_height(
     elif roll_source == "suspension":
         if not {"meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl"} <= set(log.columns):
             raise EstimationError("roll_source 'suspension' needs the four meas_susp_* columns")
-        roll = suspension_roll(log, vehicle)
+        roll = suspension_roll(log, vehicle, gains=(gain_front, gain_rear))
     elif roll_source == "tilt":
         if "meas_tilt" not in log.columns:
             raise EstimationError("roll_source 'tilt' needs a 'meas_tilt' column")
@@ -391,22 +530,27 @@ def estimate_cg_height(
     else:
         roll = estimate(log, roll_source, vehicle, bank=bank)["roll"].to_numpy()
     banks = _bank_series(log, bank)
-    n = len(t)
-    masses = (
-        np.full(n, vehicle.body.mass)
-        if mass is None
-        else np.broadcast_to(np.asarray(mass, dtype=float), (n,))
-    )
+    on_stops = suspension_near_stops(log, vehicle, settings.max_travel_share)
     h = np.empty(n)
     sigma = np.empty(n)
     lam = np.empty(n)
     excited = np.zeros(n, dtype=bool)
     for k in range(n):
         a = z_all[k, S.AY]
+        if on_stops[k]:
+            a = math.nan  # outside the linear regime: no update
         if not math.isnan(a) and not math.isnan(roll[k]):
             # the body accelerometer's gravity share removed: the road-plane lateral force
             a = (a - GRAVITY * math.cos(banks[k]) * math.sin(roll[k])) / math.cos(roll[k])
-        h[k] = rls.step(t[k], roll[k], z_all[k, S.ROLL_RATE], a, mass=masses[k])
+        h[k] = rls.step(
+            t[k],
+            roll[k],
+            z_all[k, S.ROLL_RATE],
+            a,
+            mass=masses[k],
+            roll_stiffness=stiffness[k],
+            roll_damping=damping[k],
+        )
         sigma[k] = rls.sigma
         lam[k] = rls.forgetting_used
         excited[k] = rls.excited

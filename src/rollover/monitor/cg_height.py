@@ -41,6 +41,7 @@ class CgHeightTracker:
                 min_roll=0.0,
                 max_lateral_acceleration=math.inf,
                 max_roll_rate=math.inf,
+                max_roll_acceleration=math.inf,
                 min_height=-math.inf,
                 max_height=math.inf,
             ),
