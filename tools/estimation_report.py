@@ -220,8 +220,8 @@ def cg_variants_section(v, figs, seeds=(1, 2, 3, 4, 5, 6)):
     cases_ = [
         ("steady cornering, 40 deg, 60 km/h", lambda tv: (M.constant_steer(40 * DEG, duration=14), 60 * KMH)),
         (
-            "double lane change x3, 60 km/h",
-            lambda tv: (_repeat(M.double_lane_change(tv, 60 * KMH), 3, 1.0, "dlc-x3"), 60 * KMH),
+            "double lane change x3, 50 km/h",
+            lambda tv: (_repeat(M.double_lane_change(tv, 50 * KMH), 3, 1.0, "dlc-x3"), 50 * KMH),
         ),
         (
             "sine with dwell x4, 40 deg, 70 km/h",
@@ -295,10 +295,10 @@ def cg_variants_section(v, figs, seeds=(1, 2, 3, 4, 5, 6)):
     for k, tv in enumerate((v, loaded)):
         drive = with_measurements(simulate(tv, M.accelerate_brake(), 60 * KMH).table, seed=20 + k)
         turn = with_measurements(simulate(tv, program, 60 * KMH).table, seed=30 + k)
-        offset = drive["t"].iloc[-1] + 0.01
+        offset = drive["t"].iloc[-1] + 5.0  # a stop of 5 s between the pieces (no rows)
         both = pd.concat([drive, turn.assign(t=turn["t"] + offset)], ignore_index=True)
         pieces.append(both)
-    shift = pieces[0]["t"].iloc[-1] + 0.01
+    shift = pieces[0]["t"].iloc[-1] + 5.0
     log = pd.concat([pieces[0], pieces[1].assign(t=pieces[1]["t"] + shift)], ignore_index=True)
     m = estimate_mass(log, v)
     est = estimate_cg_height(log, v, mass=m["mass"].to_numpy())
@@ -310,7 +310,7 @@ def cg_variants_section(v, figs, seeds=(1, 2, 3, 4, 5, 6)):
     ax.axvline(shift, color="k", lw=0.8)
     ax.axhspan(-3, 3, color="0.9")
     ax.set_ylim(-25, 25)
-    ax.set_title("payload +300 kg at the black line (drive, turn; drive, turn)", fontsize=9)
+    ax.set_title("payload +300 kg at the black line (drive, stop, turn; drive, stop, turn)", fontsize=9)
     ax.set_xlabel("time [s]")
     ax.legend(fontsize=8)
     fig.savefig(figs / "cg_variants.png", dpi=100)
@@ -334,19 +334,25 @@ def cg_variants_section(v, figs, seeds=(1, 2, 3, 4, 5, 6)):
 
 
 CG_VARIANTS_NOTE = """
-What changed against the first CG estimator, and why (derived on seeds 1-2, checked on 3-6):
+What changed against the first CG estimator, and why (derived on seeds 1-2 and a few
+diagnostic runs, checked on seeds 3-6 and on the tests' own draw):
 
 - **The payload reads as height.** The roll moment is m a_y h: told the file's mass, a 200 kg
-  roof load (+11.6 % mass) reads as an 11-13 % higher CG in steady cornering. Only the product
-  m h is observable in roll; the mass comes from the longitudinal dynamics instead. The mass
-  RLS regresses the wheels' force (drive and brake torque over each axle's effective rolling
-  radius, r - F_z / K_vertical; the unloaded radius reads 10 % low) on the wheel-speed
+  roof load (+11.6 % mass) reads as an 11-13 % higher CG in steady cornering (last column).
+  Only the product m h is observable in roll; the mass comes from the longitudinal dynamics.
+  The mass RLS regresses the wheels' force (drive and brake torque over each axle's effective
+  rolling radius, r - F_z / K_vertical; the unloaded radius reads 10 % low) on the wheel-speed
   derivative, with the grade as a second parameter. Two corrections matter: the wheel speed is
   the wheels' surface speed, v (1 + slip), so the slip each torque asks (force over the magic
   formula's slip stiffness) is taken out; and the speed is differentiated through two lags in
   series (s / (tau s + 1)^2), because noise on the regressor biases a least-squares slope low
-  (a single lag left 0.5 m/s^2 of noise on the derivative and the mass 5 % low). Braking
-  harder than about 5 m/s^2 slips the wheels beyond the linear slip model.
+  (one lag left 0.5 m/s^2 of noise on the derivative and the mass 5 % low). It updates only
+  driving straight (handwheel, a_y and yaw rate small): in a slide the tires' cornering drag
+  decelerates the car without brake torque (the README's sine with dwell read 1400 kg before
+  that gate). Braking harder than about 5 m/s^2 slips the wheels beyond the linear slip model.
+- **The payload stiffens the springs.** The thesis springs are progressive; the estimated mass
+  compresses them (`loaded_vehicle`), raising the roll stiffness and the suspension's share of
+  the roll by 2-4 % at 300 kg.
 - **The transients broke the roll, not the regression.** With the simulated roll and the true
   mass the sine with dwell is within 2-4 %; with the tilt-sensor roll it was 13-24 % low. The
   tilt sensor is the lateral specific force less vx r, over g: it reads roll + dvy/dt / g, and
@@ -355,22 +361,37 @@ What changed against the first CG estimator, and why (derived on seeds 1-2, chec
   now the suspension-deflection sensors: each axle's (left - right) / track, times
   1 + K_susp / K_tire for the tires in series (0.03-0.06 deg RMS against the truth in all
   three maneuvers).
+- **The damping term of formulation 2 was twice too large.** Regressing the full car's roll
+  moment residual on the roll rate and acceleration (simulated truth, gated samples) finds a
+  damping of 2400 N m s/rad against the model's 4940, and an inertia of 460-500 kg m^2 against
+  the model's 500 (the CG's, as Rajamani writes it with a_y at the CG). A damper in parallel
+  with K_s and in series with the tires' K_t acts as C_s / (1 + K_s / K_t)^2 = 0.48 C_s
+  (`effective_roll_damping`). With it, formulation 2 beats formulation 1 in the sine with dwell.
 - **The roll inertia moves with the payload**: `loaded_roll_inertia` places the payload where
   it moves the CG from the file's height to the estimate, as `rollover.mismatch` builds a truth.
+- **Gates for the regime**: besides |a_y| in 1.5-6 m/s^2, |roll| > 0.5 deg and |roll rate| <
+  20 deg/s, no update while any suspension uses more than 70 % of its bump or rebound travel
+  (the stops) or while the filtered roll acceleration exceeds 2 rad/s^2: in a violent reversal
+  the roll rate crosses zero (and passes its gate) while a_y has already swapped sign.
+- **A payload change mid-drive** (the figure's last panel: the empty car drives, stops, turns;
+  then 300 kg go on the roof and it drives, stops and turns again) is followed by the mass
+  within the second drive (forgetting 0.998 per updating sample: about 5 s of excitation) and
+  by the CG height within the second turn; the logs are joined with a 5 s gap, which restarts
+  the mass's derivative filters (`MassSettings.max_gap`).
 - **Sigma** is the prior's variance (forgotten) combined with R_hat N_c / sum(psi^2) (the running
   residual variance, inflated by the residuals' correlation length of 50 samples) and a 2 %
   model-error floor. It covers the truth in all informative samples above: conservative rather
   than tight.
 
-Not met: the double lane change. At 60 km/h a DLC carries about 1 s of samples that pass the
-roll-rate gate (20 deg/s) per pass, so the estimate stays near the prior and its error is the
-prior's (up to 16 % on a variant 13 cm above the file). Relaxing the gate to 0.7-1.5 rad/s
-brings 3-5 s of data in but biases the estimate 10-17 % low: the damping and inertia terms of
-formulation 2 do not capture the full car's fast roll (its load transfer through the suspension
-geometry and the unsprung masses); we did not find that term in the time. The steady-cornering
-and sine-with-dwell figures are 1.4-6 % (the 3 % goal is met on some seeds, not all: the
-remaining bias is low by 2-4 %, partly the mass's 1-2.5 % high bias, partly the truth's stiffer
-loaded springs).
+Not met: the double lane change. The package's ISO 3888-2 course, driven open loop, asks
+7.4-7.7 m/s^2 at 40, 45, 50 and 60 km/h alike and lifts wheels on the higher variants: per pass
+it carries well under a second of samples inside the regime, so the estimate stays near the
+prior (the file's 0.70 m) and its error is the prior's (up to 19 % on a variant 16 cm above the
+file), with a sigma of about 10 cm that says so. Weighting the data more against the prior
+(`regression_noise` 0.01-0.03 instead of the paper's 1) did not rescue it: with 20-100 samples,
+taken at the edges of the regime, the estimate ran to +20 ... +97 %, with the simulated truth's
+signals as well as the sensors'. Relaxing the roll-rate gate to 0.7-1.5 rad/s brings 3-5 s in
+and leaves -7 ... +14 %. The 3 % needs maneuvers that stay in the linear regime for seconds.
 """
 
 

@@ -36,7 +36,7 @@ class MassSettings:
     Parameters
     ----------
     forgetting : float
-        Forgetting factor per sample in (0, 1] (0.999: about 10 s of memory at 100 Hz).
+        Forgetting factor per updating sample in (0, 1] (0.998: about 5 s of excitation).
     tau : float
         Time constant of the derivative filter [s].
     min_acceleration : float
@@ -52,13 +52,19 @@ class MassSettings:
         Update only while |yaw rate| is below this [rad/s].
     prior_sigma : float
         Standard deviation of the prior mass [kg].
+    force_noise : float
+        Nominal standard deviation of the force residual [N] that weighs each sample (the
+        reported sigma is rescaled by the residuals' actual variance).
+    max_gap : float
+        A gap in the log longer than this [s] restarts the derivative filters (a stop, a
+        new trip).
     correlation_samples : float
         Samples over which the residuals are correlated (the covariance is inflated by it).
     model_error : float
         Relative model-error floor of the mass's sigma [-].
     """
 
-    forgetting: float = 0.999
+    forgetting: float = 0.998
     tau: float = 0.2
     min_acceleration: float = 0.5
     min_speed: float = 3.0
@@ -66,13 +72,15 @@ class MassSettings:
     max_lateral_acceleration: float = 1.0
     max_yaw_rate: float = 5.0 * DEG
     prior_sigma: float = 300.0
+    force_noise: float = 200.0
+    max_gap: float = 0.5
     correlation_samples: float = 20.0
     model_error: float = 0.025
 
     def __post_init__(self) -> None:
         if not 0.0 < self.forgetting <= 1.0:
             raise ValueError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
-        for name in ("tau", "prior_sigma", "correlation_samples"):
+        for name in ("tau", "prior_sigma", "correlation_samples", "force_noise", "max_gap"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -142,8 +150,9 @@ def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndar
     The wheel-speed reading is the wheels' mean surface speed, v (1 + slip): under a drive
     torque the driven wheels run a few per cent fast, under braking all run slow. Left in, that
     slip changes with the torque and reads the mass some 5 % low. Each wheel's slip is its
-    force over the tire's slip stiffness at the static load (the magic formula's slope at
-    zero slip: tracking for drive, braking for brake).
+    force over the tire's slip stiffness at its load (the magic formula's slope at zero slip:
+    tracking for drive, braking for brake), the load moved by the longitudinal load transfer
+    F h / L (the file's CG height).
 
     Parameters
     ----------
@@ -167,13 +176,24 @@ def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndar
     bf = vehicle.drivetrain.brake_front_share
     brake_share = (0.5 * bf, 0.5 * bf, 0.5 * (1 - bf), 0.5 * (1 - bf))
     eps = 0.002
+    # the longitudinal load transfer moves each wheel's load, and with it its slip stiffness:
+    # the unloaded rear wheels slip more under braking (F h / L over the axle's two wheels)
+    force = wheel_force(vehicle, drive_torque, brake_torque)
+    transfer = 0.5 * force * vehicle.body.cg_height / vehicle.wheelbase
     slip = np.zeros(len(drive_torque))
     for i in range(4):
-        fz = loads[i]
-        re = r - fz / kt
-        f = longitudinal_curve(vehicle, fz, np.array([-eps, eps]))
-        c_brake, c_drive = -f[0] / eps, f[1] / eps
-        slip += drive_share[i] * drive_torque / re / c_drive - brake_share[i] * brake_torque / re / c_brake
+        fz0 = loads[i]
+        re = r - fz0 / kt
+        grid = fz0 + np.linspace(-0.6, 0.6, 13) * fz0
+        c_drive = np.empty(len(grid))
+        c_brake = np.empty(len(grid))
+        for j, fz in enumerate(grid):
+            f = longitudinal_curve(vehicle, fz, np.array([-eps, eps]))
+            c_brake[j], c_drive[j] = -f[0] / eps, f[1] / eps
+        fz = fz0 + (-transfer if i < 2 else transfer)
+        fz = np.clip(fz, grid[0], grid[-1])
+        slip += drive_share[i] * drive_torque / re / np.interp(fz, grid, c_drive)
+        slip -= brake_share[i] * brake_torque / re / np.interp(fz, grid, c_brake)
     return 0.25 * slip
 
 
@@ -230,8 +250,8 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
         dt = t[k] - t[k - 1] if k else 0.0
         if math.isnan(v[k]) or math.isnan(force[k]):
             pass
-        elif math.isnan(v1):
-            v1 = v2 = v[k]
+        elif math.isnan(v1) or dt > s.max_gap:
+            v1 = v2 = v[k]  # the first sample, or after a gap in the log: the filters restart
             f1 = f2 = force[k]
         elif dt > 0:
             # two first-order lags in series on both sides: the speed's derivative through
@@ -255,7 +275,7 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
                 e = f_f - psi @ theta
                 # residual variance, running with the same memory (seeded by the first residual)
                 res_var = e * e if math.isnan(res_var) else lam * res_var + (1.0 - lam) * e * e
-                r = max(res_var, 1.0)
+                r = s.force_noise**2
                 info = lam * info + np.outer(psi, psi) / r
                 b = lam * b + psi * f_f / r
                 candidate = np.linalg.solve(info, b)
@@ -267,7 +287,9 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
                     b = (b - psi * f_f / r) / lam
         cov = np.linalg.inv(info)
         mass[k] = theta[0] - rot
-        sd = math.sqrt(max(cov[0, 0], 0.0) * s.correlation_samples ** (1.0 if excited.any() else 0.0))
+        # the covariance scaled by the residuals' variance against the nominal one
+        scale = 1.0 if math.isnan(res_var) else s.correlation_samples * res_var / s.force_noise**2
+        sd = math.sqrt(max(cov[0, 0], 0.0) * scale)
         sigma[k] = math.hypot(min(sd, s.prior_sigma), s.model_error * mass[k])
         grade[k] = math.asin(max(-1.0, min(1.0, theta[1] / (max(mass[k], 1.0) * GRAVITY))))
     return pd.DataFrame({"t": t, "mass": mass, "mass_sigma": sigma, "grade": grade, "mass_excited": excited})
