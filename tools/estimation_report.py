@@ -392,6 +392,13 @@ file), with a sigma of about 10 cm that says so. Weighting the data more against
 taken at the edges of the regime, the estimate ran to +20 ... +97 %, with the simulated truth's
 signals as well as the sensors'. Relaxing the roll-rate gate to 0.7-1.5 rad/s brings 3-5 s in
 and leaves -7 ... +14 %. The 3 % needs maneuvers that stay in the linear regime for seconds.
+
+Not done (issue 12): the comparison of this RLS with a joint state-and-parameter filter (CG
+height and mass as augmented states of the full-car EKF), and the monitor's online CG and
+mass on by default. The monitor keeps its online CG off (`monitor.cg_height`, the paper's
+settings) and the fixed nominal with the ensemble's prior sigma of 5 cm; it was not measured
+against the mismatch battery with this estimator, so the default stays, and the replay
+fixtures are unchanged.
 """
 
 
