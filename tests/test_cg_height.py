@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -296,3 +297,27 @@ def test_readme_example_is_plausible(tmp_path):
     assert cg["cg_height"].between(low, high).all()
     assert abs(cg["cg_height"].iloc[-1] - 0.7) < 0.1  # was -0.115 m before the gates and bounds
     assert "informative" in res.stderr  # it says how little of the log carried information
+
+
+def test_cli_reports_the_mass_and_how_long_it_was_informative(tmp_path, loaded):
+    truth, drive = loaded
+    path = tmp_path / "drive.csv"
+    drive.to_csv(path, index=False)
+    res = CliRunner().invoke(
+        main, ["estimate-cg", str(path), "--vehicle", "thesis", "--out", str(tmp_path / "cg.csv"), "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["final_mass_kg"] == pytest.approx(truth.body.mass, rel=0.05)
+    assert summary["mass_informative_s"] > 5.0 and summary["final_mass_sigma_kg"] > 0
+    cg = pd.read_csv(tmp_path / "cg.csv")
+    assert cg["mass"].between(0.5 * 1740, 2 * 1740).all()
+
+
+def test_an_impossible_mass_is_never_the_estimate(thesis):
+    """Braking torque logged while the car speeds up (a wrong sign): the regression would
+    run far off; the estimate stays within half and twice the file's mass."""
+    log = with_measurements(simulate(thesis, M.accelerate_brake(), 60 * KMH).table, seed=5)
+    swapped = log.assign(drive_torque=log["brake_torque"], brake_torque=log["drive_torque"])
+    est = estimate_mass(swapped, thesis)
+    assert est["mass"].between(0.5 * thesis.body.mass, 2.0 * thesis.body.mass).all()
