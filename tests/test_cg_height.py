@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -12,14 +13,35 @@ from click.testing import CliRunner
 from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
-from rollover.estimation.cg_height import CgHeightEstimator, RlsSettings
-from rollover.estimation.runner import cg_height_bounds, cg_height_summary, estimate_cg_height
+from rollover.driver import Maneuver, profile
+from rollover.estimation.cg_height import ACCEL_FILTERED, CgHeightEstimator, RlsSettings, loaded_roll_inertia
+from rollover.estimation.mass import estimate_mass, wheel_force
+from rollover.estimation.runner import (
+    cg_height_bounds,
+    cg_height_summary,
+    effective_roll_damping,
+    estimate_cg_height,
+    suspension_near_stops,
+    suspension_roll,
+    suspension_roll_gains,
+)
+from rollover.mismatch import MismatchDraw
 from rollover.models.roll_plane import RollPlaneParams
 from rollover.sensors import with_measurements
 from rollover.units import DEG, KMH
 from rollover.vehicle import load_vehicle
 
-COLUMNS = ["t", "cg_height", "cg_height_sigma", "cg_height_above_roll_axis", "ssf", "excited", "valid"]
+COLUMNS = [
+    "t",
+    "cg_height",
+    "cg_height_sigma",
+    "cg_height_above_roll_axis",
+    "ssf",
+    "excited",
+    "valid",
+    "mass",
+    "mass_sigma",
+]
 
 
 @pytest.fixture(scope="module")
@@ -128,3 +150,174 @@ def test_cli_writes_the_columns_and_warns_when_never_informative(tmp_path, thesi
     )
     assert res.exit_code == 0, res.output
     assert "never informative" in res.stderr
+
+
+# -- the payload the estimator was not told about: mass first, then the CG height ------------
+
+
+@pytest.fixture(scope="module")
+def loaded(thesis):
+    """The thesis car with 260 kg on the roof (0.6 m above the CG) and its CG 5 cm lower
+    otherwise: the file says 1740 kg and 0.70 m (a draw not used to tune the estimators)."""
+    draw = MismatchDraw(payload=260.0, payload_height=0.6, cg_shift=-0.05)
+    truth = draw.vehicle(thesis)
+    drive = with_measurements(simulate(truth, M.accelerate_brake(), 60 * KMH).table, seed=11)
+    return truth, drive
+
+
+def test_mass_from_accelerating_and_braking(thesis, loaded):
+    truth, drive = loaded
+    est = estimate_mass(drive, thesis)
+    t = est["t"].to_numpy()
+    after = t >= t[est["mass_excited"].to_numpy()][0] + 10.0
+    err = np.abs(est["mass"].to_numpy()[after] - truth.body.mass) / truth.body.mass
+    # measured: 1-2.5 % high on seeds 1-4 (the braking slip under-corrected)
+    assert after.any() and err.max() < 0.05
+    # the file's mass is 13 % off: the estimate must have moved most of the way
+    assert abs(est["mass"].iloc[-1] - truth.body.mass) < 0.3 * (truth.body.mass - thesis.body.mass)
+    excited = est["mass_excited"].to_numpy()
+    inside = np.abs(est["mass"].to_numpy() - truth.body.mass) <= 3 * est["mass_sigma"].to_numpy()
+    assert inside[excited].mean() >= 0.95
+
+
+def test_mass_without_torques_is_the_file_and_straight_driving_holds_it(thesis):
+    log = with_measurements(simulate(thesis, M.straight(2.0), 60 * KMH).table, seed=2)
+    est = estimate_mass(log.drop(columns=["drive_torque", "brake_torque"]), thesis)
+    assert (est["mass"] == thesis.body.mass).all() and not est["mass_excited"].any()
+    held = estimate_mass(log, thesis)  # speed hold: no acceleration, no update
+    assert (held["mass"] == thesis.body.mass).all()
+
+
+def test_wheel_force_uses_the_loaded_rolling_radius(thesis):
+    f = wheel_force(thesis, np.array([1000.0]), np.array([0.0]))
+    loads = thesis.static_loads
+    assert f[0] == pytest.approx(1000.0 / (thesis.tire.radius - loads[0] / thesis.tire.vertical_stiffness))
+
+
+@pytest.mark.parametrize("maneuver", ["steady", "sine-with-dwell"])
+def test_cg_height_of_a_loaded_car_with_the_estimated_mass(thesis, loaded, maneuver):
+    truth, drive = loaded
+    mass = float(estimate_mass(drive, thesis)["mass"].iloc[-1])
+    if maneuver == "steady":
+        man, speed = M.constant_steer(40 * DEG, duration=14), 60 * KMH
+    else:  # four sine-with-dwells at 40 deg, 70 km/h (below lift-off)
+        one = M.sine_with_dwell(40 * DEG, duration=4)
+        t, v = one.steer
+        times = np.concatenate([t + 4.5 * i for i in range(4)])
+        times, idx = np.unique(times, return_index=True)
+        man = Maneuver("swd-x4", steer=profile(times, np.tile(v, 4)[idx]), duration=18, speed_hold=True)
+        speed = 70 * KMH
+    log = with_measurements(simulate(truth, man, speed).table, seed=12)
+    est = estimate_cg_height(log, thesis, mass=mass)
+    h = truth.body.cg_height
+    after = _seconds_of(np.abs(log["ay"].to_numpy()) > 2.0, log["t"].to_numpy()) >= 5.0
+    err = np.abs(est["cg_height"].to_numpy()[after] - h) / h
+    # the issue's goal: within 3 % after 5 s of |a_y| > 2 m/s^2 (measured on this draw 1.1 %
+    # steady, 1.6 % sine with dwell; on seeds 1-6 of the report at most 2.6 % and 3.6 %);
+    # told the file's mass the payload read 11-13 % high, with the tilt roll the sine with
+    # dwell read 13-24 % low
+    assert after.any() and err.max() < 0.03
+    excited = est["excited"].to_numpy()
+    inside = np.abs(est["cg_height"].to_numpy() - h) <= 3 * est["cg_height_sigma"].to_numpy()
+    assert inside[excited].mean() >= 0.95
+    nominal = estimate_cg_height(log, thesis)  # told the file's mass: the payload reads as height
+    assert abs(nominal["cg_height"].iloc[-1] - h) > abs(est["cg_height"].iloc[-1] - h)
+
+
+def test_a_violent_double_lane_change_holds_the_estimate_and_says_so(thesis, loaded):
+    """The ISO DLC lifts wheels and hits the bump stops: little of it is informative."""
+    truth, drive = loaded
+    mass = float(estimate_mass(drive, thesis)["mass"].iloc[-1])
+    one = M.double_lane_change(truth, 50 * KMH)
+    t, v = one.steer
+    times = np.concatenate([t + (t[-1] + 1.0) * i for i in range(3)])
+    times, idx = np.unique(times, return_index=True)
+    man = Maneuver("dlc-x3", steer=profile(times, np.tile(v, 3)[idx]), duration=22, speed_hold=True)
+    log = with_measurements(simulate(truth, man, 50 * KMH).table, seed=13)
+    est = estimate_cg_height(log, thesis, mass=mass)
+    h = truth.body.cg_height
+    prior_error = abs(thesis.body.cg_height - h)
+    # measured: 59 informative samples of 2200, the estimate within 1 cm of the prior's error
+    assert est["excited"].sum() < 200
+    assert (np.abs(est["cg_height"] - h) <= prior_error + 0.02).all()
+    assert est["cg_height_sigma"].iloc[-1] > 0.05  # it says how little it knows
+    excited = est["excited"].to_numpy()
+    inside = np.abs(est["cg_height"].to_numpy() - h) <= 3 * est["cg_height_sigma"].to_numpy()
+    assert inside[excited].mean() >= 0.95
+
+
+def test_gates_near_the_stops_and_in_a_violent_reversal(thesis):
+    log = pd.DataFrame(
+        {
+            "meas_susp_fl": [0.0, 0.7 * thesis.suspension.bump_travel + 1e-3, 0.0],
+            "meas_susp_fr": [0.0, 0.0, -0.7 * thesis.suspension.rebound_travel - 1e-3],
+            "meas_susp_rr": [0.0, 0.0, 0.0],
+            "meas_susp_rl": [0.0, 0.0, 0.0],
+        }
+    )
+    assert suspension_near_stops(log, thesis, 0.7).tolist() == [False, True, True]
+    rls = CgHeightEstimator(RollPlaneParams.table_i(), RlsSettings())
+    rls.state[ACCEL_FILTERED] = 3.0  # rad/s^2: the roll rate reversing
+    assert not rls.is_excited(2 * DEG, 0.0, 3.0)
+
+
+def test_suspension_roll_and_the_effective_damping_are_the_series_tires(thesis):
+    log = simulate(thesis, M.constant_steer(40 * DEG, duration=6), 60 * KMH).table
+    log = log.assign(**{f"meas_susp_{c}": log[f"susp_defl_{c}"] for c in ("fl", "fr", "rr", "rl")})
+    roll = suspension_roll(log, thesis)
+    # the body's roll relative to the road, tires included: within 1 % at the held steer
+    assert roll[-1] == pytest.approx(log["roll"].iloc[-1], rel=0.01)
+    gains = suspension_roll_gains(thesis)
+    b, s = thesis.body, thesis.suspension
+    c = s.damping_front * b.track_front**2 / 2 / gains[0] ** 2
+    c += s.damping_rear * b.track_rear**2 / 2 / gains[1] ** 2
+    assert effective_roll_damping(thesis) == pytest.approx(c)
+    assert 0.4 < c / (0.5 * (s.damping_front + s.damping_rear) * thesis.track**2) < 0.6
+
+
+def test_loaded_roll_inertia_is_the_mismatch_payloads(thesis):
+    draw = MismatchDraw(payload=300.0, payload_height=0.6)
+    truth = draw.vehicle(thesis)
+    b = thesis.body
+    got = loaded_roll_inertia(b.mass, b.cg_height, b.roll_inertia, truth.body.mass, truth.body.cg_height)
+    assert got == pytest.approx(truth.body.roll_inertia, rel=1e-9)
+    assert loaded_roll_inertia(b.mass, b.cg_height, b.roll_inertia, b.mass - 50, 0.6) == b.roll_inertia
+
+
+def test_readme_example_is_plausible(tmp_path):
+    """The README's sine with dwell (88 deg, lift-off): little informative, never a wild value."""
+    runner = CliRunner()
+    log = tmp_path / "log.csv"
+    res = runner.invoke(main, ["simulate", "--maneuver", "sine-with-dwell", "--sensors", "--out", str(log)])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(main, ["estimate-cg", str(log), "--out", str(tmp_path / "cg.csv"), "--json"])
+    assert res.exit_code == 0, res.output
+    cg = pd.read_csv(tmp_path / "cg.csv")
+    low, high = cg_height_bounds(load_vehicle("thesis"))
+    assert cg["cg_height"].between(low, high).all()
+    assert abs(cg["cg_height"].iloc[-1] - 0.7) < 0.1  # was -0.115 m before the gates and bounds
+    assert "informative" in res.stderr  # it says how little of the log carried information
+
+
+def test_cli_reports_the_mass_and_how_long_it_was_informative(tmp_path, loaded):
+    truth, drive = loaded
+    path = tmp_path / "drive.csv"
+    drive.to_csv(path, index=False)
+    res = CliRunner().invoke(
+        main, ["estimate-cg", str(path), "--vehicle", "thesis", "--out", str(tmp_path / "cg.csv"), "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["final_mass_kg"] == pytest.approx(truth.body.mass, rel=0.05)
+    assert summary["mass_informative_s"] > 5.0 and summary["final_mass_sigma_kg"] > 0
+    cg = pd.read_csv(tmp_path / "cg.csv")
+    assert cg["mass"].between(0.5 * 1740, 2 * 1740).all()
+
+
+def test_an_impossible_mass_is_never_the_estimate(thesis):
+    """Braking torque logged while the car speeds up (a wrong sign): the regression would
+    run far off; the estimate stays within half and twice the file's mass."""
+    log = with_measurements(simulate(thesis, M.accelerate_brake(), 60 * KMH).table, seed=5)
+    swapped = log.assign(drive_torque=log["brake_torque"], brake_torque=log["drive_torque"])
+    est = estimate_mass(swapped, thesis)
+    assert est["mass"].between(0.5 * thesis.body.mass, 2.0 * thesis.body.mass).all()
