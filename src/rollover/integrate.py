@@ -12,12 +12,13 @@ the same pieces.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ._jit import jit
-from .driver import NEVER, switch_fires
+from .driver import NEVER, TRIGGER_ARMED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN, switch_fires
 
 
 @dataclass(frozen=True)
@@ -70,6 +71,7 @@ RK4 = _tableau(
     4,
 )
 METHODS = {m.name: m for m in (EULER, HEUN, KUTTA3, RK4)}
+EXPONENTIAL = "etdrk4"  # the exponential RK4 of run_exponential (not a Butcher tableau)
 
 
 # Higher-order kernels take the model's rhs as an argument. They are not cached: numba keys a
@@ -134,6 +136,24 @@ def after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop):
     return STATUS_DONE
 
 
+@jit(inline="always")
+def switch_time(t, h, roll_rate_start, roll_rate_end, settings):
+    """When inside the step [t, t + h] the countersteer switch fires (it fired by t + h).
+
+    The trigger ``sign * roll_rate - rate`` is taken as linear over the step; its zero is
+    clipped to the armed window. The fixed-step runner redoes the step with the switch there,
+    so the switch time does not depend on the step (else it lags by up to a step: at 1 ms
+    that alone is a 0.006 deg RMS roll error in a fishhook).
+    """
+    g0 = settings[TRIGGER_SIGN] * roll_rate_start - settings[TRIGGER_RATE]
+    g1 = settings[TRIGGER_SIGN] * roll_rate_end - settings[TRIGGER_RATE]
+    t_sw = t + h
+    if g1 <= 0.0:
+        t_sw = t + h * g0 / (g0 - g1) if g0 > 0.0 else t
+    t_sw = max(t_sw, settings[TRIGGER_ARMED])
+    return min(max(t_sw, t), settings[TRIGGER_LATEST], t + h)
+
+
 @jit(cache=False, model=True)
 def run_fixed_step(
     rhs,
@@ -157,7 +177,8 @@ def run_fixed_step(
 
     Returns (times, states, outputs, rows, status). ``rows`` is the number of recorded
     rows filled; the run stops early when |roll| exceeds ``roll_stop`` or a state becomes
-    non-finite. ``switch[0]`` receives the time the countersteer switch fired.
+    non-finite. ``switch[0]`` receives the time the countersteer switch fired, located
+    inside its step (:func:`switch_time`) and the step redone with it.
     """
     n = x0.shape[0]
     n_rec = n_steps // record_every + 2
@@ -181,7 +202,17 @@ def run_fixed_step(
             times[row] = t
             states[row] = x
             row += 1
-        t = t0 + (k + 1) * dt
+        t_end = t0 + (k + 1) * dt
+        if (
+            switch[0] >= NEVER
+            and all_finite(x_new)
+            and switch_fires(t_end, x_new[roll_rate_slot], settings)
+        ):
+            # the switch fired inside this step: locate it, then redo the step with it
+            switch[0] = switch_time(t, dt, x[roll_rate_slot], x_new[roll_rate_slot], settings)
+            scratch = outputs[row - 1] if record else aux_first
+            rk_step(rhs, t, x, dt, a, b, c, args, aux, scratch, work, stage, x_new)
+        t = t_end
         x, x_new = x_new, x
         status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
         if status != STATUS_DONE:
@@ -288,3 +319,176 @@ def forced_oscillator_rhs(t, x, args, aux, dx):
     dx[0] = x[1]
     dx[1] = -w * w * x[0] + np.cos(t)
     aux[0] = x[0]
+
+
+# -- exponential Runge-Kutta: the stiff rows' own decay integrated exactly ------------------
+# ETDRK4 of Cox and Matthews (J. Comput. Phys. 176, 2002) with a diagonal linear part L on
+# the model's stiff rows (the full car's wheel spins: -200 to -1500 1/s, against -100 1/s
+# for the next fastest mode). L is the diagonal of the Jacobian on those rows, found by one
+# extra right-hand side per step with every stiff row nudged at once (each wheel's spin
+# equation reads its own speed only). On rows where L = 0 the scheme is classical RK4
+# exactly, so a model without stiff rows runs RK4.
+_SERIES_TERMS = 16
+
+
+@jit(inline="always")
+def etd_coefficients(z: float) -> tuple[float, float, float, float, float, float]:
+    """ETDRK4's scalar weights at z = L h: exp(z), exp(z/2), phi1(z/2) and the three
+    final-stage weights f1, f2, f3 (each 1/6 at z = 0), by series near 0."""
+    ez = math.exp(z)
+    ez2 = math.exp(0.5 * z)
+    if abs(z) < 1.0:
+        # phi1(w) = sum w^k/(k+1)!; f1, f2, f3 = sum c_k z^k/(k+3)! with c_k = (k+1)^2, k+1, 1-k
+        w = 0.5 * z
+        phi = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        f3 = 0.0
+        zk = 1.0
+        wk = 1.0
+        fact1 = 1.0  # (k+1)!
+        fact3 = 6.0  # (k+3)!
+        for k in range(_SERIES_TERMS):
+            phi += wk / fact1
+            f1 += (k + 1) * (k + 1) * zk / fact3
+            f2 += (k + 1) * zk / fact3
+            f3 += (1 - k) * zk / fact3
+            zk *= z
+            wk *= w
+            fact1 *= k + 2
+            fact3 *= k + 4
+        return ez, ez2, phi, f1, f2, f3
+    z3 = z * z * z
+    phi = (ez2 - 1.0) / (0.5 * z)
+    f1 = (-4.0 - z + ez * (4.0 - 3.0 * z + z * z)) / z3
+    f2 = (2.0 + z + ez * (z - 2.0)) / z3
+    f3 = (-4.0 - 3.0 * z - z * z + ez * (4.0 - z)) / z3
+    return ez, ez2, phi, f1, f2, f3
+
+
+@jit(cache=False, model=True)
+def etd_step(rhs, t, x, h, stiff_rows, args, aux, aux_first, work, coef, out):
+    """One ETDRK4 step of ``rhs`` into ``out``, the linear part on ``stiff_rows``.
+
+    ``work`` (8 x n) holds the four stage derivatives, the probe and the three stage
+    states; ``coef`` (7 x n) the per-row weights. The first stage writes its outputs into
+    ``aux_first``, the later ones into ``aux``.
+    """
+    n = x.shape[0]
+    k0, k1, k2, k3, probe, sa, sb, sc = (
+        work[0],
+        work[1],
+        work[2],
+        work[3],
+        work[4],
+        work[5],
+        work[6],
+        work[7],
+    )
+    lin, e1, e2, p2, w1, w2, w3 = coef[0], coef[1], coef[2], coef[3], coef[4], coef[5], coef[6]
+    rhs(t, x, args, aux_first, k0)
+    if stiff_rows.shape[0] > 0:
+        sa[:] = x
+        for r in stiff_rows:
+            sa[r] += 1e-6 * max(1.0, abs(x[r]))
+        rhs(t, sa, args, aux, probe)
+        for r in stiff_rows:
+            d = (probe[r] - k0[r]) / (sa[r] - x[r])
+            lin[r] = d if (d == d and abs(d) < 1e12) else 0.0
+    for r in stiff_rows:
+        ez, ez2, phi, f1, f2, f3 = etd_coefficients(lin[r] * h)
+        e1[r] = ez
+        e2[r] = ez2
+        p2[r] = 0.5 * h * phi
+        w1[r] = h * f1
+        w2[r] = h * f2
+        w3[r] = h * f3
+    # N(y) = f(y) - L y on every row (L = 0 off the stiff rows)
+    for q in range(n):
+        sa[q] = e2[q] * x[q] + p2[q] * (k0[q] - lin[q] * x[q])
+    rhs(t + 0.5 * h, sa, args, aux, k1)
+    for q in range(n):
+        sb[q] = e2[q] * x[q] + p2[q] * (k1[q] - lin[q] * sa[q])
+    rhs(t + 0.5 * h, sb, args, aux, k2)
+    for q in range(n):
+        nu = k0[q] - lin[q] * x[q]
+        sc[q] = e2[q] * sa[q] + p2[q] * (2.0 * (k2[q] - lin[q] * sb[q]) - nu)
+    rhs(t + h, sc, args, aux, k3)
+    for q in range(n):
+        nu = k0[q] - lin[q] * x[q]
+        na = k1[q] - lin[q] * sa[q]
+        nb = k2[q] - lin[q] * sb[q]
+        nc = k3[q] - lin[q] * sc[q]
+        out[q] = e1[q] * x[q] + w1[q] * nu + 2.0 * w2[q] * (na + nb) + w3[q] * nc
+
+
+@jit(cache=False, model=True)
+def run_exponential(
+    rhs,
+    x0,
+    t0,
+    dt,
+    n_steps,
+    stiff_rows,
+    args,
+    switch,
+    settings,
+    n_aux,
+    roll_slot,
+    roll_rate_slot,
+    roll_stop,
+    record_every,
+):
+    """``run_fixed_step`` with ETDRK4 steps (:func:`etd_step`), stiff on ``stiff_rows``.
+
+    ``stiff_rows`` is an int64 array of state slots (empty: classical RK4). Returns what
+    ``run_fixed_step`` does; the countersteer switch is located inside its step the same way.
+    """
+    n = x0.shape[0]
+    n_rec = n_steps // record_every + 2
+    times = np.empty(n_rec)
+    states = np.empty((n_rec, n))
+    outputs = np.empty((n_rec, n_aux))
+    aux = np.zeros(n_aux)
+    aux_first = np.zeros(n_aux)
+    work = np.zeros((8, n))
+    coef = np.zeros((7, n))
+    # off the stiff rows: RK4's weights
+    coef[1, :] = 1.0
+    coef[2, :] = 1.0
+    coef[3, :] = 0.5 * dt
+    coef[4, :] = dt / 6.0
+    coef[5, :] = dt / 6.0
+    coef[6, :] = dt / 6.0
+    x = x0.copy()
+    x_new = x0.copy()
+    t = t0
+    row = 0
+    status = STATUS_DONE
+    for k in range(n_steps):
+        record = k % record_every == 0
+        etd_step(rhs, t, x, dt, stiff_rows, args, aux, outputs[row] if record else aux_first, work, coef, x_new)
+        if record:
+            times[row] = t
+            states[row] = x
+            row += 1
+        t_end = t0 + (k + 1) * dt
+        if (
+            switch[0] >= NEVER
+            and all_finite(x_new)
+            and switch_fires(t_end, x_new[roll_rate_slot], settings)
+        ):
+            switch[0] = switch_time(t, dt, x[roll_rate_slot], x_new[roll_rate_slot], settings)
+            scratch = outputs[row - 1] if record else aux_first
+            etd_step(rhs, t, x, dt, stiff_rows, args, aux, scratch, work, coef, x_new)
+        t = t_end
+        x, x_new = x_new, x
+        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        if status != STATUS_DONE:
+            break
+    if status != STATUS_NONFINITE:  # the final state and its outputs
+        rhs(t, x, args, outputs[row], work[4])
+        times[row] = t
+        states[row] = x
+        row += 1
+    return times, states, outputs, row, status

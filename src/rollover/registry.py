@@ -31,10 +31,11 @@ import numpy as np
 
 from .estimation import kernels as K
 from .inputs import ModelOptions, RhsArgs, model_options
-from .integrate import ButcherTableau, run_fixed_step, run_switching
+from .integrate import ButcherTableau, run_exponential, run_fixed_step, run_switching
 from .models import full_car, roll_plane, separated
 from .models.roll_plane import RollPlaneParams
 from .runners import (
+    full_car_exponential,
     full_car_fixed,
     full_car_switching,
     roll_plane_fixed,
@@ -90,6 +91,12 @@ class ModelSpec:
     filters : mapping, optional
         The model's filter functions by name: ``(fx, hx)`` pairs of
         :mod:`rollover.estimation.kernels` that the observers' cached steps call.
+    stiff_rows : tuple of int
+        State slots of fast, nearly linear decays (the wheel spins) that the exponential
+        runner integrates exactly; a model with some defaults to it (``rollover.simulate``).
+    exponential : callable, optional
+        Cached exponential runner: ``run_exponential`` of ``rhs`` without its first
+        argument; by default ``run_exponential`` with ``rhs`` bound.
     """
 
     name: str
@@ -108,6 +115,8 @@ class ModelSpec:
     fixed: Callable | None = None
     switching: Callable | None = None
     filters: Mapping[str, tuple[Callable, Callable]] = field(default_factory=dict)
+    stiff_rows: tuple[int, ...] = ()
+    exponential: Callable | None = None
 
     def __post_init__(self) -> None:
         if not self.name or not isinstance(self.name, str):
@@ -122,6 +131,10 @@ class ModelSpec:
             raise ValueError(f"model {self.name!r}: the switching group needs one entry a state")
         if self.fixed is None:
             object.__setattr__(self, "fixed", partial(run_fixed_step, self.rhs))
+        if any(not 0 <= r < self.n_states for r in self.stiff_rows):
+            raise ValueError(f"model {self.name!r}: a stiff row lies outside the state")
+        if self.exponential is None:
+            object.__setattr__(self, "exponential", partial(run_exponential, self.rhs))
         if self.switching is None and self.group is not None:
             object.__setattr__(self, "switching", partial(run_switching, self.rhs))
         object.__setattr__(self, "aux_names", MappingProxyType(dict(self.aux_names)))
@@ -222,6 +235,57 @@ class ModelSpec:
             tableau.a,
             tableau.b,
             tableau.c,
+            args,
+            args.switch,
+            args.settings,
+            self.n_aux,
+            self.roll_slot,
+            self.roll_rate_slot,
+            float(roll_stop),
+            int(record_every),
+        )
+        return t[:rows], x[:rows], out[:rows], int(status)
+
+    def run_exponential(
+        self,
+        x0: np.ndarray,
+        t0: float,
+        dt: float,
+        n_steps: int,
+        args: RhsArgs,
+        roll_stop: float,
+        record_every: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Integrate fixed steps of exponential RK4 (ETDRK4), exact on ``stiff_rows``' decay.
+
+        Parameters
+        ----------
+        x0 : numpy.ndarray
+            Initial state.
+        t0 : float
+            Initial time [s].
+        dt : float
+            Step [s].
+        n_steps : int
+            Number of steps.
+        args : RhsArgs
+            The right-hand side's record; ``args.switch`` receives the switch time.
+        roll_stop : float
+            Stop when |roll| exceeds this [rad].
+        record_every : int
+            Keep every n-th step.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
+            As :meth:`run_fixed`.
+        """
+        t, x, out, rows, status = self.exponential(
+            x0,
+            float(t0),
+            float(dt),
+            int(n_steps),
+            np.asarray(self.stiff_rows, dtype=np.int64),
             args,
             args.switch,
             args.settings,
@@ -407,6 +471,9 @@ _FULL = {
     "side_deflections": full_car.side_deflections,
     "fixed": full_car_fixed,
     "switching": full_car_switching,
+    # the wheel spins: -200 to -1500 1/s against -100 1/s for the next mode (docs/scale.md)
+    "stiff_rows": tuple(range(full_car.WHEEL_SPEED, full_car.WHEEL_SPEED + 4)),
+    "exponential": full_car_exponential,
 }
 _SEPARATED = {
     "state_names": separated.STATE_NAMES,

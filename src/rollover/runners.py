@@ -11,7 +11,7 @@ starts a simulation in about two seconds instead of seven. Their ``args`` is a
 from __future__ import annotations
 
 from ._jit import jit
-from .integrate import run_fixed_step, run_switching
+from .integrate import run_exponential, run_fixed_step, run_switching
 from .models import full_car as FC
 from .models import roll_plane as RP
 from .models import separated as SEP
@@ -29,6 +29,29 @@ def full_car_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_s
         a,
         b,
         c,
+        args,
+        switch,
+        settings,
+        n_aux,
+        roll_slot,
+        rate_slot,
+        stop,
+        every,
+    )
+
+
+@jit
+def full_car_exponential(
+    x0, t0, dt, n, stiff_rows, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
+):
+    """``run_exponential`` of the full-car model (ETDRK4, the wheel spins exponential)."""
+    return run_exponential(
+        FC.full_car_rhs,
+        x0,
+        t0,
+        dt,
+        n,
+        stiff_rows,
         args,
         switch,
         settings,

@@ -1,5 +1,10 @@
-"""Run a model over a maneuver: fixed-step compiled RK4, the switching scheme, or an
+"""Run a model over a maneuver: a fixed-step compiled solver, the switching scheme, or an
 adaptive reference solver.
+
+The default is the fastest setting that keeps the roll within 0.01 deg RMS of a
+tight-tolerance reference on a 10 s fishhook (``benchmarks/work_precision.py``,
+``docs/scale.md``): for a model with stiff rows (the full car's wheel spins) exponential
+RK4 (``etdrk4``) at ``FAST_DT``; for the others classical RK4 at ``CLASSIC_DT``.
 
 :func:`simulate` returns a :class:`SimulationResult`: the trajectory as a DataFrame (SI
 units, columns documented in ``docs/model.md``), the events (wheel lift of each tire,
@@ -18,7 +23,7 @@ from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
-from .integrate import METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
+from .integrate import EXPONENTIAL, METHODS, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
@@ -26,6 +31,8 @@ from .units import GRAVITY, KMH
 from .vehicle import Vehicle
 
 WHEELS = ("fl", "fr", "rr", "rl")
+FAST_DT = 5e-3  # s: the default step of exponential RK4 (models with stiff rows)
+CLASSIC_DT = 1e-3  # s: the default step otherwise (and the adaptive solver's output interval)
 
 
 class SimulationError(RuntimeError):
@@ -152,8 +159,8 @@ def simulate(
     road: Road | None = None,
     *,
     duration: float | None = None,
-    dt: float = 1e-3,
-    method: str = "rk4",
+    dt: float | None = None,
+    method: str | None = None,
     record_every: int = 1,
     rollover_roll: float | None = None,
     roll_stop: float = 1.2,
@@ -181,11 +188,14 @@ def simulate(
         Road geometry; flat and straight by default.
     duration : float, optional
         Simulated time [s]; the maneuver's suggested duration by default.
-    dt : float
-        Fixed step [s] (and output interval of the adaptive solver).
-    method : str
-        Fixed-step method: ``rk4`` (default), ``rk3``, ``heun`` or ``euler``; the inner method
-        of the switching scheme.
+    dt : float, optional
+        Fixed step [s] (and output interval of the adaptive solver); default ``FAST_DT``
+        (5 ms) with ``etdrk4``, else ``CLASSIC_DT`` (1 ms).
+    method : str, optional
+        Fixed-step method: ``etdrk4`` (exponential RK4, the stiff rows' decay taken exactly;
+        the default of a monolithic model with stiff rows), ``rk4`` (the default otherwise),
+        ``rk3``, ``heun`` or ``euler``; the inner method of the switching scheme (a
+        Butcher tableau: not ``etdrk4``).
     record_every : int
         Keep every n-th step in the table.
     rollover_roll : float, optional
@@ -224,9 +234,6 @@ def simulate(
     """
     road = road or Road.flat()
     duration = maneuver.duration if duration is None else float(duration)
-    _check_inputs(float(speed), float(dt), duration, record_every)
-    if method not in METHODS:
-        raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     try:
         spec = get_model(model)
     except UnknownModelError as exc:
@@ -234,6 +241,12 @@ def simulate(
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
+    method, dt = default_solver(spec, scheme, adaptive, method, dt)
+    _check_inputs(float(speed), float(dt), duration, record_every)
+    if method not in METHODS and method != EXPONENTIAL:
+        raise SimulationError(f"unknown method {method!r}; known: {EXPONENTIAL}, {', '.join(METHODS)}")
+    if method == EXPONENTIAL and scheme == "switching":
+        raise SimulationError(f"the switching scheme's inner method is a Runge-Kutta tableau, not {method}")
     if scheme == "switching" and spec.group is None:
         raise SimulationError(f"model {model!r} has no switching split; use the monolithic scheme")
     if scheme == "switching" and adaptive:
@@ -252,7 +265,7 @@ def simulate(
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
     args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
     settings, switch = args.settings, args.switch
-    tab = METHODS[method]
+    tab = METHODS.get(method)
     if adaptive:
         times, states, outputs, status = _run_adaptive(
             spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
@@ -266,6 +279,11 @@ def simulate(
         n_steps = int(round(duration / tau))
         times, states, outputs, status = spec.run_switching(
             x_init, 0.0, tau, n_steps, n_inner, tab, args, roll_stop, record_every
+        )
+    elif method == EXPONENTIAL:
+        n_steps = int(round(duration / dt))
+        times, states, outputs, status = spec.run_exponential(
+            x_init, 0.0, dt, n_steps, args, roll_stop, record_every
         )
     else:
         n_steps = int(round(duration / dt))
@@ -284,6 +302,39 @@ def simulate(
     return SimulationResult(
         table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
     )
+
+
+def default_solver(
+    spec: ModelSpec, scheme: str, adaptive: bool, method: str | None, dt: float | None
+) -> tuple[str, float]:
+    """The method and step a run uses when they are not given.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    scheme : str
+        ``monolithic`` or ``switching``.
+    adaptive : bool
+        Whether the adaptive reference solver runs (``dt`` is then its output interval).
+    method : str or None
+        The method asked for, None for the default.
+    dt : float or None
+        The step asked for [s], None for the default.
+
+    Returns
+    -------
+    (str, float)
+        ``etdrk4`` at ``FAST_DT`` for a monolithic fixed-step run of a model with stiff
+        rows, else ``rk4`` at ``CLASSIC_DT``; a given method or step is kept. An explicit
+        Runge-Kutta method keeps the 1 ms default step, which it needs for stability.
+    """
+    fast = scheme == "monolithic" and not adaptive and len(spec.stiff_rows) > 0
+    if method is None:
+        method = EXPONENTIAL if fast else "rk4"
+    if dt is None:
+        dt = FAST_DT if (method == EXPONENTIAL and not adaptive) else CLASSIC_DT
+    return method, float(dt)
 
 
 def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:

@@ -228,10 +228,9 @@ _RUN_OPTIONS = [
     click.option(
         "--dt",
         type=float,
-        default=1e-3,
-        show_default=True,
+        default=None,
         callback=in_range(1e-6, 0.02, "s"),
-        help="Integration step [s].",
+        help="Integration step [s]; default 5 ms with etdrk4 (the full car), else 1 ms.",
     ),
 ]
 

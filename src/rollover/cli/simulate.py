@@ -47,7 +47,10 @@ from ._inputs import in_range, run_inputs, run_options, table_path
     help="Switching interval [s]; default --dt.",
 )
 @click.option(
-    "--method", type=click.Choice(["rk4", "rk3", "heun", "euler"]), default="rk4", show_default=True
+    "--method",
+    type=click.Choice(["etdrk4", "rk4", "rk3", "heun", "euler"]),
+    default=None,
+    help="Fixed-step method; default etdrk4 (exponential RK4) for a monolithic full car, else rk4.",
 )
 @click.option("--adaptive", is_flag=True, help="Use the adaptive reference solver (LSODA) instead.")
 @click.option(
@@ -219,7 +222,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     try:
         vehicle, man, v, road = run_inputs(**run)
         with err_console.status(f"running {len(names)} models (first runs compile them)"):
-            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"])
+            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"] or 1e-3)
         if plot:
             comparison_figure(comp, plot)
     except user_errors() as exc:
