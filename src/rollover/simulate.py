@@ -167,6 +167,7 @@ def simulate(
     adaptive: bool = False,
     rtol: float = 1e-8,
     atol: float = 1e-10,
+    adaptive_method: str = "LSODA",
     x0: np.ndarray | None = None,
     model: str = "full",
     scheme: str | None = None,
@@ -190,7 +191,8 @@ def simulate(
         Simulated time [s]; the maneuver's suggested duration by default.
     dt : float, optional
         Fixed step [s] (and output interval of the adaptive solver); default ``FAST_DT``
-        (5 ms) with ``etdrk4``, else ``CLASSIC_DT`` (1 ms).
+        (5 ms) with ``etdrk4``, shortened when a fast mode outside the stiff rows needs it
+        (:func:`stable_step`), else ``CLASSIC_DT`` (1 ms).
     method : str, optional
         Fixed-step method: ``etdrk4`` (exponential RK4, the stiff rows' decay taken exactly;
         the default of a monolithic model with stiff rows), ``rk4`` (the default otherwise),
@@ -208,6 +210,9 @@ def simulate(
         Use scipy's adaptive LSODA solver (the reference) instead of the fixed step.
     rtol, atol : float
         Tolerances of the adaptive solver.
+    adaptive_method : str
+        The adaptive solver: a ``scipy.integrate.solve_ivp`` method (``LSODA``, ``Radau``,
+        ``BDF``, ``DOP853``, ...).
     x0 : numpy.ndarray, optional
         Initial state; static equilibrium at ``speed`` by default.
     model : str
@@ -241,6 +246,7 @@ def simulate(
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
+    auto_step = dt is None and not adaptive and scheme == "monolithic"
     method, dt = default_solver(spec, scheme, adaptive, method, dt)
     _check_inputs(float(speed), float(dt), duration, record_every)
     if method not in METHODS and method != EXPONENTIAL:
@@ -265,10 +271,12 @@ def simulate(
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
     args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
     settings, switch = args.settings, args.switch
+    if auto_step:
+        dt = stable_step(spec, x_init, args, dt)
     tab = METHODS.get(method)
     if adaptive:
         times, states, outputs, status = _run_adaptive(
-            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
+            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop, adaptive_method
         )
     elif scheme == "switching":
         tau = float(dt if tau is None else tau)
@@ -337,27 +345,81 @@ def default_solver(
     return method, float(dt)
 
 
+# default steps, largest first: each divides the sensors' 10 ms sample interval
+STEP_LADDER = (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4)
+STABILITY_MARGIN = 2.0  # |lambda| dt kept below this (RK4's real-axis limit is 2.79)
+
+
+def stable_step(spec: ModelSpec, x0: np.ndarray, args, dt: float) -> float:
+    """The default step shortened, if need be, for the fastest mode the explicit part meets.
+
+    The exponential runner takes the stiff rows' decay exactly; every other mode is stepped
+    by RK4, stable while |lambda| dt < 2.79. The Jacobian at the start (by finite
+    differences, the stiff rows and columns struck out) gives the fastest such mode; the step
+    is the largest of ``STEP_LADDER`` at most ``dt`` with |lambda| dt <= ``STABILITY_MARGIN``.
+    Most vehicles keep ``FAST_DT``; one with a stiff suspension (the thesis as printed, a
+    -1260 1/s spring-damper mode) gets 1 ms.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    x0 : numpy.ndarray
+        Initial state.
+    args : RhsArgs
+        The right-hand side's record.
+    dt : float
+        The default step [s].
+
+    Returns
+    -------
+    float
+        The step [s].
+    """
+    n = spec.n_states
+    aux = np.zeros(spec.n_aux)
+    f0 = np.empty(n)
+    spec.rhs(0.0, x0, args, aux, f0)
+    jac = np.empty((n, n))
+    f = np.empty(n)
+    for j in range(n):
+        x = x0.copy()
+        h = 1e-7 * max(1.0, abs(x0[j]))
+        x[j] += h
+        spec.rhs(0.0, x, args, aux, f)
+        jac[:, j] = (f - f0) / h
+    keep = [q for q in range(n) if q not in spec.stiff_rows]
+    block = jac[np.ix_(keep, keep)]
+    if not np.all(np.isfinite(block)):
+        return dt
+    rate = float(np.max(np.abs(np.linalg.eigvals(block))))
+    for step in STEP_LADDER:
+        if step <= dt and rate * step <= STABILITY_MARGIN:
+            return step
+    return min(dt, STEP_LADDER[-1])
+
+
 def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
+    # every column made before the frame: inserting columns one by one costs more than the run
     cols: dict[str, np.ndarray] = {"t": times}
     for i, name in enumerate(spec.state_names):
         cols[name] = states[:, i]
     for name, slot in spec.aux_names.items():
         cols[name] = outputs[:, slot]
-    df = pd.DataFrame(cols)
-    if "fz_fl" not in df:
-        left, right = spec.side_deflections(df)
-        df["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
-        return df
+    if "fz_fl" not in cols:
+        left, right = spec.side_deflections(cols)
+        cols["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
+        return pd.DataFrame(cols)
     for w in WHEELS:
-        df[f"wheel_lift_{w}"] = df[f"fz_{w}"] <= 0.0
-    df["two_wheel_lift"] = (df["wheel_lift_fl"] & df["wheel_lift_rl"]) | (
-        df["wheel_lift_fr"] & df["wheel_lift_rr"]
+        cols[f"wheel_lift_{w}"] = cols[f"fz_{w}"] <= 0.0
+    cols["two_wheel_lift"] = (cols["wheel_lift_fl"] & cols["wheel_lift_rl"]) | (
+        cols["wheel_lift_fr"] & cols["wheel_lift_rr"]
     )
-    return df
+    return pd.DataFrame(cols)
 
 
-def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop):
-    """LSODA reference run; the countersteer switch and the roll limit are solver events."""
+def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop, solver="LSODA"):
+    """Adaptive reference run; the countersteer switch and the roll limit are solver events."""
     from scipy.integrate import solve_ivp
 
     from .driver import TRIGGER_ARMED, TRIGGER_ENABLED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
@@ -393,7 +455,7 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
             f,
             (t0, duration),
             x,
-            method="LSODA",
+            method=solver,
             t_eval=t_eval,
             rtol=rtol,
             atol=atol,
