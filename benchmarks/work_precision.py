@@ -152,9 +152,9 @@ def measure(repeat: int = 5) -> dict:
                 "default": False,
             }
         )
-    reference = {
-        s: {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"]} for s, r in refs.items()
-    } | {"radau_lsoda_roll_rms_difference_deg": agreement}
+    reference = {s: {"wall_s": r["wall_s"], "cpu_s": r["cpu_s"]} for s, r in refs.items()} | {
+        "radau_lsoda_roll_rms_difference_deg": agreement
+    }
     return {"reference": reference, "points": points}
 
 
@@ -171,7 +171,7 @@ def plot(result: dict, path: str) -> None:
         pts = [p for p in result["points"] if p["method"] == method]
         err = [min(p["roll_rms_error_deg"], 10.0) for p in pts]
         ax.loglog([p["wall_s"] for p in pts], err, "o-", label=method)
-        for p, e in zip(pts, err):
+        for p, e in zip(pts, err, strict=True):
             label = f"{p['dt_s'] * 1e3:g} ms" if "dt_s" in p else f"rtol {p['rtol']:g}"
             ax.annotate(label, (p["wall_s"], e), fontsize=6, xytext=(3, 3), textcoords="offset points")
     for p in result["points"]:
@@ -207,7 +207,8 @@ def main() -> None:
         f"  Radau {ref['Radau']['wall_s']:.1f} s, LSODA {ref['LSODA']['wall_s']:.1f} s wall; "
         f"their roll differs by {ref['radau_lsoda_roll_rms_difference_deg']:.1e} deg RMS"
     )
-    print(f"  {'method':8s} {'step/rtol':>10s} {'wall ms':>9s} {'cpu ms':>8s} {'x real':>8s} {'roll RMS deg':>13s}")
+    head = ("method", "step/rtol", "wall ms", "cpu ms", "x real", "roll RMS deg")
+    print(f"  {head[0]:8s} {head[1]:>10s} {head[2]:>9s} {head[3]:>8s} {head[4]:>8s} {head[5]:>13s}")
     for p in result["points"]:
         setting = f"{p['dt_s'] * 1e3:g} ms" if "dt_s" in p else f"{p['rtol']:g}"
         err = p["roll_rms_error_deg"]

@@ -19,7 +19,7 @@ def test_prediction_with_the_same_model_reproduces_the_simulation(sedan):
     very trajectory and predicts the rollover at the simulated time."""
     a = reference_steer_angle(sedan)
     man = M.j_turn(8 * a, start=0.5)
-    truth = simulate(sedan, man, 90 / 3.6, duration=5.0)
+    truth = simulate(sedan, man, 90 / 3.6, duration=5.0, dt=1e-3)  # the predictor steps 1 ms RK4 too
     assert truth.events["rollover"] is not None
     t_now = 0.8  # after the ramp: the handwheel is held from here on
     k = int(round(t_now / 1e-3))
@@ -57,7 +57,7 @@ def test_fast_predictor_agrees_with_the_full_car_simulation(sedan, method, dt, f
     from rollover.prediction import FastPredictor
 
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0, dt=1e-3)
     assert truth.events["rollover"] is not None
     t_now = 0.8
     k = int(round(t_now / 1e-3))
@@ -103,7 +103,7 @@ def test_a_held_profile_is_the_held_prediction_bit_for_bit(sedan):
     from rollover.prediction import FastPredictor
 
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)
     k = int(round(0.8 / 1e-3))
     state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
     hw = float(truth.table["handwheel"].iloc[k])
@@ -147,7 +147,7 @@ def test_stop_at_lift_and_a_short_horizon(sedan):
     from rollover.prediction import FastPredictor
 
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)
     k = int(round(0.8 / 1e-3))
     state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
     hw = float(truth.table["handwheel"].iloc[k])

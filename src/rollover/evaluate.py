@@ -20,11 +20,9 @@ roll at t + tau) - (true roll at t + tau), relative to the run's peak |roll|.
 
 from __future__ import annotations
 
+import hashlib
 import math
-import multiprocessing
-import os
 import tomllib
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -33,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from . import maneuvers as M
+from .engine import EngineError, Task, run_many
 from .estimation import signals as S
 from .mismatch import MismatchDraw, MismatchError, MismatchSpec
 from .mismatch import draw as mismatch_draw
@@ -279,7 +278,7 @@ class Battery:
 
 def _rolls_over(vehicle, maneuver: str, bank: float, speed: float, duration: float) -> bool:
     man = build(maneuver, vehicle, speed)
-    res = simulate(vehicle, man, speed, Road.constant(bank=bank), duration=duration, dt=2e-3)
+    res = simulate(vehicle, man, speed, Road.constant(bank=bank), duration=duration)
     return res.events["rollover"] is not None
 
 
@@ -413,7 +412,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         man = build(spec.maneuver, nominal, spec.speed)
         road = Road.constant(bank=spec.bank, friction=draw.friction)
         duration = battery.duration
-    res = simulate(truth_vehicle, man, spec.speed, road, duration=duration, dt=1e-3, record_every=10)
+    res = simulate(truth_vehicle, man, spec.speed, road, duration=duration, record_interval=0.01)
     log = with_measurements(res.table, seed=spec.seed, mounting=None if draw.is_nominal else draw.mounting())
     mon = RolloverMonitor(nominal, settings)
     t = log["t"].to_numpy()
@@ -515,7 +514,13 @@ def _calibration_samples(t, p_lift, p_roll, lift, roll_t, horizon, index) -> pd.
     return out
 
 
-def plan(battery: Battery, progress=None) -> tuple[list[RunSpec], list[str]]:
+def _critical_speed_of(vehicle_name: str, maneuver: str, bank: float, battery: Battery) -> float | None:
+    return critical_speed(_vehicle(vehicle_name), maneuver, bank, battery)
+
+
+def plan(
+    battery: Battery, progress=None, workers: int | None = 1, scheduler: str | None = None
+) -> tuple[list[RunSpec], list[str]]:
     """The battery's runs and the combinations left out because they never roll over.
 
     Parameters
@@ -523,7 +528,11 @@ def plan(battery: Battery, progress=None) -> tuple[list[RunSpec], list[str]]:
     battery : Battery
         The battery.
     progress : callable, optional
-        Called with a message per critical-speed search.
+        Called with a message before the critical-speed searches.
+    workers : int, optional
+        Processes searching the critical speeds (:func:`rollover.engine.run_many`).
+    scheduler : str, optional
+        A Dask scheduler for them (``"local"`` or an address).
 
     Returns
     -------
@@ -535,14 +544,24 @@ def plan(battery: Battery, progress=None) -> tuple[list[RunSpec], list[str]]:
     def add(**kw) -> None:
         runs.append(RunSpec(index=len(runs), **kw))
 
+    combos = [(v, m, b) for v in battery.vehicles for m in battery.maneuvers for b in battery.banks]
+    if progress:
+        progress(f"critical speeds of {len(combos)} combinations")
+    found = run_many(
+        [
+            Task(f"critical-{i}", _critical_speed_of, (v, m, b * DEG, battery))
+            for i, (v, m, b) in enumerate(combos)
+        ],
+        workers=workers,
+        scheduler=scheduler,
+    )
+    critical = dict(zip(combos, found, strict=True))
     for vname in battery.vehicles:
         vehicle = _vehicle(vname)
         for maneuver in battery.maneuvers:
             for bank_deg in battery.banks:
                 bank = bank_deg * DEG
-                if progress:
-                    progress(f"critical speed of {vehicle.name} / {maneuver} / bank {bank_deg:g} deg")
-                vc = critical_speed(vehicle, maneuver, bank, battery)
+                vc = critical[(vname, maneuver, bank_deg)]
                 if vc is None:
                     skipped.append(f"{vehicle.name} / {maneuver} / bank {bank_deg:g} deg")
                     continue
@@ -735,16 +754,37 @@ def _tradeoff(thr: pd.DataFrame) -> list[dict]:
     return rows
 
 
-def _run_chunk(args: tuple[list[RunSpec], Battery]) -> list[tuple[dict, pd.DataFrame]]:
-    specs, battery = args
-    return [run_one(spec, battery) for spec in specs]
+def run_key(spec: RunSpec, battery: Battery) -> str:
+    """A run's engine key: its index and a digest of the run and its battery, so a resume
+    directory of another battery is never mistaken for this one's.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    battery : Battery
+        Its battery.
+
+    Returns
+    -------
+    str
+    """
+    digest = hashlib.sha1(repr((spec, battery)).encode()).hexdigest()[:10]
+    return f"run-{spec.index:05d}-{digest}"
 
 
-def run_battery(battery: Battery, progress=None, workers: int | None = None) -> tuple[pd.DataFrame, dict]:
-    """Plan and run a battery, on a process pool.
+def run_battery(
+    battery: Battery,
+    progress=None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume_dir: str | Path | None = None,
+) -> tuple[pd.DataFrame, dict]:
+    """Plan and run a battery, on every core or a Dask cluster (:func:`rollover.engine.run_many`).
 
-    The result does not depend on the number of workers: each run's randomness comes from its
-    own seed, and the rows are sorted by the run's index.
+    The result does not depend on the number of workers, the backend or the order the runs
+    finish in: each run's randomness comes from its own seed, and the rows are sorted by the
+    run's index.
 
     Parameters
     ----------
@@ -754,6 +794,11 @@ def run_battery(battery: Battery, progress=None, workers: int | None = None) -> 
         ``progress(message, done, total)`` after each step.
     workers : int, optional
         Processes (default: the machine's cores); 1 runs in this process.
+    scheduler : str, optional
+        ``"local"`` for a Dask LocalCluster of ``workers`` processes, or a Dask scheduler's
+        address; None for the process pool.
+    resume_dir : str or Path, optional
+        Each run's result is written here as it finishes; runs already there are not rerun.
 
     Returns
     -------
@@ -761,36 +806,31 @@ def run_battery(battery: Battery, progress=None, workers: int | None = None) -> 
         One row a run, and the summary (:func:`summarise` plus the combinations left out);
         the calibration samples are in ``summary["_samples"]`` (a DataFrame, not for JSON).
     """
-    runs, skipped = plan(
-        battery, progress=None if progress is None else lambda m: progress(m, 0, battery.size)
-    )
-    if not any(r.kind == "threshold" for r in runs):
-        raise BatteryError("no combination of the battery rolls over below max_speed: nothing to evaluate")
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
-    if workers < 1:
+    if workers is not None and int(workers) < 1:
         raise BatteryError(f"workers must be at least 1, got {workers}")
-    results: list[tuple[dict, pd.DataFrame]] = []
-    if workers == 1:
-        for i, spec in enumerate(runs):
+    try:
+        runs, skipped = plan(
+            battery,
+            progress=None if progress is None else lambda m: progress(m, 0, battery.size),
+            workers=workers,
+            scheduler=scheduler,
+        )
+        if not any(r.kind == "threshold" for r in runs):
+            raise BatteryError(
+                "no combination of the battery rolls over below max_speed: nothing to evaluate"
+            )
+
+        def report(done: int, total: int, eta: float) -> None:
             if progress is not None:
-                progress(
-                    f"{spec.vehicle} {spec.maneuver} {spec.speed / KMH:.0f} km/h seed {spec.seed}",
-                    i,
-                    len(runs),
-                )
-            results.append(run_one(spec, battery))
-    else:
-        # chunks of a few runs keep the pool busy without pickling a run at a time
-        chunks = [runs[i : i + 4] for i in range(0, len(runs), 4)]
-        ctx = multiprocessing.get_context("spawn")  # fresh interpreters: numba and fork do not mix
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = [pool.submit(_run_chunk, (chunk, battery)) for chunk in chunks]
-            done = 0
-            for fut in as_completed(futures):
-                results.extend(fut.result())
-                done += 4
-                if progress is not None:
-                    progress(f"{min(done, len(runs))} of {len(runs)} runs", min(done, len(runs)), len(runs))
+                left = "" if not math.isfinite(eta) else f", {eta:.0f} s left"
+                progress(f"{done} of {total} runs{left}", done, total)
+
+        tasks = [Task(run_key(spec, battery), run_one, (spec, battery)) for spec in runs]
+        results = run_many(
+            tasks, workers=workers, scheduler=scheduler, resume_dir=resume_dir, progress=report
+        )
+    except EngineError as exc:
+        raise BatteryError(str(exc)) from None
     results.sort(key=lambda r: r[0]["index"])
     table = pd.DataFrame([r[0] for r in results])
     samples = pd.concat([r[1] for r in results], ignore_index=True)

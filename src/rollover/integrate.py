@@ -203,11 +203,7 @@ def run_fixed_step(
             states[row] = x
             row += 1
         t_end = t0 + (k + 1) * dt
-        if (
-            switch[0] >= NEVER
-            and all_finite(x_new)
-            and switch_fires(t_end, x_new[roll_rate_slot], settings)
-        ):
+        if switch[0] >= NEVER and all_finite(x_new) and switch_fires(t_end, x_new[roll_rate_slot], settings):
             # the switch fired inside this step: locate it, then redo the step with it
             switch[0] = switch_time(t, dt, x[roll_rate_slot], x_new[roll_rate_slot], settings)
             scratch = outputs[row - 1] if record else aux_first
@@ -467,17 +463,15 @@ def run_exponential(
     status = STATUS_DONE
     for k in range(n_steps):
         record = k % record_every == 0
-        etd_step(rhs, t, x, dt, stiff_rows, args, aux, outputs[row] if record else aux_first, work, coef, x_new)
+        etd_step(
+            rhs, t, x, dt, stiff_rows, args, aux, outputs[row] if record else aux_first, work, coef, x_new
+        )
         if record:
             times[row] = t
             states[row] = x
             row += 1
         t_end = t0 + (k + 1) * dt
-        if (
-            switch[0] >= NEVER
-            and all_finite(x_new)
-            and switch_fires(t_end, x_new[roll_rate_slot], settings)
-        ):
+        if switch[0] >= NEVER and all_finite(x_new) and switch_fires(t_end, x_new[roll_rate_slot], settings):
             switch[0] = switch_time(t, dt, x[roll_rate_slot], x_new[roll_rate_slot], settings)
             scratch = outputs[row - 1] if record else aux_first
             etd_step(rhs, t, x, dt, stiff_rows, args, aux, scratch, work, coef, x_new)

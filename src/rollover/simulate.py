@@ -162,6 +162,7 @@ def simulate(
     dt: float | None = None,
     method: str | None = None,
     record_every: int = 1,
+    record_interval: float | None = None,
     rollover_roll: float | None = None,
     roll_stop: float = 1.2,
     adaptive: bool = False,
@@ -200,6 +201,9 @@ def simulate(
         Butcher tableau: not ``etdrk4``).
     record_every : int
         Keep every n-th step in the table.
+    record_interval : float, optional
+        Keep a row every this many seconds instead (a whole number of steps, whatever the
+        step chosen; the sensors' 0.01 s for a log).
     rollover_roll : float, optional
         Roll angle relative to the road counted as rollover [rad]; default the static tip
         angle atan(T / 2h).
@@ -249,6 +253,8 @@ def simulate(
     auto_step = dt is None and not adaptive and scheme == "monolithic"
     method, dt = default_solver(spec, scheme, adaptive, method, dt)
     _check_inputs(float(speed), float(dt), duration, record_every)
+    if record_interval is not None and not (math.isfinite(record_interval) and record_interval > 0.0):
+        raise SimulationError(f"record_interval must be a positive time [s], got {record_interval!r}")
     if method not in METHODS and method != EXPONENTIAL:
         raise SimulationError(f"unknown method {method!r}; known: {EXPONENTIAL}, {', '.join(METHODS)}")
     if method == EXPONENTIAL and scheme == "switching":
@@ -273,6 +279,12 @@ def simulate(
     settings, switch = args.settings, args.switch
     if auto_step:
         dt = stable_step(spec, x_init, args, dt)
+    if record_interval is not None:
+        record_every = max(1, int(round(record_interval / dt)))
+        if abs(record_every * dt - record_interval) > 1e-9 * record_interval:
+            raise SimulationError(
+                f"record_interval {record_interval:g} s is not a whole number of {dt:g} s steps"
+            )
     tab = METHODS.get(method)
     if adaptive:
         times, states, outputs, status = _run_adaptive(
@@ -334,10 +346,11 @@ def default_solver(
     -------
     (str, float)
         ``etdrk4`` at ``FAST_DT`` for a monolithic fixed-step run of a model with stiff
-        rows, else ``rk4`` at ``CLASSIC_DT``; a given method or step is kept. An explicit
+        rows, else ``rk4`` at ``CLASSIC_DT``; a given method or step is kept (a step given
+        without a method keeps ``rk4``, as before the exponential default). An explicit
         Runge-Kutta method keeps the 1 ms default step, which it needs for stability.
     """
-    fast = scheme == "monolithic" and not adaptive and len(spec.stiff_rows) > 0
+    fast = dt is None and scheme == "monolithic" and not adaptive and len(spec.stiff_rows) > 0
     if method is None:
         method = EXPONENTIAL if fast else "rk4"
     if dt is None:

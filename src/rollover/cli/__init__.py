@@ -16,6 +16,7 @@ from .estimate import estimate_cg_cmd, estimate_cmd
 from .evaluate import evaluate_cmd
 from .run import run_cmd
 from .simulate import compare_models_cmd, simulate_cmd
+from .sweep import sweep_cmd
 from .vehicles import vehicle_group, vehicles_cmd
 
 
@@ -33,6 +34,7 @@ def main() -> None:
 _SHORT_HELP = {
     run_cmd: "The rollover monitor over a sensor log (default: the bundled sample).",
     evaluate_cmd: "A scenario battery: detection, false alarms, lead time.",
+    sweep_cmd: "A rollover envelope over speed, amplitude, CG, friction, bank.",
     cases_cmd: "Thesis Cases I-V: the thesis's system against ours.",
     simulate_cmd: "Simulate a vehicle over a maneuver; rollover events.",
     compare_models_cmd: "Several models on one maneuver, their errors.",

@@ -27,12 +27,25 @@ normal_driving (true/false) and normal_seeds, and a [monitor] table of monitor s
     default=None,
     help="Processes running the battery (default: every core). Results do not depend on it.",
 )
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS|local",
+    help="Run on a Dask cluster: a scheduler's address (tcp://host:8786) or 'local' for a "
+    "LocalCluster of --workers processes (needs dask[distributed]).",
+)
+@click.option(
+    "--resume",
+    is_flag=True,
+    help="Keep the runs OUT/runs/ already holds (each run is written there as it finishes).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
+def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, as_json) -> None:
     """Run a scenario battery and report detection, false alarms, lead time, prediction error.
 
     Writes OUT/runs.csv (one row a run), OUT/calibration.csv (the probability samples),
-    OUT/evaluation.json (the --json summary), OUT/evaluation.png and OUT/calibration.png.
+    OUT/evaluation.json (the --json summary), OUT/evaluation.png and OUT/calibration.png;
+    OUT/runs/ holds each run as it finishes (--resume reuses them).
     Without --battery the default battery runs (over 600 runs: ten minutes or more).
 
     \b
@@ -54,6 +67,7 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
         battery = Battery.from_toml(battery_file) if battery_file else Battery()
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
+        run_dir = fresh_run_dir(out / "runs", resume)
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
         with Progress(*columns, console=err_console, transient=True) as progress:
             task = progress.add_task("finding critical speeds", total=battery.size)
@@ -61,7 +75,9 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
             def report(message, done, total):
                 progress.update(task, description=message, completed=done, total=total)
 
-            table, summary = run_battery(battery, report, workers=workers)
+            table, summary = run_battery(
+                battery, report, workers=workers, scheduler=scheduler, resume_dir=run_dir
+            )
         samples = summary.pop("_samples")
         table.to_csv(out / "runs.csv", index=False)
         samples.to_csv(out / "calibration.csv", index=False)
@@ -75,6 +91,27 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
         return
     print_evaluation(summary)
     click.echo(f"wrote {out}/runs.csv, calibration.csv, evaluation.json, evaluation.png, calibration.png")
+
+
+def fresh_run_dir(path: Path, resume: bool) -> Path:
+    """The directory of finished runs: emptied of earlier results unless resuming.
+
+    Parameters
+    ----------
+    path : Path
+        The directory (OUT/runs).
+    resume : bool
+        Keep what it holds.
+
+    Returns
+    -------
+    Path
+    """
+    path.mkdir(parents=True, exist_ok=True)
+    if not resume:
+        for old in path.glob("*.pkl"):
+            old.unlink()
+    return path
 
 
 def print_evaluation(summary: dict) -> None:

@@ -222,7 +222,8 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     try:
         vehicle, man, v, road = run_inputs(**run)
         with err_console.status(f"running {len(names)} models (first runs compile them)"):
-            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"] or 1e-3)
+            dt = run["dt"] or 1e-3
+            comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=dt)
         if plot:
             comparison_figure(comp, plot)
     except user_errors() as exc:

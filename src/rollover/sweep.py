@@ -1,0 +1,453 @@
+"""Parameter sweeps: the rollover envelope of a vehicle over a grid or a Monte Carlo sample.
+
+A sweep runs one maneuver of one vehicle over combinations of entry speed, handwheel
+amplitude, CG height, road friction and road bank, on the engine of the batteries
+(:func:`rollover.engine.run_many`: every core, a Dask cluster, resumable). Each run is the
+full car at the simulator's default setting, and its row of :func:`sweep_table` holds its
+inputs and what happened: the time of the two-wheel lift and of the rollover (NaN when
+none), whether each happened, the peak |roll| and the peak |LTR|.
+
+A grid is the product of the axes (:func:`parse_axis`: ``40:90:2``, ``0.9,1.0`` or one
+value); a Monte Carlo sample draws each axis from a TOML distribution
+(:func:`read_distributions`), run i from the seed sequence ``(seed, i)``, so a run's draw
+does not depend on the other runs or the workers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .engine import Task, run_many
+from .maneuvers import MANEUVER_NAMES
+from .procedures import build, reference_steer_angle
+from .road import Road
+from .simulate import simulate
+from .units import DEG, KMH
+from .vehicle import VehicleError, load_vehicle
+
+# axis name -> (column of the table, unit shown, lowest, highest)
+AXES = {
+    "speed": ("speed_kmh", "km/h", 0.0, 360.0),
+    "amplitude": ("amplitude_deg", "deg", 0.0, 1080.0),
+    "cg_height": ("cg_height_m", "m", 0.15, 3.0),
+    "friction": ("friction", "", 0.05, 2.0),
+    "bank": ("bank_deg", "deg", -45.0, 45.0),
+}
+DISTRIBUTIONS = ("uniform", "normal", "triangular", "fixed")
+MAX_RUNS = 1_000_000
+
+
+class SweepError(ValueError):
+    """An invalid sweep axis, distribution file or combination."""
+
+
+def parse_axis(name: str, text: str) -> tuple[float, ...]:
+    """The values of one axis from ``start:stop:step`` (stop included), ``a,b,c`` or ``a``.
+
+    Parameters
+    ----------
+    name : str
+        The axis (a key of ``AXES``), for messages and range checks.
+    text : str
+        The values in the axis's display unit (km/h, deg, m, or none).
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    SweepError
+        For an unparsable text, a non-positive step, a reversed range or a value out of range.
+    """
+    _, unit, lo, hi = AXES[name]
+    option = name.replace("_", "-")
+    text = text.strip()
+    try:
+        if ":" in text:
+            parts = [float(p) for p in text.split(":")]
+            if len(parts) != 3:
+                raise ValueError
+            start, stop, step = parts
+            if not step > 0.0 or stop < start:
+                raise SweepError(
+                    f"--{option}: a range start:stop:step needs step > 0 and stop >= start, got {text!r}"
+                )
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            values = tuple(round(start + i * step, 10) for i in range(n))
+        else:
+            values = tuple(float(p) for p in text.split(",") if p.strip())
+    except ValueError:
+        raise SweepError(
+            f"--{option}: expected start:stop:step, a,b,c or one number, got {text!r}"
+        ) from None
+    if not values:
+        raise SweepError(f"--{option}: no values in {text!r}")
+    for v in values:
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise SweepError(
+                f"--{option}: {v:g} {unit} is outside [{lo:g}, {hi:g}] {unit}".replace(
+                    "  ", " "
+                )
+            )
+    return values
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """The inputs of one run of a sweep (display units, as in the table).
+
+    Parameters
+    ----------
+    index : int
+        Row of the table.
+    speed_kmh : float
+        Entry speed [km/h].
+    amplitude_deg : float
+        Handwheel amplitude [deg]; NaN for the maneuver's standard amplitude.
+    cg_height_m : float
+        CG height above the ground [m]; NaN for the vehicle's own.
+    friction : float
+        Road friction factor.
+    bank_deg : float
+        Road bank [deg].
+    """
+
+    index: int
+    speed_kmh: float
+    amplitude_deg: float
+    cg_height_m: float
+    friction: float
+    bank_deg: float
+
+
+def grid(axes: dict[str, tuple[float, ...]]) -> list[SweepRun]:
+    """Every combination of the axes given (missing axes at their defaults).
+
+    Parameters
+    ----------
+    axes : dict
+        Axis name to its values (``AXES`` keys); ``speed`` is required.
+
+    Returns
+    -------
+    list of SweepRun
+        In the order speed, amplitude, CG height, friction, bank (the last varying fastest).
+
+    Raises
+    ------
+    SweepError
+        Without a speed axis, or past ``MAX_RUNS`` runs.
+    """
+    if "speed" not in axes:
+        raise SweepError("a sweep needs --speed")
+    order = [axes.get(k, (d,)) for k, d in _DEFAULTS.items()]
+    n = math.prod(len(v) for v in order)
+    if n > MAX_RUNS:
+        raise SweepError(f"the grid has {n} runs, more than {MAX_RUNS}")
+    return [SweepRun(i, *combo) for i, combo in enumerate(itertools.product(*order))]
+
+
+_DEFAULTS = {"speed": math.nan, "amplitude": math.nan, "cg_height": math.nan, "friction": 1.0, "bank": 0.0}
+
+
+def read_distributions(path: str | Path) -> dict[str, dict]:
+    """The Monte Carlo distributions of a TOML file: one table an axis.
+
+    Example::
+
+        seed = 7
+        [speed]
+        distribution = "uniform"   # low, high
+        low = 40
+        high = 90
+        [cg_height]
+        distribution = "normal"    # mean, sd (clipped to the axis's range)
+        mean = 0.75
+        sd = 0.03
+        [friction]
+        distribution = "triangular"   # low, mode, high
+        low = 0.8
+        mode = 1.0
+        high = 1.0
+        [bank]
+        distribution = "fixed"     # value
+        value = 0
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        Axis name to its distribution table; ``"seed"`` to the seed (default 0).
+
+    Raises
+    ------
+    SweepError
+        For an unreadable file, an unknown axis or distribution, or missing parameters.
+    """
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise SweepError(f"{path}: {exc}") from None
+    out: dict[str, dict] = {"seed": data.pop("seed", 0)}
+    if not isinstance(out["seed"], int) or out["seed"] < 0:
+        raise SweepError(f"{path}: seed must be a non-negative integer")
+    need = {
+        "uniform": ("low", "high"),
+        "normal": ("mean", "sd"),
+        "triangular": ("low", "mode", "high"),
+        "fixed": ("value",),
+    }
+    for axis, table in data.items():
+        if axis not in AXES:
+            raise SweepError(f"{path}: unknown axis [{axis}]; known: {', '.join(AXES)}")
+        if not isinstance(table, dict) or table.get("distribution") not in DISTRIBUTIONS:
+            raise SweepError(f"{path}: [{axis}] needs distribution = one of {', '.join(DISTRIBUTIONS)}")
+        for key in need[table["distribution"]]:
+            if not isinstance(table.get(key), (int, float)) or not math.isfinite(table[key]):
+                raise SweepError(f"{path}: [{axis}] {table['distribution']} needs a number {key}")
+        out[axis] = table
+    if "speed" not in out:
+        raise SweepError(f"{path}: a Monte Carlo sweep needs a [speed] distribution")
+    return out
+
+
+def _draw(table: dict, rng: np.random.Generator, lo: float, hi: float) -> float:
+    kind = table["distribution"]
+    if kind == "fixed":
+        value = float(table["value"])
+    elif kind == "uniform":
+        value = rng.uniform(table["low"], table["high"])
+    elif kind == "normal":
+        value = rng.normal(table["mean"], table["sd"])
+    else:
+        value = rng.triangular(table["low"], table["mode"], table["high"])
+    return float(min(max(value, lo), hi))
+
+
+def monte_carlo(distributions: dict[str, dict], samples: int) -> list[SweepRun]:
+    """``samples`` runs drawn from the distributions, run i from the seed sequence (seed, i).
+
+    Parameters
+    ----------
+    distributions : dict
+        From :func:`read_distributions`.
+    samples : int
+        Number of runs.
+
+    Returns
+    -------
+    list of SweepRun
+
+    Raises
+    ------
+    SweepError
+        For a sample count outside [1, ``MAX_RUNS``].
+    """
+    if not (isinstance(samples, int) and 1 <= samples <= MAX_RUNS):
+        raise SweepError(f"--samples must be between 1 and {MAX_RUNS}, got {samples!r}")
+    seed = distributions.get("seed", 0)
+    runs = []
+    for i in range(samples):
+        rng = np.random.default_rng([seed, i])
+        values = []
+        for axis, default in _DEFAULTS.items():
+            _, _, lo, hi = AXES[axis]
+            values.append(_draw(distributions[axis], rng, lo, hi) if axis in distributions else default)
+        runs.append(SweepRun(i, *values))
+    return runs
+
+
+def sweep_vehicle(vehicle, cg_height: float):
+    """The vehicle with its CG at ``cg_height`` [m] (NaN: unchanged), the suspension mounts
+    kept where they are (so ``mount_below_cg`` grows with the CG).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    cg_height : float
+        CG height above the ground [m], or NaN.
+
+    Returns
+    -------
+    Vehicle
+    """
+    if math.isnan(cg_height):
+        return vehicle
+    b = vehicle.body
+    rise = cg_height - b.cg_height
+    return vehicle.with_changes(body={"cg_height": cg_height, "mount_below_cg": b.mount_below_cg + rise})
+
+
+def run_sweep_point(vehicle_name: str, maneuver: str, run: SweepRun, duration: float | None) -> dict:
+    """Simulate one run of a sweep and give its table row.
+
+    Parameters
+    ----------
+    vehicle_name : str
+        A preset or vehicle file.
+    maneuver : str
+        Maneuver name (``rollover.maneuvers.MANEUVER_NAMES``).
+    run : SweepRun
+        The run's inputs.
+    duration : float, optional
+        Simulated time [s]; the maneuver's by default.
+
+    Returns
+    -------
+    dict
+        The inputs, ``two_wheel_lift_s``, ``rollover_s`` (NaN when none), ``two_wheel_lift``
+        and ``rollover`` (bools), ``peak_roll_deg`` (peak |roll|), ``peak_abs_ltr``.
+    """
+    nominal = load_vehicle(vehicle_name)
+    vehicle = sweep_vehicle(nominal, run.cg_height_m)
+    speed = run.speed_kmh * KMH
+    amplitude = None if math.isnan(run.amplitude_deg) else run.amplitude_deg * DEG
+    # the standard amplitude is a multiple of the *nominal* car's reference angle: a sweep of
+    # the CG height steers every car alike
+    if amplitude is None and maneuver in ("fishhook", "j-turn", "sine-with-dwell", "step", "constant"):
+        factor = {"fishhook": 6.5, "j-turn": 8.0, "sine-with-dwell": 5.0}.get(maneuver, 1.0)
+        amplitude = factor * reference_steer_angle(nominal)
+    man = build(maneuver, vehicle, speed, amplitude=amplitude)
+    road = Road.constant(bank=run.bank_deg * DEG, friction=run.friction)
+    res = simulate(vehicle, man, speed, road, duration=duration)
+    lift, roll_t = res.events["two_wheel_lift"], res.events["rollover"]
+    df = res.table
+    return {
+        "index": run.index,
+        "speed_kmh": run.speed_kmh,
+        "amplitude_deg": run.amplitude_deg if not math.isnan(run.amplitude_deg) else amplitude / DEG,
+        "cg_height_m": vehicle.body.cg_height,
+        "friction": run.friction,
+        "bank_deg": run.bank_deg,
+        "two_wheel_lift": lift is not None,
+        "rollover": roll_t is not None,
+        "two_wheel_lift_s": math.nan if lift is None else lift,
+        "rollover_s": math.nan if roll_t is None else roll_t,
+        "peak_roll_deg": float(np.max(np.abs(df["roll"].to_numpy()))) / DEG,
+        "peak_abs_ltr": float(np.max(np.abs(df["ltr"].to_numpy()))),
+    }
+
+
+def _key(vehicle_name: str, maneuver: str, run: SweepRun, duration: float | None) -> str:
+    digest = hashlib.sha1(repr((vehicle_name, maneuver, run, duration)).encode()).hexdigest()[:10]
+    return f"sweep-{run.index:07d}-{digest}"
+
+
+def sweep_table(
+    vehicle_name: str,
+    maneuver: str,
+    runs: list[SweepRun],
+    *,
+    duration: float | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume_dir: str | Path | None = None,
+    progress=None,
+) -> pd.DataFrame:
+    """Run a sweep on the engine; one row a run, in run order.
+
+    Parameters
+    ----------
+    vehicle_name : str
+        A preset or vehicle file.
+    maneuver : str
+        Maneuver name.
+    runs : list of SweepRun
+        From :func:`grid` or :func:`monte_carlo`.
+    duration : float, optional
+        Simulated time of a run [s].
+    workers : int, optional
+        Processes (default every core).
+    scheduler : str, optional
+        Dask scheduler (``"local"`` or an address).
+    resume_dir : str or Path, optional
+        Results written here as they finish; finished runs are skipped.
+    progress : callable, optional
+        ``progress(done, total, eta_s)``.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    SweepError
+        For an unknown maneuver or vehicle, or a CG height the vehicle cannot take.
+    """
+    if maneuver not in MANEUVER_NAMES or maneuver in ("table", "tilt-table"):
+        raise SweepError(f"unknown or unsweepable maneuver {maneuver!r}")
+    nominal = load_vehicle(vehicle_name)  # fail here, not in a worker
+    for cg in {r.cg_height_m for r in runs if not math.isnan(r.cg_height_m)}:
+        try:
+            sweep_vehicle(nominal, cg)
+        except VehicleError as exc:
+            raise SweepError(f"--cg-height {cg:g} m: {exc}") from None
+    tasks = [
+        Task(
+            _key(vehicle_name, maneuver, r, duration), run_sweep_point, (vehicle_name, maneuver, r, duration)
+        )
+        for r in runs
+    ]
+    rows = run_many(tasks, workers=workers, scheduler=scheduler, resume_dir=resume_dir, progress=progress)
+    return pd.DataFrame(rows)
+
+
+def envelope_figure(table: pd.DataFrame, path, title: str = "") -> None:
+    """Heat map of peak |LTR| over entry speed x handwheel amplitude, with the two-wheel-lift
+    and the rollover boundaries (the first speed, at each amplitude, where it happens).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From :func:`sweep_table`; other axes are reduced to the worst case (the maximum of
+        peak |LTR|, lift and rollover when any run at that speed and amplitude has it).
+    path : str or Path
+        PNG to write.
+    title : str
+        The figure's title.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = table.groupby(["amplitude_deg", "speed_kmh"]).agg(
+        ltr=("peak_abs_ltr", "max"), lift=("two_wheel_lift", "max"), roll=("rollover", "max")
+    )
+    ltr = g["ltr"].unstack()
+    speeds = ltr.columns.to_numpy(dtype=float)
+    amps = ltr.index.to_numpy(dtype=float)
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    if len(speeds) > 1 and len(amps) > 1:
+        mesh = ax.pcolormesh(
+            speeds, amps, ltr.to_numpy(), shading="nearest", cmap="viridis", vmin=0.0, vmax=1.0
+        )
+        fig.colorbar(mesh, ax=ax, label="peak |LTR|")
+        for col, color, label in (("lift", "w", "two-wheel lift"), ("roll", "r", "rollover")):
+            flag = g[col].unstack().reindex(index=ltr.index, columns=ltr.columns).fillna(False).to_numpy(bool)
+            first = [speeds[np.argmax(row)] if row.any() else np.nan for row in flag]
+            ax.plot(first, amps, color=color, marker="o", ms=3, lw=2, label=f"{label} from this speed on")
+        ax.set_ylabel("handwheel amplitude [deg]")
+        ax.legend(loc="lower left", fontsize=8)
+    else:
+        ax.plot(speeds if len(speeds) > 1 else amps, ltr.to_numpy().ravel(), "o-")
+        ax.set_ylabel("peak |LTR|")
+    ax.set_xlabel("entry speed [km/h]")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
