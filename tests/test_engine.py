@@ -178,4 +178,4 @@ def test_sweep_command_writes_the_envelope(tmp_path):
     rolled = table[table["rollover"]]
     assert rolled["two_wheel_lift"].all() and (rolled["two_wheel_lift_s"] < rolled["rollover_s"]).all()
     assert table["rollover"].any() and not table["rollover"].all()
-    assert (table.loc[table["two_wheel_lift"], "peak_abs_ltr"] == pytest.approx(1.0)).all()
+    assert np.allclose(table.loc[table["two_wheel_lift"], "peak_abs_ltr"], 1.0)

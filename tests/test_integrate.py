@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from rollover import maneuvers as M
 from rollover import simulate
@@ -103,3 +104,105 @@ def test_adaptive_reference_agrees_with_rk4(sedan, sedan_reference):
     n = min(len(fixed.table), len(ref.table))
     diff = np.abs(fixed.table["roll"].to_numpy()[:n] - ref.table["roll"].to_numpy()[:n])
     assert diff.max() < math.radians(0.01)
+
+
+# -- exponential RK4 (ETDRK4 on the stiff rows) ----------------------------------------------
+
+
+@njit(cache=False)
+def _stiff_relaxation_rhs(t, x, args, aux, dx):
+    """x0' = lam (x0 - cos t) - sin t (exact: cos t + (x0(0) - 1) e^(lam t)) and the
+    non-stiff oscillator x1'' = -x1 in slots 1, 2; aux[0] = x0."""
+    lam = args[0]
+    dx[0] = lam * (x[0] - math.cos(t)) - math.sin(t)
+    dx[1] = x[2]
+    dx[2] = -x[1]
+    aux[0] = x[0]
+
+
+def _run_exp(dt, rows, lam=-2000.0, t_end=2.0):
+    from rollover.integrate import run_exponential
+
+    n = int(round(t_end / dt))
+    t, x, _, k, status = run_exponential(
+        _stiff_relaxation_rhs,
+        np.array([3.0, 1.0, 0.0]),
+        0.0,
+        dt,
+        n,
+        np.asarray(rows, dtype=np.int64),
+        (lam,),
+        np.array([NEVER]),
+        np.zeros(N_SETTINGS),
+        1,
+        1,
+        2,
+        1e9,
+        1,
+    )
+    return t[k - 1], x[k - 1], status
+
+
+def test_exponential_rk4_is_stable_and_accurate_past_the_explicit_limit():
+    """lam h = -20: far past RK4's -2.79, the stiff row's decay is taken exactly and the
+    slow forcing followed; the non-stiff rows are RK4's fourth order."""
+    t, x, status = _run_exp(0.01, [0])
+    assert status == 0 and t == pytest.approx(2.0)
+    assert x[0] == pytest.approx(math.cos(2.0), abs=2e-6)  # the transient 2 e^(-4000) is gone
+    assert x[1] == pytest.approx(math.cos(2.0), abs=1e-8)
+    errs = [abs(_run_exp(dt, [0])[1][1] - math.cos(2.0)) for dt in (0.02, 0.01)]
+    assert math.log2(errs[0] / errs[1]) == pytest.approx(4.0, abs=0.3)
+
+
+def test_exponential_rk4_without_stiff_rows_is_classical_rk4():
+    from rollover.integrate import RK4
+
+    dt = 0.01
+    _, x_exp, status = _run_exp(dt, [], lam=-1.0)
+    t, x, _, k, _ = run_fixed_step(
+        _stiff_relaxation_rhs,
+        np.array([3.0, 1.0, 0.0]),
+        0.0,
+        dt,
+        200,
+        RK4.a,
+        RK4.b,
+        RK4.c,
+        (-1.0,),
+        np.array([NEVER]),
+        np.zeros(N_SETTINGS),
+        1,
+        1,
+        2,
+        1e9,
+        1,
+    )
+    assert status == 0
+    np.testing.assert_allclose(x_exp, x[k - 1], rtol=0, atol=1e-14)
+
+
+def test_the_etd_weights_meet_their_series_at_the_switch():
+    from rollover.integrate import etd_coefficients
+
+    for z in (-0.999999, -1.000001, 0.999999, 1.000001):
+        near = etd_coefficients(z)
+        far = etd_coefficients(z * (1 + 1e-12))
+        np.testing.assert_allclose(near, far, rtol=1e-9)
+    ez, ez2, phi, f1, f2, f3 = etd_coefficients(0.0)
+    assert (ez, ez2, phi) == (1.0, 1.0, 1.0) and f1 == f2 == f3 == pytest.approx(1 / 6)
+
+
+def test_the_default_full_car_run_meets_a_fine_rk4_run():
+    """The default (exponential RK4, 5 ms) against RK4 at 0.25 ms on a fishhook: under
+    0.01 deg RMS roll, and the countersteer located inside its step."""
+    from rollover import load_vehicle, reference_steer_angle
+
+    v = load_vehicle("tall_suv")
+    man = M.fishhook(6.5 * reference_steer_angle(v), duration=5.0)
+    fast = simulate(v, man, 60 * KMH)
+    fine = simulate(v, man, 60 * KMH, dt=2.5e-4, method="rk4")
+    assert float(fast.table["t"].iloc[1]) == pytest.approx(5e-3)
+    t = fine.table["t"].to_numpy()
+    err = np.interp(t, fast.table["t"], fast.table["roll"]) - fine.table["roll"].to_numpy()
+    assert math.degrees(math.sqrt(np.mean(err**2))) < 0.01
+    assert fast.events["countersteer"] == pytest.approx(fine.events["countersteer"], abs=2e-4)

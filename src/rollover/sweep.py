@@ -72,31 +72,28 @@ def parse_axis(name: str, text: str) -> tuple[float, ...]:
     option = name.replace("_", "-")
     text = text.strip()
     try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            start, stop, step = parts
-            if not step > 0.0 or stop < start:
-                raise SweepError(
-                    f"--{option}: a range start:stop:step needs step > 0 and stop >= start, got {text!r}"
-                )
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            values = tuple(round(start + i * step, 10) for i in range(n))
-        else:
-            values = tuple(float(p) for p in text.split(",") if p.strip())
+        parts = [float(p) for p in text.split(":")] if ":" in text else None
+        values = () if parts is not None else tuple(float(p) for p in text.split(",") if p.strip())
     except ValueError:
-        raise SweepError(
-            f"--{option}: expected start:stop:step, a,b,c or one number, got {text!r}"
-        ) from None
+        raise SweepError(f"--{option}: expected start:stop:step, a,b,c or one number, got {text!r}") from None
+    if parts is not None:
+        if len(parts) != 3:
+            raise SweepError(f"--{option}: expected start:stop:step, a,b,c or one number, got {text!r}")
+        start, stop, step = parts
+        if not step > 0.0 or stop < start:
+            raise SweepError(
+                f"--{option}: a range start:stop:step needs step > 0 and stop >= start, got {text!r}"
+            )
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > MAX_RUNS:
+            raise SweepError(f"--{option}: {text!r} has {n} values, more than {MAX_RUNS}")
+        values = tuple(round(start + i * step, 10) for i in range(n))
     if not values:
         raise SweepError(f"--{option}: no values in {text!r}")
     for v in values:
         if not (math.isfinite(v) and lo <= v <= hi):
             raise SweepError(
-                f"--{option}: {v:g} {unit} is outside [{lo:g}, {hi:g}] {unit}".replace(
-                    "  ", " "
-                )
+                f"--{option}: {v:g} {unit} is outside [{lo:g}, {hi:g}] {unit}".replace("  ", " ")
             )
     return values
 
