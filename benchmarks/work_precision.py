@@ -8,7 +8,8 @@ far below the errors measured here; the script prints by how much). Every fixed-
 of the project (explicit Euler, Heun, RK3, RK4 and the exponential RK4 ``etdrk4``) runs over
 a range of steps, and LSODA at looser tolerances; for each it prints the wall time of the
 integration (median of ``--repeat``, compile excluded, table building excluded), its CPU
-time, and the RMS over the run of the roll difference to the reference on the reference's
+time (the figure's axis: on a shared machine the fair one-core measure), and the RMS over
+the run of the roll difference to the reference on the reference's
 1 ms grid. A step whose run goes non-finite is shown as unstable. The default of
 ``rollover.simulate`` is marked.
 """
@@ -72,11 +73,14 @@ def _runner(vehicle, man, speed, method: str, dt: float):
     return run
 
 
-def rms_error_deg(t, roll, t_ref, roll_ref) -> float:
-    """RMS over the reference grid of the roll difference [deg] (inf when the run stopped)."""
-    if t[-1] < t_ref[-1] - 1e-9 or not np.all(np.isfinite(roll)):
+def rms_error_deg(t, roll, t_ref, roll_ref, status: int = 0) -> float:
+    """RMS over the reference grid of the roll difference [deg] (inf when the run stopped
+    early or went non-finite); a run whose last step ends short of the reference's end (a
+    step that does not divide 10 s) is compared over the time it covers."""
+    if status != 0 or not np.all(np.isfinite(roll)):
         return math.inf
-    return float(np.sqrt(np.mean((np.interp(t_ref, t, roll) - roll_ref) ** 2)) / DEG)
+    sel = t_ref <= t[-1] + 1e-12
+    return float(np.sqrt(np.mean((np.interp(t_ref[sel], t, roll) - roll_ref[sel]) ** 2)) / DEG)
 
 
 def timed(fn, repeat: int):
@@ -125,14 +129,14 @@ def measure(repeat: int = 5) -> dict:
         for dt in steps:
             run = _runner(vehicle, man, speed, method, dt)
             run()  # compile
-            wall, cpu, (t, roll, _) = timed(run, repeat)
+            wall, cpu, (t, roll, status) = timed(run, repeat)
             points.append(
                 {
                     "method": method,
                     "dt_s": dt,
                     "wall_s": wall,
                     "cpu_s": cpu,
-                    "roll_rms_error_deg": rms_error_deg(t, roll, t_ref, roll_ref),
+                    "roll_rms_error_deg": rms_error_deg(t, roll, t_ref, roll_ref, status),
                     "default": method == EXPONENTIAL and dt == FAST_DT,
                 }
             )
@@ -170,16 +174,16 @@ def plot(result: dict, path: str) -> None:
     for method in methods:
         pts = [p for p in result["points"] if p["method"] == method]
         err = [min(p["roll_rms_error_deg"], 10.0) for p in pts]
-        ax.loglog([p["wall_s"] for p in pts], err, "o-", label=method)
+        ax.loglog([p["cpu_s"] for p in pts], err, "o-", label=method)
         for p, e in zip(pts, err, strict=True):
             label = f"{p['dt_s'] * 1e3:g} ms" if "dt_s" in p else f"rtol {p['rtol']:g}"
-            ax.annotate(label, (p["wall_s"], e), fontsize=6, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(label, (p["cpu_s"], e), fontsize=6, xytext=(3, 3), textcoords="offset points")
     for p in result["points"]:
         if p["default"]:
-            ax.loglog(p["wall_s"], p["roll_rms_error_deg"], "k*", ms=14, label="default")
+            ax.loglog(p["cpu_s"], p["roll_rms_error_deg"], "k*", ms=14, label="default")
     ax.axhline(TOLERANCE_DEG, color="grey", ls="--", lw=1, label="0.01 deg")
     ax.axvline(DURATION / 1000.0, color="grey", ls=":", lw=1, label="1000 x real time")
-    ax.set_xlabel("wall time of a 10 s run [s] (one core, integration only)")
+    ax.set_xlabel("CPU time of a 10 s run [s] (one core, integration only)")
     ax.set_ylabel("roll error RMS [deg] (10 = unstable)")
     ax.set_title("full car, 10 s fishhook at 80 km/h: reference Radau rtol 1e-10")
     ax.legend(fontsize=7)
@@ -207,8 +211,14 @@ def main() -> None:
         f"  Radau {ref['Radau']['wall_s']:.1f} s, LSODA {ref['LSODA']['wall_s']:.1f} s wall; "
         f"their roll differs by {ref['radau_lsoda_roll_rms_difference_deg']:.1e} deg RMS"
     )
-    head = ("method", "step/rtol", "wall ms", "cpu ms", "x real", "roll RMS deg")
-    print(f"  {head[0]:8s} {head[1]:>10s} {head[2]:>9s} {head[3]:>8s} {head[4]:>8s} {head[5]:>13s}")
+    head = ("method", "step/rtol", "wall ms", "cpu ms", "x real", "x real cpu", "roll RMS deg")
+    widths = (8, 10, 9, 8, 8, 10, 13)
+    print(
+        "  "
+        + " ".join(
+            f"{h:>{w}s}" if i else f"{h:{w}s}" for i, (h, w) in enumerate(zip(head, widths, strict=True))
+        )
+    )
     for p in result["points"]:
         setting = f"{p['dt_s'] * 1e3:g} ms" if "dt_s" in p else f"{p['rtol']:g}"
         err = p["roll_rms_error_deg"]
@@ -216,7 +226,7 @@ def main() -> None:
         mark = "  <- default" if p["default"] else ""
         print(
             f"  {p['method']:8s} {setting:>10s} {p['wall_s'] * 1e3:9.2f} {p['cpu_s'] * 1e3:8.2f} "
-            f"{DURATION / p['wall_s']:8.0f} {err_s:>13s}{mark}"
+            f"{DURATION / p['wall_s']:8.0f} {DURATION / p['cpu_s']:10.0f} {err_s:>13s}{mark}"
         )
 
 
