@@ -126,7 +126,7 @@ def fake_battery(monkeypatch):
     """run_battery replaced by the summary of a made-up table (the summary code is the real one)."""
     import rollover.evaluate as E
 
-    def run_battery(battery, progress=None, workers=None):
+    def run_battery(battery, progress=None, workers=None, scheduler=None, resume_dir=None):
         table = _fake_battery_runs()
         summary = E.summarise(table)
         summary["left_out_never_roll_over"] = ["tall_suv j-turn bank 0 deg"]

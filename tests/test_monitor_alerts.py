@@ -93,7 +93,7 @@ def test_bang_bang_profiles_respect_the_bounds():
 @pytest.fixture(scope="module")
 def j_turn_state(sedan):
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(6 * a, start=0.5), 70 / 3.6, duration=2.0)
+    truth = simulate(sedan, M.j_turn(6 * a, start=0.5), 70 / 3.6, duration=2.0, dt=1e-3)
     k = int(round(0.9 / 1e-3))
     state = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
     return state, float(truth.table["handwheel"].iloc[k])
