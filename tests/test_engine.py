@@ -123,7 +123,7 @@ def test_an_unreachable_scheduler_is_one_line_error(tmp_path):
 )
 def test_a_range_axis_holds_its_ends_and_steps(start, span, step):
     values = parse_axis("speed", f"{start!r}:{start + span!r}:{step!r}")
-    assert values[0] == pytest.approx(start)
+    assert values[0] == pytest.approx(start, abs=1e-9)  # values are rounded to 1e-10
     assert len(values) == math.floor(span / step + 1e-9) + 1
     assert np.allclose(np.diff(values), step) and values[-1] <= start + span + 1e-6
 
