@@ -35,14 +35,14 @@ def test_a_silent_controller_reproduces_the_open_loop_run(car):
 def test_a_steering_command_replaces_the_maneuver(car):
     # a driver holding 40 deg from the start gives the run of a maneuver that does the same
     held = constant_steer(40 * DEG, start=0.0, duration=3.0)  # ramps over 1 s from t = 0
-    reference = simulate(car, held, SPEED).table
+    reference = simulate(car, held, SPEED, dt=1e-3).table
 
     def driver(t, x, out, cmd):
         cmd[C.STEER_ACTIVE] = 1.0
         cmd[C.HANDWHEEL] = 40 * DEG * min(t / 1.0, 1.0)
 
     # the command is held over each 1 ms interval: a staircase of the ramp
-    closed = simulate(car, straight(3.0), SPEED, controller=driver, control_dt=0.001).table
+    closed = simulate(car, straight(3.0), SPEED, controller=driver, control_dt=0.001, dt=1e-3).table
     assert closed["roll"].iloc[-1] == pytest.approx(reference["roll"].iloc[-1], rel=2e-3)
     assert closed["yaw_rate"].iloc[-1] == pytest.approx(reference["yaw_rate"].iloc[-1], rel=2e-3)
 

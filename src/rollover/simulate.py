@@ -1,5 +1,10 @@
-"""Run a model over a maneuver: fixed-step compiled RK4, the switching scheme, or an
+"""Run a model over a maneuver: a fixed-step compiled solver, the switching scheme, or an
 adaptive reference solver.
+
+The default is the fastest setting that keeps the roll within 0.01 deg RMS of a
+tight-tolerance reference on a 10 s fishhook (``benchmarks/work_precision.py``,
+``docs/scale.md``): for a model with stiff rows (the full car's wheel spins) exponential
+RK4 (``etdrk4``) at ``FAST_DT``; for the others classical RK4 at ``CLASSIC_DT``.
 
 :func:`simulate` returns a :class:`SimulationResult`: the trajectory as a DataFrame (SI
 units, columns documented in ``docs/model.md``), the events (wheel lift of each tire,
@@ -19,7 +24,7 @@ from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
-from .integrate import METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
+from .integrate import EXPONENTIAL, METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
@@ -32,6 +37,8 @@ CLOSED_LOOP_MODELS = ("full", "yaw-roll")  # the models that read rollover.comma
 # controller(t, state, outputs, command): reads the model's state and outputs at the start of
 # a control interval, writes ``command`` (rollover.command slots) for the interval
 Controller = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
+FAST_DT = 5e-3  # s: the default step of exponential RK4 (models with stiff rows)
+CLASSIC_DT = 1e-3  # s: the default step otherwise (and the adaptive solver's output interval)
 
 
 class SimulationError(RuntimeError):
@@ -158,14 +165,16 @@ def simulate(
     road: Road | None = None,
     *,
     duration: float | None = None,
-    dt: float = 1e-3,
-    method: str = "rk4",
+    dt: float | None = None,
+    method: str | None = None,
     record_every: int = 1,
+    record_interval: float | None = None,
     rollover_roll: float | None = None,
     roll_stop: float = 1.2,
     adaptive: bool = False,
     rtol: float = 1e-8,
     atol: float = 1e-10,
+    adaptive_method: str = "LSODA",
     x0: np.ndarray | None = None,
     model: str = "full",
     scheme: str | None = None,
@@ -189,13 +198,20 @@ def simulate(
         Road geometry; flat and straight by default.
     duration : float, optional
         Simulated time [s]; the maneuver's suggested duration by default.
-    dt : float
-        Fixed step [s] (and output interval of the adaptive solver).
-    method : str
-        Fixed-step method: ``rk4`` (default), ``rk3``, ``heun`` or ``euler``; the inner method
-        of the switching scheme.
+    dt : float, optional
+        Fixed step [s] (and output interval of the adaptive solver); default ``FAST_DT``
+        (5 ms) with ``etdrk4``, shortened when a fast mode outside the stiff rows needs it
+        (:func:`stable_step`), else ``CLASSIC_DT`` (1 ms).
+    method : str, optional
+        Fixed-step method: ``etdrk4`` (exponential RK4, the stiff rows' decay taken exactly;
+        the default of a monolithic model with stiff rows), ``rk4`` (the default otherwise),
+        ``rk3``, ``heun`` or ``euler``; the inner method of the switching scheme (a
+        Butcher tableau: not ``etdrk4``).
     record_every : int
         Keep every n-th step in the table.
+    record_interval : float, optional
+        Keep a row every this many seconds instead (a whole number of steps, whatever the
+        step chosen; the sensors' 0.01 s for a log).
     rollover_roll : float, optional
         Roll angle relative to the road counted as rollover [rad]; default the static tip
         angle atan(T / 2h).
@@ -206,6 +222,9 @@ def simulate(
         Use scipy's adaptive LSODA solver (the reference) instead of the fixed step.
     rtol, atol : float
         Tolerances of the adaptive solver.
+    adaptive_method : str
+        The adaptive solver: a ``scipy.integrate.solve_ivp`` method (``LSODA``, ``Radau``,
+        ``BDF``, ``DOP853``, ...).
     x0 : numpy.ndarray, optional
         Initial state; static equilibrium at ``speed`` by default.
     model : str
@@ -241,9 +260,6 @@ def simulate(
     """
     road = road or Road.flat()
     duration = maneuver.duration if duration is None else float(duration)
-    _check_inputs(float(speed), float(dt), duration, record_every)
-    if method not in METHODS:
-        raise SimulationError(f"unknown method {method!r}; known: {', '.join(METHODS)}")
     try:
         spec = get_model(model)
     except UnknownModelError as exc:
@@ -251,6 +267,15 @@ def simulate(
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
+    auto_step = dt is None and not adaptive and scheme == "monolithic"
+    method, dt = default_solver(spec, scheme, adaptive, method, dt)
+    _check_inputs(float(speed), float(dt), duration, record_every)
+    if record_interval is not None and not (math.isfinite(record_interval) and record_interval > 0.0):
+        raise SimulationError(f"record_interval must be a positive time [s], got {record_interval!r}")
+    if method not in METHODS and method != EXPONENTIAL:
+        raise SimulationError(f"unknown method {method!r}; known: {EXPONENTIAL}, {', '.join(METHODS)}")
+    if method == EXPONENTIAL and scheme == "switching":
+        raise SimulationError(f"the switching scheme's inner method is a Runge-Kutta tableau, not {method}")
     if scheme == "switching" and spec.group is None:
         raise SimulationError(f"model {model!r} has no switching split; use the monolithic scheme")
     if scheme == "switching" and adaptive:
@@ -273,10 +298,18 @@ def simulate(
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
     args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
     settings, switch = args.settings, args.switch
-    tab = METHODS[method]
+    if auto_step:
+        dt = stable_step(spec, x_init, args, dt)
+    if record_interval is not None:
+        record_every = max(1, int(round(record_interval / dt)))
+        if abs(record_every * dt - record_interval) > 1e-9 * record_interval:
+            raise SimulationError(
+                f"record_interval {record_interval:g} s is not a whole number of {dt:g} s steps"
+            )
+    tab = METHODS.get(method)
     if adaptive:
         times, states, outputs, status = _run_adaptive(
-            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop
+            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop, adaptive_method
         )
     elif scheme == "switching":
         tau = float(dt if tau is None else tau)
@@ -290,7 +323,12 @@ def simulate(
         )
     elif controller is not None:
         times, states, outputs, status = _run_closed_loop(
-            spec, x_init, duration, dt, tab, args, roll_stop, record_every, controller, control_dt
+            spec, x_init, duration, dt, method, args, roll_stop, record_every, controller, control_dt
+        )
+    elif method == EXPONENTIAL:
+        n_steps = int(round(duration / dt))
+        times, states, outputs, status = spec.run_exponential(
+            x_init, 0.0, dt, n_steps, args, roll_stop, record_every
         )
     else:
         n_steps = int(round(duration / dt))
@@ -311,9 +349,15 @@ def simulate(
     )
 
 
-def _run_closed_loop(spec, x0, duration, dt, tab, args, roll_stop, record_every, controller, control_dt):
+def _run_closed_loop(spec, x0, duration, dt, method, args, roll_stop, record_every, controller, control_dt):
     """Integrate one control interval at a time, the controller writing ``args.command``
     between intervals; the intervals' records joined into one trajectory."""
+
+    def segment(x, t, n):
+        if method == EXPONENTIAL:
+            return spec.run_exponential(x, t, dt, n, args, roll_stop, record_every if n else 1)
+        return spec.run_fixed(x, t, dt, n, METHODS[method], args, roll_stop, record_every if n else 1)
+
     steps_per = int(round(control_dt / dt))
     if not (math.isfinite(control_dt) and steps_per >= 1 and abs(steps_per * dt - control_dt) < 1e-9):
         raise SimulationError(f"control_dt must be a whole number of steps dt = {dt:g} s, got {control_dt!r}")
@@ -323,7 +367,7 @@ def _run_closed_loop(spec, x0, duration, dt, tab, args, roll_stop, record_every,
         )
     n_intervals = int(round(duration / control_dt))
     # the outputs at the start (zero steps: the state and its outputs)
-    _, x_rec, out_rec, _ = spec.run_fixed(x0, 0.0, dt, 0, tab, args, roll_stop, 1)
+    _, x_rec, out_rec, _ = segment(x0, 0.0, 0)
     x, out = x_rec[-1], out_rec[-1]
     times, states, outputs = [], [], []
     status = STATUS_DONE
@@ -331,9 +375,7 @@ def _run_closed_loop(spec, x0, duration, dt, tab, args, roll_stop, record_every,
     for k in range(n_intervals):
         t = k * control_dt
         controller(t, x.copy(), out.copy(), args.command)
-        seg_t, seg_x, seg_out, status = spec.run_fixed(
-            x, t, dt, steps_per, tab, args, roll_stop, record_every
-        )
+        seg_t, seg_x, seg_out, status = segment(x, t, steps_per)
         last = status == STATUS_DONE and k < n_intervals - 1
         # an interval's last row is the next one's first
         keep = slice(0, len(seg_t) - 1) if last else slice(0, len(seg_t))
@@ -346,27 +388,115 @@ def _run_closed_loop(spec, x0, duration, dt, tab, args, roll_stop, record_every,
     return np.concatenate(times), np.concatenate(states), np.concatenate(outputs), status
 
 
+def default_solver(
+    spec: ModelSpec, scheme: str, adaptive: bool, method: str | None, dt: float | None
+) -> tuple[str, float]:
+    """The method and step a run uses when they are not given.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    scheme : str
+        ``monolithic`` or ``switching``.
+    adaptive : bool
+        Whether the adaptive reference solver runs (``dt`` is then its output interval).
+    method : str or None
+        The method asked for, None for the default.
+    dt : float or None
+        The step asked for [s], None for the default.
+
+    Returns
+    -------
+    (str, float)
+        ``etdrk4`` at ``FAST_DT`` for a monolithic fixed-step run of a model with stiff
+        rows, else ``rk4`` at ``CLASSIC_DT``; a given method or step is kept (a step given
+        without a method keeps ``rk4``, as before the exponential default). An explicit
+        Runge-Kutta method keeps the 1 ms default step, which it needs for stability.
+    """
+    fast = dt is None and scheme == "monolithic" and not adaptive and len(spec.stiff_rows) > 0
+    if method is None:
+        method = EXPONENTIAL if fast else "rk4"
+    if dt is None:
+        dt = FAST_DT if (method == EXPONENTIAL and not adaptive) else CLASSIC_DT
+    return method, float(dt)
+
+
+# default steps, largest first: each divides the sensors' 10 ms sample interval
+STEP_LADDER = (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4)
+STABILITY_MARGIN = 2.0  # |lambda| dt kept below this (RK4's real-axis limit is 2.79)
+
+
+def stable_step(spec: ModelSpec, x0: np.ndarray, args, dt: float) -> float:
+    """The default step shortened, if need be, for the fastest mode the explicit part meets.
+
+    The exponential runner takes the stiff rows' decay exactly; every other mode is stepped
+    by RK4, stable while |lambda| dt < 2.79. The Jacobian at the start (by finite
+    differences, the stiff rows and columns struck out) gives the fastest such mode; the step
+    is the largest of ``STEP_LADDER`` at most ``dt`` with |lambda| dt <= ``STABILITY_MARGIN``.
+    Most vehicles keep ``FAST_DT``; one with a stiff suspension (the thesis as printed, a
+    -1260 1/s spring-damper mode) gets 1 ms.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    x0 : numpy.ndarray
+        Initial state.
+    args : RhsArgs
+        The right-hand side's record.
+    dt : float
+        The default step [s].
+
+    Returns
+    -------
+    float
+        The step [s].
+    """
+    n = spec.n_states
+    aux = np.zeros(spec.n_aux)
+    f0 = np.empty(n)
+    spec.rhs(0.0, x0, args, aux, f0)
+    jac = np.empty((n, n))
+    f = np.empty(n)
+    for j in range(n):
+        x = x0.copy()
+        h = 1e-7 * max(1.0, abs(x0[j]))
+        x[j] += h
+        spec.rhs(0.0, x, args, aux, f)
+        jac[:, j] = (f - f0) / h
+    keep = [q for q in range(n) if q not in spec.stiff_rows]
+    block = jac[np.ix_(keep, keep)]
+    if not np.all(np.isfinite(block)):
+        return dt
+    rate = float(np.max(np.abs(np.linalg.eigvals(block))))
+    for step in STEP_LADDER:
+        if step <= dt and rate * step <= STABILITY_MARGIN:
+            return step
+    return min(dt, STEP_LADDER[-1])
+
+
 def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
+    # every column made before the frame: inserting columns one by one costs more than the run
     cols: dict[str, np.ndarray] = {"t": times}
     for i, name in enumerate(spec.state_names):
         cols[name] = states[:, i]
     for name, slot in spec.aux_names.items():
         cols[name] = outputs[:, slot]
-    df = pd.DataFrame(cols)
-    if "fz_fl" not in df:
-        left, right = spec.side_deflections(df)
-        df["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
-        return df
+    if "fz_fl" not in cols:
+        left, right = spec.side_deflections(cols)
+        cols["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
+        return pd.DataFrame(cols)
     for w in WHEELS:
-        df[f"wheel_lift_{w}"] = df[f"fz_{w}"] <= 0.0
-    df["two_wheel_lift"] = (df["wheel_lift_fl"] & df["wheel_lift_rl"]) | (
-        df["wheel_lift_fr"] & df["wheel_lift_rr"]
+        cols[f"wheel_lift_{w}"] = cols[f"fz_{w}"] <= 0.0
+    cols["two_wheel_lift"] = (cols["wheel_lift_fl"] & cols["wheel_lift_rl"]) | (
+        cols["wheel_lift_fr"] & cols["wheel_lift_rr"]
     )
-    return df
+    return pd.DataFrame(cols)
 
 
-def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop):
-    """LSODA reference run; the countersteer switch and the roll limit are solver events."""
+def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop, solver="LSODA"):
+    """Adaptive reference run; the countersteer switch and the roll limit are solver events."""
     from scipy.integrate import solve_ivp
 
     from .driver import TRIGGER_ARMED, TRIGGER_ENABLED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN
@@ -402,7 +532,7 @@ def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, ro
             f,
             (t0, duration),
             x,
-            method="LSODA",
+            method=solver,
             t_eval=t_eval,
             rtol=rtol,
             atol=atol,
