@@ -11,7 +11,9 @@ maneuver's open-loop tables (``rollover.driver``):
   driver's brake (a stability controller's actuator output, after its hydraulics);
 - ``DRIVE_ACTIVE`` / ``DRIVE``: when the flag is 1, the total drive torque at the wheels
   [N m] replaces the maneuver's drive table and speed hold (a speed controller);
-- ``DRIVE_LIMIT``: upper bound on the total drive torque [N m] (an engine torque cut).
+- ``DRIVE_LIMIT``: upper bound on the total drive torque [N m] (an engine torque cut);
+- ``THROTTLE``, ``ENGINE_TORQUE``, ``GEAR``: the powertrain's state (``rollover.actuators``),
+  written for the record only: the model reads the torque at the wheels from ``DRIVE``.
 
 As in ``rollover.driver``, no NaN serves as a sentinel (the kernels run with fast-math):
 "off" is a flag and "no limit" is ``NO_LIMIT``.
@@ -29,7 +31,10 @@ BRAKE = 2  # 4 slots, N m, wheels FL, FR, RR, RL
 DRIVE_ACTIVE = 6
 DRIVE = 7  # N m, total at the wheels
 DRIVE_LIMIT = 8  # N m
-N_COMMAND = 9
+THROTTLE = 9  # driver's throttle, 0 to 1 (record only)
+ENGINE_TORQUE = 10  # N m (record only)
+GEAR = 11  # gear engaged, 1 for first (record only)
+N_COMMAND = 12
 
 
 def open_loop_command() -> np.ndarray:

@@ -176,6 +176,21 @@ class ImuMounting:
         if not 0.5 <= self.accel_scale <= 1.5:
             raise SensorError(f"IMU mounting: accel_scale must be in [0.5, 1.5], got {self.accel_scale!r}")
 
+    def rotation(self) -> np.ndarray:
+        """The body-to-sensor rotation matrix: ``v_s = R v_b``.
+
+        Returns
+        -------
+        numpy.ndarray
+            3 x 3.
+        """
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
+        # body -> sensor: v_s = Ry(pitch)^T Rx(roll)^T v_b
+        return np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]]) @ np.array(
+            [[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]]
+        )
+
     def apply(self, table: pd.DataFrame) -> pd.DataFrame:
         """The trajectory with its body-frame inertial signals as this mounting reads them.
 
@@ -191,12 +206,7 @@ class ImuMounting:
             A copy; the six columns turned into the sensor frame, the accelerations scaled.
         """
         out = table.copy()
-        cr, sr = math.cos(self.roll), math.sin(self.roll)
-        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
-        # body -> sensor: v_s = Ry(pitch)^T Rx(roll)^T v_b
-        rot = np.array([[cp, 0.0, -sp], [0.0, 1.0, 0.0], [sp, 0.0, cp]]) @ np.array(
-            [[1.0, 0.0, 0.0], [0.0, cr, sr], [0.0, -sr, cr]]
-        )
+        rot = self.rotation()
         for cols, scale in (
             (IMU_ACCEL_COLUMNS, self.accel_scale),
             (IMU_GYRO_COLUMNS, 1.0),
