@@ -1,0 +1,228 @@
+"""A battery's runs with and without a stability controller.
+
+Each run of ``rollover.evaluate.plan`` (the same vehicles, maneuvers, banks, speeds, seeds,
+model mismatch and normal-driving scenarios) is driven once uncontrolled, through the same
+actuators and powertrain, and, where the uncontrolled run lifts two wheels or is a
+normal-driving run, once with each controller asked for, the monitor and the controller
+running on the nominal vehicle while the truth is the drawn one.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+
+from ..evaluate import Battery, BatteryError, RunSpec, plan
+from ..mismatch import MismatchDraw
+from ..mismatch import draw as mismatch_draw
+from ..monitor import MonitorSettings
+from ..normal_driving import build as build_normal
+from ..normal_driving import scenarios
+from ..procedures import build
+from ..road import Road
+from ..units import DEG, KMH
+from ..vehicle import load_vehicle
+from .loop import run_closed_loop
+
+
+def _setup(spec: RunSpec, battery: Battery):
+    nominal = load_vehicle(spec.vehicle)
+    draw = mismatch_draw(nominal, battery.mismatch_spec, spec.seed) if spec.mismatched else MismatchDraw()
+    truth = draw.vehicle(nominal)
+    if spec.kind == "normal":
+        sc = next(s for s in scenarios() if s.name == spec.maneuver)
+        man = build_normal(nominal, sc)
+        road = replace(sc.road, friction=None if draw.friction == 1.0 else (draw.friction,) * len(sc.road.key))
+        duration = sc.duration
+    else:
+        man = build(spec.maneuver, nominal, spec.speed)
+        road = Road.constant(bank=spec.bank, friction=draw.friction)
+        duration = battery.duration
+    mounting = None if draw.is_nominal else draw.mounting()
+    return nominal, truth, man, road, duration, mounting
+
+
+def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -> list[dict]:
+    """One run of the battery, uncontrolled and with each controller.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    battery : Battery
+        Duration, monitor settings, mismatch ranges.
+    controllers : tuple of str
+        Controller names (``rsc``, ``reactive``).
+
+    Returns
+    -------
+    list of dict
+        One row a controller (threshold runs without a two-wheel lift uncontrolled are not
+        run controlled: one row with the controller ``none``).
+    """
+    nominal, truth, man, road, duration, mounting = _setup(spec, battery)
+    settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
+    common = dict(duration=duration, seed=spec.seed, mounting=mounting, monitor_vehicle=nominal)
+    ref = run_closed_loop(truth, man, spec.speed, road, controller="none", **common).result
+    base = {
+        "index": spec.index,
+        "kind": spec.kind,
+        "vehicle": nominal.name,
+        "maneuver": spec.maneuver,
+        "bank_deg": spec.bank / DEG,
+        "speed_kmh": spec.speed / KMH,
+        "speed_factor": spec.speed_factor,
+        "seed": spec.seed,
+        "mismatched": spec.mismatched,
+        "uncontrolled_two_wheel_lift": ref.events["two_wheel_lift"],
+        "uncontrolled_rollover": ref.events["rollover"],
+        "uncontrolled_peak_abs_ltr": float(ref.table["ltr"].abs().max()),
+    }
+    if spec.kind == "threshold" and ref.events["two_wheel_lift"] is None:
+        return [{**base, "controller": "none"}]
+    rows = []
+    for name in controllers:
+        run = run_closed_loop(
+            truth, man, spec.speed, road, controller=name, monitor_settings=settings, **common
+        )
+        ev = run.result.events
+        rows.append(
+            {
+                **base,
+                "controller": name,
+                "two_wheel_lift": ev["two_wheel_lift"],
+                "rollover": ev["rollover"],
+                "peak_abs_ltr": float(run.result.table["ltr"].abs().max()),
+                "intervention_start": run.intervention_start,
+                "max_brake_torque_nm": run.max_brake_torque,
+                "speed_loss_kmh": run.speed_loss(ref) / KMH,
+                "path_deviation_m": run.path_deviation(ref),
+            }
+        )
+    return rows
+
+
+def _chunk(args) -> list[dict]:
+    specs, battery, controllers = args
+    return [row for spec in specs for row in control_run(spec, battery, controllers)]
+
+
+def run_control_battery(
+    battery: Battery,
+    controllers: tuple[str, ...] = ("rsc",),
+    *,
+    mismatched_only: bool = False,
+    workers: int | None = None,
+    progress=None,
+) -> pd.DataFrame:
+    """Every run of a battery uncontrolled and controlled.
+
+    Parameters
+    ----------
+    battery : Battery
+        The battery.
+    controllers : tuple of str
+        Controllers to run.
+    mismatched_only : bool
+        Keep the runs with the mismatched truth only.
+    workers : int, optional
+        Processes (default the machine's cores); 1 runs here.
+    progress : callable, optional
+        ``progress(message, done, total)``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`control_run` rows, by run index.
+    """
+    runs, _ = plan(battery)
+    if mismatched_only:
+        runs = [r for r in runs if r.mismatched]
+    if not runs:
+        raise BatteryError("the battery has no runs")
+    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    rows: list[dict] = []
+    if workers == 1:
+        for i, spec in enumerate(runs):
+            if progress:
+                progress(f"{spec.vehicle} {spec.maneuver} {spec.speed / KMH:.0f} km/h", i, len(runs))
+            rows += control_run(spec, battery, controllers)
+    else:
+        chunks = [runs[i : i + 2] for i in range(0, len(runs), 2)]
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = [pool.submit(_chunk, (c, battery, controllers)) for c in chunks]
+            for done, fut in enumerate(as_completed(futures), 1):
+                rows += fut.result()
+                if progress:
+                    progress(f"{min(2 * done, len(runs))} of {len(runs)} runs", 2 * done, len(runs))
+    return pd.DataFrame(rows).sort_values(["index", "controller"]).reset_index(drop=True)
+
+
+def _stats(values: pd.Series) -> tuple[float | None, float | None]:
+    v = values.dropna().to_numpy(dtype=float)
+    return (float(np.median(v)), float(np.max(v))) if v.size else (None, None)
+
+
+def control_summary(table: pd.DataFrame, controller: str) -> dict:
+    """A controller's figures on a control battery.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`run_control_battery` rows.
+    controller : str
+        The controller.
+
+    Returns
+    -------
+    dict
+        ``rollover_runs`` and ``tip_up_runs`` (uncontrolled, counts),
+        ``rollovers_prevented_rate``, ``tip_ups_prevented_rate`` (a tip-up: two wheels lift
+        without a rollover, uncontrolled), ``normal_driving_runs``,
+        ``normal_driving_interventions`` (runs with any intervention), and the speed loss and
+        path deviation of the controlled threshold runs (median and worst).
+    """
+    rows = table[table["controller"] == controller]
+    thr = rows[rows["kind"] == "threshold"]
+    rolled = thr[thr["uncontrolled_rollover"].notna()]
+    tipped = thr[thr["uncontrolled_rollover"].isna() & thr["uncontrolled_two_wheel_lift"].notna()]
+    normal = rows[rows["kind"] == "normal"]
+    acted = thr[thr["intervention_start"].notna()]
+    loss_med, loss_max = _stats(acted["speed_loss_kmh"])
+    dev_med, dev_max = _stats(acted["path_deviation_m"])
+
+    def rate(sel: pd.DataFrame, col: str) -> float | None:
+        return float(sel[col].isna().mean()) if len(sel) else None
+
+    return {
+        "controller": controller,
+        "rollover_runs": int(len(rolled)),
+        "rollovers_prevented": int(rolled["rollover"].isna().sum()),
+        "rollovers_prevented_rate": rate(rolled, "rollover"),
+        "tip_up_runs": int(len(tipped)),
+        "tip_ups_prevented_rate": rate(tipped, "two_wheel_lift"),
+        "lifts_prevented_rate": rate(thr, "two_wheel_lift"),
+        "normal_driving_runs": int(len(normal)),
+        "normal_driving_interventions": int(normal["intervention_start"].notna().sum()),
+        "median_speed_loss_kmh": loss_med,
+        "worst_speed_loss_kmh": loss_max,
+        "median_path_deviation_m": dev_med,
+        "worst_path_deviation_m": dev_max,
+        "median_intervention_lead_s": _lead(thr),
+    }
+
+
+def _lead(thr: pd.DataFrame) -> float | None:
+    """Median time from the intervention to the uncontrolled two-wheel lift."""
+    sel = thr[thr["intervention_start"].notna() & thr["uncontrolled_two_wheel_lift"].notna()]
+    lead = sel["uncontrolled_two_wheel_lift"] - sel["intervention_start"]
+    return float(np.median(lead)) if len(lead) else None
+
+
+__all__ = ["control_run", "control_summary", "run_control_battery"]
