@@ -78,6 +78,24 @@ from ._inputs import in_range, run_inputs, run_options, table_path
     help="TOML file overriding the sensor models (docs/estimation.md).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
+@click.option(
+    "--controller",
+    type=click.Choice(["none", "rsc", "reactive"]),
+    default="none",
+    show_default=True,
+    help="Stability controller in closed loop (docs/control.md): roll stability control on the "
+    "monitor's prediction, or the reactive LTR threshold. Runs the actuators, sensors and monitor.",
+)
+@click.option(
+    "--monitor-vehicle",
+    default=None,
+    help="Vehicle (preset or TOML) the monitor and controller believe in; default the simulated one.",
+)
+@click.option(
+    "--hold-speed",
+    is_flag=True,
+    help="The driver holds the entry speed with the throttle (through the powertrain with a controller).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object.")
 def simulate_cmd(
     model_name,
@@ -92,6 +110,9 @@ def simulate_cmd(
     sensors,
     sensor_config,
     seed,
+    controller,
+    monitor_vehicle,
+    hold_speed,
     as_json,
     **run,
 ) -> None:
@@ -106,25 +127,38 @@ def simulate_cmd(
         raise click.UsageError("--sensors writes sensor columns into --out FILE; give one")
     if (sensors or sensor_config) and model_name != "full":
         raise click.UsageError("--sensors needs the full-car model's outputs (--model full)")
+    if controller != "none" and (model_name != "full" or adaptive or scheme == "switching"):
+        raise click.UsageError("--controller runs the full-car model with the fixed-step monolithic scheme")
+    if monitor_vehicle is not None and controller == "none":
+        raise click.UsageError("--monitor-vehicle needs a --controller")
+    closed = None
     try:
         vehicle, man, v, road = run_inputs(**run)
+        if hold_speed:
+            from dataclasses import replace
+
+            man = replace(man, speed_hold=True)
         limit = None if rollover_angle is None else math.radians(rollover_angle)
-        with err_console.status("simulating (the first run compiles the model, about 20 s)"):
-            result = simulate(
-                vehicle,
-                man,
-                v,
-                road,
-                duration=run["duration"],
-                dt=run["dt"],
-                method=method,
-                record_every=record_every,
-                adaptive=adaptive,
-                rollover_roll=limit,
-                model=model_name,
-                scheme=scheme,
-                tau=tau,
-            )
+        if controller != "none":
+            closed = _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every)
+            result = closed[0].result
+        else:
+            with err_console.status("simulating (the first run compiles the model, about 20 s)"):
+                result = simulate(
+                    vehicle,
+                    man,
+                    v,
+                    road,
+                    duration=run["duration"],
+                    dt=run["dt"],
+                    method=method,
+                    record_every=record_every,
+                    adaptive=adaptive,
+                    rollover_roll=limit,
+                    model=model_name,
+                    scheme=scheme,
+                    tau=tau,
+                )
         if out:
             table = result.table
             if sensors or sensor_config:
@@ -144,7 +178,7 @@ def simulate_cmd(
                 response_figure(result, plot)
     except (*user_errors(), SimulationError) as exc:
         fail(exc)
-    summary = result.summary()
+    summary = closed[0].summary(closed[1]) if closed else result.summary()
     # the road's friction factor: its value, or the lowest along a road file that varies it
     summary["friction"] = road.uniform_friction if road.uniform_friction is not None else min(road.friction)
     if out:
@@ -155,6 +189,21 @@ def simulate_cmd(
         echo_json(summary)
         return
     print_summary(summary)
+
+
+def _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every):
+    """The controlled run and its uncontrolled reference, through the same actuators."""
+    from ..control import run_closed_loop
+    from ..vehicle import load_vehicle
+
+    believed = load_vehicle(monitor_vehicle) if monitor_vehicle else vehicle
+    if record_every not in (1, 2):
+        raise click.UsageError("--controller records every 1 or 2 steps (the actuators' 2 ms step)")
+    common = dict(duration=run["duration"], dt=run["dt"], seed=seed, record_every=record_every)
+    with err_console.status("closed loop: uncontrolled, then controlled (the monitor compiles once)"):
+        ref = run_closed_loop(vehicle, man, v, road, controller="none", **common)
+        run_ = run_closed_loop(vehicle, man, v, road, controller=controller, monitor_vehicle=believed, **common)
+    return run_, ref.result
 
 
 def print_summary(s: dict) -> None:
@@ -179,6 +228,14 @@ def print_summary(s: dict) -> None:
         rows.append(("road friction factor", f"{s['friction']:.3g}"))
     if s.get("bank_at_two_wheel_lift_deg") is not None:
         rows.append(("road bank at two-wheel lift", f"{s['bank_at_two_wheel_lift_deg']:.2f} deg"))
+    if s.get("controller"):
+        rows.append(("controller", s["controller"]))
+        rows.append(("intervention", fmt_time(s["intervention_start_s"])))
+        rows.append(("largest brake torque", f"{s['max_brake_torque_nm']:.0f} N m"))
+        if s.get("speed_loss_kmh") is not None:
+            rows.append(("speed loss", f"{s['speed_loss_kmh']:.1f} km/h"))
+            rows.append(("path deviation", f"{s['path_deviation_m']:.2f} m"))
+            rows.append(("uncontrolled rollover", fmt_time(s["uncontrolled_rollover_s"])))
     if s.get("stopped"):
         rows.append(("run stopped", f"{s['stopped']} at {s['duration_s']:.3f} s"))
     for key in ("out", "plot"):
