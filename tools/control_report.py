@@ -24,8 +24,8 @@ import pandas as pd  # noqa: E402
 
 from rollover.actuators import BrakeHydraulics, Powertrain  # noqa: E402
 from rollover.control import run_closed_loop  # noqa: E402
-from rollover.control.battery import control_summary, run_control_battery  # noqa: E402
 from rollover.evaluate import Battery  # noqa: E402
+from rollover.prevention import control_summary, run_control_battery  # noqa: E402
 from rollover.procedures import build  # noqa: E402
 from rollover.units import DEG, KMH  # noqa: E402
 from rollover.vehicle import load_vehicle  # noqa: E402
@@ -42,7 +42,9 @@ def sample_figure(path: Path) -> dict:
     speed = SAMPLE["speed_mph"] * 0.44704
     man = build(SAMPLE["maneuver"], car, speed)
     runs = {
-        name: run_closed_loop(car, man, speed, controller=name, duration=SAMPLE["duration"], seed=SAMPLE["seed"])
+        name: run_closed_loop(
+            car, man, speed, controller=name, duration=SAMPLE["duration"], seed=SAMPLE["seed"]
+        )
         for name in ("none", "rsc", "reactive")
     }
     ref = runs["none"].result
@@ -74,6 +76,10 @@ def sample_figure(path: Path) -> dict:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return {name: run.summary(ref) for name, run in runs.items()}
+
+
+def seeds(table: pd.DataFrame, kind: str) -> str:
+    return ", ".join(str(int(s)) for s in sorted(table.loc[table["kind"] == kind, "seed"].unique())) or "none"
 
 
 def fmt(x, spec=".2f") -> str:
@@ -133,8 +139,8 @@ def write(table: pd.DataFrame, battery: Battery, command: str) -> None:
         "## The battery",
         "",
         f"The default battery's threshold and normal-driving runs with the model mismatch "
-        f"(truth drawn from `rollover.mismatch`; seeds {', '.join(map(str, battery.seeds))}, normal-driving",
-        f"seeds {', '.join(map(str, battery.normal_seeds))}). Each run is driven uncontrolled through the",
+        f"(truth drawn from `rollover.mismatch`; threshold seeds {seeds(table, 'threshold')}, normal-driving",
+        f"seeds {seeds(table, 'normal')}). Each run is driven uncontrolled through the",
         "same actuators; the runs that lift two wheels uncontrolled, and every normal-driving",
         "run, are driven again with each controller. A tip-up: two wheels lift without a",
         "rollover.",
@@ -173,7 +179,14 @@ def write(table: pd.DataFrame, battery: Battery, command: str) -> None:
         sel = sel[sel["uncontrolled_rollover"].notna()]
         for (veh, man), g in sel.groupby(["vehicle", "maneuver"]):
             by.append(f"| {c} | {veh} | {man} | {len(g)} | {int(g['rollover'].isna().sum())} |")
-    lines += ["Rollover runs by vehicle and maneuver:", "", "| controller | vehicle | maneuver | rollover runs | prevented |", "|---|---|---|---|---|", *by, ""]
+    lines += [
+        "Rollover runs by vehicle and maneuver:",
+        "",
+        "| controller | vehicle | maneuver | rollover runs | prevented |",
+        "|---|---|---|---|---|",
+        *by,
+        "",
+    ]
     lines += [
         "## The bundled sample",
         "",
@@ -207,7 +220,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, nargs="*", default=None)
     ap.add_argument("--normal-seeds", type=int, nargs="*", default=None)
     ap.add_argument("--out", default="build/control")
-    ap.add_argument("--from", dest="source", default=None)
+    ap.add_argument("--from", dest="source", nargs="*", default=None, help="finished control_runs.csv files")
+    ap.add_argument("--threshold-only", action="store_true")
     args = ap.parse_args(argv)
     battery = Battery()
     if args.seeds:
@@ -215,16 +229,29 @@ def main(argv=None) -> int:
     if args.normal_seeds:
         battery = Battery(seeds=battery.seeds, normal_seeds=tuple(args.normal_seeds))
     if args.source:
-        table = pd.read_csv(Path(args.source) / "control_runs.csv")
+        table = pd.concat([pd.read_csv(f) for f in args.source], ignore_index=True)
+        table = table.drop_duplicates(
+            ["vehicle", "maneuver", "bank_deg", "speed_factor", "seed", "kind", "controller"]
+        )
     else:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
+        partial = out / "control_runs_partial.jsonl"
+        partial.write_text("")
+
+        def keep(rows):
+            with partial.open("a") as f:
+                for row in rows:
+                    f.write(json.dumps(row) + "\n")
+
         table = run_control_battery(
             battery,
             ("rsc", "reactive"),
             mismatched_only=True,
+            kinds=("threshold",) if args.threshold_only else ("threshold", "normal"),
             workers=args.workers,
             progress=lambda m, d, n: print(m, file=sys.stderr, flush=True),
+            on_rows=keep,
         )
         table.to_csv(out / "control_runs.csv", index=False)
     cmd = "python tools/control_report.py --workers 2"
@@ -232,6 +259,8 @@ def main(argv=None) -> int:
         cmd += f" --seeds {' '.join(map(str, args.seeds))}"
     if args.normal_seeds:
         cmd += f" --normal-seeds {' '.join(map(str, args.normal_seeds))}"
+    if args.source:
+        cmd = "python tools/control_report.py --from " + " ".join(args.source)
     write(table, battery, cmd)
     return 0
 

@@ -143,7 +143,11 @@ class Powertrain:
                 raise ActuatorError(f"powertrain: {name} must be a positive number, got {value!r}")
         if not 0.0 < self.efficiency <= 1.0:
             raise ActuatorError(f"powertrain: efficiency must be in (0, 1], got {self.efficiency!r}")
-        if not self.gears or any(not (g > 0) for g in self.gears) or list(self.gears) != sorted(self.gears)[::-1]:
+        if (
+            not self.gears
+            or any(not (g > 0) for g in self.gears)
+            or list(self.gears) != sorted(self.gears)[::-1]
+        ):
             raise ActuatorError(f"powertrain: gears must be positive and falling, got {self.gears!r}")
         if len(self.curve_speeds) != len(self.curve_shares) or len(self.curve_speeds) < 2:
             raise ActuatorError("powertrain: the torque curve needs as many shares as speeds, at least two")

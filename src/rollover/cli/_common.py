@@ -46,6 +46,7 @@ UNIT_SUFFIXES = (
     "_kmh",
     "_kg",
     "_n",
+    "_nm",
     "_g",
     "_per_s",
     "_per_s2",
@@ -65,13 +66,14 @@ _UNIT_KEYS = {
     "km/h": "kmh",
     "kg": "kg",
     "n": "n",
+    "n m": "nm",
     "g": "g",
     "1/s": "per_s",
     "1/s^2": "per_s2",
     "1/m": "per_m",
 }
 
-_SUFFIX_UNITS = {v: k for k, v in _UNIT_KEYS.items()} | {"n": "N"}
+_SUFFIX_UNITS = {v: k for k, v in _UNIT_KEYS.items()} | {"n": "N", "nm": "N m"}
 
 err_console = Console(stderr=True)
 

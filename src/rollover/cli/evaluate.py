@@ -27,8 +27,18 @@ normal_driving (true/false) and normal_seeds, and a [monitor] table of monitor s
     default=None,
     help="Processes running the battery (default: every core). Results do not depend on it.",
 )
+@click.option(
+    "--controller",
+    type=click.Choice(["none", "rsc", "reactive"]),
+    default="none",
+    show_default=True,
+    help="Also drive every run uncontrolled and, where it lifts two wheels and in normal driving, "
+    "with this stability controller in closed loop (docs/control.md); adds rollovers_prevented_rate, "
+    "tip_ups_prevented_rate, normal_driving_interventions, median_speed_loss_kmh; "
+    "writes OUT/control_runs.csv.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
+def evaluate_cmd(battery_file, out_dir, workers, controller, as_json) -> None:
     """Run a scenario battery and report detection, false alarms, lead time, prediction error.
 
     Writes OUT/runs.csv (one row a run), OUT/calibration.csv (the probability samples),
@@ -62,6 +72,25 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
                 progress.update(task, description=message, completed=done, total=total)
 
             table, summary = run_battery(battery, report, workers=workers)
+            if controller != "none":
+                from ..prevention import control_summary, run_control_battery
+
+                control = run_control_battery(battery, (controller,), workers=workers, progress=report)
+                control.to_csv(out / "control_runs.csv", index=False)
+                figures = control_summary(control, controller)
+                summary["control"] = figures
+                if control["mismatched"].nunique() > 1:
+                    summary["control_by_mismatch"] = {
+                        label: control_summary(control[control["mismatched"] == flag], controller)
+                        for label, flag in (("nominal", False), ("mismatched", True))
+                    }
+                for key in (
+                    "rollovers_prevented_rate",
+                    "tip_ups_prevented_rate",
+                    "normal_driving_interventions",
+                    "median_speed_loss_kmh",
+                ):
+                    summary[key] = figures[key]
         samples = summary.pop("_samples")
         table.to_csv(out / "runs.csv", index=False)
         samples.to_csv(out / "calibration.csv", index=False)

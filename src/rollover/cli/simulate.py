@@ -202,7 +202,9 @@ def _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, 
     common = dict(duration=run["duration"], dt=run["dt"], seed=seed, record_every=record_every)
     with err_console.status("closed loop: uncontrolled, then controlled (the monitor compiles once)"):
         ref = run_closed_loop(vehicle, man, v, road, controller="none", **common)
-        run_ = run_closed_loop(vehicle, man, v, road, controller=controller, monitor_vehicle=believed, **common)
+        run_ = run_closed_loop(
+            vehicle, man, v, road, controller=controller, monitor_vehicle=believed, **common
+        )
     return run_, ref.result
 
 

@@ -6,11 +6,12 @@
   status, never the truth) and the controllers ``rsc`` (roll stability control triggered by
   the prediction) and ``reactive`` (a threshold on the estimated load-transfer ratio);
 - :mod:`.loop`: the closed loop, sample by sample, with the actuators of
-  ``rollover.actuators`` in the truth;
-- :mod:`.battery`: a battery's rollover and normal-driving runs with and without control.
+  ``rollover.actuators`` in the truth.
+
+``rollover.prevention`` drives a battery's runs with and without control.
 """
 
-from .controllers import CONTROLLERS, ControlRequest, Controller, NoControl, Reactive, Rsc, make_controller
+from .controllers import CONTROLLERS, Controller, ControlRequest, NoControl, Reactive, Rsc, make_controller
 from .loop import ClosedLoopResult, run_closed_loop
 from .sensing import SensorStream
 

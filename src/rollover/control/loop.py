@@ -33,7 +33,7 @@ from ..sensors import ImuMounting, SensorSpec
 from ..simulate import SimulationResult, simulate
 from ..units import KMH
 from ..vehicle import Vehicle
-from .controllers import RELEASED, ControlRequest, Controller, make_controller
+from .controllers import RELEASED, Controller, ControlRequest, make_controller
 from .sensing import SensorStream
 
 

@@ -16,7 +16,14 @@ import math
 import numpy as np
 
 from ..models import full_car as FC
-from ..sensors import DEFAULT_SENSORS, IMU_ACCEL_COLUMNS, IMU_GYRO_COLUMNS, ImuMounting, SensorError, SensorSpec
+from ..sensors import (
+    DEFAULT_SENSORS,
+    IMU_ACCEL_COLUMNS,
+    IMU_GYRO_COLUMNS,
+    ImuMounting,
+    SensorError,
+    SensorSpec,
+)
 from ..units import GRAVITY
 
 _STATE_SLOTS = {name: i for i, name in enumerate(FC.STATE_NAMES)}

@@ -17,17 +17,17 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from ..evaluate import Battery, BatteryError, RunSpec, plan
-from ..mismatch import MismatchDraw
-from ..mismatch import draw as mismatch_draw
-from ..monitor import MonitorSettings
-from ..normal_driving import build as build_normal
-from ..normal_driving import scenarios
-from ..procedures import build
-from ..road import Road
-from ..units import DEG, KMH
-from ..vehicle import load_vehicle
-from .loop import run_closed_loop
+from .control import run_closed_loop
+from .evaluate import Battery, BatteryError, RunSpec, plan
+from .mismatch import MismatchDraw
+from .mismatch import draw as mismatch_draw
+from .monitor import MonitorSettings
+from .normal_driving import build as build_normal
+from .normal_driving import scenarios
+from .procedures import build
+from .road import Road
+from .units import DEG, KMH
+from .vehicle import load_vehicle
 
 
 def _setup(spec: RunSpec, battery: Battery):
@@ -37,7 +37,9 @@ def _setup(spec: RunSpec, battery: Battery):
     if spec.kind == "normal":
         sc = next(s for s in scenarios() if s.name == spec.maneuver)
         man = build_normal(nominal, sc)
-        road = replace(sc.road, friction=None if draw.friction == 1.0 else (draw.friction,) * len(sc.road.key))
+        road = replace(
+            sc.road, friction=None if draw.friction == 1.0 else (draw.friction,) * len(sc.road.key)
+        )
         duration = sc.duration
     else:
         man = build(spec.maneuver, nominal, spec.speed)
@@ -117,8 +119,10 @@ def run_control_battery(
     controllers: tuple[str, ...] = ("rsc",),
     *,
     mismatched_only: bool = False,
+    kinds: tuple[str, ...] = ("threshold", "normal"),
     workers: int | None = None,
     progress=None,
+    on_rows=None,
 ) -> pd.DataFrame:
     """Every run of a battery uncontrolled and controlled.
 
@@ -130,10 +134,14 @@ def run_control_battery(
         Controllers to run.
     mismatched_only : bool
         Keep the runs with the mismatched truth only.
+    kinds : tuple of str
+        The kinds of run to keep (``threshold``, ``normal``).
     workers : int, optional
         Processes (default the machine's cores); 1 runs here.
     progress : callable, optional
         ``progress(message, done, total)``.
+    on_rows : callable, optional
+        Called with each finished run's rows (a list of dict), as they come.
 
     Returns
     -------
@@ -143,22 +151,34 @@ def run_control_battery(
     runs, _ = plan(battery)
     if mismatched_only:
         runs = [r for r in runs if r.mismatched]
+    runs = [r for r in runs if r.kind in kinds]
     if not runs:
         raise BatteryError("the battery has no runs")
+    # the fastest runs first: the ones that roll over finish first (a battery cut short
+    # keeps the rollover runs); the rows are sorted by index at the end
+    runs.sort(
+        key=lambda r: (r.kind != "threshold", -(r.speed_factor if r.speed_factor == r.speed_factor else 0))
+    )
     workers = (os.cpu_count() or 1) if workers is None else int(workers)
     rows: list[dict] = []
     if workers == 1:
         for i, spec in enumerate(runs):
             if progress:
                 progress(f"{spec.vehicle} {spec.maneuver} {spec.speed / KMH:.0f} km/h", i, len(runs))
-            rows += control_run(spec, battery, controllers)
+            new = control_run(spec, battery, controllers)
+            rows += new
+            if on_rows:
+                on_rows(new)
     else:
         chunks = [runs[i : i + 2] for i in range(0, len(runs), 2)]
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futures = [pool.submit(_chunk, (c, battery, controllers)) for c in chunks]
             for done, fut in enumerate(as_completed(futures), 1):
-                rows += fut.result()
+                new = fut.result()
+                rows += new
+                if on_rows:
+                    on_rows(new)
                 if progress:
                     progress(f"{min(2 * done, len(runs))} of {len(runs)} runs", 2 * done, len(runs))
     return pd.DataFrame(rows).sort_values(["index", "controller"]).reset_index(drop=True)
