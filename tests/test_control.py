@@ -178,3 +178,16 @@ def test_no_control_leaves_the_truth_alone(car):
     run = run_closed_loop(car, straight(1.0), 50 * KMH, controller=NoControl(), duration=1.0)
     assert run.intervention_start is None and run.max_brake_torque == 0.0
     assert "level" not in run.log  # no monitor ran
+
+
+@pytest.mark.parametrize(("axle", "driven"), [("front", (0, 1)), ("rear", (2, 3)), ("all", (0, 1, 2, 3))])
+def test_the_engine_drives_the_vehicles_driven_axle(car, axle, driven):
+    vehicle = car.with_changes(drivetrain={"driven_axle": axle})
+    man = Maneuver("push", drive=profile([0.0], [1500.0]), duration=1.0)
+    table = run_closed_loop(vehicle, man, 40 * KMH, duration=1.0).result.table
+    slip = [table[f"slip_ratio_{w}"].iloc[-1] for w in ("fl", "fr", "rr", "rl")]
+    for i in range(4):
+        if i in driven:  # driving slip
+            assert slip[i] > 1e-3
+        else:  # dragged along: a little braking slip while the wheel spins up
+            assert -1e-3 < slip[i] < 1e-5
