@@ -78,6 +78,52 @@ def sample_figure(path: Path) -> dict:
     return {name: run.summary(ref) for name, run in runs.items()}
 
 
+def notes(table: pd.DataFrame) -> list[str]:
+    """Facts read off the table, for the page's discussion."""
+    thr = table[table["kind"] == "threshold"]
+    both = thr.pivot_table(
+        index=["vehicle", "maneuver", "bank_deg", "speed_factor", "seed"],
+        columns="controller",
+        values="intervention_start",
+        aggfunc="first",
+    )
+    out = ["### Reading the figures", ""]
+    if {"rsc", "reactive"} <= set(both.columns):
+        sel = both.dropna(subset=["rsc", "reactive"])
+        if len(sel):
+            gap = (sel["reactive"] - sel["rsc"]).to_numpy()
+            out += [
+                f"- On the {len(sel)} lifting runs both controllers act on, `rsc` acts a median "
+                f"{np.median(gap) * 1e3:.0f} ms before `reactive` (range {gap.min() * 1e3:.0f} to "
+                f"{gap.max() * 1e3:.0f} ms): on these maneuvers, at and above the critical speed, the",
+                "  estimated LTR reaches 0.8 on the first steer about when the monitor first alerts, so",
+                "  the threshold baseline is nearly as early as the prediction; both brake the first",
+                "  turn's outer wheel (the sample below). The prediction shows in the rollovers the",
+                "  baseline lets through and in the tip-ups below the threshold's reach.",
+            ]
+    for c in ("rsc", "reactive"):
+        r = thr[(thr["controller"] == c) & thr["uncontrolled_rollover"].notna() & thr["rollover"].notna()]
+        if len(r):
+            cols = ["vehicle", "maneuver", "bank_deg", "speed_factor", "seed"]
+            where = ", ".join(
+                f"{v} {m} bank {b:g} deg x{f:g} seed {int(sd)}"
+                for v, m, b, f, sd in r[cols].itertuples(index=False)
+            )
+            out.append(f"- `{c}` did not prevent: {where}.")
+        else:
+            out.append(f"- `{c}` prevented every rollover.")
+    out += [
+        "- The speed loss is large (the outer front brake at up to 2500 N m over one to two",
+        "  seconds, and the engine cut): it is the price of a rollover prevented on maneuvers that",
+        "  exceed the critical speed by up to 20 %. The path deviation is measured from the",
+        "  *uncontrolled* path (the battery's maneuvers are open-loop steering programs; no",
+        "  path-following driver steers back), so it includes the whole understeer of a braked",
+        "  car over the rest of the 6-s run.",
+        "",
+    ]
+    return out
+
+
 def seeds(table: pd.DataFrame, kind: str) -> str:
     return ", ".join(str(int(s)) for s in sorted(table.loc[table["kind"] == kind, "seed"].unique())) or "none"
 
@@ -179,6 +225,7 @@ def write(table: pd.DataFrame, battery: Battery, command: str) -> None:
         sel = sel[sel["uncontrolled_rollover"].notna()]
         for (veh, man), g in sel.groupby(["vehicle", "maneuver"]):
             by.append(f"| {c} | {veh} | {man} | {len(g)} | {int(g['rollover'].isna().sum())} |")
+    lines += notes(table)
     lines += [
         "Rollover runs by vehicle and maneuver:",
         "",
