@@ -168,7 +168,14 @@ def write(table: pd.DataFrame, battery: Battery, command: str) -> None:
         "  (front, rear or all; every bundled preset is front-driven, as the thesis). The",
         "  full-car model's 21 states are unchanged: the actuator states live in the loop.",
         "- **driver throttle**: the maneuver's drive table and, when the maneuver holds its",
-        "  speed (`--hold-speed`), the full car's speed hold turned into a throttle.",
+        "  speed (`--hold-speed`), the full car's speed hold turned into a throttle. The driver's",
+        "  own brake (the maneuver's brake table) acts on the wheels directly, as in open loop:",
+        "  the hydraulics model the controller's path (the ESC pump), not the pedal's.",
+        "- The full-car model (`rollover.models.full_car`) is not edited: it reads the brake",
+        "  torques and the total drive torque from the command vector (`rollover.command`:",
+        "  `BRAKE`, `DRIVE_ACTIVE` / `DRIVE`, `DRIVE_LIMIT`), split over the driven axle and",
+        "  capped at `drivetrain.max_drive_torque` as before; `THROTTLE`, `ENGINE_TORQUE` and",
+        "  `GEAR` are new slots at the end, for the record.",
         "",
         "Controllers (`rollover.control.controllers`):",
         "",
@@ -269,6 +276,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="build/control")
     ap.add_argument("--from", dest="source", nargs="*", default=None, help="finished control_runs.csv files")
     ap.add_argument("--threshold-only", action="store_true")
+    ap.add_argument("--made-by", default=None, help="with --from: the commands that wrote the tables")
     args = ap.parse_args(argv)
     battery = Battery()
     if args.seeds:
@@ -308,6 +316,8 @@ def main(argv=None) -> int:
         cmd += f" --normal-seeds {' '.join(map(str, args.normal_seeds))}"
     if args.source:
         cmd = "python tools/control_report.py --from " + " ".join(args.source)
+        if args.made_by:
+            cmd += f"` on the tables of `{args.made_by}"
     write(table, battery, cmd)
     return 0
 
