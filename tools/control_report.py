@@ -92,14 +92,16 @@ def notes(table: pd.DataFrame) -> list[str]:
         sel = both.dropna(subset=["rsc", "reactive"])
         if len(sel):
             gap = (sel["reactive"] - sel["rsc"]).to_numpy()
+            med = float(np.median(gap))
+            share = float(np.mean(gap > 0))
             out += [
-                f"- On the {len(sel)} lifting runs both controllers act on, `rsc` acts a median "
-                f"{np.median(gap) * 1e3:.0f} ms before `reactive` (range {gap.min() * 1e3:.0f} to "
-                f"{gap.max() * 1e3:.0f} ms): on these maneuvers, at and above the critical speed, the",
-                "  estimated LTR reaches 0.8 on the first steer about when the monitor first alerts, so",
-                "  the threshold baseline is nearly as early as the prediction; both brake the first",
-                "  turn's outer wheel (the sample below). The prediction shows in the rollovers the",
-                "  baseline lets through and in the tip-ups below the threshold's reach.",
+                f"- On the {len(sel)} lifting runs both controllers act on, the reactive baseline acts "
+                f"{abs(med) * 1e3:.0f} ms {'after' if med > 0 else 'before'} `rsc` (median; range "
+                f"{gap.min() * 1e3:.0f} to {gap.max() * 1e3:.0f} ms, `rsc` first in {share:.0%} of them).",
+                "  Both brake the outer wheel of the turn in hand (the sample below); the LTR threshold",
+                "  of 0.8 is reached on the first steer of most of these maneuvers, so the baseline is",
+                "  not late by construction: it acts on any turn that loads the outer wheels that far,",
+                "  the predictor only where a lift is coming.",
             ]
     for c in ("rsc", "reactive"):
         r = thr[(thr["controller"] == c) & thr["uncontrolled_rollover"].notna() & thr["rollover"].notna()]
