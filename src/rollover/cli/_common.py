@@ -48,6 +48,7 @@ UNIT_SUFFIXES = (
     "_mph",
     "_kg",
     "_n",
+    "_nm",
     "_g",
     "_per_s",
     "_per_s2",
@@ -69,13 +70,14 @@ _UNIT_KEYS = {
     "deg/g": "deg_g",
     "kg": "kg",
     "n": "n",
+    "n m": "nm",
     "g": "g",
     "1/s": "per_s",
     "1/s^2": "per_s2",
     "1/m": "per_m",
 }
 
-_SUFFIX_UNITS = {v: k for k, v in _UNIT_KEYS.items()} | {"n": "N"}
+_SUFFIX_UNITS = {v: k for k, v in _UNIT_KEYS.items()} | {"n": "N", "nm": "N m"}
 
 err_console = Console(stderr=True)
 
