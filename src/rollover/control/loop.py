@@ -203,8 +203,8 @@ def run_closed_loop(
         IMU misalignment and scale error.
     duration : float, optional
         Simulated time [s]; the maneuver's by default.
-    dt : float
-        Integration step [s].
+    dt : float, optional
+        Integration step [s] (RK4); None takes 1 ms, which the 2 ms actuator step divides.
     actuator_dt : float
         Actuator step [s]: a whole number of ``dt``, dividing the sensor interval.
     record_every : int
@@ -221,6 +221,7 @@ def run_closed_loop(
     ctrl = make_controller(controller) if isinstance(controller, str) else controller
     duration = maneuver.duration if duration is None else float(duration)
     stream = SensorStream(duration, sensors, seed, mounting)
+    dt = 1e-3 if dt is None else float(dt)
     sample_dt = 1.0 / stream.rate
     n_sub = int(round(sample_dt / actuator_dt))
     if n_sub < 1 or abs(n_sub * actuator_dt - sample_dt) > 1e-9:
