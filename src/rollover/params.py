@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mf61 import N_COEFFICIENTS, pack_coefficients
+from .tir import read_tir_cached
 from .vehicle import GRAVITY, Vehicle
 
 # -- body ---------------------------------------------------------------------------------
@@ -62,7 +64,12 @@ STATIC_COMPRESSION = 78  # 4 slots, wheels 1-4
 STATIC_LOAD = 82  # 4 slots, wheels 1-4
 GRAVITY_SLOT = 86
 ROLLING_RADIUS_LOAD_SHARE = 87
-N_PARAMS = 88
+# -- Magic Formula 6.1 tires (rollover.mf61), one coefficient block an axle ----------------
+TIRE_MODEL_FRONT = 88  # 0: the thesis tire (slots 29-70), 1: the MF 6.1 block MF_FRONT
+TIRE_MODEL_REAR = 89
+MF_FRONT = 90  # mf61.N_COEFFICIENTS slots (zeros for a thesis tire)
+MF_REAR = MF_FRONT + N_COEFFICIENTS
+N_PARAMS = MF_REAR + N_COEFFICIENTS
 # (model options -- pitch lock, roll-plane parameters, free-rolling wheels -- are not vehicle
 # data: they travel in rollover.inputs.ModelOptions)
 
@@ -132,6 +139,10 @@ def pack(vehicle: Vehicle) -> np.ndarray:
     p[STATIC_LOAD : STATIC_LOAD + 4] = vehicle.static_loads
     p[GRAVITY_SLOT] = GRAVITY
     p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
+    front_file, rear_file = vehicle.tire_files()
+    for model_slot, block, path in ((TIRE_MODEL_FRONT, MF_FRONT, front_file), (TIRE_MODEL_REAR, MF_REAR, rear_file)):
+        p[model_slot] = 1.0 if path else 0.0
+        p[block : block + N_COEFFICIENTS] = pack_coefficients(read_tir_cached(path)) if path else 0.0
     assert np.all(np.isfinite(p)), "every parameter slot must be filled"
     p.setflags(write=False)
     return p

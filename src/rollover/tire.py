@@ -16,6 +16,7 @@ import numpy as np
 from . import _kernels as K
 from . import params as P
 from ._jit import jit
+from .mf61 import mf61_forces
 
 # Slip denominators never fall below these speeds [m/s]. The longitudinal floor is the
 # larger: the wheel-spin mode's eigenvalue is about C_lambda r^2 / (I_wheel v), and with
@@ -106,6 +107,24 @@ def tire_forces_mu(
             fa *= scale
             fb *= scale
     return fa, fb
+
+
+@jit(inline="always")
+def corner_tire_forces(
+    p: np.ndarray, front: bool, fz: float, slip_long: float, slip_lat: float, camber: float, mu: float
+) -> tuple[float, float]:
+    """Wheel-frame forces of a front or rear tire, whichever model its axle has.
+
+    The thesis tire (:func:`tire_forces_mu`) or the axle's Magic Formula 6.1 block
+    (:func:`rollover.mf61.mf61_forces`, aligning torque not computed), with the same
+    arguments and signs: slip ratio, slip angle positive when the wheel moves to its
+    right, camber positive with the wheel top leaning left. The MF block takes ISO slip
+    angle and inclination, the negatives of these.
+    """
+    if p[P.TIRE_MODEL_FRONT if front else P.TIRE_MODEL_REAR] > 0.5:
+        fx, fy, _ = mf61_forces(p, P.MF_FRONT if front else P.MF_REAR, fz, slip_long, -slip_lat, -camber, mu, False)
+        return fx, fy
+    return tire_forces_mu(p, fz, slip_long, slip_lat, camber, mu)
 
 
 @jit(inline="always")

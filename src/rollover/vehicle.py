@@ -23,6 +23,7 @@ from typing import Any
 import tomli_w
 from scipy.optimize import brentq
 
+from .tir import TirError, check_magic_formula, read_tir_cached
 from .units import GRAVITY
 
 Poly = tuple[float, float, float]  # c0 + c1*Fz + c2*Fz^2, Fz in N
@@ -98,6 +99,12 @@ class Tire:
     # share of the load change that moves the rolling radius (2.31): 0 evaluates it at the
     # static load (default), 1 is (2.31) with the instantaneous load (unstable: errata T10)
     rolling_radius_load_share: float = 0.0
+    # "thesis": the load-polynomial set above; "mf61": the Magic Formula 6.1 tire of the
+    # property file ``file`` (rear axle: ``file_rear`` when given), docs/tires.md. The
+    # thesis set stays the reduced models' and the analysis tools' tire.
+    model: str = "thesis"
+    file: str = ""  # .tir of the front axle (both axles without file_rear)
+    file_rear: str = ""  # .tir of the rear axle
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,9 @@ class Vehicle:
     steering: Steering = field(default_factory=lambda: Steering(ratio=16.0))
     drivetrain: Drivetrain = field(default_factory=Drivetrain)
     description: str = ""
+    # where values came from: ("section.field", "source") pairs, e.g. an import's
+    # ("body.mass", "commonroad m"); unlisted values are the file's own
+    sources: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -189,7 +199,7 @@ class Vehicle:
         """
         kwargs: dict[str, Any] = {}
         for key, value in sections.items():
-            if key in ("name", "description"):
+            if key in ("name", "description", "sources"):
                 kwargs[key] = value
             elif key in _SECTIONS:
                 kwargs[key] = replace(getattr(self, key), **value)
@@ -209,7 +219,26 @@ class Vehicle:
         for sec in _SECTIONS:
             d = asdict(getattr(self, sec))
             out[sec] = {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+            if sec == "tire" and self.tire.model == "thesis":
+                for key in ("model", "file", "file_rear"):
+                    out[sec].pop(key)  # a thesis-tire file stays as it was
+            elif sec == "tire" and not self.tire.file_rear:
+                out[sec].pop("file_rear")
+        if self.sources:
+            out["sources"] = dict(self.sources)
         return out
+
+    def tire_files(self) -> tuple[str, str]:
+        """The property files of the front and rear tires ("" for the thesis tire).
+
+        Returns
+        -------
+        (str, str)
+            Front and rear ``.tir`` paths.
+        """
+        if self.tire.model != "mf61":
+            return "", ""
+        return self.tire.file, self.tire.file_rear or self.tire.file
 
     def to_toml(self) -> str:
         """The TOML text that :func:`load_vehicle` reads back into this vehicle.
@@ -401,6 +430,24 @@ def validate(v: Vehicle) -> None:
         if not -1.0 <= c3 <= 2.0:
             raise VehicleError(f"suspension.spring_{axle}[2] (C3) = {c3:g} m is outside [-1, 2]")
     t = v.tire
+    if t.model not in ("thesis", "mf61"):
+        raise VehicleError(f"tire.model must be 'thesis' or 'mf61', got {t.model!r}")
+    if t.model == "mf61":
+        if not t.file:
+            raise VehicleError("tire.model = 'mf61' needs tire.file (a .tir property file)")
+        for key, path in (("file", t.file), ("file_rear", t.file_rear)):
+            if not path:
+                continue
+            try:
+                check_magic_formula(read_tir_cached(path))
+            except TirError as exc:
+                raise VehicleError(f"tire.{key}: {exc}") from exc
+    elif t.file or t.file_rear:
+        raise VehicleError("tire.file is given but tire.model is not 'mf61'")
+    if not isinstance(v.sources, tuple) or not all(
+        isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) for x in pair) for pair in v.sources
+    ):
+        raise VehicleError("sources must map field names to strings")
     # The tire must grip: peak forces at the static loads positive and plausible in size.
     for load in sorted(set(v.static_loads)):
         for name in ("lateral", "tracking", "braking"):
@@ -460,14 +507,17 @@ def _section_from_dict(sec: str, data: Any) -> Any:
     return cls(**kwargs)
 
 
-def vehicle_from_dict(data: dict[str, Any]) -> Vehicle:
+def vehicle_from_dict(data: dict[str, Any], base_dir: str | Path | None = None) -> Vehicle:
     """Build and validate a vehicle from nested plain data (the TOML layout).
 
     Parameters
     ----------
     data : dict
         ``name``, optional ``description``, and the tables ``body``, ``suspension``,
-        ``tire``, optional ``steering`` and ``drivetrain``.
+        ``tire``, optional ``steering`` and ``drivetrain``, optional ``sources``.
+    base_dir : str or Path, optional
+        Folder that relative ``tire.file`` / ``tire.file_rear`` paths resolve against
+        (the TOML file's folder); the working directory when omitted.
 
     Returns
     -------
@@ -480,7 +530,7 @@ def vehicle_from_dict(data: dict[str, Any]) -> Vehicle:
     """
     if not isinstance(data, dict):
         raise VehicleError("a vehicle must be a table")
-    allowed = {"name", "description", *_SECTIONS}
+    allowed = {"name", "description", "sources", *_SECTIONS}
     unknown = sorted(set(data) - allowed)
     if unknown:
         raise VehicleError(
@@ -492,9 +542,20 @@ def vehicle_from_dict(data: dict[str, Any]) -> Vehicle:
     kwargs: dict[str, Any] = {"name": data.get("name", "unnamed")}
     if "description" in data:
         kwargs["description"] = str(data["description"])
+    if "sources" in data:
+        src = data["sources"]
+        if not isinstance(src, dict) or not all(isinstance(x, str) for x in src.values()):
+            raise VehicleError("[sources] must be a table of strings")
+        kwargs["sources"] = tuple((str(k), x) for k, x in src.items())
     for sec in _SECTIONS:
         if sec in data:
-            kwargs[sec] = _section_from_dict(sec, data[sec])
+            table = data[sec]
+            if sec == "tire" and isinstance(table, dict) and base_dir is not None:
+                table = dict(table)
+                for key in ("file", "file_rear"):
+                    if isinstance(table.get(key), str) and table[key] and not Path(table[key]).is_absolute():
+                        table[key] = str((Path(base_dir) / table[key]).resolve())
+            kwargs[sec] = _section_from_dict(sec, table)
     try:
         return Vehicle(**kwargs)
     except TypeError as exc:  # a wrong type that slipped past the number checks
@@ -519,6 +580,7 @@ def load_vehicle(source: str | Path) -> Vehicle:
         If the name is unknown, the file is missing or malformed, or a value is invalid.
     """
     text_source = str(source)
+    base_dir = None
     if text_source in preset_names():
         text = resources.files("rollover.data.vehicles").joinpath(f"{text_source}.toml").read_text("utf-8")
         origin = f"preset {text_source}"
@@ -530,12 +592,13 @@ def load_vehicle(source: str | Path) -> Vehicle:
             )
         text = path.read_text(encoding="utf-8")
         origin = str(path)
+        base_dir = path.resolve().parent
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise VehicleError(f"{origin}: not valid TOML: {exc}") from exc
     try:
-        return vehicle_from_dict(data)
+        return vehicle_from_dict(data, base_dir=base_dir)
     except VehicleError as exc:
         raise VehicleError(f"{origin}: {exc}") from exc
 

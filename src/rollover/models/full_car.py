@@ -25,7 +25,7 @@ from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_profile_at
 from ..suspension import spring_force
-from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces_mu
+from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
 
 STATE_NAMES = (
     "x",
@@ -275,7 +275,7 @@ def full_car_rhs(t, x, args, aux, dx):
         omega = x[WHEEL_SPEED + i]
         lam = 0.0 if free_rolling else slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
-        fa, fb = tire_forces_mu(p, fz, lam, alpha, -x[ROLL], mu)
+        fa, fb = corner_tire_forces(p, i < 2, fz, lam, alpha, -x[ROLL], mu)
         # wheel frame -> heading frame (2.28)
         fxi = fa * cd - fb * sd
         fyi = fa * sd + fb * cd

@@ -31,7 +31,7 @@ from .._interp import table_at
 from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at, road_profile_at
-from ..tire import effective_radius, slip_angle, slip_ratio, tire_forces_mu
+from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
 from .full_car import BRAKE_SPEED_SCALE, planar_translation
 
 # -- yaw model states ------------------------------------------------------------------------
@@ -222,7 +222,7 @@ def yaw_model_rows(t, x, args, fz_total, aux, dx):
         lam = slip_ratio(omega, re, uw)
         alpha = slip_angle(uw, vw)
         # the imaginary tire: the axle's two tires with the mean slips, half the load each
-        fa, fb = tire_forces_mu(p, 0.5 * fz_axle, lam, alpha, -roll, mu)
+        fa, fb = corner_tire_forces(p, axle == 0, 0.5 * fz_axle, lam, alpha, -roll, mu)
         fa *= 2.0
         fb *= 2.0
         fxi = fa * cd - fb * sd
