@@ -181,62 +181,11 @@ def _mf(b: float, c: float, e: float, x: float) -> float:
 
 
 @jit(inline="always")
-def mf61_forces(
-    c: np.ndarray,
-    o: int,
-    fz: float,
-    kappa: float,
-    alpha: float,
-    gamma: float,
-    mu: float,
-    with_moment: bool,
-) -> tuple[float, float, float]:
-    """Combined-slip forces and aligning torque of the MF 6.1 tire, (4.E1)-(4.E78).
-
-    ``c[o:o + N_COEFFICIENTS]`` is the packed block; ``fz`` the normal load [N]; ``kappa``
-    the slip ratio; ``alpha`` the slip angle [rad] and ``gamma`` the inclination [rad], both
-    ISO (module docstring); ``mu`` the road friction factor, multiplying LMUX and LMUY.
-    Returns (Fx, Fy, Mz) in the wheel's ISO axes; Mz is computed only ``with_moment``
-    (0 otherwise). A lifted tire (fz <= 0) makes no force.
-    """
-    if fz <= 0.0:
-        return 0.0, 0.0, 0.0
-    fz0 = c[o + FNOMIN] * c[o + LFZO]
-    dfz = (fz - fz0) / fz0
-    dpi = c[o + DPI]
-    gs = math.sin(gamma)  # gamma* (4.E4)
+def _pure_lateral(
+    c: np.ndarray, o: int, fz: float, fz0: float, dfz: float, dpi: float, ta: float, gs: float, lmuy: float, lmuy_d: float
+) -> tuple[float, float, float, float, float, float, float]:
+    """Pure-slip side force (4.E19)-(4.E30): (Fy0, mu_y, K_y alpha, B_y, C_y, S_Hy, S_Vy)."""
     gs2 = gs * gs
-    ta = math.tan(alpha)  # alpha* (4.E3), forward running
-    lmux = c[o + LMUX] * mu  # lambda_mu* with the road's friction
-    lmuy = c[o + LMUY] * mu
-    lmux_d = _A_MU * lmux / (1.0 + (_A_MU - 1.0) * lmux)  # lambda_mu' (4.E8)
-    lmuy_d = _A_MU * lmuy / (1.0 + (_A_MU - 1.0) * lmuy)
-
-    # -- pure longitudinal slip (4.E9)-(4.E18) ------------------------------------------------
-    shx = (c[o + PHX1] + c[o + PHX2] * dfz) * c[o + LHX]
-    svx = fz * (c[o + PVX1] + c[o + PVX2] * dfz) * c[o + LVX] * lmux_d
-    kx = kappa + shx
-    cx = c[o + PCX1] * c[o + LCX]
-    mux = (
-        (c[o + PDX1] + c[o + PDX2] * dfz)
-        * (1.0 + c[o + PPX3] * dpi + c[o + PPX4] * dpi * dpi)
-        * (1.0 - c[o + PDX3] * gs2)
-        * lmux
-    )
-    dx = mux * fz
-    ex = (c[o + PEX1] + c[o + PEX2] * dfz + c[o + PEX3] * dfz * dfz) * (1.0 - c[o + PEX4] * _sign(kx)) * c[o + LEX]
-    ex = min(ex, 1.0)
-    kxk = (
-        fz
-        * (c[o + PKX1] + c[o + PKX2] * dfz)
-        * math.exp(c[o + PKX3] * dfz)
-        * (1.0 + c[o + PPX1] * dpi + c[o + PPX2] * dpi * dpi)
-        * c[o + LKX]
-    )
-    bx = kxk / (cx * dx + EPS)
-    fx0 = dx * K.sin(_mf(bx, cx, ex, kx)) + svx
-
-    # -- pure lateral slip (4.E19)-(4.E30) ----------------------------------------------------
     cy = c[o + PCY1] * c[o + LCY]
     muy = (
         (c[o + PDY1] + c[o + PDY2] * dfz)
@@ -280,6 +229,68 @@ def mf61_forces(
     by = kya / (cd_y + (EPS if cd_y >= 0.0 else -EPS))
     fy0 = dy * K.sin(_mf(by, cy, ey, ay)) + svy
 
+    return fy0, muy, kya, by, cy, shy, svy
+
+
+@jit(inline="always")
+def mf61_forces(
+    c: np.ndarray,
+    o: int,
+    fz: float,
+    kappa: float,
+    alpha: float,
+    gamma: float,
+    mu: float,
+    with_moment: bool,
+) -> tuple[float, float, float]:
+    """Combined-slip forces and aligning torque of the MF 6.1 tire, (4.E1)-(4.E78).
+
+    ``c[o:o + N_COEFFICIENTS]`` is the packed block; ``fz`` the normal load [N]; ``kappa``
+    the slip ratio; ``alpha`` the slip angle [rad] and ``gamma`` the inclination [rad], both
+    ISO (module docstring); ``mu`` the road friction factor, multiplying LMUX and LMUY.
+    Returns (Fx, Fy, Mz) in the wheel's ISO axes; Mz is computed only ``with_moment``
+    (0 otherwise). A lifted tire (fz <= 0) makes no force.
+    """
+    if fz <= 0.0:
+        return 0.0, 0.0, 0.0
+    fz0 = c[o + FNOMIN] * c[o + LFZO]
+    dfz = (fz - fz0) / fz0
+    dpi = c[o + DPI]
+    gs = math.sin(gamma)  # gamma* (4.E4)
+    gs2 = gs * gs
+    ta = math.tan(alpha)  # alpha* (4.E3), forward running
+    lmux = c[o + LMUX] * mu  # lambda_mu* with the road's friction
+    lmuy = c[o + LMUY] * mu
+    lmux_d = _A_MU * lmux / (1.0 + (_A_MU - 1.0) * lmux)  # lambda_mu' (4.E8)
+    lmuy_d = _A_MU * lmuy / (1.0 + (_A_MU - 1.0) * lmuy)
+
+    # -- pure longitudinal slip (4.E9)-(4.E18) ------------------------------------------------
+    shx = (c[o + PHX1] + c[o + PHX2] * dfz) * c[o + LHX]
+    svx = fz * (c[o + PVX1] + c[o + PVX2] * dfz) * c[o + LVX] * lmux_d
+    kx = kappa + shx
+    cx = c[o + PCX1] * c[o + LCX]
+    mux = (
+        (c[o + PDX1] + c[o + PDX2] * dfz)
+        * (1.0 + c[o + PPX3] * dpi + c[o + PPX4] * dpi * dpi)
+        * (1.0 - c[o + PDX3] * gamma * gamma)
+        * lmux
+    )
+    dx = mux * fz
+    ex = (c[o + PEX1] + c[o + PEX2] * dfz + c[o + PEX3] * dfz * dfz) * (1.0 - c[o + PEX4] * _sign(kx)) * c[o + LEX]
+    ex = min(ex, 1.0)
+    kxk = (
+        fz
+        * (c[o + PKX1] + c[o + PKX2] * dfz)
+        * math.exp(c[o + PKX3] * dfz)
+        * (1.0 + c[o + PPX1] * dpi + c[o + PPX2] * dpi * dpi)
+        * c[o + LKX]
+    )
+    bx = kxk / (cx * dx + EPS)
+    fx0 = dx * K.sin(_mf(bx, cx, ex, kx)) + svx
+
+    # -- pure lateral slip (4.E19)-(4.E30) ----------------------------------------------------
+    fy0, muy, kya, by, cy, shy, svy = _pure_lateral(c, o, fz, fz0, dfz, dpi, ta, gs, lmuy, lmuy_d)
+
     # -- combined slip: longitudinal (4.E50)-(4.E57) --------------------------------------------
     shxa = c[o + RHX1]
     bxa = (c[o + RBX1] + c[o + RBX3] * gs2) / math.sqrt(1.0 + (c[o + RBX2] * kappa) ** 2) * c[o + LXAL]
@@ -309,6 +320,13 @@ def mf61_forces(
     fy = gyk * fy0 + svyk
     if not with_moment:
         return fx, fy, 0.0
+    if gamma != 0.0:
+        # F'y of (4.E74): the combined side force without its kappa-induced shift, taken at
+        # zero camber as MF-Tyre's solver does (docs/tires.md)
+        fy0_flat = _pure_lateral(c, o, fz, fz0, dfz, dpi, ta, 0.0, lmuy, lmuy_d)[0]
+        fy_prime = gyk * fy0_flat
+    else:
+        fy_prime = gyk * fy0
 
     # -- aligning torque (4.E31)-(4.E49), combined (4.E71)-(4.E78) -------------------------------
     r0 = c[o + UNLOADED_RADIUS]
@@ -348,12 +366,12 @@ def mf61_forces(
     # combined: equivalent slip angles (4.E77), (4.E78)
     ratio = kxk / kya_e
     k2 = (ratio * kappa) ** 2
-    at_eq = math.sqrt(at * at + k2) * _sign(at)
-    ar_eq = math.sqrt(ar * ar + k2) * _sign(ar)
+    # the equivalent angles as MF-Tyre's solver forms them: atan of the combined tangent
+    at_eq = math.atan(math.sqrt(math.tan(at) ** 2 + k2)) * _sign(at)
+    ar_eq = math.atan(math.sqrt(math.tan(ar) ** 2 + k2)) * _sign(ar)
     t = dt * math.cos(_mf(bt, ct, et, at_eq)) * cos_a
     mzr = dr * math.cos(math.atan(br * ar_eq))
     s = r0 * (c[o + SSZ1] + c[o + SSZ2] * (fy / fz0) + (c[o + SSZ3] + c[o + SSZ4] * dfz) * gs) * c[o + LS]
-    fy_prime = fy - svyk  # (4.E74)
     mz = -t * fy_prime + mzr + s * fx
     return fx, fy, mz
 
