@@ -410,7 +410,7 @@ def pack_coefficients(tire: TirFile, pressure: float | None = None) -> np.ndarra
         if not inflation > 0.0:
             raise TirError(f"{tire.source}: inflation pressure must be positive, got {inflation:g} Pa")
         block[DPI] = (inflation - nominal) / nominal
-    block[MF52] = 1.0 if fittyp in (5, 6, 21) else 0.0
+    block[MF52] = 1.0 if fittyp in (5, 6, 21) else 0.0  # FITTYP 0 (absent): read as MF 6.1
     for name in (*LONGITUDINAL, *LATERAL, *ALIGNING, *SCALING):
         block[globals()[name]] = tire.value(name, _DEFAULTS.get(name, 0.0))
     return block
