@@ -37,7 +37,9 @@ def test_forces_match_the_reference_implementation(sample):
         block = mf61.pack_coefficients(sample, pressure=pressure)
         sel = [r for r in rows if r["pressure_pa"] == pressure]
         cols = {k: np.array([r[k] for r in sel]) for k in sel[0]}
-        out = mf61.evaluate(block, cols["fz_n"], cols["slip_ratio"], cols["slip_angle_rad"], cols["inclination_rad"])
+        out = mf61.evaluate(
+            block, cols["fz_n"], cols["slip_ratio"], cols["slip_angle_rad"], cols["inclination_rad"]
+        )
         # Fx and Fy: the same equations, to the reference's 10 printed digits
         np.testing.assert_allclose(out[:, 0], cols["fx_n"], rtol=1e-8, atol=1e-6)
         np.testing.assert_allclose(out[:, 1], cols["fy_n"], rtol=1e-8, atol=1e-6)
@@ -58,7 +60,8 @@ def _symmetric(sample) -> np.ndarray:
     """The sample tire without its asymmetric terms (shifts, PEX4, PEY3, QEZ4, the residual torque QDZ6-7)."""
     block = mf61.pack_coefficients(sample).copy()
     for name in (
-        "PHX1 PHX2 PVX1 PVX2 PEX4 PHY1 PHY2 PVY1 PVY2 PEY3 RHX1 RHY1 RHY2 RVY1 RVY2 RVY3 RBY3 QHZ1 QHZ2 SSZ1 SSZ2 QDZ6 QDZ7 QEZ4"
+        "PHX1 PHX2 PVX1 PVX2 PEX4 PHY1 PHY2 PVY1 PVY2 PEY3 RHX1 RHY1 RHY2 RVY1 RVY2 RVY3 RBY3"
+        " QHZ1 QHZ2 SSZ1 SSZ2 QDZ6 QDZ7 QEZ4"
     ).split():
         block[getattr(mf61, name)] = 0.0
     return block
@@ -113,7 +116,9 @@ def test_slip_stiffnesses_are_the_closed_forms(sample, fz):
 
 
 def test_inflation_pressure_moves_the_cornering_stiffness(sample):
-    fz = 4000.0  # the nominal load: K_y alpha = PKY1 Fz0 (1 + PPY1 dpi) sin(2 atan(1 / (PKY2 (1 + PPY2 dpi))))
+    fz = (
+        4000.0  # the nominal load: K_y alpha = PKY1 Fz0 (1 + PPY1 dpi) sin(2 atan(1 / (PKY2 (1 + PPY2 dpi))))
+    )
     h = 1e-6
     nominal = _symmetric(sample)
     low = nominal.copy()
@@ -124,7 +129,9 @@ def test_inflation_pressure_moves_the_cornering_stiffness(sample):
     def ky(block):
         return (mf61.evaluate(block, fz, 0.0, h)[0, 1] - mf61.evaluate(block, fz, 0.0, -h)[0, 1]) / (2 * h)
 
-    num = (1 + low[mf61.PPY1] * dpi) * math.sin(2 * math.atan(1 / (low[mf61.PKY2] * (1 + low[mf61.PPY2] * dpi))))
+    num = (1 + low[mf61.PPY1] * dpi) * math.sin(
+        2 * math.atan(1 / (low[mf61.PKY2] * (1 + low[mf61.PPY2] * dpi)))
+    )
     den = math.sin(2 * math.atan(1 / nominal[mf61.PKY2]))
     assert ky(low) / ky(nominal) == pytest.approx(num / den, rel=1e-6)
 
@@ -160,7 +167,9 @@ def test_corner_dispatch_uses_each_axles_tire(tmp_path, sample):
     # a thesis-tire vehicle: the dispatch is the thesis tire, bit for bit
     q = P.pack(base)
     assert q[P.TIRE_MODEL_FRONT] == 0.0
-    assert corner_tire_forces(q, False, 5000.0, 0.02, 0.05, 0.01, 0.8) == tire_forces_mu(q, 5000.0, 0.02, 0.05, 0.01, 0.8)
+    assert corner_tire_forces(q, False, 5000.0, 0.02, 0.05, 0.01, 0.8) == tire_forces_mu(
+        q, 5000.0, 0.02, 0.05, 0.01, 0.8
+    )
     # front and rear may differ: a rear file with twice the lateral friction
     rear = tmp_path / "rear.tir"
     rear.write_text(SAMPLE.read_text().replace("PDY1                     = 1.05", "PDY1 = 2.1"))

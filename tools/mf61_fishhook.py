@@ -18,9 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rollover import load_vehicle, reference_steer_angle, simulate
+from rollover import load_vehicle, mf61, reference_steer_angle, simulate, tir
 from rollover import maneuvers as M
-from rollover import mf61, tir
 from rollover.tire import lateral_curve
 from rollover.tire_fit import fit_mf61_to_thesis
 from rollover.units import MPH

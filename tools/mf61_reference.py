@@ -92,7 +92,18 @@ def main() -> None:
     with args.out.open("w", newline="") as fh:
         fh.write("# MF 6.1 reference values of sample_mf61.tir from TyreDyn; tools/mf61_reference.py\n")
         w = csv.writer(fh)
-        w.writerow(("fz_n", "slip_ratio", "slip_angle_rad", "inclination_rad", "pressure_pa", "fx_n", "fy_n", "mz_nm"))
+        w.writerow(
+            (
+                "fz_n",
+                "slip_ratio",
+                "slip_angle_rad",
+                "inclination_rad",
+                "pressure_pa",
+                "fx_n",
+                "fy_n",
+                "mz_nm",
+            )
+        )
         for r in rows:
             w.writerow([f"{x:.10g}" for x in r])
     print(f"wrote {len(rows)} rows to {args.out}")

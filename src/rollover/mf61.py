@@ -181,21 +181,49 @@ def _mf(b: float, c: float, e: float, x: float) -> float:
 
 
 @jit(inline="always")
+def _weight(b: float, c: float, e: float, x: float) -> float:
+    """cos(C atan(B x - E (B x - atan(B x)))), the combined-slip weighting of (4.E51)/(4.E59).
+
+    Exact shortcuts for the common coefficient choices: E = 0 drops the inner atan, and
+    with C = 1 as well cos(atan(B x)) = 1 / sqrt(1 + (B x)^2).
+    """
+    bx = b * x
+    if e == 0.0:
+        if c == 1.0:
+            return 1.0 / math.sqrt(1.0 + bx * bx)
+        return _cos(c * K.atan(bx))
+    return _cos(c * K.atan(bx - e * (bx - K.atan(bx))))
+
+
+@jit(inline="always")
+def _sin_n_atan(n: float, x: float) -> float:
+    """sin(n atan(x)); for n = 2 (MF 5.2's form, common in 6.1 files) exactly 2 x / (1 + x^2)."""
+    if n == 2.0:
+        return 2.0 * x / (1.0 + x * x)
+    return K.sin(n * K.atan(x))
+
+
+@jit(inline="always")
 def _pure_lateral(
-    c: np.ndarray, o: int, fz: float, fz0: float, dfz: float, dpi: float, ta: float, gs: float, lmuy: float, lmuy_d: float
+    c: np.ndarray,
+    o: int,
+    fz: float,
+    fz0: float,
+    dfz: float,
+    dpi: float,
+    ta: float,
+    gs: float,
+    lmuy: float,
+    lmuy_d: float,
 ) -> tuple[float, float, float, float, float, float, float]:
     """Pure-slip side force (4.E19)-(4.E30): (Fy0, mu_y, K_y alpha, B_y, C_y, S_Hy, S_Vy)."""
     gs2 = gs * gs
     cy = c[o + PCY1] * c[o + LCY]
-    muy = (
-        (c[o + PDY1] + c[o + PDY2] * dfz)
-        * (1.0 + c[o + PPY3] * dpi + c[o + PPY4] * dpi * dpi)
-        * lmuy
-    )
+    muy = (c[o + PDY1] + c[o + PDY2] * dfz) * (1.0 + c[o + PPY3] * dpi + c[o + PPY4] * dpi * dpi) * lmuy
     if c[o + MF52] > 0.5:
         # MF 5.2: camber in the peak as PDY3 gamma^2, in the shifts as PHY3 and PVY3/PVY4
         muy *= 1.0 - c[o + PDY3] * gs2
-        kya = c[o + PKY1] * fz0 * K.sin(2.0 * K.atan(fz / (c[o + PKY2] * fz0))) * (1.0 - c[o + PKY3] * abs(gs))
+        kya = c[o + PKY1] * fz0 * _sin_n_atan(2.0, fz / (c[o + PKY2] * fz0)) * (1.0 - c[o + PKY3] * abs(gs))
         kya *= c[o + LKY]
         shy = (c[o + PHY1] + c[o + PHY2] * dfz) * c[o + LHY] + c[o + PHY3] * gs * c[o + LKYC]
         svyg = fz * (c[o + PVY3] + c[o + PVY4] * dfz) * gs * c[o + LKYC] * lmuy_d
@@ -208,7 +236,9 @@ def _pure_lateral(
             * fz0
             * (1.0 + c[o + PPY1] * dpi)
             * (1.0 - c[o + PKY3] * abs(gs))
-            * K.sin(c[o + PKY4] * K.atan(fz / ((c[o + PKY2] + c[o + PKY5] * gs2) * (1.0 + c[o + PPY2] * dpi) * fz0)))
+            * _sin_n_atan(
+                c[o + PKY4], fz / ((c[o + PKY2] + c[o + PKY5] * gs2) * (1.0 + c[o + PPY2] * dpi) * fz0)
+            )
             * c[o + LKY]
         )
         kyg0 = fz * (c[o + PKY6] + c[o + PKY7] * dfz) * (1.0 + c[o + PPY5] * dpi) * c[o + LKYC]
@@ -256,9 +286,9 @@ def mf61_forces(
     fz0 = c[o + FNOMIN] * c[o + LFZO]
     dfz = (fz - fz0) / fz0
     dpi = c[o + DPI]
-    gs = math.sin(gamma)  # gamma* (4.E4)
+    gs = K.sin(gamma)  # gamma* (4.E4)
     gs2 = gs * gs
-    ta = math.tan(alpha)  # alpha* (4.E3), forward running
+    ta = K.sin(alpha) / _cos(alpha)  # alpha* = tan(alpha) (4.E3), forward running
     lmux = c[o + LMUX] * mu  # lambda_mu* with the road's friction
     lmuy = c[o + LMUY] * mu
     lmux_d = _A_MU * lmux / (1.0 + (_A_MU - 1.0) * lmux)  # lambda_mu' (4.E8)
@@ -276,12 +306,16 @@ def mf61_forces(
         * lmux
     )
     dx = mux * fz
-    ex = (c[o + PEX1] + c[o + PEX2] * dfz + c[o + PEX3] * dfz * dfz) * (1.0 - c[o + PEX4] * _sign(kx)) * c[o + LEX]
+    ex = (
+        (c[o + PEX1] + c[o + PEX2] * dfz + c[o + PEX3] * dfz * dfz)
+        * (1.0 - c[o + PEX4] * _sign(kx))
+        * c[o + LEX]
+    )
     ex = min(ex, 1.0)
     kxk = (
         fz
         * (c[o + PKX1] + c[o + PKX2] * dfz)
-        * math.exp(c[o + PKX3] * dfz)
+        * (math.exp(c[o + PKX3] * dfz) if c[o + PKX3] != 0.0 else 1.0)
         * (1.0 + c[o + PPX1] * dpi + c[o + PPX2] * dpi * dpi)
         * c[o + LKX]
     )
@@ -296,9 +330,9 @@ def mf61_forces(
     bxa = (c[o + RBX1] + c[o + RBX3] * gs2) / math.sqrt(1.0 + (c[o + RBX2] * kappa) ** 2) * c[o + LXAL]
     cxa = c[o + RCX1]
     exa = min(c[o + REX1] + c[o + REX2] * dfz, 1.0)
-    gxa = _cos(_mf(bxa, cxa, exa, ta + shxa))
+    gxa = _weight(bxa, cxa, exa, ta + shxa)
     if shxa != 0.0:
-        gxa /= _cos(_mf(bxa, cxa, exa, shxa))
+        gxa /= _weight(bxa, cxa, exa, shxa)
     fx = gxa * fx0
 
     # -- combined slip: lateral (4.E58)-(4.E67) -------------------------------------------------
@@ -310,12 +344,17 @@ def mf61_forces(
     )
     cyk = c[o + RCY1]
     eyk = min(c[o + REY1] + c[o + REY2] * dfz, 1.0)
-    gyk = _cos(_mf(byk, cyk, eyk, kappa + shyk))
+    gyk = _weight(byk, cyk, eyk, kappa + shyk)
     if shyk != 0.0:
-        gyk /= _cos(_mf(byk, cyk, eyk, shyk))
+        gyk /= _weight(byk, cyk, eyk, shyk)
     svyk = 0.0
     if c[o + RVY1] != 0.0 or c[o + RVY2] != 0.0 or c[o + RVY3] != 0.0:
-        dvyk = muy * fz * (c[o + RVY1] + c[o + RVY2] * dfz + c[o + RVY3] * gs) / math.sqrt(1.0 + (c[o + RVY4] * ta) ** 2)
+        dvyk = (
+            muy
+            * fz
+            * (c[o + RVY1] + c[o + RVY2] * dfz + c[o + RVY3] * gs)
+            / math.sqrt(1.0 + (c[o + RVY4] * ta) ** 2)
+        )
         svyk = dvyk * K.sin(c[o + RVY5] * K.atan(c[o + RVY6] * kappa)) * c[o + LVYKA]
     fy = gyk * fy0 + svyk
     if not with_moment:
@@ -356,7 +395,10 @@ def mf61_forces(
         * r0
         * (
             (c[o + QDZ6] + c[o + QDZ7] * dfz) * c[o + LRES]
-            + ((c[o + QDZ8] + c[o + QDZ9] * dfz) * (1.0 + c[o + PPZ2] * dpi) + (c[o + QDZ10] + c[o + QDZ11] * dfz) * abs(gs))
+            + (
+                (c[o + QDZ8] + c[o + QDZ9] * dfz) * (1.0 + c[o + PPZ2] * dpi)
+                + (c[o + QDZ10] + c[o + QDZ11] * dfz) * abs(gs)
+            )
             * gs
             * c[o + LKZC]
         )
@@ -448,7 +490,9 @@ def evaluate(block: np.ndarray, fz, kappa, alpha, gamma=0.0, friction: float = 1
     numpy.ndarray
         Shape (n, 3): Fx [N], Fy [N], Mz [N m] for the broadcast inputs.
     """
-    fz, kappa, alpha, gamma = (np.ascontiguousarray(a, dtype=float).ravel() for a in np.broadcast_arrays(fz, kappa, alpha, gamma))
+    fz, kappa, alpha, gamma = (
+        np.ascontiguousarray(a, dtype=float).ravel() for a in np.broadcast_arrays(fz, kappa, alpha, gamma)
+    )
     out = np.empty((fz.shape[0], 3))
     _evaluate(np.ascontiguousarray(block, dtype=float), fz, kappa, alpha, gamma, float(friction), out)
     return out

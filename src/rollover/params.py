@@ -140,7 +140,10 @@ def pack(vehicle: Vehicle) -> np.ndarray:
     p[GRAVITY_SLOT] = GRAVITY
     p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
     front_file, rear_file = vehicle.tire_files()
-    for model_slot, block, path in ((TIRE_MODEL_FRONT, MF_FRONT, front_file), (TIRE_MODEL_REAR, MF_REAR, rear_file)):
+    for model_slot, block, path in (
+        (TIRE_MODEL_FRONT, MF_FRONT, front_file),
+        (TIRE_MODEL_REAR, MF_REAR, rear_file),
+    ):
         p[model_slot] = 1.0 if path else 0.0
         p[block : block + N_COEFFICIENTS] = pack_coefficients(read_tir_cached(path)) if path else 0.0
     assert np.all(np.isfinite(p)), "every parameter slot must be filled"

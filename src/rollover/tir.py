@@ -39,8 +39,7 @@ ALIGNING = (
     "QDZ10 QDZ11 QEZ1 QEZ2 QEZ3 QEZ4 QEZ5 QHZ1 QHZ2 QHZ3 QHZ4 PPZ1 PPZ2 SSZ1 SSZ2 SSZ3 SSZ4"
 ).split()
 SCALING = (
-    "LFZO LCX LMUX LEX LKX LHX LVX LCY LMUY LEY LKY LKYC LKZC LHY LVY LTR LRES LXAL LYKA "
-    "LVYKA LS"
+    "LFZO LCX LMUX LEX LKX LHX LVX LCY LMUY LEY LKY LKYC LKZC LHY LVY LTR LRES LXAL LYKA LVYKA LS"
 ).split()
 # dimensional parameters and their kind (for the unit conversion)
 DIMENSIONAL = {
@@ -58,19 +57,68 @@ DIMENSIONAL = {
 }
 
 _UNIT_FACTORS = {
-    "LENGTH": {"meter": 1.0, "metre": 1.0, "m": 1.0, "mm": 1e-3, "millimeter": 1e-3, "cm": 1e-2,
-               "centimeter": 1e-2, "km": 1e3, "inch": 0.0254, "in": 0.0254, "foot": 0.3048, "ft": 0.3048},
-    "FORCE": {"newton": 1.0, "n": 1.0, "kn": 1e3, "kilonewton": 1e3, "pound_force": 4.4482216152605,
-              "lbf": 4.4482216152605, "kilogram_force": 9.80665, "kgf": 9.80665},
+    "LENGTH": {
+        "meter": 1.0,
+        "metre": 1.0,
+        "m": 1.0,
+        "mm": 1e-3,
+        "millimeter": 1e-3,
+        "cm": 1e-2,
+        "centimeter": 1e-2,
+        "km": 1e3,
+        "inch": 0.0254,
+        "in": 0.0254,
+        "foot": 0.3048,
+        "ft": 0.3048,
+    },
+    "FORCE": {
+        "newton": 1.0,
+        "n": 1.0,
+        "kn": 1e3,
+        "kilonewton": 1e3,
+        "pound_force": 4.4482216152605,
+        "lbf": 4.4482216152605,
+        "kilogram_force": 9.80665,
+        "kgf": 9.80665,
+    },
     "ANGLE": {"radian": 1.0, "radians": 1.0, "rad": 1.0},
-    "MASS": {"kg": 1.0, "kilogram": 1.0, "gram": 1e-3, "g": 1e-3, "pound_mass": 0.45359237, "lbm": 0.45359237,
-             "tonne": 1e3},
-    "TIME": {"second": 1.0, "sec": 1.0, "s": 1.0, "millisecond": 1e-3, "ms": 1e-3, "minute": 60.0, "hour": 3600.0},
-    "PRESSURE": {"pascal": 1.0, "pa": 1.0, "kpa": 1e3, "kilopascal": 1e3, "bar": 1e5, "mbar": 1e2,
-                 "psi": 6894.757293168, "mpa": 1e6},
+    "MASS": {
+        "kg": 1.0,
+        "kilogram": 1.0,
+        "gram": 1e-3,
+        "g": 1e-3,
+        "pound_mass": 0.45359237,
+        "lbm": 0.45359237,
+        "tonne": 1e3,
+    },
+    "TIME": {
+        "second": 1.0,
+        "sec": 1.0,
+        "s": 1.0,
+        "millisecond": 1e-3,
+        "ms": 1e-3,
+        "minute": 60.0,
+        "hour": 3600.0,
+    },
+    "PRESSURE": {
+        "pascal": 1.0,
+        "pa": 1.0,
+        "kpa": 1e3,
+        "kilopascal": 1e3,
+        "bar": 1e5,
+        "mbar": 1e2,
+        "psi": 6894.757293168,
+        "mpa": 1e6,
+    },
 }
-_DEFAULT_UNITS = {"LENGTH": "meter", "FORCE": "newton", "ANGLE": "radian", "MASS": "kg",
-                  "TIME": "second", "PRESSURE": "pascal"}
+_DEFAULT_UNITS = {
+    "LENGTH": "meter",
+    "FORCE": "newton",
+    "ANGLE": "radian",
+    "MASS": "kg",
+    "TIME": "second",
+    "PRESSURE": "pascal",
+}
 
 _SECTION = re.compile(r"^\[([A-Za-z0-9_]+)\]$")
 _ASSIGN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*=\s*(.*)$")

@@ -122,7 +122,9 @@ def corner_tire_forces(
     angle and inclination, the negatives of these.
     """
     if p[P.TIRE_MODEL_FRONT if front else P.TIRE_MODEL_REAR] > 0.5:
-        fx, fy, _ = mf61_forces(p, P.MF_FRONT if front else P.MF_REAR, fz, slip_long, -slip_lat, -camber, mu, False)
+        fx, fy, _ = mf61_forces(
+            p, P.MF_FRONT if front else P.MF_REAR, fz, slip_long, -slip_lat, -camber, mu, False
+        )
         return fx, fy
     return tire_forces_mu(p, fz, slip_long, slip_lat, camber, mu)
 

@@ -28,7 +28,11 @@ def _linear_friction(d: tuple[float, float, float], fz0: float, loads: np.ndarra
 
 
 def _stiffness(t, prefix: str, fz: float) -> float:
-    return poly(getattr(t, f"{prefix}_b"), fz) * poly(getattr(t, f"{prefix}_c"), fz) * poly(getattr(t, f"{prefix}_d"), fz)
+    return (
+        poly(getattr(t, f"{prefix}_b"), fz)
+        * poly(getattr(t, f"{prefix}_c"), fz)
+        * poly(getattr(t, f"{prefix}_d"), fz)
+    )
 
 
 def fit_mf61_to_thesis(vehicle: Vehicle, nominal_load: float | None = None) -> str:
@@ -72,15 +76,36 @@ def fit_mf61_to_thesis(vehicle: Vehicle, nominal_load: float | None = None) -> s
     pky6 = -t.camber_thrust / t.nominal_load
     values = {
         "LONGITUDINAL_COEFFICIENTS": {
-            "PCX1": pcx1, "PDX1": pdx1, "PDX2": pdx2, "PEX1": pex1, "PKX1": float(pkx1), "PKX2": float(pkx2),
-            "RBX1": 12.0, "RBX2": 10.0, "RCX1": 1.0,
+            "PCX1": pcx1,
+            "PDX1": pdx1,
+            "PDX2": pdx2,
+            "PEX1": pex1,
+            "PKX1": float(pkx1),
+            "PKX2": float(pkx2),
+            "RBX1": 12.0,
+            "RBX2": 10.0,
+            "RCX1": 1.0,
         },
         "LATERAL_COEFFICIENTS": {
-            "PCY1": pcy1, "PDY1": pdy1, "PDY2": pdy2, "PEY1": pey1, "PKY1": pky1, "PKY2": pky2, "PKY4": 2.0,
-            "PKY6": pky6, "RBY1": 9.0, "RBY2": 7.5, "RCY1": 1.0,
+            "PCY1": pcy1,
+            "PDY1": pdy1,
+            "PDY2": pdy2,
+            "PEY1": pey1,
+            "PKY1": pky1,
+            "PKY2": pky2,
+            "PKY4": 2.0,
+            "PKY6": pky6,
+            "RBY1": 9.0,
+            "RBY2": 7.5,
+            "RCY1": 1.0,
         },
         "ALIGNING_COEFFICIENTS": {
-            "QBZ1": 10.0, "QBZ9": 10.0, "QCZ1": 1.2, "QDZ1": 0.09, "QDZ6": 0.002, "QEZ1": -1.6,
+            "QBZ1": 10.0,
+            "QBZ9": 10.0,
+            "QCZ1": 1.2,
+            "QDZ1": 0.09,
+            "QDZ6": 0.002,
+            "QEZ1": -1.6,
         },
     }
     lines = [

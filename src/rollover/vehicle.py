@@ -445,7 +445,8 @@ def validate(v: Vehicle) -> None:
     elif t.file or t.file_rear:
         raise VehicleError("tire.file is given but tire.model is not 'mf61'")
     if not isinstance(v.sources, tuple) or not all(
-        isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) for x in pair) for pair in v.sources
+        isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(x, str) for x in pair)
+        for pair in v.sources
     ):
         raise VehicleError("sources must map field names to strings")
     # The tire must grip: peak forces at the static loads positive and plausible in size.

@@ -1,0 +1,132 @@
+"""Cost of the MF 6.1 tire against the thesis tire, and of the full-car rhs on each.
+
+Run: python benchmarks/tire.py [--repeat N]
+
+Prints, measured in one run on one core (compile excluded; the fastest of repeated
+batches, the least disturbed on a shared machine):
+the cost of one combined-slip tire evaluation (Fx, Fy) of the thesis tire
+(rollover.tire.tire_forces_mu) and of the MF 6.1 tire (rollover.mf61 through the corner
+dispatch, aligning torque off) fitted to tall_suv's thesis tire (rollover.tire_fit), over a
+spread of loads and slips, their ratio; the same for tests/data/tires/sample_mf61.tir,
+whose every term is non-zero (no shortcut applies); and the
+cost of one full-car right-hand side of tall_suv with either tire and that ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from rollover import Road, load_vehicle
+from rollover import maneuvers as M
+from rollover import params as P
+from rollover.inputs import rhs_arguments
+from rollover.models import full_car as FC
+from rollover.tire import corner_tire_forces, tire_forces_mu
+from rollover.tire_fit import fit_mf61_to_thesis
+from rollover.units import KMH
+
+# a file with every MF 6.1 term non-zero (shifts, combined-slip curvatures, pressure)
+SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"
+
+
+@njit(cache=False)
+def _thesis_batch(p, fz, lam, alpha, camber):
+    acc = 0.0
+    for i in range(fz.shape[0]):
+        fa, fb = tire_forces_mu(p, fz[i], lam[i], alpha[i], camber[i], 1.0)
+        acc += fa + fb
+    return acc
+
+
+@njit(cache=False)
+def _dispatch_batch(p, fz, lam, alpha, camber):
+    acc = 0.0
+    for i in range(fz.shape[0]):
+        fa, fb = corner_tire_forces(p, True, fz[i], lam[i], alpha[i], camber[i], 1.0)
+        acc += fa + fb
+    return acc
+
+
+@njit(cache=False)
+def _rhs_batch(n, x, args, aux, dx):
+    acc = 0.0
+    for k in range(n):
+        FC.full_car_rhs(1.0 + 1e-4 * k, x, args, aux, dx)
+        acc += dx[FC.ROLL_RATE]
+    return acc
+
+
+def _fastest_ns(fn, n_items: int, repeat: int) -> float:
+    fn()
+    samples = []
+    for _ in range(repeat):
+        t0 = time.perf_counter_ns()
+        fn()
+        samples.append((time.perf_counter_ns() - t0) / n_items)
+    return min(samples)  # the least disturbed batch: the machine is shared
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=41)
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    args = ap.parse_args()
+    thesis = load_vehicle("tall_suv")
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "fit.tir"
+        path.write_text(fit_mf61_to_thesis(thesis), encoding="utf-8")
+        mf = thesis.with_changes(tire={"model": "mf61", "file": str(path)})
+        p_thesis, p_mf = P.pack(thesis), P.pack(mf)
+    rng = np.random.default_rng(1)
+    n = 20_000
+    fz = rng.uniform(1000.0, 10000.0, n)
+    lam = rng.uniform(-0.1, 0.1, n)
+    alpha = rng.uniform(-0.2, 0.2, n)
+    camber = rng.uniform(-0.05, 0.05, n)
+    t_thesis = _fastest_ns(lambda: _thesis_batch(p_thesis, fz, lam, alpha, camber), n, args.repeat)
+    t_mf = _fastest_ns(lambda: _dispatch_batch(p_mf, fz, lam, alpha, camber), n, args.repeat)
+    sample = thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})
+    p_sample = P.pack(sample)
+    t_sample = _fastest_ns(lambda: _dispatch_batch(p_sample, fz, lam, alpha, camber), n, args.repeat)
+    t_dispatch_thesis = _fastest_ns(lambda: _dispatch_batch(p_thesis, fz, lam, alpha, camber), n, args.repeat)
+
+    man = M.fishhook(0.5)
+    out = {
+        "thesis_tire_ns": t_thesis,
+        "thesis_tire_through_dispatch_ns": t_dispatch_thesis,
+        "mf61_tire_ns": t_mf,
+        "tire_cost_ratio": t_mf / t_thesis,
+        "mf61_every_term_tire_ns": t_sample,
+        "every_term_cost_ratio": t_sample / t_thesis,
+    }
+    for label, v, p in (("thesis", thesis, p_thesis), ("mf61", mf, p_mf)):
+        x = FC.initial_state(v, 80 * KMH, p)
+        x[FC.YAW_RATE] = 0.3
+        x[FC.ROLL] = 0.05
+        rhs_args = rhs_arguments(p, Road.flat(), man, 80 * KMH)
+        aux = np.zeros(FC.N_AUX)
+        dx = np.zeros(FC.N_STATES)
+        m = 20_000
+        out[f"{label}_rhs_us"] = (
+            _fastest_ns(
+                lambda m=m, x=x, a=rhs_args, aux=aux, dx=dx: _rhs_batch(m, x, a, aux, dx), m, args.repeat
+            )
+            / 1000.0
+        )
+    out["rhs_cost_ratio"] = out["mf61_rhs_us"] / out["thesis_rhs_us"]
+    if args.json:
+        print(json.dumps(out))
+        return
+    for k, v in out.items():
+        print(f"{k:34s} {v:.4g}")
+
+
+if __name__ == "__main__":
+    main()
