@@ -176,3 +176,19 @@ def test_corner_dispatch_uses_each_axles_tire(tmp_path, sample):
     w = base.with_changes(tire={"model": "mf61", "file": str(SAMPLE), "file_rear": str(rear)})
     pw = P.pack(w)
     assert pw[P.MF_REAR + mf61.PDY1] == 2.1 and pw[P.MF_FRONT + mf61.PDY1] == 1.05
+
+
+def test_fishhook_lift_on_the_fitted_mf61_tire_is_within_0_1_s_of_the_thesis_tire(tmp_path):
+    from rollover import load_vehicle, reference_steer_angle, simulate
+    from rollover import maneuvers as M
+    from rollover.tire_fit import fit_mf61_to_thesis
+    from rollover.units import MPH
+
+    thesis = load_vehicle("tall_suv")
+    path = tmp_path / "fit.tir"
+    path.write_text(fit_mf61_to_thesis(thesis))
+    mf = thesis.with_changes(tire={"model": "mf61", "file": str(path)})
+    man = M.fishhook(6.5 * reference_steer_angle(thesis))
+    lift = [simulate(v, man, speed=50 * MPH).events["two_wheel_lift"] for v in (thesis, mf)]
+    assert None not in lift
+    assert abs(lift[1] - lift[0]) < 0.1

@@ -1,4 +1,4 @@
-"""``rollover vehicles`` and ``rollover vehicle show``."""
+"""``rollover vehicles``, ``rollover vehicle show`` and ``rollover vehicle import``."""
 
 from __future__ import annotations
 
@@ -47,6 +47,9 @@ FIELD_UNITS = {
     "brake_front_share": "-",
     "max_drive_torque": "N m",
     "speed_hold_gain": "1/s",
+    "model": "",
+    "file": "",
+    "file_rear": "",
 }
 _POLY = "c0 + c1 Fz + c2 Fz^2, Fz [N]"
 
@@ -162,16 +165,136 @@ def vehicle_show(name: str, as_toml: bool) -> None:
         right=(False, True, False),
         out=con,
     )
+    sources = field_sources(name, v)
     for sec, values in v.to_dict().items():
-        if not isinstance(values, dict):
+        if not isinstance(values, dict) or sec == "sources":
             continue
         print_table(
-            ("field", "value", "unit"),
-            [(k, _value(val), field_unit(k)) for k, val in values.items()],
+            ("field", "value", "unit", "source"),
+            [(k, _value(val), field_unit(k), sources.get(f"{sec}.{k}", "")) for k, val in values.items()],
             title=f"[{sec}]",
-            right=(False, True, False),
+            right=(False, True, False, False),
             out=con,
         )
+
+
+def field_sources(name: str, vehicle) -> dict[str, str]:
+    """Where each value of a vehicle came from: its ``[sources]``, else its file or a default.
+
+    Parameters
+    ----------
+    name : str
+        The preset name or TOML path the vehicle was loaded from.
+    vehicle : Vehicle
+        The loaded vehicle.
+
+    Returns
+    -------
+    dict
+        ``"section.field" -> source``.
+    """
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from ..vehicle import preset_names
+
+    if name in preset_names():
+        text = resources.files("rollover.data.vehicles").joinpath(f"{name}.toml").read_text("utf-8")
+        origin = f"preset {name}"
+    else:
+        text = Path(name).read_text(encoding="utf-8")
+        origin = Path(name).name
+    raw = tomllib.loads(text)
+    given = dict(vehicle.sources)
+    out: dict[str, str] = {}
+    for sec, values in vehicle.to_dict().items():
+        if not isinstance(values, dict) or sec == "sources":
+            continue
+        for key in values:
+            path = f"{sec}.{key}"
+            if path in given:
+                out[path] = given[path]
+            elif key in raw.get(sec, {}):
+                out[path] = origin
+            else:
+                out[path] = "rollover default"
+    return out
+
+
+@vehicle_group.command("import")
+@click.argument("source", type=click.Path(dir_okay=False))
+@click.option(
+    "--from", "kind", type=click.Choice(["commonroad"]), required=True, help="The format of SOURCE."
+)
+@click.option(
+    "--out", "out", type=click.Path(dir_okay=False), required=True, help="The vehicle TOML to write."
+)
+@click.option(
+    "--tire", "tire", type=click.Path(dir_okay=False), help="An MF 5.2/6.1 .tir file for the tires."
+)
+@click.option("--tire-rear", "tire_rear", type=click.Path(dir_okay=False), help="A .tir for the rear tires.")
+@click.option("--tire-params", type=click.Path(dir_okay=False), help="CommonRoad's parameters_tire.yaml.")
+@click.option("--name", default=None, help="The vehicle's name (default: the file's stem).")
+@click.option("--json", "as_json", is_flag=True, help="Print what was mapped and not carried as JSON.")
+def vehicle_import(
+    source: str,
+    kind: str,
+    out: str,
+    tire: str | None,
+    tire_rear: str | None,
+    tire_params: str | None,
+    name: str | None,
+    as_json: bool,
+) -> None:
+    """Write a vehicle TOML from another tool's parameter file (CommonRoad's vehicles 1-4).
+
+    Every parameter our model has is mapped, with its source in the TOML's [sources]; the
+    parameters it cannot carry are listed with the reason. With --tire the tires are the
+    MF 6.1 tire of that .tir (tire.model = "mf61"), referenced relative to --out's folder.
+    """
+    import os
+    from pathlib import Path
+
+    import tomli_w
+
+    from ..vehicle import VehicleError
+    from ..vehicle_import import from_commonroad, with_tir
+
+    try:
+        imported = from_commonroad(source, tire_params=tire_params, name=name)
+        not_carried = dict(imported.not_carried)
+        vehicle = imported.vehicle
+        if tire_rear and not tire:
+            raise click.UsageError("--tire-rear needs --tire")
+        if tire:
+            tired = with_tir(vehicle, tire, rear=tire_rear)
+            vehicle = tired.vehicle
+            not_carried.update({f".tir {k}": why for k, why in tired.not_carried.items()})
+    except user_errors() as exc:
+        fail(exc)
+    data = vehicle.to_dict()
+    folder = Path(out).resolve().parent
+    for key in ("file", "file_rear"):
+        if data["tire"].get(key):
+            data["tire"][key] = os.path.relpath(data["tire"][key], folder)
+    header = f"# rollover vehicle file: {vehicle.name}, imported from {Path(source).name} ({kind})\n"
+    try:
+        Path(out).write_text(header + tomli_w.dumps(data), encoding="utf-8")
+    except OSError as exc:
+        fail(VehicleError(f"cannot write {out}: {exc.strerror}"))
+    if as_json:
+        echo_json({"out": str(out), "mapped": dict(vehicle.sources), "not_carried": not_carried})
+        return
+    con = console()
+    con.print(f"wrote {out}: {len(vehicle.sources)} values mapped", markup=False, highlight=False)
+    print_table(
+        ("parameter", "not carried because"),
+        sorted(not_carried.items()),
+        title=f"{Path(source).name}: parameters the model cannot carry",
+        right=(False, False),
+        out=con,
+    )
 
 
 def _value(val) -> str:
