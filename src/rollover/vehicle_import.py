@@ -55,14 +55,18 @@ _TIRE_NOT_CARRIED = {
     "p_hy1": "horizontal shift of Fy (CommonRoad multiplies it by sign(camber)): none in the thesis tire",
     "p_vy1": "vertical shift of Fy (times sign(camber) in CommonRoad): none in the thesis tire",
     "p_dy3": "camber reduction of the Fy peak: the thesis tire has none",
-    "r_bx1 r_bx2 r_cx1 r_ex1 r_hx1": "combined-slip weighting of Fx: the thesis tire uses the friction ellipse",
+    "r_bx1 r_bx2 r_cx1 r_ex1 r_hx1": (
+        "combined-slip weighting of Fx: the thesis tire uses the friction ellipse"
+    ),
     "r_by1 r_by2 r_by3 r_cy1 r_ey1 r_hy1 r_vy1 r_vy3 r_vy4 r_vy5 r_vy6": (
         "combined-slip weighting of Fy: the thesis tire uses the friction ellipse"
     ),
 }
 # .tir parameters the vehicle model does not use
 _TIR_NOT_CARRIED = {
-    "aligning torque (QBZ*, QCZ*, QDZ*, QEZ*, QHZ*, SSZ*)": "the model steers the wheels kinematically (no Mz)",
+    "aligning torque (QBZ*, QCZ*, QDZ*, QEZ*, QHZ*, SSZ*)": (
+        "the model steers the wheels kinematically (no Mz)"
+    ),
     "overturning and rolling-resistance moments (QSX*, QSY*)": "not in the model's wheel equations",
     "relaxation lengths (PTX*, PTY*), turn slip (PECP*, PDXP*...)": "the tire is steady-state, no turn slip",
     "loaded-radius and contact-patch parameters ([VERTICAL] beyond the stiffness)": (
