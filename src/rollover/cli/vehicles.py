@@ -284,7 +284,13 @@ def vehicle_import(
     except OSError as exc:
         fail(VehicleError(f"cannot write {out}: {exc.strerror}"))
     if as_json:
-        echo_json({"out": str(out), "mapped": dict(vehicle.sources), "not_carried": not_carried})
+        echo_json(
+            {
+                "out": str(out),
+                "mapped": [{"field": k, "source": v} for k, v in vehicle.sources],
+                "not_carried": [{"parameter": k, "reason": v} for k, v in sorted(not_carried.items())],
+            }
+        )
         return
     con = console()
     con.print(f"wrote {out}: {len(vehicle.sources)} values mapped", markup=False, highlight=False)

@@ -1,0 +1,132 @@
+"""CommonRoad vehicle parameter files and .tir tires into our vehicle TOML."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from rollover import load_vehicle, simulate
+from rollover import maneuvers as M
+from rollover.cli import main
+from rollover.units import DEG, GRAVITY
+from rollover.vehicle import VehicleError
+from rollover.vehicle_import import from_commonroad, with_tir
+
+pytest.importorskip("vehiclemodels")  # commonroad-vehicle-models, a test-only dependency
+from vehiclemodels.vehicle_parameters import setup_vehicle_parameters  # noqa: E402
+
+FOLDER = Path(str(resources.files("vehiclemodels") / "parameters"))
+SAMPLE_TIR = Path(__file__).parent / "data" / "tires" / "sample_mf61.tir"
+# CommonRoad's multibody model, vehicle 2 at 20 m/s, ramp steer: 8.92 deg/g
+# (python benchmarks/commonroad_roll.py; its integration takes minutes, so it is recorded)
+COMMONROAD_MB_ROLL_GRADIENT_DEG_PER_G = 8.92
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_commonroad_vehicles_map_every_parameter_we_have(n):
+    imported = from_commonroad(FOLDER / f"parameters_vehicle{n}.yaml")
+    v, cr = imported.vehicle, setup_vehicle_parameters(vehicle_id=n)
+    assert v.body.mass == cr.m and v.body.sprung_mass == cr.m_s
+    assert v.body.unsprung_mass_front == pytest.approx(cr.m_uf / 2)
+    assert (v.body.track_front, v.body.track_rear, v.body.cg_height) == (cr.T_f, cr.T_r, cr.h_cg)
+    assert v.suspension.spring_front == (cr.K_sf, 0.0, 0.0)
+    # anti-roll bar: |K_ts| N m/rad of roll as a bar rate k with k T^2 = |K_ts|
+    assert v.suspension.anti_roll_front * cr.T_f**2 == pytest.approx(abs(cr.K_tsf))
+    assert v.tire.radius == cr.R_w and v.tire.vertical_stiffness == cr.K_zt
+    # the pure-slip Magic Formula carried exactly: B C D = |p_ky1| Fz
+    fz = 3000.0
+    bcd = v.tire.lateral_b[0] * v.tire.lateral_c[0] * v.tire.lateral_d[1] * fz
+    assert bcd == pytest.approx(abs(cr.tire.p_ky1) * fz)
+    sources = dict(v.sources)
+    assert sources["body.mass"] == "commonroad m"
+    assert "steering.ratio" in sources  # a default, said so
+    for name in ("l", "w", "K_ras", "I_xz_s", "tire.r_bx1", "longitudinal.v_max"):
+        assert name in imported.not_carried, name
+        assert imported.not_carried[name]
+
+
+def test_imported_vehicle_2_steady_roll_gradient_is_within_10_percent_of_commonroads_multibody_model():
+    v = from_commonroad(FOLDER / "parameters_vehicle2.yaml").vehicle
+    rate = 0.15 * DEG
+    man = M.ramp_steer(rate * v.steering.ratio, start=1.0, maximum=30 * DEG * v.steering.ratio)
+    t = simulate(v, man, speed=20.0, duration=12.0).table
+    ay = (t["vx"] * t["yaw_rate"]).abs().to_numpy() / GRAVITY
+    roll = t["roll"].abs().to_numpy()
+    sel = (ay > 0.1) & (ay < 0.35)
+    assert sel.sum() > 100
+    slope = np.polyfit(ay[sel], np.degrees(roll[sel]), 1)[0]
+    assert slope == pytest.approx(COMMONROAD_MB_ROLL_GRADIENT_DEG_PER_G, rel=0.10)
+
+
+def test_tir_on_an_imported_vehicle(tmp_path):
+    base = from_commonroad(FOLDER / "parameters_vehicle2.yaml").vehicle
+    imported = with_tir(base, SAMPLE_TIR)
+    v = imported.vehicle
+    assert v.tire.model == "mf61" and v.tire.radius == 0.3135 and v.tire.nominal_load == 4000.0
+    assert dict(v.sources)["tire.radius"] == "sample_mf61.tir UNLOADED_RADIUS"
+    assert any("aligning torque" in k for k in imported.not_carried)
+    bad = tmp_path / "bad.tir"
+    bad.write_text("[A]\nPCX1 = x\n")
+    with pytest.raises(VehicleError, match="neither a number"):
+        with_tir(base, bad)
+
+
+def test_cli_import_writes_a_vehicle_that_loads_with_its_sources(tmp_path):
+    runner = CliRunner()
+    tire = tmp_path / "tires" / "front.tir"
+    tire.parent.mkdir()
+    tire.write_text(SAMPLE_TIR.read_text())
+    out = tmp_path / "cars" / "car.toml"
+    out.parent.mkdir()
+    src = str(FOLDER / "parameters_vehicle2.yaml")
+    res = runner.invoke(
+        main,
+        ["vehicle", "import", src, "--from", "commonroad", "--out", str(out), "--tire", str(tire), "--json"],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert {"field": "body.mass", "source": "commonroad m"} in doc["mapped"]
+    assert any(r["parameter"] == "K_ras" for r in doc["not_carried"])
+    assert 'file = "../tires/front.tir"' in out.read_text()
+    v = load_vehicle(out)
+    assert v.tire.model == "mf61" and Path(v.tire.file) == tire.resolve()
+    show = runner.invoke(main, ["vehicle", "show", str(out)], terminal_width=200)
+    assert show.exit_code == 0, show.output
+    assert "commonroad m_s" in show.output and "rollover default" in show.output
+    # a preset: every value from the preset's file or a default
+    assert (
+        "preset tall_suv" in runner.invoke(main, ["vehicle", "show", "tall_suv"], terminal_width=200).output
+    )
+
+
+def test_cli_import_errors_are_one_line(tmp_path):
+    runner = CliRunner()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("m: [1, 2\n")
+    res = runner.invoke(
+        main, ["vehicle", "import", str(bad), "--from", "commonroad", "--out", str(tmp_path / "o.toml")]
+    )
+    assert res.exit_code != 0 and "Traceback" not in res.output
+    assert "not valid YAML" in res.output
+    missing = tmp_path / "m.yaml"
+    missing.write_text("m: 1000.0\n")
+    res = runner.invoke(
+        main,
+        [
+            "vehicle",
+            "import",
+            str(missing),
+            "--from",
+            "commonroad",
+            "--out",
+            str(tmp_path / "o.toml"),
+            "--tire-params",
+            str(FOLDER / "parameters_tire.yaml"),
+        ],
+    )
+    assert res.exit_code != 0 and "missing CommonRoad parameter" in res.output
