@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rollover import load_vehicle
@@ -61,6 +61,7 @@ def test_as_printed_lateral_peak_turns_negative_above_6kN():
     assert cornering_stiffness(printed, 4500.0) < 12e3
 
 
+@settings(deadline=None)  # the first example compiles the tire (seconds on a loaded machine)
 @given(
     fz=st.floats(0.0, 20000.0),
     lam=st.floats(-1.0, 1.0),
