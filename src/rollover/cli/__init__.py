@@ -42,7 +42,7 @@ _SHORT_HELP = {
     sensors_group: "Sensor selection (thesis 6.2).",
     lyapunov_cmd: "Rajamani's Lyapunov check, corrected.",
     vehicles_cmd: "List the bundled vehicle presets.",
-    vehicle_group: "Inspect one vehicle.",
+    vehicle_group: "Inspect one vehicle; import CommonRoad or .tir files.",
 }
 for _command, _help in _SHORT_HELP.items():
     _command.short_help = _help

@@ -128,7 +128,7 @@ def vehicles_cmd(as_json: bool) -> None:
 
 @click.group("vehicle")
 def vehicle_group() -> None:
-    """Inspect one vehicle."""
+    """Inspect one vehicle, or import one from another tool's parameter files."""
 
 
 @vehicle_group.command("show")
