@@ -27,8 +27,8 @@ from importlib import resources
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from rollover import simulate
 from rollover import maneuvers as M
+from rollover import simulate
 from rollover.units import DEG, GRAVITY
 from rollover.vehicle_import import from_commonroad
 
