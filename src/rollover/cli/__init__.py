@@ -47,7 +47,7 @@ _SHORT_HELP = {
     test_cmd: "A standard test procedure (NCAP fishhook, FMVSS 126, ISO).",
     report_cmd: "A vehicle report: the four procedures on one HTML page.",
     vehicles_cmd: "List the bundled vehicle presets.",
-    vehicle_group: "Inspect one vehicle.",
+    vehicle_group: "Inspect one vehicle; import CommonRoad or .tir files.",
 }
 for _command, _help in _SHORT_HELP.items():
     _command.short_help = _help
