@@ -1,20 +1,205 @@
-"""Reading and writing tables: CSV or Parquet, chosen by the file suffix."""
+"""Reading and writing tables (CSV or Parquet, chosen by the file suffix), and writing any
+output atomically.
+
+Nothing half-written: every output goes to a temporary name beside its destination and is
+renamed onto it only when complete (:func:`atomic_write`, :class:`OutputDir`,
+:class:`TableWriter`); on an error or Ctrl-C the temporary file is removed and so is every
+directory the write created, so a failed command leaves nothing behind.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import secrets
+from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
 
 TABLE_SUFFIXES = (".csv", ".parquet")
+_TEMP_MARK = ".partial-"
 
 
 class TableFormatError(ValueError):
     """A table file has an unsupported suffix or cannot be written."""
 
 
+def temporary_name(path: str | Path) -> Path:
+    """A hidden temporary name beside ``path`` keeping its suffix (figures pick their format by it).
+
+    Parameters
+    ----------
+    path : str or Path
+        The destination.
+
+    Returns
+    -------
+    Path
+        ``DIR/.NAME.partial-XXXXXXXX.SUFFIX``.
+    """
+    path = Path(path)
+    return path.with_name(f".{path.name}{_TEMP_MARK}{secrets.token_hex(4)}{path.suffix}")
+
+
+def make_parents(path: Path) -> list[Path]:
+    """Create the missing parents of ``path``; returns the ones created, deepest last.
+
+    Parameters
+    ----------
+    path : Path
+        A file path.
+
+    Returns
+    -------
+    list of Path
+    """
+    missing = []
+    parent = path.parent
+    while not parent.exists():
+        missing.append(parent)
+        if parent.parent == parent:
+            break
+        parent = parent.parent
+    missing.reverse()
+    for d in missing:
+        d.mkdir(exist_ok=True)
+    return missing
+
+
+def remove_empty(dirs: list[Path]) -> None:
+    """Remove the directories a failed write created, deepest first, if they are empty.
+
+    Parameters
+    ----------
+    dirs : list of Path
+        From :func:`make_parents` (shallowest first).
+    """
+    for d in reversed(dirs):
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path) -> Iterator[Path]:
+    """Write a file under a temporary name and rename it onto ``path`` on success.
+
+    The body receives the temporary path and writes the whole file there. On any exception
+    (Ctrl-C included) the temporary file and the directories created for it are removed and
+    the exception propagates; an existing file at ``path`` is left as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        The destination.
+
+    Yields
+    ------
+    Path
+        The temporary path to write.
+    """
+    path = Path(path)
+    created = make_parents(path)
+    tmp = temporary_name(path)
+    try:
+        yield tmp
+        if not tmp.exists():
+            raise TableFormatError(f"{path}: nothing was written")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        remove_empty(created)
+        raise
+
+
+class OutputDir:
+    """An output directory whose files appear together, complete, or not at all.
+
+    Use as a context manager: :meth:`stage` hands out temporary names inside the directory
+    (created on entry, with its missing parents); a clean exit renames every staged file onto
+    its name, an exception removes them, and the directories created, when empty. Files
+    written straight into the directory (the black box, :meth:`direct`) are kept either way.
+
+    Parameters
+    ----------
+    path : str or Path
+        The directory.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.created: list[Path] = []
+        self.staged: dict[Path, Path] = {}
+
+    def __enter__(self) -> OutputDir:
+        if self.path.exists() and not self.path.is_dir():
+            raise TableFormatError(f"{self.path}: --out must be a directory, and this is a file")
+        self.created = make_parents(self.path / "x")
+        return self
+
+    def stage(self, name: str) -> Path:
+        """A temporary path for the output ``name``, renamed onto it at a clean exit.
+
+        Parameters
+        ----------
+        name : str
+            File name inside the directory.
+
+        Returns
+        -------
+        Path
+        """
+        final = self.path / name
+        tmp = temporary_name(final)
+        self.staged[final] = tmp
+        return tmp
+
+    def direct(self, name: str) -> Path:
+        """The path of a file written in place (append-only records that must survive a crash).
+
+        Parameters
+        ----------
+        name : str
+            File name inside the directory.
+
+        Returns
+        -------
+        Path
+        """
+        return self.path / name
+
+    def commit(self) -> None:
+        """Rename every staged file that was written onto its name."""
+        for final, tmp in self.staged.items():
+            if tmp.exists():
+                os.replace(tmp, final)
+        self.staged.clear()
+
+    def discard(self) -> None:
+        """Remove the staged files and the directories created, when empty."""
+        for tmp in self.staged.values():
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        self.staged.clear()
+        remove_empty(self.created)
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is None:
+            self.commit()
+        else:
+            self.discard()
+
+
+def _check_suffix(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in TABLE_SUFFIXES:
+        raise TableFormatError(f"{path}: output must end in .csv or .parquet, not {suffix or '(none)'!r}")
+    return suffix
+
+
 def write_table(df: pd.DataFrame, path: str | Path) -> Path:
-    """Write a table as CSV or Parquet by the suffix of ``path``; parents are created.
+    """Write a table as CSV or Parquet by the suffix of ``path``, atomically; parents are created.
 
     Parameters
     ----------
@@ -34,34 +219,36 @@ def write_table(df: pd.DataFrame, path: str | Path) -> Path:
         For another suffix.
     """
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in TABLE_SUFFIXES:
-        raise TableFormatError(f"{path}: output must end in .csv or .parquet, not {suffix or '(none)'!r}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if suffix == ".csv":
-        df.to_csv(path, index=False, float_format="%.9g")
-    else:
-        df.to_parquet(path, index=False)
+    suffix = _check_suffix(path)
+    with atomic_write(path) as tmp:
+        if suffix == ".csv":
+            df.to_csv(tmp, index=False, float_format="%.9g")
+        else:
+            df.to_parquet(tmp, index=False)
     return path
 
 
 class TableWriter:
     """Write a table chunk by chunk to CSV or Parquet (bounded memory for long outputs).
 
+    The chunks go to a temporary name; :meth:`close` renames the finished file onto
+    ``path``. Leaving a ``with`` block on an exception removes the temporary file instead.
+
     Parameters
     ----------
     path : str or Path
         Destination ending in ``.csv`` or ``.parquet``; parents are created.
+    tmp : str or Path, optional
+        The temporary name to write (an :meth:`OutputDir.stage` path, renamed by its
+        directory); by default one beside ``path``, renamed by :meth:`close`.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, tmp: str | Path | None = None):
         self.path = Path(path)
-        self.suffix = self.path.suffix.lower()
-        if self.suffix not in TABLE_SUFFIXES:
-            raise TableFormatError(
-                f"{self.path}: output must end in .csv or .parquet, not {self.suffix or '(none)'!r}"
-            )
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.suffix = _check_suffix(self.path)
+        self._owns_rename = tmp is None
+        self.created = make_parents(self.path) if tmp is None else []
+        self.tmp = temporary_name(self.path) if tmp is None else Path(tmp)
         self._parquet = None
         self._started = False
 
@@ -75,25 +262,40 @@ class TableWriter:
         """
         if self.suffix == ".csv":
             mode = "a" if self._started else "w"
-            df.to_csv(self.path, mode=mode, header=not self._started, index=False, float_format="%.9g")
+            df.to_csv(self.tmp, mode=mode, header=not self._started, index=False, float_format="%.9g")
         else:
             import pyarrow as pa
             import pyarrow.parquet as pq
 
             table = pa.Table.from_pandas(df, preserve_index=False)
             if self._parquet is None:
-                self._parquet = pq.ParquetWriter(self.path, table.schema)
+                self._parquet = pq.ParquetWriter(self.tmp, table.schema)
             self._parquet.write_table(table)
         self._started = True
 
     def close(self) -> None:
-        """Finish the file."""
+        """Finish the file (and rename it onto its name unless an :class:`OutputDir` does)."""
         if self._parquet is not None:
             self._parquet.close()
             self._parquet = None
+        if self._owns_rename and self.tmp.exists():
+            os.replace(self.tmp, self.path)
+
+    def abort(self) -> None:
+        """Drop the unfinished file."""
+        if self._parquet is not None:
+            with contextlib.suppress(Exception):
+                self._parquet.close()
+            self._parquet = None
+        with contextlib.suppress(OSError):
+            self.tmp.unlink()
+        remove_empty(self.created)
 
     def __enter__(self) -> TableWriter:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()

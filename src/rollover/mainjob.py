@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .io import TableWriter
+from .io import OutputDir, TableWriter
 from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over
 from .vehicle import Vehicle
 
@@ -42,10 +42,48 @@ def _first(t: np.ndarray, mask: np.ndarray) -> float | None:
     return float(t[idx[0]]) if idx.size else None
 
 
+class BlindRunError(ValueError):
+    """The log cannot give a result worth trusting (needed channels absent or never healthy,
+    an implausible speed); the message names the channels."""
+
+
+FLUSH_PERIOD = 1.0  # s of samples between black-box flushes (the most a kill can lose)
+
+
+def _pieces(t: np.ndarray, period: float):
+    """Index ranges of ``t`` each spanning less than ``period`` seconds of samples."""
+    start = 0
+    while start < len(t):
+        end = max(int(np.searchsorted(t, t[start] + period, side="left")), start + 1)
+        yield start, end
+        start = end
+
+
 def run_log(
-    chunks, vehicle: Vehicle, out_dir: str | Path, settings: MonitorSettings | None = None, progress=None
+    chunks,
+    vehicle: Vehicle,
+    out_dir: str | Path,
+    settings: MonitorSettings | None = None,
+    progress=None,
+    allow_degraded: bool = False,
+    plot: bool = False,
+    black_box: bool = True,
+    warn=None,
 ):
-    """Run the monitor over a chunked log and write ``monitor.csv`` and ``summary.json``.
+    """Run the monitor over a chunked log and write ``monitor.csv``, ``summary.json``
+    (and ``monitor.png``, ``blackbox.csv``).
+
+    Nothing half-written: the first chunk is read and checked before ``out_dir`` is
+    created; ``monitor.csv``, ``summary.json`` and ``monitor.png`` are written under
+    temporary names and renamed together at the end; on an error (or Ctrl-C) they and the
+    directory are removed. The black box ``blackbox.csv`` is the exception: append-only,
+    flushed after every second of samples, it survives anything (SIGKILL included) and
+    reads back with :func:`rollover.monitor.read_black_box`.
+
+    Refuses blind results: a needed channel (:data:`rollover.monitor.NEEDED`) absent from
+    the log or never healthy, or a speed negative or implausible over the whole log, raises
+    :class:`BlindRunError` naming them, unless ``allow_degraded``; then the run goes on and
+    every row whose needed channels are not all healthy, and the summary, say ``degraded``.
 
     Parameters
     ----------
@@ -54,19 +92,50 @@ def run_log(
     vehicle : Vehicle
         The vehicle.
     out_dir : str or Path
-        Output directory (created).
+        Output directory (created, with its parents, once the log's first chunk is good).
     settings : MonitorSettings, optional
         Monitor settings.
     progress : callable, optional
         Called with the number of samples done after each chunk.
+    allow_degraded : bool
+        Run on with needed channels absent or never healthy, marking the outputs degraded.
+    plot : bool
+        Also write ``monitor.png`` (:func:`figure`).
+    black_box : bool
+        Write ``blackbox.csv``.
+    warn : callable, optional
+        Called with each warning's text (the CLI prints them on stderr).
 
     Returns
     -------
     (dict, dict)
         The summary (also in ``summary.json``) and the series the figures use.
+
+    Raises
+    ------
+    BlindRunError
+        Needed channels absent or never healthy, or an implausible speed (unless
+        ``allow_degraded``).
     """
+    import itertools
+
+    from .logs import LogError
+    from .monitor import NEEDED, BlackBoxFile, channels_in, not_fitted, pick_sensor_set
+
+    warn = warn or (lambda message: None)
+    chunks = iter(chunks)
+    first = next(chunks, None)
+    if first is None:
+        raise LogError("the log has no samples")
+    fitted = channels_in(first.columns)
+    sensor_set = pick_sensor_set(fitted)
+    absent = [s for s in NEEDED if s not in fitted]
+    if absent and not allow_degraded:
+        raise BlindRunError(
+            f"the log lacks channel(s) the monitor needs: {', '.join('meas_' + s for s in absent)} "
+            "(map them with --signals or --map, or run anyway with --allow-degraded)"
+        )
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     monitor = RolloverMonitor(vehicle, settings)
     keep: dict[str, list] = {
         k: []
@@ -74,44 +143,101 @@ def run_log(
     }
     truth = {"roll": False, "ltr": False}
     samples = 0
+    degraded_rows = 0
     health: list[np.ndarray] = []
-    with TableWriter(out / "monitor.csv") as writer:
-        for chunk in chunks:
-            run_over(monitor, chunk)
-            table = monitor.drain()
-            writer.write(table)
-            samples += len(table)
-            health.append(table[[c for c in table.columns if c.startswith("ok_")]].to_numpy(dtype=bool))
-            keep["t"].append(table["t"].to_numpy())
-            keep["roll"].append(table["roll"].to_numpy())
-            keep["ttr"].append(table["ttr"].to_numpy())
-            keep["time_to_lift"].append(table["time_to_lift"].to_numpy())
-            keep["probability"].append(table["probability"].to_numpy())
-            keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
-            for col in ("roll", "ltr"):
-                present = col in chunk.columns
-                truth[col] = truth[col] or present
-                keep["truth_roll" if col == "roll" else "ltr"].append(
-                    chunk[col].to_numpy(dtype=float) if present else np.full(len(chunk), np.nan)
-                )
-            keep["tilt"].append(
-                chunk["meas_tilt"].to_numpy(dtype=float)
-                if "meas_tilt" in chunk.columns
-                else np.full(len(chunk), np.nan)
+    speed = {"finite": 0, "forward": 0, "plausible": 0, "min": math.inf, "max": -math.inf}
+    needed_ok = [f"ok_{s}" for s in NEEDED]
+    with OutputDir(out) as outputs:
+        box = BlackBoxFile(outputs.direct("blackbox.csv")) if black_box else None
+        try:
+            with TableWriter(out / "monitor.csv", tmp=outputs.stage("monitor.csv")) as writer:
+                for chunk in itertools.chain([first], chunks):
+                    t_chunk = chunk["t"].to_numpy(dtype=float)
+                    for i, j in _pieces(t_chunk, FLUSH_PERIOD):
+                        run_over(monitor, chunk.iloc[i:j])
+                        table = monitor.drain()
+                        table["degraded"] = ~table[needed_ok].all(axis=1).to_numpy()
+                        if box is not None:
+                            box.append(table)
+                        writer.write(table)
+                        degraded_rows += int(table["degraded"].sum())
+                        samples += len(table)
+                        health.append(
+                            table[[c for c in table.columns if c.startswith("ok_")]].to_numpy(dtype=bool)
+                        )
+                        keep["t"].append(table["t"].to_numpy())
+                        keep["roll"].append(table["roll"].to_numpy())
+                        keep["ttr"].append(table["ttr"].to_numpy())
+                        keep["time_to_lift"].append(table["time_to_lift"].to_numpy())
+                        keep["probability"].append(table["probability"].to_numpy())
+                        keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
+                    for col in ("roll", "ltr"):
+                        present = col in chunk.columns
+                        truth[col] = truth[col] or present
+                        keep["truth_roll" if col == "roll" else "ltr"].append(
+                            chunk[col].to_numpy(dtype=float) if present else np.full(len(chunk), np.nan)
+                        )
+                    keep["tilt"].append(
+                        chunk["meas_tilt"].to_numpy(dtype=float)
+                        if "meas_tilt" in chunk.columns
+                        else np.full(len(chunk), np.nan)
+                    )
+                    if "meas_vx" in chunk.columns:
+                        vx = chunk["meas_vx"].to_numpy(dtype=float)
+                        vx = vx[np.isfinite(vx)]
+                        speed["finite"] += vx.size
+                        speed["forward"] += int((vx > 0.5).sum())
+                        speed["plausible"] += int(((vx >= -5.0) & (vx <= 80.0)).sum())
+                        if vx.size:
+                            speed["min"] = min(speed["min"], float(vx.min()))
+                            speed["max"] = max(speed["max"], float(vx.max()))
+                    if progress is not None:
+                        progress(samples)
+        finally:
+            if box is not None:
+                box.close()
+        series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in keep.items()}
+        series["fan"] = monitor.fan
+        summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor)
+        summary["samples"] = samples
+        # a channel never healthy is absent from the log (or dead from the start): name it once
+        # instead of counting every sample against it
+        ok = np.concatenate(health) if health else np.zeros((0, len(SENSORS)), dtype=bool)
+        present = ok.any(axis=0)
+        never = [name for name, p in zip(SENSORS, present, strict=True) if not p]
+        summary["sensors_never_healthy"] = never
+        summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
+        summary["sensor_set"] = sensor_set
+        summary["sensors_not_fitted"] = not_fitted(fitted)
+        problems = []
+        if speed["finite"] and speed["forward"] == 0 and speed["min"] < -0.5:
+            problems.append(
+                f"meas_vx is negative for the whole log (down to {speed['min']:g} m/s): a sign slip? "
+                "(sign = -1 in the signal map)"
             )
-            if progress is not None:
-                progress(samples)
-    series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in keep.items()}
-    series["fan"] = monitor.fan
-    summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor)
-    summary["samples"] = samples
-    # a channel never healthy is absent from the log (or dead from the start): name it once
-    # instead of counting every sample against it
-    ok = np.concatenate(health) if health else np.zeros((0, len(SENSORS)), dtype=bool)
-    present = ok.any(axis=0)
-    summary["sensors_never_healthy"] = [name for name, p in zip(SENSORS, present, strict=True) if not p]
-    summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        elif speed["finite"] and speed["plausible"] == 0:
+            problems.append(
+                f"meas_vx is implausible for the whole log ({speed['min']:g} to {speed['max']:g} m/s): "
+                "check its unit"
+            )
+        dead = [s for s in NEEDED if s in never and s in fitted]
+        if dead:
+            problems.append(f"channel(s) never healthy: {', '.join('meas_' + s for s in dead)}")
+        blind = absent + dead
+        summary["degraded"] = bool(blind or problems)
+        summary["degraded_channels"] = blind
+        summary["degraded_samples"] = degraded_rows
+        if problems and not allow_degraded:
+            raise BlindRunError("; ".join(problems) + " (run anyway with --allow-degraded)")
+        for message in problems:
+            warn(message + "; the outputs are marked degraded")
+        if absent:
+            warn(f"no {', '.join('meas_' + s for s in absent)} in the log; every row is marked degraded")
+        if summary["samples_with_unhealthy_sensor"]:
+            warn(f"{summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor")
+        outputs.stage("summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if plot:
+            figure(series, summary, outputs.stage("monitor.png"))
     return summary, series
 
 

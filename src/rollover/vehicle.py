@@ -233,7 +233,11 @@ class Vehicle:
         path : str or Path
             Destination file.
         """
-        Path(path).write_text(self.to_toml(), encoding="utf-8")
+        from .io import atomic_write
+
+        text = self.to_toml()
+        with atomic_write(path) as tmp:  # a complete file or none
+            tmp.write_text(text, encoding="utf-8")
 
 
 _SECTIONS: dict[str, type] = {

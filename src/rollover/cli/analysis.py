@@ -211,7 +211,10 @@ def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
         coef = RollCoefficients.from_roll_plane(rp)
         cert = search(coef, math.radians(strip)) if strip else certified_range(coef)
         if plot:
-            lyapunov_figure(coef, cert, plot, title=f"{label}: both sides of (24)")
+            from ..io import atomic_write
+
+            with atomic_write(plot) as tmp:
+                lyapunov_figure(coef, cert, tmp, title=f"{label}: both sides of (24)")
     except user_errors() as exc:
         fail(exc)
     result = {"model": label, "a_per_s2": coef.a, "b_per_s": coef.b, "certificate": None}

@@ -85,17 +85,18 @@ def cases_cmd(vehicle_name, names, seed, out_dir, as_json) -> None:
         with err_console.status("running the thesis cases (the first run compiles the models)"):
             table, raw = run_cases(vehicle, seed=seed, names=set(names) if names else None)
         if out_dir:
-            out = Path(out_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            table.to_csv(out / "cases.csv", index=False)
-            for case in CASES:
-                if (case.name, "thesis") in raw:
-                    case_figure(
-                        raw[(case.name, "thesis")],
-                        raw[(case.name, "ours")],
-                        case,
-                        out / f"case_{case.name}.png",
-                    )
+            from ..io import OutputDir
+
+            with OutputDir(out_dir) as outputs:  # the table and the figures, complete, or none
+                table.to_csv(outputs.stage("cases.csv"), index=False)
+                for case in CASES:
+                    if (case.name, "thesis") in raw:
+                        case_figure(
+                            raw[(case.name, "thesis")],
+                            raw[(case.name, "ours")],
+                            case,
+                            outputs.stage(f"case_{case.name}.png"),
+                        )
     except user_errors() as exc:
         fail(exc)
     records = case_records(table)

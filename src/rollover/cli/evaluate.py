@@ -49,11 +49,11 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from ..evaluate import Battery, battery_figure, calibration_figure, run_battery
+    from ..io import OutputDir
 
     try:
         battery = Battery.from_toml(battery_file) if battery_file else Battery()
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
         with Progress(*columns, console=err_console, transient=True) as progress:
             task = progress.add_task("finding critical speeds", total=battery.size)
@@ -63,11 +63,12 @@ def evaluate_cmd(battery_file, out_dir, workers, as_json) -> None:
 
             table, summary = run_battery(battery, report, workers=workers)
         samples = summary.pop("_samples")
-        table.to_csv(out / "runs.csv", index=False)
-        samples.to_csv(out / "calibration.csv", index=False)
-        (out / "evaluation.json").write_text(json.dumps(plain(summary), indent=2) + "\n")
-        battery_figure(table, out / "evaluation.png")
-        calibration_figure(summary, table, out / "calibration.png")
+        with OutputDir(out) as outputs:  # all five files, complete, or none
+            table.to_csv(outputs.stage("runs.csv"), index=False)
+            samples.to_csv(outputs.stage("calibration.csv"), index=False)
+            outputs.stage("evaluation.json").write_text(json.dumps(plain(summary), indent=2) + "\n")
+            battery_figure(table, outputs.stage("evaluation.png"))
+            calibration_figure(summary, table, outputs.stage("calibration.png"))
     except user_errors() as exc:
         fail(exc)
     if as_json:

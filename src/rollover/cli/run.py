@@ -71,19 +71,45 @@ class BankMode(click.ParamType):
 )
 @MAP_OPTION
 @UNIT_OPTION
+@click.option(
+    "--allow-degraded",
+    is_flag=True,
+    help="Run even when channels the monitor needs are absent or never healthy; every row and the "
+    "summary say degraded.",
+)
+@click.option(
+    "--no-black-box", is_flag=True, help="Skip OUT/blackbox.csv (append-only, flushed every second)."
+)
 @click.option("--no-plot", is_flag=True, help="Skip the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def run_cmd(
-    log, vehicle_name, out_dir, horizon, model, bank_mode, settings_file, mapping, units, no_plot, as_json
+    log,
+    vehicle_name,
+    out_dir,
+    horizon,
+    model,
+    bank_mode,
+    settings_file,
+    mapping,
+    units,
+    allow_degraded,
+    no_black_box,
+    no_plot,
+    as_json,
 ):
     """Run the rollover monitor over a sensor LOG (default: the bundled fishhook sample).
 
     Writes OUT/monitor.csv (one row a sample, SI units: roll in rad, ttr in s, inf when
     nothing is predicted within the horizon), OUT/summary.json (the --json summary) and
-    OUT/monitor.png. The log format: docs/log-format.md.
+    OUT/monitor.png, all complete or not at all (an error or Ctrl-C leaves none of them),
+    and the black box OUT/blackbox.csv (every status, append-only, flushed every second of
+    samples: it survives a kill). A log lacking a channel the monitor needs (meas_vx,
+    meas_ay, meas_yaw_rate, meas_roll_rate, meas_handwheel), or one never healthy, is
+    refused unless --allow-degraded. The log format: docs/log-format.md; other loggers'
+    files: docs/logs.md.
     """
     from ..logs import iter_log, parse_pairs
-    from ..mainjob import SAMPLE_VEHICLE, figure, monitor_settings, run_log, sample_log_path
+    from ..mainjob import SAMPLE_VEHICLE, BlindRunError, monitor_settings, run_log, sample_log_path
     from ..vehicle import DEFAULT_VEHICLE, load_vehicle
 
     path = log or str(sample_log_path())
@@ -101,10 +127,12 @@ def run_cmd(
                 out_dir,
                 settings,
                 progress=lambda n: status.update(f"monitoring: {n} samples"),
+                allow_degraded=allow_degraded,
+                plot=not no_plot,
+                black_box=not no_black_box,
+                warn=lambda message: click.echo(f"warning: {message}", err=True),
             )
-        if not no_plot:
-            figure(series, summary, Path(out_dir) / "monitor.png")
-    except user_errors() as exc:
+    except (*user_errors(), BlindRunError) as exc:
         fail(exc)
     if as_json:
         echo_json(summary)
@@ -128,12 +156,12 @@ def run_cmd(
         con.print(
             f"not in the log (or never healthy): {', '.join(summary['sensors_never_healthy'])}", markup=False
         )
-    if summary["samples_with_unhealthy_sensor"]:
-        click.echo(
-            f"warning: {summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor", err=True
-        )
+    if summary["degraded"]:
+        con.print(f"DEGRADED: {summary['degraded_samples']} of {summary['samples']} samples", markup=False)
     con.print(
-        f"wrote {Path(out_dir) / 'monitor.csv'}, summary.json" + ("" if no_plot else ", monitor.png"),
+        f"wrote {Path(out_dir) / 'monitor.csv'}, summary.json"
+        + ("" if no_plot else ", monitor.png")
+        + ("" if no_black_box else ", blackbox.csv"),
         markup=False,
         highlight=False,
     )

@@ -99,7 +99,7 @@ def simulate_cmd(
 
     --amplitude 0 drives straight ahead and --speed 0 starts at rest.
     """
-    from ..io import write_table
+    from ..io import atomic_write, write_table
     from ..simulate import SimulationError, simulate
 
     if (sensors or sensor_config) and not out:
@@ -137,11 +137,13 @@ def simulate_cmd(
             if model_name != "full":
                 from ..analysis.comparison import Comparison, comparison_figure
 
-                comparison_figure(Comparison({model_name: result}, None, model_name), plot)
+                with atomic_write(plot) as tmp:
+                    comparison_figure(Comparison({model_name: result}, None, model_name), tmp)
             else:
                 from ..plots import response_figure
 
-                response_figure(result, plot)
+                with atomic_write(plot) as tmp:
+                    response_figure(result, tmp)
     except (*user_errors(), SimulationError) as exc:
         fail(exc)
     summary = result.summary()
@@ -221,7 +223,10 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
         with err_console.status(f"running {len(names)} models (first runs compile them)"):
             comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=run["dt"])
         if plot:
-            comparison_figure(comp, plot)
+            from ..io import atomic_write
+
+            with atomic_write(plot) as tmp:
+                comparison_figure(comp, tmp)
     except user_errors() as exc:
         fail(exc)
     records = comp.errors.to_dict(orient="records")

@@ -38,7 +38,7 @@ coordinates. Inside the package the modules import downwards only: ``status`` <
 ``ensemble``, ``blackbox``, ``driver_model``, ``reachable`` < ``core`` < ``replay``.
 """
 
-from .blackbox import BlackBox, status_table
+from .blackbox import BlackBox, BlackBoxFile, read_black_box, status_table
 from .core import RolloverMonitor
 from .ensemble import Ensemble
 from .health import NEVER_STUCK, SENSOR_RANGE, SensorHealth
@@ -55,6 +55,7 @@ from .observer import (
 )
 from .replay import replay, run_over
 from .road_bank import heading_velocity
+from .sensor_sets import NEEDED, SENSOR_SETS, channels_in, not_fitted, pick_sensor_set
 from .settings import (
     BankSettings,
     CgHeightSettings,
@@ -70,15 +71,18 @@ __all__ = [
     "FULL_CAR_MEASUREMENTS",
     "FULL_CAR_STATES",
     "LEVELS",
+    "NEEDED",
     "NEVER_STUCK",
     "NONE",
     "OBSERVERS",
     "OBSERVER_KINDS",
     "SENSORS",
     "SENSOR_RANGE",
+    "SENSOR_SETS",
     "WARNING",
     "BankSettings",
     "BlackBox",
+    "BlackBoxFile",
     "CgHeightSettings",
     "Ensemble",
     "HandwheelSettings",
@@ -91,9 +95,13 @@ __all__ = [
     "ObserverKind",
     "RolloverMonitor",
     "SensorHealth",
+    "channels_in",
     "default_noise",
     "heading_velocity",
     "make_observer",
+    "not_fitted",
+    "pick_sensor_set",
+    "read_black_box",
     "register_observer",
     "replay",
     "run_over",

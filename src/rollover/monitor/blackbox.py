@@ -86,3 +86,87 @@ class BlackBox:
         out = status_table(self.records)
         self.records.clear()
         return out
+
+
+class BlackBoxFile:
+    """The black box on disk: an append-only CSV of every status, flushed as it goes.
+
+    Rows are appended and handed to the operating system (``flush``) at every
+    :meth:`append`; the caller appends at least once a second of samples (``rollover run``
+    does), so a process killed outright (SIGKILL, power kept) loses at most the statuses
+    since the last append. The file is never rewritten: what was flushed stays readable by
+    :func:`read_black_box`, which drops a last line cut short by the kill.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; created (truncated when it exists) with the header on the first append.
+    fsync : bool
+        Also ask the disk to persist every append (survives a power cut; slower).
+    """
+
+    def __init__(self, path, fsync: bool = False):
+        from pathlib import Path
+
+        self.path = Path(path)
+        self.fsync = fsync
+        self._fh = None
+        self._columns: list[str] | None = None
+        self.rows = 0
+
+    def append(self, table: pd.DataFrame) -> None:
+        """Append statuses (a :func:`status_table`, the same columns every time) and flush.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            The statuses.
+        """
+        import os
+
+        if self._fh is None:
+            self._columns = list(table.columns)
+            self._fh = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115 (kept open)
+            self._fh.write(",".join(self._columns) + "\n")
+        if len(table):
+            self._fh.write(table[self._columns].to_csv(header=False, index=False, float_format="%.9g"))
+        self._fh.flush()
+        if self.fsync:
+            os.fsync(self._fh.fileno())
+        self.rows += len(table)
+
+    def close(self) -> None:
+        """Close the file."""
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> BlackBoxFile:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_black_box(path) -> pd.DataFrame:
+    """Read a black box file back, also one whose writer was killed mid-line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file :class:`BlackBoxFile` wrote.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every complete row (a last line without its newline is dropped).
+    """
+    import io
+    from pathlib import Path
+
+    text = Path(path).read_text(encoding="utf-8")
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    if not text:
+        return pd.DataFrame()
+    return pd.read_csv(io.StringIO(text))
