@@ -39,7 +39,9 @@ def runner():
 
 
 def _run(runner, log: Path, out: Path, *extra):
-    return runner.invoke(main, ["run", str(log), "--vehicle", "thesis", "--out", str(out), "--no-plot", *extra])
+    return runner.invoke(
+        main, ["run", str(log), "--vehicle", "thesis", "--out", str(out), "--no-plot", *extra]
+    )
 
 
 def _leftovers(root: Path) -> list[str]:

@@ -12,6 +12,7 @@ import click
 from ._common import RolloverGroup
 from .analysis import lyapunov_cmd, observability_cmd, sensors_group
 from .cases import cases_cmd
+from .convert import convert_cmd
 from .estimate import estimate_cg_cmd, estimate_cmd
 from .evaluate import evaluate_cmd
 from .run import run_cmd
@@ -32,6 +33,7 @@ def main() -> None:
 # one line each in ``rollover --help`` (click would cut the first sentence with "...")
 _SHORT_HELP = {
     run_cmd: "The rollover monitor over a sensor log (default: the bundled sample).",
+    convert_cmd: "Any logger's file (MDF, CAN + DBC, ROS 2 bag) to our log.",
     evaluate_cmd: "A scenario battery: detection, false alarms, lead time.",
     cases_cmd: "Thesis Cases I-V: the thesis's system against ours.",
     simulate_cmd: "Simulate a vehicle over a maneuver; rollover events.",

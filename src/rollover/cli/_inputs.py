@@ -359,3 +359,52 @@ UNIT_OPTION = click.option(
     help="Our column COLUMN (the same names as --map, after mapping) is in UNIT in the log: "
     "deg, deg/s, g, km/h, mph, mm, ms, kN ... (repeatable).",
 )
+SIGNALS_OPTION = click.option(
+    "--signals",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="Signal map TOML: which channel, DBC signal or ROS field feeds each log column, its unit, "
+    "sign and rate, the IMU frame (docs/logs.md). Needed for MDF, CAN traces and ROS 2 bags.",
+)
+DBC_OPTION = click.option(
+    "--dbc",
+    type=click.Path(exists=True, dir_okay=False),
+    default=None,
+    help="DBC file decoding a CAN trace (.asc, .blf, .log, .trc).",
+)
+
+
+def open_any(path, signals=None, dbc=None, mapping=(), units=(), chunk_rows: int = 20000):
+    """A log's chunks: our CSV/Parquet with --map/--unit, or any reader with a signal map.
+
+    Parameters
+    ----------
+    path : str
+        The log.
+    signals : str, optional
+        Signal map TOML.
+    dbc : str, optional
+        DBC file.
+    mapping, units : tuple of str
+        ``--map`` and ``--unit`` pairs (our CSV/Parquet only).
+    chunk_rows : int
+        Rows a chunk.
+
+    Returns
+    -------
+    iterable of pandas.DataFrame
+    """
+    from ..logs import LogError, iter_log, parse_pairs
+    from ..readers import kind_of, open_log
+
+    kind = kind_of(path)
+    if (mapping or units) and (signals or kind != "table"):
+        raise LogError("--map and --unit rename our CSV/Parquet columns; with another log type use --signals")
+    if signals is None and dbc is None and kind == "table":
+        return iter_log(
+            path,
+            chunk_rows=chunk_rows,
+            mapping=parse_pairs(mapping, "--map"),
+            units=parse_pairs(units, "--unit"),
+        )
+    return open_log(path, signals, dbc, chunk_rows=chunk_rows)

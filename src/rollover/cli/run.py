@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ._common import console, echo_json, err_console, fail, fmt_s, number, print_table, user_errors
-from ._inputs import MAP_OPTION, UNIT_OPTION, in_range
+from ._inputs import DBC_OPTION, MAP_OPTION, SIGNALS_OPTION, UNIT_OPTION, in_range, open_any
 
 
 class BankMode(click.ParamType):
@@ -29,7 +29,7 @@ class BankMode(click.ParamType):
 
 
 @click.command("run")
-@click.argument("log", required=False, type=click.Path(exists=True, dir_okay=False))
+@click.argument("log", required=False, type=click.Path(exists=True))
 @click.option(
     "--vehicle",
     "vehicle_name",
@@ -71,6 +71,8 @@ class BankMode(click.ParamType):
 )
 @MAP_OPTION
 @UNIT_OPTION
+@SIGNALS_OPTION
+@DBC_OPTION
 @click.option(
     "--allow-degraded",
     is_flag=True,
@@ -92,6 +94,8 @@ def run_cmd(
     settings_file,
     mapping,
     units,
+    signals,
+    dbc,
     allow_degraded,
     no_black_box,
     no_plot,
@@ -108,7 +112,6 @@ def run_cmd(
     refused unless --allow-degraded. The log format: docs/log-format.md; other loggers'
     files: docs/logs.md.
     """
-    from ..logs import iter_log, parse_pairs
     from ..mainjob import SAMPLE_VEHICLE, BlindRunError, monitor_settings, run_log, sample_log_path
     from ..vehicle import DEFAULT_VEHICLE, load_vehicle
 
@@ -117,9 +120,7 @@ def run_cmd(
     try:
         vehicle = load_vehicle(name)
         settings = monitor_settings(settings_file, bank_mode, horizon, model)
-        chunks = iter_log(
-            path, chunk_rows=5000, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit")
-        )
+        chunks = open_any(path, signals, dbc, mapping, units, chunk_rows=5000)
         with err_console.status("monitoring (the first run compiles the kernels)") as status:
             summary, series = run_log(
                 chunks,
