@@ -37,7 +37,7 @@ from .estimation import signals as S
 from .mismatch import MismatchDraw, MismatchError, MismatchSpec
 from .mismatch import draw as mismatch_draw
 from .models import full_car as FC
-from .monitor import MonitorSettings, RolloverMonitor
+from .monitor import SENSOR_SETS, MonitorSettings, RolloverMonitor, not_fitted
 from .normal_driving import build as build_normal
 from .normal_driving import scenarios
 from .prediction import FastPredictor
@@ -112,6 +112,9 @@ class Battery:
         Add the normal-driving runs (``rollover.normal_driving.scenarios()``) per vehicle.
     normal_seeds : tuple of int
         Seeds of the normal-driving runs.
+    sensor_set : str
+        The monitor's sensors (``rollover.monitor.SENSOR_SETS``): ``full`` (every channel) or
+        ``production`` (the ESC cluster: no suspension or tilt sensors).
     """
 
     vehicles: tuple = ("tall_suv", "thesis")
@@ -127,8 +130,11 @@ class Battery:
     mismatch_factors: dict = field(default_factory=dict)
     normal_driving: bool = True
     normal_seeds: tuple = (1, 2)
+    sensor_set: str = "full"
 
     def __post_init__(self) -> None:
+        if self.sensor_set not in SENSOR_SETS:
+            raise BatteryError(f"sensor_set must be one of {', '.join(SENSOR_SETS)}, got {self.sensor_set!r}")
         if not self.mismatch or any(not isinstance(m, bool) for m in self.mismatch):
             raise BatteryError(f"mismatch must be a non-empty list of true/false, got {self.mismatch!r}")
         try:
@@ -222,6 +228,7 @@ class Battery:
             "mismatch_factors": "mismatch_factors",
             "normal_driving": "normal_driving",
             "normal_seeds": "normal_seeds",
+            "sensor_set": "sensor_set",
         }
         unknown = sorted(set(data) - set(keys))
         if unknown:
@@ -248,6 +255,9 @@ class Battery:
             elif name in ("monitor", "mismatch_factors"):
                 if not isinstance(value, dict):
                     raise BatteryError(f"{path}: [{key}] must be a table")
+            elif name == "sensor_set":
+                if not isinstance(value, str):
+                    raise BatteryError(f"{path}: sensor_set must be a string, got {value!r}")
             elif name == "normal_driving":
                 if not isinstance(value, bool):
                     raise BatteryError(f"{path}: normal_driving must be true or false, got {value!r}")
@@ -415,6 +425,8 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         duration = battery.duration
     res = simulate(truth_vehicle, man, spec.speed, road, duration=duration, dt=1e-3, record_every=10)
     log = with_measurements(res.table, seed=spec.seed, mounting=None if draw.is_nominal else draw.mounting())
+    # a car without some sensors: their columns are not in its log (issue 15, the production set)
+    log = log.drop(columns=[f"meas_{c}" for c in not_fitted(SENSOR_SETS[battery.sensor_set])])
     mon = RolloverMonitor(nominal, settings)
     t = log["t"].to_numpy()
     z_all = S.measurement_matrix(log)
@@ -425,6 +437,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     p_roll = np.zeros(n)
     p_lift = np.zeros(n)
     levels = np.zeros(n, dtype=np.int8)
+    est_roll = np.zeros(n)
     oracle = FastPredictor(nominal, settings.horizon, settings.dt, settings.method, settings.model)
     true_states = log[list(FC.STATE_NAMES)].to_numpy()
     true_handwheel = log["handwheel"].to_numpy()
@@ -436,6 +449,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         lift_p = getattr(s, "probability_lift", None)
         p_lift[k] = lift_p if lift_p is not None else (1.0 if math.isfinite(s.time_to_lift) else 0.0)
         levels[k] = LEVEL_RANK[s.level]
+        est_roll[k] = s.roll
         if oracle_first is None:
             ttr, _, _ = oracle.predict(true_states[k], float(true_handwheel[k]), spec.bank)
             if math.isfinite(ttr):
@@ -487,6 +501,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         **{f"first_rollover_p{q:g}": first_roll_p[q] for q in THRESHOLDS},
         "oracle_first_prediction": oracle_first,
         **{f"roll_error_{h:g}s": errors[h] for h in HORIZONS},
+        "roll_estimate_rms_deg": float(np.sqrt(np.mean((est_roll - truth) ** 2))) / DEG,
         **draw.as_dict(),
     }
     samples = _calibration_samples(t, p_lift, p_roll, lift, roll_t, settings.horizon, spec.index)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable
-from dataclasses import asdict, fields
+from dataclasses import fields
 
 import numpy as np
 import pandas as pd
@@ -28,16 +28,17 @@ def status_table(statuses: Iterable[MonitorStatus]) -> pd.DataFrame:
     -------
     pandas.DataFrame
     """
-    rows = [asdict(s) for s in statuses]
-    columns = [f.name for f in fields(MonitorStatus) if f.name != "healthy"]
+    names = [f.name for f in fields(MonitorStatus)]
+    columns = [n for n in names if n != "healthy"]
+    # the instance dicts directly: dataclasses.asdict deep-copies every field (slow at 100 Hz)
+    rows = [s.__dict__ for s in statuses]
     if not rows:
         df = pd.DataFrame({c: pd.Series(dtype=object if c == "level" else float) for c in columns})
         for name in SENSORS:
             df[f"ok_{name}"] = pd.Series(dtype=bool)
         return df.rename(columns={"lateral_acceleration": "ay"})
-    df = pd.DataFrame(rows, columns=[*columns, "healthy"])
-    healthy = np.array([r["healthy"] for r in rows], dtype=bool)
-    df = df.drop(columns="healthy")
+    df = pd.DataFrame({c: [r[c] for r in rows] for c in columns})
+    healthy = np.array([r["healthy"] for r in rows], dtype=bool).reshape(len(rows), len(SENSORS))
     for i, name in enumerate(SENSORS):
         df[f"ok_{name}"] = healthy[:, i]
     return df.rename(columns={"lateral_acceleration": "ay"})

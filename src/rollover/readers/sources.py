@@ -7,6 +7,8 @@ parsed as data only).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -16,6 +18,7 @@ import numpy as np
 from ..logs import LogError
 from .signal_map import SignalMap
 
+MDF_RECORDS = 20000  # samples of a channel read at a time from an MDF file
 # one piece of data: {column: (t, values)} and the watermark (no later sample is earlier)
 Block = tuple[dict[str, tuple[np.ndarray, np.ndarray]], float]
 
@@ -25,8 +28,12 @@ def _one_line(exc: BaseException) -> str:
     return text[0] if text else type(exc).__name__
 
 
-def mdf_blocks(path: Path, signals: SignalMap) -> Iterator[Block]:
-    """An MDF3/MDF4 file's mapped channels, read a fragment at a time (``asammdf``).
+def mdf_blocks(path: Path, signals: SignalMap, records: int = MDF_RECORDS) -> Iterator[Block]:
+    """An MDF3/MDF4 file's mapped channels, ``records`` samples at a time (``asammdf``).
+
+    Each channel is read in windows of records (``MDF.get`` with ``record_offset`` and
+    ``record_count``), always the channel furthest behind next, so memory holds about one
+    window a channel whatever the file's length.
 
     Parameters
     ----------
@@ -34,6 +41,8 @@ def mdf_blocks(path: Path, signals: SignalMap) -> Iterator[Block]:
         The file.
     signals : SignalMap
         The map (``channel``: the MDF channel name).
+    records : int
+        Samples read at a time per channel.
 
     Yields
     ------
@@ -44,41 +53,58 @@ def mdf_blocks(path: Path, signals: SignalMap) -> Iterator[Block]:
     except ImportError as exc:  # pragma: no cover - a declared dependency
         raise LogError("reading MDF needs asammdf (pip install asammdf)") from exc
     try:
-        mdf = MDF(path)
+        with contextlib.redirect_stdout(io.StringIO()):
+            mdf = MDF(path)
     except Exception as exc:  # asammdf raises many types for a broken file
         raise LogError(f"{path}: cannot read the MDF file: {_one_line(exc)}") from exc
     try:
-        names = set(mdf.channels_db)
-        missing = [f"{s.channel} (for {c})" for c, s in signals.signals.items() if s.channel not in names]
-        if missing:
-            raise LogError(f"{path}: channel(s) not in the MDF file: {', '.join(missing)}")
-        iters = {}
+        where = {}
+        missing = []
         for column, sig in signals.signals.items():
             try:
-                iters[column] = mdf.iter_get(sig.channel)
-            except Exception as exc:
-                raise LogError(f"{path}: cannot read channel {sig.channel!r}: {_one_line(exc)}") from exc
-        last = {c: -math.inf for c in iters}
-        while iters:
-            # pull from the channel furthest behind, so every buffer stays one fragment deep
-            column = min(iters, key=lambda c: last[c])
-            try:
-                piece = next(iters[column])
-            except StopIteration:
-                del iters[column]
-                last[column] = math.inf
-                yield {column: (np.zeros(0), np.zeros(0))}, min(last.values())
+                found = mdf.whereis(sig.channel)
+            except Exception:
+                found = ()
+            if not found:
+                missing.append(f"{sig.channel} (for {column})")
                 continue
-            except Exception as exc:
-                raise LogError(f"{path}: cannot read channel {column!r}: {_one_line(exc)}") from exc
-            t = np.asarray(piece.timestamps, dtype=float)
+            group, index = found[0]
+            where[column] = (group, index, int(mdf.groups[group].channel_group.cycles_nr))
+        if missing:
+            raise LogError(f"{path}: channel(s) not in the MDF file: {', '.join(missing)}")
+        offset = dict.fromkeys(where, 0)
+        last = {c: -math.inf for c in where}
+        while True:
+            active = [c for c in where if offset[c] < where[c][2]]
+            for c in where:
+                if c not in active:
+                    last[c] = math.inf
+            if not active:
+                break
+            column = min(active, key=lambda c: last[c])
+            group, index, cycles = where[column]
+            count = min(records, cycles - offset[column])
             try:
+                with contextlib.redirect_stdout(io.StringIO()):
+                    piece = mdf.get(
+                        group=group, index=index, record_offset=offset[column], record_count=count
+                    )
+                t = np.asarray(piece.timestamps, dtype=float)
                 v = np.asarray(piece.samples, dtype=float)
             except (TypeError, ValueError) as exc:
-                raise LogError(f"{path}: channel {piece.name!r} is not numeric") from exc
-            if t.size:
-                last[column] = float(np.nanmax(t)) if np.isfinite(t).any() else last[column]
-            yield {column: (t, v)}, min(last.values())
+                raise LogError(f"{path}: channel {signals.signals[column].channel!r} is not numeric") from exc
+            except Exception as exc:  # a truncated or corrupted data block
+                raise LogError(
+                    f"{path}: cannot read channel {signals.signals[column].channel!r}: {_one_line(exc)}"
+                ) from exc
+            offset[column] += count
+            if t.size == 0 or t.shape != v.shape:
+                offset[column] = cycles  # nothing more to read from this channel
+            elif np.isfinite(t).any():
+                last[column] = max(last[column], float(np.nanmax(t)))
+            if offset[column] >= cycles:
+                last[column] = math.inf
+            yield {column: (t, v) if t.shape == v.shape else (np.zeros(0), np.zeros(0))}, min(last.values())
     finally:
         mdf.close()
 

@@ -1,0 +1,137 @@
+"""The production sensor set beside the full set on the default battery (docs/evaluation.md).
+
+Run: python tools/sensor_set_report.py [--workers 2] [--from DIR]
+
+Runs the default battery (``rollover.evaluate.Battery()``) twice, once with every sensor
+(``sensor_set = "full"``) and once with the production ESC cluster only (``"production"``:
+lateral acceleration, yaw and roll rate, speed, steering angle; no suspension or tilt
+sensor), saves each run's ``runs.csv`` and ``evaluation.json`` under ``DIR/full`` and
+``DIR/production`` (default ``out/sensor-sets``), and writes the section between the
+``sensor-sets`` markers of docs/evaluation.md. ``--from DIR`` rewrites the section from
+saved runs without running the battery again. The same battery as a CLI command:
+``rollover evaluate --battery B.toml`` with ``sensor_set = "production"`` in ``B.toml``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import pandas as pd
+
+from rollover.evaluate import Battery, run_battery
+from rollover.io import OutputDir
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "evaluation.md"
+BEGIN, END = "<!-- sensor-sets:begin -->", "<!-- sensor-sets:end -->"
+SETS = ("full", "production")
+ROWS = [  # (label, key, kind) kind: rate | s | count | score | rel
+    ("tip-up detection (first alert before the lift)", "tip_up_detection_rate", "rate"),
+    ("rollover warned before the lift", "rollover_warned_before_lift_rate", "rate"),
+    ("rollover warned before the rollover", "rollover_warned_before_rollover_rate", "rate"),
+    ("lead time before lift, median", "lead_time_median_s", "s"),
+    ("lead time before lift, 5th percentile", "lead_time_p5_s", "s"),
+    ("nuisance alerts (of the no-lift runs)", "nuisance_rate", "rate"),
+    ("normal-driving runs with an alert", "normal_driving_alerts", "count"),
+    ("Brier score, rollover within the horizon", "brier_score", "score"),
+    ("warning ROC area (rollover)", "warning_auc", "score"),
+    (
+        "roll-prediction error at 1 s / peak roll, rollover runs",
+        "roll_prediction_error_1000ms_rollover_runs_median",
+        "rel",
+    ),
+]
+
+
+def _fmt(value, kind: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if kind in ("rate", "rel"):
+        return f"{100 * value:.1f} %"
+    if kind == "s":
+        return f"{value:.2f} s"
+    if kind == "count":
+        return f"{int(value)}"
+    return f"{value:.3f}"
+
+
+def run(out: Path, workers: int | None) -> None:
+    for name in SETS:
+        battery = replace(Battery(), sensor_set=name)
+        print(f"battery with the {name} sensor set ({battery.size} runs) ...", flush=True)
+        runs, summary = run_battery(battery, workers=workers)
+        summary.pop("_samples")
+        with OutputDir(out / name) as d:
+            runs.to_csv(d.stage("runs.csv"), index=False)
+            d.stage("evaluation.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+
+
+def section(out: Path) -> list[str]:
+    data = {}
+    for name in SETS:
+        summary = json.loads((out / name / "evaluation.json").read_text())
+        runs = pd.read_csv(out / name / "runs.csv")
+        data[name] = (summary, runs)
+    lines = [
+        BEGIN,
+        "### The production sensor set",
+        "",
+        "Most cars carry no suspension height or tilt sensor: the ESC cluster (lateral",
+        "accelerometer, yaw-rate and roll-rate gyros, wheel speeds, steering angle) is the sensor set",
+        "of production roll stability control. `rollover run` picks it by itself when a log has no",
+        "suspension or tilt channel (`sensor_set` in the summary; docs/logs.md). The default battery",
+        "with each set, the same runs, the same seeds (`python tools/sensor_set_report.py --workers 2`;",
+        "the runs are kept in `out/sensor-sets/`):",
+        "",
+        "| figure | full set, nominal truth | production set, nominal truth | full set, all runs | production set, all runs |",
+        "|---|---|---|---|---|",
+    ]
+    for label, key, kind in ROWS:
+        cells = []
+        for scope in ("nominal", "all"):
+            for name in SETS:
+                s = data[name][0]
+                v = s.get("by_mismatch", {}).get("nominal", {}).get(key) if scope == "nominal" else s.get(key)
+                cells.append(_fmt(v, kind))
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} |")
+    # the roll estimate's accuracy, from the runs
+    cells = []
+    for scope in ("nominal", "all"):
+        for name in SETS:
+            r = data[name][1]
+            sel = r if scope == "all" else r[~r["mismatched"].astype(bool)]
+            cells.append(f"{sel['roll_estimate_rms_deg'].median():.2f} deg")
+    lines.append(
+        f"| roll estimate RMS error, median of the runs | {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} |"
+    )
+    lines += ["", END]
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--workers", type=int, default=None, help="processes for the battery (default every core)"
+    )
+    ap.add_argument("--from", dest="source", default=None, help="rewrite the section from saved runs in DIR")
+    args = ap.parse_args()
+    out = Path(args.source) if args.source else ROOT / "out" / "sensor-sets"
+    if not args.source:
+        run(out, args.workers)
+    text = DOC.read_text()
+    new = "\n".join(section(out))
+    if BEGIN in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + new + rest.split(END, 1)[1]
+    else:
+        text = text.rstrip("\n") + "\n\n" + new + "\n"
+    DOC.write_text(text)
+    print(f"wrote the sensor-set section of {DOC}")
+
+
+if __name__ == "__main__":
+    main()
