@@ -96,7 +96,8 @@ def can_frames(drive: pd.DataFrame):
     for _, _, sigs in CAN_MESSAGES:
         for _, column, unit in sigs:
             v = drive[column].to_numpy(dtype=float) / (KMH if unit == "km/h" else 1.0)
-            raw[column] = np.round(v / CAN_FACTOR).astype("<i4")
+            counts = np.nan_to_num(np.round(v / CAN_FACTOR), nan=0.0, posinf=0.0, neginf=0.0)
+            raw[column] = np.clip(counts, -(2**31), 2**31 - 1).astype("<i4")
     for k in range(len(t)):
         for j, (frame_id, _, sigs) in enumerate(CAN_MESSAGES):
             data = b"".join(raw[column][k].tobytes() for _, column, _ in sigs)

@@ -89,8 +89,13 @@ def _read(path: Path) -> pd.DataFrame:
     except pd.errors.EmptyDataError as exc:
         raise LogError(f"{path}: the file is empty (no header line)") from exc
     except Exception as exc:  # pandas and pyarrow raise many types for a broken file
-        raise LogError(f"{path}: cannot read the table: {exc}") from exc
+        raise LogError(f"{path}: cannot read the table: {_first_line(exc)}") from exc
     raise LogError(f"{path}: a log must be .csv or .parquet, not {suffix or '(no suffix)'!r}")
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
 
 
 def _num(value) -> str:
@@ -330,6 +335,14 @@ def iter_log(
             yield chunk
     except pd.errors.EmptyDataError as exc:
         raise LogError(f"{path}: the file is empty (no header line)") from exc
+    except LogError:
+        raise
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise LogError(
+            f"{path}: not a readable table after line {header + first_row}: {_first_line(exc)}"
+        ) from exc
+    except Exception as exc:  # pyarrow raises OSError and its own types for a damaged file
+        raise LogError(f"{path}: cannot read the table after row {first_row}: {_first_line(exc)}") from exc
     if first_row == 0:
         raise LogError(f"{path}: the log has no samples")
 

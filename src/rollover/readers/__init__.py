@@ -104,7 +104,8 @@ class LogStream:
         The reader (:func:`kind_of`).
     report : dict
         Filled while reading: ``channels`` (per column: samples, dropped, gaps, jitter,
-        from :attr:`Aligner.report`), ``rate_hz`` of the clock and, for a CAN trace,
+        from :attr:`Aligner.report`), ``rate_hz`` of the clock, ``skipped_ticks`` (every
+        channel in a gap: no row) and, for a CAN trace,
         ``frames`` and ``skipped_frames``.
     """
 
@@ -149,6 +150,7 @@ class LogStream:
             yield self._check(chunk, rows - len(chunk))
         self.report["channels"] = aligner.report
         self.report["rate_hz"] = aligner.rate_hz
+        self.report["skipped_ticks"] = aligner.skipped
         empty = [c for c, r in aligner.report.items() if r["samples"] == 0]
         if rows == 0 or len(empty) == len(aligner.channels):
             raise LogError(f"{self.path}: the log has no samples of the mapped channels")

@@ -28,6 +28,7 @@ from ..logs import LogError
 from .signal_map import Signal
 
 TICK_TOLERANCE = 1e-6  # s: a sample this close to a clock tick is taken as on it
+MAX_ABS_TIME = 1e10  # s (over 300 years): a larger timestamp is corrupted or not in seconds
 
 
 class _Channel:
@@ -52,6 +53,12 @@ class _Channel:
         if t.shape != v.shape:
             raise LogError(f"{self.signal.column}: {t.size} timestamps for {v.size} values")
         finite = np.isfinite(t)
+        wild = finite & (np.abs(t) > MAX_ABS_TIME)
+        if wild.any():
+            raise LogError(
+                f"{self.signal.column} ({self.signal.channel}): timestamp {t[wild][0]:.6g} s is implausible "
+                "(corrupted, or not in seconds)"
+            )
         # keep a sample only when it comes after every sample kept before it
         prev = np.maximum.accumulate(np.concatenate([[self.last_t], np.where(finite, t, -math.inf)]))
         keep = finite & (t > prev[:-1])
@@ -103,9 +110,9 @@ class _Channel:
         exact = has_prev & (np.abs(t[p] - ticks) <= TICK_TOLERANCE)
         span = t[nxt] - t[p]
         inner = has_next & ~exact & (span <= gap)
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(all="ignore"):  # absurd values overflow here; the log's checks name them
             w = np.clip(np.where(inner, (ticks - t[p]) / np.where(span > 0, span, 1.0), 0.0), 0.0, 1.0)
-        out[inner] = (v[p] + w * (v[nxt] - v[p]))[inner]
+            out[inner] = (v[p] + w * (v[nxt] - v[p]))[inner]
         out[exact] = v[p[exact]]
         self.gap_ticks += int((has_prev & ~inner & ~exact).sum())
         return out
@@ -137,6 +144,7 @@ class Aligner:
         self.chunk_rows = chunk_rows
         self.t0: float | None = None
         self.k = 0  # the next tick's index
+        self.skipped = 0  # ticks jumped over, every channel in a gap
 
     def push(self, column: str, t, v) -> None:
         """Add samples of one channel (in time order; late ones are dropped and counted).
@@ -214,6 +222,9 @@ class Aligner:
             return
         k_end = int(math.floor((until - self.t0) / dt + 1e-9))
         while self.k <= k_end:
+            self._skip_empty(k_end, dt)
+            if self.k > k_end:
+                break
             k_stop = min(k_end + 1, self.k + self.chunk_rows)
             ticks = self.t0 + np.arange(self.k, k_stop) * dt
             rows = {"t": ticks}
@@ -222,13 +233,37 @@ class Aligner:
             self.k = k_stop
             for ch in chans:
                 ch.trim(ticks[-1])
-            yield pd.DataFrame(rows)
+            df = pd.DataFrame(rows)
+            empty = df.drop(columns="t").isna().all(axis=1).to_numpy()
+            if empty.any():  # every channel in a gap: no row (the monitor sees the time jump)
+                self.skipped += int(empty.sum())
+                df = df[~empty].reset_index(drop=True)
+            if len(df):
+                yield df
+
+    def _skip_empty(self, k_end: int, dt: float) -> None:
+        """Jump the clock over a stretch where every channel is in a gap (no rows of NaN only:
+        the monitor sees the jump in time as the dropout it is)."""
+        tick = self.t0 + self.k * dt
+        nearest = math.inf  # the earliest tick any buffered sample can still fill
+        for ch in self.channels.values():
+            if ch.t.size:
+                gap = ch.gap_limit(dt)
+                j = int(np.searchsorted(ch.t, tick - gap, side="left"))
+                if j < ch.t.size:
+                    nearest = min(nearest, float(ch.t[j]) - gap)
+        if nearest > tick:
+            target = k_end + 1 if nearest == math.inf else int(math.ceil((nearest - self.t0) / dt - 1e-9))
+            target = min(max(target, self.k), k_end + 1)
+            self.skipped += target - self.k
+            self.k = target
 
     @property
     def report(self) -> dict:
         """Per channel: ``samples``, ``dropped_samples`` (duplicated, non-monotonic or non-finite
         timestamps), ``gap_ticks`` (clock ticks left NaN inside or after a gap), ``median_dt_s``,
-        ``jitter_s`` (standard deviation of the spacing) and ``max_gap_s``.
+        ``jitter_s`` (standard deviation of the spacing) and ``max_gap_s``. The ticks left out
+        because every channel was in a gap are counted in :attr:`skipped`.
 
         Returns
         -------

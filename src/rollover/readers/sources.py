@@ -8,8 +8,11 @@ parsed as data only).
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
+import logging
 import math
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -21,6 +24,26 @@ from .signal_map import SignalMap
 MDF_RECORDS = 20000  # samples of a channel read at a time from an MDF file
 # one piece of data: {column: (t, values)} and the watermark (no later sample is earlier)
 Block = tuple[dict[str, tuple[np.ndarray, np.ndarray]], float]
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Mute what the libraries print on their own: asammdf's stray stdout lines, the
+    "Exception ignored" reports of half-built objects, the libraries' log lines (the error
+    that follows says what matters, once)."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    loggers = [logging.getLogger(name) for name in ("can", "asammdf")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
+    finally:
+        sys.unraisablehook = hook
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -52,11 +75,16 @@ def mdf_blocks(path: Path, signals: SignalMap, records: int = MDF_RECORDS) -> It
         from asammdf import MDF
     except ImportError as exc:  # pragma: no cover - a declared dependency
         raise LogError("reading MDF needs asammdf (pip install asammdf)") from exc
-    try:
-        with contextlib.redirect_stdout(io.StringIO()):
+    failure = None
+    with _quiet():
+        try:
             mdf = MDF(path)
-    except Exception as exc:  # asammdf raises many types for a broken file
-        raise LogError(f"{path}: cannot read the MDF file: {_one_line(exc)}") from exc
+        except Exception as exc:  # asammdf raises many types for a broken file
+            failure = _one_line(exc)
+        # a half-built MDF object dies here, its __del__ complaint muted
+        gc.collect()
+    if failure is not None:
+        raise LogError(f"{path}: cannot read the MDF file: {failure}")
     try:
         where = {}
         missing = []
@@ -85,7 +113,7 @@ def mdf_blocks(path: Path, signals: SignalMap, records: int = MDF_RECORDS) -> It
             group, index, cycles = where[column]
             count = min(records, cycles - offset[column])
             try:
-                with contextlib.redirect_stdout(io.StringIO()):
+                with _quiet():
                     piece = mdf.get(
                         group=group, index=index, record_offset=offset[column], record_count=count
                     )
@@ -106,7 +134,8 @@ def mdf_blocks(path: Path, signals: SignalMap, records: int = MDF_RECORDS) -> It
                 last[column] = math.inf
             yield {column: (t, v) if t.shape == v.shape else (np.zeros(0), np.zeros(0))}, min(last.values())
     finally:
-        mdf.close()
+        with _quiet():
+            mdf.close()
 
 
 def load_dbc(path: str | Path):
@@ -186,13 +215,17 @@ def can_blocks(
     import can
 
     try:
-        reader = can.LogReader(str(path))
+        with _quiet():
+            reader = can.LogReader(str(path))
     except Exception as exc:
         raise LogError(f"{path}: cannot read the CAN trace: {_one_line(exc)}") from exc
     buf: dict[str, tuple[list, list]] = {c: ([], []) for c in signals.signals}
     seen = 0
     last = -math.inf
     report.setdefault("skipped_frames", 0)
+    can_logger = logging.getLogger("can")  # its readers warn of every unparsable line
+    level = can_logger.level
+    can_logger.setLevel(logging.CRITICAL)
     try:
         iterator = iter(reader)
         while True:
@@ -233,9 +266,11 @@ def can_blocks(
         report["frames"] = seen
         yield _flush(buf), math.inf
     finally:
+        can_logger.setLevel(level)
         stop = getattr(reader, "stop", None)
         if stop is not None:
-            stop()
+            with _quiet():
+                stop()
 
 
 def _flush(buf) -> dict:
