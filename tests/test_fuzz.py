@@ -16,7 +16,6 @@ from hypothesis import strategies as st
 sys.path.insert(0, str(Path(__file__).parent))
 import _fuzz_cases as F  # noqa: E402
 import _log_writers as W  # noqa: E402
-
 from rollover.logs import LogError  # noqa: E402
 from rollover.readers import SignalMap, open_log  # noqa: E402
 from rollover.vehicle import load_vehicle  # noqa: E402

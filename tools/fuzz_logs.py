@@ -27,7 +27,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import _fuzz_cases as F  # noqa: E402
-
 from rollover.mainjob import read_sample  # noqa: E402
 from rollover.vehicle import load_vehicle  # noqa: E402
 
@@ -60,7 +59,7 @@ def main() -> None:
                 )
         vehicle = load_vehicle("tall_suv")
         drive = read_sample()
-        for i in range(args.monitor_cases):
+        for _ in range(args.monitor_cases):
             log, what, channel, flagged = F.sensor_fault(drive, rng)
             kinds[f"monitor {what.split()[0]}"] += 1
             problem = F.check_monitor_case(log, channel, flagged, vehicle, tmp / "run", what)
