@@ -235,3 +235,100 @@ def test_the_aligner_drops_duplicated_and_backward_samples_and_measures_jitter()
     assert rep["dropped_samples"] == 6
     assert 3e-4 < rep["jitter_s"] < 1.5e-3
     assert np.all(np.diff(df["t"]) > 0) and df["meas_ay"].notna().all()
+
+
+def _imu_mdf(path: Path, t, acc_body, w_body, roll, pitch, yaw, lever=(0.0, 0.0, 0.0), extra=None):
+    """Write the body-frame IMU as a sensor turned by (roll, pitch, yaw) would read it."""
+    from asammdf import MDF
+    from asammdf import Signal as MdfSignal
+
+    from rollover.readers.mounting import rotation
+
+    rot = rotation(roll, pitch, yaw)  # body <- sensor
+    acc_s = acc_body @ rot  # (R^T v)^T = v^T R
+    w_s = w_body @ rot
+    names = ["AccX", "AccY", "AccZ", "GyrX", "GyrY", "GyrZ"]
+    sigs = [MdfSignal(col, t, name=n) for n, col in zip(names, [*acc_s.T, *w_s.T], strict=True)]
+    for name, values in (extra or {}).items():
+        sigs.append(MdfSignal(values, t, name=name))
+    mdf = MDF(version="4.10")
+    mdf.append(sigs)
+    mdf.save(path, overwrite=True)
+    mdf.close()
+    return path
+
+
+def _imu_map(path: Path, mounting: str, extra: str = "") -> Path:
+    cols = zip(
+        ["imu_ax", "imu_ay", "imu_az", "imu_roll_rate", "imu_pitch_rate", "imu_yaw_rate"],
+        ["AccX", "AccY", "AccZ", "GyrX", "GyrY", "GyrZ"],
+        strict=True,
+    )
+    body = "".join(f'[signals.{c}]\nchannel = "{n}"\n' for c, n in cols)
+    path.write_text(f"[clock]\nrate_hz = 100\n[mounting]\n{mounting}\n{body}{extra}")
+    return path
+
+
+def test_a_turned_imu_with_a_lever_arm_reads_the_body_motion_at_the_cg(tmp_path):
+    t = np.arange(0, 4, 0.01)
+    w_body = np.stack([0.3 * np.sin(2 * t), 0.05 * np.cos(3 * t), 0.4 * np.sin(1.5 * t)], axis=1)
+    w_dot = np.stack([0.6 * np.cos(2 * t), -0.15 * np.sin(3 * t), 0.6 * np.cos(1.5 * t)], axis=1)
+    a_cg = np.stack([0.5 * np.sin(t), 4.0 * np.sin(1.5 * t), GRAVITY + 0.2 * np.cos(2 * t)], axis=1)
+    r = np.array([0.8, -0.3, 0.5])
+    a_point = a_cg + np.cross(w_dot, r) + np.cross(w_body, np.cross(w_body, r))
+    log = _imu_mdf(tmp_path / "imu.mf4", t, a_point, w_body, *np.radians([5.0, -3.0, 12.0]))
+    smap = _imu_map(tmp_path / "m.toml", "rotation_deg = [5.0, -3.0, 12.0]\nlever_arm_m = [0.8, -0.3, 0.5]")
+    stream = open_log(log, smap)
+    df = pd.concat(list(stream), ignore_index=True)
+    np.testing.assert_allclose(df["meas_roll_rate"], w_body[:, 0], atol=1e-9)
+    np.testing.assert_allclose(df["meas_yaw_rate"], w_body[:, 2], atol=1e-9)
+    # the lever arm's correction differences the rates backwards: an error of order w'' dt |r|
+    np.testing.assert_allclose(df["meas_ay"].iloc[1:], a_cg[1:, 1], atol=0.01)
+    assert "imu_ax" not in df.columns
+    assert stream.report["mounting"]["yaw_deg"] == pytest.approx(12.0)
+
+
+def test_the_mounting_is_calibrated_from_the_first_still_and_straight_segments(tmp_path):
+    t = np.arange(0, 6, 0.01)
+    n = t.size
+    rng = np.random.default_rng(5)
+    acc = np.zeros((n, 3))
+    acc[:, 2] = GRAVITY
+    acc[(t >= 2) & (t < 3), 0] = 2.0  # a straight start: 2 m/s^2 forward
+    w = np.zeros((n, 3))
+    turn = t >= 3.5
+    w[turn, 2] = 0.3
+    acc[turn, 1] = 0.3 * 15.0
+    acc += 0.01 * rng.standard_normal((n, 3))
+    vx = np.concatenate([np.zeros(200), np.linspace(0, 2, 100), np.full(n - 300, 2.0)])
+    log = _imu_mdf(tmp_path / "cal.mf4", t, acc, w, *np.radians([3.0, -2.0, 25.0]), extra={"Speed": vx})
+    smap = _imu_map(tmp_path / "m.toml", "calibrate = true", '[signals.meas_vx]\nchannel = "Speed"\n')
+    stream = open_log(log, smap)
+    df = pd.concat(list(stream), ignore_index=True)
+    rep = stream.report["mounting"]
+    assert rep["roll_deg"] == pytest.approx(3.0, abs=0.05)
+    assert rep["pitch_deg"] == pytest.approx(-2.0, abs=0.05)
+    assert rep["yaw_deg"] == pytest.approx(25.0, abs=0.3)
+    assert "acceleration" in rep["yaw_from"]
+    np.testing.assert_allclose(df["meas_yaw_rate"][t >= 3.6], 0.3, atol=0.002)
+    np.testing.assert_allclose(df["meas_ay"][t >= 3.6], 4.5, atol=0.1)
+
+
+def test_a_mounting_needs_the_whole_raw_imu_and_a_still_second(tmp_path):
+    with pytest.raises(LogError, match="all six"):
+        SignalMap.from_dict({"mounting": {"calibrate": True}, "signals": {"imu_ax": {"channel": "a"}}})
+    with pytest.raises(LogError, match="either rotation_deg or calibrate"):
+        SignalMap.from_dict(
+            {
+                "mounting": {"calibrate": True, "rotation_deg": [0, 0, 0]},
+                "signals": {
+                    c: {"channel": c}
+                    for c in ("imu_ax", "imu_ay", "imu_az", "imu_roll_rate", "imu_pitch_rate", "imu_yaw_rate")
+                },
+            }
+        )
+    t = np.arange(0, 3, 0.01)
+    moving = np.stack([np.sin(t), np.cos(t), GRAVITY + np.sin(3 * t)], axis=1)
+    log = _imu_mdf(tmp_path / "busy.mf4", t, moving, 0.1 + 0 * moving, 0.0, 0.0, 0.0)
+    with pytest.raises(LogError, match="no still second"):
+        list(open_log(log, _imu_map(tmp_path / "m.toml", "calibrate = true")))

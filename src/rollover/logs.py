@@ -304,6 +304,8 @@ def iter_log(
             chunks = pd.read_csv(path, chunksize=chunk_rows)
         except pd.errors.EmptyDataError as exc:
             raise LogError(f"{path}: the file is empty (no header line)") from exc
+        except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+            raise LogError(f"{path}: not a readable table (its header): {_first_line(exc)}") from exc
     elif suffix == ".parquet":
         import pyarrow.parquet as pq
 

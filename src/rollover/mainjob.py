@@ -123,6 +123,7 @@ def run_log(
     from .monitor import NEEDED, BlackBoxFile, channels_in, not_fitted, pick_sensor_set
 
     warn = warn or (lambda message: None)
+    reader_report = getattr(chunks, "report", None)  # a rollover.readers.LogStream's
     chunks = iter(chunks)
     first = next(chunks, None)
     if first is None:
@@ -208,6 +209,8 @@ def run_log(
         summary["sensors_never_healthy"] = never
         summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
         summary["sensor_set"] = sensor_set
+        if reader_report and reader_report.get("mounting"):
+            summary["imu_mounting"] = reader_report["mounting"]
         summary["sensors_not_fitted"] = not_fitted(fitted)
         problems = []
         if speed["finite"] and speed["forward"] == 0 and speed["min"] < -0.5:

@@ -25,6 +25,7 @@ import pandas as pd
 
 from ..logs import LogError, iter_log, normalise
 from .align import Aligner
+from .mounting import CALIBRATION_WINDOW_S, IMU_COLUMNS, Mounting
 from .signal_map import ALIGN_METHODS, FRAMES, Signal, SignalMap, load_signal_map
 from .sources import can_blocks, load_dbc, mdf_blocks, rosbag_blocks
 
@@ -36,8 +37,10 @@ BAG_SUFFIXES = (".db3", ".mcap")
 __all__ = [
     "ALIGN_METHODS",
     "FRAMES",
+    "IMU_COLUMNS",
     "Aligner",
     "LogStream",
+    "Mounting",
     "Signal",
     "SignalMap",
     "kind_of",
@@ -134,20 +137,44 @@ class LogStream:
         else:
             blocks = rosbag_blocks(self.path, self.signals)
         aligner = Aligner(self.signals.signals.values(), self.signals.rate_hz, self.chunk_rows)
+        mounting = self.signals.mounting
+        held: list[pd.DataFrame] = []  # the log's beginning, while the mounting is calibrated
         rows = 0
-        for block, watermark in blocks:
-            for column, (t, v) in block.items():
-                if t.size:
-                    aligner.push(column, t, v)
-            if watermark == math.inf:
-                aligner.finish()
-            for chunk in aligner.emit(watermark):
-                rows += len(chunk)
-                yield self._check(chunk, rows - len(chunk))
-        aligner.finish()
-        for chunk in aligner.emit(math.inf, final=True):
+
+        def aligned():
+            for block, watermark in blocks:
+                for column, (t, v) in block.items():
+                    if t.size:
+                        aligner.push(column, t, v)
+                if watermark == math.inf:
+                    aligner.finish()
+                yield from aligner.emit(watermark)
+            aligner.finish()
+            yield from aligner.emit(math.inf, final=True)
+
+        def mounted(chunks):
+            if mounting is None:
+                yield from chunks
+                return
+            for chunk in chunks:
+                if mounting.rot is None:
+                    held.append(chunk)
+                    if chunk["t"].iloc[-1] - held[0]["t"].iloc[0] < CALIBRATION_WINDOW_S:
+                        continue
+                    mounting.find(pd.concat(held, ignore_index=True))
+                    yield from (mounting.apply(c) for c in held)
+                    held.clear()
+                    continue
+                yield mounting.apply(chunk)
+            if held:  # a log shorter than the calibration window
+                mounting.find(pd.concat(held, ignore_index=True))
+                yield from (mounting.apply(c) for c in held)
+
+        for chunk in mounted(aligned()):
             rows += len(chunk)
             yield self._check(chunk, rows - len(chunk))
+        if mounting is not None:
+            self.report["mounting"] = dict(mounting.report)
         self.report["channels"] = aligner.report
         self.report["rate_hz"] = aligner.rate_hz
         self.report["skipped_ticks"] = aligner.skipped

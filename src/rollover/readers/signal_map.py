@@ -33,13 +33,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..logs import COLUMNS, UNITS, LogError
+from .mounting import IMU_COLUMNS, IMU_YZ_RAW, Mounting
 
 ALIGN_METHODS = ("interpolate", "hold")
 FRAMES = ("flu", "frd")
 # columns measured along the IMU's y or z axis: their sign flips between FRD and FLU
 IMU_YZ = ("meas_ay", "meas_yaw_rate")
 _SIGNAL_KEYS = {"channel", "unit", "sign", "rate_hz", "align", "topic", "max_gap_s"}
-_TOP_KEYS = {"frame", "clock", "signals"}
+_TOP_KEYS = {"frame", "clock", "signals", "mounting"}
 
 
 @dataclass(frozen=True)
@@ -96,12 +97,16 @@ class SignalMap:
         The common clock's rate [Hz]; None for the fastest signal's.
     source : str
         Where the map came from, for messages.
+    mounting : Mounting or None
+        The IMU's mounting, when the map feeds the raw three-axis IMU (``imu_*`` columns,
+        :mod:`.mounting`).
     """
 
     signals: dict[str, Signal] = field(default_factory=dict)
     imu_frame: str = "flu"
     rate_hz: float | None = None
     source: str = "signal map"
+    mounting: Mounting | None = None
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "signal map") -> SignalMap:
@@ -127,7 +132,9 @@ class SignalMap:
             raise LogError(f"{source}: a signal map is a TOML table")
         unknown = sorted(set(data) - _TOP_KEYS)
         if unknown:
-            raise LogError(f"{source}: unknown table(s) {', '.join(unknown)}; known: frame, clock, signals")
+            raise LogError(
+                f"{source}: unknown table(s) {', '.join(unknown)}; known: frame, clock, signals, mounting"
+            )
         frame = _table(data, "frame", source)
         clock = _table(data, "clock", source)
         _only(frame, {"imu"}, "[frame]", source)
@@ -140,9 +147,10 @@ class SignalMap:
         signals = {}
         for column, spec in _table(data, "signals", source).items():
             where = f"[signals.{column}]"
-            if column not in COLUMNS or column == "t":
+            if (column not in COLUMNS and column not in IMU_COLUMNS) or column == "t":
                 raise LogError(
-                    f"{source}: {where}: unknown column {column!r}; ours: {', '.join(COLUMNS[1:])}"
+                    f"{source}: {where}: unknown column {column!r}; "
+                    f"ours: {', '.join(COLUMNS[1:] + IMU_COLUMNS)}"
                 )
             if not isinstance(spec, dict):
                 raise LogError(f"{source}: {where} must be a table with a channel")
@@ -159,7 +167,7 @@ class SignalMap:
             topic = spec.get("topic")
             if topic is not None and (not isinstance(topic, str) or not topic):
                 raise LogError(f"{source}: {where}: topic must be a non-empty string")
-            frame_sign = -1.0 if imu == "frd" and column in IMU_YZ else 1.0
+            frame_sign = -1.0 if imu == "frd" and (column in IMU_YZ or column in IMU_YZ_RAW) else 1.0
             signals[column] = Signal(
                 column=column,
                 channel=channel.strip(),
@@ -172,7 +180,22 @@ class SignalMap:
             )
         if not signals:
             raise LogError(f"{source}: no [signals.<column>] tables: the map feeds no column")
-        return cls(signals=signals, imu_frame=imu, rate_hz=rate, source=source)
+        raw = [c for c in IMU_COLUMNS if c in signals]
+        mounting = None
+        if raw or "mounting" in data:
+            if len(raw) != len(IMU_COLUMNS):
+                missing = [c for c in IMU_COLUMNS if c not in signals]
+                raise LogError(
+                    f"{source}: the raw IMU (and a [mounting]) needs all six of {', '.join(IMU_COLUMNS)}; "
+                    f"missing {', '.join(missing)}"
+                )
+            clash = [c for c in ("meas_ay", "meas_roll_rate", "meas_yaw_rate") if c in signals]
+            if clash:
+                raise LogError(f"{source}: {', '.join(clash)} come from the raw IMU here; map them only once")
+            mounting = Mounting.from_dict(
+                _table(data, "mounting", source) or {"rotation_deg": [0, 0, 0]}, source
+            )
+        return cls(signals=signals, imu_frame=imu, rate_hz=rate, source=source, mounting=mounting)
 
 
 def load_signal_map(path: str | Path) -> SignalMap:
