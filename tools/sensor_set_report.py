@@ -29,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "evaluation.md"
 BEGIN, END = "<!-- sensor-sets:begin -->", "<!-- sensor-sets:end -->"
 SETS = ("full", "production")
+RUN_ORDER = ("production", "full")  # the new figures first
 ROWS = [  # (label, key, kind) kind: rate | s | count | score | rel
     ("tip-up detection (first alert before the lift)", "tip_up_detection_rate", "rate"),
     ("rollover warned before the lift", "rollover_warned_before_lift_rate", "rate"),
@@ -59,8 +60,8 @@ def _fmt(value, kind: str) -> str:
     return f"{value:.3f}"
 
 
-def run(out: Path, workers: int | None) -> None:
-    for name in SETS:
+def run(out: Path, workers: int | None, sets=RUN_ORDER) -> None:
+    for name in sets:
         battery = replace(Battery(), sensor_set=name)
         print(f"battery with the {name} sensor set ({battery.size} runs) ...", flush=True)
         runs, summary = run_battery(battery, workers=workers)
@@ -118,10 +119,14 @@ def main() -> None:
         "--workers", type=int, default=None, help="processes for the battery (default every core)"
     )
     ap.add_argument("--from", dest="source", default=None, help="rewrite the section from saved runs in DIR")
+    ap.add_argument("--sets", default=",".join(RUN_ORDER), help="the sets to run (comma-separated)")
+    ap.add_argument("--no-doc", action="store_true", help="run and save, leave docs/evaluation.md alone")
     args = ap.parse_args()
     out = Path(args.source) if args.source else ROOT / "out" / "sensor-sets"
     if not args.source:
-        run(out, args.workers)
+        run(out, args.workers, [s.strip() for s in args.sets.split(",") if s.strip()])
+    if args.no_doc:
+        return
     text = DOC.read_text()
     new = "\n".join(section(out))
     if BEGIN in text:
