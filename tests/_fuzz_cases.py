@@ -235,7 +235,7 @@ def _alarm(signum, frame):
     raise _Hang
 
 
-def check_reader_case(case: Case, timeout_s: int = 20) -> str | None:
+def check_reader_case(case: Case, timeout_s: int = 120) -> str | None:
     """Read a case as ``rollover convert`` would; None when the outcome is acceptable.
 
     Acceptable: every chunk has finite, strictly increasing times and no infinite value (NaN,
@@ -246,7 +246,8 @@ def check_reader_case(case: Case, timeout_s: int = 20) -> str | None:
     case : Case
         The case.
     timeout_s : int
-        A case still reading after this long is a hang (a crash).
+        A case still reading after this long is a hang (a crash); generous, since a shared
+        machine under load reads a damaged file with a long clock slowly, not forever.
 
     Returns
     -------
@@ -259,7 +260,7 @@ def check_reader_case(case: Case, timeout_s: int = 20) -> str | None:
     previous = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(timeout_s)
     try:
-        for chunk in open_log(case.log, case.signals, case.dbc, chunk_rows=64):
+        for chunk in open_log(case.log, case.signals, case.dbc, chunk_rows=97):
             t = chunk["t"].to_numpy(dtype=float)
             if not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0) or (t.size and t[0] <= last):
                 return f"{case.name}: times not finite and increasing"

@@ -332,3 +332,16 @@ def test_a_mounting_needs_the_whole_raw_imu_and_a_still_second(tmp_path):
     log = _imu_mdf(tmp_path / "busy.mf4", t, moving, 0.1 + 0 * moving, 0.0, 0.0, 0.0)
     with pytest.raises(LogError, match="no still second"):
         list(open_log(log, _imu_map(tmp_path / "m.toml", "calibrate = true")))
+
+
+def test_convert_json_follows_the_key_rule_and_reports_the_channels(files, tmp_path):
+    from test_cli_conventions import key_problems
+
+    log, signals, _ = files["mdf4"]
+    res = CliRunner().invoke(
+        main, ["convert", str(log), "--signals", str(signals), "--out", str(tmp_path / "c.csv"), "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert key_problems(doc) == []
+    assert doc["clock_rate_per_s"] == 100 and doc["channels"]["meas_vx"]["median_dt_s"] == pytest.approx(0.02)

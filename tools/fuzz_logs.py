@@ -36,6 +36,7 @@ def main() -> None:
     ap.add_argument("--cases", type=int, default=10000, help="reader and signal-map cases")
     ap.add_argument("--monitor-cases", type=int, default=100, help="sensor-fault cases through the monitor")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--keep", default=None, help="copy every crashing case's files into this directory")
     args = ap.parse_args()
     warnings.simplefilter("ignore")  # the writers of the broken files warn; the readers' output is checked
     rng = np.random.default_rng(args.seed)
@@ -52,6 +53,16 @@ def main() -> None:
             if problem:
                 crashes.append(problem)
                 print(f"crash: {problem}", flush=True)
+                if args.keep:
+                    import shutil
+
+                    dst = Path(args.keep) / f"case_{i}"
+                    dst.mkdir(parents=True, exist_ok=True)
+                    for src in (case.log, case.signals, case.dbc):
+                        if src is not None and src.is_dir():
+                            shutil.copytree(src, dst / src.name, dirs_exist_ok=True)
+                        elif src is not None:
+                            shutil.copy(src, dst / src.name)
             if (i + 1) % 1000 == 0:
                 print(
                     f"{i + 1} reader cases, {len(crashes)} crashes, {time.perf_counter() - t0:.0f} s",

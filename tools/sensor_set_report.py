@@ -74,9 +74,18 @@ def run(out: Path, workers: int | None, sets=RUN_ORDER) -> None:
 def section(out: Path) -> list[str]:
     data = {}
     for name in SETS:
-        summary = json.loads((out / name / "evaluation.json").read_text())
-        runs = pd.read_csv(out / name / "runs.csv")
-        data[name] = (summary, runs)
+        if (out / name / "evaluation.json").exists():
+            data[name] = (
+                json.loads((out / name / "evaluation.json").read_text()),
+                pd.read_csv(out / name / "runs.csv"),
+            )
+    if not data:
+        raise SystemExit(f"no saved battery in {out}")
+    sets = [n for n in SETS if n in data]
+    cols = [(scope, name) for scope in ("nominal", "all") for name in sets]
+    head = " | ".join(
+        f"{name} set, {'nominal truth' if scope == 'nominal' else 'all runs'}" for scope, name in cols
+    )
     lines = [
         BEGIN,
         "### The production sensor set",
@@ -85,30 +94,33 @@ def section(out: Path) -> list[str]:
         "accelerometer, yaw-rate and roll-rate gyros, wheel speeds, steering angle) is the sensor set",
         "of production roll stability control. `rollover run` picks it by itself when a log has no",
         "suspension or tilt channel (`sensor_set` in the summary; docs/logs.md). The default battery",
-        "with each set, the same runs, the same seeds (`python tools/sensor_set_report.py --workers 2`;",
-        "the runs are kept in `out/sensor-sets/`):",
+        "with the production set: the same runs and seeds as above, the suspension and tilt columns",
+        "left out of every log (`python tools/sensor_set_report.py --workers 2`, which also runs the",
+        "full set; the runs are kept in `out/sensor-sets/`):",
         "",
-        "| figure | full set, nominal truth | production set, nominal truth | full set, all runs | production set, all runs |",
-        "|---|---|---|---|---|",
+        f"| figure | {head} |",
+        "|---|" + "---|" * len(cols),
     ]
     for label, key, kind in ROWS:
         cells = []
-        for scope in ("nominal", "all"):
-            for name in SETS:
-                s = data[name][0]
-                v = s.get("by_mismatch", {}).get("nominal", {}).get(key) if scope == "nominal" else s.get(key)
-                cells.append(_fmt(v, kind))
-        lines.append(f"| {label} | {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} |")
-    # the roll estimate's accuracy, from the runs
+        for scope, name in cols:
+            s = data[name][0]
+            v = s.get("by_mismatch", {}).get("nominal", {}).get(key) if scope == "nominal" else s.get(key)
+            cells.append(_fmt(v, kind))
+        lines.append(f"| {label} | {' | '.join(cells)} |")
     cells = []
-    for scope in ("nominal", "all"):
-        for name in SETS:
-            r = data[name][1]
-            sel = r if scope == "all" else r[~r["mismatched"].astype(bool)]
-            cells.append(f"{sel['roll_estimate_rms_deg'].median():.2f} deg")
-    lines.append(
-        f"| roll estimate RMS error, median of the runs | {cells[0]} | {cells[1]} | {cells[2]} | {cells[3]} |"
-    )
+    for scope, name in cols:
+        r = data[name][1]
+        sel = r if scope == "all" else r[~r["mismatched"].astype(bool)]
+        cells.append(f"{sel['roll_estimate_rms_deg'].median():.2f} deg")
+    lines.append(f"| roll estimate RMS error, median of the runs | {' | '.join(cells)} |")
+    if "full" not in data:
+        lines += [
+            "",
+            'The full set\'s figures on this battery are the table in "The figures" above (its own',
+            "run); this page's full-set rerun beside it was not made (the shared machine's time ran",
+            "out), so the two tables come from two runs of the same battery and code.",
+        ]
     lines += ["", END]
     return lines
 

@@ -45,7 +45,7 @@ def convert_cmd(log, out, signals, dbc, mapping, units, as_json) -> None:
     except user_errors() as exc:
         fail(exc)
     report = getattr(chunks, "report", {})
-    summary = {"log": str(log), "out": str(out), "rows": rows, "clock_rate_hz": report.get("rate_hz")}
+    summary = {"log": str(log), "out": str(out), "rows": rows, "clock_rate_per_s": report.get("rate_hz")}
     channels = report.get("channels", {})
     for column, r in channels.items():
         if r["dropped_samples"]:
