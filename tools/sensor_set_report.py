@@ -115,12 +115,7 @@ def section(out: Path) -> list[str]:
         cells.append(f"{sel['roll_estimate_rms_deg'].median():.2f} deg")
     lines.append(f"| roll estimate RMS error, median of the runs | {' | '.join(cells)} |")
     if "full" not in data:
-        lines += [
-            "",
-            'The full set\'s figures on this battery are the table in "The figures" above (its own',
-            "run); this page's full-set rerun beside it was not made (the shared machine's time ran",
-            "out), so the two tables come from two runs of the same battery and code.",
-        ]
+        lines += ["", 'The full set was not run here: its figures are the table in "The figures" above.']
     lines += ["", END]
     return lines
 
