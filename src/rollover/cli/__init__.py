@@ -12,6 +12,7 @@ import click
 from ._common import RolloverGroup
 from .analysis import lyapunov_cmd, observability_cmd, sensors_group
 from .cases import cases_cmd
+from .convert import convert_cmd
 from .estimate import estimate_cg_cmd, estimate_cmd
 from .evaluate import evaluate_cmd
 from .run import run_cmd
@@ -34,6 +35,7 @@ def main() -> None:
 # one line each in ``rollover --help`` (click would cut the first sentence with "...")
 _SHORT_HELP = {
     run_cmd: "The rollover monitor over a sensor log (default: the bundled sample).",
+    convert_cmd: "Any logger's file (MDF, CAN + DBC, ROS 2 bag) to our log.",
     evaluate_cmd: "A scenario battery: detection, false alarms, lead time.",
     sweep_cmd: "A rollover envelope over speed, amplitude, CG, friction, bank.",
     cases_cmd: "Thesis Cases I-V: the thesis's system against ours.",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable
-from dataclasses import asdict, fields
+from dataclasses import fields
 
 import numpy as np
 import pandas as pd
@@ -28,16 +28,17 @@ def status_table(statuses: Iterable[MonitorStatus]) -> pd.DataFrame:
     -------
     pandas.DataFrame
     """
-    rows = [asdict(s) for s in statuses]
-    columns = [f.name for f in fields(MonitorStatus) if f.name != "healthy"]
+    names = [f.name for f in fields(MonitorStatus)]
+    columns = [n for n in names if n != "healthy"]
+    # the instance dicts directly: dataclasses.asdict deep-copies every field (slow at 100 Hz)
+    rows = [s.__dict__ for s in statuses]
     if not rows:
         df = pd.DataFrame({c: pd.Series(dtype=object if c == "level" else float) for c in columns})
         for name in SENSORS:
             df[f"ok_{name}"] = pd.Series(dtype=bool)
         return df.rename(columns={"lateral_acceleration": "ay"})
-    df = pd.DataFrame(rows, columns=[*columns, "healthy"])
-    healthy = np.array([r["healthy"] for r in rows], dtype=bool)
-    df = df.drop(columns="healthy")
+    df = pd.DataFrame({c: [r[c] for r in rows] for c in columns})
+    healthy = np.array([r["healthy"] for r in rows], dtype=bool).reshape(len(rows), len(SENSORS))
     for i, name in enumerate(SENSORS):
         df[f"ok_{name}"] = healthy[:, i]
     return df.rename(columns={"lateral_acceleration": "ay"})
@@ -86,3 +87,87 @@ class BlackBox:
         out = status_table(self.records)
         self.records.clear()
         return out
+
+
+class BlackBoxFile:
+    """The black box on disk: an append-only CSV of every status, flushed as it goes.
+
+    Rows are appended and handed to the operating system (``flush``) at every
+    :meth:`append`; the caller appends at least once a second of samples (``rollover run``
+    does), so a process killed outright (SIGKILL, power kept) loses at most the statuses
+    since the last append. The file is never rewritten: what was flushed stays readable by
+    :func:`read_black_box`, which drops a last line cut short by the kill.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; created (truncated when it exists) with the header on the first append.
+    fsync : bool
+        Also ask the disk to persist every append (survives a power cut; slower).
+    """
+
+    def __init__(self, path, fsync: bool = False):
+        from pathlib import Path
+
+        self.path = Path(path)
+        self.fsync = fsync
+        self._fh = None
+        self._columns: list[str] | None = None
+        self.rows = 0
+
+    def append(self, table: pd.DataFrame) -> None:
+        """Append statuses (a :func:`status_table`, the same columns every time) and flush.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            The statuses.
+        """
+        import os
+
+        if self._fh is None:
+            self._columns = list(table.columns)
+            self._fh = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115 (kept open)
+            self._fh.write(",".join(self._columns) + "\n")
+        if len(table):
+            self._fh.write(table[self._columns].to_csv(header=False, index=False, float_format="%.9g"))
+        self._fh.flush()
+        if self.fsync:
+            os.fsync(self._fh.fileno())
+        self.rows += len(table)
+
+    def close(self) -> None:
+        """Close the file."""
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> BlackBoxFile:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_black_box(path) -> pd.DataFrame:
+    """Read a black box file back, also one whose writer was killed mid-line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file :class:`BlackBoxFile` wrote.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every complete row (a last line without its newline is dropped).
+    """
+    import io
+    from pathlib import Path
+
+    text = Path(path).read_text(encoding="utf-8")
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    if not text:
+        return pd.DataFrame()
+    return pd.read_csv(io.StringIO(text))
