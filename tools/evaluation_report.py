@@ -24,7 +24,7 @@ from rollover import load_vehicle
 from rollover.cases import CASES, case_figure, run_cases
 from rollover.evaluate import Battery, battery_figure, calibration_figure, run_battery, tradeoff_figure
 from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
-from rollover.units import KMH, MPH
+from rollover.units import DEG, KMH, MPH
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,6 +39,9 @@ def _ttr(value: float) -> str:
 
 def _f(x, fmt="{:.2f}"):
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
+
+
+KEPT_SECTIONS = ("sensor-sets",)  # tools/sensor_set_report.py
 
 
 def main() -> None:
@@ -120,7 +123,15 @@ def main() -> None:
         commit = Path(args.baseline_from) / "commit.txt"
         baseline["_commit"] = commit.read_text().strip() if commit.exists() else "?"
     lines = _page(summary_run, cases, battery, summary, runs, bench, checks, baseline)
-    Path(args.out).write_text("\n".join(lines) + "\n")
+    text = "\n".join(lines) + "\n"
+    # sections other generators own (between their markers) are carried over unchanged
+    old = Path(args.out).read_text() if Path(args.out).exists() else ""
+    for name in KEPT_SECTIONS:
+        begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+        if begin in old and end in old and begin not in text:
+            block = begin + old.split(begin, 1)[1].split(end, 1)[0] + end
+            text += "\n" + block + "\n"
+    Path(args.out).write_text(text)
     print(f"wrote {args.out}")
 
 
@@ -203,12 +214,16 @@ def design_checks() -> dict:
     from rollover.monitor import RolloverMonitor, run_over
 
     heights = []
-    for dh in (0.0, 0.10):
+    for dh in (0.0, 0.10):  # a steady turn (informative), then a violent sine with dwell
         tv = sedan.with_changes(body={"cg_height": sedan.body.cg_height + dh})
-        sine = simulate(tv, M.sine_with_dwell(3 * a, duration=8.0), 80 * KMH, dt=1e-3, record_every=10)
-        mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
-        run_over(mon, with_measurements(sine.table, seed=4))
-        heights.append(mon.cg_height)
+        for man, v in (
+            (M.constant_steer(40 * DEG, duration=14.0), 60 * KMH),
+            (M.sine_with_dwell(3 * a, duration=8.0), 80 * KMH),
+        ):
+            run = simulate(tv, man, v, dt=1e-3, record_every=10)
+            mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+            run_over(mon, with_measurements(run.table, seed=4))
+            heights.append(mon.cg_height)
     out["cg_online"] = heights
     return out
 
@@ -299,12 +314,16 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         "  |LTR| reaches 0.7 (below it both are 0), refreshing two members a sample.",
         "- **Levels**: `caution` when P(lift) >= 0.5 or a reachable lift within 0.25 s; `warning`",
         "  when P(rollover) >= 0.3. The thresholds were chosen on the tuning set.",
-        "- CG height online (`cg_height_online`, off by default): Rajamani's RLS on the EKF's roll",
-        "  re-packs the predictor when its estimate moves by more than 1 cm. In a sine with dwell",
-        f"  (3 A, 80 km/h) of the sedan (CG {sedan_cg:.2f} m) it ends at {checks['cg_online'][0]:.3f} m,",
-        f"  and at {checks['cg_online'][1]:.3f} m when the truth's CG is 10 cm higher. It follows a change",
-        "  but carries the roll-plane model's bias against the full car, and that bias is what",
-        "  keeps it off by default.",
+        "- CG height online (`cg_height_online`, off by default): the log estimator's gated RLS",
+        "  (docs/estimation.md: CG above the ground, roll from the suspension sensors, updates",
+        "  only on informative samples) re-packs the predictor when its estimate moves by more",
+        "  than 1 cm and hands its sigma to the ensemble's CG members. On the sedan (CG",
+        f"  {sedan_cg:.2f} m) a 14 s steady turn at 60 km/h ends at {checks['cg_online'][0]:.3f} m, and at",
+        f"  {checks['cg_online'][2]:.3f} m when the truth's CG is 10 cm higher; a violent sine with dwell",
+        "  (3 A, 80 km/h) gives it few informative samples and it holds near the file's value",
+        f"  ({checks['cg_online'][1]:.3f} m and {checks['cg_online'][3]:.3f} m). On the mismatched runs",
+        "  of the battery it changed no figure (docs/estimation.md): their 6 s fishhooks and",
+        "  J-turns carry too few informative samples, so it stays off by default.",
         "- Bank: the inertial tilt asin((a_y - v_x r)/g), using the gyro's own yaw rate, minus the",
         "  EKF's roll relative to the road, low-passed over 1 s. It updates only at quasi-steady",
         "  state (sideslip acceleration < 0.3 m/s^2, yaw acceleration < 0.03 rad/s^2, roll",
