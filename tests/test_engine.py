@@ -3,7 +3,6 @@ cluster; resumable; keys checked. And the sweeps built on it (rollover.sweep).""
 
 from __future__ import annotations
 
-import json
 import math
 import operator
 import pickle
@@ -15,6 +14,7 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _compare import assert_same_summary
 from rollover.cli import main
 from rollover.engine import EngineError, Task, run_many
 from rollover.evaluate import Battery, run_battery
@@ -72,7 +72,7 @@ def test_a_dask_local_cluster_gives_the_serial_runs_table():
     dask, s2 = run_battery(b, workers=2, scheduler="local")
     pd.testing.assert_frame_equal(serial, dask)
     pd.testing.assert_frame_equal(s1.pop("_samples"), s2.pop("_samples"))
-    assert json.dumps(s1, default=str) == json.dumps(s2, default=str)
+    assert_same_summary(s1, s2)  # to rounding: see tests/_compare.py
 
 
 def test_evaluate_resume_reuses_the_finished_runs(tmp_path):

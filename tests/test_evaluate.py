@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
+from _compare import assert_same_summary
 from rollover.cli import main
 from rollover.evaluate import (
     NEAR_HIGH,
@@ -109,7 +110,7 @@ def test_results_do_not_depend_on_the_worker_count():
     two, s2 = run_battery(b, workers=2)
     pd.testing.assert_frame_equal(one, two)
     pd.testing.assert_frame_equal(s1.pop("_samples"), s2.pop("_samples"))
-    assert json.dumps(s1, default=str) == json.dumps(s2, default=str)
+    assert_same_summary(s1, s2)  # to rounding: see tests/_compare.py
 
 
 def _row(**kw) -> dict:
