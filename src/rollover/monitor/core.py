@@ -156,9 +156,9 @@ class RolloverMonitor:
             obs.step(t, z_used, bank)
             dropout = True
         if self.cg_tracker is not None:
-            h = self.cg_tracker.step(t, obs, self.cg_height)
-            if h is not None:
-                self.ensemble.rebuild(h)
+            estimate = self.cg_tracker.step(t, obs, self.cg_height, z_used, bank)
+            if estimate is not None:  # the predictors and the CG members take the estimate and its sigma
+                self.ensemble.rebuild(*estimate)
 
         x_full = obs.full_state(z_used)
         pred = self.predictor

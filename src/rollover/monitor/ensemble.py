@@ -98,13 +98,16 @@ class Ensemble:
         """Whether each member rolls over with the handwheel held (last evaluation)."""
         return self.rolls[:, 0]
 
-    def rebuild(self, cg_height: float) -> None:
+    def rebuild(self, cg_height: float, cg_height_std: float | None = None) -> None:
         """Build the predictors at a CG height.
 
         Parameters
         ----------
         cg_height : float
             CG height [m].
+        cg_height_std : float, optional
+            Standard deviation of the CG height the CG members spread over [m] (the online
+            estimate's sigma); default the settings' ``cg_height_std``.
         """
         s = self.settings
         args = {
@@ -128,7 +131,7 @@ class Ensemble:
         # the state members run on their own predictor, so that the nominal trajectory
         # stays in ``self.nominal`` after the sample (the fan figure, the evaluation)
         self.members_predictor = at(cg_height)
-        d = self.spread * s.cg_height_std
+        d = self.spread * (s.cg_height_std if cg_height_std is None else cg_height_std)
         self.high = at(cg_height + d)
         self.low = at(max(cg_height - d, s.cg_height_estimate.floor(self.vehicle)))
         m = min(self.spread * s.mass_std, 0.9)

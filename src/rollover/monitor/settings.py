@@ -484,7 +484,8 @@ class MonitorSettings:
     bank_time_constant : float
         Low-pass time constant of the bank estimate [s].
     cg_height_online : bool
-        Feed the online CG-height estimate (Rajamani RLS) to the predictor.
+        Feed the online CG-height estimate (the log estimator's RLS on the suspension roll,
+        docs/estimation.md) and its sigma to the predictor and the ensemble's CG members.
     stuck_samples : int
         Identical consecutive readings that mark a sensor stuck.
     max_gap : float
