@@ -233,22 +233,36 @@ def test_sample_log_is_bundled():
 
 
 def test_online_cg_height_follows_a_higher_cg(sedan):
-    """With the online estimate on, a truth whose CG is 10 cm higher moves the predictor's
-    CG height up by most of that, against the same run with the nominal truth. (The
-    absolute value carries the roll-plane model's bias; docs/evaluation.md.)"""
+    """With the online estimate on, a steady turn of a truth whose CG is 10 cm higher than the
+    file's brings the predictor's CG height within 4 % of the truth (the log estimator's RLS on
+    the suspension roll, docs/estimation.md), and the ensemble's CG members spread over the
+    estimate's sigma, narrower than the fixed prior's 5 cm."""
+    from rollover.monitor import run_over
+
+    man = M.constant_steer(40 * DEG, duration=10.0)
+    truth_vehicle = sedan.with_changes(body={"cg_height": sedan.body.cg_height + 0.10})
+    res = simulate(truth_vehicle, man, 60 / 3.6, dt=1e-3, record_every=10)
+    mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+    run_over(mon, with_measurements(res.table, seed=4))
+    assert mon.status.cg_height == mon.cg_height
+    h = truth_vehicle.body.cg_height
+    assert abs(mon.cg_height - h) / h < 0.04
+    sigma = mon.cg_tracker.sigma
+    assert sigma < MonitorSettings().cg_height_std
+    spread = mon.ensemble.spread * sigma
+    assert mon.ensemble.high.vehicle.body.cg_height == pytest.approx(mon.cg_height + spread)
+
+
+def test_online_cg_height_holds_the_file_through_a_violent_maneuver(sedan):
+    """A sine with dwell that lifts wheels carries few informative samples: the online CG
+    stays near the file's (within 5 cm of it) instead of running off."""
     from rollover.monitor import run_over
 
     a = reference_steer_angle(sedan)
-    man = M.sine_with_dwell(3 * a, duration=8.0)
-    heights = []
-    for dh in (0.0, 0.10):
-        truth_vehicle = sedan.with_changes(body={"cg_height": sedan.body.cg_height + dh})
-        res = simulate(truth_vehicle, man, 80 / 3.6, dt=1e-3, record_every=10)
-        mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
-        run_over(mon, with_measurements(res.table, seed=4))
-        assert mon.status.cg_height == mon.cg_height
-        heights.append(mon.cg_height)
-    assert 0.05 < heights[1] - heights[0] < 0.15
+    res = simulate(sedan, M.sine_with_dwell(3 * a, duration=8.0), 80 / 3.6, dt=1e-3, record_every=10)
+    mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+    run_over(mon, with_measurements(res.table, seed=4))
+    assert abs(mon.cg_height - sedan.body.cg_height) < 0.05
 
 
 def test_the_nominal_prediction_survives_the_ensemble(sample_log, suv):

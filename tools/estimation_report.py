@@ -112,6 +112,11 @@ def main() -> None:
             f"| {row['bias_walk']:.3g} | {row['lag']:g} | {row['quantization']:g} |"
         )
     lines.append(SENSORS_NOTE)
+    # the RLS-against-joint-EKF section (tools/cg_method_report.py) is kept as it is
+    old = out.read_text(encoding="utf-8") if out.exists() else ""
+    begin, end = "<!-- cg-method-comparison -->", "<!-- /cg-method-comparison -->"
+    if begin in old and end in old:
+        lines.append("\n" + old[old.index(begin) : old.index(end) + len(end)])
     out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {out}")
 

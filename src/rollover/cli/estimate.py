@@ -131,9 +131,18 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
     callback=table_path,
     help="Estimates (.csv or .parquet).",
 )
+@click.option(
+    "--method",
+    type=click.Choice(["rls", "joint-ekf"]),
+    default="rls",
+    show_default=True,
+    help="rls: the gated recursive least squares (fast, the default); joint-ekf: the full-car EKF "
+    "with the CG height and the mass as augmented states (about 100x slower; docs/estimation.md "
+    "compares them). --formulation, --forgetting and --min-ay apply to rls only.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cg_cmd(
-    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, out, as_json
+    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, method, out, as_json
 ) -> None:
     """Estimate the CG height above the ground online from a sensor LOG (Rajamani section V).
 
@@ -173,13 +182,24 @@ def estimate_cg_cmd(
         data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             mass = estimate_mass(data, vehicle)
-            est = estimate_cg_height(
-                data,
-                vehicle,
-                settings,
-                bank=None if bank is None else math.radians(bank),
-                mass=mass["mass"].to_numpy(),
-            )
+            bank_rad = None if bank is None else math.radians(bank)
+            if method == "joint-ekf":
+                from ..estimation.joint import estimate_cg_height_joint
+
+                # the joint filter takes the mass estimate's final value as its mass prior
+                prior_vehicle = vehicle
+                if prior is not None:
+                    prior_vehicle = vehicle.with_changes(body={"cg_height": prior})
+                est = estimate_cg_height_joint(
+                    data,
+                    prior_vehicle,
+                    bank=bank_rad,
+                    mass=float(mass["mass"].iloc[-1]),
+                    mass_sigma=float(mass["mass_sigma"].iloc[-1]),
+                )
+                mass = mass.assign(mass=est["mass"].to_numpy(), mass_sigma=est["mass_sigma"].to_numpy())
+            else:
+                est = estimate_cg_height(data, vehicle, settings, bank=bank_rad, mass=mass["mass"].to_numpy())
             est["mass"] = mass["mass"].to_numpy()
             est["mass_sigma"] = mass["mass_sigma"].to_numpy()
             est.attrs["mass_informative_s"] = float(
