@@ -112,11 +112,12 @@ def main() -> None:
             f"| {row['bias_walk']:.3g} | {row['lag']:g} | {row['quantization']:g} |"
         )
     lines.append(SENSORS_NOTE)
-    # the RLS-against-joint-EKF section (tools/cg_method_report.py) is kept as it is
+    # kept as they are: tools/cg_method_report.py's section and the monitor's battery comparison
     old = out.read_text(encoding="utf-8") if out.exists() else ""
-    begin, end = "<!-- cg-method-comparison -->", "<!-- /cg-method-comparison -->"
-    if begin in old and end in old:
-        lines.append("\n" + old[old.index(begin) : old.index(end) + len(end)])
+    for marker in ("cg-method-comparison", "cg-online-monitor"):  # the other generators' sections
+        begin, end = f"<!-- {marker} -->", f"<!-- /{marker} -->"
+        if begin in old and end in old:
+            lines.append("\n" + old[old.index(begin) : old.index(end) + len(end)])
     out.write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(f"wrote {out}")
 
