@@ -212,8 +212,21 @@ def test_online_cg_height_stays_a_valid_vehicle(suv):
     log = log.drop(index=range(30, 90)).reset_index(drop=True)
     out = replay(log, suv, MonitorSettings(cg_height_online=True))
     floor = suv.body.mount_below_cg + 0.01
-    assert out["cg_height"].min() == pytest.approx(floor)  # it did reach the floor
     assert (out["cg_height"] >= floor - 1e-12).all()
+    # the gated estimator (issue 12) no longer runs wild on this log; the clamp still holds
+    # an estimate forced below the mounts
+    from rollover.estimation.cg_height import THETA, UPDATES
+    from rollover.monitor.cg_height import CgHeightTracker
+    from rollover.monitor.settings import CgHeightSettings
+
+    tracker = CgHeightTracker(suv, CgHeightSettings())
+    tracker.estimator.state[THETA], tracker.estimator.state[UPDATES] = 0.05, 1000.0
+
+    class _Still:
+        roll = roll_rate = lateral_acceleration = 0.0
+
+    h, sigma = tracker.step(0.0, _Still(), suv.body.cg_height)
+    assert h == pytest.approx(floor) and sigma > 0
 
 
 # -- noise by name -------------------------------------------------------------------------------
