@@ -154,7 +154,7 @@ def design_checks() -> dict:
     suv = load_vehicle(SAMPLE_VEHICLE)
     # 1. the wheel-spin eigenvalues on a J-turn and what they do to a 10 ms prediction
     a = reference_steer_angle(sedan)
-    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 * KMH, duration=5.0)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 * KMH, duration=5.0, dt=1e-3)
     k = 800
     x = truth.table[list(FC.STATE_NAMES)].iloc[k].to_numpy()
     hw = float(truth.table["handwheel"].iloc[k])
@@ -486,13 +486,24 @@ def _frontier(s, by, runs) -> list[str]:
         " The nominal nuisance is the ensemble's spread (its CG, mass and friction priors) meeting"
         " runs that miss the lift by a few per cent of load."
     )
+    nl_nom = thr[thr["two_wheel_lift"].isna() & ~thr["mismatched"]]
+    informed_nom = (
+        nl_nom[nl_nom["informed_oracle_first_lift"].notna()]
+        if "informed_oracle_first_lift" in nl_nom
+        else nl_nom.iloc[:0]
+    )
+    nom_alerts = len(informed_nom)
+    close_alerts = int((informed_nom["peak_abs_ltr"] >= 0.98).sum())
     if mis.get("informed_oracle_nuisance_rate") is not None:
         L.append(
             "- The *informed* oracle is the floor of any predictor on the nominal vehicle: it starts"
             " from the true state and is told the driver's actual handwheel over the horizon, so"
             " neither the estimate nor the driver's next input is unknown, only the vehicle. It"
             f" alerts in {_pct(nom.get('informed_oracle_nuisance_rate'))} of the nominal no-lift runs"
-            f" (lead median {_secs(nom.get('informed_oracle_lead_time_median_s'))}) and in"
+            f" (lead median {_secs(nom.get('informed_oracle_lead_time_median_s'))}; {close_alerts} of those"
+            f" {nom_alerts} runs came within 2 % of the lift, peak |LTR| >= 0.98, a margin the"
+            " predictor's own approximations match: free-rolling wheels, a 10 ms Heun step, the"
+            " handwheel in six breakpoints) and in"
             f" {_pct(mis.get('informed_oracle_nuisance_rate'))} of the mismatched ones (lead median"
             f" {_secs(mis.get('informed_oracle_lead_time_median_s'))}, tip-up detection"
             f" {_pct(mis.get('informed_oracle_tip_up_detection_rate'))}). With mismatch the 2 % goal is"
