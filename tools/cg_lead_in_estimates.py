@@ -1,12 +1,16 @@
 """The battery lead-in's CG-height estimates against the mismatched truths, seed by seed (docs/estimation.md).
 
-Run: python tools/cg_lead_in_estimates.py [SEEDS...]   (default seeds 1-8)
+Run: python tools/cg_lead_in_estimates.py [--lead-in normal|speed-change] [SEEDS...]   (default seeds 1-8)
 
 For each default-battery vehicle and seed: the drawn truth's CG height, roll-stiffness factor and
 payload; the regression's estimate and sigma a 30 s lead-in (``rollover.evaluate.lead_in_prior``)
 hands to the run's monitor; and what the run's monitor makes of it with the default
 ``cg_height_estimate.combine`` (:attr:`rollover.monitor.cg_height.CgHeightTracker.posterior`: the
 regression's output read as h (m / m_file) (k_file / k) and combined with the priors of the three).
+With ``--lead-in speed-change`` (the default) the lead-in ends with a straight slow-down and
+speed-up (``rollover.normal_driving.stop_and_go``) and the table adds the pitch regression's CG
+height at the file's mass (``rollover.estimation.pitch``), which the combination takes too;
+``--lead-in normal`` is the curves-only drive (no pitch information).
 Runs no battery: the lead-in depends on the vehicle and the seed only.
 """
 
@@ -22,14 +26,19 @@ from rollover.monitor import MonitorSettings, RolloverMonitor
 
 
 def main() -> None:
-    seeds = [int(s) for s in sys.argv[1:]] or list(range(1, 9))
-    battery = Battery(lead_in="normal", lead_in_s=30.0, monitor={"cg_height_online": True})
+    args = sys.argv[1:]
+    kind = "speed-change"
+    if args[:1] == ["--lead-in"]:
+        kind, args = args[1], args[2:]
+    seeds = [int(s) for s in args] or list(range(1, 9))
+    battery = Battery(lead_in=kind, lead_in_s=30.0, monitor={"cg_height_online": True})
     settings = MonitorSettings(cg_height_online=True)
+    print(f"lead-in: {kind}, 30 s\n")
     print(
         "| vehicle | seed | truth CG [m] | roll stiffness factor | payload [kg] | h m/m_file k_file/k [m] "
-        "| regression [m] | sigma [m] | error [%] | within 3 sigma "
+        "| regression [m] | sigma [m] | error [%] | within 3 sigma | pitch: h m/m_file [m] | pitch [m] "
         "| combined [m] | sigma [m] | error [%] | within 3 sigma | mass factor | stiffness factor |"
-        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     raw_in = post_in = total = 0
     err_file, err_raw, err_post = [], [], []
@@ -49,10 +58,12 @@ def main() -> None:
             err_post.append(err_c / truth)
             # what steady cornering sees with the file's mass and roll stiffness: m a_y h = k roll
             seen = truth * (nominal.body.mass + draw.payload) / nominal.body.mass / draw.roll_stiffness_factor
+            pitch_seen = truth * (nominal.body.mass + draw.payload) / nominal.body.mass
+            pitch = "-" if prior.pitch_cg_height is None else f"{prior.pitch_cg_height:.3f}"
             print(
                 f"| {name} | {seed} | {truth:.3f} | {draw.roll_stiffness_factor:.3f} | {draw.payload:.0f} "
                 f"| {seen:.3f} | {prior.cg_height:.3f} | {prior.sigma:.3f} | {100 * err / truth:+.1f} "
-                f"| {'yes' if ok else 'no'} | {post.cg_height:.3f} | {post.sigma:.3f} "
+                f"| {'yes' if ok else 'no'} | {pitch_seen:.3f} | {pitch} | {post.cg_height:.3f} | {post.sigma:.3f} "
                 f"| {100 * err_c / truth:+.1f} | {'yes' if ok_c else 'no'} | {post.mass_factor:.3f} "
                 f"| {post.roll_stiffness_factor:.3f} |"
             )

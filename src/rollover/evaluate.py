@@ -37,7 +37,7 @@ from .mismatch import MismatchDraw, MismatchError, MismatchSpec
 from .mismatch import draw as mismatch_draw
 from .models import full_car as FC
 from .monitor import SENSOR_SETS, CgHeightPrior, MonitorSettings, RolloverMonitor, not_fitted
-from .normal_driving import LEAD_IN_SPEED, lead_in, scenarios
+from .normal_driving import LEAD_IN_SPEED, lead_in, scenarios, stop_and_go
 from .normal_driving import build as build_normal
 from .prediction import N_STEER_BREAKS, FastPredictor
 from .procedures import build
@@ -74,7 +74,7 @@ def near_threshold(factor: float) -> bool:
     return bool(abs(factor - 1.0) <= NEAR + 1e-9)
 
 
-LEAD_INS = ("none", "normal")  # the battery's lead-in drives
+LEAD_INS = ("none", "normal", "speed-change")  # the battery's lead-in drives
 LEAD_IN_MIN, LEAD_IN_MAX = 5.0, 600.0  # s: the lead-in's length
 
 
@@ -119,11 +119,13 @@ class Battery:
         The monitor's sensors (``rollover.monitor.SENSOR_SETS``): ``full`` (every channel) or
         ``production`` (the ESC cluster: no suspension or tilt sensors).
     lead_in : str
-        ``"none"`` or ``"normal"``: before each run the same truth drives ``lead_in_s`` of
-        ordinary driving (:func:`rollover.normal_driving.lead_in`), its log runs through the
-        monitor's estimators and, with ``cg_height_online``, the CG-height estimate and its
-        sigma start the run's monitor (:func:`lead_in_prior`); without it the monitor keeps
-        the file's CG height and the lead-in is not driven.
+        ``"none"``, ``"normal"`` or ``"speed-change"``: before each run the same truth drives
+        ``lead_in_s`` of ordinary driving (:func:`rollover.normal_driving.lead_in`; with
+        ``"speed-change"`` followed by a straight slow-down and speed-up,
+        :func:`rollover.normal_driving.stop_and_go`), its log runs through the monitor's
+        estimators and, with ``cg_height_online``, the CG-height estimate and its sigma start
+        the run's monitor (:func:`lead_in_prior`); without it the monitor keeps the file's CG
+        height and the lead-in is not driven.
     lead_in_s : float
         Length of the lead-in drive [s], in [``LEAD_IN_MIN``, ``LEAD_IN_MAX``].
     """
@@ -202,8 +204,8 @@ class Battery:
         - ``duration_s`` (or ``duration``): simulated time a run [s];
         - ``min_speed_kmh``, ``max_speed_kmh``: search range of the critical speed [km/h];
         - ``[monitor]``: ``rollover.monitor.MonitorSettings`` fields;
-        - ``lead_in`` (``"none"`` or ``"normal"``) and ``lead_in_s``: the drive before each
-          run (:attr:`Battery.lead_in`); ``lead_in_s`` needs ``lead_in = "normal"``.
+        - ``lead_in`` (``"none"``, ``"normal"`` or ``"speed-change"``) and ``lead_in_s``: the
+          drive before each run (:attr:`Battery.lead_in`); ``lead_in_s`` needs a lead-in.
 
         The old ``min_speed`` / ``max_speed`` (m/s) are refused with a message naming the new
         keys, so a speed's unit is never guessed.
@@ -298,7 +300,9 @@ class Battery:
                 value = float(value) * KMH if key.endswith("_kmh") else float(value)
             kwargs[name] = value
         if "lead_in_s" in kwargs and kwargs.get("lead_in", "none") == "none":
-            raise BatteryError(f'{path}: lead_in_s needs lead_in = "normal" (without it there is no lead-in)')
+            raise BatteryError(
+                f'{path}: lead_in_s needs lead_in = "normal" or "speed-change" (without it there is no lead-in)'
+            )
         try:
             battery = cls(**kwargs)
         except BatteryError as exc:
@@ -658,11 +662,25 @@ def lead_in_prior(spec: RunSpec, battery: Battery) -> CgHeightPrior:
         res.table, seed=lead_in_seed(spec.seed), mounting=None if draw.is_nominal else draw.mounting()
     )
     log = log.drop(columns=[f"meas_{c}" for c in not_fitted(SENSOR_SETS[battery.sensor_set])])
+    logs = [log]
+    if battery.lead_in == "speed-change":
+        # then straight: slow down and speed up again (the pitch the CG estimate learns from)
+        man = stop_and_go(nominal)
+        res = simulate(
+            draw.vehicle(nominal), man, LEAD_IN_SPEED, road, duration=man.duration, record_interval=0.01
+        )
+        more = with_measurements(
+            res.table, seed=lead_in_seed(spec.seed) + 1, mounting=None if draw.is_nominal else draw.mounting()
+        )
+        more = more.drop(columns=[f"meas_{c}" for c in not_fitted(SENSOR_SETS[battery.sensor_set])])
+        more["t"] = more["t"] + float(log["t"].iloc[-1]) + 0.01
+        logs.append(more)
     mon = RolloverMonitor(nominal, settings)
-    t = log["t"].to_numpy()
-    z_all = S.measurement_matrix(log)
-    for k in range(len(t)):
-        mon.observe(float(t[k]), z_all[k])
+    for part in logs:
+        t = part["t"].to_numpy()
+        z_all = S.measurement_matrix(part)
+        for k in range(len(t)):
+            mon.observe(float(t[k]), z_all[k])
     prior = mon.cg_height_prior
     _LEAD_IN_CACHE[key] = prior
     return prior

@@ -28,7 +28,9 @@ import numpy as np
 from . import maneuvers as M
 from .driver import profile
 from .road import Road
+from .params import pack
 from .simulate import simulate
+from .tire import effective_radius
 from .units import DEG, GRAVITY, KMH
 from .vehicle import Vehicle
 
@@ -344,6 +346,62 @@ def lead_in(vehicle: Vehicle, duration: float, speed: float = LEAD_IN_SPEED) -> 
         description=(
             f"{duration:g} s of ordinary driving at {speed / KMH:.0f} km/h:"
             " curves at 0.3 and 0.4 g, lane changes at 0.3 g"
+        ),
+    )
+
+
+STOP_AND_GO_BRAKE = 3.0  # m/s^2: the stop-and-go drive's deceleration (about 0.3 g)
+STOP_AND_GO_DRIVE = 2.0  # m/s^2: ... and its acceleration back
+STOP_AND_GO_DROP = 7.5  # m/s: the speed it sheds and regains
+
+
+def stop_and_go(vehicle: Vehicle) -> M.Maneuver:
+    """A straight slow-down and speed-up: what a drive with braking and acceleration teaches.
+
+    Straight ahead, no speed hold: 1 s coasting, the brakes applied over 0.3 s to decelerate
+    the vehicle file's car at 3 m/s^2 until it has shed 7.5 m/s, 1 s coasting, then the drive
+    torque applied over 0.3 s to accelerate it at 2 m/s^2 until the speed is back, 1.5 s
+    coasting. The torques are sized on ``vehicle`` (the mass with the wheels' spin inertia), so
+    a heavier truth slows and speeds up less. The pitch it causes separates the CG height from
+    the roll stiffness (:class:`rollover.estimation.pitch.PitchCgHeight`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle the torques are sized on (the monitor's nominal vehicle).
+
+    Returns
+    -------
+    Maneuver
+    """
+    p = pack(vehicle)
+    # the rolling radius at the static loads (the tire force is the torque over it)
+    radius = float(np.mean([effective_radius(p, load) for load in vehicle.static_loads]))
+    inertia = vehicle.body.mass * radius + 4.0 * vehicle.tire.wheel_inertia / radius  # torque per m/s^2
+    ramp = 0.3
+    brake_hold = STOP_AND_GO_DROP / STOP_AND_GO_BRAKE - ramp  # the ramps' halves make up for each other
+    drive_hold = STOP_AND_GO_DROP / STOP_AND_GO_DRIVE - ramp
+    b0 = 1.0
+    b1 = b0 + ramp + brake_hold + ramp
+    d0 = b1 + 1.0
+    d1 = d0 + ramp + drive_hold + ramp
+    brake = profile([0.0, b0, b0 + ramp, b1 - ramp, b1], [0.0, 0.0, 1.0, 1.0, 0.0]) * [
+        [1.0],
+        [inertia * STOP_AND_GO_BRAKE],
+    ]
+    drive = profile([0.0, d0, d0 + ramp, d1 - ramp, d1], [0.0, 0.0, 1.0, 1.0, 0.0]) * [
+        [1.0],
+        [inertia * STOP_AND_GO_DRIVE],
+    ]
+    return M.Maneuver(
+        "stop-and-go",
+        brake=profile(*brake),
+        drive=profile(*drive),
+        speed_hold=False,
+        duration=float(d1 + 1.5),
+        description=(
+            f"straight: {STOP_AND_GO_BRAKE:g} m/s^2 braking, {STOP_AND_GO_DRIVE:g} m/s^2 back"
+            f" ({STOP_AND_GO_DROP:g} m/s each way)"
         ),
     )
 

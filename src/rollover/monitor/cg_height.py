@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ..estimation import signals as S
 from ..estimation.cg_height import CgHeightEstimator, RlsSettings
+from ..estimation.pitch import PitchCgHeight, PitchGeometry
 from ..estimation.runner import (
     cg_height_bounds,
     effective_roll_damping,
@@ -61,11 +63,19 @@ class CgHeightPrior:
     updates : int or None
         Recursive-least-squares updates behind it; None: a trusted value (counts as the
         ``cg_height_estimate.min_updates`` gate passed).
+    pitch_cg_height : float or None
+        The pitch regression's CG height at the file's mass, m h / m_file [m]
+        (:class:`rollover.estimation.pitch.PitchCgHeight`); None: the drive had no braking or
+        acceleration to learn from.
+    pitch_sigma : float or None
+        Its standard deviation [m].
     """
 
     cg_height: float
     sigma: float
     updates: int | None = None
+    pitch_cg_height: float | None = None
+    pitch_sigma: float | None = None
 
     def __post_init__(self):
         h, s = self.cg_height, self.sigma
@@ -79,6 +89,19 @@ class CgHeightPrior:
         u = self.updates
         if u is not None and (isinstance(u, bool) or not isinstance(u, int) or u < 0):
             raise MonitorError(f"cg_height_prior: updates must be an integer >= 0 or None, got {u!r}")
+        hp, sp = self.pitch_cg_height, self.pitch_sigma
+        if (hp is None) != (sp is None):
+            raise MonitorError(
+                "cg_height_prior: pitch_cg_height and pitch_sigma go together (both or neither)"
+            )
+        if hp is not None:
+            for name, v in (("pitch_cg_height", hp), ("pitch_sigma", sp)):
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise MonitorError(f"cg_height_prior: {name} must be a finite number, got {v!r}")
+            if not 0.0 < hp < 5.0:
+                raise MonitorError(f"cg_height_prior: pitch_cg_height must be in (0, 5) m, got {hp!r}")
+            if not 0.0 < sp <= 1.0:
+                raise MonitorError(f"cg_height_prior: pitch_sigma must be in (0, 1] m, got {sp!r}")
 
     @classmethod
     def coerce(cls, value) -> CgHeightPrior | None:
@@ -135,23 +158,29 @@ def combine(
     payload_height: float,
     model_std: float = 0.0,
     axis: float = 0.0,
+    pitch: float = math.nan,
+    pitch_sigma: float = math.inf,
+    pitch_exponent: float = 0.5,
+    pitch_model_std: float = 0.01,
 ) -> CgHeightPosterior:
-    """The CG height, mass and roll stiffness after the regression's output, from their priors.
+    """The CG height, mass and roll stiffness after the regressions' outputs, from their priors.
 
     Steady roll balances the roll moment m a_y h_R against the roll stiffness k times the
     roll: told the file's mass and stiffness, the regression identifies the product
     p = h_R mu / kappa (h_R the CG height above the roll axis, mu = m / m_file,
-    kappa = k / k_file), not h_R. In logs, log p = log h_R + log mu - log kappa is linear, so
-    with Gaussian priors on the three logs (the CG height's and the mass's coupled through a
-    payload placed ``payload_height`` above the CG) the posterior is a Kalman update on one
-    scalar observation. The CG height's posterior moves only as far as the product's
-    information and the other two priors allow; with no information (an infinite
-    ``seen_sigma``) it is the prior.
+    kappa = k / k_file), not h_R. The pitch under braking and acceleration
+    (:class:`rollover.estimation.pitch.PitchCgHeight`) balances m a_x h against the springs
+    alone, which the anti-roll bars do not stiffen: it identifies h mu^(1 - beta) (beta the
+    springs' load exponent, :func:`rollover.estimation.pitch.spring_load_exponent`), without
+    kappa. In logs both are linear in (log h_R, log mu, log kappa), so with Gaussian priors on
+    the three logs (the CG height's and the mass's coupled through a payload placed
+    ``payload_height`` above the CG) the posterior follows from one Kalman update per
+    observation. With no information (an infinite sigma) an observation changes nothing.
 
     Parameters
     ----------
     seen : float
-        The regression's CG height above the ground [m] (the file's mass and stiffness).
+        The roll regression's CG height above the ground [m] (the file's mass and stiffness).
     seen_sigma : float
         Its standard deviation [m] (inf: no information).
     nominal : float
@@ -166,9 +195,17 @@ def combine(
         Height above the CG at which a payload sits [m]; a payload of a share dmu of the
         mass raises the CG by about payload_height dmu.
     model_std : float
-        Relative standard deviation of what else moves the output [-].
+        Relative standard deviation of what else moves the roll regression's output [-].
     axis : float
         Roll-axis height above the ground [m].
+    pitch : float
+        The pitch regression's CG height at the file's mass, m h / m_file [m] (NaN: none).
+    pitch_sigma : float
+        Its standard deviation [m] (inf: no information).
+    pitch_exponent : float
+        The springs' load exponent beta [-].
+    pitch_model_std : float
+        Relative standard deviation of what else moves the pitch regression's output [-].
 
     Returns
     -------
@@ -178,20 +215,37 @@ def combine(
     h0 = nominal - axis
     if not (h0 > 0.0 and seen - axis > 0.0):
         raise MonitorError(f"combine: CG heights must lie above the roll axis, got {nominal!r} and {seen!r}")
-    if not math.isfinite(seen_sigma):
-        return CgHeightPosterior(nominal, cg_height_std)
-    # states log(h_R / h0), log mu, log kappa; the observation log(p / h0) = [1, 1, -1] . x
+    # states log(h_R / h0), log mu, log kappa
     var_h, var_m, var_k = (cg_height_std / h0) ** 2, mass_std**2, roll_stiffness_std**2
     cov_hm = min(payload_height * var_m / h0, 0.95 * math.sqrt(var_h * var_m))  # the payload's lift
-    p_h, p_m, p_k = var_h + cov_hm, cov_hm + var_m, -var_k  # prior covariance times the row
-    total = p_h + p_m - p_k + (seen_sigma / (seen - axis)) ** 2 + model_std**2
-    if not total > 0.0:  # nothing unknown and an exact regression: nothing to update
+    x = np.zeros(3)
+    cov = np.array([[var_h, cov_hm, 0.0], [cov_hm, var_m, 0.0], [0.0, 0.0, var_k]])
+    observations = []
+    if math.isfinite(seen_sigma):
+        rel = seen_sigma / (seen - axis)
+        observations.append((np.array([1.0, 1.0, -1.0]), math.log((seen - axis) / h0), rel**2 + model_std**2))
+    if math.isfinite(pitch) and pitch > 0.0 and math.isfinite(pitch_sigma):
+        # log(m h / (m_file nominal)) with h = axis + h_R: linear in log h_R near the prior
+        row = np.array([h0 / nominal, 1.0 - pitch_exponent, 0.0])
+        rel = pitch_sigma / pitch
+        observations.append((row, math.log(pitch / nominal), rel**2 + pitch_model_std**2))
+    for row, y, noise in observations:
+        pc = cov @ row
+        total = float(row @ pc) + noise
+        if not total > 0.0:  # nothing unknown and an exact regression: nothing to update
+            continue
+        x = x + pc * ((y - float(row @ x)) / total)
+        cov = cov - np.outer(pc, pc) / total
+    h_r = h0 * math.exp(x[0])
+    sigma = h_r * math.sqrt(max(cov[0, 0], 0.0))
+    if not observations:
         return CgHeightPosterior(nominal, cg_height_std)
-    y = math.log((seen - axis) / h0)
-    x_h, x_m, x_k = (p_h / total * y, p_m / total * y, p_k / total * y)
-    var_post = max(var_h - p_h * p_h / total, 0.0)
-    h_r = h0 * math.exp(x_h)
-    return CgHeightPosterior(axis + h_r, h_r * math.sqrt(var_post), math.exp(x_m), math.exp(x_k))
+    return CgHeightPosterior(axis + h_r, sigma, math.exp(x[1]), math.exp(x[2]))
+
+
+@lru_cache(maxsize=16)
+def _pitch_geometry(vehicle: Vehicle) -> PitchGeometry:
+    return PitchGeometry.from_vehicle(vehicle)
 
 
 class CgHeightTracker:
@@ -248,6 +302,12 @@ class CgHeightTracker:
         self.tracks = (b.track_front, b.track_rear)
         self.stops = (rls.max_travel_share * s.bump_travel, rls.max_travel_share * s.rebound_travel)
         self.sigma = math.inf
+        self.pitch: PitchCgHeight | None = None
+        if settings.combine and settings.pitch:
+            pitch_prior = None
+            if prior is not None and prior.pitch_cg_height is not None:
+                pitch_prior = (prior.pitch_cg_height, prior.pitch_sigma)
+            self.pitch = PitchCgHeight(_pitch_geometry(vehicle), prior=pitch_prior)
 
     @property
     def updates(self) -> int:
@@ -255,9 +315,27 @@ class CgHeightTracker:
         return self.prior_updates + self.estimator.updates
 
     @property
-    def ready(self) -> bool:
-        """Whether the estimate has passed the ``min_updates`` gate (the predictors take it)."""
+    def roll_ready(self) -> bool:
+        """Whether the roll regression has passed the ``min_updates`` gate."""
         return self.updates >= self.settings.min_updates
+
+    @property
+    def pitch_estimate(self) -> tuple[float, float]:
+        """The pitch regression's CG height at the file's mass [m] and its sigma [m] (NaN and
+        inf without pitch information)."""
+        if self.pitch is None:
+            return math.nan, math.inf
+        h, sigma = self.pitch.estimate
+        return (h, sigma) if math.isfinite(h) and math.isfinite(sigma) else (math.nan, math.inf)
+
+    @property
+    def ready(self) -> bool:
+        """Whether the estimate has passed the ``min_updates`` gate (the predictors take it):
+        the roll regression's, or with ``pitch`` as many pitch updates."""
+        if self.roll_ready:
+            return True
+        prior_pitch = self.pitch is not None and self.pitch._prior is not None
+        return self.pitch is not None and (prior_pitch or self.pitch.updates >= self.settings.min_updates)
 
     @property
     def estimate(self) -> tuple[float, float]:
@@ -279,9 +357,10 @@ class CgHeightTracker:
         s = self.settings
         if not s.combine:
             return CgHeightPosterior(h, sigma)
+        pitch, pitch_sigma = self.pitch_estimate
         post = combine(
             h,
-            sigma,
+            sigma if self.roll_ready else math.inf,
             self.nominal,
             self.cg_height_std,
             self.mass_std,
@@ -289,6 +368,10 @@ class CgHeightTracker:
             s.payload_height,
             s.model_std,
             self.axis,
+            pitch=pitch,
+            pitch_sigma=pitch_sigma,
+            pitch_exponent=self.pitch.geometry.load_exponent if self.pitch is not None else 0.5,
+            pitch_model_std=s.pitch_model_std,
         )
         clamped = min(max(post.cg_height, self.floor), s.max_height)
         return CgHeightPosterior(clamped, post.sigma, post.mass_factor, post.roll_stiffness_factor)
@@ -302,7 +385,12 @@ class CgHeightTracker:
         CgHeightPrior
         """
         h, sigma = self.estimate
-        return CgHeightPrior(float(h), float(sigma), self.updates)
+        pitch, pitch_sigma = self.pitch_estimate
+        if not (math.isfinite(pitch) and 0.0 < pitch < 5.0):
+            return CgHeightPrior(float(h), float(sigma), self.updates)
+        return CgHeightPrior(
+            float(h), float(sigma), self.updates, float(pitch), float(min(max(pitch_sigma, 1e-6), 1.0))
+        )
 
     def suspension_roll(self, z: np.ndarray) -> float:
         """Body roll from the four suspension deflections (NaN when one is missing).
@@ -349,6 +437,8 @@ class CgHeightTracker:
         """
         s = self.settings
         roll, rate, a_y = obs.roll, obs.roll_rate, obs.lateral_acceleration
+        if self.pitch is not None and z is not None:
+            self.pitch.step(t, z[S.VX], [z[i] for i in _SUSPENSION], z[S.AY])
         near_stops = False
         if z is not None:
             roll_susp = self.suspension_roll(z)

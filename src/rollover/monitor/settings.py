@@ -307,6 +307,15 @@ class CgHeightSettings:
     model_std : float
         Relative standard deviation of what else moves the regression's output (roll
         inertia, damping, tires, IMU tilt) besides the product [-].
+    pitch : bool
+        With ``combine``, also take the CG height the pitch under braking and acceleration
+        gives (:class:`rollover.estimation.pitch.PitchCgHeight`: the springs' front-rear load
+        transfer against the wheel-speed derivative, m h without the roll stiffness), which
+        separates the CG height from the roll stiffness. Needs the four suspension
+        deflections and the wheel speed.
+    pitch_model_std : float
+        Relative standard deviation of what else moves the pitch regression's output
+        (dampers, the pitch mode, wheel slip) [-].
     """
 
     min_updates: int = 50
@@ -318,6 +327,8 @@ class CgHeightSettings:
     roll_stiffness_std: float = 0.115
     payload_height: float = 0.6
     model_std: float = 0.03
+    pitch: bool = True
+    pitch_model_std: float = 0.01
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
@@ -335,6 +346,9 @@ class CgHeightSettings:
         _number("cg_height_estimate.roll_stiffness_std", self.roll_stiffness_std, hi=0.5, lo_closed=True)
         _number("cg_height_estimate.payload_height", self.payload_height, hi=2.0, lo_closed=True)
         _number("cg_height_estimate.model_std", self.model_std, hi=0.5, lo_closed=True)
+        if not isinstance(self.pitch, bool):
+            raise MonitorError(f"cg_height_estimate.pitch must be true or false, got {self.pitch!r}")
+        _number("cg_height_estimate.pitch_model_std", self.pitch_model_std, hi=0.5, lo_closed=True)
 
     def floor(self, vehicle: Vehicle) -> float:
         """The lowest CG height a predictor of this vehicle takes [m].

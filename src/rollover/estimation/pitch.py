@@ -1,0 +1,326 @@
+"""The CG height from the pitch under braking and acceleration: the longitudinal load transfer
+the springs carry, against the longitudinal acceleration.
+
+Why pitch: steady roll balances m a_y h against the roll stiffness, which the anti-roll bars
+set and a vehicle file may not know; the pitch moment m a_x h is carried by the springs alone
+(an anti-roll bar twists only when the two wheels of an axle move apart), whose rates the file
+does know. So the front-rear spring-force transfer under a_x measures the product m h without
+the roll stiffness (docs/estimation.md, errata R10).
+
+The balance (full car, tire forces at the contact patches, quasi-static, level road): the
+moment about the CG of the tire forces is zero, so with L the wheelbase, dF_f and dF_r the
+axle loads' changes since static and theta the body pitch (nose down positive),
+
+    L (dF_r - dF_f) / 2 = m h a_x - m g h_m theta
+
+where h_m is the depth of the suspension mounts below the CG: a pitched body moves the contact
+patches along the body against the CG, the pitch analogue of the roll's gravity arm. The
+massless-wheel corner passes the spring (and damper) force to the tire, so the spring forces
+the deflection sensors give, at the file's spring curve, stand for dF. The CG height above
+the ground the regression returns is m h / m_file: the CG height at the file's mass.
+
+What else moves it: the springs are progressive and the deflection sensors read from the
+truth's own static compression, so a heavier car's springs are stiffer there than the file's
+at its static load. The regression then reads m_file h mu^(1 - beta) with mu = m / m_file and
+beta = d log k / d log F at the static load (:func:`spring_load_exponent`: about 0.5 for the
+bundled cars); :func:`rollover.monitor.cg_height.combine` takes it in that form.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import params as P
+from ..models.full_car import corner_geometry
+from ..suspension import spring_force
+from ..units import GRAVITY
+from ..vehicle import Vehicle
+
+
+class PitchEstimateError(ValueError):
+    """Invalid settings of the pitch-based CG-height regression."""
+
+
+@dataclass(frozen=True)
+class PitchSettings:
+    """Gates and filters of the pitch-based CG-height regression.
+
+    Parameters
+    ----------
+    min_accel : float
+        A sample updates only when the longitudinal acceleration's magnitude exceeds this
+        [m/s^2] (below it the transfer is lost in noise and the pitch in road unevenness).
+    max_accel : float
+        ... and stays below this [m/s^2] (beyond it wheels lock or spin and the wheel speed no
+        longer gives the acceleration).
+    time_constant : float
+        Time constant of each of the two first-order low-passes both the speed and the load
+        transfer pass through before the speed is differentiated [s] (the same filter on
+        both keeps them in phase).
+    max_lateral : float
+        A sample updates only below this lateral acceleration [m/s^2] (NaN: no lateral gate).
+    correlation_samples : int
+        Samples of one independent piece of information (the filters and the pitch mode make
+        neighbouring samples alike): the sigma counts the updates divided by this.
+    """
+
+    min_accel: float = 1.0
+    max_accel: float = 6.0
+    time_constant: float = 0.1
+    max_lateral: float = 2.0
+    correlation_samples: int = 10
+
+    def __post_init__(self) -> None:
+        for name in ("min_accel", "max_accel", "time_constant", "max_lateral"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise PitchEstimateError(f"pitch {name} must be a positive number, got {v!r}")
+        if self.max_accel <= self.min_accel:
+            raise PitchEstimateError(
+                f"pitch max_accel must exceed min_accel, got {self.max_accel!r} <= {self.min_accel!r}"
+            )
+        c = self.correlation_samples
+        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+            raise PitchEstimateError(f"pitch correlation_samples must be an integer >= 1, got {c!r}")
+
+
+@dataclass(frozen=True)
+class PitchGeometry:
+    """What the regression takes from the vehicle file.
+
+    Parameters
+    ----------
+    mass : float
+        The file's mass [kg].
+    wheelbase : float
+        [m].
+    mount_depth : float
+        Depth of the suspension mounts below the CG [m].
+    spring_slots : tuple of int
+        Each corner's spring-curve slot in the packed parameters (fl, fr, rr, rl).
+    static_compression : tuple of float
+        Each corner's static spring compression [m].
+    params : numpy.ndarray
+        The packed parameters (the spring curves).
+    load_exponent : float
+        beta = d log k / d log F of the springs at the static load, mean over the axles [-].
+    """
+
+    mass: float
+    wheelbase: float
+    mount_depth: float
+    spring_slots: tuple[int, int, int, int]
+    static_compression: tuple[float, float, float, float]
+    params: np.ndarray
+    load_exponent: float
+
+    @classmethod
+    def from_vehicle(cls, vehicle: Vehicle) -> PitchGeometry:
+        """The geometry of a vehicle file.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+            The vehicle the monitor is told.
+
+        Returns
+        -------
+        PitchGeometry
+        """
+        p = P.pack(vehicle)
+        corners = [corner_geometry(p, i) for i in range(4)]
+        wheelbase = float(corners[0][0] - corners[2][0])
+        slots = tuple(int(c[2]) for c in corners)
+        static = tuple(float(v) for v in p[P.STATIC_COMPRESSION : P.STATIC_COMPRESSION + 4])
+        geometry = cls(
+            mass=float(vehicle.body.mass),
+            wheelbase=wheelbase,
+            mount_depth=float(p[P.MOUNT_BELOW_CG]),
+            spring_slots=slots,  # type: ignore[arg-type]
+            static_compression=static,  # type: ignore[arg-type]
+            params=p,
+            load_exponent=0.0,
+        )
+        beta = 0.5 * (spring_load_exponent(geometry, 0) + spring_load_exponent(geometry, 2))
+        return cls(**{**geometry.__dict__, "load_exponent": beta})
+
+    def spring_transfer(self, deflections) -> float:
+        """The spring forces' front-to-rear transfer times the wheelbase, L (dF_r - dF_f) / 2 [N m].
+
+        Parameters
+        ----------
+        deflections : sequence of float
+            Spring compressions beyond static (fl, fr, rr, rl) [m].
+
+        Returns
+        -------
+        float
+        """
+        df = [
+            spring_force(self.params, slot, s0 + d, s0) - spring_force(self.params, slot, s0, s0)
+            for slot, s0, d in zip(self.spring_slots, self.static_compression, deflections, strict=True)
+        ]
+        return 0.5 * self.wheelbase * ((df[2] + df[3]) - (df[0] + df[1]))
+
+    def pitch(self, deflections) -> float:
+        """Body pitch from the deflections, nose down positive [rad].
+
+        Parameters
+        ----------
+        deflections : sequence of float
+            Spring compressions beyond static (fl, fr, rr, rl) [m].
+
+        Returns
+        -------
+        float
+        """
+        fl, fr, rr, rl = deflections
+        return math.atan2(0.5 * (fl + fr) - 0.5 * (rr + rl), self.wheelbase)
+
+
+def spring_load_exponent(geometry: PitchGeometry, corner: int) -> float:
+    """beta = d log k / d log F of a corner's spring at its static load [-].
+
+    A progressive spring is stiffer under a heavier car: a load share mu of the file's moves
+    the local rate by about mu^beta.
+
+    Parameters
+    ----------
+    geometry : PitchGeometry
+        The vehicle's geometry.
+    corner : int
+        0-3 (fl, fr, rr, rl).
+
+    Returns
+    -------
+    float
+    """
+    p, slot, s0 = geometry.params, geometry.spring_slots[corner], geometry.static_compression[corner]
+
+    def rate(x: float, dx: float = 1e-5) -> float:
+        return (spring_force(p, slot, x + dx, s0) - spring_force(p, slot, x - dx, s0)) / (2 * dx)
+
+    force, k = spring_force(p, slot, s0, s0), rate(s0)
+    dk = (rate(s0 + 1e-4) - rate(s0 - 1e-4)) / 2e-4
+    return float(force / k * dk / k)
+
+
+class PitchCgHeight:
+    """The CG height at the file's mass, m h / m_file, from pitch under braking and acceleration.
+
+    One sample at a time: the speed (from the wheels) and the load transfer pass through the
+    same two low-passes, the speed is differentiated, and a sample whose acceleration is
+    within the gates updates a least-squares fit of the transfer (with the pitch term) on
+    the acceleration through the origin.
+
+    Parameters
+    ----------
+    geometry : PitchGeometry
+        The vehicle file's geometry.
+    settings : PitchSettings, optional
+        Gates and filters.
+    prior : tuple of float, optional
+        (cg_height, sigma) of an earlier drive's pitch estimate [m], taken as that much
+        information already in.
+    """
+
+    def __init__(
+        self,
+        geometry: PitchGeometry,
+        settings: PitchSettings | None = None,
+        prior: tuple[float, float] | None = None,
+    ):
+        self.geometry = geometry
+        self.settings = settings or PitchSettings()
+        self._t: float | None = None
+        self._speed = [math.nan, math.nan]  # the two low-passes' states
+        self._transfer = [math.nan, math.nan]
+        self._filtered_speed = math.nan
+        self._sxy = self._sxx = self._syy = 0.0
+        self.updates = 0
+        self._prior = prior
+        self.acceleration = math.nan
+
+    def _lowpass(self, state: list[float], value: float, alpha: float) -> float:
+        for k in range(2):
+            state[k] = value if not math.isfinite(state[k]) else state[k] + alpha * (value - state[k])
+            value = state[k]
+        return value
+
+    def reset_filters(self) -> None:
+        """Forget the filters' states (after a gap in the data); the fit is kept."""
+        self._t = None
+        self._speed = [math.nan, math.nan]
+        self._transfer = [math.nan, math.nan]
+        self._filtered_speed = math.nan
+
+    def step(self, t: float, speed: float, deflections, lateral_acceleration: float = 0.0) -> bool:
+        """Take one sample; whether it updated the fit.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        speed : float
+            Vehicle speed from the wheel speeds [m/s] (NaN: missing).
+        deflections : sequence of float
+            Spring compressions beyond static (fl, fr, rr, rl) [m] (NaN: missing).
+        lateral_acceleration : float
+            Lateral acceleration [m/s^2], for the lateral gate (NaN passes it).
+
+        Returns
+        -------
+        bool
+        """
+        d = tuple(float(v) for v in deflections)
+        if not (math.isfinite(t) and math.isfinite(speed) and all(math.isfinite(v) for v in d)):
+            self.reset_filters()
+            return False
+        s, g = self.settings, self.geometry
+        dt = math.nan if self._t is None or not t > self._t else t - self._t
+        if dt > 2.0 * s.time_constant:  # a gap: the filters start again from this sample
+            self.reset_filters()
+            dt = math.nan
+        alpha = 1.0 if not math.isfinite(dt) else 1.0 - math.exp(-dt / s.time_constant)
+        # the transfer with the pitched body's weight shift added back: then it is m h a_x
+        y = g.spring_transfer(d) + g.mass * GRAVITY * g.mount_depth * g.pitch(d)
+        v_f = self._lowpass(self._speed, speed, alpha)
+        y_f = self._lowpass(self._transfer, y, alpha)
+        previous, self._filtered_speed, self._t = self._filtered_speed, v_f, t
+        if not (math.isfinite(dt) and math.isfinite(previous)):
+            return False
+        a = (v_f - previous) / dt
+        self.acceleration = a
+        if not s.min_accel < abs(a) < s.max_accel:
+            return False
+        if math.isfinite(lateral_acceleration) and abs(lateral_acceleration) > s.max_lateral:
+            return False
+        self._sxy += y_f * a
+        self._sxx += a * a
+        self._syy += y_f * y_f
+        self.updates += 1
+        return True
+
+    @property
+    def estimate(self) -> tuple[float, float]:
+        """The CG height at the file's mass, m h / m_file [m], and its sigma [m] (NaN and inf
+        before any update; with a prior, the prior and the fit combined)."""
+        mass = self.geometry.mass
+        est, var = math.nan, math.inf
+        if self.updates >= 2 and self._sxx > 0.0:
+            mh = self._sxy / self._sxx
+            residual = max(self._syy - mh * self._sxy, 0.0) / (self.updates - 1)
+            independent = max(self.updates / self.settings.correlation_samples, 1.0)
+            var = residual / self._sxx * self.updates / independent / mass**2
+            est = mh / mass
+        if self._prior is not None:
+            h_p, s_p = self._prior
+            if not math.isfinite(est):
+                return h_p, s_p
+            w_fit, w_prior = 1.0 / max(var, 1e-12), 1.0 / s_p**2
+            est = (w_fit * est + w_prior * h_p) / (w_fit + w_prior)
+            var = 1.0 / (w_fit + w_prior)
+        return est, math.sqrt(var)
