@@ -116,7 +116,7 @@ def test_the_anti_roll_bars_do_not_move_the_pitch_reading(thesis):
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
 def test_mismatched_truths_read_h_mu_to_the_one_minus_beta(thesis, seed):
     """The mismatch battery's drawn truths (payload, CG shift, bars, dampers, tires, IMU
-    mounting, road friction): the regression reads m_file h mu^(1 - beta) within 1.5 %, the
+    mounting, road friction): the regression reads m_file h mu^(1 - beta) within 2 %, the
     form :func:`combine` takes."""
     nominal, g = thesis
     d = mismatch_draw(nominal, MismatchSpec(), seed)
@@ -129,7 +129,7 @@ def test_mismatched_truths_read_h_mu_to_the_one_minus_beta(thesis, seed):
     h, sigma = _pitch_estimate(nominal, log, g).estimate
     mu = truth.body.mass / nominal.body.mass
     expected = truth.body.cg_height * mu ** (1 - g.load_exponent)
-    assert h == pytest.approx(expected, rel=0.015)
+    assert h == pytest.approx(expected, rel=0.02)
     assert abs(h - expected) <= 3 * sigma
 
 

@@ -20,6 +20,7 @@ import sys
 
 import numpy as np
 
+from rollover.estimation.pitch import PitchGeometry
 from rollover.evaluate import Battery, RunSpec, _vehicle, lead_in_prior
 from rollover.mismatch import draw as mismatch_draw
 from rollover.monitor import MonitorSettings, RolloverMonitor
@@ -36,7 +37,7 @@ def main() -> None:
     print(f"lead-in: {kind}, 30 s\n")
     print(
         "| vehicle | seed | truth CG [m] | roll stiffness factor | payload [kg] | h m/m_file k_file/k [m] "
-        "| regression [m] | sigma [m] | error [%] | within 3 sigma | pitch: h m/m_file [m] | pitch [m] "
+        "| regression [m] | sigma [m] | error [%] | within 3 sigma | pitch sees h mu^(1-beta) [m] | pitch [m] "
         "| combined [m] | sigma [m] | error [%] | within 3 sigma | mass factor | stiffness factor |"
         "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
@@ -58,7 +59,9 @@ def main() -> None:
             err_post.append(err_c / truth)
             # what steady cornering sees with the file's mass and roll stiffness: m a_y h = k roll
             seen = truth * (nominal.body.mass + draw.payload) / nominal.body.mass / draw.roll_stiffness_factor
-            pitch_seen = truth * (nominal.body.mass + draw.payload) / nominal.body.mass
+            # what the pitch sees: h mu^(1 - beta) (the springs' load exponent, rollover.estimation.pitch)
+            beta = PitchGeometry.from_vehicle(nominal).load_exponent
+            pitch_seen = truth * ((nominal.body.mass + draw.payload) / nominal.body.mass) ** (1 - beta)
             pitch = "-" if prior.pitch_cg_height is None else f"{prior.pitch_cg_height:.3f}"
             print(
                 f"| {name} | {seed} | {truth:.3f} | {draw.roll_stiffness_factor:.3f} | {draw.payload:.0f} "

@@ -301,7 +301,7 @@ class Battery:
             kwargs[name] = value
         if "lead_in_s" in kwargs and kwargs.get("lead_in", "none") == "none":
             raise BatteryError(
-                f'{path}: lead_in_s needs lead_in = "normal" or "speed-change" (without it there is no lead-in)'
+                f'{path}: lead_in_s needs lead_in = "normal" or "speed-change" (without it: no lead-in)'
             )
         try:
             battery = cls(**kwargs)
@@ -507,6 +507,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     log = log.drop(columns=[f"meas_{c}" for c in not_fitted(SENSOR_SETS[battery.sensor_set])])
     lead = lead_in_prior(spec, battery) if battery.lead_in != "none" and settings.cg_height_online else None
     mon = RolloverMonitor(nominal, settings, cg_height_prior=lead)
+    start_cg_height = mon.cg_height  # what the predictors take at the run's start
     t = log["t"].to_numpy()
     z_all = S.measurement_matrix(log)
     truth = log["roll"].to_numpy()
@@ -598,6 +599,9 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         row["lead_in_cg_height_m"] = lead.cg_height if lead is not None else math.nan
         row["lead_in_cg_height_sigma_m"] = lead.sigma if lead is not None else math.nan
         row["lead_in_updates"] = lead.updates if lead is not None else 0
+        pitch = lead.pitch_cg_height if lead is not None else None
+        row["lead_in_pitch_cg_height_m"] = math.nan if pitch is None else pitch
+        row["start_cg_height_m"] = start_cg_height
     samples = _calibration_samples(t, p_lift, p_roll, lift, roll_t, settings.horizon, spec.index)
     return row, samples
 

@@ -27,8 +27,8 @@ import numpy as np
 
 from . import maneuvers as M
 from .driver import profile
-from .road import Road
 from .params import pack
+from .road import Road
 from .simulate import simulate
 from .tire import effective_radius
 from .units import DEG, GRAVITY, KMH

@@ -160,11 +160,18 @@ def estimate_cg_cmd(
     acceleration driving straight (columns drive_torque, brake_torque; |dv/dt| > 0.5 m/s^2):
     a few seconds of accelerating and braking pin it within a few per cent. Without them
     the mass is the vehicle file's, and a payload reads as a raised CG.
+
+    The same braking and accelerating gives a second CG height, from the pitch: the springs'
+    front-rear load transfer against the wheel-speed acceleration (|dv/dt| in 1-6 m/s^2,
+    |a_y| below 2 m/s^2). It does not depend on the roll stiffness, which the anti-roll bars
+    set and the roll estimate is told: where the two disagree, the vehicle file's roll
+    stiffness is the suspect (docs/estimation.md).
     """
     import numpy as np
 
     from ..estimation.cg_height import RlsSettings
     from ..estimation.mass import estimate_mass
+    from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
     from ..estimation.runner import cg_height_summary, estimate_cg_height
     from ..io import write_table
     from ..logs import parse_pairs, read_log
@@ -180,6 +187,7 @@ def estimate_cg_cmd(
             prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
         )
         data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
+        pitch_missing = ""
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             mass = estimate_mass(data, vehicle)
             bank_rad = None if bank is None else math.radians(bank)
@@ -202,6 +210,10 @@ def estimate_cg_cmd(
                 est = estimate_cg_height(data, vehicle, settings, bank=bank_rad, mass=mass["mass"].to_numpy())
             est["mass"] = mass["mass"].to_numpy()
             est["mass_sigma"] = mass["mass_sigma"].to_numpy()
+            try:
+                pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
+            except PitchEstimateError as exc:  # no suspension channels: no pitch estimate, said below
+                pitch, pitch_missing = None, str(exc)
             est.attrs["mass_informative_s"] = float(
                 np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[
                     mass["mass_excited"].to_numpy()
@@ -221,12 +233,16 @@ def estimate_cg_cmd(
         write_table(est[columns], out)
     except user_errors() as exc:
         fail(exc)
+    pitch_found = pitch is not None and pitch.updates >= 2 and math.isfinite(pitch.sigma)
     summary = {
         **cg_height_summary(est, vehicle),
         "final_mass_kg": float(est["mass"].iloc[-1]),
         "final_mass_sigma_kg": float(est["mass_sigma"].iloc[-1]),
         "mass_informative_s": est.attrs["mass_informative_s"],
         "vehicle_mass_kg": vehicle.body.mass,
+        "pitch_cg_height_m": float(pitch.cg_height) if pitch_found else None,
+        "pitch_cg_height_sigma_m": float(pitch.sigma) if pitch_found else None,
+        "pitch_informative_s": pitch.informative_s if pitch is not None else 0.0,
         "out": out,
     }
     if not summary["informative"]:
@@ -254,3 +270,19 @@ def estimate_cg_cmd(
         f"(vehicle file: {summary['vehicle_mass_kg']:.0f} kg) -> {out}",
         highlight=False,
     )
+    if pitch is None:
+        console().print(f"CG height from pitch: none ({pitch_missing})", highlight=False)
+    elif not pitch_found:
+        console().print(
+            "CG height from pitch: no braking or accelerating in the log"
+            " (|dv/dt| > 1 m/s^2 driving straight)",
+            highlight=False,
+        )
+    else:
+        console().print(
+            f"CG height from pitch {summary['pitch_cg_height_m']:.3f}"
+            f" +- {summary['pitch_cg_height_sigma_m']:.3f} m"
+            f" (at the estimated mass; independent of the roll stiffness), informative"
+            f" {summary['pitch_informative_s']:.1f} s",
+            highlight=False,
+        )

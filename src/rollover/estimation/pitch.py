@@ -62,19 +62,28 @@ class PitchSettings:
         both keeps them in phase).
     max_lateral : float
         A sample updates only below this lateral acceleration [m/s^2] (NaN: no lateral gate).
+    max_jerk : float
+        ... and only while the filtered acceleration changes slower than this [m/s^3] (a
+        wheel spinning back up after a brake release reads as a sudden acceleration the body
+        never had; the pitch mode rings at the ends of a ramp).
     correlation_samples : int
         Samples of one independent piece of information (the filters and the pitch mode make
         neighbouring samples alike): the sigma counts the updates divided by this.
+    min_updates : int
+        Updates before the fit counts at all (a handful of samples has a residual that says
+        nothing of its error).
     """
 
     min_accel: float = 1.0
     max_accel: float = 6.0
     time_constant: float = 0.1
     max_lateral: float = 2.0
+    max_jerk: float = 8.0
     correlation_samples: int = 10
+    min_updates: int = 30
 
     def __post_init__(self) -> None:
-        for name in ("min_accel", "max_accel", "time_constant", "max_lateral"):
+        for name in ("min_accel", "max_accel", "time_constant", "max_lateral", "max_jerk"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise PitchEstimateError(f"pitch {name} must be a positive number, got {v!r}")
@@ -82,9 +91,10 @@ class PitchSettings:
             raise PitchEstimateError(
                 f"pitch max_accel must exceed min_accel, got {self.max_accel!r} <= {self.min_accel!r}"
             )
-        c = self.correlation_samples
-        if isinstance(c, bool) or not isinstance(c, int) or c < 1:
-            raise PitchEstimateError(f"pitch correlation_samples must be an integer >= 1, got {c!r}")
+        for name in ("correlation_samples", "min_updates"):
+            c = getattr(self, name)
+            if isinstance(c, bool) or not isinstance(c, int) or c < 1:
+                raise PitchEstimateError(f"pitch {name} must be an integer >= 1, got {c!r}")
 
 
 @dataclass(frozen=True)
@@ -256,6 +266,7 @@ class PitchCgHeight:
         self._speed = [math.nan, math.nan]
         self._transfer = [math.nan, math.nan]
         self._filtered_speed = math.nan
+        self.acceleration = math.nan
 
     def step(self, t: float, speed: float, deflections, lateral_acceleration: float = 0.0) -> bool:
         """Take one sample; whether it updated the fit.
@@ -293,8 +304,9 @@ class PitchCgHeight:
         if not (math.isfinite(dt) and math.isfinite(previous)):
             return False
         a = (v_f - previous) / dt
+        jerk = (a - self.acceleration) / dt if math.isfinite(self.acceleration) else math.inf
         self.acceleration = a
-        if not s.min_accel < abs(a) < s.max_accel:
+        if not s.min_accel < abs(a) < s.max_accel or not abs(jerk) < s.max_jerk:
             return False
         if math.isfinite(lateral_acceleration) and abs(lateral_acceleration) > s.max_lateral:
             return False
@@ -310,7 +322,7 @@ class PitchCgHeight:
         before any update; with a prior, the prior and the fit combined)."""
         mass = self.geometry.mass
         est, var = math.nan, math.inf
-        if self.updates >= 2 and self._sxx > 0.0:
+        if self.updates >= max(self.settings.min_updates, 2) and self._sxx > 0.0:
             mh = self._sxy / self._sxx
             residual = max(self._syy - mh * self._sxy, 0.0) / (self.updates - 1)
             independent = max(self.updates / self.settings.correlation_samples, 1.0)
@@ -324,3 +336,84 @@ class PitchCgHeight:
             est = (w_fit * est + w_prior * h_p) / (w_fit + w_prior)
             var = 1.0 / (w_fit + w_prior)
         return est, math.sqrt(var)
+
+
+@dataclass(frozen=True)
+class PitchCgHeightResult:
+    """The pitch regression over a log.
+
+    Parameters
+    ----------
+    cg_height : float
+        The CG height above the ground [m], at the mass given (NaN: the log never passed
+        the gate).
+    sigma : float
+        Its standard deviation [m] (inf without updates).
+    at_file_mass : float
+        The regression's own output, m h / m_file [m].
+    updates : int
+        Samples that updated the fit.
+    informative_s : float
+        Time those samples cover [s].
+    """
+
+    cg_height: float
+    sigma: float
+    at_file_mass: float
+    updates: int
+    informative_s: float
+
+
+def estimate_pitch_cg_height(
+    log, vehicle: Vehicle, mass: float | None = None, settings: PitchSettings | None = None
+) -> PitchCgHeightResult:
+    """The CG height from the pitch under braking and acceleration over a whole log.
+
+    It needs the wheel-speed channel ``meas_vx`` and the four suspension deflections
+    ``meas_susp_fl`` ... ``meas_susp_rl`` (``meas_ay``, where present, gates out cornering).
+    The regression reads m h / m_file whatever the roll stiffness; told the mass
+    (:func:`rollover.estimation.mass.estimate_mass` from the drive and brake torques) it
+    returns h = (m h / m_file) / mu^(1 - beta), the springs' load exponent beta accounting
+    for the stiffer springs under a heavier car (module docstring).
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log (``rollover.logs.normalise``).
+    vehicle : Vehicle
+        The vehicle file.
+    mass : float, optional
+        The vehicle's mass [kg]; default the file's.
+    settings : PitchSettings, optional
+        Gates and filters.
+
+    Returns
+    -------
+    PitchCgHeightResult
+
+    Raises
+    ------
+    PitchEstimateError
+        When the log lacks a channel the regression needs, or the mass is not a positive number.
+    """
+    needed = ["t", "meas_vx"] + [f"meas_susp_{w}" for w in ("fl", "fr", "rr", "rl")]
+    missing = [c for c in needed if c not in log.columns]
+    if missing:
+        raise PitchEstimateError(f"the pitch regression needs the log's {', '.join(missing)}")
+    if mass is not None and not (isinstance(mass, (int, float)) and math.isfinite(mass) and mass > 0):
+        raise PitchEstimateError(f"mass must be a positive number of kg, got {mass!r}")
+    geometry = PitchGeometry.from_vehicle(vehicle)
+    est = PitchCgHeight(geometry, settings)
+    t = log["t"].to_numpy(dtype=float)
+    vx = log["meas_vx"].to_numpy(dtype=float)
+    ay = log["meas_ay"].to_numpy(dtype=float) if "meas_ay" in log.columns else np.full(len(t), math.nan)
+    d = log[needed[2:]].to_numpy(dtype=float)
+    dt = np.diff(t, prepend=t[0] if len(t) else 0.0)
+    informative = 0.0
+    for k in range(len(t)):
+        if est.step(float(t[k]), float(vx[k]), d[k], float(ay[k])):
+            informative += float(dt[k])
+    h_file, sigma = est.estimate
+    mu = 1.0 if mass is None else mass / geometry.mass
+    scale = mu ** (1.0 - geometry.load_exponent)
+    return PitchCgHeightResult(h_file / scale, sigma / scale, h_file, est.updates, informative)

@@ -7,11 +7,16 @@ accelerometer's with its gravity share removed; the mass is the vehicle file's (
 does not know the drive and brake torques the mass estimator needs). The estimate is the CG
 height above the ground with a calibrated sigma.
 
+With ``cg_height_estimate.pitch`` (the default) a second regression runs beside it: the pitch
+under braking and acceleration (:class:`rollover.estimation.pitch.PitchCgHeight`), which reads
+h mu^(1 - beta) without the roll stiffness (the anti-roll bars do not stiffen pitch), so that
+the two together separate the CG height from the roll stiffness (errata R10).
+
 Told the file's mass and roll stiffness, steady roll identifies only the product
 h (m / m_file) (k_file / k): a softer or heavier car looks like a higher CG. With
 ``cg_height_estimate.combine`` (the default) the regression's output is read as that product
-and combined with the priors of the CG height, the mass and the roll stiffness
-(:func:`combine`); the predictors take the posterior CG height, mass and stiffness, and the
+and combined, with the pitch regression's, with the priors of the CG height, the mass and the
+roll stiffness (:func:`combine`); the predictors take the posterior CG height, mass and stiffness, and the
 ensemble's CG members the posterior sigma (:meth:`rollover.monitor.ensemble.Ensemble.rebuild`).
 
 A monitor that starts in the middle of a drive takes the estimate of the drive so far as its
@@ -31,6 +36,7 @@ import numpy as np
 from ..estimation import signals as S
 from ..estimation.cg_height import CgHeightEstimator, RlsSettings
 from ..estimation.pitch import PitchCgHeight, PitchGeometry
+from ..mismatch import axle_roll_stiffness
 from ..estimation.runner import (
     cg_height_bounds,
     effective_roll_damping,
@@ -302,6 +308,14 @@ class CgHeightTracker:
         self.tracks = (b.track_front, b.track_rear)
         self.stops = (rls.max_travel_share * s.bump_travel, rls.max_travel_share * s.rebound_travel)
         self.sigma = math.inf
+        # the roll-stiffness factors a predictor can take: within 3 sigma of the file's, and
+        # with the anti-roll bars (which carry the change) at 10 % of their rate at least
+        springs_front, bars_front, springs_rear, bars_rear = axle_roll_stiffness(vehicle)
+        bars = (bars_front + bars_rear) / (springs_front + bars_front + springs_rear + bars_rear)
+        self.stiffness_bounds = (
+            max(1.0 - 3.0 * settings.roll_stiffness_std, 1.0 - 0.9 * bars),
+            1.0 + 3.0 * settings.roll_stiffness_std,
+        )
         self.pitch: PitchCgHeight | None = None
         if settings.combine and settings.pitch:
             pitch_prior = None
@@ -374,7 +388,9 @@ class CgHeightTracker:
             pitch_model_std=s.pitch_model_std,
         )
         clamped = min(max(post.cg_height, self.floor), s.max_height)
-        return CgHeightPosterior(clamped, post.sigma, post.mass_factor, post.roll_stiffness_factor)
+        low, high = self.stiffness_bounds
+        stiffness = min(max(post.roll_stiffness_factor, low), high)
+        return CgHeightPosterior(clamped, post.sigma, post.mass_factor, stiffness)
 
     def prior(self) -> CgHeightPrior:
         """The current estimate as the prior of a monitor that continues the drive (the
