@@ -36,13 +36,13 @@ import numpy as np
 from ..estimation import signals as S
 from ..estimation.cg_height import CgHeightEstimator, RlsSettings
 from ..estimation.pitch import PitchCgHeight, PitchGeometry
-from ..mismatch import axle_roll_stiffness
 from ..estimation.runner import (
     cg_height_bounds,
     effective_roll_damping,
     roll_axis_height,
     suspension_roll_gains,
 )
+from ..mismatch import axle_roll_stiffness
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 from ..vehicle import Vehicle
