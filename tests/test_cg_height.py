@@ -151,6 +151,7 @@ def test_cli_writes_the_columns_and_warns_when_never_informative(tmp_path, thesi
     )
     assert res.exit_code == 0, res.output
     assert "never informative" in res.stderr
+    assert json.loads(res.stdout)["pitch_cg_height_m"] is None  # no speed change: no pitch estimate
 
 
 # -- the payload the estimator was not told about: mass first, then the CG height ------------
@@ -393,6 +394,11 @@ def test_cli_reports_the_mass_and_how_long_it_was_informative(tmp_path, loaded):
     assert summary["mass_informative_s"] > 5.0 and summary["final_mass_sigma_kg"] > 0
     cg = pd.read_csv(tmp_path / "cg.csv")
     assert cg["mass"].between(0.5 * 1740, 2 * 1740).all()
+    # the same braking and accelerating gives the CG height from pitch, at the estimated mass
+    # (the roll stiffness plays no part): within 3 % of the truth, inside its 3 sigma
+    h, sigma = summary["pitch_cg_height_m"], summary["pitch_cg_height_sigma_m"]
+    assert h == pytest.approx(truth.body.cg_height, rel=0.03)
+    assert abs(h - truth.body.cg_height) <= 3 * sigma and summary["pitch_informative_s"] > 2.0
 
 
 def test_an_impossible_mass_is_never_the_estimate(thesis):

@@ -22,6 +22,7 @@ from rollover.estimation.pitch import (
     PitchEstimateError,
     PitchGeometry,
     PitchSettings,
+    estimate_pitch_cg_height,
     spring_load_exponent,
 )
 from rollover.evaluate import Battery, RunSpec, lead_in_prior
@@ -78,13 +79,11 @@ def test_the_load_exponent_is_the_closed_form_of_the_spring_curve(thesis):
         x, c2 = g.static_compression[corner], g.params[g.spring_slots[corner] + 1]
         closed = c2 * x * (2 + c2 * x) / (1 + c2 * x) ** 2
         assert spring_load_exponent(g, corner) == pytest.approx(closed, rel=1e-4)
-    linear = load_vehicle("thesis")
     p = g.params.copy()
     for corner in range(4):
         p[g.spring_slots[corner] + 1] = 0.0
     flat = PitchGeometry(**{**g.__dict__, "params": p})
     assert abs(spring_load_exponent(flat, 0)) < 1e-6
-    assert linear.body.mass == g.mass
 
 
 def test_the_nominal_car_reads_its_own_cg_height(thesis):
@@ -142,22 +141,65 @@ def test_constant_speed_teaches_nothing_and_bad_samples_never_update(thesis):
         assert not est.step(0.01 * k, 22.0, (0.0, 0.0, 0.0, 0.0))
     h, sigma = est.estimate
     assert math.isnan(h) and math.isinf(sigma)
+    # a time that does not increase is skipped, whatever the readings say
+    assert not est.step(4.99, 30.0, (0.01, 0.01, -0.01, -0.01))
+    assert est.updates == 0
     assert not est.step(5.0, math.nan, (0.0, 0.0, 0.0, 0.0))
     assert not est.step(5.01, 22.0, (0.0, math.nan, 0.0, 0.0))
-    assert not est.step(5.01, 22.0, (0.0, 0.0, 0.0, 0.0))
     assert est.updates == 0
+    prior = PitchCgHeight(g, prior=(0.7, 0.02))
+    assert prior.estimate == (0.7, 0.02)
+
+
+@pytest.mark.parametrize("fault", ["nan", "repeat", "gap"])
+def test_dropouts_repeated_times_and_gaps_during_braking_do_not_bias_it(thesis, fault):
+    """A NaN reading every 0.5 s, a repeated time stamp every 0.5 s, or a 0.5 s gap in the
+    middle of each speed change: the reading stays within 1 % of the clean log's (a dropout
+    used to restart the filters out of phase and read 10-67 % high)."""
+    nominal, g = thesis
+    _, log = _stop_and_go_log(nominal, nominal)
+    clean = _pitch_estimate(nominal, log, g).estimate[0]
+    faulty = log.copy()
+    t = faulty["t"].to_numpy()
+    every = (np.round(t * 100).astype(int) % 50) == 25
+    if fault == "nan":
+        faulty.loc[every, "meas_susp_fl"] = np.nan
+    elif fault == "repeat":
+        faulty.loc[every, "t"] = faulty["t"].shift(1)[every]
+    else:
+        gap = ((t > 2.0) & (t < 2.5)) | ((t > 6.5) & (t < 7.0))
+        faulty = faulty[~gap]
+    est = _pitch_estimate(nominal, faulty, g)
+    assert est.updates > 150
+    assert est.estimate[0] == pytest.approx(clean, rel=0.01)
+    assert est.estimate[0] == pytest.approx(nominal.body.cg_height, rel=0.02)
     prior = PitchCgHeight(g, prior=(0.7, 0.02))
     assert prior.estimate == (0.7, 0.02)
 
 
 @settings(max_examples=40, deadline=None)
 @given(
-    name=st.sampled_from(["min_accel", "max_accel", "time_constant", "max_lateral", "correlation_samples"]),
+    name=st.sampled_from(
+        [
+            "min_accel",
+            "max_accel",
+            "time_constant",
+            "max_lateral",
+            "max_jerk",
+            "correlation_samples",
+            "min_updates",
+        ]
+    ),
     value=st.one_of(st.just(math.nan), st.just(-1.0), st.just(0), st.just(True), st.text(max_size=3)),
 )
 def test_bad_pitch_settings_are_named(name, value):
     with pytest.raises(PitchEstimateError, match=name):
         PitchSettings(**{name: value})
+
+
+def test_the_acceleration_gates_must_make_a_band():
+    with pytest.raises(PitchEstimateError, match="max_accel must exceed min_accel"):
+        PitchSettings(min_accel=3.0, max_accel=2.0)
 
 
 def test_combine_with_pitch_separates_the_cg_height_from_the_stiffness():
@@ -260,3 +302,56 @@ def test_bad_pitch_monitor_settings_are_named(value, match):
     key = "pitch" if match == "pitch" else "pitch_model_std"
     with pytest.raises(MonitorError, match=match):
         CgHeightSettings(**{key: value})
+
+
+def test_a_log_without_the_channels_or_with_a_bad_mass_is_refused_by_name(thesis):
+    nominal, _ = thesis
+    _, log = _stop_and_go_log(nominal, nominal)
+    with pytest.raises(PitchEstimateError, match="meas_susp_rl"):
+        estimate_pitch_cg_height(log.drop(columns=["meas_susp_rl"]), nominal)
+    with pytest.raises(PitchEstimateError, match="meas_vx"):
+        estimate_pitch_cg_height(log.drop(columns=["meas_vx"]), nominal)
+    for mass in (0.0, -5.0, math.nan, "heavy"):
+        with pytest.raises(PitchEstimateError, match="mass"):
+            estimate_pitch_cg_height(log, nominal, mass=mass)
+    told = estimate_pitch_cg_height(log, nominal, mass=nominal.body.mass)
+    assert told.cg_height == pytest.approx(nominal.body.cg_height, rel=0.01)
+    assert told.at_file_mass == told.cg_height and told.informative_s > 2.0
+
+
+def test_an_absurd_pitch_prior_cannot_push_the_stiffness_past_the_bars():
+    """A prior whose pitch CG is far below the roll regression's (a sensor fault, a wrong file)
+    would move the roll-stiffness factor far below what the anti-roll bars can give: the
+    posterior clamps it, and the monitor builds its predictors."""
+    nominal = load_vehicle("tall_suv")
+    prior = CgHeightPrior(0.80, 0.01, 500, pitch_cg_height=0.45, pitch_sigma=0.005)
+    mon = RolloverMonitor(nominal, MonitorSettings(cg_height_online=True), cg_height_prior=prior)
+    post = mon.cg_tracker.posterior
+    low, high = mon.cg_tracker.stiffness_bounds
+    assert low <= post.roll_stiffness_factor <= high and low > 0.6
+    assert all(math.isfinite(v) for v in (post.cg_height, post.sigma, post.mass_factor))
+    status = mon.update(0.0, {"vx": 22.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0})
+    assert status.level in ("none", "caution", "warning") and math.isfinite(mon.cg_height)
+    # the ensemble's own stiffness members on top: still a valid car for every member
+    with_members = MonitorSettings(cg_height_online=True, roll_stiffness_std=0.1)
+    RolloverMonitor(nominal, with_members, cg_height_prior=prior).update(
+        0.0, {"vx": 22.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0}
+    )
+
+
+@pytest.mark.parametrize("pitch", [0.05, 4.9])
+def test_an_absurd_pitch_prior_cannot_make_an_absurd_mass(pitch):
+    """A pitch prior far off in either direction moves the mass factor at most 3 mass sigmas
+    (a 536 kg or 4468 kg thesis car before the clamp), and the CG clamped to its bounds is
+    given at least the distance the clamp moved it as its sigma."""
+    nominal = load_vehicle("thesis")
+    settings_on = MonitorSettings(cg_height_online=True)
+    prior = CgHeightPrior(0.70, 0.01, 500, pitch_cg_height=pitch, pitch_sigma=0.001)
+    tracker = RolloverMonitor(nominal, settings_on, cg_height_prior=prior).cg_tracker
+    post = tracker.posterior
+    low, high = tracker.mass_bounds
+    assert low <= post.mass_factor <= high
+    assert high == pytest.approx(1 + 3 * settings_on.mass_std)
+    # the clamped CG (the unclamped posterior is 0.12 m or 2.9 m) claims no more than
+    # the file's own tolerance
+    assert post.sigma >= settings_on.cg_height_std

@@ -29,9 +29,11 @@ bundled cars); :func:`rollover.monitor.cg_height.combine` takes it in that form.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
+import pandas as pd
 
 from .. import params as P
 from ..models.full_car import corner_geometry
@@ -117,6 +119,8 @@ class PitchGeometry:
         The packed parameters (the spring curves).
     load_exponent : float
         beta = d log k / d log F of the springs at the static load, mean over the axles [-].
+    tire_stiffness : float
+        Vertical tire stiffness [N/m] (the tires' share of the body's pitch).
     """
 
     mass: float
@@ -126,6 +130,7 @@ class PitchGeometry:
     static_compression: tuple[float, float, float, float]
     params: np.ndarray
     load_exponent: float
+    tire_stiffness: float = math.inf
 
     @classmethod
     def from_vehicle(cls, vehicle: Vehicle) -> PitchGeometry:
@@ -153,12 +158,13 @@ class PitchGeometry:
             static_compression=static,  # type: ignore[arg-type]
             params=p,
             load_exponent=0.0,
+            tire_stiffness=float(p[P.TIRE_VERTICAL_STIFFNESS]),
         )
         beta = 0.5 * (spring_load_exponent(geometry, 0) + spring_load_exponent(geometry, 2))
-        return cls(**{**geometry.__dict__, "load_exponent": beta})
+        return replace(geometry, load_exponent=beta)
 
-    def spring_transfer(self, deflections) -> float:
-        """The spring forces' front-to-rear transfer times the wheelbase, L (dF_r - dF_f) / 2 [N m].
+    def spring_forces(self, deflections: Sequence[float]) -> tuple[float, float, float, float]:
+        """Each corner's spring-force change since static [N] (fl, fr, rr, rl).
 
         Parameters
         ----------
@@ -167,16 +173,16 @@ class PitchGeometry:
 
         Returns
         -------
-        float
+        tuple of float
         """
-        df = [
-            spring_force(self.params, slot, s0 + d, s0) - spring_force(self.params, slot, s0, s0)
+        p = self.params
+        return tuple(  # type: ignore[return-value]
+            spring_force(p, slot, s0 + d, s0) - spring_force(p, slot, s0, s0)
             for slot, s0, d in zip(self.spring_slots, self.static_compression, deflections, strict=True)
-        ]
-        return 0.5 * self.wheelbase * ((df[2] + df[3]) - (df[0] + df[1]))
+        )
 
-    def pitch(self, deflections) -> float:
-        """Body pitch from the deflections, nose down positive [rad].
+    def transfer(self, deflections: Sequence[float]) -> float:
+        """m h a_x as the springs carry it: L (dF_r - dF_f) / 2 plus the pitched body's weight shift [N m].
 
         Parameters
         ----------
@@ -187,8 +193,28 @@ class PitchGeometry:
         -------
         float
         """
-        fl, fr, rr, rl = deflections
-        return math.atan2(0.5 * (fl + fr) - 0.5 * (rr + rl), self.wheelbase)
+        df = self.spring_forces(deflections)
+        transfer = 0.5 * self.wheelbase * ((df[2] + df[3]) - (df[0] + df[1]))
+        return transfer + self.mass * GRAVITY * self.mount_depth * self.pitch(deflections, df)
+
+    def pitch(self, deflections: Sequence[float], forces: Sequence[float] | None = None) -> float:
+        """Body pitch, nose down positive [rad]: the suspensions' and the tires' deflections.
+
+        Parameters
+        ----------
+        deflections : sequence of float
+            Spring compressions beyond static (fl, fr, rr, rl) [m].
+        forces : sequence of float, optional
+            The corners' load changes [N] (:meth:`spring_forces`; computed when absent): the
+            tires deflect by them over the tire stiffness.
+
+        Returns
+        -------
+        float
+        """
+        df = self.spring_forces(deflections) if forces is None else forces
+        drop = [d + f / self.tire_stiffness for d, f in zip(deflections, df, strict=True)]
+        return math.atan2(0.5 * (drop[0] + drop[1]) - 0.5 * (drop[2] + drop[3]), self.wheelbase)
 
 
 def spring_load_exponent(geometry: PitchGeometry, corner: int) -> float:
@@ -253,6 +279,12 @@ class PitchCgHeight:
         self.updates = 0
         self._prior = prior
         self.acceleration = math.nan
+        self._settled_at = -math.inf  # no update before the filters have settled after a (re)start
+
+    @property
+    def has_prior(self) -> bool:
+        """Whether an earlier drive's estimate is in."""
+        return self._prior is not None
 
     def _lowpass(self, state: list[float], value: float, alpha: float) -> float:
         for k in range(2):
@@ -268,7 +300,9 @@ class PitchCgHeight:
         self._filtered_speed = math.nan
         self.acceleration = math.nan
 
-    def step(self, t: float, speed: float, deflections, lateral_acceleration: float = 0.0) -> bool:
+    def step(
+        self, t: float, speed: float, deflections: Sequence[float], lateral_acceleration: float = 0.0
+    ) -> bool:
         """Take one sample; whether it updated the fit.
 
         Parameters
@@ -280,7 +314,12 @@ class PitchCgHeight:
         deflections : sequence of float
             Spring compressions beyond static (fl, fr, rr, rl) [m] (NaN: missing).
         lateral_acceleration : float
-            Lateral acceleration [m/s^2], for the lateral gate (NaN passes it).
+            Lateral acceleration [m/s^2], for the lateral gate (NaN passes it: a log without
+            the channel is taken as driving straight).
+
+        A sample with a missing reading or a time not after the last one is skipped and the
+        filters hold; after a gap longer than two time constants they restart, and no sample
+        updates until five time constants later.
 
         Returns
         -------
@@ -288,16 +327,18 @@ class PitchCgHeight:
         """
         d = tuple(float(v) for v in deflections)
         if not (math.isfinite(t) and math.isfinite(speed) and all(math.isfinite(v) for v in d)):
-            self.reset_filters()
-            return False
+            return False  # a missing reading: skipped, the filters hold (a long gap restarts them)
+        if self._t is not None and not t > self._t:
+            return False  # a repeated or earlier time: skipped
         s, g = self.settings, self.geometry
-        dt = math.nan if self._t is None or not t > self._t else t - self._t
+        dt = math.nan if self._t is None else t - self._t
         if dt > 2.0 * s.time_constant:  # a gap: the filters start again from this sample
             self.reset_filters()
             dt = math.nan
+        if not math.isfinite(dt):  # a (re)start: the two filters take 5 time constants to agree
+            self._settled_at = t + 5.0 * s.time_constant
         alpha = 1.0 if not math.isfinite(dt) else 1.0 - math.exp(-dt / s.time_constant)
-        # the transfer with the pitched body's weight shift added back: then it is m h a_x
-        y = g.spring_transfer(d) + g.mass * GRAVITY * g.mount_depth * g.pitch(d)
+        y = g.transfer(d)  # m h a_x, the pitched body's weight shift added back
         v_f = self._lowpass(self._speed, speed, alpha)
         y_f = self._lowpass(self._transfer, y, alpha)
         previous, self._filtered_speed, self._t = self._filtered_speed, v_f, t
@@ -306,6 +347,8 @@ class PitchCgHeight:
         a = (v_f - previous) / dt
         jerk = (a - self.acceleration) / dt if math.isfinite(self.acceleration) else math.inf
         self.acceleration = a
+        if t < self._settled_at:
+            return False
         if not s.min_accel < abs(a) < s.max_accel or not abs(jerk) < s.max_jerk:
             return False
         if math.isfinite(lateral_acceleration) and abs(lateral_acceleration) > s.max_lateral:
@@ -365,7 +408,7 @@ class PitchCgHeightResult:
 
 
 def estimate_pitch_cg_height(
-    log, vehicle: Vehicle, mass: float | None = None, settings: PitchSettings | None = None
+    log: pd.DataFrame, vehicle: Vehicle, mass: float | None = None, settings: PitchSettings | None = None
 ) -> PitchCgHeightResult:
     """The CG height from the pitch under braking and acceleration over a whole log.
 

@@ -42,7 +42,6 @@ from ..estimation.runner import (
     roll_axis_height,
     suspension_roll_gains,
 )
-from ..mismatch import axle_roll_stiffness
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 from ..vehicle import Vehicle
@@ -308,14 +307,13 @@ class CgHeightTracker:
         self.tracks = (b.track_front, b.track_rear)
         self.stops = (rls.max_travel_share * s.bump_travel, rls.max_travel_share * s.rebound_travel)
         self.sigma = math.inf
-        # the roll-stiffness factors a predictor can take: within 3 sigma of the file's, and
-        # with the anti-roll bars (which carry the change) at 10 % of their rate at least
-        springs_front, bars_front, springs_rear, bars_rear = axle_roll_stiffness(vehicle)
-        bars = (bars_front + bars_rear) / (springs_front + bars_front + springs_rear + bars_rear)
+        # the roll-stiffness and mass factors a predictor can take: within 3 sigma of the file's
+        # (the ensemble keeps the anti-roll bars it scales feasible, Ensemble.rebuild)
         self.stiffness_bounds = (
-            max(1.0 - 3.0 * settings.roll_stiffness_std, 1.0 - 0.9 * bars),
+            1.0 - 3.0 * settings.roll_stiffness_std,
             1.0 + 3.0 * settings.roll_stiffness_std,
         )
+        self.mass_bounds = (max(1.0 - 3.0 * mass_std, 0.5), 1.0 + 3.0 * mass_std)
         self.pitch: PitchCgHeight | None = None
         if settings.combine and settings.pitch:
             pitch_prior = None
@@ -348,8 +346,9 @@ class CgHeightTracker:
         the roll regression's, or with ``pitch`` as many pitch updates."""
         if self.roll_ready:
             return True
-        prior_pitch = self.pitch is not None and self.pitch._prior is not None
-        return self.pitch is not None and (prior_pitch or self.pitch.updates >= self.settings.min_updates)
+        if self.pitch is None:
+            return False
+        return self.pitch.has_prior or self.pitch.updates >= self.pitch.settings.min_updates
 
     @property
     def estimate(self) -> tuple[float, float]:
@@ -390,7 +389,11 @@ class CgHeightTracker:
         clamped = min(max(post.cg_height, self.floor), s.max_height)
         low, high = self.stiffness_bounds
         stiffness = min(max(post.roll_stiffness_factor, low), high)
-        return CgHeightPosterior(clamped, post.sigma, post.mass_factor, stiffness)
+        low, high = self.mass_bounds
+        mass = min(max(post.mass_factor, low), high)
+        # a clamped CG is no better known than the distance the clamp moved it
+        sigma = max(post.sigma, abs(post.cg_height - clamped))
+        return CgHeightPosterior(clamped, sigma, mass, stiffness)
 
     def prior(self) -> CgHeightPrior:
         """The current estimate as the prior of a monitor that continues the drive (the

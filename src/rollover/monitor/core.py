@@ -91,7 +91,8 @@ class RolloverMonitor:
             # the drive so far already knows the CG: the predictors take it from the start
             post = self.cg_tracker.posterior
             self.cg_tracker.sigma = post.sigma
-            self.ensemble.rebuild(post.cg_height, post.sigma, post.mass_factor, post.roll_stiffness_factor)
+            spread = max(post.sigma, s.cg_height_estimate.member_std_floor)
+            self.ensemble.rebuild(post.cg_height, spread, post.mass_factor, post.roll_stiffness_factor)
         self.driver_model = DriverModel(s.driver_model)
         self.reachable = ReachableSet(s.reachable)
         self.box = BlackBox(s.record)
@@ -285,7 +286,8 @@ class RolloverMonitor:
                 # the predictors and the CG members take the estimate and its sigma, and the
                 # mass and stiffness that go with it (also one that moved during observe())
                 e = self._cg_posterior
-                self.ensemble.rebuild(e.cg_height, e.sigma, e.mass_factor, e.roll_stiffness_factor)
+                spread = max(e.sigma, s.cg_height_estimate.member_std_floor)
+                self.ensemble.rebuild(e.cg_height, spread, e.mass_factor, e.roll_stiffness_factor)
                 self._cg_stale = False
         return z_used, healthy, dropout, bank
 

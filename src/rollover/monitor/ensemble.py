@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from .. import road as road_module
-from ..mismatch import MismatchDraw
+from ..mismatch import MismatchDraw, axle_roll_stiffness
 from ..models import full_car as FC
 from ..prediction import FastPredictor
 from ..vehicle import Vehicle
@@ -60,6 +60,35 @@ def with_mass(vehicle: Vehicle, factor: float) -> Vehicle:
             "roll_inertia": b.roll_inertia * (b.sprung_mass + extra) / b.sprung_mass,
         }
     )
+
+
+def _roll_stiffness(vehicle: Vehicle) -> float:
+    return float(sum(axle_roll_stiffness(vehicle)))
+
+
+def with_roll_stiffness(vehicle: Vehicle, factor: float) -> Vehicle:
+    """The vehicle with its total roll stiffness scaled by ``factor`` on the anti-roll bars.
+
+    The factor is limited to what the bars can give: a softer car than the springs alone make
+    keeps 10 % of its bars' rate (``rollover.mismatch`` refuses such a draw).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    factor : float
+        Roll-stiffness factor (> 0).
+
+    Returns
+    -------
+    Vehicle
+    """
+    springs_front, bars_front, springs_rear, bars_rear = axle_roll_stiffness(vehicle)
+    bars = (bars_front + bars_rear) / (springs_front + bars_front + springs_rear + bars_rear)
+    factor = max(factor, 1.0 - 0.9 * bars)
+    if factor == 1.0:
+        return vehicle
+    return MismatchDraw(roll_stiffness_factor=factor).vehicle(vehicle)
 
 
 class Ensemble:
@@ -118,8 +147,13 @@ class Ensemble:
             Mass over the vehicle file's the predictors take (the online estimate's; the
             sprung mass and roll inertia with it, :func:`with_mass`).
         roll_stiffness_factor : float
-            Roll stiffness over the vehicle file's the predictors take (on the anti-roll bars,
-            as ``rollover.mismatch`` realises it).
+            Total roll stiffness over the vehicle file's the predictors take (springs and bars
+            about the static position, ``rollover.mismatch.axle_roll_stiffness``; the change
+            on the anti-roll bars, as ``rollover.mismatch`` realises it, after the mass has
+            stiffened the progressive springs).
+
+        Every stiffness a member takes is kept within what the bars can give (at least 10 %
+        of their rate left), so no factor makes an invalid vehicle.
         """
         s = self.settings
         args = {
@@ -136,8 +170,10 @@ class Ensemble:
         )
         if mass_factor != 1.0:
             base = with_mass(base, mass_factor)
-        if roll_stiffness_factor != 1.0:
-            base = MismatchDraw(roll_stiffness_factor=roll_stiffness_factor).vehicle(base)
+        if roll_stiffness_factor != 1.0 or mass_factor != 1.0:
+            # the total the file's stiffness times the factor, on the mass-loaded springs
+            factor = roll_stiffness_factor * _roll_stiffness(self.vehicle) / _roll_stiffness(base)
+            base = with_roll_stiffness(base, factor)
 
         def at(h):
             v = base if h == cg_height else base.with_changes(body={"cg_height": h})
@@ -157,7 +193,7 @@ class Ensemble:
         if s.roll_stiffness_std > 0:  # springs and bars as the mismatch draws them (on the bars)
             k = min(self.spread * s.roll_stiffness_std, 0.9)
             for sign in (1.0, -1.0):
-                stiff = MismatchDraw(roll_stiffness_factor=1.0 + sign * k).vehicle(base)
+                stiff = with_roll_stiffness(base, 1.0 + sign * k)
                 self.parameter_members.append(FastPredictor(stiff, **args))
         if s.friction_std > 0:  # the road friction hook (needs rollover.road.ROAD_FRICTION)
             row = road_module.ROAD_FRICTION

@@ -316,6 +316,11 @@ class CgHeightSettings:
     pitch_model_std : float
         Relative standard deviation of what else moves the pitch regression's output
         (dampers, the pitch mode, wheel slip) [-].
+    member_std_floor : float
+        The least spread of the ensemble's CG members once the estimate is in [m]: the
+        posterior sigma, but never below this. The CG members also stand in for what the
+        estimate does not learn (tires, dampers, friction); 0 lets them narrow to the
+        posterior sigma.
     """
 
     min_updates: int = 50
@@ -328,7 +333,8 @@ class CgHeightSettings:
     payload_height: float = 0.6
     model_std: float = 0.03
     pitch: bool = True
-    pitch_model_std: float = 0.01
+    pitch_model_std: float = 0.02
+    member_std_floor: float = 0.0
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
@@ -349,6 +355,7 @@ class CgHeightSettings:
         if not isinstance(self.pitch, bool):
             raise MonitorError(f"cg_height_estimate.pitch must be true or false, got {self.pitch!r}")
         _number("cg_height_estimate.pitch_model_std", self.pitch_model_std, hi=0.5, lo_closed=True)
+        _number("cg_height_estimate.member_std_floor", self.member_std_floor, hi=0.5, lo_closed=True)
 
     def floor(self, vehicle: Vehicle) -> float:
         """The lowest CG height a predictor of this vehicle takes [m].
