@@ -31,7 +31,10 @@ from rollover.sensors import with_measurements
 RAISE = 0.10  # m: the truth's CG above the file's
 # the regression's estimate as the predictors' CG height (no combination with the mass and
 # stiffness priors): the hand-over itself
-RAW = MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(combine=False))
+# (the CG members narrow to its sigma: no floor of the file's tolerance under them)
+RAW = MonitorSettings(
+    cg_height_online=True, cg_height_estimate=CgHeightSettings(combine=False, member_std_floor=0.0)
+)
 
 
 @pytest.fixture(scope="module")

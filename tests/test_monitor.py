@@ -237,7 +237,8 @@ def test_online_cg_height_follows_a_higher_cg(sedan):
     file's brings the predictor's CG height within 4 % of the truth (the log estimator's RLS on
     the suspension roll, docs/estimation.md; ``combine = false``: read as the CG height at the
     file's mass and stiffness, which this truth has), and the ensemble's CG members spread over
-    the estimate's sigma, narrower than the fixed prior's 5 cm. Combined with the mass and
+    the estimate's sigma, narrower than the fixed prior's 5 cm, where ``member_std_floor`` lets
+    them (by default they keep the file's tolerance as a floor). Combined with the mass and
     stiffness priors (the default) the CG moves part of the way: the rest of what the roll
     showed may be a softer or heavier car."""
     from rollover.monitor import CgHeightSettings, run_over
@@ -248,7 +249,7 @@ def test_online_cg_height_follows_a_higher_cg(sedan):
     log = with_measurements(res.table, seed=4)
     combined = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
     run_over(combined, log)
-    raw = CgHeightSettings(combine=False)
+    raw = CgHeightSettings(combine=False, member_std_floor=0.0)
     mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True, cg_height_estimate=raw))
     run_over(mon, log)
     assert sedan.body.cg_height + 0.01 < combined.cg_height < mon.cg_height
@@ -259,6 +260,9 @@ def test_online_cg_height_follows_a_higher_cg(sedan):
     assert sigma < MonitorSettings().cg_height_std
     spread = mon.ensemble.spread * sigma
     assert mon.ensemble.high.vehicle.body.cg_height == pytest.approx(mon.cg_height + spread)
+    # by default the members keep the file's tolerance as their least spread
+    floor = combined.ensemble.spread * MonitorSettings().cg_height_std
+    assert combined.ensemble.high.vehicle.body.cg_height == pytest.approx(combined.cg_height + floor)
 
 
 def test_online_cg_height_holds_the_file_through_a_violent_maneuver(sedan):

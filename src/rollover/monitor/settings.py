@@ -318,9 +318,9 @@ class CgHeightSettings:
         (dampers, the pitch mode, wheel slip) [-].
     member_std_floor : float
         The least spread of the ensemble's CG members once the estimate is in [m]: the
-        posterior sigma, but never below this. The CG members also stand in for what the
-        estimate does not learn (tires, dampers, friction); 0 lets them narrow to the
-        posterior sigma.
+        posterior sigma, but never below this (the default: the file's tolerance,
+        ``MonitorSettings.cg_height_std``). The CG members also stand in for what the estimate
+        does not learn (tires, dampers, friction); 0 lets them narrow to the posterior sigma.
     """
 
     min_updates: int = 50
@@ -334,7 +334,7 @@ class CgHeightSettings:
     model_std: float = 0.03
     pitch: bool = True
     pitch_model_std: float = 0.02
-    member_std_floor: float = 0.0
+    member_std_floor: float = 0.05
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
