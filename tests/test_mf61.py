@@ -136,6 +136,26 @@ def test_inflation_pressure_moves_the_cornering_stiffness(sample):
     assert ky(low) / ky(nominal) == pytest.approx(num / den, rel=1e-6)
 
 
+@pytest.mark.parametrize("fz", [2000.0, 4000.0, 7000.0])
+def test_pneumatic_trail_is_normalised_by_the_files_nominal_load(sample, fz):
+    """Two files with the same F'z0 = FNOMIN LFZO are the same tire in force, but MF-Tyre's
+    trail Dt0 = Fz (R0 / FNOMIN)(QDZ1 + QDZ2 dfz)... is normalised by FNOMIN itself (MFeval,
+    matching TNO's solver, multiplies t by LFZO): t scales by the ratio of the FNOMINs."""
+    rated = _symmetric(sample)  # FNOMIN 4000 N, LFZO 1
+    for name in "QDZ6 QDZ7 QDZ8 QDZ9 QDZ10 QDZ11 SSZ1 SSZ2 SSZ3 SSZ4 QHZ3 QHZ4".split():
+        rated[getattr(mf61, name)] = 0.0  # no residual torque, no Fx arm: Mz = -t Fy
+    scaled = rated.copy()
+    scaled[mf61.FNOMIN] = 5000.0
+    scaled[mf61.LFZO] = rated[mf61.FNOMIN] / 5000.0  # the same F'z0 = 4000 N
+    for alpha in (0.01, 0.05, -0.12):
+        a = mf61.evaluate(rated, fz, 0.0, alpha)[0]
+        b = mf61.evaluate(scaled, fz, 0.0, alpha)[0]
+        np.testing.assert_allclose(b[:2], a[:2], rtol=1e-13)  # Fx, Fy: the same tire
+        trail_rated, trail_scaled = -a[2] / a[1], -b[2] / b[1]
+        assert trail_rated > 0.0
+        assert trail_scaled / trail_rated == pytest.approx(4000.0 / 5000.0, rel=1e-12)
+
+
 def test_road_friction_scales_the_peak_not_the_stiffness(sample):
     block = _symmetric(sample)
     alphas = np.linspace(0.0, 0.6, 3001)

@@ -127,7 +127,7 @@ def reference(t: dict, fz, kappa, alpha, gamma, mu=1.0, mf52=False):
     bt = (g("QBZ1") + g("QBZ2") * dfz + g("QBZ3") * dfz**2) * (1 + g("QBZ4") * gs + g("QBZ5") * abs(gs))
     bt *= g("LKY") / lmuy
     ct = g("QCZ1")
-    dt = fz * (r0 / fz0) * (g("QDZ1") + g("QDZ2") * dfz) * (1 - g("PPZ1") * dpi) * g("LTR")
+    dt = fz * (r0 / g("FNOMIN")) * (g("QDZ1") + g("QDZ2") * dfz) * (1 - g("PPZ1") * dpi) * g("LTR")
     dt *= 1 + g("QDZ3") * abs(gs) + g("QDZ4") * gs**2
     et = (g("QEZ1") + g("QEZ2") * dfz + g("QEZ3") * dfz**2) * (
         1 + (g("QEZ4") + g("QEZ5") * gs) * (2 / math.pi) * math.atan(bt * ct * at)

@@ -407,7 +407,10 @@ def mf61_forces(
         / lmuy_safe
     )
     ct = c[o + QCZ1]
-    dt0 = fz * (r0 / fz0) * (c[o + QDZ1] + c[o + QDZ2] * dfz) * (1.0 - c[o + PPZ1] * dpi) * c[o + LTR]
+    # the trail's load normalisation uses the file's FNOMIN, not F'z0 = FNOMIN LFZO: MF-Tyre's
+    # solver (as MFeval reproduces it, t multiplied by LFZO); Pacejka's (4.E43) has F'z0
+    trail_load = fz * (r0 / c[o + FNOMIN])
+    dt0 = trail_load * (c[o + QDZ1] + c[o + QDZ2] * dfz) * (1.0 - c[o + PPZ1] * dpi) * c[o + LTR]
     dt = dt0 * (1.0 + c[o + QDZ3] * abs(gs) + c[o + QDZ4] * gs2)
     et = (c[o + QEZ1] + c[o + QEZ2] * dfz + c[o + QEZ3] * dfz * dfz) * (
         1.0 + (c[o + QEZ4] + c[o + QEZ5] * gs) * (2.0 / math.pi) * math.atan(bt * ct * at)
