@@ -1,9 +1,9 @@
 """Cost of the MF 6.1 tire against the thesis tire, and of the full-car rhs on each.
 
-Run: python benchmarks/tire.py [--repeat N]
+Run: python benchmarks/tire.py [--repeat N] [--json]
 
 Prints, measured in one run on one core (compile excluded; the fastest of repeated
-batches, the least disturbed on a shared machine; the four per-tire loops are taken in turn
+batches, the least disturbed on a shared machine; all per-tire loops are taken in turn
 in every round, so that their ratios compare batches run under the same load):
 the cost of one combined-slip tire evaluation (Fx, Fy) of the thesis tire
 (rollover.tire.tire_forces_mu) and of the MF 6.1 tire (rollover.mf61 through the corner
@@ -12,6 +12,14 @@ spread of loads and slips, their ratio; the same for tests/data/tires/sample_mf6
 whose every term is non-zero (no shortcut applies); and the
 cost of one full-car right-hand side of tall_suv with each of the three tires (the rhs
 evaluates its four corners' tires in it) and the ratios to the thesis tire's.
+
+The per-tire loops are compiled twice. With the hot path's flags (``rollover._jit.jit(model=
+True)``, the full-car rhs's: fast-math, numpy error model) the thesis tire and the corner
+dispatch, which numba inlines into their caller, are compiled as in the rhs; this is the
+comparison the keys without a suffix report. With numba's default flags (no fast-math,
+Python error model: the earlier version of this script) the inlined thesis tire loses
+fast-math while the MF kernel, a call compiled with its own flags, does not; those keys end
+in ``_default_flags``.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ from numba import njit
 from rollover import Road, load_vehicle
 from rollover import maneuvers as M
 from rollover import params as P
+from rollover._jit import jit
 from rollover.inputs import rhs_arguments
 from rollover.models import full_car as FC
 from rollover.tire import corner_tire_forces, tire_forces_mu
@@ -39,8 +48,7 @@ from rollover.units import KMH
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"
 
 
-@njit(cache=False)
-def _thesis_batch(p, fz, lam, alpha, camber):
+def _thesis_loop(p, fz, lam, alpha, camber):
     acc = 0.0
     for i in range(fz.shape[0]):
         fa, fb = tire_forces_mu(p, fz[i], lam[i], alpha[i], camber[i], 1.0)
@@ -48,13 +56,19 @@ def _thesis_batch(p, fz, lam, alpha, camber):
     return acc
 
 
-@njit(cache=False)
-def _dispatch_batch(p, fz, lam, alpha, camber):
+def _dispatch_loop(p, fz, lam, alpha, camber):
     acc = 0.0
     for i in range(fz.shape[0]):
         fa, fb = corner_tire_forces(p, True, fz[i], lam[i], alpha[i], camber[i], 1.0)
         acc += fa + fb
     return acc
+
+
+# the same loops compiled with the full-car rhs's flags and with numba's defaults
+_thesis_batch = jit(model=True, cache=False)(_thesis_loop)
+_dispatch_batch = jit(model=True, cache=False)(_dispatch_loop)
+_thesis_batch_default = njit(cache=False)(_thesis_loop)
+_dispatch_batch_default = njit(cache=False)(_dispatch_loop)
 
 
 @njit(cache=False)
@@ -109,28 +123,27 @@ def main() -> None:
     camber = rng.uniform(-0.05, 0.05, n)
     sample = thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})
     p_sample = P.pack(sample)
-    tires = _fastest_interleaved_ns(
-        {
-            "thesis": lambda: _thesis_batch(p_thesis, fz, lam, alpha, camber),
-            "mf": lambda: _dispatch_batch(p_mf, fz, lam, alpha, camber),
-            "sample": lambda: _dispatch_batch(p_sample, fz, lam, alpha, camber),
-            "dispatch_thesis": lambda: _dispatch_batch(p_thesis, fz, lam, alpha, camber),
-        },
-        n,
-        args.repeat,
-    )
-    t_thesis, t_mf, t_sample = tires["thesis"], tires["mf"], tires["sample"]
-    t_dispatch_thesis = tires["dispatch_thesis"]
+    loops = {}
+    for suffix, thesis_batch, dispatch_batch in (
+        ("", _thesis_batch, _dispatch_batch),
+        ("_default_flags", _thesis_batch_default, _dispatch_batch_default),
+    ):
+        loops["thesis" + suffix] = lambda f=thesis_batch: f(p_thesis, fz, lam, alpha, camber)
+        loops["mf" + suffix] = lambda f=dispatch_batch: f(p_mf, fz, lam, alpha, camber)
+        loops["sample" + suffix] = lambda f=dispatch_batch: f(p_sample, fz, lam, alpha, camber)
+        loops["dispatch_thesis" + suffix] = lambda f=dispatch_batch: f(p_thesis, fz, lam, alpha, camber)
+    tires = _fastest_interleaved_ns(loops, n, args.repeat)
 
     man = M.fishhook(0.5)
-    out = {
-        "thesis_tire_ns": t_thesis,
-        "thesis_tire_through_dispatch_ns": t_dispatch_thesis,
-        "mf61_tire_ns": t_mf,
-        "tire_cost_ratio": t_mf / t_thesis,
-        "mf61_every_term_tire_ns": t_sample,
-        "every_term_cost_ratio": t_sample / t_thesis,
-    }
+    out = {}
+    for suffix in ("", "_default_flags"):
+        t_thesis = tires["thesis" + suffix]
+        out["thesis_tire_ns" + suffix] = t_thesis
+        out["thesis_tire_through_dispatch_ns" + suffix] = tires["dispatch_thesis" + suffix]
+        out["mf61_tire_ns" + suffix] = tires["mf" + suffix]
+        out["tire_cost_ratio" + suffix] = tires["mf" + suffix] / t_thesis
+        out["mf61_every_term_tire_ns" + suffix] = tires["sample" + suffix]
+        out["every_term_cost_ratio" + suffix] = tires["sample" + suffix] / t_thesis
     for label, v, p in (
         ("thesis", thesis, p_thesis),
         ("mf61", mf, p_mf),
