@@ -1,6 +1,6 @@
 """Cost of the MF 6.1 tire against the thesis tire, and of the full-car rhs on each.
 
-Run: python benchmarks/tire.py [--repeat N] [--json]
+Run: python benchmarks/tire.py [--repeat N] [--json] [--terms]
 
 Prints, measured in one run on one core (compile excluded; the fastest of repeated
 batches, the least disturbed on a shared machine; all per-tire loops are taken in turn
@@ -20,6 +20,10 @@ comparison the keys without a suffix report. With numba's default flags (no fast
 Python error model: the earlier version of this script) the inlined thesis tire loses
 fast-math while the MF kernel, a call compiled with its own flags, does not; those keys end
 in ``_default_flags``.
+
+``--terms`` prints instead where the every-term file's time goes: its per-tire cost (hot-path
+flags) with groups of terms switched off one after another (each group's exact shortcut in
+the kernel then applies), interleaved with the thesis tire.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from rollover import Road, load_vehicle
+from rollover import Road, load_vehicle, mf61
 from rollover import maneuvers as M
 from rollover import params as P
 from rollover._jit import jit
@@ -104,10 +108,49 @@ def _fastest_interleaved_ns(fns: dict, n_items: int, repeat: int) -> dict:
     return best
 
 
+# groups of the every-term file's coefficients set to the value that lets a shortcut apply,
+# switched off cumulatively (--terms)
+TERM_GROUPS = (
+    ("combined-slip shifts RHX1, RHY1, RHY2 (no G0 normalisers)", {"RHX1": 0.0, "RHY1": 0.0, "RHY2": 0.0}),
+    (
+        "combined-slip weights' E = 0, C = 1 (1/sqrt(1 + (Bx)^2))",
+        {"REX1": 0.0, "REX2": 0.0, "REY1": 0.0, "REY2": 0.0, "RCX1": 1.0, "RCY1": 1.0},
+    ),
+    ("kappa-induced side force RVY1-3", {"RVY1": 0.0, "RVY2": 0.0, "RVY3": 0.0}),
+    ("PKX3 (the exp of K_x kappa)", {"PKX3": 0.0}),
+    (
+        "pure-slip curvatures PEX1-3, PEY1-2 (E = 0)",
+        {"PEX1": 0.0, "PEX2": 0.0, "PEX3": 0.0, "PEY1": 0.0, "PEY2": 0.0},
+    ),
+)
+
+
+def _term_profile(p_thesis, p_sample, fz, lam, alpha, camber, repeat: int) -> None:
+    blocks = {"every term non-zero": p_sample}
+    p = p_sample.copy()
+    block = p[P.MF_FRONT : P.MF_FRONT + mf61.N_COEFFICIENTS]  # a view: derive() fills it in place
+    for label, values in TERM_GROUPS:
+        for name, value in values.items():
+            block[getattr(mf61, name)] = value
+        mf61.derive(block)
+        blocks["+ off: " + label] = p.copy()
+    loops = {"thesis": lambda: _thesis_batch(p_thesis, fz, lam, alpha, camber)}
+    for label, q in blocks.items():
+        loops[label] = lambda q=q: _dispatch_batch(q, fz, lam, alpha, camber)
+    best = _fastest_interleaved_ns(loops, fz.shape[0], repeat)
+    print(f"{'thesis tire (tire_forces_mu)':64s} {best['thesis']:6.1f} ns")
+    previous = None
+    for label in blocks:
+        saved = "" if previous is None else f"  ({previous - best[label]:+5.1f} ns saved)"
+        print(f"{label:64s} {best[label]:6.1f} ns  {best[label] / best['thesis']:.2f}x{saved}")
+        previous = best[label]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=41)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--terms", action="store_true", help="where the every-term file's time goes")
     args = ap.parse_args()
     thesis = load_vehicle("tall_suv")
     with tempfile.TemporaryDirectory() as folder:
@@ -123,6 +166,9 @@ def main() -> None:
     camber = rng.uniform(-0.05, 0.05, n)
     sample = thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})
     p_sample = P.pack(sample)
+    if args.terms:
+        _term_profile(p_thesis, p_sample, fz, lam, alpha, camber, args.repeat)
+        return
     loops = {}
     for suffix, thesis_batch, dispatch_batch in (
         ("", _thesis_batch, _dispatch_batch),

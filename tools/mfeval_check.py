@@ -201,7 +201,7 @@ def main() -> None:
             print(
                 f"{group:38s} Fz {fz:7.1f} kappa {kappa:+.3f} alpha {alpha:+.3f} gamma {gamma:+.4f}"
                 f"  Mz {ref[2]:+10.4f}  rel Fx/Fy/Mz: as given {rel[0, 0]:.1e} {rel[0, 1]:.1e} {rel[0, 2]:.1e}"
-                f"  slip measure {rel[1, 0]:.1e} {rel[1, 1]:.1e} {rel[1, 2]:.1e}  + Mz forms {rel[2, 2]:.1e}"
+                f"  slip measure {rel[1, 0]:.1e} {rel[1, 1]:.1e} {rel[1, 2]:.1e}  + Mz forms {rel[2, 2]:.1e}  trail by F'z0 {rel[3, 2]:.1e}"
             )
     print(
         f"{args.tire}: MFeval 4.3.1 (Open-Grid golden file) against rollover.mf61, largest relative difference"
