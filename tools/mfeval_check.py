@@ -101,6 +101,8 @@ def _group(case: dict[str, float], row: dict[str, float]) -> str:
 
 
 def _left_out(case: dict[str, float], row: dict[str, float], tire: tir.TirFile) -> str | None:
+    if not all(math.isfinite(row[k]) for k in ("Fx", "Fy", "Mz")):
+        return "MFeval returned NaN"
     mode = int(case["usemode"])
     if mode % 10 == 2 or row["phit"] != 0.0:
         return "turn slip (useMode units digit 2)"
