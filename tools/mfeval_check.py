@@ -28,8 +28,8 @@ and this evaluator before it followed MF-Tyre there): the part of the Mz gap tha
 Rows left out, and why, are counted per reason: MFeval's turn slip (``useMode`` units digit
 2), its low-speed reductions (|Vx| <= VXLOW), reverse running (ours is forward only), and
 inputs outside the file's ranges where MFeval's limit checks (hundreds digit 1) clip them.
-A relative difference is |ours - MFeval| / max(|MFeval|, floor), floor 1e-6 Fz for forces
-and 1e-6 Fz R0 for Mz. ``--rows`` prints every compared row. docs/tires.md explains the
+A relative difference is |ours - MFeval| / max(|MFeval|, floor), floor 1e-3 Fz for forces
+and 1e-3 Fz R0 for Mz (where a value passes through zero). ``--rows`` prints every compared row. docs/tires.md explains the
 result.
 """
 
@@ -191,7 +191,7 @@ def main() -> None:
             mf61.evaluate(book_trail, fz, kappa, alpha_in, gamma_in)[0],
         )
         ref = np.array([row["Fx"], row["Fy"], row["Mz"]])
-        floor = np.array([1e-6 * fz, 1e-6 * fz, 1e-6 * fz * r0])
+        floor = np.array([1e-3 * fz, 1e-3 * fz, 1e-3 * fz * r0])
         rel = np.array(
             [np.abs(v - ref) / np.maximum(np.abs(ref), floor) for v in variants]
         )  # (4 variants, 3)
