@@ -1,13 +1,15 @@
 """Our MF 6.1 evaluator against MFeval 4.3.1 outputs stored in the Open-Grid repository.
 
-Run: python tools/mfeval_check.py PATH [--tire opengrid_mf61_synthetic] [--rows]
+Run: python tools/mfeval_check.py PATH [--tire opengrid_mf61_synthetic] [--tir FILE] [--cases FILE] [--rows]
 
 PATH is a checkout of github Konstantinos-Chatzistavrou/Open-Grid (Apache-2.0; its .tir files
 carry their own notices). Nothing of it is copied into this repository: the script reads, at
 run time, ``data/validation/mf62/golden/<tire>_mfeval.csv`` (MFeval's 30 output columns, 17
 digits), the operating points ``data/validation/mf62/mf62_cases.csv`` (for MFeval's
 ``useMode`` of each row) and the ``.tir`` file (``data/validation/mf62/tyres/`` or
-``web/public/registry/tyres/``), evaluates ``rollover.mf61`` on the same inputs and prints the
+``web/public/registry/tyres/``; ``--tir`` names it where the golden file's name differs, as
+for MFeval's examples: ``example_MagicFormula61_Parameters`` is
+``web/public/registry/tyres/mfeval-example-mf61.tir``), evaluates ``rollover.mf61`` on the same inputs and prints the
 largest relative differences of Fx, Fy and Mz per group of rows, three ways:
 
 1. **as given**: the golden's slip angle and inclination fed to our evaluator unchanged;
@@ -87,7 +89,7 @@ def _group(case: dict[str, float], row: dict[str, float]) -> str:
     if mode // 100 == 2:
         return f"useMode {mode}: no limit checks"
     if case["p_rel"] not in (0.0, 1.0):
-        return "inflation pressure 154-286 kPa"
+        return "inflation pressure 0.7-1.3 NOMPRES"
     if case["vx_rel"] != 1.0:
         return "speed 5-33 m/s"
     kappa, alpha, gamma = row["kappa"], row["alpha"], row["gamma"]
@@ -154,15 +156,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("open_grid", type=Path, help="a checkout of Konstantinos-Chatzistavrou/Open-Grid")
     ap.add_argument("--tire", default="opengrid_mf61_synthetic", help="the golden file's tire name")
+    ap.add_argument("--tir", type=Path, help="the .tir file, when its name is not the golden file's")
+    ap.add_argument("--cases", type=Path, help="the operating points (default: mf62_cases.csv)")
     ap.add_argument("--rows", action="store_true", help="print every compared row")
     args = ap.parse_args()
     root = args.open_grid
     golden = _rows(root / "data/validation/mf62/golden" / f"{args.tire}_mfeval.csv")
-    cases = _rows(root / "data/validation/mf62/mf62_cases.csv")
+    cases = _rows(args.cases or root / "data/validation/mf62/mf62_cases.csv")
     if len(cases) != len(golden):
         raise SystemExit(f"{len(golden)} golden rows but {len(cases)} operating points")
     with tempfile.TemporaryDirectory() as folder:
-        tire = tir.read_tir(_tir_copy(_find_tir(root, args.tire), Path(folder)))
+        tire = tir.read_tir(_tir_copy(args.tir or _find_tir(root, args.tire), Path(folder)))
     r0 = tire.value("UNLOADED_RADIUS")
     blocks: dict[float, np.ndarray] = {}
     table: dict[str, np.ndarray] = {}
