@@ -210,3 +210,32 @@ def test_a_hand_edited_block_is_derived_again():
     base = mf61.evaluate(block, 4000.0, 0.0, 0.3)[0, 1]
     assert mf61.evaluate(edited, 4000.0, 0.0, 0.3)[0, 1] != pytest.approx(base, rel=1e-3)
     assert edited[mf61.D_MUY0] == block[mf61.D_MUY0]  # the caller's copy is untouched
+
+
+def test_small_argument_series_match_the_library_within_their_bounds():
+    """The kernel's series for small arguments (the normalisers' atan and cos, the inclination's
+    and slip angle's sine, the exp of K_x kappa) agree with the math module to a few units in the
+    last place inside their bounds, and the exp falls back to the library beyond."""
+    cases = (
+        (mf61._atan_small, math.atan, mf61._SMALL_ATAN),
+        (mf61._cos_small, math.cos, mf61._SMALL_COS),
+        (mf61._sin_small, math.sin, mf61._SMALL_SIN),
+        (mf61._exp, math.exp, mf61._SMALL_EXP),
+    )
+    for series, library, bound in cases:
+        for x in np.linspace(-bound, bound, 4001)[1:-1]:
+            exact = library(x)
+            assert abs(series(x) - exact) <= 4e-16 * abs(exact) + 1e-300, (series, x)
+    for x in (-3.0, -0.6, 0.6, 2.0):
+        assert mf61._exp(x) == pytest.approx(math.exp(x), rel=1e-15)
+
+
+@pytest.mark.parametrize("shift", [0.002, -0.004, 0.009, 0.05, -0.3])
+def test_the_normalisers_series_path_is_the_general_weight(shift):
+    """_weight_of_shift (series when B S_H is small) against _weight (the kernel's atan/sine) on
+    both sides of the series' bounds, for curvatures E that move the inner argument."""
+    for b in (0.5, 9.0, 12.0, 40.0):
+        for c in (0.9, 1.0, 1.05, 1.3):
+            for e in (-3.0, -0.2, 0.0, 0.4, 1.0):
+                general = mf61._weight(b, c, e, shift)
+                assert mf61._weight_of_shift(b, c, e, shift) == pytest.approx(general, rel=1e-15, abs=0.0)

@@ -254,6 +254,83 @@ def _weight(b: float, c: float, e: float, x: float) -> float:
     return _cos(_mf(b, c, e, x))
 
 
+# Small-argument series (the combined-slip normalisers G_xa0, G_ya0 take the small shifts
+# S_Hxa, S_Hyk; the exp of K_xk takes PKX3 dfz): truncated Taylor series with relative errors
+# below 1e-16 inside their bounds, no division and no branch on the argument's region.
+_SMALL_ATAN = 0.1  # |u|^16 / 17 < 6e-18
+_SMALL_COS = 0.2  # |a|^12 / 12! < 9e-18
+_SMALL_SIN = 0.5  # |y|^14 / 15! < 5e-17 (the inclination, the slip angle)
+_SMALL_EXP = 0.5  # |x|^15 / 15! < 3e-17
+
+
+@jit(inline="always")
+def _atan_small(u: float) -> float:
+    """atan(u) for |u| < _SMALL_ATAN: u - u^3/3 + ... - u^15/15."""
+    z = u * u
+    return u + u * z * (
+        -1.0 / 3.0
+        + z
+        * (1.0 / 5.0 + z * (-1.0 / 7.0 + z * (1.0 / 9.0 + z * (-1.0 / 11.0 + z * (1.0 / 13.0 - z / 15.0)))))
+    )
+
+
+@jit(inline="always")
+def _cos_small(a: float) -> float:
+    """cos(a) for |a| < _SMALL_COS: 1 - a^2/2 + ... - a^10/10!."""
+    z = a * a
+    return 1.0 + z * (-0.5 + z * (1.0 / 24.0 + z * (-1.0 / 720.0 + z * (1.0 / 40320.0 - z / 3628800.0))))
+
+
+@jit(inline="always")
+def _sin_small(y: float) -> float:
+    """sin(y) for |y| < _SMALL_SIN: y - y^3/3! + ... + y^13/13!."""
+    z = y * y
+    return y + y * z * (
+        -1.0 / 6.0
+        + z
+        * (
+            1.0 / 120.0
+            + z * (-1.0 / 5040.0 + z * (1.0 / 362880.0 + z * (-1.0 / 39916800.0 + z / 6227020800.0)))
+        )
+    )
+
+
+@jit(inline="always")
+def _exp(x: float) -> float:
+    """exp(x), by its Taylor series to x^14 for |x| <= _SMALL_EXP (the library's beyond)."""
+    if abs(x) > _SMALL_EXP:
+        return math.exp(x)
+    p = 1.0 / 87178291200.0  # 1 / 14!, then Horner down to 1
+    p = p * x + 1.0 / 6227020800.0
+    p = p * x + 1.0 / 479001600.0
+    p = p * x + 1.0 / 39916800.0
+    p = p * x + 1.0 / 3628800.0
+    p = p * x + 1.0 / 362880.0
+    p = p * x + 1.0 / 40320.0
+    p = p * x + 1.0 / 5040.0
+    p = p * x + 1.0 / 720.0
+    p = p * x + 1.0 / 120.0
+    p = p * x + 1.0 / 24.0
+    p = p * x + 1.0 / 6.0
+    p = p * x + 0.5
+    p = p * x + 1.0
+    return p * x + 1.0
+
+
+@jit(inline="always")
+def _weight_of_shift(b: float, c: float, e: float, x: float) -> float:
+    """_weight for the small argument of a normaliser (the shift alone): by the series when
+    B x, the curvature's argument and the angle are small, as _weight otherwise."""
+    u = b * x
+    if abs(u) < _SMALL_ATAN:
+        y = u - e * (u - _atan_small(u))
+        if abs(y) < _SMALL_ATAN:
+            a = c * _atan_small(y)
+            if abs(a) < _SMALL_COS:
+                return _cos_small(a)
+    return _weight(b, c, e, x)
+
+
 @jit(inline="always")
 def _sin_n_atan(n: float, x: float) -> float:
     """sin(n atan(x)); for n = 2 (MF 5.2's form, common in 6.1 files) exactly 2 x / (1 + x^2)."""
@@ -291,9 +368,9 @@ def mf61_forces(
     # inlined helper costs a reference-count call on each evaluation
     fz0 = c[o + D_FZ0]
     dfz = fz * c[o + D_INV_FZ0] - 1.0
-    gs = _sin(gamma)  # gamma* (4.E4)
+    gs = _sin_small(gamma) if abs(gamma) < _SMALL_SIN else _sin(gamma)  # gamma* (4.E4)
     gs2 = gs * gs
-    sa = _sin(alpha)
+    sa = _sin_small(alpha) if abs(alpha) < _SMALL_SIN else _sin(alpha)
     ta = sa / math.sqrt(1.0 - sa * sa)  # alpha* = tan(alpha) (4.E3), forward running, |alpha| < pi/2
     if mu == 1.0:
         lmux = c[o + LMUX]
@@ -315,7 +392,7 @@ def mf61_forces(
     kxk = fz * (c[o + D_KX0] + c[o + D_KX1] * dfz)
     pkx3 = c[o + PKX3]
     if pkx3 != 0.0:
-        kxk *= math.exp(pkx3 * dfz)
+        kxk *= _exp(pkx3 * dfz)
     bx = kxk / (cx * dx + EPS)
     svx = fz * (c[o + D_SVX0] + c[o + D_SVX1] * dfz) * lmux_d
     fx0 = dx * _sin(_mf(bx, cx, ex, kx)) + svx
@@ -353,7 +430,7 @@ def mf61_forces(
     exa = min(c[o + REX1] + c[o + REX2] * dfz, 1.0)
     gxa = _weight(bxa, cxa, exa, ta + shxa)
     if shxa != 0.0:
-        gxa /= _weight(bxa, cxa, exa, shxa)
+        gxa /= _weight_of_shift(bxa, cxa, exa, shxa)
     fx = gxa * fx0
 
     # -- combined slip: lateral (4.E58)-(4.E67) -------------------------------------------------
@@ -364,7 +441,7 @@ def mf61_forces(
     eyk = min(c[o + REY1] + c[o + REY2] * dfz, 1.0)
     gyk = _weight(byk, cyk, eyk, kappa + shyk)
     if shyk != 0.0:
-        gyk /= _weight(byk, cyk, eyk, shyk)
+        gyk /= _weight_of_shift(byk, cyk, eyk, shyk)
     fy = gyk * fy0
     if c[o + D_RVY] != 0.0:
         rvy4a = c[o + RVY4] * ta
