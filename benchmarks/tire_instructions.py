@@ -1,0 +1,71 @@
+"""Per-tire loop for deterministic instruction counts under valgrind (no wall time).
+
+Run: python benchmarks/tire_instructions.py {thesis,every_term} K
+
+Runs the per-tire loop of benchmarks/tire.py (hot-path flags, 2000 evaluations over the same
+spread of loads and slips) once to compile, then K times. The loops are cached on disk
+(``rollover._jit.jit``), so a run under valgrind loads them instead of compiling; valgrind
+reports a different CPU, so its first run per source tree compiles once for it. Instructions
+per evaluation are the difference of two runs that differ in K only::
+
+    for k in 1 11; do valgrind --tool=callgrind --callgrind-out-file=/dev/null \\
+        python benchmarks/tire_instructions.py every_term $k; done
+    # (Collected(k=11) - Collected(k=1)) / (10 * 2000)
+
+``thesis`` is the thesis tire (rollover.tire.tire_forces_mu), ``every_term`` the MF 6.1 tire
+of tests/data/tires/sample_mf61.tir through the corner dispatch (aligning torque off).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from rollover import load_vehicle
+from rollover import params as P
+from rollover._jit import jit
+from rollover.tire import corner_tire_forces, tire_forces_mu
+
+SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"
+
+
+@jit(model=True)
+def _thesis_batch(p, fz, lam, alpha, camber):
+    acc = 0.0
+    for i in range(fz.shape[0]):
+        fa, fb = tire_forces_mu(p, fz[i], lam[i], alpha[i], camber[i], 1.0)
+        acc += fa + fb
+    return acc
+
+
+@jit(model=True)
+def _dispatch_batch(p, fz, lam, alpha, camber):
+    acc = 0.0
+    for i in range(fz.shape[0]):
+        fa, fb = corner_tire_forces(p, True, fz[i], lam[i], alpha[i], camber[i], 1.0)
+        acc += fa + fb
+    return acc
+
+
+def main() -> None:
+    which, repeat = sys.argv[1], int(sys.argv[2])
+    thesis = load_vehicle("tall_suv")
+    if which == "thesis":
+        p, batch = P.pack(thesis), _thesis_batch
+    else:
+        p, batch = P.pack(thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})), _dispatch_batch
+    rng = np.random.default_rng(1)
+    n = 2000
+    fz = rng.uniform(1000.0, 10000.0, n)
+    lam = rng.uniform(-0.1, 0.1, n)
+    alpha = rng.uniform(-0.2, 0.2, n)
+    camber = rng.uniform(-0.05, 0.05, n)
+    batch(p, fz, lam, alpha, camber)
+    for _ in range(repeat):
+        batch(p, fz, lam, alpha, camber)
+
+
+if __name__ == "__main__":
+    main()
