@@ -19,34 +19,18 @@ of tests/data/tires/sample_mf61.tir through the corner dispatch (aligning torque
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
+
+# the loops of benchmarks/tire.py (this script's folder is on the path), compiled and cached
+from tire import SAMPLE, _dispatch_loop, _thesis_loop  # noqa: E402
 
 from rollover import load_vehicle
 from rollover import params as P
 from rollover._jit import jit
-from rollover.tire import corner_tire_forces, tire_forces_mu
 
-SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"
-
-
-@jit(model=True)
-def _thesis_batch(p, fz, lam, alpha, camber):
-    acc = 0.0
-    for i in range(fz.shape[0]):
-        fa, fb = tire_forces_mu(p, fz[i], lam[i], alpha[i], camber[i], 1.0)
-        acc += fa + fb
-    return acc
-
-
-@jit(model=True)
-def _dispatch_batch(p, fz, lam, alpha, camber):
-    acc = 0.0
-    for i in range(fz.shape[0]):
-        fa, fb = corner_tire_forces(p, True, fz[i], lam[i], alpha[i], camber[i], 1.0)
-        acc += fa + fb
-    return acc
+_thesis_batch = jit(model=True)(_thesis_loop)
+_dispatch_batch = jit(model=True)(_dispatch_loop)
 
 
 def main() -> None:

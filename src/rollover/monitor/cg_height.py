@@ -52,6 +52,17 @@ from .status import MonitorError
 _SUSPENSION = (S.SUSP_FL, S.SUSP_FR, S.SUSP_RR, S.SUSP_RL)
 
 
+def _height_and_sigma(height_name: str, height, sigma_name: str, sigma) -> None:
+    """Refuse a prior's CG height outside (0, 5) m or its sigma outside (0, 1] m, by name."""
+    for name, v in ((height_name, height), (sigma_name, sigma)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise MonitorError(f"cg_height_prior: {name} must be a finite number, got {v!r}")
+    if not 0.0 < height < 5.0:
+        raise MonitorError(f"cg_height_prior: {height_name} must be in (0, 5) m, got {height!r}")
+    if not 0.0 < sigma <= 1.0:
+        raise MonitorError(f"cg_height_prior: {sigma_name} must be in (0, 1] m, got {sigma!r}")
+
+
 @dataclass(frozen=True)
 class CgHeightPrior:
     """The CG-height estimate of a drive so far, handed to a monitor that continues it.
@@ -83,14 +94,7 @@ class CgHeightPrior:
     pitch_sigma: float | None = None
 
     def __post_init__(self):
-        h, s = self.cg_height, self.sigma
-        for name, v in (("cg_height", h), ("sigma", s)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise MonitorError(f"cg_height_prior: {name} must be a finite number, got {v!r}")
-        if not 0.0 < h < 5.0:
-            raise MonitorError(f"cg_height_prior: cg_height must be in (0, 5) m, got {h!r}")
-        if not 0.0 < s <= 1.0:
-            raise MonitorError(f"cg_height_prior: sigma must be in (0, 1] m, got {s!r}")
+        _height_and_sigma("cg_height", self.cg_height, "sigma", self.sigma)
         u = self.updates
         if u is not None and (isinstance(u, bool) or not isinstance(u, int) or u < 0):
             raise MonitorError(f"cg_height_prior: updates must be an integer >= 0 or None, got {u!r}")
@@ -100,13 +104,7 @@ class CgHeightPrior:
                 "cg_height_prior: pitch_cg_height and pitch_sigma go together (both or neither)"
             )
         if hp is not None:
-            for name, v in (("pitch_cg_height", hp), ("pitch_sigma", sp)):
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                    raise MonitorError(f"cg_height_prior: {name} must be a finite number, got {v!r}")
-            if not 0.0 < hp < 5.0:
-                raise MonitorError(f"cg_height_prior: pitch_cg_height must be in (0, 5) m, got {hp!r}")
-            if not 0.0 < sp <= 1.0:
-                raise MonitorError(f"cg_height_prior: pitch_sigma must be in (0, 1] m, got {sp!r}")
+            _height_and_sigma("pitch_cg_height", hp, "pitch_sigma", sp)
 
     @classmethod
     def coerce(cls, value) -> CgHeightPrior | None:
