@@ -52,6 +52,16 @@ from rollover.units import KMH
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"
 
 
+def tire_inputs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Loads, slip ratios, slip angles and cambers of ``n`` evaluations (seed 1)."""
+    rng = np.random.default_rng(1)
+    fz = rng.uniform(1000.0, 10000.0, n)
+    lam = rng.uniform(-0.1, 0.1, n)
+    alpha = rng.uniform(-0.2, 0.2, n)
+    camber = rng.uniform(-0.05, 0.05, n)
+    return fz, lam, alpha, camber
+
+
 def _thesis_loop(p, fz, lam, alpha, camber):
     acc = 0.0
     for i in range(fz.shape[0]):
@@ -158,12 +168,8 @@ def main() -> None:
         path.write_text(fit_mf61_to_thesis(thesis), encoding="utf-8")
         mf = thesis.with_changes(tire={"model": "mf61", "file": str(path)})
         p_thesis, p_mf = P.pack(thesis), P.pack(mf)
-    rng = np.random.default_rng(1)
     n = 20_000
-    fz = rng.uniform(1000.0, 10000.0, n)
-    lam = rng.uniform(-0.1, 0.1, n)
-    alpha = rng.uniform(-0.2, 0.2, n)
-    camber = rng.uniform(-0.05, 0.05, n)
+    fz, lam, alpha, camber = tire_inputs(n)
     sample = thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})
     p_sample = P.pack(sample)
     if args.terms:

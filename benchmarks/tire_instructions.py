@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
 # the loops of benchmarks/tire.py (this script's folder is on the path), compiled and cached
-from tire import SAMPLE, _dispatch_loop, _thesis_loop  # noqa: E402
+from tire import SAMPLE, _dispatch_loop, _thesis_loop, tire_inputs  # noqa: E402
 
 from rollover import load_vehicle
 from rollover import params as P
@@ -40,12 +38,7 @@ def main() -> None:
         p, batch = P.pack(thesis), _thesis_batch
     else:
         p, batch = P.pack(thesis.with_changes(tire={"model": "mf61", "file": str(SAMPLE)})), _dispatch_batch
-    rng = np.random.default_rng(1)
-    n = 2000
-    fz = rng.uniform(1000.0, 10000.0, n)
-    lam = rng.uniform(-0.1, 0.1, n)
-    alpha = rng.uniform(-0.2, 0.2, n)
-    camber = rng.uniform(-0.05, 0.05, n)
+    fz, lam, alpha, camber = tire_inputs(2000)
     batch(p, fz, lam, alpha, camber)
     for _ in range(repeat):
         batch(p, fz, lam, alpha, camber)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from _cg_draws import cg_draws
 from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
 from rollover.mismatch import MismatchSpec
@@ -64,10 +65,7 @@ def test_combine_covers_the_mismatch_specs_truths_and_beats_the_file():
     h0, mass = 0.70, 1500.0
     rng = np.random.default_rng(12)
     n = 4000
-    payload = SPEC.mass * rng.uniform(-1, 1, n) * mass
-    mu = (mass + payload) / mass
-    truth = h0 + payload * SPEC.payload_height / (mass + payload) + SPEC.cg_height * rng.uniform(-1, 1, n)
-    kappa = 1 + SPEC.roll_stiffness * rng.uniform(-1, 1, n)
+    mu, truth, kappa = cg_draws(SPEC, h0, mass, n, rng)
     seen = truth * mu / kappa * (1 + 0.03 * rng.standard_normal(n))
     sigma_seen = 0.03 * seen
     post = [_combine(s, sg, h0) for s, sg in zip(seen, sigma_seen, strict=True)]

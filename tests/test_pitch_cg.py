@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _cg_draws import cg_draws
 from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
 from rollover.estimation.pitch import (
@@ -212,10 +213,7 @@ def test_combine_with_pitch_separates_the_cg_height_from_the_stiffness():
     h0, mass, beta = 0.70, 1500.0, 0.5
     rng = np.random.default_rng(5)
     n = 4000
-    payload = spec.mass * rng.uniform(-1, 1, n) * mass
-    mu = (mass + payload) / mass
-    truth = h0 + payload * spec.payload_height / (mass + payload) + spec.cg_height * rng.uniform(-1, 1, n)
-    kappa = 1 + spec.roll_stiffness * rng.uniform(-1, 1, n)
+    mu, truth, kappa = cg_draws(spec, h0, mass, n, rng)
     seen = truth * mu / kappa * (1 + 0.02 * rng.standard_normal(n))
     pitch = truth * mu ** (1 - beta) * (1 + 0.02 * rng.standard_normal(n))
     args = (h0, 0.05, 0.06, 0.115, 0.6, 0.03)
