@@ -270,6 +270,12 @@ class FastPredictor:
         Hold the wheels at free rolling (quasi-static wheel spin, exact for coasting): the
         wheel-spin mode, several hundred 1/s under load, would otherwise need steps of a
         few ms.
+    state_vehicle : Vehicle, optional
+        The vehicle whose static spring compressions the states handed to the predictor are
+        measured on (the observer's, the vehicle file's); each corner's spring state is moved
+        by the difference of the two static compressions, so that a member of another mass
+        starts from the same deflections, not from springs pushed off its own static state.
+        None: the predictor's own vehicle.
     """
 
     def __init__(
@@ -281,6 +287,7 @@ class FastPredictor:
         model: str = "full",
         rollover_roll: float | None = None,
         free_rolling: bool = True,
+        state_vehicle: Vehicle | None = None,
     ):
         if not (math.isfinite(horizon) and 0 < horizon <= 30):
             raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
@@ -298,6 +305,11 @@ class FastPredictor:
         self.rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
         self.tableau = PREDICTOR_METHODS[method]
         self.p = P.pack(vehicle)
+        # the spring states of the observer's vehicle on this one's static compressions
+        springs = slice(P.STATIC_COMPRESSION, P.STATIC_COMPRESSION + 4)
+        own = self.p[springs]
+        ref = own if state_vehicle is None else P.pack(state_vehicle)[springs]
+        self.spring_offset = np.array(own - ref, dtype=float)
         self.man = Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
         self.road = Road.flat().table().copy()
         options = model_options(pitch_locked=model == "yaw-roll", free_rolling=free_rolling)
@@ -416,8 +428,12 @@ class FastPredictor:
     def _run(self, state: np.ndarray, bank: float, n_steps: int, stop_at_lift: bool, args) -> tuple:
         self.road[ROAD_BANK, :] = bank
         tab = self.tableau
+        x0 = np.asarray(state, dtype=float)
+        if self.spring_offset.any():
+            x0 = x0.copy()
+            x0[FC.SPRING : FC.SPRING + 4] += self.spring_offset
         ttr, t_lift, peak_ltr, _, rows = predict_kernel(
-            np.asarray(state, dtype=float),
+            x0,
             self.dt,
             n_steps,
             tab.a,

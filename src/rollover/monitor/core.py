@@ -91,8 +91,7 @@ class RolloverMonitor:
             # the drive so far already knows the CG: the predictors take it from the start
             post = self.cg_tracker.posterior
             self.cg_tracker.sigma = post.sigma
-            spread = max(post.sigma, s.cg_height_estimate.member_std_floor)
-            self.ensemble.rebuild(post.cg_height, spread, post.mass_factor, post.roll_stiffness_factor)
+            self._take_estimate(post)
         self.driver_model = DriverModel(s.driver_model)
         self.reachable = ReachableSet(s.reachable)
         self.box = BlackBox(s.record)
@@ -285,11 +284,18 @@ class RolloverMonitor:
             if rebuild and self._cg_stale:
                 # the predictors and the CG members take the estimate and its sigma, and the
                 # mass and stiffness that go with it (also one that moved during observe())
-                e = self._cg_posterior
-                spread = max(e.sigma, s.cg_height_estimate.member_std_floor)
-                self.ensemble.rebuild(e.cg_height, spread, e.mass_factor, e.roll_stiffness_factor)
+                self._take_estimate(self._cg_posterior)
                 self._cg_stale = False
         return z_used, healthy, dropout, bank
+
+    def _take_estimate(self, post) -> None:
+        """Rebuild the predictors on an online estimate: the CG height plus the margin of
+        ``margin_sigmas`` posterior sigmas (within the tracker's bounds), the CG members
+        spread over the sigma (at least ``member_std_floor``), the mass and roll stiffness."""
+        c = self.settings.cg_height_estimate
+        height = min(post.cg_height + c.margin_sigmas * post.sigma, c.max_height)
+        spread = max(post.sigma, c.member_std_floor)
+        self.ensemble.rebuild(height, spread, post.mass_factor, post.roll_stiffness_factor)
 
     def _inputs(self, bank: float) -> tuple[float, float, float, float]:
         """The predictor's driver inputs: handwheel, bank, handwheel rate, extrapolation."""

@@ -162,6 +162,7 @@ class Ensemble:
             "method": s.method,
             "model": s.model,
             "rollover_roll": self.vehicle.critical_roll,
+            "state_vehicle": self.vehicle,  # the observer's states are on the file's springs
         }
         base = (
             self.vehicle

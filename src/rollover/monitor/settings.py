@@ -321,6 +321,12 @@ class CgHeightSettings:
         posterior sigma, but never below this (the default: the file's tolerance,
         ``MonitorSettings.cg_height_std``). The CG members also stand in for what the estimate
         does not learn (tires, dampers, friction); 0 lets them narrow to the posterior sigma.
+    margin_sigmas : float
+        The predictors (the nominal and the ensemble's centre) take the posterior CG height
+        plus this many posterior sigmas, not the posterior mean: a warning errs early by what
+        the estimate does not know, as a high vehicle file does, but by a margin that
+        shrinks as the estimate learns. 0 takes the mean. The reported estimate
+        (``RolloverMonitor.cg_height_prior``) stays the posterior's.
     """
 
     min_updates: int = 50
@@ -335,6 +341,7 @@ class CgHeightSettings:
     pitch: bool = True
     pitch_model_std: float = 0.02
     member_std_floor: float = 0.05
+    margin_sigmas: float = 0.0
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
@@ -356,6 +363,7 @@ class CgHeightSettings:
             raise MonitorError(f"cg_height_estimate.pitch must be true or false, got {self.pitch!r}")
         _number("cg_height_estimate.pitch_model_std", self.pitch_model_std, hi=0.5, lo_closed=True)
         _number("cg_height_estimate.member_std_floor", self.member_std_floor, hi=0.5, lo_closed=True)
+        _number("cg_height_estimate.margin_sigmas", self.margin_sigmas, hi=5.0, lo_closed=True)
 
     def floor(self, vehicle: Vehicle) -> float:
         """The lowest CG height a predictor of this vehicle takes [m].
