@@ -277,6 +277,40 @@ def test_online_cg_height_holds_the_file_through_a_violent_maneuver(sedan):
     assert abs(mon.cg_height - sedan.body.cg_height) < 0.05
 
 
+def test_the_cg_margin_moves_the_predictors_not_the_estimate(sample_log, suv):
+    """``margin_sigmas = k``: the predictors take the posterior CG plus k posterior sigmas and
+    the CG members spread about it; the estimate handed on stays the posterior's; a higher CG
+    never warns later (the sample fishhook), and k = 0 is the posterior mean itself."""
+    from rollover.monitor import CgHeightSettings, run_over
+
+    prior = (suv.body.cg_height - 0.03, 0.02)  # a drive so far that read the CG 3 cm low
+
+    def monitor(k):
+        estimate = CgHeightSettings(margin_sigmas=k)
+        settings = MonitorSettings(cg_height_online=True, cg_height_estimate=estimate)
+        return RolloverMonitor(suv, settings, cg_height_prior=prior)
+
+    mean, margin = monitor(0.0), monitor(2.0)
+    post = mean.cg_tracker.posterior
+    assert mean.cg_height == pytest.approx(post.cg_height)
+    assert margin.cg_height == pytest.approx(post.cg_height + 2.0 * post.sigma)
+    assert margin.cg_height > mean.cg_height + 0.01  # a margin that matters: more than a centimetre
+    assert margin.cg_height_prior == mean.cg_height_prior
+    spread = margin.ensemble.spread * max(post.sigma, CgHeightSettings().member_std_floor)
+    assert margin.ensemble.high.vehicle.body.cg_height == pytest.approx(margin.cg_height + spread)
+    first = {}
+    for name, mon in (("mean", mean), ("margin", margin)):
+        run_over(mon, sample_log)
+        warned = [r.t for r in mon.records if r.level == "warning"]
+        assert warned, name
+        first[name] = warned[0]
+    assert first["margin"] < first["mean"]
+    with pytest.raises(MonitorError, match="margin_sigmas"):
+        CgHeightSettings(margin_sigmas=-1.0)
+    with pytest.raises(MonitorError, match="margin_sigmas"):
+        CgHeightSettings(margin_sigmas=math.nan)
+
+
 def test_the_nominal_prediction_survives_the_ensemble(sample_log, suv):
     """After a sample whose ensemble ran, the predictor still holds the nominal trajectory:
     re-running the nominal prediction from the same estimate gives the same roll."""

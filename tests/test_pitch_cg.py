@@ -238,8 +238,10 @@ def test_the_speed_change_lead_in_hands_pitch_to_the_monitor():
     """The battery's ``lead_in = "speed-change"``: the lead-in's prior carries the pitch
     estimate, and the run's monitor separates the CG height from the stiffness. On the
     thesis car's draw 4 (roll stiffness -16 %, 164 kg on the roof) the posterior CG is within
-    3 % of the truth and the stiffness factor within 3 % of the draw's; the curves-only
-    lead-in leaves the CG further off."""
+    3 % of the truth and, from pitch and roll alone (``mass = false``), the stiffness factor
+    within 3 % of the draw's; with the mass the stop-and-go's torques give, the mass factor is
+    within 3 % of the draw's (and the CG still within 3 %); the curves-only lead-in leaves the
+    CG further off."""
     battery = Battery(lead_in="speed-change", lead_in_s=30.0, monitor={"cg_height_online": True})
     spec = RunSpec(0, "threshold", "thesis", "fishhook", 0.0, 20.0, 4, 1.0, True)
     prior = lead_in_prior(spec, battery)
@@ -247,7 +249,12 @@ def test_the_speed_change_lead_in_hands_pitch_to_the_monitor():
     nominal = load_vehicle("thesis")
     d = mismatch_draw(nominal, battery.mismatch_spec, 4)
     truth = d.vehicle(nominal).body.cg_height
-    settings_on = MonitorSettings(cg_height_online=True)
+    assert prior.mass == pytest.approx(nominal.body.mass + d.payload, rel=0.01)
+    with_mass = RolloverMonitor(nominal, MonitorSettings(cg_height_online=True), cg_height_prior=prior)
+    post = with_mass.cg_tracker.posterior
+    assert post.cg_height == pytest.approx(truth, rel=0.03)
+    assert post.mass_factor == pytest.approx(1.0 + d.payload / nominal.body.mass, rel=0.03)
+    settings_on = MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(mass=False))
     post = RolloverMonitor(nominal, settings_on, cg_height_prior=prior).cg_tracker.posterior
     assert post.cg_height == pytest.approx(truth, rel=0.03)
     assert post.roll_stiffness_factor == pytest.approx(d.roll_stiffness_factor, rel=0.03)
@@ -258,7 +265,9 @@ def test_the_speed_change_lead_in_hands_pitch_to_the_monitor():
     post_curves = RolloverMonitor(nominal, settings_on, cg_height_prior=curves).cg_tracker.posterior
     assert abs(post.cg_height - truth) < abs(post_curves.cg_height - truth)
     # without ``pitch`` the same prior's pitch part is ignored: the roll regression's alone
-    no_pitch = MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(pitch=False))
+    no_pitch = MonitorSettings(
+        cg_height_online=True, cg_height_estimate=CgHeightSettings(pitch=False, mass=False)
+    )
     roll_only = CgHeightPrior(prior.cg_height, prior.sigma, prior.updates)
     assert (
         RolloverMonitor(nominal, no_pitch, cg_height_prior=prior).cg_tracker.posterior

@@ -1,6 +1,7 @@
 """The battery lead-in's CG-height estimates against the mismatched truths, seed by seed (docs/estimation.md).
 
-Run: python tools/cg_lead_in_estimates.py [--lead-in normal|speed-change] [SEEDS...]   (default seeds 1-8)
+Run: python tools/cg_lead_in_estimates.py [--lead-in normal|speed-change] [--no-mass] [SEEDS...]
+     (default seeds 1-8)
 
 For each default-battery vehicle and seed: the drawn truth's CG height, roll-stiffness factor and
 payload; the regression's estimate and sigma a 30 s lead-in (``rollover.evaluate.lead_in_prior``)
@@ -10,7 +11,9 @@ regression's output read as h (m / m_file) (k_file / k) and combined with the pr
 With ``--lead-in speed-change`` (the default) the lead-in ends with a straight slow-down and
 speed-up (``rollover.normal_driving.stop_and_go``) and the table adds the pitch regression's CG
 height at the file's mass (``rollover.estimation.pitch``), which the combination takes too;
-``--lead-in normal`` is the curves-only drive (no pitch information).
+``--lead-in normal`` is the curves-only drive (no pitch information). The stop-and-go's drive and
+brake torques also give the mass (``cg_height_estimate.mass``, :class:`rollover.estimation.mass.MassTracker`),
+which the combination takes; ``--no-mass`` leaves it out (the monitor without torque inputs).
 Runs no battery: the lead-in depends on the vehicle and the seed only.
 """
 
@@ -31,15 +34,19 @@ def main() -> None:
     kind = "speed-change"
     if args[:1] == ["--lead-in"]:
         kind, args = args[1], args[2:]
+    use_mass = "--no-mass" not in args
+    args = [a for a in args if a != "--no-mass"]
     seeds = [int(s) for s in args] or list(range(1, 9))
-    battery = Battery(lead_in=kind, lead_in_s=30.0, monitor={"cg_height_online": True})
-    settings = MonitorSettings(cg_height_online=True)
-    print(f"lead-in: {kind}, 30 s\n")
+    monitor = {"cg_height_online": True, "cg_height_estimate": {"mass": use_mass}}
+    battery = Battery(lead_in=kind, lead_in_s=30.0, monitor=monitor)
+    settings = MonitorSettings.from_dict(monitor)
+    print(f"lead-in: {kind}, 30 s, mass from the torques: {'yes' if use_mass else 'no'}\n")
     print(
         "| vehicle | seed | truth CG [m] | roll stiffness factor | payload [kg] | h m/m_file k_file/k [m] "
         "| regression [m] | sigma [m] | error [%] | within 3 sigma | pitch sees h mu^(1-beta) [m] | pitch [m] "
-        "| combined [m] | sigma [m] | error [%] | within 3 sigma | mass factor | stiffness factor |"
-        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| combined [m] | sigma [m] | error [%] | within 3 sigma | mass factor (truth) | torques' mass [kg] "
+        "(truth) | stiffness factor |"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     raw_in = post_in = total = 0
     err_file, err_raw, err_post = [], [], []
@@ -63,11 +70,14 @@ def main() -> None:
             beta = PitchGeometry.from_vehicle(nominal).load_exponent
             pitch_seen = truth * ((nominal.body.mass + draw.payload) / nominal.body.mass) ** (1 - beta)
             pitch = "-" if prior.pitch_cg_height is None else f"{prior.pitch_cg_height:.3f}"
+            true_mass = nominal.body.mass + draw.payload
+            torque_mass = "-" if prior.mass is None else f"{prior.mass:.0f}"
             print(
                 f"| {name} | {seed} | {truth:.3f} | {draw.roll_stiffness_factor:.3f} | {draw.payload:.0f} "
                 f"| {seen:.3f} | {prior.cg_height:.3f} | {prior.sigma:.3f} | {100 * err / truth:+.1f} "
                 f"| {'yes' if ok else 'no'} | {pitch_seen:.3f} | {pitch} | {post.cg_height:.3f} | {post.sigma:.3f} "
                 f"| {100 * err_c / truth:+.1f} | {'yes' if ok_c else 'no'} | {post.mass_factor:.3f} "
+                f"({true_mass / nominal.body.mass:.3f}) | {torque_mass} ({true_mass:.0f}) "
                 f"| {post.roll_stiffness_factor:.3f} |"
             )
     rms = {

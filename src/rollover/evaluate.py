@@ -37,6 +37,7 @@ from .mismatch import MismatchDraw, MismatchError, MismatchSpec
 from .mismatch import draw as mismatch_draw
 from .models import full_car as FC
 from .monitor import SENSOR_SETS, CgHeightPrior, MonitorSettings, RolloverMonitor, not_fitted
+from .monitor.inputs import log_inputs
 from .normal_driving import LEAD_IN_SPEED, lead_in, scenarios, stop_and_go
 from .normal_driving import build as build_normal
 from .prediction import N_STEER_BREAKS, FastPredictor
@@ -529,8 +530,8 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     hw = man.handwheel(hw_t, res.events.get("countersteer"))
     informed_first = None
     informed_roll = {h: np.full(n, np.nan) for h in HORIZONS}
-    for k in range(n):
-        s = mon.update(float(t[k]), z_all[k])
+    for k, inputs in zip(range(n), log_inputs(log), strict=True):
+        s = mon.update(float(t[k]), z_all[k], inputs)
         p_roll[k] = s.probability
         # the lift probability where the monitor gives one; else the nominal prediction's lift
         lift_p = getattr(s, "probability_lift", None)
@@ -683,8 +684,8 @@ def lead_in_prior(spec: RunSpec, battery: Battery) -> CgHeightPrior:
     for part in logs:
         t = part["t"].to_numpy()
         z_all = S.measurement_matrix(part)
-        for k in range(len(t)):
-            mon.observe(float(t[k]), z_all[k])
+        for k, inputs in zip(range(len(t)), log_inputs(part), strict=True):
+            mon.observe(float(t[k]), z_all[k], inputs)
     prior = mon.cg_height_prior
     _LEAD_IN_CACHE[key] = prior
     return prior

@@ -182,7 +182,7 @@ def wheel_force(
     return drive_torque / re_drive - brake_torque * (share / re_front + (1.0 - share) / re_rear)
 
 
-def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndarray) -> np.ndarray:
+class WheelSlip:
     """Mean longitudinal slip ratio of the four wheels that the torques ask for [-].
 
     The wheel-speed reading is the wheels' mean surface speed, v (1 + slip): under a drive
@@ -190,7 +190,74 @@ def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndar
     slip changes with the torque and reads the mass some 5 % low. Each wheel's slip is its
     force over the tire's slip stiffness at its load (the magic formula's slope at zero slip:
     tracking for drive, braking for brake), the load moved by the longitudinal load transfer
-    F h / L (the file's CG height).
+    F h / L (the file's CG height). The slip stiffnesses are tabulated over the load once.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    """
+
+    def __init__(self, vehicle: Vehicle):
+        from ..tire import longitudinal_curve
+
+        self.vehicle = vehicle
+        kt = vehicle.tire.vertical_stiffness
+        r = vehicle.tire.radius
+        loads = vehicle.static_loads
+        axle = vehicle.drivetrain.driven_axle
+        self.drive_share = {"front": (0.5, 0.5, 0.0, 0.0), "rear": (0.0, 0.0, 0.5, 0.5)}.get(
+            axle, (0.25,) * 4
+        )
+        bf = vehicle.drivetrain.brake_front_share
+        self.brake_share = (0.5 * bf, 0.5 * bf, 0.5 * (1 - bf), 0.5 * (1 - bf))
+        eps = 0.002
+        self.loads, self.radii, self.grids, self.c_drive, self.c_brake = [], [], [], [], []
+        for i in range(4):
+            fz0 = loads[i]
+            grid = fz0 + np.linspace(-0.6, 0.6, 13) * fz0
+            c_drive = np.empty(len(grid))
+            c_brake = np.empty(len(grid))
+            for j, fz in enumerate(grid):
+                f = longitudinal_curve(vehicle, fz, np.array([-eps, eps]))
+                c_brake[j], c_drive[j] = -f[0] / eps, f[1] / eps
+            self.loads.append(fz0)
+            self.radii.append(r - fz0 / kt)
+            self.grids.append(grid)
+            self.c_drive.append(c_drive)
+            self.c_brake.append(c_brake)
+
+    def __call__(self, drive_torque, brake_torque):
+        """The mean slip ratio for total drive and brake torques [N m] (arrays or floats).
+
+        Parameters
+        ----------
+        drive_torque, brake_torque : float or numpy.ndarray
+            Total drive and brake torques [N m].
+
+        Returns
+        -------
+        float or numpy.ndarray
+            The mean slip ratio, like the torques.
+        """
+        v = self.vehicle
+        # the longitudinal load transfer moves each wheel's load, and with it its slip stiffness:
+        # the unloaded rear wheels slip more under braking (F h / L over the axle's two wheels)
+        force = wheel_force(v, drive_torque, brake_torque)
+        transfer = 0.5 * force * v.body.cg_height / v.wheelbase
+        slip = 0.0
+        for i in range(4):
+            grid = self.grids[i]
+            fz = self.loads[i] + (-transfer if i < 2 else transfer)
+            fz = np.clip(fz, grid[0], grid[-1])
+            re = self.radii[i]
+            slip = slip + self.drive_share[i] * drive_torque / re / np.interp(fz, grid, self.c_drive[i])
+            slip = slip - self.brake_share[i] * brake_torque / re / np.interp(fz, grid, self.c_brake[i])
+        return 0.25 * slip
+
+
+def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndarray) -> np.ndarray:
+    """Mean longitudinal slip ratio of the four wheels that the torques ask for [-] (:class:`WheelSlip`).
 
     Parameters
     ----------
@@ -204,35 +271,180 @@ def wheel_slip(vehicle: Vehicle, drive_torque: np.ndarray, brake_torque: np.ndar
     numpy.ndarray
         The mean slip ratio per sample.
     """
-    from ..tire import longitudinal_curve
+    return np.asarray(
+        WheelSlip(vehicle)(np.asarray(drive_torque, dtype=float), np.asarray(brake_torque, dtype=float))
+    )
 
-    kt = vehicle.tire.vertical_stiffness
-    r = vehicle.tire.radius
-    loads = vehicle.static_loads
-    axle = vehicle.drivetrain.driven_axle
-    drive_share = {"front": (0.5, 0.5, 0.0, 0.0), "rear": (0.0, 0.0, 0.5, 0.5)}.get(axle, (0.25,) * 4)
-    bf = vehicle.drivetrain.brake_front_share
-    brake_share = (0.5 * bf, 0.5 * bf, 0.5 * (1 - bf), 0.5 * (1 - bf))
-    eps = 0.002
-    # the longitudinal load transfer moves each wheel's load, and with it its slip stiffness:
-    # the unloaded rear wheels slip more under braking (F h / L over the axle's two wheels)
-    force = wheel_force(vehicle, drive_torque, brake_torque)
-    transfer = 0.5 * force * vehicle.body.cg_height / vehicle.wheelbase
-    slip = np.zeros(len(drive_torque))
-    for i in range(4):
-        fz0 = loads[i]
-        re = r - fz0 / kt
-        grid = fz0 + np.linspace(-0.6, 0.6, 13) * fz0
-        c_drive = np.empty(len(grid))
-        c_brake = np.empty(len(grid))
-        for j, fz in enumerate(grid):
-            f = longitudinal_curve(vehicle, fz, np.array([-eps, eps]))
-            c_brake[j], c_drive[j] = -f[0] / eps, f[1] / eps
-        fz = fz0 + (-transfer if i < 2 else transfer)
-        fz = np.clip(fz, grid[0], grid[-1])
-        slip += drive_share[i] * drive_torque / re / np.interp(fz, grid, c_drive)
-        slip -= brake_share[i] * brake_torque / re / np.interp(fz, grid, c_brake)
-    return 0.25 * slip
+
+class MassTracker:
+    """The mass-and-grade estimator, one sample at a time (the monitor's; :func:`estimate_mass`
+    runs it over a log).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The nominal vehicle (the prior mass, the tire radius, the wheels' inertia).
+    settings : MassSettings, optional
+        Thresholds, forgetting and the prior.
+    prior : tuple of float, optional
+        ``(mass, sigma)`` [kg] of a drive so far to start from; default the file's mass with
+        ``settings.prior_sigma``.
+    """
+
+    def __init__(self, vehicle: Vehicle, settings: MassSettings | None = None, prior: tuple | None = None):
+        s = self.settings = settings or MassSettings()
+        self.vehicle = vehicle
+        self.slip = WheelSlip(vehicle)
+        self.m0 = m0 = vehicle.body.mass
+        self.rot = rotating_mass(vehicle)
+        self.re0 = effective_radii(vehicle)
+        self.kt = vehicle.tire.vertical_stiffness
+        self.front_share = vehicle.body.cg_to_rear_axle / vehicle.wheelbase
+        self.axle = vehicle.drivetrain.driven_axle
+        self.brake_front = vehicle.drivetrain.brake_front_share
+        start, prior_sigma = (m0, s.prior_sigma) if prior is None else (float(prior[0]), float(prior[1]))
+        if not (
+            math.isfinite(start)
+            and 0.5 * m0 <= start <= 2.0 * m0
+            and math.isfinite(prior_sigma)
+            and prior_sigma > 0
+        ):
+            raise ValueError(
+                f"mass prior must be (mass within 0.5-2 x the file's, sigma > 0) in kg, got {prior!r}"
+            )
+        self.has_prior = prior is not None
+        self.theta = np.array([start + self.rot, 0.0])
+        # information in units of the data: normalised by the residual variance in sigma
+        self.info = np.diag([1.0 / prior_sigma**2, 1.0 / (m0 * GRAVITY * 0.1) ** 2])  # grade within ~6 deg
+        self.b = self.info @ self.theta
+        self.prior_sigma = prior_sigma
+        self.res_var = math.nan
+        self.v1 = self.v2 = self.f1 = self.f2 = math.nan
+        self.t_last: float | None = None
+        self.updates = 0
+        self.mass = start
+        self.sigma = math.hypot(prior_sigma, s.model_error * start)
+        self.grade = 0.0
+
+    def force(self, drive_torque: float, brake_torque: float) -> float:
+        """The torques' force on the road [N] through each axle's effective radius at the load
+        the estimate so far says (a payload compresses the tires), or the file's
+        (``settings.loaded_radius`` false).
+
+        Parameters
+        ----------
+        drive_torque, brake_torque : float
+            Total drive and brake torques [N m].
+
+        Returns
+        -------
+        float
+        """
+        if not self.settings.loaded_radius:
+            return float(wheel_force(self.vehicle, drive_torque, brake_torque))
+        load = self.mass - self.m0  # the payload's weight on each axle's tires, as the CG shares it
+        re_f = self.re0[0] - 0.5 * load * GRAVITY * self.front_share / self.kt
+        re_r = self.re0[1] - 0.5 * load * GRAVITY * (1.0 - self.front_share) / self.kt
+        re_d = {"front": re_f, "rear": re_r}.get(self.axle, 0.5 * (re_f + re_r))
+        bf = self.brake_front
+        return drive_torque / re_d - brake_torque * (bf / re_f + (1.0 - bf) / re_r)
+
+    def step(
+        self,
+        t: float,
+        wheel_speed: float,
+        drive_torque: float,
+        brake_torque: float,
+        handwheel: float = 0.0,
+        lateral_acceleration: float = 0.0,
+        yaw_rate: float = 0.0,
+    ) -> bool:
+        """Take one sample; whether it updated the estimate.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        wheel_speed : float
+            Wheel-speed reading [m/s] (NaN: skipped).
+        drive_torque, brake_torque : float
+            Total drive and brake torques at the wheels [N m] (NaN: skipped).
+        handwheel : float
+            Handwheel angle [rad] (NaN counts as straight).
+        lateral_acceleration : float
+            Lateral acceleration [m/s^2] (NaN counts as none).
+        yaw_rate : float
+            Yaw rate [rad/s] (NaN counts as none).
+
+        Returns
+        -------
+        bool
+        """
+        v = wheel_speed / (1.0 + float(self.slip(drive_torque, brake_torque)))
+        force = float(wheel_force(self.vehicle, drive_torque, brake_torque))
+        return self._update(
+            t, v, force, drive_torque, brake_torque, handwheel, lateral_acceleration, yaw_rate
+        )
+
+    def _update(self, t, v, force, drive, brake, hw, ay, yaw) -> bool:
+        s = self.settings
+        dt = t - self.t_last if self.t_last is not None else 0.0
+        self.t_last = t
+        excited = False
+        if math.isnan(v) or math.isnan(force):
+            return False
+        if math.isnan(self.v1) or dt > s.max_gap:
+            self.v1 = self.v2 = v  # the first sample, or after a gap in the log: the filters restart
+            self.f1 = self.f2 = force
+            return False
+        if not dt > 0:
+            return False
+        force_k = self.force(drive, brake) if s.loaded_radius else force
+        # two first-order lags in series on both sides: the speed's derivative through
+        # s / (tau s + 1)^2 carries little of the wheel-speed noise (noise on the regressor
+        # would bias the mass low)
+        w = math.exp(-dt / s.tau)
+        self.v1 = w * self.v1 + (1.0 - w) * v
+        self.v2 = w * self.v2 + (1.0 - w) * self.v1
+        self.f1 = w * self.f1 + (1.0 - w) * force_k
+        self.f2 = w * self.f2 + (1.0 - w) * self.f1
+        # v1 - v2 = w / (1 - w) L^2 (v_k - v_{k-1}) for the discrete lag L = (1 - w) / (1 - w z^-1):
+        # the same L^2 as the force's. (v1 - v2) / tau has a DC gain of w dt / (tau (1 - w)),
+        # 0.975 at 100 Hz and tau = 0.2 s, which read the mass 2.5 % high
+        accel = (self.v1 - self.v2) * (1.0 - w) / (w * dt)
+        f_f, v_f = self.f2, self.v2
+        straight = (
+            not abs(hw) > s.max_handwheel
+            and not abs(ay) > s.max_lateral_acceleration
+            and not abs(yaw) > s.max_yaw_rate
+        )
+        if abs(accel) > s.min_acceleration and v_f > s.min_speed and straight:
+            lam = s.forgetting
+            psi = np.array([accel, 1.0])
+            e = f_f - psi @ self.theta
+            # residual variance, running with the same memory (seeded by the first residual)
+            self.res_var = e * e if math.isnan(self.res_var) else lam * self.res_var + (1.0 - lam) * e * e
+            r = s.force_noise**2
+            info = lam * self.info + np.outer(psi, psi) / r
+            b = lam * self.b + psi * f_f / r
+            candidate = np.linalg.solve(info, b)
+            # a physically impossible mass is never the estimate: the update is not taken
+            if 0.5 * self.m0 <= candidate[0] - self.rot <= 2.0 * self.m0:
+                self.info, self.b, self.theta = info, b, candidate
+                self.updates += 1
+                excited = True
+        self._publish()
+        return excited
+
+    def _publish(self) -> None:
+        s = self.settings
+        cov = np.linalg.inv(self.info)
+        self.mass = float(self.theta[0] - self.rot)
+        # the covariance scaled by the residuals' variance against the nominal one
+        scale = 1.0 if math.isnan(self.res_var) else s.correlation_samples * self.res_var / s.force_noise**2
+        sd = math.sqrt(max(cov[0, 0], 0.0) * scale)
+        self.sigma = math.hypot(min(sd, self.prior_sigma), s.model_error * self.mass)
+        self.grade = math.asin(max(-1.0, min(1.0, self.theta[1] / (max(self.mass, 1.0) * GRAVITY))))
 
 
 def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | None = None) -> pd.DataFrame:
@@ -260,7 +472,6 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
     t = log["t"].to_numpy(dtype=float)
     n = len(t)
     m0 = vehicle.body.mass
-    rot = rotating_mass(vehicle)
     mass = np.full(n, m0)
     sigma = np.full(n, s.prior_sigma)
     grade = np.zeros(n)
@@ -269,81 +480,18 @@ def estimate_mass(log: pd.DataFrame, vehicle: Vehicle, settings: MassSettings | 
         return pd.DataFrame(
             {"t": t, "mass": mass, "mass_sigma": sigma, "grade": grade, "mass_excited": excited}
         )
+    tracker = MassTracker(vehicle, s)
     drive = log["drive_torque"].to_numpy(dtype=float)
     brake = log["brake_torque"].to_numpy(dtype=float)
-    # the wheels' surface speed over (1 + slip): the car's speed
+    # the wheels' surface speed over (1 + slip): the car's speed (whole columns at once)
     v = log["meas_vx"].to_numpy(dtype=float) / (1.0 + wheel_slip(vehicle, drive, brake))
     force = wheel_force(vehicle, drive, brake)
-    hw = log["meas_handwheel"].to_numpy(dtype=float) if "meas_handwheel" in log else np.zeros(n)
-    ay = log["meas_ay"].to_numpy(dtype=float) if "meas_ay" in log else np.zeros(n)
-    yaw = log["meas_yaw_rate"].to_numpy(dtype=float) if "meas_yaw_rate" in log else np.zeros(n)
-    re0 = effective_radii(vehicle)
-    kt = vehicle.tire.vertical_stiffness
-    front_share = vehicle.body.cg_to_rear_axle / vehicle.wheelbase
-    axle = vehicle.drivetrain.driven_axle
-    brake_share = vehicle.drivetrain.brake_front_share
-    lam = s.forgetting
-    theta = np.array([m0 + rot, 0.0])
-    # P in units of the data: normalised by the residual variance below
-    info = np.diag([1.0 / s.prior_sigma**2, 1.0 / (m0 * GRAVITY * 0.1) ** 2])  # prior: grade within ~6 deg
-    b = info @ theta
-    res_var = math.nan
-    v1 = v2 = f1 = f2 = math.nan
+    zeros = np.zeros(n)
+    hw, ay, yaw = (
+        log[c].to_numpy(dtype=float) if c in log else zeros
+        for c in ("meas_handwheel", "meas_ay", "meas_yaw_rate")
+    )
     for k in range(n):
-        dt = t[k] - t[k - 1] if k else 0.0
-        if math.isnan(v[k]) or math.isnan(force[k]):
-            pass
-        elif math.isnan(v1) or dt > s.max_gap:
-            v1 = v2 = v[k]  # the first sample, or after a gap in the log: the filters restart
-            f1 = f2 = force[k]
-        elif dt > 0:
-            # the torques' force through the tires' radius at the load the estimate says
-            force_k = force[k]
-            if k and s.loaded_radius:
-                load = mass[k - 1] - m0  # the payload's weight on each axle's tires, as the CG shares it
-                re_f = re0[0] - 0.5 * load * GRAVITY * front_share / kt
-                re_r = re0[1] - 0.5 * load * GRAVITY * (1.0 - front_share) / kt
-                re_d = {"front": re_f, "rear": re_r}.get(axle, 0.5 * (re_f + re_r))
-                force_k = drive[k] / re_d - brake[k] * (brake_share / re_f + (1.0 - brake_share) / re_r)
-            # two first-order lags in series on both sides: the speed's derivative through
-            # s / (tau s + 1)^2 carries little of the wheel-speed noise (noise on the regressor
-            # would bias the mass low)
-            w = math.exp(-dt / s.tau)
-            v1 = w * v1 + (1.0 - w) * v[k]
-            v2 = w * v2 + (1.0 - w) * v1
-            f1 = w * f1 + (1.0 - w) * force_k
-            f2 = w * f2 + (1.0 - w) * f1
-            # v1 - v2 = w / (1 - w) L^2 (v_k - v_{k-1}) for the discrete lag L = (1 - w) / (1 - w z^-1):
-            # the same L^2 as the force's. (v1 - v2) / tau has a DC gain of w dt / (tau (1 - w)),
-            # 0.975 at 100 Hz and tau = 0.2 s, which read the mass 2.5 % high
-            accel = (v1 - v2) * (1.0 - w) / (w * dt)
-            f_f = f2
-            v_f = v2
-            straight = (
-                not abs(hw[k]) > s.max_handwheel
-                and not abs(ay[k]) > s.max_lateral_acceleration
-                and not abs(yaw[k]) > s.max_yaw_rate
-            )
-            if abs(accel) > s.min_acceleration and v_f > s.min_speed and straight:
-                psi = np.array([accel, 1.0])
-                e = f_f - psi @ theta
-                # residual variance, running with the same memory (seeded by the first residual)
-                res_var = e * e if math.isnan(res_var) else lam * res_var + (1.0 - lam) * e * e
-                r = s.force_noise**2
-                info = lam * info + np.outer(psi, psi) / r
-                b = lam * b + psi * f_f / r
-                candidate = np.linalg.solve(info, b)
-                if 0.5 * m0 <= candidate[0] - rot <= 2.0 * m0:
-                    theta = candidate
-                    excited[k] = True
-                else:  # a physically impossible mass is never the estimate: the update is undone
-                    info = (info - np.outer(psi, psi) / r) / lam
-                    b = (b - psi * f_f / r) / lam
-        cov = np.linalg.inv(info)
-        mass[k] = theta[0] - rot
-        # the covariance scaled by the residuals' variance against the nominal one
-        scale = 1.0 if math.isnan(res_var) else s.correlation_samples * res_var / s.force_noise**2
-        sd = math.sqrt(max(cov[0, 0], 0.0) * scale)
-        sigma[k] = math.hypot(min(sd, s.prior_sigma), s.model_error * mass[k])
-        grade[k] = math.asin(max(-1.0, min(1.0, theta[1] / (max(mass[k], 1.0) * GRAVITY))))
+        excited[k] = tracker._update(t[k], v[k], force[k], drive[k], brake[k], hw[k], ay[k], yaw[k])
+        mass[k], sigma[k], grade[k] = tracker.mass, tracker.sigma, tracker.grade
     return pd.DataFrame({"t": t, "mass": mass, "mass_sigma": sigma, "grade": grade, "mass_excited": excited})

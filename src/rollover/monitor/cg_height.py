@@ -3,14 +3,17 @@ sample by sample in the monitor.
 
 The roll comes from the suspension-deflection sensors where all four read (it holds in
 transients), else from the monitor's observer; the lateral acceleration is the body
-accelerometer's with its gravity share removed; the mass is the vehicle file's (the monitor
-does not know the drive and brake torques the mass estimator needs). The estimate is the CG
-height above the ground with a calibrated sigma.
+accelerometer's with its gravity share removed. The estimate is the CG height above the
+ground with a calibrated sigma.
 
 With ``cg_height_estimate.pitch`` (the default) a second regression runs beside it: the pitch
 under braking and acceleration (:class:`rollover.estimation.pitch.PitchCgHeight`), which reads
 h mu^(1 - beta) without the roll stiffness (the anti-roll bars do not stiffen pitch), so that
-the two together separate the CG height from the roll stiffness (errata R10).
+the two together separate the CG height from the roll stiffness (errata R10). With
+``cg_height_estimate.mass`` (the default) and the drive and brake torques among the monitor's
+inputs (``RolloverMonitor.update(t, z, {"drive_torque": ..., "brake_torque": ...})``) a third
+runs: the mass from the torques against the wheel-speed derivative
+(:class:`rollover.estimation.mass.MassTracker`), which splits the pitch's m h into the two.
 
 Told the file's mass and roll stiffness, steady roll identifies only the product
 h (m / m_file) (k_file / k): a softer or heavier car looks like a higher CG. With
@@ -35,6 +38,7 @@ import numpy as np
 
 from ..estimation import signals as S
 from ..estimation.cg_height import CgHeightEstimator, RlsSettings
+from ..estimation.mass import MassTracker
 from ..estimation.pitch import PitchCgHeight, PitchGeometry
 from ..estimation.runner import (
     cg_height_bounds,
@@ -85,6 +89,12 @@ class CgHeightPrior:
         acceleration to learn from.
     pitch_sigma : float or None
         Its standard deviation [m].
+    mass : float or None
+        The mass from the drive and brake torques [kg]
+        (:class:`rollover.estimation.mass.MassTracker`); None: the drive had no torques or no
+        excitation to learn from.
+    mass_sigma : float or None
+        Its standard deviation [kg].
     """
 
     cg_height: float
@@ -92,6 +102,8 @@ class CgHeightPrior:
     updates: int | None = None
     pitch_cg_height: float | None = None
     pitch_sigma: float | None = None
+    mass: float | None = None
+    mass_sigma: float | None = None
 
     def __post_init__(self):
         _height_and_sigma("cg_height", self.cg_height, "sigma", self.sigma)
@@ -105,6 +117,14 @@ class CgHeightPrior:
             )
         if hp is not None:
             _height_and_sigma("pitch_cg_height", hp, "pitch_sigma", sp)
+        m, sm = self.mass, self.mass_sigma
+        if (m is None) != (sm is None):
+            raise MonitorError("cg_height_prior: mass and mass_sigma go together (both or neither)")
+        if m is not None:
+            for name, v in (("mass", m), ("mass_sigma", sm)):
+                ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+                if not ok:
+                    raise MonitorError(f"cg_height_prior: {name} must be a finite number > 0 kg, got {v!r}")
 
     @classmethod
     def coerce(cls, value) -> CgHeightPrior | None:
@@ -165,6 +185,8 @@ def combine(
     pitch_sigma: float = math.inf,
     pitch_exponent: float = 0.5,
     pitch_model_std: float = 0.01,
+    mass_factor: float = math.nan,
+    mass_factor_std: float = math.inf,
 ) -> CgHeightPosterior:
     """The CG height, mass and roll stiffness after the regressions' outputs, from their priors.
 
@@ -209,6 +231,11 @@ def combine(
         The springs' load exponent beta [-].
     pitch_model_std : float
         Relative standard deviation of what else moves the pitch regression's output [-].
+    mass_factor : float
+        A measured mass over the vehicle file's (the drive and brake torques against the
+        acceleration, :class:`rollover.estimation.mass.MassTracker`) [-] (NaN: none).
+    mass_factor_std : float
+        Its standard deviation [-] (inf: no information).
 
     Returns
     -------
@@ -232,6 +259,9 @@ def combine(
         row = np.array([h0 / nominal, 1.0 - pitch_exponent, 0.0])
         rel = pitch_sigma / pitch
         observations.append((row, math.log(pitch / nominal), rel**2 + pitch_model_std**2))
+    if math.isfinite(mass_factor) and mass_factor > 0.0 and math.isfinite(mass_factor_std):
+        rel = mass_factor_std / mass_factor
+        observations.append((np.array([0.0, 1.0, 0.0]), math.log(mass_factor), rel**2))
     for row, y, noise in observations:
         pc = cov @ row
         total = float(row @ pc) + noise
@@ -318,6 +348,13 @@ class CgHeightTracker:
             if prior is not None and prior.pitch_cg_height is not None:
                 pitch_prior = (prior.pitch_cg_height, prior.pitch_sigma)
             self.pitch = PitchCgHeight(_pitch_geometry(vehicle), prior=pitch_prior)
+        self.mass_rls: MassTracker | None = None
+        if settings.combine and settings.mass:
+            mass_prior = None
+            if prior is not None and prior.mass is not None:
+                m0 = vehicle.body.mass
+                mass_prior = (min(max(prior.mass, 0.5 * m0), 2.0 * m0), prior.mass_sigma)
+            self.mass_rls = MassTracker(vehicle, prior=mass_prior)
 
     @property
     def updates(self) -> int:
@@ -337,6 +374,16 @@ class CgHeightTracker:
             return math.nan, math.inf
         h, sigma = self.pitch.estimate
         return (h, sigma) if math.isfinite(h) and math.isfinite(sigma) else (math.nan, math.inf)
+
+    @property
+    def mass_estimate(self) -> tuple[float, float]:
+        """The mass from the drive and brake torques over the file's [-] and its sigma [-] (NaN
+        and inf before ``mass_min_updates`` updates, unless a prior brought one)."""
+        m = self.mass_rls
+        if m is None or not (m.has_prior or m.updates >= self.settings.mass_min_updates):
+            return math.nan, math.inf
+        m0 = self.vehicle.body.mass
+        return m.mass / m0, m.sigma / m0
 
     @property
     def ready(self) -> bool:
@@ -383,6 +430,8 @@ class CgHeightTracker:
             pitch_sigma=pitch_sigma,
             pitch_exponent=self.pitch.geometry.load_exponent if self.pitch is not None else 0.5,
             pitch_model_std=s.pitch_model_std,
+            mass_factor=self.mass_estimate[0],
+            mass_factor_std=self.mass_estimate[1],
         )
         clamped = min(max(post.cg_height, self.floor), s.max_height)
         low, high = self.stiffness_bounds
@@ -403,11 +452,15 @@ class CgHeightTracker:
         """
         h, sigma = self.estimate
         pitch, pitch_sigma = self.pitch_estimate
-        if not (math.isfinite(pitch) and 0.0 < pitch < 5.0):
-            return CgHeightPrior(float(h), float(sigma), self.updates)
-        return CgHeightPrior(
-            float(h), float(sigma), self.updates, float(pitch), float(min(max(pitch_sigma, 1e-6), 1.0))
-        )
+        extra = {}
+        if math.isfinite(pitch) and 0.0 < pitch < 5.0:
+            extra["pitch_cg_height"] = float(pitch)
+            extra["pitch_sigma"] = float(min(max(pitch_sigma, 1e-6), 1.0))
+        factor, factor_std = self.mass_estimate
+        if math.isfinite(factor):
+            m0 = self.vehicle.body.mass
+            extra["mass"], extra["mass_sigma"] = float(factor * m0), float(factor_std * m0)
+        return CgHeightPrior(float(h), float(sigma), self.updates, **extra)
 
     def suspension_roll(self, z: np.ndarray) -> float:
         """Body roll from the four suspension deflections (NaN when one is missing).
@@ -429,7 +482,15 @@ class CgHeightTracker:
         rear = -math.asin(max(min((rl - rr) / self.tracks[1], 1.0), -1.0)) * self.gains[1]
         return 0.5 * (front + rear)
 
-    def step(self, t: float, obs: Observer, current: float, z: np.ndarray | None = None, bank: float = 0.0):
+    def step(
+        self,
+        t: float,
+        obs: Observer,
+        current: float,
+        z: np.ndarray | None = None,
+        bank: float = 0.0,
+        torques: tuple[float, float] | None = None,
+    ):
         """Take one sample; the new CG height [m] and its sigma [m] when a rebuild is due, else None.
 
         Parameters
@@ -445,6 +506,9 @@ class CgHeightTracker:
             The sample's healthy measurements (``rollover.estimation.signals`` slots).
         bank : float
             The road bank estimate [rad].
+        torques : tuple of float, optional
+            The total drive and brake torques at the wheels [N m] (the mass regression's;
+            NaN or None: not known this sample).
 
         Returns
         -------
@@ -456,6 +520,10 @@ class CgHeightTracker:
         roll, rate, a_y = obs.roll, obs.roll_rate, obs.lateral_acceleration
         if self.pitch is not None and z is not None:
             self.pitch.step(t, z[S.VX], [z[i] for i in _SUSPENSION], z[S.AY])
+        if self.mass_rls is not None and z is not None and torques is not None:
+            drive, brake = torques
+            if math.isfinite(drive) and math.isfinite(brake):
+                self.mass_rls.step(t, z[S.VX], drive, brake, z[S.HANDWHEEL], z[S.AY], z[S.YAW_RATE])
         near_stops = False
         if z is not None:
             roll_susp = self.suspension_roll(z)

@@ -30,7 +30,7 @@ from .cg_height import CgHeightPrior, CgHeightTracker
 from .driver_model import DriverModel
 from .ensemble import Ensemble
 from .health import SensorHealth
-from .inputs import HandwheelTracker, measurement_vector
+from .inputs import HandwheelTracker, measurement_vector, torques
 from .observer import Observer, make_observer
 from .reachable import ReachableSet
 from .road_bank import BankTracker
@@ -160,7 +160,9 @@ class RolloverMonitor:
             ``tilt``, ``handwheel``; ``meas_`` prefixes accepted; missing = NaN) or a vector
             in ``rollover.estimation.signals.MEAS_NAMES`` order.
         inputs : Mapping, optional
-            Driver inputs known to the system: ``handwheel`` [rad] (overrides the reading).
+            Inputs known to the system: ``handwheel`` [rad] (overrides the reading), and the
+            total ``drive_torque`` and ``brake_torque`` at the wheels [N m] (a CAN bus's;
+            with online CG the mass regression's, ``cg_height_estimate.mass``).
 
         Returns
         -------
@@ -276,7 +278,7 @@ class RolloverMonitor:
             obs.step(t, z_used, bank)
             dropout = True
         if self.cg_tracker is not None:
-            estimate = self.cg_tracker.step(t, obs, self._cg_current, z_used, bank)
+            estimate = self.cg_tracker.step(t, obs, self._cg_current, z_used, bank, torques(inputs))
             if estimate is not None:
                 self._cg_current = estimate.cg_height
                 self._cg_posterior = estimate

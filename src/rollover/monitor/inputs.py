@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Iterator, Mapping
 
 import numpy as np
 
@@ -19,7 +20,8 @@ def measurement_vector(measurements, inputs: Mapping | None = None) -> np.ndarra
         Readings by name (``vx``, ``ay`` ...; ``meas_`` prefixes accepted) or a vector in
         ``MEAS_NAMES`` order.
     inputs : Mapping, optional
-        Driver inputs known to the system: ``handwheel`` [rad] (overrides the reading).
+        Driver inputs known to the system: ``handwheel`` [rad] (overrides the reading);
+        ``drive_torque`` and ``brake_torque`` are checked here and read by :func:`torques`.
 
     Returns
     -------
@@ -40,10 +42,68 @@ def measurement_vector(measurements, inputs: Mapping | None = None) -> np.ndarra
             )
     if inputs:
         for key, value in inputs.items():
-            if key != "handwheel":
-                raise MonitorError(f"unknown input {key!r}; the monitor takes 'handwheel' [rad]")
-            z[S.HANDWHEEL] = float(value)
+            if key not in INPUTS:
+                raise MonitorError(
+                    f"unknown input {key!r}; the monitor takes 'handwheel' [rad], "
+                    "'drive_torque' and 'brake_torque' [N m]"
+                )
+            if key == "handwheel":
+                z[S.HANDWHEEL] = float(value)
     return z
+
+
+INPUTS = ("handwheel", "drive_torque", "brake_torque")
+
+
+def log_inputs(log) -> Iterator[dict | None]:
+    """A log's drive and brake torques as the monitor's inputs, row by row.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        The log; ``drive_torque`` and ``brake_torque`` [N m] where it has both.
+
+    Yields
+    ------
+    dict or None
+        ``{"drive_torque": ..., "brake_torque": ...}`` a row, or None a row without them.
+    """
+    if not {"drive_torque", "brake_torque"} <= set(log.columns):
+        yield from (None for _ in range(len(log)))
+        return
+    drive = log["drive_torque"].to_numpy(dtype=float)
+    brake = log["brake_torque"].to_numpy(dtype=float)
+    for k in range(len(log)):
+        yield {"drive_torque": drive[k], "brake_torque": brake[k]}
+
+
+def torques(inputs: Mapping | None) -> tuple[float, float] | None:
+    """The total drive and brake torques at the wheels among the inputs [N m], or None.
+
+    Parameters
+    ----------
+    inputs : Mapping, optional
+        The sample's inputs (``drive_torque``, ``brake_torque``; a missing one, None or NaN:
+        not known this sample).
+
+    Returns
+    -------
+    tuple of float or None
+        ``(drive, brake)`` when both are finite numbers, else None.
+    """
+    if not inputs:
+        return None
+    out = []
+    for key in ("drive_torque", "brake_torque"):
+        value = inputs.get(key)
+        try:
+            value = math.nan if value is None else float(value)
+        except (TypeError, ValueError):
+            raise MonitorError(f"input {key!r} must be a number of N m, got {value!r}") from None
+        if not math.isfinite(value):
+            return None
+        out.append(value)
+    return out[0], out[1]
 
 
 class HandwheelTracker:

@@ -7,6 +7,7 @@ import pandas as pd
 from ..estimation import signals as S
 from ..vehicle import Vehicle
 from .core import RolloverMonitor
+from .inputs import log_inputs
 from .settings import MonitorSettings
 from .status import MonitorError
 
@@ -43,10 +44,12 @@ def run_over(monitor: RolloverMonitor, log: pd.DataFrame) -> None:
     monitor : RolloverMonitor
         The monitor (its black box receives the statuses).
     log : pandas.DataFrame
-        Log with ``t`` and ``meas_*`` columns.
+        Log with ``t`` and ``meas_*`` columns; ``drive_torque`` and ``brake_torque`` [N m],
+        where the log has both, go in as the monitor's inputs.
     """
     if "t" not in log.columns:
         raise MonitorError("the log has no 't' column")
     z_all = S.measurement_matrix(log)
-    for t, z in zip(log["t"].to_numpy(dtype=float), z_all, strict=True):
-        monitor.update(float(t), z)
+    rows = zip(log["t"].to_numpy(dtype=float), z_all, log_inputs(log), strict=True)
+    for t, z, inputs in rows:
+        monitor.update(float(t), z, inputs)

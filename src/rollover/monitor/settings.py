@@ -321,6 +321,14 @@ class CgHeightSettings:
         posterior sigma, but never below this (the default: the file's tolerance,
         ``MonitorSettings.cg_height_std``). The CG members also stand in for what the estimate
         does not learn (tires, dampers, friction); 0 lets them narrow to the posterior sigma.
+    mass : bool
+        With ``combine``, also take the mass from the drive and brake torques (the monitor's
+        ``drive_torque`` and ``brake_torque`` inputs) against the wheel-speed derivative
+        (:class:`rollover.estimation.mass.MassTracker`), which splits the pitch's m h into the
+        mass and the CG height. Without the torques it does nothing.
+    mass_min_updates : int
+        Mass-regression updates (samples of straight acceleration or braking) before its
+        estimate is combined.
     margin_sigmas : float
         The predictors (the nominal and the ensemble's centre) take the posterior CG height
         plus this many posterior sigmas, not the posterior mean: a warning errs early by what
@@ -341,6 +349,8 @@ class CgHeightSettings:
     pitch: bool = True
     pitch_model_std: float = 0.02
     member_std_floor: float = 0.05
+    mass: bool = True
+    mass_min_updates: int = 50
     margin_sigmas: float = 0.0
 
     def __post_init__(self):
@@ -363,6 +373,9 @@ class CgHeightSettings:
             raise MonitorError(f"cg_height_estimate.pitch must be true or false, got {self.pitch!r}")
         _number("cg_height_estimate.pitch_model_std", self.pitch_model_std, hi=0.5, lo_closed=True)
         _number("cg_height_estimate.member_std_floor", self.member_std_floor, hi=0.5, lo_closed=True)
+        if not isinstance(self.mass, bool):
+            raise MonitorError(f"cg_height_estimate.mass must be true or false, got {self.mass!r}")
+        _integer("cg_height_estimate.mass_min_updates", self.mass_min_updates, 1)
         _number("cg_height_estimate.margin_sigmas", self.margin_sigmas, hi=5.0, lo_closed=True)
 
     def floor(self, vehicle: Vehicle) -> float:
