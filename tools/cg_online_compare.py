@@ -2,9 +2,11 @@
 
 Run: python tools/cg_online_compare.py OFF_DIR ON_DIR
 
-Prints a markdown table of the mismatched runs' figures from each directory's evaluation.json,
-and, where a directory's runs had a lead-in drive (the battery's ``lead_in``), how close the
-lead-in's CG-height estimate came to each run's truth (runs.csv).
+Prints a markdown table of the mismatched runs' figures from each directory's evaluation.json;
+the split by vehicle and seed (runs.csv: the file's and the run's starting CG error, the runs
+that never lift with a warning, the rollovers warned before the lift); and, where a directory's
+runs had a lead-in drive (the battery's ``lead_in``), how close the lead-in's CG-height estimate
+came to each run's truth.
 """
 
 from __future__ import annotations
@@ -42,8 +44,40 @@ def main() -> None:
         verdict = "=" if a == b else ("on" if (b < a) == (better == "lower") else "off")
         print(f"| {label} | {a:.4g} | {b:.4g} | {verdict} |")
     print(f"\nruns: {off.get('runs')} / {on.get('runs')}")
+    by_seed(Path(sys.argv[1]), Path(sys.argv[2]))
     for d in sys.argv[1:3]:
         lead_in_table(Path(d))
+
+
+def _threshold_runs(directory: Path) -> pd.DataFrame:
+    runs = pd.read_csv(directory / "runs.csv")
+    return runs[(runs["kind"] == "threshold") & runs["mismatched"].astype(bool)]
+
+
+def by_seed(off_dir: Path, on_dir: Path) -> None:
+    """Per vehicle and seed: the CG errors and the two warning counts, off against on."""
+    from rollover.evaluate import _vehicle
+
+    off, on = _threshold_runs(off_dir), _threshold_runs(on_dir)
+    print(
+        "\n| vehicle | seed | file's CG error [%] | the run's starting CG error, on [%] "
+        "| warnings in no-lift runs, off | on | rollovers warned before the lift, off | on |"
+        "\n|---|---|---|---|---|---|---|---|"
+    )
+    for (vehicle, seed), a in off.groupby(["vehicle", "seed"]):
+        b = on[(on["vehicle"] == vehicle) & (on["seed"] == seed)]
+        truth = float(a["truth_cg_height_m"].iloc[0])
+        file_error = 100 * (_vehicle(vehicle).body.cg_height - truth) / truth
+        start = 100 * (float(b["start_cg_height_m"].median()) - truth) / truth
+        cells = []
+        for col, mask in (("first_warning", "no_lift"), ("rollover_warned_before_lift", "rolled")):
+            for runs in (a, b):
+                sel = ~runs["lifted"].astype(bool) if mask == "no_lift" else runs["rolled_over"].astype(bool)
+                hit = (
+                    runs.loc[sel, col].notna() if col == "first_warning" else runs.loc[sel, col].astype(bool)
+                )
+                cells.append(f"{int(hit.sum())}/{int(sel.sum())}" if sel.any() else "-")
+        print(f"| {vehicle} | {seed} | {file_error:+.1f} | {start:+.1f} | " + " | ".join(cells) + " |")
 
 
 def lead_in_table(directory: Path) -> None:

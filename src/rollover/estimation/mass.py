@@ -297,11 +297,6 @@ class MassTracker:
         self.slip = WheelSlip(vehicle)
         self.m0 = m0 = vehicle.body.mass
         self.rot = rotating_mass(vehicle)
-        self.re0 = effective_radii(vehicle)
-        self.kt = vehicle.tire.vertical_stiffness
-        self.front_share = vehicle.body.cg_to_rear_axle / vehicle.wheelbase
-        self.axle = vehicle.drivetrain.driven_axle
-        self.brake_front = vehicle.drivetrain.brake_front_share
         start, prior_sigma = (m0, s.prior_sigma) if prior is None else (float(prior[0]), float(prior[1]))
         if not (
             math.isfinite(start)
@@ -340,14 +335,8 @@ class MassTracker:
         -------
         float
         """
-        if not self.settings.loaded_radius:
-            return float(wheel_force(self.vehicle, drive_torque, brake_torque))
-        load = self.mass - self.m0  # the payload's weight on each axle's tires, as the CG shares it
-        re_f = self.re0[0] - 0.5 * load * GRAVITY * self.front_share / self.kt
-        re_r = self.re0[1] - 0.5 * load * GRAVITY * (1.0 - self.front_share) / self.kt
-        re_d = {"front": re_f, "rear": re_r}.get(self.axle, 0.5 * (re_f + re_r))
-        bf = self.brake_front
-        return drive_torque / re_d - brake_torque * (bf / re_f + (1.0 - bf) / re_r)
+        mass = self.mass if self.settings.loaded_radius else None
+        return float(wheel_force(self.vehicle, drive_torque, brake_torque, mass))
 
     def step(
         self,
