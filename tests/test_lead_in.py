@@ -184,6 +184,10 @@ def test_the_lead_in_is_deterministic_and_leaves_the_run_alone():
                 key
             )
     assert math.isnan(row_lead["lead_in_cg_height_m"])  # online CG off: no lead-in estimate
+    assert math.isnan(row_lead["lead_in_mass_kg"])
+    assert row_lead["truth_mass_kg"] == pytest.approx(
+        load_vehicle(spec.vehicle).body.mass + row_lead["mismatch_payload_kg"]
+    )
     assert "lead_in_cg_height_m" not in row_none
 
 

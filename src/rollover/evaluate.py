@@ -602,6 +602,9 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         row["lead_in_updates"] = lead.updates if lead is not None else 0
         pitch = lead.pitch_cg_height if lead is not None else None
         row["lead_in_pitch_cg_height_m"] = math.nan if pitch is None else pitch
+        mass = lead.mass if lead is not None else None
+        row["lead_in_mass_kg"] = math.nan if mass is None else mass
+        row["truth_mass_kg"] = truth_vehicle.body.mass
         row["start_cg_height_m"] = start_cg_height
     samples = _calibration_samples(t, p_lift, p_roll, lift, roll_t, settings.horizon, spec.index)
     return row, samples
