@@ -58,6 +58,14 @@ def test_stiffness_converts_with_force_and_length():
     assert t.value("VERTICAL_STIFFNESS") == pytest.approx(200000.0)
 
 
+def test_a_section_opened_twice_merges():
+    """Some published files open [MODEL] twice (the file format, then the fit): one section."""
+    text = "[MODEL]\nPROPERTY_FILE_FORMAT = 'MF_61'\n[UNITS]\nLENGTH = 'meter'\n[MODEL]\nFITTYP = 61\n"
+    t = parse_tir(text)
+    assert t.sections["MODEL"] == {"PROPERTY_FILE_FORMAT": "MF_61", "FITTYP": 61.0}
+    assert t.fittyp == 61
+
+
 def test_tables_and_fortran_exponents():
     text = "[SHAPE]\n{radial width}\n 1.0 0.0\n 1.0 0.4\n[DATA]\nPCX1 = 1.5D+00\n"
     assert parse_tir(text).value("PCX1") == 1.5
@@ -73,7 +81,7 @@ def test_tables_and_fortran_exponents():
         ("[A]\nPCX1 = abc\n", "neither a number nor a quoted string"),
         ("[A]\nTYRESIDE = 'LEFT\n", "unterminated string"),
         ("[A]\nPCX1 = 1\nPCX1 = 2\n", "line 3: PCX1 appears twice"),
-        ("[A]\n[A]\n", "section \\[A\\] appears twice"),
+        ("[A]\nPCX1 = 1\n[B]\n[A]\nPCX1 = 1\n", "line 5: PCX1 appears twice in \\[A\\]"),
         ("[UNITS]\nLENGTH = 'furlong'\n", "not a known unit"),
         ("[UNITS]\nANGLE = 'degree'\n", "only radians"),
         ("$ nothing but a comment\n", "no \\[SECTION\\]"),

@@ -229,7 +229,8 @@ def parse_tir(text: str, source: str = "") -> TirFile:
     TirError
         On a line that is neither a section header, an assignment, a comment nor a table
         row; a value that is neither a number nor a quoted string; a duplicate name in a
-        section; an assignment before the first section; an unknown unit.
+        section (also across the parts of a section opened twice); an assignment before the
+        first section; an unknown unit.
     """
     label = source or "tire file"
     sections: dict[str, dict[str, float | str]] = {}
@@ -245,9 +246,9 @@ def parse_tir(text: str, source: str = "") -> TirFile:
             if not match:
                 raise TirError(f"{where}: malformed section header {line!r}")
             current = match.group(1).upper()
-            if current in sections:
-                raise TirError(f"{where}: section [{current}] appears twice")
-            sections[current] = {}
+            # a section may be split over several headers (some published files open [MODEL]
+            # twice, for the file format and for the fit); the parts merge, a name still once
+            sections.setdefault(current, {})
             in_table = False
             continue
         if line.startswith("{"):
