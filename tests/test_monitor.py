@@ -277,11 +277,16 @@ def test_online_cg_height_holds_the_file_through_a_violent_maneuver(sedan):
     assert abs(mon.cg_height - sedan.body.cg_height) < 0.05
 
 
-def test_the_cg_margin_moves_the_predictors_not_the_estimate(sample_log, suv):
-    """``margin_sigmas = k``: the predictors take the posterior CG plus k posterior sigmas and
-    the CG members spread about it; the estimate handed on stays the posterior's; a higher CG
-    never warns later (the sample fishhook), and k = 0 is the posterior mean itself."""
-    from rollover.monitor import CgHeightSettings, run_over
+def test_the_cg_margin_decides_conservatively_and_reports_calibrated(sample_log, suv):
+    """``margin_sigmas = k``: the levels are decided by predictors at the posterior CG plus k
+    posterior sigmas (the CG members spread about it), the reported probabilities by an
+    ensemble at the posterior mean; the estimate handed on stays the posterior's. On the
+    sample fishhook the margin warns earlier, a warning is on exactly when the deciding
+    probability reaches the threshold, and the reported probabilities are the mean's (those of
+    a monitor without the margin, within what the wider-open gate moves), well below the
+    deciding ones. k = 0 is the posterior mean itself, with one ensemble."""
+    from rollover.estimation import signals as S
+    from rollover.monitor import CgHeightSettings
 
     prior = (suv.body.cg_height - 0.03, 0.02)  # a drive so far that read the CG 3 cm low
 
@@ -292,19 +297,29 @@ def test_the_cg_margin_moves_the_predictors_not_the_estimate(sample_log, suv):
 
     mean, margin = monitor(0.0), monitor(2.0)
     post = mean.cg_tracker.posterior
-    assert mean.cg_height == pytest.approx(post.cg_height)
+    assert mean.cg_height == pytest.approx(post.cg_height) and mean.calibration is None
     assert margin.cg_height == pytest.approx(post.cg_height + 2.0 * post.sigma)
     assert margin.cg_height > mean.cg_height + 0.01  # a margin that matters: more than a centimetre
+    assert margin.calibration.cg_height == pytest.approx(post.cg_height)
     assert margin.cg_height_prior == mean.cg_height_prior
     spread = margin.ensemble.spread * max(post.sigma, CgHeightSettings().member_std_floor)
     assert margin.ensemble.high.vehicle.body.cg_height == pytest.approx(margin.cg_height + spread)
-    first = {}
-    for name, mon in (("mean", mean), ("margin", margin)):
-        run_over(mon, sample_log)
-        warned = [r.t for r in mon.records if r.level == "warning"]
-        assert warned, name
-        first[name] = warned[0]
+    levels = {"mean": [], "margin": []}
+    reported = {"mean": [], "margin": []}
+    deciding = []
+    threshold = MonitorSettings().warning_probability
+    for t, z in zip(sample_log["t"].to_numpy(), S.measurement_matrix(sample_log), strict=True):
+        for name, mon in (("mean", mean), ("margin", margin)):
+            status = mon.update(float(t), z)
+            levels[name].append(status.level)
+            reported[name].append(status.probability)
+        deciding.append(margin.decision_probability)
+        assert (levels["margin"][-1] == "warning") == (deciding[-1] >= threshold)
+    first = {k: v.index("warning") for k, v in levels.items()}
     assert first["margin"] < first["mean"]
+    a, b, d = (np.array(v) for v in (reported["mean"], reported["margin"], deciding))
+    assert np.mean(np.abs(b - a)) < 0.03
+    assert d.sum() > 1.15 * b.sum()
     with pytest.raises(MonitorError, match="margin_sigmas"):
         CgHeightSettings(margin_sigmas=-1.0)
     with pytest.raises(MonitorError, match="margin_sigmas"):

@@ -9,7 +9,9 @@ the reachable-set bound (:mod:`.reachable`) and the black box (:mod:`.blackbox`)
 Levels: ``caution`` when the probability of two-wheel lift within the horizon reaches
 ``caution_probability`` or (``reachable_caution``) the reachable-set bound lifts within
 ``reachable.horizon``; ``warning`` when the probability of rollover within the horizon
-reaches ``warning_probability``.
+reaches ``warning_probability``. With online CG and ``cg_height_estimate.margin_sigmas`` the
+levels are decided at the CG's upper quantile and the probabilities reported at its posterior
+mean (:attr:`RolloverMonitor.decision_probability` holds the deciding one).
 """
 
 from __future__ import annotations
@@ -87,6 +89,9 @@ class RolloverMonitor:
             else None
         )
         self.ensemble = Ensemble(vehicle, s, vehicle.body.cg_height)
+        # with a CG margin: the ensemble at the posterior mean, for the reported probabilities
+        self.calibration: Ensemble | None = None
+        self.decision_probability = self.decision_probability_lift = 0.0
         if self.cg_tracker is not None and self.cg_tracker.ready:
             # the drive so far already knows the CG: the predictors take it from the start
             post = self.cg_tracker.posterior
@@ -192,6 +197,15 @@ class RolloverMonitor:
                 gate_ltr = max(peak_ltr, peak_rev)
         probability = self.ensemble.probability(obs, x_full, inputs_now, gate_ltr, continuations)
         probability_lift = self.ensemble.probability_lift
+        # what decided the level (with a CG margin: at the CG's upper quantile)
+        self.decision_probability, self.decision_probability_lift = probability, probability_lift
+        reported, reported_lift = probability, probability_lift
+        if self.calibration is not None:
+            # the levels are decided at the CG's upper quantile; the probabilities are reported
+            # at the posterior mean, so that they stay calibrated
+            cal = self.calibration
+            reported = cal.probability(obs, x_full, inputs_now, gate_ltr, continuations)
+            reported_lift = cal.probability_lift
         reach = math.inf
         if s.reachable_caution:
             dm = self.driver_model
@@ -222,8 +236,8 @@ class RolloverMonitor:
             ttr=ttr,
             time_to_lift=t_lift,
             peak_ltr=peak_ltr,
-            probability=probability,
-            probability_lift=probability_lift,
+            probability=reported,
+            probability_lift=reported_lift,
             reachable_time_to_lift=reach,
             level=LEVELS[level],
             bank=bank,
@@ -293,11 +307,18 @@ class RolloverMonitor:
     def _take_estimate(self, post) -> None:
         """Rebuild the predictors on an online estimate: the CG height plus the margin of
         ``margin_sigmas`` posterior sigmas (within the tracker's bounds), the CG members
-        spread over the sigma (at least ``member_std_floor``), the mass and roll stiffness."""
+        spread over the sigma (at least ``member_std_floor``), the mass and roll stiffness;
+        with a margin also the ensemble at the posterior mean that reports the probabilities."""
         c = self.settings.cg_height_estimate
         height = min(post.cg_height + c.margin_sigmas * post.sigma, c.max_height)
         spread = max(post.sigma, c.member_std_floor)
         self.ensemble.rebuild(height, spread, post.mass_factor, post.roll_stiffness_factor)
+        if height == post.cg_height:
+            self.calibration = None
+            return
+        if self.calibration is None:
+            self.calibration = Ensemble(self.vehicle, self.settings, post.cg_height)
+        self.calibration.rebuild(post.cg_height, spread, post.mass_factor, post.roll_stiffness_factor)
 
     def _inputs(self, bank: float) -> tuple[float, float, float, float]:
         """The predictor's driver inputs: handwheel, bank, handwheel rate, extrapolation."""

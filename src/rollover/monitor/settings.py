@@ -330,11 +330,14 @@ class CgHeightSettings:
         Mass-regression updates (samples of straight acceleration or braking) before its
         estimate is combined.
     margin_sigmas : float
-        The predictors (the nominal and the ensemble's centre) take the posterior CG height
-        plus this many posterior sigmas, not the posterior mean: a warning errs early by what
-        the estimate does not know, as a high vehicle file does, but by a margin that
-        shrinks as the estimate learns. 0 takes the mean. The reported estimate
-        (``RolloverMonitor.cg_height_prior``) stays the posterior's.
+        Decide conservatively, report calibrated: the alert levels are decided by predictors
+        (the nominal, the ensemble, the reachable set) at the posterior CG height plus this
+        many posterior sigmas, so that an alert errs early by what the estimate does not
+        know, as a high vehicle file does, but by a margin that shrinks as the estimate
+        learns; the reported probabilities of lift and rollover come from a second ensemble
+        at the posterior mean, so they stay calibrated (and may then lie below the alert
+        thresholds while an alert is on). 0 decides and reports at the mean. The estimate
+        handed on (``RolloverMonitor.cg_height_prior``) stays the posterior's.
     """
 
     min_updates: int = 50
