@@ -2,7 +2,8 @@
 
 Run: python tools/cg_online_compare.py OFF_DIR ON_DIR
 
-Prints a markdown table of the mismatched runs' figures from each directory's evaluation.json;
+Prints a markdown table of the mismatched runs' figures from each directory's evaluation.json
+and whether ON meets session 6's criterion against OFF;
 the split by vehicle and seed (runs.csv: the file's and the run's starting CG error, the runs
 that never lift with a warning, the rollovers warned before the lift); and, where a directory's
 runs had a lead-in drive (the battery's ``lead_in``), how close the lead-in's CG-height estimate
@@ -34,6 +35,16 @@ KEYS = (
 )
 
 
+# session 6's criterion: no worse on each of these, better on at least one
+CRITERION = (
+    "nuisance_rate",
+    "rollover_warned_before_lift_rate",
+    "lead_time_median_s",
+    "brier_score",
+    "normal_driving_alerts",
+)
+
+
 def main() -> None:
     off, on = (json.loads((Path(d) / "evaluation.json").read_text()) for d in sys.argv[1:3])
     print("| figure | online CG off | online CG on | better |\n|---|---|---|---|")
@@ -43,6 +54,18 @@ def main() -> None:
             continue
         verdict = "=" if a == b else ("on" if (b < a) == (better == "lower") else "off")
         print(f"| {label} | {a:.4g} | {b:.4g} | {verdict} |")
+    better, worse = [], []
+    for key, label, direction in KEYS:
+        if key not in CRITERION or off.get(key) is None or on.get(key) is None:
+            continue
+        a, b = off[key], on[key]
+        if a != b:
+            (better if (b < a) == (direction == "lower") else worse).append(label)
+    verdict = "meets" if better and not worse else "does not meet"
+    print(
+        f"\ncriterion (no worse on {', '.join(CRITERION)}; better on one): on is better on "
+        f"{', '.join(better) or 'none'}, worse on {', '.join(worse) or 'none'}: it {verdict} it"
+    )
     print(f"\nruns: {off.get('runs')} / {on.get('runs')}")
     by_seed(Path(sys.argv[1]), Path(sys.argv[2]))
     for d in sys.argv[1:3]:
