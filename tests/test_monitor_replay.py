@@ -37,7 +37,7 @@ CONFIGS = {
     "default": (lambda log: log, {}),
     "separated": (lambda log: log, {"observer": "separated", "steer_extrapolation": 0.2, "method": "rk4"}),
     "degraded": (_degraded, {"sigma_per_update": 3}),
-    "cg_online": (lambda log: log, {"cg_height_online": True}),
+    "file_cg": (lambda log: log, {"cg_height_online": False}),
     "known_bank": (lambda log: log, {"bank": 0.03, "model": "yaw-roll"}),
 }
 

@@ -336,7 +336,8 @@ class CgHeightSettings:
         know, as a high vehicle file does, but by a margin that shrinks as the estimate
         learns; the reported probabilities of lift and rollover come from a second ensemble
         at the posterior mean, so they stay calibrated (and may then lie below the alert
-        thresholds while an alert is on). 0 decides and reports at the mean. The estimate
+        thresholds while an alert is on). 0 decides and reports at the mean. The default,
+        1.645, is the one-sided 95 % quantile. The estimate
         handed on (``RolloverMonitor.cg_height_prior``) stays the posterior's.
     """
 
@@ -354,7 +355,7 @@ class CgHeightSettings:
     member_std_floor: float = 0.05
     mass: bool = True
     mass_min_updates: int = 50
-    margin_sigmas: float = 0.0
+    margin_sigmas: float = 1.645
 
     def __post_init__(self):
         _integer("cg_height_estimate.min_updates", self.min_updates, 1)
@@ -555,7 +556,10 @@ class MonitorSettings:
         Low-pass time constant of the bank estimate [s].
     cg_height_online : bool
         Feed the online CG-height estimate (the log estimator's RLS on the suspension roll,
-        docs/estimation.md) and its sigma to the predictor and the ensemble's CG members.
+        combined with the pitch and, given the torques, the mass; docs/estimation.md) and its
+        sigma to the predictors and the ensemble's CG members (``cg_height_estimate``). On by
+        default: on the mismatch battery after a lead-in it beats the fixed vehicle file
+        (docs/estimation.md); until its estimate is in, the predictors take the file's CG.
     stuck_samples : int
         Identical consecutive readings that mark a sensor stuck.
     max_gap : float
@@ -601,7 +605,7 @@ class MonitorSettings:
     steer_extrapolation: float = 0.0
     bank: str | float = "estimate"
     bank_time_constant: float = 1.0
-    cg_height_online: bool = False
+    cg_height_online: bool = True
     stuck_samples: int = 50
     max_gap: float = 0.5
     record: int = 100_000
