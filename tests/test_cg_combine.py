@@ -118,7 +118,8 @@ def test_the_posterior_covers_a_softer_and_a_stiffer_truth(seed):
 def test_without_combine_the_predictors_take_the_regression(monkeypatch):
     """``combine = false``: the posterior is the regression's estimate, file mass and stiffness."""
     nominal = load_vehicle("thesis")
-    settings = MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(combine=False))
+    raw = CgHeightSettings(combine=False, margin_sigmas=0.0)  # the predictors at the estimate itself
+    settings = MonitorSettings(cg_height_online=True, cg_height_estimate=raw)
     mon = RolloverMonitor(nominal, settings, cg_height_prior=(0.8, 0.02))
     assert mon.cg_height == pytest.approx(0.8)
     assert mon.cg_tracker.posterior.mass_factor == 1.0

@@ -33,7 +33,9 @@ RAISE = 0.10  # m: the truth's CG above the file's
 # stiffness priors): the hand-over itself
 # (the CG members narrow to its sigma: no floor of the file's tolerance under them)
 RAW = MonitorSettings(
-    cg_height_online=True, cg_height_estimate=CgHeightSettings(combine=False, member_std_floor=0.0)
+    # the predictors at the estimate itself: no alerts' margin (tested in tests/test_monitor.py)
+    cg_height_online=True,
+    cg_height_estimate=CgHeightSettings(combine=False, member_std_floor=0.0, margin_sigmas=0.0),
 )
 
 

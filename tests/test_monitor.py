@@ -247,9 +247,12 @@ def test_online_cg_height_follows_a_higher_cg(sedan):
     truth_vehicle = sedan.with_changes(body={"cg_height": sedan.body.cg_height + 0.10})
     res = simulate(truth_vehicle, man, 60 / 3.6, dt=1e-3, record_every=10)
     log = with_measurements(res.table, seed=4)
-    combined = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+    # the predictors at the estimate itself (no alerts' margin: its own test is below)
+    combined = RolloverMonitor(
+        sedan, MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(margin_sigmas=0.0))
+    )
     run_over(combined, log)
-    raw = CgHeightSettings(combine=False, member_std_floor=0.0)
+    raw = CgHeightSettings(combine=False, member_std_floor=0.0, margin_sigmas=0.0)
     mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True, cg_height_estimate=raw))
     run_over(mon, log)
     assert sedan.body.cg_height + 0.01 < combined.cg_height < mon.cg_height
@@ -274,7 +277,9 @@ def test_online_cg_height_holds_the_file_through_a_violent_maneuver(sedan):
     res = simulate(sedan, M.sine_with_dwell(3 * a, duration=8.0), 80 / 3.6, dt=1e-3, record_every=10)
     mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
     run_over(mon, with_measurements(res.table, seed=4))
-    assert abs(mon.cg_height - sedan.body.cg_height) < 0.05
+    assert abs(mon.cg_tracker.posterior.cg_height - sedan.body.cg_height) < 0.05
+    # and the alerts' margin on top of it stays a few centimetres
+    assert 0.0 <= mon.cg_height - mon.cg_tracker.posterior.cg_height < 0.1
 
 
 def test_the_cg_margin_decides_conservatively_and_reports_calibrated(sample_log, suv):

@@ -221,7 +221,8 @@ def design_checks() -> dict:
             (M.sine_with_dwell(3 * a, duration=8.0), 80 * KMH),
         ):
             run = simulate(tv, man, v, dt=1e-3, record_every=10)
-            raw = CgHeightSettings(combine=False)  # the regression's value as the CG height
+            # the regression's value as the CG height, without the alerts' margin
+            raw = CgHeightSettings(combine=False, margin_sigmas=0.0)
             mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True, cg_height_estimate=raw))
             run_over(mon, with_measurements(run.table, seed=4))
             heights.append(mon.cg_height)
@@ -315,7 +316,7 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         "  |LTR| reaches 0.7 (below it both are 0), refreshing two members a sample.",
         "- **Levels**: `caution` when P(lift) >= 0.5 or a reachable lift within 0.25 s; `warning`",
         "  when P(rollover) >= 0.3. The thresholds were chosen on the tuning set.",
-        "- CG height online (`cg_height_online`, off by default): the log estimator's gated RLS",
+        "- CG height online (`cg_height_online`, on by default): the log estimator's gated RLS",
         "  (docs/estimation.md: CG above the ground, roll from the suspension sensors, updates",
         "  only on informative samples) re-packs the predictor when its estimate moves by more",
         "  than 1 cm and hands its sigma to the ensemble's CG members. With",
@@ -325,8 +326,12 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         "  (3 A, 80 km/h) gives it few informative samples and it holds near the file's value",
         f"  ({checks['cg_online'][1]:.3f} m and {checks['cg_online'][3]:.3f} m). Its default, `combine = true`,",
         "  reads the value as h (m / m_file) (k_file / k) and combines it with the CG, mass and",
-        "  roll-stiffness priors. On the mismatched runs of the battery, after a 30 s lead-in, it",
-        "  does not beat the fixed nominal (docs/estimation.md), so it stays off by default.",
+        "  roll-stiffness priors, with the pitch and, given the torques, the mass; the alert levels",
+        "  are decided at the posterior CG plus 1.645 sigma, the probabilities reported at the",
+        "  posterior mean. On the mismatched runs of the battery, after a 30 s lead-in with a",
+        "  stop-and-go, it beats the fixed nominal on seeds 1-8 and 9-16 (docs/estimation.md). This",
+        "  battery has no lead-in: the predictors keep the file's CG until a run's own samples",
+        "  pass the estimate's gates.",
         "- Bank: the inertial tilt asin((a_y - v_x r)/g), using the gyro's own yaw rate, minus the",
         "  EKF's roll relative to the road, low-passed over 1 s. It updates only at quasi-steady",
         "  state (sideslip acceleration < 0.3 m/s^2, yaw acceleration < 0.03 rad/s^2, roll",
