@@ -8,6 +8,13 @@ the nominal reversal continuation; near lift the ensemble's (member, continuatio
 (``sigma_per_update`` a sample, all of them when the gate opens: the max) and the
 reachable-set family (``reachable.per_update`` a sample, 0.25 s, stopping at lift). Compile
 time is excluded (one warm-up pass). Target: median <= 1 ms, p99 <= 3 ms.
+
+Twice, alternating passes: as the sample runs (the online CG estimate is not in before the
+fishhook, so the predictors take the file's CG), and with the estimate in from the first
+sample (a monitor handed a CG prior, as after a lead-in): then the alerts are decided at the
+CG's upper quantile and a second ensemble at the estimate reports the probabilities
+(``cg_height_estimate.margin_sigmas``), which near lift doubles the ensemble's work. The
+ratio of the two medians and p99s is measured in the same run.
 """
 
 from __future__ import annotations
@@ -32,24 +39,42 @@ def main() -> None:
     log = read_sample()
     z_all = S.measurement_matrix(log)
     t_all = log["t"].to_numpy()
-    times = []
+    prior = (v.body.cg_height, 0.02)  # an estimate in from the start: the file's CG, 2 cm sigma
+    times: dict[str, list[float]] = {"file": [], "estimate_in": []}
     for rep in range(args.repeat + 1):
-        mon = RolloverMonitor(v)
-        for t, z in zip(t_all, z_all, strict=True):
-            t0 = time.perf_counter()
-            mon.update(float(t), z)
-            if rep:  # the first pass compiles
-                times.append(time.perf_counter() - t0)
-    times.sort()
-    median = statistics.median(times) * 1e3
-    p99 = times[int(0.99 * (len(times) - 1))] * 1e3
-    out = {"median_ms": median, "p99_ms": p99, "max_ms": times[-1] * 1e3, "samples": len(times)}
+        for case in times:
+            mon = RolloverMonitor(v, cg_height_prior=prior if case == "estimate_in" else None)
+            for t, z in zip(t_all, z_all, strict=True):
+                t0 = time.perf_counter()
+                mon.update(float(t), z)
+                if rep:  # the first pass compiles
+                    times[case].append(time.perf_counter() - t0)
+    figures = {}
+    for case, ts in times.items():
+        ts.sort()
+        figures[case] = {
+            "median_ms": statistics.median(ts) * 1e3,
+            "p99_ms": ts[int(0.99 * (len(ts) - 1))] * 1e3,
+            "max_ms": ts[-1] * 1e3,
+            "samples": len(ts),
+        }
+    out = dict(figures["file"])
+    out["estimate_in"] = figures["estimate_in"]
+    for key in ("median_ms", "p99_ms"):
+        out["estimate_in"][f"{key[:-3]}_ratio"] = figures["estimate_in"][key] / figures["file"][key]
     if args.json:
         print(json.dumps(out))
         return
-    print(f"RolloverMonitor.update, 2 s prediction every sample ({len(times)} samples of the sample log):")
-    print(f"  median {median:.3f} ms, p99 {p99:.3f} ms, max {out['max_ms']:.3f} ms")
-    print(f"  = {10.0 / median:.1f} x real time at 100 Hz (median)")
+    n = out["samples"]
+    print(f"RolloverMonitor.update, 2 s prediction every sample ({n} samples of the sample log):")
+    print(f"  median {out['median_ms']:.3f} ms, p99 {out['p99_ms']:.3f} ms, max {out['max_ms']:.3f} ms")
+    print(f"  = {10.0 / out['median_ms']:.1f} x real time at 100 Hz (median)")
+    e = out["estimate_in"]
+    print(
+        f"with the online CG estimate in (two ensembles near lift): median {e['median_ms']:.3f} ms "
+        f"({e['median_ratio']:.2f} x), p99 {e['p99_ms']:.3f} ms ({e['p99_ratio']:.2f} x), "
+        f"max {e['max_ms']:.3f} ms"
+    )
 
 
 if __name__ == "__main__":

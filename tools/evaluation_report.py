@@ -400,6 +400,11 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         "`python benchmarks/monitor.py`: `RolloverMonitor.update` with a 2 s prediction every sample, over the",
         f"sample log ({bench['samples']} timed samples): median **{bench['median_ms']:.3f} ms**, p99",
         f"**{bench['p99_ms']:.3f} ms**, max {bench['max_ms']:.2f} ms (target: median <= 1 ms, p99 <= 3 ms).",
+        "With the online CG estimate in from the first sample (a CG prior, as after a lead-in: the",
+        "alerts decided at the CG's upper quantile, a second ensemble at the estimate reporting the",
+        f"probabilities), in the same run: median {bench['estimate_in']['median_ms']:.3f} ms"
+        f" ({bench['estimate_in']['median_ratio']:.2f} x), p99 {bench['estimate_in']['p99_ms']:.3f} ms"
+        f" ({bench['estimate_in']['p99_ratio']:.2f} x).",
         "",
     ]
     return L
