@@ -306,7 +306,6 @@ def test_the_cg_margin_decides_conservatively_and_reports_calibrated(sample_log,
     assert margin.cg_height == pytest.approx(post.cg_height + 2.0 * post.sigma)
     assert margin.cg_height > mean.cg_height + 0.01  # a margin that matters: more than a centimetre
     assert margin.calibration.cg_height == pytest.approx(post.cg_height)
-    assert margin.cg_height_prior == mean.cg_height_prior
     spread = margin.ensemble.spread * max(post.sigma, CgHeightSettings().member_std_floor)
     assert margin.ensemble.high.vehicle.body.cg_height == pytest.approx(margin.cg_height + spread)
     levels = {"mean": [], "margin": []}
@@ -320,6 +319,7 @@ def test_the_cg_margin_decides_conservatively_and_reports_calibrated(sample_log,
             reported[name].append(status.probability)
         deciding.append(margin.decision_probability)
         assert (levels["margin"][-1] == "warning") == (deciding[-1] >= threshold)
+    assert margin.cg_height_prior == mean.cg_height_prior  # the estimate does not see the margin
     first = {k: v.index("warning") for k, v in levels.items()}
     assert first["margin"] < first["mean"]
     a, b, d = (np.array(v) for v in (reported["mean"], reported["margin"], deciding))

@@ -63,6 +63,27 @@ def test_the_streaming_mass_is_the_log_estimators_to_the_last_bit(sedan, stop_an
     assert tracker.updates == int(whole["mass_excited"].sum()) > 100
 
 
+def test_missing_speed_readings_do_not_bias_the_mass(sedan, stop_and_go_log):
+    """A NaN wheel speed is skipped and the next step runs from the last sample used: with every
+    tenth reading missing the mass stays within 1 % of the clean log's (before, two samples'
+    change of speed in one step read it 10 % low). A 1 s hole in the braking restarts the
+    filters, which settle before they update again (restarted at rest under the full brake
+    force they read 7 % high): within 3 % of the truth, though the hole takes most of the
+    braking, which reads the mass lower than the driving does."""
+    truth, log = stop_and_go_log
+    clean = float(estimate_mass(log, sedan)["mass"].iloc[-1])
+    holes = log.copy()
+    holes.loc[holes.index % 10 == 5, "meas_vx"] = np.nan
+    assert abs(float(estimate_mass(holes, sedan)["mass"].iloc[-1]) - clean) < 0.01 * clean
+    run = log.copy()
+    t = run["t"].to_numpy()
+    braking = run.index[(run["brake_torque"] > 0).to_numpy()]
+    start = t[braking[len(braking) // 3]]
+    run.loc[(t >= start) & (t < start + 1.0), "meas_vx"] = np.nan  # longer than max_gap: a restart
+    m = truth.body.mass
+    assert abs(float(estimate_mass(run, sedan)["mass"].iloc[-1]) - m) < 0.03 * m
+
+
 def test_wheel_slip_is_the_tabulated_one_for_scalars_and_arrays(sedan):
     """The slip a torque asks for: the same for a float as for an array, and of the right sign
     and size (a 2000 N m drive, 7 kN on the driven wheels: 1-2 %; a 3000 N m brake on all four:
@@ -142,12 +163,25 @@ def test_combine_takes_the_mass_as_an_observation():
         ({"throttle": 1.0}, "unknown input"),
         ({"drive_torque": "lots", "brake_torque": 0.0}, "drive_torque"),
         ({"drive_torque": 10.0, "brake_torque": [1, 2]}, "brake_torque"),
+        ({"drive_torque": True, "brake_torque": 0.0}, "drive_torque"),
     ],
 )
-def test_bad_torque_inputs_are_refused_by_name(sedan, inputs, message):
-    mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True))
+@pytest.mark.parametrize("online", [True, False])
+def test_bad_torque_inputs_are_refused_by_name(sedan, inputs, message, online):
+    """Refused before any estimator moves (the same sample can be given again, corrected),
+    with or without online CG."""
+    mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=online))
     with pytest.raises(MonitorError, match=message):
         mon.observe(0.0, {"vx": 20.0}, inputs)
+    mon.observe(0.0, {"vx": 20.0}, {"drive_torque": 10.0, "brake_torque": 0.0})
+
+
+def test_a_mass_prior_the_clamp_moves_is_no_better_known_than_the_clamp(sedan):
+    m0 = sedan.body.mass
+    prior = CgHeightPrior(0.7, 0.02, mass=10 * m0, mass_sigma=5.0)
+    mon = RolloverMonitor(sedan, MonitorSettings(cg_height_online=True), cg_height_prior=prior)
+    rls = mon.cg_tracker.mass_rls
+    assert rls.mass == pytest.approx(2.0 * m0) and rls.sigma >= 8 * m0
 
 
 def test_missing_or_nan_torques_are_not_known_this_sample():

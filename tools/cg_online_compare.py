@@ -82,6 +82,8 @@ def by_seed(off_dir: Path, on_dir: Path) -> None:
     from rollover.evaluate import _vehicle
 
     off, on = _threshold_runs(off_dir), _threshold_runs(on_dir)
+    if "truth_cg_height_m" not in off or "truth_cg_height_m" not in on:
+        return  # no lead-in: runs.csv has no CG columns
     print(
         "\n| vehicle | seed | file's CG error [%] | the run's starting CG error, on [%] "
         "| warnings in no-lift runs, off | on | rollovers warned before the lift, off | on |"

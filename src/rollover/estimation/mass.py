@@ -28,6 +28,8 @@ import pandas as pd
 from ..units import DEG, GRAVITY
 from ..vehicle import Vehicle
 
+SETTLE_TIME_CONSTANTS = 5.0  # filter time constants after a restart before the filters update
+
 
 @dataclass(frozen=True)
 class MassSettings:
@@ -316,6 +318,7 @@ class MassTracker:
         self.res_var = math.nan
         self.v1 = self.v2 = self.f1 = self.f2 = math.nan
         self.t_last: float | None = None
+        self.settled_at = -math.inf
         self.updates = 0
         self.mass = start
         self.sigma = math.hypot(prior_sigma, s.model_error * start)
@@ -377,14 +380,19 @@ class MassTracker:
 
     def _update(self, t, v, force, drive, brake, hw, ay, yaw) -> bool:
         s = self.settings
+        if math.isnan(v) or math.isnan(force):
+            # skipped: the next sample's step (and the gap test) runs from the last one used,
+            # so a missing reading does not put two samples' change of speed into one step
+            return False
         dt = t - self.t_last if self.t_last is not None else 0.0
         self.t_last = t
         excited = False
-        if math.isnan(v) or math.isnan(force):
-            return False
         if math.isnan(self.v1) or dt > s.max_gap:
             self.v1 = self.v2 = v  # the first sample, or after a gap in the log: the filters restart
             self.f1 = self.f2 = force
+            # and settle before they update: restarted at rest in mid-braking, the speed's
+            # derivative ramps up from zero under the full force and would read the mass high
+            self.settled_at = t + SETTLE_TIME_CONSTANTS * s.tau
             return False
         if not dt > 0:
             return False
@@ -407,7 +415,8 @@ class MassTracker:
             and not abs(ay) > s.max_lateral_acceleration
             and not abs(yaw) > s.max_yaw_rate
         )
-        if abs(accel) > s.min_acceleration and v_f > s.min_speed and straight:
+        settled = t >= self.settled_at
+        if settled and abs(accel) > s.min_acceleration and v_f > s.min_speed and straight:
             lam = s.forgetting
             psi = np.array([accel, 1.0])
             e = f_f - psi @ self.theta

@@ -353,7 +353,9 @@ class CgHeightTracker:
             mass_prior = None
             if prior is not None and prior.mass is not None:
                 m0 = vehicle.body.mass
-                mass_prior = (min(max(prior.mass, 0.5 * m0), 2.0 * m0), prior.mass_sigma)
+                clamped = min(max(prior.mass, 0.5 * m0), 2.0 * m0)
+                # a clamped mass is no better known than the distance the clamp moved it
+                mass_prior = (clamped, max(prior.mass_sigma, abs(prior.mass - clamped)))
             self.mass_rls = MassTracker(vehicle, prior=mass_prior)
 
     @property

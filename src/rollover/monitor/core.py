@@ -92,18 +92,20 @@ class RolloverMonitor:
         # with a CG margin: the ensemble at the posterior mean, for the reported probabilities
         self.calibration: Ensemble | None = None
         self.decision_probability = self.decision_probability_lift = 0.0
+        # the posterior CG the predictors were last built on (the tracker's rebuild test)
+        self._cg_current = vehicle.body.cg_height
         if self.cg_tracker is not None and self.cg_tracker.ready:
             # the drive so far already knows the CG: the predictors take it from the start
             post = self.cg_tracker.posterior
             self.cg_tracker.sigma = post.sigma
             self._take_estimate(post)
+            self._cg_current = post.cg_height
         self.driver_model = DriverModel(s.driver_model)
         self.reachable = ReachableSet(s.reachable)
         self.box = BlackBox(s.record)
         self.t_last: float | None = None
         self.fan: dict | None = None
         self._status: MonitorStatus | None = None
-        self._cg_current = self.ensemble.cg_height
         self._cg_posterior = None
         self._cg_stale = False
 

@@ -49,6 +49,7 @@ def measurement_vector(measurements, inputs: Mapping | None = None) -> np.ndarra
                 )
             if key == "handwheel":
                 z[S.HANDWHEEL] = float(value)
+        torques(inputs)  # refuses a torque that is no number before any estimator moves
     return z
 
 
@@ -96,6 +97,8 @@ def torques(inputs: Mapping | None) -> tuple[float, float] | None:
     out = []
     for key in ("drive_torque", "brake_torque"):
         value = inputs.get(key)
+        if isinstance(value, bool):
+            raise MonitorError(f"input {key!r} must be a number of N m, got {value!r}")
         try:
             value = math.nan if value is None else float(value)
         except (TypeError, ValueError):

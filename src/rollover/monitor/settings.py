@@ -336,8 +336,9 @@ class CgHeightSettings:
         know, as a high vehicle file does, but by a margin that shrinks as the estimate
         learns; the reported probabilities of lift and rollover come from a second ensemble
         at the posterior mean, so they stay calibrated (and may then lie below the alert
-        thresholds while an alert is on). 0 decides and reports at the mean. The default,
-        1.645, is the one-sided 95 % quantile. The estimate
+        thresholds while an alert is on). The status's ``ttr``, ``time_to_lift`` and
+        ``peak_ltr`` and ``RolloverMonitor.predictor`` are the deciding (upper-quantile) ones.
+        0 decides and reports at the mean. The default, 1.645, is the one-sided 95 % quantile. The estimate
         handed on (``RolloverMonitor.cg_height_prior``) stays the posterior's.
     """
 
