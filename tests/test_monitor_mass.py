@@ -7,14 +7,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from rollover import load_vehicle, simulate
 from rollover.estimation.mass import MassTracker, estimate_mass, wheel_slip
+from rollover.mismatch import MismatchDraw
 from rollover.monitor import CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor, run_over
 from rollover.monitor.cg_height import CgHeightPrior, combine
-from rollover.monitor.inputs import torques
+from rollover.monitor.inputs import log_inputs, torques
 from rollover.normal_driving import LEAD_IN_SPEED, stop_and_go
 from rollover.sensors import with_measurements
 
@@ -26,22 +26,10 @@ def sedan():
     return load_vehicle("thesis")
 
 
-def _loaded(vehicle, payload):
-    b = vehicle.body
-    m = b.mass + payload
-    return vehicle.with_changes(
-        body={
-            "mass": m,
-            "sprung_mass": b.sprung_mass + payload,
-            "cg_height": (b.cg_height * b.mass + (b.cg_height + 0.6) * payload) / m,
-        }
-    )
-
-
 @pytest.fixture(scope="module")
 def stop_and_go_log(sedan):
     """The loaded sedan slowing down and speeding up straight, as its sensors read it."""
-    truth = _loaded(sedan, PAYLOAD)
+    truth = MismatchDraw(payload=PAYLOAD, payload_height=0.6).vehicle(sedan)
     man = stop_and_go(sedan)
     res = simulate(truth, man, LEAD_IN_SPEED, duration=man.duration, record_interval=0.01)
     return truth, with_measurements(res.table, seed=5)
@@ -107,7 +95,7 @@ def test_the_monitor_learns_the_payload_from_the_torques(sedan, stop_and_go_log)
     truth, log = stop_and_go_log
     settings = MonitorSettings(cg_height_online=True)
     mon = RolloverMonitor(sedan, settings)
-    for row, inputs in zip(log.itertuples(), _inputs(log), strict=True):
+    for row, inputs in zip(log.itertuples(), log_inputs(log), strict=True):
         mon.observe(row.t, {"vx": row.meas_vx, "ay": row.meas_ay, "yaw_rate": row.meas_yaw_rate}, inputs)
     prior = mon.cg_height_prior
     m = truth.body.mass
@@ -123,11 +111,6 @@ def test_the_monitor_learns_the_payload_from_the_torques(sedan, stop_and_go_log)
     assert nxt.cg_tracker.mass_estimate[0] == pytest.approx(prior.mass / sedan.body.mass)
     off = MonitorSettings(cg_height_online=True, cg_height_estimate=CgHeightSettings(mass=False))
     assert math.isnan(RolloverMonitor(sedan, off, cg_height_prior=prior).cg_tracker.mass_estimate[0])
-
-
-def _inputs(log: pd.DataFrame):
-    for d, b in zip(log["drive_torque"], log["brake_torque"], strict=True):
-        yield {"drive_torque": d, "brake_torque": b}
 
 
 def test_run_over_hands_a_logs_torques_to_the_monitor(sedan, stop_and_go_log):
