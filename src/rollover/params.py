@@ -69,7 +69,9 @@ TIRE_MODEL_FRONT = 88  # 0: the thesis tire (slots 29-70), 1: the MF 6.1 block M
 TIRE_MODEL_REAR = 89
 MF_FRONT = 90  # mf61.N_COEFFICIENTS slots (zeros for a thesis tire)
 MF_REAR = MF_FRONT + N_COEFFICIENTS
-N_PARAMS = MF_REAR + N_COEFFICIENTS
+# -- tire lateral compliance (behind the MF blocks, so that no earlier slot moves) ---------
+LATERAL_COMPLIANCE = MF_REAR + N_COEFFICIENTS  # contact-point shift per lateral force [m/N]
+N_PARAMS = LATERAL_COMPLIANCE + 1
 # (model options -- pitch lock, roll-plane parameters, free-rolling wheels -- are not vehicle
 # data: they travel in rollover.inputs.ModelOptions)
 
@@ -139,6 +141,7 @@ def pack(vehicle: Vehicle) -> np.ndarray:
     p[STATIC_LOAD : STATIC_LOAD + 4] = vehicle.static_loads
     p[GRAVITY_SLOT] = GRAVITY
     p[ROLLING_RADIUS_LOAD_SHARE] = t.rolling_radius_load_share
+    p[LATERAL_COMPLIANCE] = t.lateral_compliance
     front_file, rear_file = vehicle.tire_files()
     for model_slot, block, path in (
         (TIRE_MODEL_FRONT, MF_FRONT, front_file),

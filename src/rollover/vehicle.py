@@ -99,6 +99,11 @@ class Tire:
     # share of the load change that moves the rolling radius (2.31): 0 evaluates it at the
     # static load (default), 1 is (2.31) with the instantaneous load (unstable: errata T10)
     rolling_radius_load_share: float = 0.0
+    # lateral compliance of tire, wheel and suspension, per tire [m/N]: the contact (load)
+    # point moves along the wheel's lateral axis by lateral_compliance * F_y, toward the
+    # lateral force (the inside of the turn), which narrows the loaded track and moves the
+    # normal loads' moment arms (docs/model.md, "Lateral compliance"); 0 (default): off
+    lateral_compliance: float = 0.0
     # "thesis": the load-polynomial set above; "mf61": the Magic Formula 6.1 tire of the
     # property file ``file`` (rear axle: ``file_rear`` when given), docs/tires.md. The
     # thesis set stays the reduced models' and the analysis tools' tire.
@@ -224,6 +229,8 @@ class Vehicle:
                     out[sec].pop(key)  # a thesis-tire file stays as it was
             elif sec == "tire" and not self.tire.file_rear:
                 out[sec].pop("file_rear")
+            if sec == "tire" and self.tire.lateral_compliance == 0.0:
+                out[sec].pop("lateral_compliance")  # off: files without it stay as they were
         if self.sources:
             out["sources"] = dict(self.sources)
         return out
@@ -357,6 +364,7 @@ _BOUNDS: dict[str, tuple[float | None, float | None]] = {
     "tire.camber_thrust": (-1e6, 1e6),
     "tire.nominal_load": (100.0, 1e6),
     "tire.rolling_radius_load_share": (0.0, 1.0),
+    "tire.lateral_compliance": (0.0, 1e-3),
     "steering.ratio": (1.0, 50.0),
     "steering.max_road_wheel_angle": (0.05, 1.2),
     "drivetrain.brake_front_share": (0.0, 1.0),

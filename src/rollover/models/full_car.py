@@ -237,6 +237,7 @@ def full_car_rhs(t, x, args, aux, dx):
 
     # -- corners: suspension (2.29)-(2.30), tire (2.31)-(2.35), wheel (2.36) ------------------
     kt = p[P.TIRE_VERTICAL_STIFFNESS]
+    lateral_compliance = p[P.LATERAL_COMPLIANCE]  # [m/N], 0: rigid contact patch
     fx_sum = 0.0
     fy_sum = 0.0
     fz_sum = 0.0
@@ -288,10 +289,21 @@ def full_car_rhs(t, x, args, aux, dx):
         # wheel frame -> heading frame (2.28)
         fxi = fa * cd - fb * sd
         fyi = fa * sd + fb * cd
-        # moments about the CG of the force at the contact patch (mxh, myh, -cg_height)
-        mx += myh * fz - (-cg_height) * fyi
-        my += (-cg_height) * fxi - mxh * fz
-        mz += mxh * fyi - myh * fxi
+        # the load point: below the mount, moved by the lateral compliance of tire, wheel
+        # and suspension along the wheel's lateral axis, toward the force (docs/model.md,
+        # "Lateral compliance", eq. LC1): inward on a cornering tire, so the loaded tire's
+        # arm shortens. Only the moment arms move; the slips stay at the mount (no algebraic
+        # loop). Zero compliance skips it: exactly the rigid patch.
+        px = mxh
+        py = myh
+        if lateral_compliance > 0.0:
+            shift = lateral_compliance * fb
+            px -= shift * sd
+            py += shift * cd
+        # moments about the CG of the force at the contact patch (px, py, -cg_height)
+        mx += py * fz - (-cg_height) * fyi
+        my += (-cg_height) * fxi - px * fz
+        mz += px * fyi - py * fxi
         fx_sum += fxi
         fy_sum += fyi
         fz_sum += fz
