@@ -1,20 +1,28 @@
-"""Steady roll gradient of CommonRoad's vehicle 2: our import against CommonRoad's multibody model.
+"""Quasi-steady cornering of CommonRoad's vehicles 1-3: our import against the multibody model.
 
-Run: python benchmarks/commonroad_roll.py [--vehicle N] [--speed M_S] [--json]
+Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-compliance] [--json]
 
 Needs the test-only dependency ``commonroad-vehicle-models``. Imports CommonRoad's
-parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad``, then drives a
-slow ramp steer (road-wheel angle 0.15 deg/s, quasi-steady) at constant speed on both:
+parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad`` and compares, at
+constant speed and constant front road-wheel angles (steady cornering):
 
-- CommonRoad's multibody model (vehiclemodels.vehicle_dynamics_mb, 29 states),
-  integrated with scipy's LSODA, zero longitudinal acceleration input;
-- our full-car model on the imported vehicle, speed hold on.
+- CommonRoad's multibody model (vehiclemodels.vehicle_dynamics_mb, 29 states): its steady
+  turn solved directly, every state derivative zero except the positions and the yaw angle
+  (scipy.optimize.root on the 24 free states and the acceleration input that holds the
+  speed), continued from one road-wheel angle to the next;
+- our full-car model on the imported vehicle: a constant-steer run (1 s ramp, then held,
+  speed hold on) of ``HOLD`` seconds, the mean of its last ``TAIL`` seconds.
 
-The roll gradient is the slope of the body roll against the lateral acceleration
-u r (speed times yaw rate) by least squares over 0.1-0.35 g, in deg/g. Prints both, the
-difference, and the closed-form gradient m_s g h' / (K_phi - m_s g h') of a rigid body on
-linear springs, anti-roll bars and tires (h' = the sprung CG above the roll axis at the
-ground), the reference of docs/tires.md's explanation.
+Printed per vehicle: the static wheel loads of both; the roll gradient (least-squares slope of
+|roll| over |u r| / g for the points up to 0.35 g, through the origin's neighbourhood), in
+deg/g; and the load-transfer ratio |LTR| = |right - left| / total at matched lateral
+acceleration (ours interpolated at the multibody's u r), with the difference. The figures in
+docs/tires.md come from this script (``--no-compliance`` sets ``tire.lateral_compliance`` to
+0: the geometry fix alone). It runs with any checkout's ``PYTHONPATH`` (a checkout whose
+vehicle record has no ``lateral_compliance`` runs without it).
+
+The multibody model's tire loads are linear in the tire deflection and go negative past lift
+(no clamp), so the steady points stop below two-wheel lift.
 """
 
 from __future__ import annotations
@@ -25,88 +33,178 @@ import math
 from importlib import resources
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from scipy.optimize import root
 
 from rollover import maneuvers as M
 from rollover import simulate
-from rollover.units import DEG, GRAVITY
+from rollover.units import GRAVITY
 from rollover.vehicle_import import from_commonroad
 
-RATE = 0.15 * DEG  # road-wheel angle per second
-DURATION = 16.0
-BAND = (0.1, 0.35)  # lateral acceleration band of the fit [g]
+SPEED = 20.0  # [m/s]
+# front road-wheel angles of the steady points [rad]: up to |LTR| of about 0.8 on vehicles 1-3
+STEERS = (0.0, 0.005, 0.01, 0.015, 0.02, 0.025, 0.03, 0.035, 0.04, 0.045)
+# ours: further on, so that our (more understeering) car reaches the multibody's largest a_y
+OUR_STEERS = (*STEERS, 0.05, 0.055, 0.06)
+GRADIENT_BAND = 0.35  # [g]: the roll gradient is fitted on the points up to this
+HOLD = 4.0  # [s] of held steer in our constant-steer runs (roll settles within about 1 s)
+TAIL = 0.5  # [s] averaged at the end of each run
+# multibody states that stay free in the steady turn: all but x, y, steer, speed, yaw angle
+_FREE = [i for i in range(29) if i not in (0, 1, 2, 3, 4)]
+# derivatives that vanish in the steady turn: the speed's and those of the free states
+_STEADY = [3, *_FREE]
 
 
-def _gradient(roll: np.ndarray, ay: np.ndarray) -> float:
-    g = np.abs(ay) / GRAVITY
-    sel = (g >= BAND[0]) & (g <= BAND[1])
-    if sel.sum() < 10:
-        raise SystemExit(f"the ramp did not sweep {BAND} g (reached {g.max():.2f} g)")
-    slope, _ = np.polyfit(g[sel], np.degrees(np.abs(roll[sel])), 1)
-    return float(slope)
+def commonroad_file(n: int):
+    """The path of CommonRoad's ``parameters_vehicleN.yaml``."""
+    return resources.files("vehiclemodels") / "parameters" / f"parameters_vehicle{n}.yaml"
 
 
-def commonroad_gradient(n: int, speed: float) -> float:
+def _multibody_loads(x: np.ndarray, p) -> np.ndarray:
+    """Tire normal loads FL, FR, RL, RR of a multibody state (vehicle_dynamics_mb's F_z)."""
+    out = []
+    for z, phi, track in ((x[16], x[13], p.T_f), (x[21], x[18], p.T_r)):
+        for side in (-1.0, 1.0):  # left, right
+            out.append((z + p.R_w * (math.cos(phi) - 1.0) + side * 0.5 * track * math.sin(phi)) * p.K_zt)
+    return np.array(out)
+
+
+def multibody_steady(n: int, speed: float = SPEED, steers=STEERS) -> list[dict[str, float]]:
+    """Steady turns of CommonRoad's multibody model at constant speed and road-wheel angle.
+
+    Returns one dict a steer angle: ``ay`` (u r, m/s^2), ``roll`` (sprung mass, rad),
+    ``ltr`` ((right - left) / total; CommonRoad's axes are SAE, y to the right, so a positive
+    steer turns right and loads the left tires), ``fz`` (FL, FR, RL, RR, N).
+    """
     from vehiclemodels.init_mb import init_mb
     from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
     from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
 
     p = setup_vehicle_parameters(vehicle_id=n)
-    x0 = init_mb([0.0, 0.0, 0.0, speed, 0.0, 0.0, 0.0], p)
+    guess = None
+    points = []
+    for steer in steers:
+        x0 = np.array(init_mb([0.0, 0.0, steer, speed, 0.0, 0.0, 0.0], p), dtype=float)
+        if guess is None:
+            guess = np.concatenate([x0[_FREE], [0.0]])
 
-    def rhs(t, x):
-        steer_rate = RATE if t > 1.0 else 0.0
-        return vehicle_dynamics_mb(list(x), [steer_rate, 0.0], p)
+        def residual(z, x0=x0):
+            x = x0.copy()
+            x[_FREE] = z[:-1]
+            f = vehicle_dynamics_mb(list(x), [0.0, z[-1]], p)
+            return np.array([f[i] for i in _STEADY])
 
-    sol = solve_ivp(rhs, (0.0, DURATION), x0, method="LSODA", max_step=0.01, rtol=1e-7, atol=1e-9)
-    x = sol.y
-    return _gradient(x[6], x[3] * x[5])
+        sol = root(residual, guess, method="hybr", options={"xtol": 1e-12})
+        if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
+            raise RuntimeError(f"vehicle {n}: no steady turn at {steer} rad: {sol.message}")
+        guess = sol.x
+        x = x0.copy()
+        x[_FREE] = sol.x[:-1]
+        fz = _multibody_loads(x, p)
+        points.append(
+            {
+                "steer": steer,
+                "ay": x[3] * x[5],
+                "roll": x[6],
+                "ltr": (fz[1] + fz[3] - fz[0] - fz[2]) / fz.sum(),
+                "fz": tuple(fz),
+            }
+        )
+    return points
 
 
-def rollover_gradient(n: int, speed: float) -> tuple[float, object]:
-    folder = resources.files("vehiclemodels") / "parameters"
-    vehicle = from_commonroad(folder / f"parameters_vehicle{n}.yaml").vehicle
-    man = M.ramp_steer(RATE * vehicle.steering.ratio, start=1.0, maximum=30 * DEG * vehicle.steering.ratio)
-    r = simulate(vehicle, man, speed=speed, duration=DURATION)
-    t = r.table
-    return _gradient(t["roll"].to_numpy(), t["vx"].to_numpy() * t["yaw_rate"].to_numpy()), vehicle
+def rollover_steady(vehicle, speed: float = SPEED, steers=STEERS) -> list[dict[str, float]]:
+    """Steady turns of our full car: constant-steer runs, the mean of their last ``TAIL`` s.
+
+    Returns dicts as :func:`multibody_steady` (``fz`` in our order FL, FR, RR, RL; a positive
+    steer turns left and loads the right tires).
+    """
+    points = []
+    for steer in steers:
+        handwheel = steer * vehicle.steering.ratio
+        man = M.constant_steer(handwheel, start=0.5) if steer > 0 else M.straight()
+        t = simulate(vehicle, man, speed=speed, duration=1.5 + HOLD).table
+        tail = t[t["t"] >= t["t"].iloc[-1] - TAIL]
+        points.append(
+            {
+                "steer": steer,
+                "ay": float((tail["vx"] * tail["yaw_rate"]).mean()),
+                "roll": float(tail["roll"].mean()),
+                "ltr": float(tail["ltr"].mean()),
+                "fz": tuple(float(tail[f"fz_{w}"].mean()) for w in ("fl", "fr", "rr", "rl")),
+            }
+        )
+    return points
 
 
-def closed_form(vehicle) -> float:
-    b, s, tire = vehicle.body, vehicle.suspension, vehicle.tire
-    k_phi = 0.0
-    for spring, bar, track in (
-        (s.spring_front, s.anti_roll_front, b.track_front),
-        (s.spring_rear, s.anti_roll_rear, b.track_rear),
-    ):
-        k_susp = 0.5 * spring[0] * track**2 + bar * track**2
-        k_tire = 0.5 * tire.vertical_stiffness * track**2
-        k_phi += k_susp * k_tire / (k_susp + k_tire)
-    w = b.sprung_mass * GRAVITY * b.cg_height
-    return math.degrees(w / (k_phi - w))
+def roll_gradient(points) -> float:
+    """Least-squares slope of |roll| [deg] over |a_y| [g] of the points up to GRADIENT_BAND."""
+    g = np.array([abs(q["ay"]) / GRAVITY for q in points])
+    roll = np.array([abs(math.degrees(q["roll"])) for q in points])
+    sel = g <= GRADIENT_BAND
+    return float(np.polyfit(g[sel], roll[sel], 1)[0])
+
+
+def ltr_at(points, ay: float) -> float:
+    """|LTR| of a set of steady points, interpolated linearly in |a_y| (nan beyond them)."""
+    g = np.array([abs(q["ay"]) for q in points])
+    ltr = np.array([abs(q["ltr"]) for q in points])
+    if abs(ay) > g.max() + 1e-9:
+        return math.nan
+    return float(np.interp(abs(ay), g, ltr))
+
+
+def compare(n: int, speed: float = SPEED, compliance: bool = True) -> dict:
+    """Both models' steady cornering of vehicle ``n``: the numbers this script prints."""
+    vehicle = from_commonroad(commonroad_file(n)).vehicle
+    if not compliance and hasattr(vehicle.tire, "lateral_compliance"):
+        vehicle = vehicle.with_changes(tire={"lateral_compliance": 0.0})
+    theirs = multibody_steady(n, speed)
+    ours = rollover_steady(vehicle, speed, OUR_STEERS)
+    # static loads: CommonRoad FL, FR, RL, RR; ours FL, FR, RR, RL
+    fz_mb = theirs[0]["fz"]
+    fz_ours = ours[0]["fz"]
+    rows = []
+    for q in theirs[1:]:
+        mine = ltr_at(ours, q["ay"])
+        rows.append({"ay_g": abs(q["ay"]) / GRAVITY, "ltr_mb": abs(q["ltr"]), "ltr_ours": mine})
+    return {
+        "vehicle": n,
+        "speed_m_s": speed,
+        "lateral_compliance_m_per_n": getattr(vehicle.tire, "lateral_compliance", 0.0),
+        "static_front_wheel_n": {
+            "multibody": 0.5 * (fz_mb[0] + fz_mb[1]),
+            "ours": 0.5 * (fz_ours[0] + fz_ours[1]),
+        },
+        "static_rear_wheel_n": {
+            "multibody": 0.5 * (fz_mb[2] + fz_mb[3]),
+            "ours": 0.5 * (fz_ours[2] + fz_ours[3]),
+        },
+        "roll_gradient_deg_per_g": {"multibody": roll_gradient(theirs), "ours": roll_gradient(ours)},
+        "ltr_at_matched_ay": rows,
+    }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--vehicle", type=int, default=2)
-    ap.add_argument("--speed", type=float, default=20.0, help="[m/s]")
+    ap.add_argument("--vehicle", type=int, nargs="*", default=[1, 2, 3])
+    ap.add_argument("--speed", type=float, default=SPEED, help="[m/s]")
+    ap.add_argument("--no-compliance", action="store_true", help="tire.lateral_compliance = 0")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    ours, vehicle = rollover_gradient(args.vehicle, args.speed)
-    theirs = commonroad_gradient(args.vehicle, args.speed)
-    out = {
-        "vehicle": args.vehicle,
-        "speed_m_s": args.speed,
-        "commonroad_mb_roll_gradient_deg_per_g": theirs,
-        "rollover_roll_gradient_deg_per_g": ours,
-        "difference_percent": 100.0 * (ours - theirs) / theirs,
-        "closed_form_roll_gradient_deg_per_g": closed_form(vehicle),
-    }
+    results = [compare(n, args.speed, not args.no_compliance) for n in args.vehicle]
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(results))
         return
-    for k, v in out.items():
-        print(f"{k:42s} {v:.4g}")
+    for r in results:
+        compliance = r["lateral_compliance_m_per_n"]
+        print(f"vehicle {r['vehicle']} at {r['speed_m_s']:g} m/s, lateral compliance {compliance:.3g} m/N")
+        for key in ("static_front_wheel_n", "static_rear_wheel_n", "roll_gradient_deg_per_g"):
+            mb, ours = r[key]["multibody"], r[key]["ours"]
+            print(f"  {key:26s} multibody {mb:8.4g}  ours {ours:8.4g}  ({100 * (ours - mb) / mb:+.1f} %)")
+        print("  a_y [g]  |LTR| multibody  |LTR| ours  difference")
+        for row in r["ltr_at_matched_ay"]:
+            mb, ours = row["ltr_mb"], row["ltr_ours"]
+            print(f"  {row['ay_g']:6.3f}  {mb:14.3f}  {ours:10.3f}  {ours - mb:+.3f}")
 
 
 if __name__ == "__main__":

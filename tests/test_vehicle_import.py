@@ -33,7 +33,18 @@ def test_commonroad_vehicles_map_every_parameter_we_have(n):
     v, cr = imported.vehicle, setup_vehicle_parameters(vehicle_id=n)
     assert v.body.mass == cr.m and v.body.sprung_mass == cr.m_s
     assert v.body.unsprung_mass_front == pytest.approx(cr.m_uf / 2)
-    assert (v.body.track_front, v.body.track_rear, v.body.cg_height) == (cr.T_f, cr.T_r, cr.h_cg)
+    assert (v.body.track_front, v.body.track_rear) == (cr.T_f, cr.T_r)
+    # the multibody model's own mass layout: sprung CG at h_s, axles at the wheel centres
+    m_u = cr.m_uf + cr.m_ur
+    assert v.body.cg_height == pytest.approx((cr.m_s * cr.h_s + m_u * cr.R_w) / cr.m, rel=1e-12)
+    # the multibody model's weight arm: its sprung mass about the roll axis at the ground
+    # (h_raf = h_rar = 0), less its suspension forces' lateral components at the wheel centres
+    assert v.body.mount_below_cg == pytest.approx(cr.m_s * (cr.h_s - cr.R_w) / cr.m, rel=1e-12)
+    # the static axle loads of init_mb, m_s g b / (a + b) + m_uf g, per unit g (CommonRoad's
+    # g is 9.81); 1e-6: the files' m differs from m_s + m_uf + m_ur by up to 5e-7
+    front = 2 * v.static_loads[0] / GRAVITY
+    assert front == pytest.approx(cr.m_s * cr.b / (cr.a + cr.b) + cr.m_uf, rel=1e-6)
+    assert v.tire.lateral_compliance == cr.K_lt
     assert v.suspension.spring_front == (cr.K_sf, 0.0, 0.0)
     # anti-roll bar: |K_ts| N m/rad of roll as a bar rate k with k T^2 = |K_ts|
     assert v.suspension.anti_roll_front * cr.T_f**2 == pytest.approx(abs(cr.K_tsf))
@@ -45,9 +56,22 @@ def test_commonroad_vehicles_map_every_parameter_we_have(n):
     sources = dict(v.sources)
     assert sources["body.mass"] == "commonroad m"
     assert "steering.ratio" in sources  # a default, said so
-    for name in ("l", "w", "K_ras", "I_xz_s", "tire.r_bx1", "longitudinal.v_max"):
+    for name in ("l", "w", "K_ras", "I_xz_s", "tire.r_bx1", "longitudinal.v_max", "h_cg"):
         assert name in imported.not_carried, name
         assert imported.not_carried[name]
+    # carried, exactly: the roll axis at the ground, a zero tire term, the compliance
+    for name in ("h_raf", "h_rar", "tire.p_dx3", "K_lt", "h_s"):
+        assert name not in imported.not_carried, name
+    assert cr.tire.p_dx3 == 0 and cr.h_raf == 0 and cr.h_rar == 0
+    # mu_y = p_dy1 (1 - p_dy3 gamma^2) with p_dy3 < 0: the peak rises with camber
+    assert cr.tire.p_dy3 < 0 and "raises the peak" in imported.not_carried["tire.p_dy3"]
+    assert "relaxation" not in " ".join(imported.not_carried.values())
+
+
+def test_commonroad_truck_with_trailer_is_refused_in_one_line():
+    with pytest.raises(VehicleError, match="truck with a trailer") as err:
+        from_commonroad(FOLDER / "parameters_vehicle4.yaml")
+    assert "\n" not in str(err.value)
 
 
 def test_imported_vehicle_2_steady_roll_gradient_is_within_10_percent_of_commonroads_multibody_model():

@@ -23,13 +23,15 @@ _NOT_CARRIED = {
     "l": "vehicle length: the model has no body outline",
     "w": "vehicle width: the model has no body outline (the track is carried)",
     "I_xz_s": "roll-yaw product of inertia: the model's inertia tensor is diagonal",
-    "K_ras": "lateral compliance between body and axle: the model's axles are rigid laterally",
+    "K_ras": (
+        "lateral stiffness of the body-axle joint: the model's axles are rigid laterally (in"
+        " vehicle_dynamics_mb no moment depends on the joint's offset: it delays the lateral"
+        " force, no steady-state effect)"
+    ),
     "K_rad": "damping of that lateral compliance: as K_ras",
     "I_uf": "unsprung roll inertia (front): the wheels carry no roll inertia",
     "I_ur": "unsprung roll inertia (rear): as I_uf",
-    "K_lt": "lateral tire compliance: the tire has no lateral relaxation",
-    "h_s": "sprung-mass CG height: the model uses the total-mass CG (h_cg, carried)",
-    "h_raf": "roll-axis height (front): the model rolls about the ground (carried only if 0)",
+    "h_raf": "roll-axis height (front): the import puts the roll axis at the ground (exact only for 0)",
     "h_rar": "roll-axis height (rear): as h_raf",
     "D_f": "camber gain with suspension travel (front): the model's camber follows the body roll",
     "D_r": "camber gain (rear): as D_f",
@@ -47,14 +49,22 @@ _NOT_CARRIED = {
     "longitudinal.v_min": "speed limit of planning models",
     "longitudinal.v_switch": "switching speed of the acceleration limit",
 }
-# CommonRoad's tire parameters that the thesis tire cannot carry (MF shifts and camber)
+# CommonRoad's tire parameters that the thesis tire cannot carry (MF shifts and camber);
+# each is carried exactly when the file's value is 0 (the thesis tire's own value).
+# {effect} is filled in from the value's sign.
 _TIRE_NOT_CARRIED = {
     "p_hx1": "horizontal shift of Fx: the thesis tire has none",
     "p_vx1": "vertical shift of Fx: the thesis tire has none",
-    "p_dx3": "camber reduction of the Fx peak: the thesis tire has none",
+    "p_dx3": (
+        "camber term of the Fx peak, mu_x = p_dx1 (1 - p_dx3 gamma^2), which {effect} the peak"
+        " with camber: the thesis tire's peak does not depend on camber"
+    ),
     "p_hy1": "horizontal shift of Fy (CommonRoad multiplies it by sign(camber)): none in the thesis tire",
     "p_vy1": "vertical shift of Fy (times sign(camber) in CommonRoad): none in the thesis tire",
-    "p_dy3": "camber reduction of the Fy peak: the thesis tire has none",
+    "p_dy3": (
+        "camber term of the Fy peak, mu_y = p_dy1 (1 - p_dy3 gamma^2), which {effect} the peak"
+        " with camber: the thesis tire's peak does not depend on camber"
+    ),
     "r_bx1 r_bx2 r_cx1 r_ex1 r_hx1": (
         "combined-slip weighting of Fx: the thesis tire uses the friction ellipse"
     ),
@@ -168,6 +178,13 @@ def from_commonroad(
     p = Path(path)
     origin = str(p)
     cr = read_commonroad(p)
+    if any(k.startswith("trailer.") for k in cr):
+        # CommonRoad's vehicle 4: a truck with a semi-trailer, for its kinematic model only
+        raise VehicleError(
+            f"{origin}: a truck with a trailer (CommonRoad's kinematic single-track model with"
+            " trailer) cannot be imported: the model is one rigid two-axle body, and the file"
+            " has no masses, inertias or suspension"
+        )
     if not any(k.startswith("tire.") for k in cr):
         tire_path = Path(tire_params) if tire_params else p.with_name("parameters_tire.yaml")
         if not tire_path.exists():
@@ -186,7 +203,31 @@ def from_commonroad(
 
     m, m_s, m_uf, m_ur = n("m"), n("m_s"), n("m_uf"), n("m_ur")
     t_f, t_r = n("T_f"), n("T_r")
-    h_cg, r_w = n("h_cg"), n("R_w")
+    h_cg_file, h_s, r_w = n("h_cg"), n("h_s"), n("R_w")
+    a_s, b_s = n("a"), n("b")
+    # The multibody model (vehicle_dynamics_mb) is a sprung mass m_s with its CG h_s above
+    # the ground and a to the front axle, rolling about a roll axis at h_raf, h_rar (0 in
+    # every CommonRoad file: the ground), and two unsprung axle masses at the wheel centres
+    # (R_w above the ground) that do not roll with it. Our body is one rigid body:
+    # - its CG is the whole vehicle's: forward of the sprung CG by (m_uf a - m_ur b) / m, at
+    #   (m_s h_s + (m_uf + m_ur) R_w) / m; then m g b / (a + b) on the front axle is exactly
+    #   the multibody model's static load m_s g b_s / (a_s + b_s) + m_uf g (init_mb). The
+    #   file's h_cg is not used by the multibody model (its own note: "for conversion to
+    #   other vehicle models"); it is kept in the source note.
+    # - rolled by phi, our CG moves over the contact patches by mount_below_cg sin(phi), a
+    #   weight moment m g mount_below_cg phi on the tire loads. The multibody model's sprung
+    #   mass rolls about its roll axis at the ground (h_raf = h_rar = 0), but its suspension
+    #   forces act along the body's vertical axis on the axle masses, whose roll moments are
+    #   taken about the wheel centres: the suspension forces' lateral components, m_s g sin(phi),
+    #   enter at R_w and take back m_s g R_w phi of the sprung weight's m_s g h_s phi
+    #   (vehicle_dynamics_mb: sumY_s, sumL and sumL_uf, sumY_uf). Its steady load transfer is
+    #   sum T/2 dFz = (m_s h_s + m_u R_w) a_y + m_s g (h_s - R_w) phi (plus the tires' K_lt
+    #   term), so mount_below_cg = m_s (h_s - R_w) / m; tests/test_commonroad_consistency.py
+    #   checks it within 2 % against the solved steady turns.
+    x_cg = (m_uf * a_s - m_ur * b_s) / m  # total CG ahead of the sprung-mass CG [m]
+    h_cg = (m_s * h_s + (m_uf + m_ur) * r_w) / m
+    h_ra = (cr.get("h_raf", 0.0), cr.get("h_rar", 0.0))
+    roll_axis_at_ground = h_ra == (0.0, 0.0)
     body = Body(
         mass=take("body.mass", m, "m"),
         sprung_mass=take("body.sprung_mass", m_s, "m_s"),
@@ -195,13 +236,23 @@ def from_commonroad(
         roll_inertia=take("body.roll_inertia", n("I_Phi_s"), "I_Phi_s (sprung mass only)"),
         pitch_inertia=take("body.pitch_inertia", n("I_y_s"), "I_y_s (sprung mass only)"),
         yaw_inertia=take("body.yaw_inertia", n("I_z"), "I_z"),
-        cg_to_front_axle=take("body.cg_to_front_axle", n("a"), "a (from the sprung-mass CG)"),
-        cg_to_rear_axle=take("body.cg_to_rear_axle", n("b"), "b"),
+        cg_to_front_axle=take(
+            "body.cg_to_front_axle", a_s - x_cg, "a - (m_uf a - m_ur b) / m (from the total-mass CG)"
+        ),
+        cg_to_rear_axle=take("body.cg_to_rear_axle", b_s + x_cg, "b + (m_uf a - m_ur b) / m"),
         track_front=take("body.track_front", t_f, "T_f"),
         track_rear=take("body.track_rear", t_r, "T_r"),
-        cg_height=take("body.cg_height", h_cg, "h_cg"),
+        cg_height=take(
+            "body.cg_height",
+            h_cg,
+            f"(m_s h_s + (m_uf + m_ur) R_w) / m, the multibody model's total-mass CG"
+            f" (the file's h_cg = {h_cg_file:g} m is not used by it)",
+        ),
         mount_below_cg=take(
-            "body.mount_below_cg", max(h_cg - r_w, 0.0), "h_cg - R_w (springs act at the wheel centres)"
+            "body.mount_below_cg",
+            m_s * (h_s - r_w) / m,
+            "m_s (h_s - R_w) / m (the multibody model's weight arm: sprung mass about a roll axis"
+            " at the ground, its suspension forces' lateral components at the wheel centres)",
         ),
     )
     k_tsf, k_tsr = n("K_tsf"), n("K_tsr")
@@ -269,6 +320,9 @@ def from_commonroad(
         braking_d=take("tire.braking_d", (0.0, pdx, 0.0), "p_dx1 Fz"),
         braking_e=take("tire.braking_e", (pex, 0.0, 0.0), "p_ex1"),
         friction_ellipse=True,
+        lateral_compliance=take(
+            "tire.lateral_compliance", n("K_lt"), "K_lt (tire, wheel and suspension, per tire)"
+        ),
     )
     src["tire.friction_ellipse"] = "rollover: combined slip on the friction ellipse (r_* not carried)"
     steering = Steering(
@@ -289,16 +343,31 @@ def from_commonroad(
     )
     src["drivetrain.speed_hold_gain"] = "rollover default"
     not_carried = {k: why for k, why in _NOT_CARRIED.items() if k in cr}
-    h_ra = (cr.get("h_raf", 0.0), cr.get("h_rar", 0.0))
-    if h_ra == (0.0, 0.0):
-        not_carried.pop("h_raf", None)
-        not_carried.pop("h_rar", None)
-        src["body.mount_below_cg"] += "; roll axis at the ground, as h_raf = h_rar = 0"
+    # carried exactly: a parameter the model has as zero, when the file's value is zero
+    mapped: set[str] = set()
+    if roll_axis_at_ground:
+        for key in ("h_raf", "h_rar"):
+            not_carried.pop(key, None)
+            mapped.add(key)
+        src["body.mount_below_cg"] += "; roll axis at the ground, as h_raf = h_rar = 0 (carried)"
     for keys, why in _TIRE_NOT_CARRIED.items():
         for key in keys.split():
-            if f"tire.{key}" in cr and cr[f"tire.{key}"] != 0:
-                not_carried[f"tire.{key}"] = why
-    mapped = {"m", "m_s", "m_uf", "m_ur", "I_Phi_s", "I_y_s", "I_z", "a", "b", "T_f", "T_r", "h_cg", "R_w"}
+            name_ = f"tire.{key}"
+            if name_ not in cr:
+                continue
+            value = cr[name_]
+            if value == 0:
+                mapped.add(name_)  # the thesis tire's own value: carried exactly
+            else:
+                effect = "raises" if value < 0 else "lowers"
+                not_carried[name_] = why.format(effect=effect) if "{effect}" in why else why
+    mapped |= {"m", "m_s", "m_uf", "m_ur", "I_Phi_s", "I_y_s", "I_z", "a", "b", "T_f", "T_r", "h_s", "R_w"}
+    mapped |= {"K_lt"}
+    # read, but superseded by the multibody model's own geometry (see above)
+    not_carried["h_cg"] = (
+        f"total-mass CG height {h_cg_file:g} m, not used by the multibody model: cg_height is its"
+        f" geometry's (m_s h_s + (m_uf + m_ur) R_w) / m = {h_cg:.4g} m"
+    )
     mapped |= {
         "K_sf",
         "K_sr",
@@ -315,10 +384,8 @@ def from_commonroad(
     mapped |= {f"tire.{k}" for k in ("p_cx1", "p_dx1", "p_ex1", "p_kx1", "p_cy1", "p_dy1", "p_ey1", "p_ky1")}
     mapped |= {"tire.p_hy3", "tire.p_vy3"}
     for key in cr:
-        if key not in mapped and key not in not_carried and not key.startswith("trailer."):
+        if key not in mapped and key not in not_carried:
             not_carried[key] = "no counterpart in the model"
-    if any(k.startswith("trailer.") for k in cr):
-        not_carried["trailer.*"] = "the model has no trailer"
     try:
         vehicle = Vehicle(
             name=name or p.stem,

@@ -289,6 +289,17 @@ def roll_model_rows(t, x, args, fy_sum, yaw_rate, aux, dx):
     # ground, cg_height below the CG (pitch neglected: heading x = body x)
     cg_height = p[P.CG_HEIGHT] + x[Z]
     mx_roll = y_l * fz_l + y_r * fz_r + cg_height * fy_sum
+    lateral_compliance = p[P.LATERAL_COMPLIANCE]
+    if lateral_compliance > 0.0 and fz_total > 0.0:
+        # the tires' load points move lateral_compliance * F_y,i toward the force (the full
+        # car's docs/model.md eq. LC1). The roll model knows only the total force: each tire's
+        # share is taken as its share of the load (one friction use for all), a side's load
+        # split front/rear as at rest, so sum_i F_y,i F_z,i = F_y q (F_l^2 + F_r^2) / F_z with
+        # q = s^2 + (1 - s)^2, s the static front share. Zero compliance: the rigid patches.
+        front = p[P.STATIC_LOAD + 0]
+        share = front / (front + p[P.STATIC_LOAD + 3])
+        q = share * share + (1.0 - share) * (1.0 - share)
+        mx_roll += lateral_compliance * fy_sum * q * (fz_l * fz_l + fz_r * fz_r) / fz_total
     dx[Z] = x[VZ]
     dx[VZ] = (fz_total + p[P.MASS] * gz) / p[P.SPRUNG_MASS]
     dx[ROLL] = x[ROLL_RATE]
