@@ -72,8 +72,8 @@ def test_load_transfer_matches_at_the_same_lateral_acceleration(runs, n):
         mine = B.ltr_at(ours, q["ay"])
         # 0.015: what the one rigid body leaves out (the axles' own roll on their tires,
         # about 1 % of the moment, and our larger roll's weight shift); the measured gap is
-        # at most 0.008 up to 0.7 g, the compliance's own effect 0.07 there, the old mount
-        # geometry's error 0.05
+        # at most 0.008 up to 0.7 g, the compliance's own effect 0.07 there, and the import
+        # before it (no compliance, mount h_cg - R_w) fell short by 0.057-0.079
         assert mine == pytest.approx(abs(q["ltr"]), abs=0.015), q["ay"] / GRAVITY
 
 

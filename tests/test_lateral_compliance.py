@@ -140,3 +140,29 @@ def test_the_predictor_runs_the_same_term(sedan, turns):
     rigid = predict(sedan, x, hw, horizon=2.0)
     soft = predict(compliant, x, hw, horizon=2.0)
     assert soft.ltr[-1] > rigid.ltr[-1] + 0.01
+
+
+def _ltr_at(vehicle, model: str, ay_g: float) -> float:
+    """Steady |LTR| at ``ay_g`` g, interpolated between constant-steer holds of ``model``."""
+    ay, ltr = [], []
+    for steer in (2.0 * DEG, 2.5 * DEG, 3.0 * DEG):
+        man = M.constant_steer(steer * vehicle.steering.ratio, start=0.5)
+        t = simulate(vehicle, man, speed=SPEED, duration=5.5, model=model).table
+        tail = t[t["t"] >= 5.0].mean()
+        ay.append(tail["ay"] / 9.80665)
+        ltr.append(tail["ltr"])
+    assert min(ay) < ay_g < max(ay)
+    return float(np.interp(ay_g, ay, ltr))
+
+
+def test_the_separated_model_carries_the_term_from_the_load_shares(sedan):
+    # the observers' separated model knows only the total lateral force: it shares it out
+    # by the tires' loads. At the same lateral acceleration its gain in load transfer is
+    # the full car's within 15 % (measured +9 %: the full car's front tires use more of
+    # their friction than the rear ones, and its loads split front/rear as they move)
+    compliant = sedan.with_changes(tire={"lateral_compliance": COMPLIANCE})
+    gains = {}
+    for model in ("full", "separated"):
+        gains[model] = _ltr_at(compliant, model, 0.55) - _ltr_at(sedan, model, 0.55)
+    assert gains["full"] > 0.05
+    assert gains["separated"] == pytest.approx(gains["full"], rel=0.15)
