@@ -1,6 +1,7 @@
 """Quasi-steady cornering of CommonRoad's vehicles 1-3: our import against the multibody model.
 
-Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-compliance] [--json]
+Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-compliance]
+[--mount {import,ms_hs_over_m,hcg_minus_rw}] [--json]
 
 Needs the test-only dependency ``commonroad-vehicle-models``. Imports CommonRoad's
 parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad`` and compares, at
@@ -18,8 +19,9 @@ Printed per vehicle: the static wheel loads of both; the roll gradient (least-sq
 deg/g; and the load-transfer ratio |LTR| = |right - left| / total at matched lateral
 acceleration (ours interpolated at the multibody's u r), with the difference. The figures in
 docs/tires.md come from this script (``--no-compliance`` sets ``tire.lateral_compliance`` to
-0: the geometry fix alone). It runs with any checkout's ``PYTHONPATH`` (a checkout whose
-vehicle record has no ``lateral_compliance`` runs without it).
+0: the geometry fix alone; ``--mount`` tries another weight arm). It runs with any
+checkout's ``PYTHONPATH`` (a checkout whose vehicle record has no ``lateral_compliance``
+runs without it).
 
 The multibody model's tire loads are linear in the tire deflection and go negative past lift
 (no clamp), so the steady points stop below two-wheel lift.
@@ -153,11 +155,28 @@ def ltr_at(points, ay: float) -> float:
     return float(np.interp(abs(ay), g, ltr))
 
 
-def compare(n: int, speed: float = SPEED, compliance: bool = True) -> dict:
-    """Both models' steady cornering of vehicle ``n``: the numbers this script prints."""
+# alternative weight arms (mount_below_cg) from the file, for --mount
+MOUNTS = {
+    "import": None,
+    "ms_hs_over_m": lambda p: p.m_s * p.h_s / p.m,  # the sprung mass about a roll axis at the ground
+    "hcg_minus_rw": lambda p: p.h_cg - p.R_w,  # the import before issue 25
+}
+
+
+def compare(n: int, speed: float = SPEED, compliance: bool = True, mount: str = "import") -> dict:
+    """Both models' steady cornering of vehicle ``n``: the numbers this script prints.
+
+    ``compliance=False`` sets ``tire.lateral_compliance`` to 0; ``mount`` replaces the
+    import's ``mount_below_cg`` by one of ``MOUNTS``.
+    """
     vehicle = from_commonroad(commonroad_file(n)).vehicle
     if not compliance and hasattr(vehicle.tire, "lateral_compliance"):
         vehicle = vehicle.with_changes(tire={"lateral_compliance": 0.0})
+    if MOUNTS[mount] is not None:
+        from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
+
+        arm = MOUNTS[mount](setup_vehicle_parameters(vehicle_id=n))
+        vehicle = vehicle.with_changes(body={"mount_below_cg": arm})
     theirs = multibody_steady(n, speed)
     ours = rollover_steady(vehicle, speed, OUR_STEERS)
     # static loads: CommonRoad FL, FR, RL, RR; ours FL, FR, RR, RL
@@ -171,6 +190,7 @@ def compare(n: int, speed: float = SPEED, compliance: bool = True) -> dict:
         "vehicle": n,
         "speed_m_s": speed,
         "lateral_compliance_m_per_n": getattr(vehicle.tire, "lateral_compliance", 0.0),
+        "mount_below_cg_m": vehicle.body.mount_below_cg,
         "static_front_wheel_n": {
             "multibody": 0.5 * (fz_mb[0] + fz_mb[1]),
             "ours": 0.5 * (fz_ours[0] + fz_ours[1]),
@@ -189,15 +209,19 @@ def main() -> None:
     ap.add_argument("--vehicle", type=int, nargs="*", default=[1, 2, 3])
     ap.add_argument("--speed", type=float, default=SPEED, help="[m/s]")
     ap.add_argument("--no-compliance", action="store_true", help="tire.lateral_compliance = 0")
+    ap.add_argument("--mount", choices=list(MOUNTS), default="import", help="mount_below_cg")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
-    results = [compare(n, args.speed, not args.no_compliance) for n in args.vehicle]
+    results = [compare(n, args.speed, not args.no_compliance, args.mount) for n in args.vehicle]
     if args.json:
         print(json.dumps(results))
         return
     for r in results:
         compliance = r["lateral_compliance_m_per_n"]
-        print(f"vehicle {r['vehicle']} at {r['speed_m_s']:g} m/s, lateral compliance {compliance:.3g} m/N")
+        print(
+            f"vehicle {r['vehicle']} at {r['speed_m_s']:g} m/s, lateral compliance {compliance:.3g} m/N,"
+            f" mount_below_cg {r['mount_below_cg_m']:.4f} m"
+        )
         for key in ("static_front_wheel_n", "static_rear_wheel_n", "roll_gradient_deg_per_g"):
             mb, ours = r[key]["multibody"], r[key]["ours"]
             print(f"  {key:26s} multibody {mb:8.4g}  ours {ours:8.4g}  ({100 * (ours - mb) / mb:+.1f} %)")
