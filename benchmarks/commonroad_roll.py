@@ -1,7 +1,7 @@
 """Quasi-steady cornering of CommonRoad's vehicles 1-3: our import against the multibody model.
 
 Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-compliance]
-[--mount {import,ms_hs_over_m,hcg_minus_rw}] [--json]
+[--mount {import,ms_hs_over_m,hcg_minus_rw}] [--weight-arm] [--json]
 
 Needs the test-only dependency ``commonroad-vehicle-models``. Imports CommonRoad's
 parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad`` and compares, at
@@ -70,10 +70,13 @@ def _multibody_loads(x: np.ndarray, p) -> np.ndarray:
     return np.array(out)
 
 
-def multibody_steady(n: int, speed: float = SPEED, steers=STEERS) -> list[dict[str, float]]:
+def multibody_steady(
+    n: int, speed: float = SPEED, steers=STEERS, tire_compliance: float | None = None
+) -> list[dict[str, float]]:
     """Steady turns of CommonRoad's multibody model at constant speed and road-wheel angle.
 
-    Returns one dict a steer angle: ``ay`` (u r, m/s^2), ``roll`` (sprung mass, rad),
+    ``tire_compliance`` replaces the file's K_lt [m/N] when given. Returns one dict a steer
+    angle: ``ay`` (u r, m/s^2), ``roll`` (sprung mass, rad),
     ``ltr`` ((right - left) / total; CommonRoad's axes are SAE, y to the right, so a positive
     steer turns right and loads the left tires), ``fz`` (FL, FR, RL, RR, N).
     """
@@ -82,6 +85,8 @@ def multibody_steady(n: int, speed: float = SPEED, steers=STEERS) -> list[dict[s
     from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
 
     p = setup_vehicle_parameters(vehicle_id=n)
+    if tire_compliance is not None:
+        p.K_lt = tire_compliance
     guess = None
     points = []
     for steer in steers:
@@ -112,6 +117,31 @@ def multibody_steady(n: int, speed: float = SPEED, steers=STEERS) -> list[dict[s
             }
         )
     return points
+
+
+def weight_arm_residuals(n: int, speed: float = SPEED) -> list[dict[str, float]]:
+    """The multibody model's steady load-transfer moment against the two weight arms.
+
+    With K_lt = 0, the tires' moment sum (T/2) (F_left - F_right) (SAE: a right turn loads the
+    left) against (m_s h_s + m_u R_w) a_y + m_s g arm |phi| with arm = h_s (a roll axis at the
+    ground for the sprung weight) and arm = h_s - R_w (the suspension forces' lateral
+    components at the wheel centres): their relative errors, one dict a steady point.
+    """
+    from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
+
+    p = setup_vehicle_parameters(vehicle_id=n)
+    g = 9.81  # vehicle_dynamics_mb's
+    out = []
+    for q in multibody_steady(n, speed, STEERS[1:], tire_compliance=0.0):
+        fz = q["fz"]
+        moment = 0.5 * p.T_f * (fz[0] - fz[1]) + 0.5 * p.T_r * (fz[2] - fz[3])
+        inertial = (p.m_s * p.h_s + (p.m_uf + p.m_ur) * p.R_w) * q["ay"]
+        phi = abs(q["roll"])
+        row = {"ay_g": abs(q["ay"]) / g}
+        for key, arm in (("h_s", p.h_s), ("h_s_minus_R_w", p.h_s - p.R_w)):
+            row[key] = (inertial + p.m_s * g * arm * phi) / moment - 1.0
+        out.append(row)
+    return out
 
 
 def rollover_steady(vehicle, speed: float = SPEED, steers=STEERS) -> list[dict[str, float]]:
@@ -210,8 +240,20 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=SPEED, help="[m/s]")
     ap.add_argument("--no-compliance", action="store_true", help="tire.lateral_compliance = 0")
     ap.add_argument("--mount", choices=list(MOUNTS), default="import", help="mount_below_cg")
+    ap.add_argument(
+        "--weight-arm", action="store_true", help="only the multibody model's weight-arm check (K_lt = 0)"
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.weight_arm:
+        for n in args.vehicle:
+            print(f"vehicle {n}: multibody moment, K_lt = 0; relative error of the weight arm")
+            print("  a_y [g]   h_s      h_s - R_w")
+            for row in weight_arm_residuals(n, args.speed):
+                print(
+                    f"  {row['ay_g']:6.3f}  {100 * row['h_s']:+6.2f} %  {100 * row['h_s_minus_R_w']:+6.2f} %"
+                )
+        return
     results = [compare(n, args.speed, not args.no_compliance, args.mount) for n in args.vehicle]
     if args.json:
         print(json.dumps(results))

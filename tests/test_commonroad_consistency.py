@@ -83,3 +83,14 @@ def test_without_the_compliance_the_load_transfer_falls_short(runs):
     top = runs[2]["multibody"][-1]
     assert abs(top["ay"]) / GRAVITY > 0.6
     assert abs(top["ltr"]) - B.ltr_at(rigid, top["ay"]) > 0.04
+
+
+@pytest.mark.parametrize("n", VEHICLES)
+def test_the_multibody_models_weight_arm_is_h_s_minus_r_w(n):
+    # the import's mount_below_cg = m_s (h_s - R_w) / m rests on this: with K_lt = 0 the
+    # multibody's steady load-transfer moment is (m_s h_s + m_u R_w) a_y + m_s g (h_s - R_w) phi
+    # within 2 % (the axles' own roll on their tires: measured -0.2 to +1.7 %), while a roll
+    # axis at the ground for the sprung weight (arm h_s) is 4.9-9.5 % high
+    for row in B.weight_arm_residuals(n):
+        assert abs(row["h_s_minus_R_w"]) < 0.02, row
+        assert row["h_s"] > 0.04, row
