@@ -42,6 +42,7 @@ FIELD_UNITS = {
     "camber_thrust": "N/rad",
     "nominal_load": "N",
     "rolling_radius_load_share": "-",
+    "lateral_compliance": "m/N",
     "ratio": "-",
     "max_road_wheel_angle": "rad",
     "brake_front_share": "-",
