@@ -22,8 +22,9 @@ from vehiclemodels.vehicle_parameters import setup_vehicle_parameters  # noqa: E
 
 FOLDER = Path(str(resources.files("vehiclemodels") / "parameters"))
 SAMPLE_TIR = Path(__file__).parent / "data" / "tires" / "sample_mf61.tir"
-# CommonRoad's multibody model, vehicle 2 at 20 m/s, ramp steer: 8.92 deg/g
-# (python benchmarks/commonroad_roll.py; its integration takes minutes, so it is recorded)
+# CommonRoad's multibody model, vehicle 2 at 20 m/s: 8.92 deg/g integrated over a ramp steer
+# (minutes of LSODA, recorded); its solved steady turns give 8.91 (python
+# benchmarks/commonroad_roll.py; tests/test_commonroad_consistency.py compares them live)
 COMMONROAD_MB_ROLL_GRADIENT_DEG_PER_G = 8.92
 
 
