@@ -1,10 +1,12 @@
 """Vehicles from other tools' files: CommonRoad vehicle parameter sets, MF ``.tir`` tires.
 
 :func:`from_commonroad` maps a CommonRoad vehicle parameter file (the YAML of the
-``commonroad-vehicle-models`` package, vehicles 1-4, Althoff & Würsching 2020, Tab. 6-7)
-onto a :class:`~rollover.vehicle.Vehicle`: every parameter our model has, each with its
-source in ``Vehicle.sources``, and a list of the file's parameters it cannot carry with
-the reason. :func:`with_tir` puts a ``.tir`` tire on a vehicle the same way.
+``commonroad-vehicle-models`` package, vehicles 1-3, Althoff & Würsching 2020, Tab. 6-7)
+onto a :class:`~rollover.vehicle.Vehicle` with the geometry of CommonRoad's multibody model
+(``vehicle_dynamics_mb``): every parameter our model has, each with its source in
+``Vehicle.sources``, and a list of the file's parameters it cannot carry with the reason.
+Vehicle 4, a truck with a semi-trailer, is refused. :func:`with_tir` puts a ``.tir`` tire on
+a vehicle the same way.
 """
 
 from __future__ import annotations
@@ -173,7 +175,8 @@ def from_commonroad(
     Raises
     ------
     VehicleError
-        On a missing or non-numeric parameter, or a mapped vehicle that fails validation.
+        On a missing or non-numeric parameter, a vehicle the model cannot represent (a truck
+        with a trailer), or a mapped vehicle that fails validation.
     """
     p = Path(path)
     origin = str(p)
@@ -352,15 +355,15 @@ def from_commonroad(
         src["body.mount_below_cg"] += "; roll axis at the ground, as h_raf = h_rar = 0 (carried)"
     for keys, why in _TIRE_NOT_CARRIED.items():
         for key in keys.split():
-            name_ = f"tire.{key}"
-            if name_ not in cr:
+            tire_key = f"tire.{key}"
+            if tire_key not in cr:
                 continue
-            value = cr[name_]
+            value = cr[tire_key]
             if value == 0:
-                mapped.add(name_)  # the thesis tire's own value: carried exactly
+                mapped.add(tire_key)  # the thesis tire's own value: carried exactly
             else:
                 effect = "raises" if value < 0 else "lowers"
-                not_carried[name_] = why.format(effect=effect) if "{effect}" in why else why
+                not_carried[tire_key] = why.format(effect=effect) if "{effect}" in why else why
     mapped |= {"m", "m_s", "m_uf", "m_ur", "I_Phi_s", "I_y_s", "I_z", "a", "b", "T_f", "T_r", "h_s", "R_w"}
     mapped |= {"K_lt"}
     # read, but superseded by the multibody model's own geometry (see above)
