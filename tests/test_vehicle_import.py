@@ -69,10 +69,25 @@ def test_commonroad_vehicles_map_every_parameter_we_have(n):
     assert "relaxation" not in " ".join(imported.not_carried.values())
 
 
-def test_commonroad_truck_with_trailer_is_refused_in_one_line():
+def test_commonroad_truck_with_trailer_is_refused_in_one_line(tmp_path):
     with pytest.raises(VehicleError, match="truck with a trailer") as err:
         from_commonroad(FOLDER / "parameters_vehicle4.yaml")
     assert "\n" not in str(err.value)
+    out = tmp_path / "truck.toml"
+    res = CliRunner().invoke(
+        main,
+        [
+            "vehicle",
+            "import",
+            str(FOLDER / "parameters_vehicle4.yaml"),
+            "--from",
+            "commonroad",
+            "--out",
+            str(out),
+        ],
+    )
+    assert res.exit_code != 0 and "Traceback" not in res.output and not out.exists()
+    assert "truck with a trailer" in res.output and len(res.output.strip().splitlines()) == 1
 
 
 def test_imported_vehicle_2_steady_roll_gradient_is_within_10_percent_of_commonroads_multibody_model():
