@@ -1,7 +1,7 @@
 """Quasi-steady cornering of CommonRoad's vehicles 1-3: our import against the multibody model.
 
 Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-compliance]
-[--mount {import,ms_hs_over_m,hcg_minus_rw}] [--weight-arm] [--json]
+[--mount {import,ms_hs_over_m,hcg_minus_rw}] [--weight-arm] [--j-turn RAD] [--json]
 
 Needs the test-only dependency ``commonroad-vehicle-models``. Imports CommonRoad's
 parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad`` and compares, at
@@ -35,6 +35,7 @@ import math
 from importlib import resources
 
 import numpy as np
+from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from rollover import maneuvers as M
@@ -144,6 +145,59 @@ def weight_arm_residuals(n: int, speed: float = SPEED) -> list[dict[str, float]]
     return out
 
 
+# the J-turn of --j-turn: road-wheel ramp at J_RATE from J_START to the amplitude, held
+J_SPEED = 25.0  # [m/s]
+J_RATE = 0.5  # [rad/s] of road-wheel angle
+J_START = 0.5  # [s]
+J_DURATION = 3.0  # [s]
+
+
+def j_turn(n: int, steer: float, compliance: bool = True) -> dict[str, float | None]:
+    """A J-turn of both models with the same road-wheel angle: lift times, our |LTR| at theirs.
+
+    The multibody model (LSODA, its steering-rate limit lifted) stops at its two-wheel lift,
+    both right tires' loads at zero (its loads go negative past it); ours runs with Ackermann
+    off (CommonRoad steers both front wheels alike). Returns ``multibody_lift_s``,
+    ``ours_lift_s`` (None without lift), ``ours_ltr_at_multibody_lift``.
+    """
+    from vehiclemodels.init_mb import init_mb
+    from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
+    from vehiclemodels.vehicle_parameters import setup_vehicle_parameters
+
+    p = setup_vehicle_parameters(vehicle_id=n)
+    p.steering.v_max, p.steering.v_min = 10.0, -10.0
+    x0 = init_mb([0.0, 0.0, 0.0, J_SPEED, 0.0, 0.0, 0.0], p)
+    ramp_end = J_START + steer / J_RATE
+
+    def rhs(t, x):
+        return vehicle_dynamics_mb(list(x), [J_RATE if J_START <= t < ramp_end else 0.0, 0.0], p)
+
+    def lift(t, x):  # SAE: a positive steer turns right and unloads the right tires
+        fz = _multibody_loads(x, p)
+        return max(fz[1], fz[3])
+
+    lift.terminal = True
+    lift.direction = -1
+    sol = solve_ivp(
+        rhs, (0.0, J_DURATION), x0, method="LSODA", rtol=1e-7, atol=1e-9, max_step=0.005, events=lift
+    )
+    theirs = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
+
+    vehicle = from_commonroad(commonroad_file(n)).vehicle.with_changes(steering={"ackermann": False})
+    if not compliance and hasattr(vehicle.tire, "lateral_compliance"):
+        vehicle = vehicle.with_changes(tire={"lateral_compliance": 0.0})
+    ratio = vehicle.steering.ratio
+    man = M.step_steer(steer * ratio, start=J_START, rate=J_RATE * ratio, duration=J_DURATION)
+    res = simulate(vehicle, man, speed=J_SPEED, duration=J_DURATION)
+    t = res.table
+    at = float(np.interp(theirs, t["t"], t["ltr"].abs())) if theirs is not None else None
+    return {
+        "multibody_lift_s": theirs,
+        "ours_lift_s": res.events["two_wheel_lift"],
+        "ours_ltr_at_multibody_lift": at,
+    }
+
+
 def rollover_steady(vehicle, speed: float = SPEED, steers=STEERS) -> list[dict[str, float]]:
     """Steady turns of our full car: constant-steer runs, the mean of their last ``TAIL`` s.
 
@@ -243,8 +297,24 @@ def main() -> None:
     ap.add_argument(
         "--weight-arm", action="store_true", help="only the multibody model's weight-arm check (K_lt = 0)"
     )
+    ap.add_argument(
+        "--j-turn", type=float, metavar="RAD", help="only a J-turn to this road-wheel angle (both models)"
+    )
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
+    if args.j_turn is not None:
+        print(f"J-turn at {J_SPEED:g} m/s, road wheels to {args.j_turn:g} rad at {J_RATE:g} rad/s, held")
+        for n in args.vehicle:
+            r = j_turn(n, args.j_turn, not args.no_compliance)
+            lift = "none" if r["ours_lift_s"] is None else f"{r['ours_lift_s']:.3f} s"
+            if r["multibody_lift_s"] is None:
+                print(f"  vehicle {n}: the multibody model does not lift; ours: {lift}")
+                continue
+            print(
+                f"  vehicle {n}: multibody lift {r['multibody_lift_s']:.3f} s, ours {lift};"
+                f" our |LTR| at the multibody's lift {r['ours_ltr_at_multibody_lift']:.3f}"
+            )
+        return
     if args.weight_arm:
         for n in args.vehicle:
             print(f"vehicle {n}: multibody moment, K_lt = 0; relative error of the weight arm")
