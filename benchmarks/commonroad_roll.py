@@ -158,7 +158,8 @@ def j_turn(n: int, steer: float, compliance: bool = True) -> dict[str, float | N
     The multibody model (LSODA, its steering-rate limit lifted) stops at its two-wheel lift,
     both right tires' loads at zero (its loads go negative past it); ours runs with Ackermann
     off (CommonRoad steers both front wheels alike). Returns ``multibody_lift_s``,
-    ``ours_lift_s`` (None without lift), ``ours_ltr_at_multibody_lift``.
+    ``ours_lift_s`` (None without lift), ``ours_ltr_at_multibody_lift`` and both bodies' |roll|
+    at the multibody's lift, ``multibody_roll_deg``, ``ours_roll_deg``.
     """
     from vehiclemodels.init_mb import init_mb
     from vehiclemodels.vehicle_dynamics_mb import vehicle_dynamics_mb
@@ -182,6 +183,7 @@ def j_turn(n: int, steer: float, compliance: bool = True) -> dict[str, float | N
         rhs, (0.0, J_DURATION), x0, method="LSODA", rtol=1e-7, atol=1e-9, max_step=0.005, events=lift
     )
     theirs = float(sol.t_events[0][0]) if len(sol.t_events[0]) else None
+    their_roll = abs(math.degrees(sol.y_events[0][0][6])) if theirs is not None else None
 
     vehicle = from_commonroad(commonroad_file(n)).vehicle.with_changes(steering={"ackermann": False})
     if not compliance and hasattr(vehicle.tire, "lateral_compliance"):
@@ -195,6 +197,10 @@ def j_turn(n: int, steer: float, compliance: bool = True) -> dict[str, float | N
         "multibody_lift_s": theirs,
         "ours_lift_s": res.events["two_wheel_lift"],
         "ours_ltr_at_multibody_lift": at,
+        "multibody_roll_deg": their_roll,
+        "ours_roll_deg": abs(math.degrees(np.interp(theirs, t["t"], t["roll"])))
+        if theirs is not None
+        else None,
     }
 
 
@@ -312,7 +318,8 @@ def main() -> None:
                 continue
             print(
                 f"  vehicle {n}: multibody lift {r['multibody_lift_s']:.3f} s, ours {lift};"
-                f" our |LTR| at the multibody's lift {r['ours_ltr_at_multibody_lift']:.3f}"
+                f" our |LTR| at the multibody's lift {r['ours_ltr_at_multibody_lift']:.3f};"
+                f" |roll| then {r['multibody_roll_deg']:.2f} deg (multibody), {r['ours_roll_deg']:.2f} (ours)"
             )
         return
     if args.weight_arm:
