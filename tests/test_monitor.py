@@ -315,7 +315,7 @@ def test_the_cg_margin_decides_conservatively_and_reports_calibrated(sample_log,
     for t, z in zip(sample_log["t"].to_numpy(), S.measurement_matrix(sample_log), strict=True):
         for name, mon in (("mean", mean), ("margin", margin)):
             status = mon.update(float(t), z)
-            levels[name].append(status.level)
+            levels[name].append(status.raw_level)  # the raw decision (the latch holds past it)
             reported[name].append(status.probability)
         deciding.append(margin.decision_probability)
         assert (levels["margin"][-1] == "warning") == (deciding[-1] >= threshold)

@@ -314,7 +314,7 @@ def run_closed_loop(
             row = {"t": t, **z}
             if status is not None:
                 row.update(
-                    level=status.level,
+                    level=str(status.level),  # the name, as the tables write it
                     ttr=status.ttr,
                     time_to_lift=status.time_to_lift,
                     peak_ltr=status.peak_ltr,

@@ -27,7 +27,15 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
 6. **level** -- ``warning`` when the probability of rollover reaches
    ``warning_probability``; ``caution`` when the probability of lift reaches
    ``caution_probability`` or the reachable-set bound lifts within ``reachable.horizon``;
-   ``none`` otherwise;
+   ``none`` otherwise (``MonitorStatus.raw_level``); then latched
+   (``MonitorStatus.level``): a raised alert holds until its raw condition has been clear
+   ``alert_hold`` (0.5 s), or until the lift it predicted has passed by
+   ``alert_lift_margin`` (0.2 s), whichever is later, so that it does not lapse in the
+   lull of a steering reversal before the lift; a higher tier escalates at once. A level
+   is an :class:`AlertLevel` (an ``IntEnum``: ``level >= CAUTION``, ``level == WARNING``,
+   and ``level == "warning"`` all hold); every alert names its **lift side**
+   (``MonitorStatus.lift_side``, ``left`` or ``right``): the probability-weighted vote of
+   the ensemble's lifting members, else the held-input prediction's LTR sign;
 7. **black box** (:mod:`.blackbox`) -- every status kept for the table; :func:`replay` runs a
    whole log (:mod:`.replay`).
 
@@ -65,13 +73,25 @@ from .settings import (
     MonitorSettings,
     NoiseSettings,
 )
-from .status import CAUTION, LEVELS, NONE, SENSORS, WARNING, MonitorError, MonitorStatus
+from .status import (
+    CAUTION,
+    LEVELS,
+    LIFT_SIDES,
+    NONE,
+    SENSORS,
+    WARNING,
+    AlertLevel,
+    MonitorError,
+    MonitorStatus,
+    side_of,
+)
 
 __all__ = [
     "CAUTION",
     "FULL_CAR_MEASUREMENTS",
     "FULL_CAR_STATES",
     "LEVELS",
+    "LIFT_SIDES",
     "NEEDED",
     "NEVER_STUCK",
     "NONE",
@@ -81,6 +101,7 @@ __all__ = [
     "SENSOR_RANGE",
     "SENSOR_SETS",
     "WARNING",
+    "AlertLevel",
     "BankSettings",
     "BlackBox",
     "BlackBoxFile",
@@ -107,5 +128,6 @@ __all__ = [
     "register_observer",
     "replay",
     "run_over",
+    "side_of",
     "status_table",
 ]

@@ -11,13 +11,18 @@ import pandas as pd
 
 from .status import SENSORS, MonitorStatus
 
+TEXT = ("level", "raw_level", "lift_side")  # the table's text columns
+
 
 def status_table(statuses: Iterable[MonitorStatus]) -> pd.DataFrame:
     """Statuses as a table: ``t, roll, roll_rate, ay, ltr, ttr, time_to_lift, peak_ltr,
-    probability, level, bank, cg_height, dropout`` and one ``ok_<sensor>`` column a channel.
+    probability, probability_lift, reachable_time_to_lift, level, bank, cg_height, dropout,
+    raw_level, lift_side`` and one ``ok_<sensor>`` column a channel.
 
     Angles are in radians; ``ttr`` and ``time_to_lift`` are inf when nothing is predicted
-    within the horizon.
+    within the horizon. ``level`` (latched) and ``raw_level`` are the names (``none``,
+    ``caution``, ``warning``), as the CSV outputs have always written the level;
+    ``lift_side`` is ``left``, ``right`` or ``none``.
 
     Parameters
     ----------
@@ -33,11 +38,12 @@ def status_table(statuses: Iterable[MonitorStatus]) -> pd.DataFrame:
     # the instance dicts directly: dataclasses.asdict deep-copies every field (slow at 100 Hz)
     rows = [s.__dict__ for s in statuses]
     if not rows:
-        df = pd.DataFrame({c: pd.Series(dtype=object if c == "level" else float) for c in columns})
+        df = pd.DataFrame({c: pd.Series(dtype=object if c in TEXT else float) for c in columns})
         for name in SENSORS:
             df[f"ok_{name}"] = pd.Series(dtype=bool)
         return df.rename(columns={"lateral_acceleration": "ay"})
-    df = pd.DataFrame({c: [r[c] for r in rows] for c in columns})
+    # the levels as their names: an IntEnum column would otherwise become numbers
+    df = pd.DataFrame({c: [str(r[c]) for r in rows] if c in TEXT else [r[c] for r in rows] for c in columns})
     healthy = np.array([r["healthy"] for r in rows], dtype=bool).reshape(len(rows), len(SENSORS))
     for i, name in enumerate(SENSORS):
         df[f"ok_{name}"] = healthy[:, i]

@@ -6,12 +6,21 @@ the observer (:mod:`.observer`), the online CG height (:mod:`.cg_height`), the d
 handwheel continuations (:mod:`.driver_model`), the prediction ensemble (:mod:`.ensemble`),
 the reachable-set bound (:mod:`.reachable`) and the black box (:mod:`.blackbox`).
 
-Levels: ``caution`` when the probability of two-wheel lift within the horizon reaches
+Levels (raw, one sample's predictions): ``caution`` when the probability of two-wheel lift within the horizon reaches
 ``caution_probability`` or (``reachable_caution``) the reachable-set bound lifts within
 ``reachable.horizon``; ``warning`` when the probability of rollover within the horizon
 reaches ``warning_probability``. With online CG and ``cg_height_estimate.margin_sigmas`` the
 levels are decided at the CG's upper quantile and the probabilities reported at its posterior
 mean (:attr:`RolloverMonitor.decision_probability` holds the deciding one).
+
+Latch (:meth:`RolloverMonitor._latch`): a raised alert holds while its raw condition has
+been clear less than ``alert_hold``, or until the lift its last raw sample predicted has
+passed by ``alert_lift_margin``, whichever is later; a higher tier escalates at once; a
+raw warning also holds the caution. ``MonitorStatus.raw_level`` keeps the unlatched level.
+
+Lift side: the side of the alert's predicted lift, the probability-weighted vote of the
+ensemble's lifting (member, continuation) pairs, else the held-input prediction's LTR at its
+lift or peak; a held alert keeps the side of its last raw sample.
 """
 
 from __future__ import annotations
@@ -30,14 +39,14 @@ from ..vehicle import Vehicle
 from .blackbox import BlackBox
 from .cg_height import CgHeightPrior, CgHeightTracker
 from .driver_model import DriverModel
-from .ensemble import Ensemble
+from .ensemble import Ensemble, trajectory_side
 from .health import SensorHealth
 from .inputs import HandwheelTracker, measurement_vector, torques
 from .observer import Observer, make_observer
 from .reachable import ReachableSet
 from .road_bank import BankTracker
 from .settings import MonitorSettings
-from .status import CAUTION, LEVELS, NONE, WARNING, MonitorError, MonitorStatus
+from .status import CAUTION, NONE, WARNING, AlertLevel, MonitorError, MonitorStatus, side_of
 
 
 class RolloverMonitor:
@@ -65,7 +74,9 @@ class RolloverMonitor:
     >>> monitor = RolloverMonitor(load_vehicle("thesis"))
     >>> status = monitor.update(0.0, {"vx": 25.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0})
     >>> status.level
-    'none'
+    <AlertLevel.NONE: 0>
+    >>> status.level == "none", str(status.level), status.lift_side
+    (True, 'none', 'none')
     """
 
     def __init__(
@@ -108,6 +119,11 @@ class RolloverMonitor:
         self._status: MonitorStatus | None = None
         self._cg_posterior = None
         self._cg_stale = False
+        # the latch: per tier, the time of its last raw sample and the lift that sample
+        # predicted (absolute) [s]; the side of the last raw alert
+        self._raw_at = {CAUTION: -math.inf, WARNING: -math.inf}
+        self._lift_at = {CAUTION: -math.inf, WARNING: -math.inf}
+        self._alert_side = 0.0
 
     def _new_observer(self) -> Observer:
         return make_observer(self.settings.observer, self.vehicle, self.p, self.settings.noise.as_dict())
@@ -222,11 +238,18 @@ class RolloverMonitor:
                 t_lift,
                 peak_ltr,
             )
-        level = NONE
+        raw = NONE
         if probability >= s.warning_probability:
-            level = WARNING
+            raw = WARNING
         elif probability_lift >= s.caution_probability or reach <= s.reachable.horizon:
-            level = CAUTION
+            raw = CAUTION
+        if raw > NONE:
+            # the side of the lift this sample predicts: the lifting pairs' vote, else the
+            # held-input prediction's lean (``pred`` still holds the nominal trajectory)
+            vote = self.ensemble.lift_side()
+            self._alert_side = vote if vote != 0.0 else trajectory_side(pred, t_lift)
+        lift_in = min(t_lift, reach, self.ensemble.earliest_lift())
+        level = self._latch(float(t), raw, lift_in)
         if level == WARNING and self.fan is None:
             self.fan = self.ensemble.fan(t, obs, x_full, inputs_now)
         status = MonitorStatus(
@@ -241,15 +264,42 @@ class RolloverMonitor:
             probability=reported,
             probability_lift=reported_lift,
             reachable_time_to_lift=reach,
-            level=LEVELS[level],
+            level=level,
             bank=bank,
             cg_height=self.cg_height,
             healthy=tuple(bool(h) for h in healthy),
             dropout=bool(dropout),
+            raw_level=raw,
+            lift_side=side_of(self._alert_side) if level > NONE else "none",
         )
         self.box.record(status)
         self._status = status
         return status
+
+    def _latch(self, t: float, raw: AlertLevel, lift_in: float) -> AlertLevel:
+        """The latched level: the raw one, or a tier still held.
+
+        A tier holds while its raw condition has been clear less than ``alert_hold``, or
+        until the lift its last raw sample predicted (``lift_in`` from it) has passed by
+        ``alert_lift_margin``, whichever is later. A raw warning refreshes the caution
+        too (a warning's lift is a caution's), so a lapsing warning does not leave a caution
+        behind it. ``alert_hold = 0`` returns the raw level.
+        """
+        s = self.settings
+        if s.alert_hold <= 0.0:
+            return raw
+        for tier in (CAUTION, WARNING):
+            if raw >= tier:
+                self._raw_at[tier] = t
+                self._lift_at[tier] = t + lift_in if math.isfinite(lift_in) else -math.inf
+        level = raw
+        for tier in (WARNING, CAUTION):
+            if level >= tier:
+                break
+            until = max(self._raw_at[tier] + s.alert_hold, self._lift_at[tier] + s.alert_lift_margin)
+            if t < until:
+                level = tier
+        return level
 
     def observe(self, t: float, measurements, inputs: Mapping | None = None) -> None:
         """Take one sample into the estimators only (observer, road bank, online CG height), no prediction.

@@ -37,6 +37,39 @@ from .settings import MonitorSettings
 N_STATE_AXES = 3  # roll, roll rate, lateral velocity
 
 
+def trajectory_side(pred: FastPredictor, t_lift: float) -> float:
+    """The sign of a prediction's LTR where it lifts, or at its peak |LTR| if it does not.
+
+    Positive: the left wheels lift (``rollover.monitor.status.side_of``). The LTR at the
+    lift row (the kernel's lift test is the tire deflections; the LTR row is that step's);
+    without a lift, the row of the peak |LTR| (the side the prediction leans to).
+
+    Parameters
+    ----------
+    pred : FastPredictor
+        The predictor, holding the prediction of its last call.
+    t_lift : float
+        That prediction's time to two-wheel lift [s] (inf if none).
+
+    Returns
+    -------
+    float
+        +1.0, -1.0, or 0.0 for an empty or level prediction.
+    """
+    rows = pred.rows
+    if rows == 0:
+        return 0.0
+    ltr = pred.ltr[:rows]
+    if math.isfinite(t_lift):
+        k = min(int(round(t_lift / pred.dt)), rows - 1)
+    else:
+        k = int(np.argmax(np.abs(ltr)))
+    value = float(ltr[k])
+    if value == 0.0:  # a level LTR (the start): the roll leans the same way
+        value = float(pred.roll[k])
+    return float(np.sign(value)) if math.isfinite(value) else 0.0
+
+
 def with_mass(vehicle: Vehicle, factor: float) -> Vehicle:
     """The vehicle with its mass scaled by ``factor`` (the sprung mass and roll inertia with it).
 
@@ -116,6 +149,10 @@ class Ensemble:
         n_cont = len(CONTINUATIONS)
         self.lifts = np.zeros((self.n_members, n_cont), dtype=bool)
         self.rolls = np.zeros((self.n_members, n_cont), dtype=bool)
+        # each pair's lift side (+1 left, -1 right) and time from the sample it ran at [s]
+        self.sides = np.zeros((self.n_members, n_cont))
+        self.lift_times = np.full((self.n_members, n_cont), math.inf)
+        self.weights: dict[int, float] = {}  # the last evaluation's continuation weights
         self.fresh = np.zeros(n_cont, dtype=bool)
         self.next_pair = 0
         self.probability_lift = 0.0
@@ -278,6 +315,8 @@ class Ensemble:
             self.fresh[:] = False
             self.lifts[:] = False
             self.rolls[:] = False
+            self.lift_times[:] = math.inf
+            self.weights = {}
             self.probability_lift = 0.0
             return 0.0
         if continuations is None:
@@ -309,10 +348,44 @@ class Ensemble:
                 ttr, lift, _ = pred.predict_profile(x, cont.times, cont.angles, inputs[1])
             self.lifts[m, c] = math.isfinite(lift)
             self.rolls[m, c] = math.isfinite(ttr)
+            self.lift_times[m, c] = lift
+            self.sides[m, c] = trajectory_side(pred, lift)
+        self.weights = {c: cont.weight for c, cont in by_index.items()}
         p_lift = sum(cont.weight * float(np.mean(self.lifts[:, c])) for c, cont in by_index.items())
         p_roll = sum(cont.weight * float(np.mean(self.rolls[:, c])) for c, cont in by_index.items())
         self.probability_lift = float(min(max(p_lift, 0.0), 1.0))
         return float(min(max(p_roll, 0.0), 1.0))
+
+    def lift_side(self) -> float:
+        """The weighted vote of the lifting pairs on the lift side (last evaluation).
+
+        Each (member, continuation) pair that lifts votes its side (+1 left, -1 right) with
+        its share of the probability of lift (the continuation's weight over the members).
+
+        Returns
+        -------
+        float
+            In [-1, 1]: positive for the left side, 0 when no pair lifts.
+        """
+        vote = 0.0
+        for c, weight in self.weights.items():
+            vote += weight * float(np.mean(self.lifts[:, c] * self.sides[:, c]))
+        return vote
+
+    def earliest_lift(self) -> float:
+        """The earliest time to lift over the lifting pairs of the last evaluation [s].
+
+        Each pair's time is from the sample it last ran at (at most a few samples old).
+
+        Returns
+        -------
+        float
+            inf when no pair lifts.
+        """
+        active = list(self.weights)
+        if not active:
+            return math.inf
+        return float(np.min(self.lift_times[:, active]))
 
     def fan(self, t: float, obs: Observer, x_full: np.ndarray, inputs: tuple) -> dict:
         """Every member's predicted roll, and the nominal's (for the fan figure).

@@ -569,6 +569,24 @@ class MonitorSettings:
         Statuses kept in the black box, the most recent ones (100 000: about 17 minutes at
         100 Hz in about 50 MB); 0 keeps none. ``drain()`` empties it for writing in chunks,
         as ``rollover run`` does, so a long log needs no more.
+    alert_hold : float
+        Latch [s]: once raised, an alert holds until its raw condition has been clear this
+        long, or until the lift its last raw sample predicted has passed by
+        ``alert_lift_margin``, whichever is later; a higher tier escalates at once
+        (``MonitorStatus.raw_level`` keeps the unlatched level). 0.5 s, argued in
+        docs/evaluation.md: a steering reversal (a fishhook's, an evasive lane change's)
+        takes the load transfer through zero on its way to the other side, and the raw
+        alert lapses in that lull (0.22 s on the sample log, before the lift it predicted);
+        at the NHTSA robot's 720 deg/s a reversal of 180 to 270 deg of handwheel takes 0.25
+        to 0.4 s, and the roll follows it by its own lag. The latch never moves a first
+        alert (the lead times, detection and nuisance-run figures stay), only how long an
+        alert lasts. 0 turns latching off (``alert_lift_margin`` too).
+    alert_lift_margin : float
+        The latched alert holds until the predicted lift (the earliest of the held-input
+        prediction's, the reachable-set bound's and the ensemble's lifting members') has
+        passed by this much [s]: 0.2 s, about the timing error of a lift predicted a second
+        ahead (the driver's next input is unknown), so that an alert lapses only once the
+        lift it named is clearly not coming.
     bank_estimate : BankSettings
         The online bank estimate's steady-state limits, gate and bound.
     handwheel : HandwheelSettings
@@ -610,6 +628,8 @@ class MonitorSettings:
     stuck_samples: int = 50
     max_gap: float = 0.5
     record: int = 100_000
+    alert_hold: float = 0.5
+    alert_lift_margin: float = 0.2
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
     driver_model: DriverModelSettings = field(default_factory=DriverModelSettings)
@@ -663,6 +683,9 @@ class MonitorSettings:
             raise MonitorError(f"sigma_per_update must be an integer in 1..64, got {self.sigma_per_update!r}")
         if not (isinstance(self.stuck_samples, int) and self.stuck_samples >= 2):
             raise MonitorError(f"stuck_samples must be an integer >= 2, got {self.stuck_samples!r}")
+        # the latch: 0 is allowed (off), a negative time is a slip
+        _number("alert_hold", self.alert_hold, hi=60.0, lo_closed=True)
+        _number("alert_lift_margin", self.alert_lift_margin, hi=60.0, lo_closed=True)
         if not (isinstance(self.record, int) and self.record >= 0):
             raise MonitorError(f"record must be a non-negative integer, got {self.record!r}")
         if isinstance(self.bank, str):
