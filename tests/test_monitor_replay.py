@@ -3,6 +3,11 @@ split into a package (issue 10): the refactor must not move a figure.
 
 Regenerate (only when a change is meant to move the figures, and say so in the commit):
 ``python tests/test_monitor_replay.py``.
+
+Issue 26 latched the alerts (``MonitorSettings.alert_hold``, ``alert_lift_margin``): the
+``level`` column is the latched level, ``raw_level`` the one before the latch, which is the
+``level`` column recorded before (the regeneration refuses to write a ``raw_level`` that
+differs from an old file's ``level``), and ``lift_side`` the side each alert names.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from rollover.monitor import MonitorSettings, RolloverMonitor, replay, run_over
 
 DATA = Path(__file__).parent / "data"
 EVERY = 10  # the continuous columns are kept every 10th sample, the discrete ones every sample
-EVERY_SAMPLE = ["t", "level", "probability", "dropout"]
+EVERY_SAMPLE = ["t", "level", "raw_level", "lift_side", "probability", "dropout"]
 SAMPLED = ["roll", "roll_rate", "ay", "ltr", "ttr", "time_to_lift", "peak_ltr", "bank", "cg_height"]
 
 
@@ -45,8 +50,9 @@ CONFIGS = {
 LOOSE = {"separated"}  # compared to a tolerance, see test_replay_matches_the_recording
 
 
-def _replay(name: str) -> pd.DataFrame:
+def _replay(name: str, **changes) -> pd.DataFrame:
     prepare, settings = CONFIGS[name]
+    settings = {**settings, **changes}
     out = replay(prepare(read_sample()), load_vehicle(SAMPLE_VEHICLE), MonitorSettings(**settings))
     keep = out[EVERY_SAMPLE + SAMPLED].copy()
     keep.loc[np.arange(len(keep)) % EVERY != 0, SAMPLED] = np.nan
@@ -67,8 +73,9 @@ def test_replay_matches_the_recording(name):
     if name in LOOSE:
         # the separated observer's fast-math kernels round differently when compiled fresh than
         # when loaded from the cache (about 1e-10, grown by the rollover to 1e-4): same to a tolerance
-        levels = (now["level"].to_numpy() == recorded["level"].to_numpy()).mean()
-        assert levels >= 0.99, f"levels agree in {levels:.1%} of the samples"
+        for col in ("level", "raw_level"):
+            levels = (now[col].to_numpy() == recorded[col].to_numpy()).mean()
+            assert levels >= 0.99, f"{col} agrees in {levels:.1%} of the samples"
         for col in SAMPLED:
             np.testing.assert_allclose(
                 now[col].to_numpy(dtype=float),
@@ -78,7 +85,8 @@ def test_replay_matches_the_recording(name):
                 err_msg=col,
             )
         return
-    assert now["level"].tolist() == recorded["level"].tolist()
+    for col in ("level", "raw_level", "lift_side"):
+        assert now[col].tolist() == recorded[col].tolist(), col
     # fast-math kernels compiled on another CPU round differently in the last bits (seen: 4e-9
     # relative in the online CG's fixture); a behaviour change moves these by far more
     for col in ["probability", "dropout", *SAMPLED]:
@@ -89,6 +97,23 @@ def test_replay_matches_the_recording(name):
             atol=1e-9,
             err_msg=col,
         )
+
+
+@pytest.mark.parametrize("name", sorted(set(CONFIGS) - LOOSE))
+def test_without_the_latch_the_level_is_the_one_recorded_before_it(name):
+    """``alert_hold = 0`` turns the latch off: the level is then the raw level, sample for
+    sample the ``level`` recorded before the latch (kept as ``raw_level``); the latch only
+    holds alerts, so it never lowers a level nor moves a first alert."""
+    recorded = pd.read_csv(_path(name))
+    off = _replay(name, alert_hold=0.0)
+    assert off["level"].tolist() == recorded["raw_level"].tolist()
+    assert off["raw_level"].tolist() == recorded["raw_level"].tolist()
+    rank = {"none": 0, "caution": 1, "warning": 2}
+    latched = recorded["level"].map(rank).to_numpy()
+    raw = recorded["raw_level"].map(rank).to_numpy()
+    assert (latched >= raw).all()
+    for tier in (1, 2):
+        assert np.argmax(latched >= tier) == np.argmax(raw >= tier)
 
 
 def _fan() -> pd.DataFrame:
@@ -115,6 +140,16 @@ def test_fan_matches_the_recording():
 
 if __name__ == "__main__":  # pragma: no cover
     for key in CONFIGS:
-        _replay(key).to_csv(_path(key), index=False)
+        new = _replay(key)
+        if _path(key).exists():
+            old = pd.read_csv(_path(key))
+            before = old["raw_level"] if "raw_level" in old.columns else old["level"]
+            same = (new["raw_level"].to_numpy() == before.to_numpy()).mean()
+            # the raw level is the level before the latch: it must not move (the loose config
+            # to its tolerance)
+            assert same == 1.0 or (key in LOOSE and same >= 0.99), f"{key}: raw level moved ({same:.1%})"
+            changed = new["level"].to_numpy() != old["level"].to_numpy()
+            print(f"{key}: {int(changed.sum())} samples change level", list(new["t"][changed]))
+        new.to_csv(_path(key), index=False)
         print("wrote", _path(key))
     _fan().to_csv(DATA / "monitor_fan_default.csv", index=False)

@@ -3,9 +3,12 @@
 ``rollover run [LOG]`` reads the log in chunks, feeds every sample to a
 :class:`rollover.monitor.RolloverMonitor`, writes each chunk's statuses to
 ``monitor.csv`` as it goes (memory stays bounded for long logs) and keeps only the few
-columns the figures need. When the log carries truth columns (``roll``, ``ltr`` from a
-simulation), the summary adds the actual two-wheel lift, rollover and the warning's lead
-time.
+columns the figures and the summary need. The summary (:func:`summarise`) says when the
+monitor alerted, on which side, in which episodes, and how close the run came: the peak
+|LTR| and roll, the least time to rollover and to lift, the peak probabilities, and whether
+and when the wheels lifted where the log can tell (its truth columns ``ltr`` and ``roll``
+from a simulation, else its suspension deflections, :func:`suspension_lift`), with the lead
+of each alert tier before that lift.
 """
 
 from __future__ import annotations
@@ -19,12 +22,18 @@ import numpy as np
 import pandas as pd
 
 from .io import OutputDir, TableWriter
-from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over
-from .vehicle import Vehicle
+from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over, side_of
+from .units import GRAVITY
+from .vehicle import Vehicle, spring_force
 
 SAMPLE_LOG = "fishhook_tall_suv_50mph.csv"
 SAMPLE_VEHICLE = "tall_suv"
 LIFT_LTR = 1.0 - 1e-9  # |LTR| = 1 exactly when a side's tires carry nothing
+SUSP_COLUMNS = ("meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl")
+# suspension evidence of a lift: both wheels of a side carry at most this share of their
+# static load by the suspension's force balance (see suspension_lift)
+SUSPENSION_LIFT_SHARE = 0.05
+SIDE_CODE = {"left": 1, "right": -1, "none": 0}  # the series keep the side as a number
 
 
 def sample_log_path() -> Path:
@@ -140,9 +149,12 @@ def run_log(
     monitor = RolloverMonitor(vehicle, settings)
     keep: dict[str, list] = {
         k: []
-        for k in ("t", "roll", "ttr", "time_to_lift", "probability", "level", "truth_roll", "tilt", "ltr")
+        for k in (
+            *("t", "roll", "ttr", "time_to_lift", "probability", "level", "truth_roll", "tilt", "ltr"),
+            *("estimated_ltr", "probability_lift", "raw_level", "lift_side", "susp"),
+        )
     }
-    truth = {"roll": False, "ltr": False}
+    truth = {"roll": False, "ltr": False, "susp": False}
     samples = 0
     degraded_rows = 0
     health: list[np.ndarray] = []
@@ -172,12 +184,24 @@ def run_log(
                         keep["time_to_lift"].append(table["time_to_lift"].to_numpy())
                         keep["probability"].append(table["probability"].to_numpy())
                         keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
+                        keep["raw_level"].append(table["raw_level"].map(LEVELS.index).to_numpy())
+                        keep["lift_side"].append(table["lift_side"].map(SIDE_CODE).to_numpy(dtype=np.int8))
+                        keep["estimated_ltr"].append(table["ltr"].to_numpy(dtype=float))
+                        keep["probability_lift"].append(table["probability_lift"].to_numpy(dtype=float))
                     for col in ("roll", "ltr"):
                         present = col in chunk.columns
                         truth[col] = truth[col] or present
                         keep["truth_roll" if col == "roll" else "ltr"].append(
                             chunk[col].to_numpy(dtype=float) if present else np.full(len(chunk), np.nan)
                         )
+                    # the suspension deflections: the lift evidence of a log without truth
+                    has_susp = all(c in chunk.columns for c in SUSP_COLUMNS)
+                    truth["susp"] = truth["susp"] or has_susp
+                    keep["susp"].append(
+                        chunk[list(SUSP_COLUMNS)].to_numpy(dtype=float)
+                        if has_susp
+                        else np.full((len(chunk), 4), np.nan)
+                    )
                     keep["tilt"].append(
                         chunk["meas_tilt"].to_numpy(dtype=float)
                         if "meas_tilt" in chunk.columns
@@ -199,7 +223,7 @@ def run_log(
                 box.close()
         series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in keep.items()}
         series["fan"] = monitor.fan
-        summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor)
+        summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor, has_susp=truth["susp"])
         summary["samples"] = samples
         # a channel never healthy is absent from the log (or dead from the start): name it once
         # instead of counting every sample against it
@@ -244,28 +268,166 @@ def run_log(
     return summary, series
 
 
+def suspension_lift(
+    t: np.ndarray, deflections: np.ndarray, vehicle: Vehicle, share: float = SUSPENSION_LIFT_SHARE
+) -> tuple[float | None, str | None, np.ndarray]:
+    """The two-wheel lift a log's suspension deflections show, without truth columns.
+
+    Each corner's tire load from the suspension's force balance, quasi-static: the spring
+    (the vehicle file's progressive spring at its static compression plus the deflection),
+    the anti-roll bar k (H_i - H_opposite), the damper D dH/dt (the deflection's rate by
+    central differences) and the wheel's weight; the unsprung mass's own acceleration, the
+    bump and rebound stops and the tire's deflection are left out. A lift is the first
+    sample at which both wheels of one side carry at most ``share`` of their static load
+    (5 %: on the sample log the balance's LTR follows the truth's to 0.05, and the first
+    steer's deepest unloading left one wheel with 10 %). A spring fully extended is not the
+    sign: on the sample the lifted side's springs keep a third of their static compression,
+    the bars carrying the load transfer.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times [s].
+    deflections : numpy.ndarray
+        (n, 4) deflections beyond static, compression positive, FL, FR, RR, RL [m]
+        (``meas_susp_*``); NaN where missing.
+    vehicle : Vehicle
+        The vehicle (springs, bars, dampers, unsprung masses).
+    share : float
+        Share of the static load below which a wheel counts as off the road.
+
+    Returns
+    -------
+    (float or None, str or None, numpy.ndarray)
+        The lift time [s] and side (None when it does not lift), and the balance's
+        load-transfer ratio at every sample.
+    """
+    s, b = vehicle.suspension, vehicle.body
+    d = np.asarray(deflections, dtype=float).reshape(len(t), 4)
+    static = np.asarray(vehicle.static_compressions)
+    springs = (s.spring_front, s.spring_front, s.spring_rear, s.spring_rear)
+    bars = np.array([s.anti_roll_front] * 2 + [s.anti_roll_rear] * 2)
+    dampers = np.array([s.damping_front] * 2 + [s.damping_rear] * 2)
+    wheels = np.array([b.unsprung_mass_front] * 2 + [b.unsprung_mass_rear] * 2) * GRAVITY
+    rate = np.gradient(d, t, axis=0) if len(t) > 1 else np.zeros_like(d)
+    opposite = [1, 0, 3, 2]
+    load = np.empty_like(d)
+    for i in range(4):
+        h = static[i] + d[:, i]
+        load[:, i] = (
+            np.array([spring_force(springs[i], x) for x in h])
+            + bars[i] * (d[:, i] - d[:, opposite[i]])
+            + dampers[i] * rate[:, i]
+            + wheels[i]
+        )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        left, right = load[:, 0] + load[:, 3], load[:, 1] + load[:, 2]
+        ltr = (right - left) / (right + left)
+        off = load <= share * np.asarray(vehicle.static_loads)
+    # NaN compares False: a missing deflection never shows a lift
+    off_left, off_right = off[:, 0] & off[:, 3], off[:, 1] & off[:, 2]
+    k = np.flatnonzero(off_left | off_right)
+    if not k.size:
+        return None, None, ltr
+    i = int(k[0])
+    return float(t[i]), "left" if off_left[i] else "right", ltr
+
+
+def _at(t: np.ndarray, values: np.ndarray, pick) -> tuple[float | None, float | None, int | None]:
+    """(value, time, index) of ``pick`` (np.nanargmax, np.nanargmin) over the finite values."""
+    v = np.asarray(values, dtype=float)
+    good = np.isfinite(v)
+    if not good.any():
+        return None, None, None
+    k = int(np.flatnonzero(good)[pick(v[good])])
+    return float(v[k]), float(t[k]), k
+
+
+def _episodes(t: np.ndarray, level: np.ndarray, side: np.ndarray) -> list[dict]:
+    """Runs of samples at one alert level and one side: start and last sample time [s]."""
+    out = []
+    key = level.astype(int) * 4 + side.astype(int)  # one number for (level, side)
+    alert = level >= 1
+    k = 0
+    n = len(t)
+    while k < n:
+        if not alert[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < n and key[j + 1] == key[k]:
+            j += 1
+        code = int(side[k])
+        out.append(
+            {
+                "start_s": float(t[k]),
+                "end_s": float(t[j]),
+                "level": LEVELS[int(level[k])],
+                "side": {1: "left", -1: "right"}.get(code, "none"),
+            }
+        )
+        k = j + 1
+    return out
+
+
 def summarise(
-    series: dict, vehicle: Vehicle, has_roll: bool, has_ltr: bool, monitor: RolloverMonitor
+    series: dict,
+    vehicle: Vehicle,
+    has_roll: bool,
+    has_ltr: bool,
+    monitor: RolloverMonitor,
+    has_susp: bool = False,
 ) -> dict:
-    """Timeline of a run: first caution and warning, predicted and actual events.
+    """A run's answer: when it alerted, on which side, and how close it came.
+
+    The keys (times in s, ``_s``; angles in deg, ``_deg``; LTR and probabilities bare;
+    null where the event did not happen or the log cannot tell):
+
+    - the alerts: ``first_caution_s`` (any alert: a warning is a caution too),
+      ``first_warning_s``, ``first_alert_s``, ``first_alert_side`` (the lift side the first
+      alert named), ``alert_episodes`` (runs of one latched level and side: ``start_s``,
+      ``end_s`` the last sample's time, ``level``, ``side``), ``predicted_two_wheel_lift_s``
+      (the held-input prediction's, from the first alert on);
+    - how close, from the monitor's estimate and predictions: ``peak_abs_ltr`` with
+      ``peak_abs_ltr_at_s`` and ``peak_ltr_side``; ``peak_abs_roll_deg`` with
+      ``peak_roll_at_s`` and ``peak_roll_side``; ``least_time_to_rollover_s`` and
+      ``least_time_to_lift_s`` with the sample times they came at (``_at_s``);
+      ``peak_probability`` (rollover) and ``peak_lift_probability`` with theirs;
+    - the lift, where the log can tell: ``lift_evidence`` (``"truth"``: the log's ``ltr``
+      column, |LTR| = 1; ``"suspension"``: no truth, the four deflections,
+      :func:`suspension_lift`; ``"none"``), ``lifted`` (``"yes"``, ``"no"``, ``"unknown"``),
+      ``two_wheel_lift_s`` and ``two_wheel_lift_side``; with a truth ``ltr`` also
+      ``truth_peak_abs_ltr``; with a truth ``roll``, ``rollover_s`` and
+      ``rms_roll_error_deg``;
+    - the lead (the design notes' lead time, lift minus the first alert, per tier):
+      ``lead_time_caution_s`` (lift minus the first alert of either tier) and
+      ``lead_time_warning_s`` (lift minus the first warning: the tier a detection is judged
+      by); ``lead_time_s`` is ``lead_time_warning_s`` under its old name.
 
     Parameters
     ----------
     series : dict
-        ``t``, ``level``, ``time_to_lift`` and the truth columns of the run.
+        ``t``, ``level``, ``raw_level``, ``lift_side`` (+1 left, -1 right, 0 none),
+        ``roll``, ``estimated_ltr``, ``ttr``, ``time_to_lift``, ``probability``,
+        ``probability_lift``, and the log's ``truth_roll``, ``ltr`` and ``susp`` (n, 4) columns.
     vehicle : Vehicle
-        The vehicle (its static tip angle is the rollover criterion).
+        The vehicle (its static tip angle is the rollover criterion; its suspension reads
+        the deflections).
     has_roll, has_ltr : bool
         Whether the log carried truth roll and LTR columns.
     monitor : RolloverMonitor
         The monitor that ran (for its settings).
+    has_susp : bool
+        Whether the log carried the four suspension deflections.
 
     Returns
     -------
     dict
-        Times in s (keys ending in ``_s``), None where the event did not happen.
+        The summary.
     """
     t, level = series["t"], series["level"]
+    n = len(t)
+    side = np.asarray(series.get("lift_side", np.zeros(n)), dtype=np.int8)
     first_caution = _first(t, level >= 1)
     first_warning = _first(t, level >= 2)
     predicted_lift = None
@@ -279,17 +441,56 @@ def summarise(
         if seen.size:
             k = k0 + int(seen[0])
             predicted_lift = float(t[k] + ttl[seen[0]])
+    first_side = None
+    if first_caution is not None:
+        first_side = {1: "left", -1: "right"}.get(int(side[np.argmax(level >= 1)]), "none")
     summary = {
         "vehicle": vehicle.name,
         "first_caution_s": first_caution,
         "first_warning_s": first_warning,
         # issue 11: the first alert (caution or warning), what tip-up detection is judged by
         "first_alert_s": _first(t, level >= 1),
+        "first_alert_side": first_side,
         "predicted_two_wheel_lift_s": predicted_lift,
         "horizon_s": monitor.settings.horizon,
+        "alert_episodes": _episodes(t, level, side),
     }
+    # how close it came, as the monitor saw it
+    est_ltr = np.asarray(series.get("estimated_ltr", np.full(n, np.nan)), dtype=float)
+    peak, at, k = _at(t, np.abs(est_ltr), np.nanargmax)
+    summary["peak_abs_ltr"] = peak
+    summary["peak_abs_ltr_at_s"] = at
+    summary["peak_ltr_side"] = None if k is None else side_of(float(est_ltr[k]))
+    roll = np.asarray(series["roll"], dtype=float)
+    peak, at, k = _at(t, np.abs(roll), np.nanargmax)
+    summary["peak_abs_roll_deg"] = None if peak is None else math.degrees(peak)
+    summary["peak_roll_at_s"] = at
+    summary["peak_roll_side"] = None if k is None else side_of(float(roll[k]))
+    for key, name in (("ttr", "least_time_to_rollover"), ("time_to_lift", "least_time_to_lift")):
+        least, at, _ = _at(t, series[key], np.nanargmin)
+        summary[f"{name}_s"], summary[f"{name}_at_s"] = least, at
+    for key, name in (("probability", "peak_probability"), ("probability_lift", "peak_lift_probability")):
+        values = series.get(key, np.full(n, np.nan))
+        summary[name], summary[f"{name}_at_s"], _ = _at(t, values, np.nanargmax)
+    # whether and when the wheels lifted, where the log can tell
+    lift = lift_side = None
     if has_ltr:
-        summary["two_wheel_lift_s"] = _first(t, np.abs(np.nan_to_num(series["ltr"])) >= LIFT_LTR)
+        evidence = "truth"
+        truth_ltr = np.asarray(series["ltr"], dtype=float)
+        lifted = np.abs(np.nan_to_num(truth_ltr)) >= LIFT_LTR
+        lift = _first(t, lifted)
+        if lift is not None:
+            lift_side = side_of(float(truth_ltr[np.argmax(lifted)]))
+        summary["truth_peak_abs_ltr"] = _at(t, np.abs(truth_ltr), np.nanargmax)[0]
+    elif has_susp and n:
+        evidence = "suspension"
+        lift, lift_side, _ = suspension_lift(t, series["susp"], vehicle)
+    else:
+        evidence = "none"
+    summary["lift_evidence"] = evidence
+    summary["lifted"] = "unknown" if evidence == "none" else ("yes" if lift is not None else "no")
+    summary["two_wheel_lift_s"] = lift
+    summary["two_wheel_lift_side"] = lift_side
     if has_roll:
         summary["rollover_s"] = _first(
             t, np.abs(np.nan_to_num(series["truth_roll"])) >= vehicle.critical_roll
@@ -300,9 +501,10 @@ def summarise(
             summary["rms_roll_error_deg"] = math.degrees(
                 float(np.sqrt(np.mean((est[good] - series["truth_roll"][good]) ** 2)))
             )
-    if has_ltr or has_roll:
-        event = summary.get("two_wheel_lift_s")
-        summary["lead_time_s"] = None if event is None or first_warning is None else event - first_warning
+    # the lead, defined once: the lift minus the first alert of the tier named
+    for tier, first in (("caution", first_caution), ("warning", first_warning)):
+        summary[f"lead_time_{tier}_s"] = None if lift is None or first is None else lift - first
+    summary["lead_time_s"] = summary["lead_time_warning_s"]  # the old key: the warning's lead
     return summary
 
 

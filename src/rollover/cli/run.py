@@ -140,19 +140,7 @@ def run_cmd(
         return
     con = console()
     con.print(f"rollover monitor on {path} ({vehicle.name}, {summary['samples']} samples)", markup=False)
-    rows = [
-        ("first alert", fmt_s(summary.get("first_alert_s"))),
-        ("first caution", fmt_s(summary["first_caution_s"])),
-        ("first warning", fmt_s(summary["first_warning_s"])),
-        ("predicted two-wheel lift (held input)", fmt_s(summary["predicted_two_wheel_lift_s"])),
-    ]
-    if "two_wheel_lift_s" in summary:
-        rows += [
-            ("actual two-wheel lift (log truth)", fmt_s(summary["two_wheel_lift_s"])),
-            ("actual rollover (log truth)", fmt_s(summary.get("rollover_s"))),
-            ("lead time before two-wheel lift", fmt_s(summary["lead_time_s"])),
-        ]
-    print_table(("event", "time [s]"), rows, right=(False, True), out=con)
+    _print_timeline(summary, con)
     if summary["sensors_never_healthy"]:
         con.print(
             f"not in the log (or never healthy): {', '.join(summary['sensors_never_healthy'])}", markup=False
@@ -165,4 +153,100 @@ def run_cmd(
         + ("" if no_black_box else ", blackbox.csv"),
         markup=False,
         highlight=False,
+    )
+
+
+_EVIDENCE = {
+    "truth": "actual two-wheel lift (log truth)",
+    "suspension": "two-wheel lift (suspension deflections)",
+}
+
+
+def _side(side) -> str:
+    return "-" if side in (None, "none") else str(side)
+
+
+def _print_timeline(summary: dict, con) -> None:
+    """The run's answer: the timeline with each alert's side, the alert episodes, and how
+    close the run came (``rollover.mainjob.summarise`` names every key)."""
+    episodes = summary.get("alert_episodes", [])
+    warning_side = next((e["side"] for e in episodes if e["level"] == "warning"), None)
+    rows = [
+        (
+            "first alert (caution)",
+            fmt_s(summary.get("first_alert_s")),
+            _side(summary.get("first_alert_side")),
+        ),
+        ("first warning", fmt_s(summary["first_warning_s"]), _side(warning_side)),
+        ("predicted two-wheel lift (held input)", fmt_s(summary["predicted_two_wheel_lift_s"]), "-"),
+    ]
+    evidence = summary.get("lift_evidence", "none")
+    if evidence in _EVIDENCE:
+        rows.append(
+            (_EVIDENCE[evidence], fmt_s(summary["two_wheel_lift_s"]), _side(summary["two_wheel_lift_side"]))
+        )
+    else:
+        rows.append(("two-wheel lift: unknown (no truth or suspension columns)", "-", "-"))
+    if "rollover_s" in summary:
+        rows.append(("actual rollover (log truth)", fmt_s(summary["rollover_s"]), "-"))
+    if evidence in _EVIDENCE:
+        rows += [
+            ("lead before two-wheel lift, caution", fmt_s(summary["lead_time_caution_s"]), "-"),
+            ("lead before two-wheel lift, warning", fmt_s(summary["lead_time_warning_s"]), "-"),
+        ]
+    print_table(("event", "time [s]", "lift side"), rows, right=(False, True, False), out=con)
+    if episodes:
+        print_table(
+            ("alert episode", "from [s]", "to [s]", "lift side"),
+            [(e["level"], fmt_s(e["start_s"]), fmt_s(e["end_s"]), _side(e["side"])) for e in episodes],
+            right=(False, True, True, False),
+            out=con,
+        )
+
+    def value(v, digits=3):
+        return "-" if v is None else f"{v:.{digits}g}"
+
+    close = [
+        (
+            "peak |LTR| (estimate)",
+            value(summary.get("peak_abs_ltr")),
+            fmt_s(summary.get("peak_abs_ltr_at_s")),
+            _side(summary.get("peak_ltr_side")),
+        ),
+        (
+            "peak |roll| [deg] (estimate)",
+            value(summary.get("peak_abs_roll_deg")),
+            fmt_s(summary.get("peak_roll_at_s")),
+            _side(summary.get("peak_roll_side")),
+        ),
+        (
+            "least time to rollover [s]",
+            fmt_s(summary.get("least_time_to_rollover_s")),
+            fmt_s(summary.get("least_time_to_rollover_at_s")),
+            "-",
+        ),
+        (
+            "least time to lift [s]",
+            fmt_s(summary.get("least_time_to_lift_s")),
+            fmt_s(summary.get("least_time_to_lift_at_s")),
+            "-",
+        ),
+        (
+            "peak probability of rollover",
+            value(summary.get("peak_probability"), 2),
+            fmt_s(summary.get("peak_probability_at_s")),
+            "-",
+        ),
+        (
+            "peak probability of lift",
+            value(summary.get("peak_lift_probability"), 2),
+            fmt_s(summary.get("peak_lift_probability_at_s")),
+            "-",
+        ),
+    ]
+    print_table(
+        ("how close it came", "value", "at [s]", "lift side"),
+        close,
+        right=(False, True, True, False),
+        out=con,
     )

@@ -6,12 +6,13 @@ the observer (:mod:`.observer`), the online CG height (:mod:`.cg_height`), the d
 handwheel continuations (:mod:`.driver_model`), the prediction ensemble (:mod:`.ensemble`),
 the reachable-set bound (:mod:`.reachable`) and the black box (:mod:`.blackbox`).
 
-Levels (raw, one sample's predictions): ``caution`` when the probability of two-wheel lift within the horizon reaches
-``caution_probability`` or (``reachable_caution``) the reachable-set bound lifts within
-``reachable.horizon``; ``warning`` when the probability of rollover within the horizon
-reaches ``warning_probability``. With online CG and ``cg_height_estimate.margin_sigmas`` the
-levels are decided at the CG's upper quantile and the probabilities reported at its posterior
-mean (:attr:`RolloverMonitor.decision_probability` holds the deciding one).
+Levels (raw: one sample's predictions): ``caution`` when the probability of two-wheel lift
+within the horizon reaches ``caution_probability`` or (``reachable_caution``) the
+reachable-set bound lifts within ``reachable.horizon``; ``warning`` when the probability of
+rollover within the horizon reaches ``warning_probability``. With online CG and
+``cg_height_estimate.margin_sigmas`` the levels are decided at the CG's upper quantile and
+the probabilities reported at its posterior mean
+(:attr:`RolloverMonitor.decision_probability` holds the deciding one).
 
 Latch (:meth:`RolloverMonitor._latch`): a raised alert holds while its raw condition has
 been clear less than ``alert_hold``, or until the lift its last raw sample predicted has
