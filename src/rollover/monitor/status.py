@@ -21,7 +21,9 @@ class AlertLevel(enum.IntEnum):
     array as its number; and it compares equal to its lowercase name (``level ==
     "warning"``), which is what the monitor's level was before (a string), so code that
     tests the name keeps working. ``str(level)`` and ``f"{level}"`` give the name, as the
-    CSV outputs write it; ``AlertLevel("warning")`` parses one.
+    CSV outputs write it; ``AlertLevel("warning")`` parses one. A pandas column built from
+    levels holds their numbers (pandas sees ints): the tables write ``str(level)``
+    (:func:`rollover.monitor.status_table` does).
 
     Hashing follows the name, ``hash(level) == hash("warning")``: the readers that look a
     level up in a table key it by name (``{"warning": 2}[level]``); a table keyed by the
