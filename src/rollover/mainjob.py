@@ -390,7 +390,8 @@ def summarise(
       (the held-input prediction's, from the first alert on);
     - how close, from the monitor's estimate and predictions: ``peak_abs_ltr`` with
       ``peak_abs_ltr_at_s`` and ``peak_ltr_side``; ``peak_abs_roll_deg`` with
-      ``peak_roll_at_s`` and ``peak_roll_side``; ``least_time_to_rollover_s`` and
+      ``peak_roll_at_s`` and ``peak_roll_side`` (a ``_side`` is the side that LTR or roll
+      lifts: positive LTR and roll lift the left wheels); ``least_time_to_rollover_s`` and
       ``least_time_to_lift_s`` with the sample times they came at (``_at_s``);
       ``peak_probability`` (rollover) and ``peak_lift_probability`` with theirs;
     - the lift, where the log can tell: ``lift_evidence`` (``"truth"``: the log's ``ltr``

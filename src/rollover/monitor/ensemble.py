@@ -349,7 +349,8 @@ class Ensemble:
             self.lifts[m, c] = math.isfinite(lift)
             self.rolls[m, c] = math.isfinite(ttr)
             self.lift_times[m, c] = lift
-            self.sides[m, c] = trajectory_side(pred, lift)
+            # only a lifting pair votes on the side (lift_side): skip the others' search
+            self.sides[m, c] = trajectory_side(pred, lift) if math.isfinite(lift) else 0.0
         self.weights = {c: cont.weight for c, cont in by_index.items()}
         p_lift = sum(cont.weight * float(np.mean(self.lifts[:, c])) for c, cont in by_index.items())
         p_roll = sum(cont.weight * float(np.mean(self.rolls[:, c])) for c, cont in by_index.items())
