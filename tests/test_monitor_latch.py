@@ -263,3 +263,29 @@ def test_the_suspension_reads_no_lift_on_a_quiet_drive():
     rng = np.random.default_rng(3)
     lift, side, ltr = suspension_lift(t, 1e-4 * rng.standard_normal((n, 4)), load_vehicle(SAMPLE_VEHICLE))
     assert lift is None and side is None and np.nanmax(np.abs(ltr)) < 0.1
+
+
+@pytest.mark.parametrize("direction", ["left", "right"])
+def test_a_left_j_turn_lifts_the_left_wheels_and_the_monitor_says_so(sedan, direction):
+    """Simulated, not mirrored: a J-turn to the left (positive handwheel) far above the
+    rollover speed rolls the body right and lifts the left (inner) wheels, and every alert the
+    monitor raises names the left side; the same turn to the right, the right side."""
+    from rollover import maneuvers as M
+    from rollover import reference_steer_angle, simulate
+    from rollover.sensors import with_measurements
+
+    a = reference_steer_angle(sedan)
+    res = simulate(
+        sedan,
+        M.j_turn(8 * a, start=0.5, direction=direction),
+        110 / 3.6,
+        duration=3.0,
+        dt=1e-3,
+        record_every=10,
+    )
+    expected = direction
+    log = res.table
+    assert res.events["two_wheel_lift"] is not None and _truth_lift(log)[1] == expected
+    out = replay(with_measurements(log, seed=5), sedan)
+    alert = out["level"] != "none"
+    assert alert.any() and (out.loc[alert, "lift_side"] == expected).all()

@@ -34,8 +34,8 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
    lull of a steering reversal before the lift; a higher tier escalates at once. A level
    is an :class:`AlertLevel` (an ``IntEnum``: ``level >= CAUTION``, ``level == WARNING``,
    and ``level == "warning"`` all hold); every alert names its **lift side**
-   (``MonitorStatus.lift_side``, ``left`` or ``right``): the probability-weighted vote of
-   the ensemble's lifting members, else the held-input prediction's LTR sign;
+   (``MonitorStatus.lift_side``, ``left`` or ``right``): the held-input prediction's LTR
+   sign at its lift, else the probability-weighted vote of the ensemble's lifting members;
 7. **black box** (:mod:`.blackbox`) -- every status kept for the table; :func:`replay` runs a
    whole log (:mod:`.replay`).
 

@@ -19,9 +19,10 @@ been clear less than ``alert_hold``, or until the lift its last raw sample predi
 passed by ``alert_lift_margin``, whichever is later; a higher tier escalates at once; a
 raw warning also holds the caution. ``MonitorStatus.raw_level`` keeps the unlatched level.
 
-Lift side: the side of the alert's predicted lift, the probability-weighted vote of the
-ensemble's lifting (member, continuation) pairs, else the held-input prediction's LTR at its
-lift or peak; a held alert keeps the side of its last raw sample.
+Lift side: the side of the alert's predicted lift: the held-input prediction's LTR sign at
+its lift where it lifts within the horizon; else the probability-weighted vote of the
+ensemble's lifting (member, continuation) pairs; else the held-input prediction's LTR at its
+peak. A held alert keeps the side of its last raw sample.
 """
 
 from __future__ import annotations
@@ -245,9 +246,12 @@ class RolloverMonitor:
         elif probability_lift >= s.caution_probability or reach <= s.reachable.horizon:
             raw = CAUTION
         if raw > NONE:
-            # the side of the lift this sample predicts: the lifting pairs' vote, else the
-            # held-input prediction's lean (``pred`` still holds the nominal trajectory)
-            vote = self.ensemble.lift_side()
+            # the side of the lift this sample predicts (``pred`` still holds the nominal
+            # trajectory): the held-input prediction's where it lifts (the lift ``time_to_lift``
+            # names; in a J-turn the reversal members would vote for the far side), else the
+            # lifting pairs' vote (a fishhook's first steer: the reversal carries the lift),
+            # else the held-input prediction's lean
+            vote = 0.0 if math.isfinite(t_lift) else self.ensemble.lift_side()
             self._alert_side = vote if vote != 0.0 else trajectory_side(pred, t_lift)
         lift_in = min(t_lift, reach, self.ensemble.earliest_lift())
         level = self._latch(float(t), raw, lift_in)
