@@ -7,7 +7,15 @@ Regenerate (only when a change is meant to move the figures, and say so in the c
 Issue 26 latched the alerts (``MonitorSettings.alert_hold``, ``alert_lift_margin``): the
 ``level`` column is the latched level, ``raw_level`` the one before the latch, which is the
 ``level`` column recorded before (the regeneration refuses to write a ``raw_level`` that
-differs from an old file's ``level``), and ``lift_side`` the side each alert names.
+differs from an old file's ``level``), and ``lift_side`` the side each alert names. The
+samples whose level the latch changed (all held alerts through the fishhook's reversal lull,
+before the lift at 2.17 s; no first alert moved):
+
+- default, file_cg: 1.57-1.64 s caution -> warning, 1.65-1.86 s none -> warning (30);
+- separated: 1.51-1.69 s caution -> warning, 1.70-1.75 s none -> warning (25);
+- degraded: 1.33-1.36 s none -> caution, 1.53-1.63 s caution -> warning, 1.64-1.66 s
+  none -> warning, 1.67-1.91 s caution -> warning (43);
+- known_bank: 1.65-1.83 s none -> warning, 1.84-1.86 s caution -> warning (22).
 """
 
 from __future__ import annotations
