@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .plausibility import ABSOLUTE_CLOCK_S, Finding, PlausibilityCheck, unit_kind_problem
 from .units import DEG, GRAVITY, KMH, MPH
 
 # unit name -> factor to SI
@@ -35,6 +36,8 @@ UNITS = {
     "mph": MPH,
     "g": GRAVITY,
     "ms": 1e-3,
+    "us": 1e-6,
+    "ns": 1e-9,
     "kn": 1e3,
 }
 
@@ -73,8 +76,31 @@ EXTRA_COLUMNS = {
 COLUMNS = ("t", *SIGNALS, *EXTRA_COLUMNS)
 
 
+# what a checked log's report (CheckedLog.report, a DataFrame's attrs) tells the outputs
+PLAUSIBILITY_KEYS = ("plausibility_warnings", "plausibility_overridden", "clock_start_s", "clock_start_utc")
+
+
 class LogError(ValueError):
     """A log cannot be used as given; the message names the problem."""
+
+
+class PlausibilityError(LogError):
+    """A log whose channels contradict each other or their kind (a unit or clock slip).
+
+    The message names the file, the channel, the evidence in numbers and the likely fix;
+    ``accept_implausible`` (``--accept-implausible``) reads the log anyway, flagged.
+
+    Parameters
+    ----------
+    message : str
+        The one-line message.
+    findings : list of Finding
+        The error findings (:class:`rollover.plausibility.Finding`).
+    """
+
+    def __init__(self, message: str, findings: list[Finding]):
+        super().__init__(message)
+        self.findings = findings
 
 
 def _read(path: Path) -> pd.DataFrame:
@@ -173,6 +199,9 @@ def normalise(
     for col, unit in units.items():
         if unit.strip().lower() not in UNITS:
             raise LogError(f"{source}: unknown unit {unit!r} for {col}; known: {', '.join(sorted(UNITS))}")
+        wrong = unit_kind_problem(col, unit)
+        if wrong:
+            raise LogError(f"{source}: --unit {col}={unit}: {wrong}")
     _check_targets(mapping, units, source)
     rename = {}
     for ours, theirs in mapping.items():
@@ -242,8 +271,14 @@ def read_log(
     mapping: dict[str, str] | None = None,
     units: dict[str, str] | None = None,
     required: tuple[str, ...] = (),
+    accept_implausible: bool = False,
 ) -> pd.DataFrame:
-    """Read and validate a whole log.
+    """Read, validate and check the plausibility of a whole log.
+
+    A log whose clock is absolute (its first time beyond :data:`ABSOLUTE_CLOCK_S`, a wall
+    clock) comes back on a clock relative to its first sample; ``attrs`` keep the start
+    (:class:`CheckedLog`'s ``report``: ``clock_start_s``, ``clock_start_utc``,
+    ``plausibility_warnings``, ``plausibility_overridden``).
 
     Parameters
     ----------
@@ -255,15 +290,27 @@ def read_log(
         Our column name to its unit in the log.
     required : tuple of str
         Columns that must be present.
+    accept_implausible : bool
+        Read a log that fails the plausibility checks anyway; its errors become warnings and
+        ``attrs["plausibility_overridden"]`` is True.
 
     Returns
     -------
     pandas.DataFrame
+
+    Raises
+    ------
+    PlausibilityError
+        The channels contradict each other or their kind (unless ``accept_implausible``).
     """
     path = Path(path)
     # a CSV's header is line 1; a Parquet file's rows count from 1
     first = 2 if path.suffix.lower() == ".csv" else 1
-    return normalise(_read(path), mapping, units, required, source=str(path), first_line=first)
+    df = normalise(_read(path), mapping, units, required, source=str(path), first_line=first)
+    checked = CheckedLog([df], str(path), units, accept_implausible)
+    out = pd.concat(list(checked), ignore_index=True) if len(df) else df
+    out.attrs.update(checked.report)
+    return out
 
 
 def iter_log(
@@ -272,10 +319,13 @@ def iter_log(
     mapping: dict[str, str] | None = None,
     units: dict[str, str] | None = None,
     required: tuple[str, ...] = (),
-) -> Iterator[pd.DataFrame]:
-    """Read a log in chunks of ``chunk_rows`` rows (bounded memory for long logs).
+    accept_implausible: bool = False,
+) -> CheckedLog:
+    """Read a log in chunks of ``chunk_rows`` rows (bounded memory for long logs), checked.
 
-    Time must increase across chunk boundaries too.
+    Time must increase across chunk boundaries too. The chunks pass the plausibility checks
+    (:class:`CheckedLog`: the first samples are held until the clock and magnitudes are
+    judged) and an absolute clock is made relative to the first sample.
 
     Parameters
     ----------
@@ -289,12 +339,27 @@ def iter_log(
         Our column name to its unit in the log.
     required : tuple of str
         Columns that must be present.
+    accept_implausible : bool
+        Read a log that fails the plausibility checks anyway (flagged in ``report``).
 
-    Yields
-    ------
-    pandas.DataFrame
-        Validated chunks.
+    Returns
+    -------
+    CheckedLog
+        An iterator of validated chunks, with its ``report``.
     """
+    return CheckedLog(
+        _iter_chunks(path, chunk_rows, mapping, units, required), str(path), units, accept_implausible
+    )
+
+
+def _iter_chunks(
+    path: str | Path,
+    chunk_rows: int = 20000,
+    mapping: dict[str, str] | None = None,
+    units: dict[str, str] | None = None,
+    required: tuple[str, ...] = (),
+) -> Iterator[pd.DataFrame]:
+    """:func:`iter_log`'s chunks before the plausibility checks (the readers add signs first)."""
     path = Path(path)
     if not path.exists():
         raise LogError(f"{path}: no such file")
@@ -370,3 +435,107 @@ def parse_pairs(items: tuple[str, ...], what: str) -> dict[str, str]:
         key, value = item.split("=", 1)
         out[key.strip()] = value.strip()
     return out
+
+
+class CheckedLog:
+    """Normalised chunks through the plausibility checks, on a clock relative to an absolute start.
+
+    An iterator over ``chunks``: the first chunks are held (about
+    :data:`rollover.plausibility.WINDOW_ROWS` samples, or one chunk if longer) until the clock
+    and magnitude checks decide, so that nothing is given out before a clock or unit slip
+    is refused; later chunks pass on as they come while the relations between channels keep
+    being checked (a refusal may then come mid-log: the commands write their outputs whole
+    or not at all).
+
+    A first time beyond :data:`rollover.plausibility.ABSOLUTE_CLOCK_S` (a wall clock: CAN
+    traces, ROS 2 bags, a CSV of Unix times) is subtracted from every time, so times start
+    at 0; ``report["clock_start_s"]`` and ``report["clock_start_utc"]`` keep it.
+
+    Parameters
+    ----------
+    chunks : iterable of pandas.DataFrame
+        Normalised chunks in time order.
+    source : str
+        The log's name, for messages.
+    units : dict, optional
+        The units the user declared, to word the fixes.
+    accept_implausible : bool
+        Pass a log that fails the checks: its errors become warnings and
+        ``report["plausibility_overridden"]`` is True.
+
+    Attributes
+    ----------
+    report : dict
+        ``plausibility_warnings`` (one line each), ``plausibility_overridden``, and for an
+        absolute clock ``clock_start_s`` and ``clock_start_utc``: the keys a run's summary
+        carries. A :class:`rollover.readers.LogStream` adds its own.
+    """
+
+    def __init__(self, chunks, source: str, units=None, accept_implausible: bool = False, report=None):
+        self.source = source
+        self.accept = accept_implausible
+        self.check = PlausibilityCheck(units)
+        self.report: dict = report if report is not None else {}
+        self.report.setdefault("plausibility_warnings", [])
+        self.report.setdefault("plausibility_overridden", False)
+        self._it = self._run(iter(chunks))
+
+    def __iter__(self) -> CheckedLog:
+        return self
+
+    def __next__(self) -> pd.DataFrame:
+        return next(self._it)
+
+    def _take(self, findings: list[Finding]) -> None:
+        errors = [f for f in findings if f.severity == "error"]
+        if errors and not self.accept:
+            raise PlausibilityError(
+                f"{self.source}: implausible log: "
+                + "; ".join(f.message for f in errors)
+                + " (or read it anyway with --accept-implausible)",
+                errors,
+            )
+        for f in findings:
+            if f.severity == "error":
+                self.report["plausibility_overridden"] = True
+                self.report["plausibility_warnings"].append(f"overridden (--accept-implausible): {f.message}")
+            else:
+                self.report["plausibility_warnings"].append(f.message)
+
+    def _shift(self, chunk: pd.DataFrame) -> pd.DataFrame:
+        start = self.report.get("clock_start_s")
+        if start is None:
+            return chunk
+        chunk = chunk.copy()
+        chunk["t"] = chunk["t"].to_numpy(dtype=float) - start
+        return chunk
+
+    def _run(self, chunks) -> Iterator[pd.DataFrame]:
+        held: list[pd.DataFrame] = []
+        for chunk in chunks:
+            if not len(chunk):
+                continue
+            if "clock_start_s" not in self.report and not held:
+                t0 = float(chunk["t"].iloc[0])
+                if abs(t0) >= ABSOLUTE_CLOCK_S:
+                    self._absolute(t0)
+            chunk = self._shift(chunk)
+            self._take(self.check.feed(chunk))
+            if not self.check.window_done:
+                held.append(chunk)
+                continue
+            yield from held
+            held.clear()
+            yield chunk
+        self._take(self.check.finish())
+        yield from held
+
+    def _absolute(self, t0: float) -> None:
+        import datetime
+
+        self.report["clock_start_s"] = t0
+        try:
+            stamp = datetime.datetime.fromtimestamp(t0, tz=datetime.UTC)
+            self.report["clock_start_utc"] = stamp.isoformat(timespec="milliseconds").replace("+00:00", "Z")
+        except (OverflowError, OSError, ValueError):  # beyond the calendar: keep the number only
+            self.report["clock_start_utc"] = None

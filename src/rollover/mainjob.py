@@ -230,6 +230,15 @@ def run_log(
         summary["degraded"] = bool(blind or problems)
         summary["degraded_channels"] = blind
         summary["degraded_samples"] = degraded_rows
+        if reader_report is not None:  # issue 26: the log's plausibility and clock, from rollover.logs
+            from .logs import PLAUSIBILITY_KEYS
+
+            for key in PLAUSIBILITY_KEYS:
+                if key in reader_report:
+                    summary[key] = reader_report[key]
+            for message in reader_report.get("plausibility_warnings", []):
+                warn(f"plausibility: {message}")
+            summary["degraded"] = summary["degraded"] or bool(reader_report.get("plausibility_overridden"))
         if problems and not allow_degraded:
             raise BlindRunError("; ".join(problems) + " (run anyway with --allow-degraded)")
         for message in problems:

@@ -350,14 +350,93 @@ MAP_OPTION = click.option(
     "log column names (t, meas_vx, meas_ay, meas_yaw_rate, meas_roll_rate, meas_susp_fl ... "
     "meas_tilt, meas_handwheel, road_bank, road_grade, roll, ltr; docs/log-format.md).",
 )
+
+
+def unit_pairs(ctx: click.Context, param: click.Parameter, value):
+    """A click callback: refuse a ``--unit`` of the wrong kind for its column (exit 2).
+
+    ``--unit meas_ay=km/h`` names a speed for an acceleration: the message names the column,
+    its kind and the units it takes. Unknown columns and units are left to the log's reader,
+    whose message lists the known ones.
+
+    Parameters
+    ----------
+    ctx : click.Context
+        The click context.
+    param : click.Parameter
+        The option.
+    value : tuple of str
+        The ``COLUMN=UNIT`` pairs.
+
+    Returns
+    -------
+    tuple of str
+    """
+    from ..plausibility import unit_kind_problem
+
+    for item in value or ():
+        if "=" not in item:
+            continue  # parse_pairs names it
+        column, unit = (part.strip() for part in item.split("=", 1))
+        wrong = unit_kind_problem(column, unit)
+        if wrong:
+            raise click.BadParameter(f"{item}: {wrong}", ctx, param)
+    return value
+
+
 UNIT_OPTION = click.option(
     "--unit",
     "units",
     multiple=True,
     metavar="COLUMN=UNIT",
+    callback=unit_pairs,
     help="Our column COLUMN (the same names as --map, after mapping) is in UNIT in the log: "
-    "deg, deg/s, g, km/h, mph, mm, ms, kN ... (repeatable).",
+    "deg, deg/s, g, km/h, mph, mm, ms, us, ns, kN ... (repeatable); a unit of another kind "
+    "(km/h for an acceleration) is refused.",
 )
+ACCEPT_IMPLAUSIBLE_OPTION = click.option(
+    "--accept-implausible",
+    is_flag=True,
+    help="Read a log that fails the plausibility checks (a clock or unit slip: docs/log-format.md) "
+    "anyway: the refusals become warnings and the outputs say plausibility_overridden.",
+)
+
+
+def log_vehicle(vehicle_name: str | None, signals=None) -> str:
+    """The vehicle of a log: ``--vehicle``, else the signal map's ``vehicle``; never a guess.
+
+    Parameters
+    ----------
+    vehicle_name : str or None
+        ``--vehicle``.
+    signals : str or SignalMap, optional
+        The signal map (its file), whose top-level ``vehicle`` names the log's vehicle.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    click.UsageError
+        Neither names one (exit 2): a one-line message listing the presets.
+    """
+    if vehicle_name:
+        return vehicle_name
+    if signals is not None:
+        from ..readers import SignalMap, load_signal_map
+
+        smap = signals if isinstance(signals, SignalMap) else load_signal_map(signals)
+        if smap.vehicle:
+            return smap.vehicle
+    from ..vehicle import preset_names
+
+    raise click.UsageError(
+        "a log needs its vehicle: give --vehicle NAME (or a vehicle TOML file, or vehicle = ... in "
+        f"the signal map); the vehicle is never guessed; presets: {', '.join(preset_names())}"
+    )
+
+
 SIGNALS_OPTION = click.option(
     "--signals",
     type=click.Path(exists=True, dir_okay=False),
@@ -373,7 +452,9 @@ DBC_OPTION = click.option(
 )
 
 
-def open_any(path, signals=None, dbc=None, mapping=(), units=(), chunk_rows: int = 20000):
+def open_any(
+    path, signals=None, dbc=None, mapping=(), units=(), chunk_rows: int = 20000, accept_implausible=False
+):
     """A log's chunks: our CSV/Parquet with --map/--unit, or any reader with a signal map.
 
     Parameters
@@ -388,10 +469,13 @@ def open_any(path, signals=None, dbc=None, mapping=(), units=(), chunk_rows: int
         ``--map`` and ``--unit`` pairs (our CSV/Parquet only).
     chunk_rows : int
         Rows a chunk.
+    accept_implausible : bool
+        ``--accept-implausible``: read a log failing the plausibility checks, flagged.
 
     Returns
     -------
     iterable of pandas.DataFrame
+        With a ``report`` dict (plausibility warnings, the clock's start ...).
     """
     from ..logs import LogError, iter_log, parse_pairs
     from ..readers import kind_of, open_log
@@ -405,5 +489,6 @@ def open_any(path, signals=None, dbc=None, mapping=(), units=(), chunk_rows: int
             chunk_rows=chunk_rows,
             mapping=parse_pairs(mapping, "--map"),
             units=parse_pairs(units, "--unit"),
+            accept_implausible=accept_implausible,
         )
-    return open_log(path, signals, dbc, chunk_rows=chunk_rows)
+    return open_log(path, signals, dbc, chunk_rows=chunk_rows, accept_implausible=accept_implausible)

@@ -7,13 +7,23 @@ import math
 import click
 
 from ._common import Forgetting, console, echo_json, err_console, fail, user_errors
-from ._inputs import MAP_OPTION, UNIT_OPTION, in_range, table_path, vehicle_option
+from ._inputs import (
+    ACCEPT_IMPLAUSIBLE_OPTION,
+    MAP_OPTION,
+    UNIT_OPTION,
+    in_range,
+    log_vehicle,
+    table_path,
+    vehicle_option,
+)
 
 _LOG_OPTIONS = [
     click.argument("log", type=click.Path(dir_okay=False)),
-    vehicle_option(),
+    # issue 26: a log's vehicle is never guessed (log_vehicle refuses a missing --vehicle)
+    vehicle_option(default=None, help="Preset name or vehicle TOML file (required: never guessed)."),
     MAP_OPTION,
     UNIT_OPTION,
+    ACCEPT_IMPLAUSIBLE_OPTION,
     click.option(
         "--bank",
         type=float,
@@ -57,15 +67,21 @@ def log_options(func):
     help="Estimates (.csv or .parquet).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
+def estimate_cmd(log, vehicle_name, mapping, units, accept_implausible, bank, observer, out, as_json) -> None:
     """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks)."""
     from ..estimation.runner import estimate_to_file
     from ..logs import iter_log, parse_pairs
     from ..vehicle import load_vehicle
 
+    vehicle_name = log_vehicle(vehicle_name)
     try:
         vehicle = load_vehicle(vehicle_name)
-        chunks = iter_log(log, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit"))
+        chunks = iter_log(
+            log,
+            mapping=parse_pairs(mapping, "--map"),
+            units=parse_pairs(units, "--unit"),
+            accept_implausible=accept_implausible,
+        )
         known_bank = None if bank is None else math.radians(bank)
         with err_console.status("estimating") as status:
             summary = estimate_to_file(
@@ -80,6 +96,9 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
             )
     except user_errors() as exc:
         fail(exc)
+    for message in chunks.report["plausibility_warnings"]:
+        err_console.print(f"warning: plausibility: {message}", highlight=False, markup=False)
+    summary.update(chunks.report)
     if as_json:
         echo_json(summary)
         return
@@ -142,7 +161,19 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cg_cmd(
-    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, method, out, as_json
+    log,
+    vehicle_name,
+    mapping,
+    units,
+    accept_implausible,
+    bank,
+    formulation,
+    forgetting,
+    min_ay,
+    prior,
+    method,
+    out,
+    as_json,
 ) -> None:
     """Estimate the CG height above the ground online from a sensor LOG (Rajamani section V).
 
@@ -174,9 +205,10 @@ def estimate_cg_cmd(
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
     from ..estimation.runner import cg_height_summary, estimate_cg_height
     from ..io import write_table
-    from ..logs import parse_pairs, read_log
+    from ..logs import PLAUSIBILITY_KEYS, parse_pairs, read_log
     from ..vehicle import load_vehicle
 
+    vehicle_name = log_vehicle(vehicle_name)
     try:
         vehicle = load_vehicle(vehicle_name)
         settings = RlsSettings(
@@ -186,7 +218,14 @@ def estimate_cg_cmd(
             prior=vehicle.body.cg_height if prior is None else prior,
             prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
         )
-        data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
+        data = read_log(
+            log,
+            parse_pairs(mapping, "--map"),
+            parse_pairs(units, "--unit"),
+            accept_implausible=accept_implausible,
+        )
+        for message in data.attrs["plausibility_warnings"]:
+            err_console.print(f"warning: plausibility: {message}", highlight=False, markup=False)
         pitch_missing = ""
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             mass = estimate_mass(data, vehicle)
@@ -244,6 +283,7 @@ def estimate_cg_cmd(
         "pitch_cg_height_sigma_m": float(pitch.sigma) if pitch_found else None,
         "pitch_informative_s": pitch.informative_s if pitch is not None else 0.0,
         "out": out,
+        **{k: data.attrs[k] for k in PLAUSIBILITY_KEYS if k in data.attrs},
     }
     if not summary["informative"]:
         err_console.print(

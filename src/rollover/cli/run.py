@@ -8,7 +8,16 @@ from pathlib import Path
 import click
 
 from ._common import console, echo_json, err_console, fail, fmt_s, number, print_table, user_errors
-from ._inputs import DBC_OPTION, MAP_OPTION, SIGNALS_OPTION, UNIT_OPTION, in_range, open_any
+from ._inputs import (
+    ACCEPT_IMPLAUSIBLE_OPTION,
+    DBC_OPTION,
+    MAP_OPTION,
+    SIGNALS_OPTION,
+    UNIT_OPTION,
+    in_range,
+    log_vehicle,
+    open_any,
+)
 
 
 class BankMode(click.ParamType):
@@ -34,7 +43,8 @@ class BankMode(click.ParamType):
     "--vehicle",
     "vehicle_name",
     default=None,
-    help="Preset name or vehicle TOML file [default: tall_suv for the sample log, else thesis].",
+    help="Preset name or vehicle TOML file; required with a LOG (unless its signal map names the "
+    "vehicle): never guessed [default: tall_suv for the bundled sample].",
 )
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default="out/run", show_default=True)
 @click.option(
@@ -79,6 +89,7 @@ class BankMode(click.ParamType):
     help="Run even when channels the monitor needs are absent or never healthy; every row and the "
     "summary say degraded.",
 )
+@ACCEPT_IMPLAUSIBLE_OPTION
 @click.option(
     "--no-black-box", is_flag=True, help="Skip OUT/blackbox.csv (append-only, flushed every second)."
 )
@@ -97,6 +108,7 @@ def run_cmd(
     signals,
     dbc,
     allow_degraded,
+    accept_implausible,
     no_black_box,
     no_plot,
     as_json,
@@ -109,18 +121,24 @@ def run_cmd(
     and the black box OUT/blackbox.csv (every status, append-only, flushed every second of
     samples: it survives a kill). A log lacking a channel the monitor needs (meas_vx,
     meas_ay, meas_yaw_rate, meas_roll_rate, meas_handwheel), or one never healthy, is
-    refused unless --allow-degraded. The log format: docs/log-format.md; other loggers'
-    files: docs/logs.md.
+    refused unless --allow-degraded. A LOG needs --vehicle (or a signal map naming the
+    vehicle): it is never guessed. A log whose channels contradict each other (a clock or
+    unit slip) is refused before any result, unless --accept-implausible; times of a log
+    with an absolute clock start at its first sample (summary: clock_start_s). The log
+    format: docs/log-format.md; other loggers' files: docs/logs.md.
     """
     from ..mainjob import SAMPLE_VEHICLE, BlindRunError, monitor_settings, run_log, sample_log_path
-    from ..vehicle import DEFAULT_VEHICLE, load_vehicle
+    from ..vehicle import load_vehicle
 
     path = log or str(sample_log_path())
-    name = vehicle_name or (SAMPLE_VEHICLE if log is None else DEFAULT_VEHICLE)
     try:
+        # the bundled sample is the tall_suv's; any other log names its vehicle (never a guess)
+        name = SAMPLE_VEHICLE if log is None and not vehicle_name else log_vehicle(vehicle_name, signals)
         vehicle = load_vehicle(name)
         settings = monitor_settings(settings_file, bank_mode, horizon, model)
-        chunks = open_any(path, signals, dbc, mapping, units, chunk_rows=5000)
+        chunks = open_any(
+            path, signals, dbc, mapping, units, chunk_rows=5000, accept_implausible=accept_implausible
+        )
         with err_console.status("monitoring (the first run compiles the kernels)") as status:
             summary, series = run_log(
                 chunks,

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..logs import LogError, iter_log, normalise
+from ..logs import CheckedLog, LogError, _iter_chunks, normalise
+from ..plausibility import Finding
 from .align import Aligner
 from .mounting import CALIBRATION_WINDOW_S, IMU_COLUMNS, Mounting
 from .signal_map import ALIGN_METHODS, FRAMES, Signal, SignalMap, load_signal_map
@@ -100,6 +101,8 @@ class LogStream:
         DBC for a CAN trace.
     chunk_rows : int
         Rows a chunk holds at most.
+    accept_implausible : bool
+        Read a log that fails the plausibility checks anyway, flagged in ``report``.
 
     Attributes
     ----------
@@ -108,16 +111,25 @@ class LogStream:
     report : dict
         Filled while reading: ``channels`` (per column: samples, dropped, gaps, jitter,
         from :attr:`Aligner.report`), ``rate_hz`` of the clock, ``skipped_ticks`` (every
-        channel in a gap: no row) and, for a CAN trace,
-        ``frames`` and ``skipped_frames``.
+        channel in a gap: no row), for a CAN trace ``frames`` and ``skipped_frames``, and
+        the plausibility keys of :class:`rollover.logs.CheckedLog` (``plausibility_warnings``,
+        ``plausibility_overridden``, ``clock_start_s``, ``clock_start_utc``).
     """
 
-    def __init__(self, path, signals: SignalMap | None = None, dbc=None, chunk_rows: int = 20000):
+    def __init__(
+        self,
+        path,
+        signals: SignalMap | None = None,
+        dbc=None,
+        chunk_rows: int = 20000,
+        accept_implausible: bool = False,
+    ):
         self.path = Path(path)
         self.kind = kind_of(self.path)
         self.signals = signals
         self.dbc = dbc
         self.chunk_rows = chunk_rows
+        self.accept_implausible = accept_implausible
         self.report: dict = {}
         if self.kind != "table" and signals is None:
             raise LogError(f"{self.path}: a {self.kind.upper()} log needs a signal map (--signals MAP.toml)")
@@ -127,6 +139,15 @@ class LogStream:
             load_dbc(dbc)  # a broken DBC is an error before anything else happens
 
     def __iter__(self) -> Iterator[pd.DataFrame]:
+        units = None
+        if self.signals is not None:
+            units = {c: s.unit for c, s in self.signals.signals.items()}
+        self._checked = CheckedLog(
+            self._chunks(), str(self.path), units, self.accept_implausible, report=self.report
+        )
+        return self._checked
+
+    def _chunks(self) -> Iterator[pd.DataFrame]:
         if self.kind == "table":
             yield from self._table()
             return
@@ -170,8 +191,12 @@ class LogStream:
                 mounting.find(pd.concat(held, ignore_index=True))
                 yield from (mounting.apply(c) for c in held)
 
+        rates_checked = False
         for chunk in mounted(aligned()):
             rows += len(chunk)
+            if not rates_checked:
+                rates_checked = True
+                self._checked._take(self._declared_rates(aligner))
             yield self._check(chunk, rows - len(chunk))
         if mounting is not None:
             self.report["mounting"] = dict(mounting.report)
@@ -183,6 +208,28 @@ class LogStream:
             raise LogError(f"{self.path}: the log has no samples of the mapped channels")
         self.report["empty_channels"] = empty
 
+    def _declared_rates(self, aligner: Aligner) -> list[Finding]:
+        """A channel sampled at another rate than its map declares: a stretched clock (or a
+        wrong rate_hz), judged on its first samples."""
+        found = []
+        for column, ch in aligner.channels.items():
+            rate, dt = ch.signal.rate_hz, ch.median_dt
+            if not rate or not dt or ch.samples < 20:
+                continue
+            factor = dt * rate
+            if not 0.5 <= factor <= 2.0:
+                found.append(
+                    Finding(
+                        "error",
+                        column,
+                        "clock",
+                        f"its samples come every {dt:.3g} s, {factor:.3g} times the period of its "
+                        f"declared rate_hz = {rate:g} (a stretched clock, or a wrong rate)",
+                        f"check the clock of {ch.signal.channel!r} or its rate_hz in {self.signals.source}",
+                    )
+                )
+        return found
+
     def _check(self, chunk: pd.DataFrame, first_row: int) -> pd.DataFrame:
         return normalise(chunk, source=str(self.path), min_rows=1, first_line=first_row + 1)
 
@@ -193,14 +240,16 @@ class LogStream:
                 mapping[column] = s.channel
                 units[column] = s.unit
                 signs[column] = s.sign
-        for chunk in iter_log(self.path, self.chunk_rows, mapping=mapping, units=units):
+        for chunk in _iter_chunks(self.path, self.chunk_rows, mapping=mapping, units=units):
             for column, sign in signs.items():
                 if sign != 1.0:
                     chunk[column] = -chunk[column]
             yield chunk
 
 
-def open_log(path, signals=None, dbc=None, chunk_rows: int = 20000) -> LogStream:
+def open_log(
+    path, signals=None, dbc=None, chunk_rows: int = 20000, accept_implausible: bool = False
+) -> LogStream:
     """Open any supported log for chunked reading (the reader chosen by the file type).
 
     Parameters
@@ -213,6 +262,9 @@ def open_log(path, signals=None, dbc=None, chunk_rows: int = 20000) -> LogStream
         DBC for a CAN trace.
     chunk_rows : int
         Rows a chunk holds at most.
+    accept_implausible : bool
+        Read a log that fails the plausibility checks (:mod:`rollover.plausibility`) anyway;
+        its errors become warnings and ``report["plausibility_overridden"]`` is True.
 
     Returns
     -------
@@ -220,4 +272,4 @@ def open_log(path, signals=None, dbc=None, chunk_rows: int = 20000) -> LogStream
     """
     if signals is not None and not isinstance(signals, SignalMap):
         signals = load_signal_map(signals)
-    return LogStream(path, signals, dbc, chunk_rows)
+    return LogStream(path, signals, dbc, chunk_rows, accept_implausible)

@@ -2,6 +2,8 @@
 
 A TOML file (parsed with :mod:`tomllib` only: nothing in it is ever executed)::
 
+    vehicle = "tall_suv"   # the vehicle the log was recorded on (optional)
+
     [frame]
     imu = "frd"            # IMU channels in forward-right-down; "flu" (default) is ISO 8855 as is
 
@@ -33,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..logs import COLUMNS, UNITS, LogError
+from ..plausibility import unit_kind_problem
 from .mounting import IMU_COLUMNS, IMU_YZ_RAW, Mounting
 
 ALIGN_METHODS = ("interpolate", "hold")
@@ -40,7 +43,7 @@ FRAMES = ("flu", "frd")
 # columns measured along the IMU's y or z axis: their sign flips between FRD and FLU
 IMU_YZ = ("meas_ay", "meas_yaw_rate")
 _SIGNAL_KEYS = {"channel", "unit", "sign", "rate_hz", "align", "topic", "max_gap_s"}
-_TOP_KEYS = {"frame", "clock", "signals", "mounting"}
+_TOP_KEYS = {"frame", "clock", "signals", "mounting", "vehicle"}
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,10 @@ class SignalMap:
     mounting : Mounting or None
         The IMU's mounting, when the map feeds the raw three-axis IMU (``imu_*`` columns,
         :mod:`.mounting`).
+    vehicle : str or None
+        The vehicle the log was recorded on (a preset name or a vehicle TOML file), from the
+        map's top-level ``vehicle = "..."``; ``rollover run`` takes it when ``--vehicle`` is
+        not given.
     """
 
     signals: dict[str, Signal] = field(default_factory=dict)
@@ -107,6 +114,7 @@ class SignalMap:
     rate_hz: float | None = None
     source: str = "signal map"
     mounting: Mounting | None = None
+    vehicle: str | None = None
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "signal map") -> SignalMap:
@@ -133,7 +141,8 @@ class SignalMap:
         unknown = sorted(set(data) - _TOP_KEYS)
         if unknown:
             raise LogError(
-                f"{source}: unknown table(s) {', '.join(unknown)}; known: frame, clock, signals, mounting"
+                f"{source}: unknown table(s) {', '.join(unknown)}; "
+                "known: vehicle, frame, clock, signals, mounting"
             )
         frame = _table(data, "frame", source)
         clock = _table(data, "clock", source)
@@ -161,6 +170,9 @@ class SignalMap:
             unit = spec.get("unit", "si")
             if not isinstance(unit, str) or unit.strip().lower() not in UNITS:
                 raise LogError(f"{source}: {where}: unknown unit {unit!r}; known: {', '.join(sorted(UNITS))}")
+            wrong = unit_kind_problem(column, unit)
+            if wrong:
+                raise LogError(f"{source}: {where}: unit {unit!r}: {wrong}")
             sign = spec.get("sign", 1)
             if isinstance(sign, bool) or sign not in (1, -1):
                 raise LogError(f"{source}: {where}: sign must be 1 or -1, not {sign!r}")
@@ -195,7 +207,17 @@ class SignalMap:
             mounting = Mounting.from_dict(
                 _table(data, "mounting", source) or {"rotation_deg": [0, 0, 0]}, source
             )
-        return cls(signals=signals, imu_frame=imu, rate_hz=rate, source=source, mounting=mounting)
+        vehicle = data.get("vehicle")
+        if vehicle is not None and (not isinstance(vehicle, str) or not vehicle.strip()):
+            raise LogError(f"{source}: vehicle must be a preset name or a vehicle TOML file, not {vehicle!r}")
+        return cls(
+            signals=signals,
+            imu_frame=imu,
+            rate_hz=rate,
+            source=source,
+            mounting=mounting,
+            vehicle=vehicle.strip() if vehicle else None,
+        )
 
 
 def load_signal_map(path: str | Path) -> SignalMap:
