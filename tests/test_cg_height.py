@@ -372,7 +372,9 @@ def test_readme_example_is_plausible(tmp_path):
     log = tmp_path / "log.csv"
     res = runner.invoke(main, ["simulate", "--maneuver", "sine-with-dwell", "--sensors", "--out", str(log)])
     assert res.exit_code == 0, res.output
-    res = runner.invoke(main, ["estimate-cg", str(log), "--out", str(tmp_path / "cg.csv"), "--json"])
+    res = runner.invoke(
+        main, ["estimate-cg", str(log), "--vehicle", "thesis", "--out", str(tmp_path / "cg.csv"), "--json"]
+    )
     assert res.exit_code == 0, res.output
     cg = pd.read_csv(tmp_path / "cg.csv")
     low, high = cg_height_bounds(load_vehicle("thesis"))

@@ -149,7 +149,9 @@ def test_the_library_builders_take_amplitude_zero_and_refuse_negative(builder):
 def test_run_on_a_quiet_log_is_warning_free(runner, quiet_log, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        res = runner.invoke(main, ["run", str(quiet_log), "--out", str(tmp_path / "run"), "--json"])
+        res = runner.invoke(
+            main, ["run", str(quiet_log), "--vehicle", "thesis", "--out", str(tmp_path / "run"), "--json"]
+        )
     assert res.exit_code == 0, res.output
     assert res.exception is None
     assert "Warning" not in res.stderr
@@ -168,6 +170,8 @@ def test_run_on_a_quiet_log_under_python_w_error(quiet_log, tmp_path):
             "rollover",
             "run",
             str(quiet_log),
+            "--vehicle",
+            "thesis",
             "--out",
             str(tmp_path / "o"),
         ],

@@ -159,9 +159,18 @@ def _json_outputs(runner, log, tmp_path) -> dict[str, str]:
             "--models",
             "full,yaw-roll",
         ],
-        "estimate": ["estimate", str(log), "--observer", "dynamic", "--out", str(tmp_path / "e.csv")],
-        "estimate-cg": ["estimate-cg", str(log), "--out", str(tmp_path / "cg.csv")],
-        "run": ["run", str(log), "--out", str(tmp_path / "run")],
+        "estimate": [
+            "estimate",
+            str(log),
+            "--vehicle",
+            "thesis",
+            "--observer",
+            "dynamic",
+            "--out",
+            str(tmp_path / "e.csv"),
+        ],
+        "estimate-cg": ["estimate-cg", str(log), "--vehicle", "thesis", "--out", str(tmp_path / "cg.csv")],
+        "run": ["run", str(log), "--vehicle", "thesis", "--out", str(tmp_path / "run")],
         "cases": ["cases", "--case", "I"],
         "lyapunov": ["lyapunov"],
         "observability": ["observability"],
@@ -352,7 +361,19 @@ def test_map_refuses_an_unknown_target_and_unit_uses_our_names(runner, log, tmp_
     assert res.exit_code == 1 and "our name of a mapped column" in res.output
     res = runner.invoke(
         main,
-        ["estimate", str(theirs), "--out", out, "--map", "meas_ay=LatAcc", "--unit", "meas_ay=g", "--json"],
+        [
+            "estimate",
+            str(theirs),
+            "--vehicle",
+            "thesis",
+            "--out",
+            out,
+            "--map",
+            "meas_ay=LatAcc",
+            "--unit",
+            "meas_ay=g",
+            "--json",
+        ],
     )
     assert res.exit_code == 0, res.output
     for command in ("run", "estimate", "estimate-cg"):

@@ -324,11 +324,16 @@ def test_cli_estimate_and_estimate_cg(tmp_path, sine_log):
     sine_log.to_csv(log, index=False)
     runner = CliRunner()
     out = tmp_path / "est.csv"
-    res = runner.invoke(main, ["estimate", str(log), "--observer", "dynamic", "--out", str(out), "--json"])
+    res = runner.invoke(
+        main,
+        ["estimate", str(log), "--vehicle", "thesis", "--observer", "dynamic", "--out", str(out), "--json"],
+    )
     assert res.exit_code == 0, res.output
     cols = pd.read_csv(out).columns
     assert {"t", "roll", "roll_rate", "ay", "yaw_rate", "vx"} <= set(cols)
-    res = runner.invoke(main, ["estimate-cg", str(log), "--out", str(tmp_path / "cg.csv"), "--json"])
+    res = runner.invoke(
+        main, ["estimate-cg", str(log), "--vehicle", "thesis", "--out", str(tmp_path / "cg.csv"), "--json"]
+    )
     assert res.exit_code == 0, res.output
     cg = pd.read_csv(tmp_path / "cg.csv")
     assert list(cg.columns)[:3] == ["t", "cg_height", "cg_height_sigma"] and cg["cg_height"].notna().all()
@@ -339,7 +344,19 @@ def test_cli_estimate_and_estimate_cg(tmp_path, sine_log):
     res = runner.invoke(main, ["estimate", str(bad), "--observer", "integrator", "--out", str(out)])
     assert res.exit_code != 0 and "not strictly increasing" in res.output
     res = runner.invoke(
-        main, ["estimate", str(log), "--observer", "kinematic", "--out", str(out), "--map", "meas_tilt=nope"]
+        main,
+        [
+            "estimate",
+            str(log),
+            "--vehicle",
+            "thesis",
+            "--observer",
+            "kinematic",
+            "--out",
+            str(out),
+            "--map",
+            "meas_tilt=nope",
+        ],
     )
     assert res.exit_code != 0 and "not found" in res.output
 

@@ -101,6 +101,8 @@ def test_the_cli_runs_and_converts_a_can_trace(files, tmp_path, drive):
         [
             "run",
             str(log),
+            "--vehicle",
+            "tall_suv",
             "--signals",
             str(signals),
             "--dbc",

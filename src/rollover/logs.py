@@ -479,12 +479,31 @@ class CheckedLog:
         self.report.setdefault("plausibility_warnings", [])
         self.report.setdefault("plausibility_overridden", False)
         self._it = self._run(iter(chunks))
+        self._peeked: pd.DataFrame | None = None
 
     def __iter__(self) -> CheckedLog:
         return self
 
     def __next__(self) -> pd.DataFrame:
+        if self._peeked is not None:
+            chunk, self._peeked = self._peeked, None
+            return chunk
         return next(self._it)
+
+    def peek(self) -> pd.DataFrame | None:
+        """The first chunk still to come, read (and its start checked) but not consumed.
+
+        A command peeks before anything else so that a bad file is refused (exit 1) before
+        its options are judged further.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+            None at the end of the log.
+        """
+        if self._peeked is None:
+            self._peeked = next(self._it, None)
+        return self._peeked
 
     def _take(self, findings: list[Finding]) -> None:
         errors = [f for f in findings if f.severity == "error"]

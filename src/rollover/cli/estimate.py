@@ -73,15 +73,15 @@ def estimate_cmd(log, vehicle_name, mapping, units, accept_implausible, bank, ob
     from ..logs import iter_log, parse_pairs
     from ..vehicle import load_vehicle
 
-    vehicle_name = log_vehicle(vehicle_name)
     try:
-        vehicle = load_vehicle(vehicle_name)
         chunks = iter_log(
             log,
             mapping=parse_pairs(mapping, "--map"),
             units=parse_pairs(units, "--unit"),
             accept_implausible=accept_implausible,
         )
+        chunks.peek()  # a bad or implausible log is refused (exit 1) before the vehicle is asked for
+        vehicle = load_vehicle(log_vehicle(vehicle_name))
         known_bank = None if bank is None else math.radians(bank)
         with err_console.status("estimating") as status:
             summary = estimate_to_file(
@@ -208,16 +208,7 @@ def estimate_cg_cmd(
     from ..logs import PLAUSIBILITY_KEYS, parse_pairs, read_log
     from ..vehicle import load_vehicle
 
-    vehicle_name = log_vehicle(vehicle_name)
     try:
-        vehicle = load_vehicle(vehicle_name)
-        settings = RlsSettings(
-            formulation=int(formulation),
-            forgetting=forgetting,
-            min_lateral_acceleration=min_ay,
-            prior=vehicle.body.cg_height if prior is None else prior,
-            prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
-        )
         data = read_log(
             log,
             parse_pairs(mapping, "--map"),
@@ -226,6 +217,14 @@ def estimate_cg_cmd(
         )
         for message in data.attrs["plausibility_warnings"]:
             err_console.print(f"warning: plausibility: {message}", highlight=False, markup=False)
+        vehicle = load_vehicle(log_vehicle(vehicle_name))  # never guessed (issue 26)
+        settings = RlsSettings(
+            formulation=int(formulation),
+            forgetting=forgetting,
+            min_lateral_acceleration=min_ay,
+            prior=vehicle.body.cg_height if prior is None else prior,
+            prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
+        )
         pitch_missing = ""
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             mass = estimate_mass(data, vehicle)

@@ -132,13 +132,16 @@ def run_cmd(
 
     path = log or str(sample_log_path())
     try:
+        chunks = iter(
+            open_any(
+                path, signals, dbc, mapping, units, chunk_rows=5000, accept_implausible=accept_implausible
+            )
+        )
+        chunks.peek()  # a bad or implausible log is refused (exit 1) before the vehicle is asked for
         # the bundled sample is the tall_suv's; any other log names its vehicle (never a guess)
         name = SAMPLE_VEHICLE if log is None and not vehicle_name else log_vehicle(vehicle_name, signals)
         vehicle = load_vehicle(name)
         settings = monitor_settings(settings_file, bank_mode, horizon, model)
-        chunks = open_any(
-            path, signals, dbc, mapping, units, chunk_rows=5000, accept_implausible=accept_implausible
-        )
         with err_console.status("monitoring (the first run compiles the kernels)") as status:
             summary, series = run_log(
                 chunks,
