@@ -380,3 +380,179 @@ def check_monitor_case(log: pd.DataFrame, channel: str, flagged: np.ndarray, veh
     if name in NEEDED and not table["degraded"].to_numpy(dtype=bool)[flagged].all():
         return f"{what}: faulty samples of a needed channel not marked degraded"
     return None
+
+
+# --- issue 26: unit and clock slips, each refused with its cause or flagged, never silent ---
+
+# (name, column, factor on the SI value, the words a refusal's message must hold)
+SLIPS = (
+    ("clock in ms", "t", 1e3, "t"),
+    ("clock in us", "t", 1e6, "t"),
+    ("clock in s declared ms", "t", 1e-3, "t"),
+    ("speed in km/h", "meas_vx", 1 / 0.277777777778, "meas_vx"),
+    ("speed in mph", "meas_vx", 1 / 0.44704, "meas_vx"),
+    ("speed in m/s declared km/h", "meas_vx", 0.277777777778, "meas_vx"),
+    ("speed sign", "meas_vx", -1.0, "meas_vx"),
+    ("ay in g", "meas_ay", 1 / 9.81, "meas_ay"),
+    ("ay declared g", "meas_ay", 9.81, "meas_ay"),
+    ("ay sign", "meas_ay", -1.0, "meas_ay"),
+    ("yaw rate in deg/s", "meas_yaw_rate", 57.2957795, "meas_yaw_rate"),
+    ("yaw rate declared deg/s", "meas_yaw_rate", 1 / 57.2957795, "meas_yaw_rate"),
+    ("yaw rate sign", "meas_yaw_rate", -1.0, "meas_yaw_rate"),
+    ("roll rate in deg/s", "meas_roll_rate", 57.2957795, "meas_roll_rate"),
+    ("roll rate declared deg/s", "meas_roll_rate", 1 / 57.2957795, "meas_roll_rate"),
+    ("roll rate sign", "meas_roll_rate", -1.0, "meas_roll_rate"),
+    ("FRD IMU as FLU", "meas_ay+meas_yaw_rate", -1.0, "meas_ay"),
+    ("suspension in mm", "meas_susp_fl", 1e3, "meas_susp_fl"),
+    ("handwheel in deg", "meas_handwheel", 57.2957795, "meas_handwheel"),
+    ("tilt in deg", "meas_tilt", 57.2957795, "meas_tilt"),
+    ("absolute clock", "t", None, "t"),
+    ("stretched clock", "t", None, "t"),
+)
+SLIP_FORMATS = ("csv", "mdf", "asc", "blf", "log", "trc")
+# not generated: undetectable from the log alone (docs/log-format.md): a CSV clock stretched
+# by a small factor (no rate is declared, and no relation between channels depends on the
+# clock's scale), an mph speed in a gentle steady turn, any slip on a channel the log never
+# exercises (a yaw-rate unit when the car drives straight)
+UNDETECTABLE = ("csv clock stretched x0.5-x10", "mph in a gentle turn", "slips in straight driving")
+
+
+@dataclass
+class SlipCase:
+    """One unit or clock slip: what was done, and the files."""
+
+    name: str
+    kind: str
+    words: str
+    log: Path
+    signals: Path | None
+    dbc: Path | None
+
+
+def _declared_map(path: Path, kind: str) -> Path:
+    """The writers' signal maps with each channel's rate declared (a stretched clock shows)."""
+    if kind == "mdf":
+        text = W.mdf_signal_map(path).read_text()
+        text = text.replace("rate_hz = 50\n", "").replace("\nrate_hz = 50", "")
+        out = []
+        for block in text.split("[signals."):
+            if block.startswith("meas_vx]"):
+                block = block.rstrip("\n") + "\nrate_hz = 50\n"
+            elif "channel =" in block:
+                block = block.rstrip("\n") + "\nrate_hz = 100\n"
+            out.append(block)
+        path.write_text("[signals.".join(out))
+        return path
+    W.can_signal_map(path)
+    text = path.read_text().replace('unit = "', 'rate_hz = 100\nunit = "')
+    path.write_text(text)
+    return path
+
+
+def make_slip_case(drive: pd.DataFrame, rng: np.random.Generator, work: Path) -> SlipCase:
+    """One random unit or clock slip of ``drive`` (a drive that corners), written in a random
+    format (CSV, MDF4 or a CAN trace) into ``work`` (emptied first).
+
+    One slip in three comes with a second one on another column.
+
+    Parameters
+    ----------
+    drive : pandas.DataFrame
+        The clean drive (our columns, SI).
+    rng : numpy.random.Generator
+        Randomness.
+    work : Path
+        Scratch directory of the case.
+
+    Returns
+    -------
+    SlipCase
+    """
+    if work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True)
+    kind = str(rng.choice(SLIP_FORMATS))
+    d = drive.copy()
+    picks = [SLIPS[int(rng.integers(len(SLIPS)))]]
+    if rng.random() < 1 / 3:
+        other = SLIPS[int(rng.integers(len(SLIPS)))]
+        if other[1] != picks[0][1] and "t" not in (other[1], picks[0][1]):
+            picks.append(other)
+    names = []
+    for name, column, factor, _ in picks:
+        if name == "stretched clock":
+            if kind == "csv":  # a CSV declares no rate: only the slips beyond any vehicle log's rate
+                factor = float(rng.choice([1e3, 1e6, 1e-3])) * float(rng.uniform(0.8, 1.25))
+            else:
+                factor = float(rng.choice([0.25, 0.5, 2.0, 3.0, 5.0, 10.0]))
+            name = f"clock stretched x{factor:.3g}"
+            d["t"] = d["t"] * factor
+        elif name == "absolute clock":
+            shift = float(rng.uniform(1.5e9, 1.8e9))
+            name = f"absolute clock from {shift:.0f} s"
+            d["t"] = d["t"] + shift
+        else:
+            for c in column.split("+"):
+                d[c] = d[c] * factor
+        names.append(name)
+    signals = dbc = None
+    if kind == "csv":
+        log = work / "slip.csv"
+        d.to_csv(log, index=False)
+    elif kind == "mdf":
+        log = W.write_mdf(d, work / "slip.mf4")
+        signals = _declared_map(work / "mdf.toml", "mdf")
+    else:
+        log = W.write_can(d, work / f"slip.{kind}")
+        signals = _declared_map(work / "can.toml", "can")
+        dbc = work / "car.dbc"
+        dbc.write_text(W.dbc_text())
+    words = "+".join(p[3] for p in picks)
+    return SlipCase(f"{kind}: {' + '.join(names)}", kind, words, log, signals, dbc)
+
+
+def check_slip_case(case: SlipCase) -> tuple[str, str]:
+    """Read a slip case as ``rollover convert`` would: ``refused``, ``flagged`` or ``silent``.
+
+    Refused: a one-line :class:`rollover.logs.LogError` naming the slipped channel (or the
+    clock). Flagged: the log reads, and its report carries a plausibility warning or, for an
+    absolute clock, the clock's start (times then start at 0). Absorbed: an absolute clock
+    the format itself reads relative (an ASC trace's times count from its start): the result
+    is right. Anything else is silent, or a crash.
+
+    Parameters
+    ----------
+    case : SlipCase
+        The case.
+
+    Returns
+    -------
+    (str, str)
+        The outcome and what was said.
+    """
+    try:
+        stream = open_log(case.log, case.signals, case.dbc, chunk_rows=500)
+        it = iter(stream)
+        first = None
+        for chunk in it:
+            first = chunk if first is None else first
+    except LogError as exc:
+        text = str(exc)
+        if "\n" in text.strip():
+            return "crash", f"a refusal that is not one line: {text!r}"
+        words = case.words.split("+")
+        if not any(w in text for w in words):
+            return "wrong cause", text
+        return "refused", text
+    except Exception as exc:  # anything else is a crash
+        return "crash", f"{type(exc).__name__}: {exc}"
+    report = stream.report
+    if report.get("plausibility_warnings"):
+        return "flagged", "; ".join(report["plausibility_warnings"])
+    if "absolute clock" in case.name and first is not None and abs(float(first["t"].iloc[0])) < 1.0:
+        if report.get("clock_start_s"):
+            return "flagged", f"clock_start_s = {report['clock_start_s']}"
+        if " + " not in case.name:
+            # the format keeps time relative to its start (python-can's ASC reader): nothing to fix
+            return "absorbed", "times start at 0 as read"
+    return "silent", ""

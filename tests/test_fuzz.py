@@ -109,3 +109,20 @@ def test_no_field_path_reaches_private_attributes_and_the_map_is_data_only(bases
         list(open_log(bases.files("bag")[0], m))
     with pytest.raises(LogError, match="unknown key"):
         SignalMap.from_dict({"signals": {"meas_ay": {"channel": "a", "eval": "__import__('os')"}}})
+
+
+@pytest.fixture(scope="module")
+def cornering():
+    from rollover.mainjob import read_sample
+
+    return read_sample()
+
+
+@settings(max_examples=50, deadline=None, suppress_health_check=list(HealthCheck))
+@given(seed=st.integers(0, 2**32 - 1))
+def test_every_unit_and_clock_slip_is_refused_with_its_cause_or_flagged(cornering, work, seed):
+    """Issue 26: a unit or clock slip over CSV, MDF and CAN never gives a silent result
+    (``python tools/fuzz_logs.py --cases 0 --monitor-cases 0`` runs 1,000)."""
+    case = F.make_slip_case(cornering, np.random.default_rng(seed), work / "slip")
+    outcome, said = F.check_slip_case(case)
+    assert outcome in ("refused", "flagged", "absorbed"), f"{case.name}: {outcome}: {said}"

@@ -16,7 +16,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .plausibility import ABSOLUTE_CLOCK_S, Finding, PlausibilityCheck, unit_kind_problem
+from .plausibility import (
+    ABSOLUTE_CLOCK_S,
+    COLUMN_KINDS,
+    Finding,
+    PlausibilityCheck,
+    allowed_units,
+    kind_article,
+    unit_kind_problem,
+)
 from .units import DEG, GRAVITY, KMH, MPH
 
 # unit name -> factor to SI
@@ -259,9 +267,11 @@ def normalise(
         if col in out.columns and np.nanmax(np.abs(out[col].to_numpy()), initial=0.0) > limit:
             values = np.abs(out[col].to_numpy())
             row = int(np.nanargmax(values))
+            kind = COLUMN_KINDS.get(col, "")
             raise LogError(
                 f"{source}: {line(row)}: {col} reaches {_num(values[row])}, beyond {limit:g} in SI "
-                f"units: declare its unit (--unit {col}=deg/s, g, km/h ...)"
+                f"units: declare its unit (--unit {col}=UNIT; {col} is {kind_article(kind)} {kind}: "
+                f"{', '.join(u for u in allowed_units(kind) if u != 'si')})"
             )
     return out.reset_index(drop=True)
 

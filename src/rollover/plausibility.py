@@ -134,6 +134,21 @@ def allowed_units(kind: str) -> list[str]:
     return ["si", *(u for u, k in UNIT_KINDS.items() if k == kind)]
 
 
+def kind_article(kind: str) -> str:
+    """``an`` before a kind that starts with a vowel, else ``a``.
+
+    Parameters
+    ----------
+    kind : str
+        A kind (``acceleration``, ``speed`` ...).
+
+    Returns
+    -------
+    str
+    """
+    return "an" if kind[:1] in ("a", "e", "i", "o", "u") else "a"
+
+
 def unit_kind_problem(column: str, unit: str) -> str | None:
     """Why ``unit`` cannot be the unit of ``column`` (a unit of another kind), or None.
 
@@ -153,9 +168,8 @@ def unit_kind_problem(column: str, unit: str) -> str | None:
     have = UNIT_KINDS.get(unit.strip().lower())
     if kind is None or have is None or have == "any" or have == kind:
         return None
-    article = "an" if kind[0] in "aeiou" else "a"
     return (
-        f"{column} is {article} {kind}: {unit} is a unit of {have}; "
+        f"{column} is {kind_article(kind)} {kind}: {unit} is a unit of {have}; "
         f"its units: {', '.join(allowed_units(kind))}"
     )
 
@@ -227,6 +241,7 @@ class PlausibilityCheck:
         self._ratio_done = False
         self._roll = {"sd_ay": 0.0, "n": 0, "done": False, "ss": 0.0, "aa": 0.0}
         self._rate = {"pq": 0.0, "qq": 0.0, "pp": 0.0, "n": 0, "done": False}
+        self._vx_negative = False
 
     @property
     def errors(self) -> list[Finding]:
@@ -296,6 +311,22 @@ class PlausibilityCheck:
         for col in w.columns:
             if col.startswith("meas_"):
                 self._magnitude(col, np.abs(w[col].to_numpy(dtype=float)))
+        if "meas_vx" in w.columns:
+            vx = w["meas_vx"].to_numpy(dtype=float)
+            moving = vx[np.isfinite(vx) & (np.abs(vx) > 2.0)]
+            # driving backwards for most of the log's start, fast: a sign slip (reversing is slow)
+            if moving.size >= 50 and np.mean(moving < 0) > 0.9 and np.median(moving) < -4.0:
+                self.findings.append(
+                    Finding(
+                        "error",
+                        "meas_vx",
+                        "magnitude",
+                        f"negative in {np.mean(moving < 0):.0%} of {moving.size} moving samples "
+                        f"(median {_g(float(np.median(moving)))} m/s): backwards at speed",
+                        "sign = -1 for meas_vx",
+                    )
+                )
+                self._vx_negative = True
 
     def _clock(self, t: np.ndarray) -> None:
         if t.size < 2:
@@ -451,6 +482,8 @@ class PlausibilityCheck:
             return
         if k < 0:
             roll = self._roll_sign()
+            if self._vx_negative:
+                return  # said already: the speed's sign
             if roll == "ay":
                 what, fix = "meas_ay", "sign = -1 for meas_ay (its sign disagrees with the yaw and the roll)"
             elif roll == "yaw":

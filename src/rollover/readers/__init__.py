@@ -217,7 +217,7 @@ class LogStream:
             if not rate or not dt or ch.samples < 20:
                 continue
             factor = dt * rate
-            if not 0.5 <= factor <= 2.0:
+            if not 1 / 1.5 <= factor <= 1.5:
                 found.append(
                     Finding(
                         "error",
