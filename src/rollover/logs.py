@@ -541,10 +541,12 @@ class CheckedLog:
 
     def _run(self, chunks) -> Iterator[pd.DataFrame]:
         held: list[pd.DataFrame] = []
+        first = True
         for chunk in chunks:
             if not len(chunk):
                 continue
-            if "clock_start_s" not in self.report and not held:
+            if first:  # only the first sample says whether the clock is a wall clock
+                first = False
                 t0 = float(chunk["t"].iloc[0])
                 if abs(t0) >= ABSOLUTE_CLOCK_S:
                     self._absolute(t0)

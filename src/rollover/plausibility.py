@@ -15,6 +15,9 @@ channel alone can look fine; what gives the slip away is how the channels relate
 - the roll seen by the suspensions (the right side compressed minus the left) against the
   lateral acceleration (a body rolls outward: same sign) and its rate against the roll-rate
   gyro (ratio near 1, same sign), where the four suspension channels are in the log;
+- the yaw rate against speed times the handwheel angle: their ratio is the steering's gain,
+  1 / (steering ratio x wheelbase x understeer), 0.005-0.02 1/m on every simulated maneuver;
+  deg against rad on either channel moves it 57 times, a sign makes it negative;
 - each channel's magnitude against its kind (a median speed of 72 m/s, a yaw rate of
   40 rad/s, a suspension deflection of 50 m).
 
@@ -25,7 +28,8 @@ module only reads numbers: it imports nothing of the log readers, which call it.
 Not detectable here (docs/log-format.md): a clock stretched by a small factor (x2: the
 rates and the relations between channels do not depend on the clock's scale) unless a
 rate is declared; the roll-rate sign without the suspension channels; a speed in mph read
-as m/s in a gentle steady turn (the ratio 0.45-0.5 overlaps hard sliding's 0.6).
+as m/s in a gentle steady turn (the ratio 0.45-0.5 overlaps hard sliding's 0.6); any slip
+on a channel the log never exercises (a yaw-rate unit in straight driving).
 """
 
 from __future__ import annotations
@@ -93,6 +97,10 @@ RATIO_OK = (0.45, 1.8)  # a_y / (v_x r) in quasi-steady cornering, clean
 RATIO_WARN = (0.35, 2.6)  # beyond these, an error
 STEADY_SAMPLES = 100  # quasi-steady cornering samples that decide the ratio (1 s at 100 Hz)
 STEADY_MIN = 15  # fewest samples that decide it at the end of the log
+# yaw rate / (speed x handwheel) [1/m]: 1 / (steering ratio x wheelbase x understeer), 0.005-0.019
+# on the simulated maneuvers; clean inside the first pair, an error outside the second
+STEER_GAIN_OK = (0.0015, 0.08)
+STEER_GAIN_WARN = (0.0006, 0.2)
 SPEED_MEDIAN = (45.0, 70.0)  # m/s: median |v_x| warning, error
 SUSP_LIMIT = (0.25, 0.5)  # m: suspension deflection (99th percentile) warning, error
 # 99th-percentile magnitudes above which a channel is flagged (errors: rollover.logs' limits)
@@ -185,7 +193,8 @@ class Finding:
     channel : str
         The column at fault (``t``, ``meas_vx`` ...), or the columns that disagree.
     check : str
-        ``clock``, ``magnitude``, ``ay_vs_vx_yaw``, ``roll_vs_ay``, ``roll_rate``.
+        ``clock``, ``magnitude``, ``ay_vs_vx_yaw``, ``yaw_vs_steer``, ``roll_vs_ay``,
+        ``roll_rate``.
     evidence : str
         What was measured, in numbers.
     fix : str
@@ -242,6 +251,9 @@ class PlausibilityCheck:
         self._roll = {"sd_ay": 0.0, "n": 0, "done": False, "ss": 0.0, "aa": 0.0}
         self._rate = {"pq": 0.0, "qq": 0.0, "pp": 0.0, "n": 0, "done": False}
         self._vx_negative = False
+        self._gains: list[np.ndarray] = []
+        self._n_gains = 0
+        self._gain_done = False
 
     @property
     def errors(self) -> list[Finding]:
@@ -295,6 +307,8 @@ class PlausibilityCheck:
             self._judge_roll()
         if not self._ratio_done and self._n_angles >= STEADY_MIN:
             self._judge_ratio()
+        if not self._gain_done and self._n_gains >= 30:
+            self._judge_gain()
         if not self._rate["done"] and self._rate["n"] >= STEADY_MIN:
             self._judge_rate()
         return self.findings[before:]
@@ -403,7 +417,11 @@ class PlausibilityCheck:
         need = ("t", "meas_vx", "meas_ay", "meas_yaw_rate")
         has_ratio = all(c in chunk.columns for c in need) and not self._ratio_done
         has_susp = all(c in chunk.columns for c in SUSPENSIONS) and "meas_ay" in chunk.columns
-        if not (has_ratio or (has_susp and not (self._roll["done"] and self._rate["done"]))):
+        has_gain = (
+            all(c in chunk.columns for c in ("meas_vx", "meas_yaw_rate", "meas_handwheel"))
+            and not self._gain_done
+        )
+        if not (has_ratio or has_gain or (has_susp and not (self._roll["done"] and self._rate["done"]))):
             return
         tail = self._tail
         keep = [c for c in chunk.columns if c == "t" or c.startswith("meas_")]
@@ -440,6 +458,17 @@ class PlausibilityCheck:
                 self._n_angles += angle.size
             if self._n_angles >= STEADY_SAMPLES:
                 self._judge_ratio()
+        if has_gain:
+            vx, hw = col("meas_vx"), col("meas_handwheel")
+            sel = ((np.abs(hw) > 0.1) & (vx > 3.0))[inner]
+            with np.errstate(all="ignore"):
+                gain = col("meas_yaw_rate")[inner][sel] / (vx[inner][sel] * hw[inner][sel])
+            gain = gain[np.isfinite(gain)]
+            if gain.size:
+                self._gains.append(gain)
+                self._n_gains += gain.size
+            if self._n_gains >= 2 * STEADY_SAMPLES:
+                self._judge_gain()
         if has_susp:
             s = [col(c) for c in SUSPENSIONS]
             sd = (s[1] + s[2] - s[0] - s[3]) / 2  # right side compressed minus left: the roll's sign
@@ -506,6 +535,36 @@ class PlausibilityCheck:
         fix = " or ".join(c[3] for c in causes)
         channel = "/".join(dict.fromkeys(c[0] for c in causes))
         self.findings.append(Finding(severity, channel, "ay_vs_vx_yaw", f"{evidence}: {what}?", fix))
+
+    def _judge_gain(self) -> None:
+        """The yaw rate against speed x handwheel: the steering's gain, 1/(ratio x wheelbase)."""
+        self._gain_done = True
+        gain = np.concatenate(self._gains)
+        self._gains = []
+        g = float(np.median(gain))
+        if STEER_GAIN_OK[0] <= g <= STEER_GAIN_OK[1]:
+            return
+        evidence = (
+            f"over {gain.size} samples of steering meas_yaw_rate / (meas_vx x meas_handwheel) is "
+            f"{_g(g)} 1/m (1 / (steering ratio x wheelbase), about 0.005-0.02 when the units are right)"
+        )
+        if g < 0:
+            severity = "error" if g < -STEER_GAIN_WARN[0] else "warning"
+            fix = "sign = -1 for meas_handwheel (positive left) or meas_yaw_rate"
+            self.findings.append(
+                Finding(severity, "meas_handwheel/meas_yaw_rate", "yaw_vs_steer", evidence, fix)
+            )
+            return
+        severity = "error" if not (STEER_GAIN_WARN[0] <= g <= STEER_GAIN_WARN[1]) else "warning"
+        if g < STEER_GAIN_OK[0]:
+            what = "a yaw rate in rad/s declared as deg/s, or a handwheel in deg read as rad?"
+            fix = "drop the yaw rate's unit deg/s, or --unit meas_handwheel=deg"
+        else:
+            what = "a yaw rate in deg/s read as rad/s, or a handwheel in rad declared as deg?"
+            fix = "--unit meas_yaw_rate=deg/s, or drop the handwheel's unit deg"
+        self.findings.append(
+            Finding(severity, "meas_yaw_rate/meas_handwheel", "yaw_vs_steer", f"{evidence}: {what}", fix)
+        )
 
     def _roll_sign(self) -> str | None:
         """``ay`` when the suspensions' roll disagrees with meas_ay's sign, ``yaw`` when it
