@@ -74,13 +74,15 @@ def test_a_unit_is_refused_exactly_when_its_kind_is_not_the_columns(column, unit
 
 def test_unit_of_the_wrong_kind_is_a_bad_option(runner, tmp_path, sample):
     log = _write(sample, tmp_path / "log.csv")
-    for command in (["run"], ["estimate", "--observer", "dynamic"], ["estimate-cg"], ["convert"]):
-        res = runner.invoke(
-            main,
-            [*command, str(log), "--vehicle", "tall_suv", "--unit", "meas_ay=km/h", "--out", str(tmp_path / "o.csv")]
-            if command[0] != "run"
-            else [*command, str(log), "--vehicle", "tall_suv", "--unit", "meas_ay=km/h"],
-        )
+    out = str(tmp_path / "o.csv")
+    for args in (
+        ["run", str(log), "--vehicle", "tall_suv"],
+        ["estimate", str(log), "--vehicle", "tall_suv", "--out", out],
+        ["estimate-cg", str(log), "--vehicle", "tall_suv", "--out", out],
+        ["convert", str(log), "--out", out],
+    ):
+        res = runner.invoke(main, [*args, "--unit", "meas_ay=km/h"])
+        command = args[0]
         text = " ".join(res.output.split())
         assert res.exit_code == 2, (command, res.output)
         assert "meas_ay" in text and "acceleration" in text and "m/s^2, g" in text and "km/h" in text
@@ -183,12 +185,13 @@ def test_slips_between_channels_are_errors_naming_the_channel(sample, slip, wobb
 @settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 @given(
     scale=st.fixed_dictionaries(
-        {c: st.floats(0.85, 1.18) for c in ("meas_vx", "meas_ay", "meas_yaw_rate", "meas_roll_rate")}
+        {c: st.floats(0.9, 1.1) for c in ("meas_vx", "meas_ay", "meas_yaw_rate", "meas_roll_rate")}
     ),
     chunk=st.integers(40, 400),
 )
 def test_a_correct_log_with_modest_calibration_errors_passes_clean(sample, scale, chunk):
-    # a sensor 15 % off is a calibration matter, not a unit slip: no warning
+    # a sensor 10 % off is a calibration matter, not a unit slip: no warning (three channels
+    # off together move the ratio by up to a third; the sample sits at 0.66)
     log = sample.assign(**{c: sample[c] * k for c, k in scale.items()})
     checked = iter_log_frame(log, chunk)
     assert sum(len(c) for c in checked) == len(log)
@@ -217,7 +220,16 @@ def test_accept_implausible_runs_and_flags_itself(runner, tmp_path, sample):
     log = _write(sample.assign(meas_ay=sample["meas_ay"] / GRAVITY), tmp_path / "g.csv")
     res = runner.invoke(
         main,
-        ["run", str(log), "--vehicle", "tall_suv", "--accept-implausible", "--out", str(tmp_path / "o"), "--json"],
+        [
+            "run",
+            str(log),
+            "--vehicle",
+            "tall_suv",
+            "--accept-implausible",
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+        ],
     )
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
@@ -265,7 +277,9 @@ def test_the_sample_keeps_its_vehicle_and_a_signal_map_may_name_one(runner, tmp_
 
 
 def test_an_absolute_clock_is_made_relative_and_its_start_kept(runner, tmp_path, sample):
-    plain = _run(runner, _write(sample, tmp_path / "a.csv"), "--vehicle", "tall_suv", "--out", str(tmp_path / "a"))
+    plain = _run(
+        runner, _write(sample, tmp_path / "a.csv"), "--vehicle", "tall_suv", "--out", str(tmp_path / "a")
+    )
     start = 1_700_000_000.0
     shifted = _write(sample.assign(t=sample["t"] + start), tmp_path / "b.csv")
     wall = _run(runner, shifted, "--vehicle", "tall_suv", "--out", str(tmp_path / "b"))

@@ -437,10 +437,19 @@ class PlausibilityCheck:
         def col(name):
             return _smooth(np.nan_to_num(data[name].to_numpy(dtype=float)), n)
 
+        def valid(*names):
+            # no missing sample within the smoothing window of any of the channels
+            missing = np.zeros(len(t))
+            for name in names:
+                missing += _smooth(np.isnan(data[name].to_numpy(dtype=float)).astype(float), n)
+            return missing < 1e-9
+
         def deriv(x):
             return np.gradient(x, t)
 
-        inner = slice(skip + n, len(t) - n)  # away from both edges of the smoothing
+        # away from both edges of the smoothing: the rows the previous chunk left at its end
+        # (within n of it) are judged here, where the tail gives them their neighbours
+        inner = slice(n if tail is None else skip - n, len(t) - n)
         if has_ratio:
             a = col("meas_ay")
             b = col("meas_vx") * col("meas_yaw_rate")
@@ -449,7 +458,7 @@ class PlausibilityCheck:
             # quasi-steady: both change by less than their own size in a second
             steady = (np.abs(ad) < np.abs(a)) & (np.abs(bd) < np.abs(b))
             moving = col("meas_vx") > 3.0
-            sel = (strong & steady & moving)[inner]
+            sel = (strong & steady & moving & valid("meas_vx", "meas_ay", "meas_yaw_rate"))[inner]
             with np.errstate(all="ignore"):
                 angle = np.arctan(a[inner][sel] / b[inner][sel])
             angle = angle[np.isfinite(angle)]
@@ -460,7 +469,8 @@ class PlausibilityCheck:
                 self._judge_ratio()
         if has_gain:
             vx, hw = col("meas_vx"), col("meas_handwheel")
-            sel = ((np.abs(hw) > 0.1) & (vx > 3.0))[inner]
+            ok = valid("meas_vx", "meas_yaw_rate", "meas_handwheel")
+            sel = ((np.abs(hw) > 0.1) & (vx > 3.0) & ok)[inner]
             with np.errstate(all="ignore"):
                 gain = col("meas_yaw_rate")[inner][sel] / (vx[inner][sel] * hw[inner][sel])
             gain = gain[np.isfinite(gain)]
@@ -475,7 +485,7 @@ class PlausibilityCheck:
             ay = col("meas_ay")
             r = self._roll
             if not r["done"]:
-                sel = (np.abs(ay) > 1.0)[inner]
+                sel = ((np.abs(ay) > 1.0) & valid("meas_ay", *SUSPENSIONS))[inner]
                 x, y = sd[inner][sel], ay[inner][sel]
                 r["sd_ay"] += float(np.sum(x * y))
                 r["ss"] += float(np.sum(x * x))
@@ -488,7 +498,8 @@ class PlausibilityCheck:
                 p = col("meas_roll_rate")
                 smax = np.max(np.abs(np.vstack(s)), axis=0)
                 # before any lift-off (the suspensions near static) and rolling
-                sel = ((np.abs(q) > 0.02) & (smax < 0.03))[inner]
+                ok = valid("meas_roll_rate", *SUSPENSIONS)
+                sel = ((np.abs(q) > 0.02) & (smax < 0.03) & ok)[inner]
                 x, y = q[inner][sel], p[inner][sel]
                 g = self._rate
                 g["pq"] += float(np.sum(x * y))
@@ -523,13 +534,15 @@ class PlausibilityCheck:
             self.findings.append(Finding(severity, what, "ay_vs_vx_yaw", evidence + ": a sign", fix))
             return
         severity = "error" if not (RATIO_WARN[0] <= k <= RATIO_WARN[1]) else "warning"
-        ranked = sorted(_RATIO_CAUSES, key=lambda c: abs(math.log(k / (c[2] * _TYPICAL_RATIO))))
+        k_pos = max(k, 1e-9)  # a ratio of 0 (a channel stuck at zero) ranks as the smallest slip
+
+        def distance(cause):
+            return abs(math.log(k_pos / (cause[2] * _TYPICAL_RATIO)))
+
+        ranked = sorted(_RATIO_CAUSES, key=distance)
         best = ranked[0]
         causes = [best]
-        if (
-            abs(math.log(k / (ranked[1][2] * _TYPICAL_RATIO)))
-            < abs(math.log(k / (best[2] * _TYPICAL_RATIO))) + 0.4
-        ):
+        if distance(ranked[1]) < distance(best) + 0.4:
             causes.append(ranked[1])
         what = " or ".join(c[1] for c in causes)
         fix = " or ".join(c[3] for c in causes)
