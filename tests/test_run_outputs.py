@@ -104,7 +104,8 @@ def test_an_implausible_speed_for_the_whole_log_is_an_error(runner, tmp_path, vx
     assert not (tmp_path / "lib").exists()
     if vx < 0:
         res = _run(runner, log, tmp_path / "o", "--no-black-box")
-        assert res.exit_code == 1 and words in res.output
+        # the log's plausibility check (issue 26) refuses it first, naming the sign
+        assert res.exit_code == 1 and "meas_vx" in res.output and "sign = -1" in res.output
         assert not (tmp_path / "o").exists()
 
 
