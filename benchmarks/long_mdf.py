@@ -52,10 +52,12 @@ def drive(t: np.ndarray, rng) -> dict[str, np.ndarray]:
         "meas_ay": ay + 0.05 * rng.standard_normal(n),
         "meas_yaw_rate": ay / 22.0 + 0.002 * rng.standard_normal(n),
         "meas_roll_rate": 0.01 * np.cos(2 * np.pi * 0.1 * t) + 0.002 * rng.standard_normal(n),
-        "meas_susp_fl": 0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
-        "meas_susp_fr": -0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
-        "meas_susp_rr": -0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
-        "meas_susp_rl": 0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
+        # the body rolls outward: a left turn (ay > 0) compresses the right side (the log's
+        # plausibility check refuses an inward roll, issue 26)
+        "meas_susp_fl": -0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
+        "meas_susp_fr": 0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
+        "meas_susp_rr": 0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
+        "meas_susp_rl": -0.005 * ay / 2 + 1e-4 * rng.standard_normal(n),
         "meas_tilt": 0.01 * ay / 2 + 1e-3 * rng.standard_normal(n),
         "meas_handwheel": steer,
     }
