@@ -304,6 +304,28 @@ def test_a_can_trace_on_a_wall_clock_reads_from_zero(tmp_path, sample):
     assert stream.report["plausibility_warnings"] == []
 
 
+def test_convert_and_a_ros_bag_on_a_wall_clock_keep_the_start(runner, tmp_path, sample, monkeypatch):
+    log = W.write_can(sample.assign(t=sample["t"] + 1_700_000_001.0), tmp_path / "wall.blf")
+    dbc = tmp_path / "car.dbc"
+    dbc.write_text(W.dbc_text())
+    smap = W.can_signal_map(tmp_path / "can.toml")
+    out = tmp_path / "c.csv"
+    res = runner.invoke(
+        main, ["convert", str(log), "--signals", str(smap), "--dbc", str(dbc), "--out", str(out), "--json"]
+    )
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["clock_start_s"] == pytest.approx(1_700_000_001.0, abs=1e-3)
+    assert summary["clock_start_utc"].startswith("2023-11-14T22:13:21")
+    assert summary["plausibility_warnings"] == [] and pd.read_csv(out)["t"].iloc[0] == pytest.approx(0.0)
+    monkeypatch.setattr(W, "BAG_T0", 1_700_000_100.0)
+    bag = W.write_bag(sample.iloc[:120], tmp_path / "bag")
+    stream = open_log(bag, W.bag_signal_map(tmp_path / "bag.toml"))
+    first = next(iter(stream))
+    assert first["t"].iloc[0] == pytest.approx(0.0, abs=1e-6)
+    assert stream.report["clock_start_s"] == pytest.approx(1_700_000_100.0, abs=1e-3)
+
+
 def test_a_channel_off_its_declared_rate_is_refused(tmp_path, sample):
     log = W.write_mdf(sample.assign(t=sample["t"] * 2.0), tmp_path / "slow.mf4")
     smap = F._declared_map(tmp_path / "mdf.toml", "mdf")

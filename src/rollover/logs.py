@@ -3,8 +3,12 @@
 A log is a CSV or Parquet table with a time column ``t`` [s] and named signals in SI units
 (``meas_vx``, ``meas_ay``, ``meas_roll_rate`` ...). Logs that use other names or units are
 read with a column mapping (``{"meas_ay": "LatAcc"}``) and unit declarations
-(``{"meas_roll_rate": "deg/s"}``). Bad logs get a :class:`LogError` naming the problem; NaN
-in a signal is allowed (a missing sample), NaN or disorder in time is not.
+(``{"meas_roll_rate": "deg/s"}``, of the column's kind). Bad logs get a :class:`LogError`
+naming the problem; NaN in a signal is allowed (a missing sample), NaN or disorder in time is
+not. :func:`read_log` and :func:`iter_log` (and ``rollover.readers.open_log``) pass the
+chunks through :class:`CheckedLog`: the plausibility checks of :mod:`rollover.plausibility`
+(a clock or unit slip is a :class:`PlausibilityError` before any result) and a wall clock
+made relative to the first sample.
 """
 
 from __future__ import annotations
