@@ -376,6 +376,32 @@ def test_a_simulated_log_runs_clean_end_to_end(runner, simulated, tmp_path):
     assert "warning: plausibility" not in res.stderr
 
 
+def test_a_banked_road_is_not_a_unit_slip(tmp_path):
+    """A steady turn on an 8 deg bank: the accelerometer reads g sin(bank) on top of v_x r."""
+    path = tmp_path / "bank.csv"
+    res = CliRunner().invoke(
+        main,
+        [
+            "simulate",
+            "--maneuver",
+            "constant",
+            "--bank",
+            "8",
+            "--speed",
+            "60",
+            "--sensors",
+            "--out",
+            str(path),
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    assert read_log(path).attrs["plausibility_warnings"] == []
+    # with the bank known (road_bank) the check takes it out exactly
+    log = pd.read_csv(path)
+    log = log[[c for c in log.columns if c == "t" or c.startswith("meas_")]].assign(road_bank=log["bank"])
+    assert check_table(normalise(log)) == []
+
+
 def test_the_relations_need_evidence_and_keep_memory_bounded(sample):
     # straight driving says nothing about a_y against v_x r: no finding either way
     straight = sample.iloc[:100]

@@ -95,6 +95,11 @@ SLOW_DT_S = (0.2, 2.0)  # median interval: a warning above the first, an error a
 FAST_DT_S = (5e-4, 1e-4)  # median interval: a warning below the first, an error below the second
 RATIO_OK = (0.45, 1.8)  # a_y / (v_x r) in quasi-steady cornering, clean
 RATIO_WARN = (0.35, 2.6)  # beyond these, an error
+# m/s^2: what an unknown road bank adds to a_y (g sin 6 deg, a road's superelevation up to 10 %);
+# a sample is explained when a ratio in the band and this offset account for it
+BANK_TOLERANCE = GRAVITY * math.sin(math.radians(6.0))
+EXPLAINED_OK = 0.75  # share of samples the clean band explains: clean above
+EXPLAINED_WARN = 0.5  # share the warning band explains: a warning above, an error below
 STEADY_SAMPLES = 100  # quasi-steady cornering samples that decide the ratio (1 s at 100 Hz)
 STEADY_MIN = 15  # fewest samples that decide it at the end of the log
 # yaw rate / (speed x handwheel) [1/m]: 1 / (steering ratio x wheelbase x understeer), 0.005-0.019
@@ -247,6 +252,7 @@ class PlausibilityCheck:
         self._tail: pd.DataFrame | None = None
         self._angles: list[np.ndarray] = []
         self._n_angles = 0
+        self._explained = [0, 0]  # samples the clean band, the warning band explains
         self._ratio_done = False
         self._roll = {"sd_ay": 0.0, "n": 0, "done": False, "ss": 0.0, "aa": 0.0}
         self._rate = {"pq": 0.0, "qq": 0.0, "pp": 0.0, "n": 0, "done": False}
@@ -452,6 +458,8 @@ class PlausibilityCheck:
         inner = slice(n if tail is None else skip - n, len(t) - n)
         if has_ratio:
             a = col("meas_ay")
+            if "road_bank" in data.columns:  # a known bank: the accelerometer reads g sin(bank) too
+                a = a - GRAVITY * np.sin(col("road_bank"))
             b = col("meas_vx") * col("meas_yaw_rate")
             ad, bd = deriv(a), deriv(b)
             strong = np.maximum(np.abs(a), np.abs(b)) > 2.0
@@ -459,12 +467,19 @@ class PlausibilityCheck:
             steady = (np.abs(ad) < np.abs(a)) & (np.abs(bd) < np.abs(b))
             moving = col("meas_vx") > 3.0
             sel = (strong & steady & moving & valid("meas_vx", "meas_ay", "meas_yaw_rate"))[inner]
+            x, y = a[inner][sel], b[inner][sel]
             with np.errstate(all="ignore"):
-                angle = np.arctan(a[inner][sel] / b[inner][sel])
-            angle = angle[np.isfinite(angle)]
+                angle = np.arctan(x / y)
+            good = np.isfinite(angle)
+            x, y, angle = x[good], y[good], angle[good]
             if angle.size:
                 self._angles.append(angle)
                 self._n_angles += angle.size
+                for i, band in enumerate((RATIO_OK, RATIO_WARN)):
+                    lo = np.minimum(band[0] * y, band[1] * y)
+                    hi = np.maximum(band[0] * y, band[1] * y)
+                    off = np.maximum(np.maximum(lo - x, x - hi), 0.0)
+                    self._explained[i] += int((off <= BANK_TOLERANCE).sum())
             if self._n_angles >= STEADY_SAMPLES:
                 self._judge_ratio()
         if has_gain:
@@ -514,11 +529,24 @@ class PlausibilityCheck:
         angle = np.concatenate(self._angles)
         self._angles = []
         k = math.tan(float(np.median(angle)))
+        ok, warn = (n / angle.size for n in self._explained)
         evidence = (
             f"in {angle.size} samples of quasi-steady cornering meas_ay / (meas_vx x meas_yaw_rate) "
-            f"is {_g(k)} (about 0.6-1.1 when the units are right)"
+            f"is {_g(k)} (about 0.6-1.1 when the units are right; {ok:.0%} of the samples fit "
+            f"{RATIO_OK[0]:g}-{RATIO_OK[1]:g} with a road bank up to 6 deg)"
         )
+        if ok >= EXPLAINED_OK:
+            return
         if RATIO_OK[0] <= k <= RATIO_OK[1]:
+            self.findings.append(
+                Finding(
+                    "warning",
+                    "meas_ay/meas_vx/meas_yaw_rate",
+                    "ay_vs_vx_yaw",
+                    evidence + ": scattered",
+                    "check their units and signs, or give the road's bank (road_bank)",
+                )
+            )
             return
         if k < 0:
             roll = self._roll_sign()
@@ -530,10 +558,10 @@ class PlausibilityCheck:
                 what, fix = "meas_yaw_rate", "sign = -1 for meas_yaw_rate (the roll agrees with meas_ay)"
             else:
                 what, fix = "meas_ay/meas_yaw_rate", "sign = -1 for meas_ay or meas_yaw_rate (one is flipped)"
-            severity = "error" if k < -RATIO_WARN[0] else "warning"
+            severity = "error" if warn < EXPLAINED_WARN else "warning"
             self.findings.append(Finding(severity, what, "ay_vs_vx_yaw", evidence + ": a sign", fix))
             return
-        severity = "error" if not (RATIO_WARN[0] <= k <= RATIO_WARN[1]) else "warning"
+        severity = "error" if warn < EXPLAINED_WARN else "warning"
         k_pos = max(k, 1e-9)  # a ratio of 0 (a channel stuck at zero) ranks as the smallest slip
 
         def distance(cause):
