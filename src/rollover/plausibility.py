@@ -98,6 +98,7 @@ RATIO_WARN = (0.35, 2.6)  # beyond these, an error
 # m/s^2: what an unknown road bank adds to a_y (g sin 6 deg, a road's superelevation up to 10 %);
 # a sample is explained when a ratio in the band and this offset account for it
 BANK_TOLERANCE = GRAVITY * math.sin(math.radians(6.0))
+RATIO_FLOOR = 0.25  # the lowest ratio an unknown bank may explain
 EXPLAINED_OK = 0.75  # share of samples the clean band explains: clean above
 EXPLAINED_WARN = 0.5  # share the warning band explains: a warning above, an error below
 STEADY_SAMPLES = 100  # quasi-steady cornering samples that decide the ratio (1 s at 100 Hz)
@@ -479,7 +480,10 @@ class PlausibilityCheck:
                     lo = np.minimum(band[0] * y, band[1] * y)
                     hi = np.maximum(band[0] * y, band[1] * y)
                     off = np.maximum(np.maximum(lo - x, x - hi), 0.0)
-                    self._explained[i] += int((off <= BANK_TOLERANCE).sum())
+                    # the bank's offset explains a shortfall only down to a quarter of v_x r:
+                    # below that, a slip (g, km/h) is the likelier story
+                    floor = (x * y > 0) & (np.abs(x) >= RATIO_FLOOR * np.abs(y))
+                    self._explained[i] += int(((off == 0) | ((off <= BANK_TOLERANCE) & floor)).sum())
             if self._n_angles >= STEADY_SAMPLES:
                 self._judge_ratio()
         if has_gain:
