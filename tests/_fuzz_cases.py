@@ -402,7 +402,7 @@ SLIPS = (
     ("roll rate in deg/s", "meas_roll_rate", 57.2957795, "meas_roll_rate"),
     ("roll rate declared deg/s", "meas_roll_rate", 1 / 57.2957795, "meas_roll_rate"),
     ("roll rate sign", "meas_roll_rate", -1.0, "meas_roll_rate"),
-    ("FRD IMU as FLU", "meas_ay+meas_yaw_rate", -1.0, "meas_ay"),
+    ("FRD IMU as FLU", "meas_ay+meas_yaw_rate", -1.0, "meas_ay+meas_yaw_rate"),
     ("suspension in mm", "meas_susp_fl", 1e3, "meas_susp_fl"),
     ("handwheel in deg", "meas_handwheel", 57.2957795, "meas_handwheel"),
     ("tilt in deg", "meas_tilt", 57.2957795, "meas_tilt"),
