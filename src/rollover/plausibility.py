@@ -224,6 +224,7 @@ def _g(value: float) -> str:
 
 
 def _smooth(x: np.ndarray, n: int) -> np.ndarray:
+    n = min(n, x.size)  # np.convolve's "same" is as long as the longer input
     if n <= 1:
         return x
     kernel = np.ones(n) / n
@@ -431,15 +432,17 @@ class PlausibilityCheck:
         if not (has_ratio or has_gain or (has_susp and not (self._roll["done"] and self._rate["done"]))):
             return
         tail = self._tail
-        keep = [c for c in chunk.columns if c == "t" or c.startswith("meas_")]
+        keep = [c for c in chunk.columns if c in ("t", "road_bank") or c.startswith("meas_")]
         data = chunk[keep] if tail is None else pd.concat([tail, chunk[keep]], ignore_index=True)
         skip = 0 if tail is None else len(tail)
-        self._tail = chunk[keep].iloc[-20:].reset_index(drop=True)
+        self._tail = data.iloc[-20:].reset_index(drop=True)
         t = data["t"].to_numpy(dtype=float)
         if t.size < 5:
             return
         dt = float(np.median(np.diff(t)))
         n = max(1, min(int(round(0.1 / dt)) if dt > 0 else 1, 9))  # 0.1 s of smoothing, at most 9 samples
+        if t.size < 2 * n + 2:  # too few rows to smooth (a tiny chunk): the tail carries them on
+            return
 
         def col(name):
             return _smooth(np.nan_to_num(data[name].to_numpy(dtype=float)), n)
