@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .interrupts import blocked_interrupts, ignore_interrupts
+
 LOCAL = "local"
 _KEY = re.compile(r"^[A-Za-z0-9_.=+-]{1,200}$")
 
@@ -101,9 +103,13 @@ def _result_path(resume_dir: Path, key: str) -> Path:
 def _save(resume_dir: Path, key: str, value: Any) -> None:
     path = _result_path(resume_dir, key)
     tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as fh:
-        pickle.dump(value, fh, protocol=pickle.HIGHEST_PROTOCOL)
-    os.replace(tmp, path)  # atomic: a killed run leaves no half-written result
+    try:
+        with open(tmp, "wb") as fh:
+            pickle.dump(value, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)  # atomic: a killed run leaves no half-written result
+    except BaseException:  # Ctrl-C or a full disk: no temporary file left behind
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def finished_keys(resume_dir: str | Path) -> set[str]:
@@ -222,12 +228,43 @@ def run_many(
     else:
         size = chunk or max(1, min(16, len(todo) // (8 * workers)))
         chunks = [todo[i : i + size] for i in range(0, len(todo), size)]
-        ctx = multiprocessing.get_context("spawn")  # fresh interpreters: numba and fork do not mix
-        with ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=ctx) as pool:
-            futures = [pool.submit(_run_chunk, c) for c in chunks]
-            for fut in as_completed(futures):
-                collect(fut.result())
+        _run_pool(chunks, min(workers, len(chunks)), collect)
     return [results[k] for k in keys]
+
+
+def _run_pool(chunks: list[list[Task]], workers: int, collect) -> None:
+    """The chunks on a pool of fresh interpreters; on Ctrl-C (or any error) the workers are
+    stopped at once, not waited for, and the exception goes on to the caller."""
+    ctx = multiprocessing.get_context("spawn")  # fresh interpreters: numba and fork do not mix
+    # the workers ignore SIGINT: a terminal's Ctrl-C reaches them too, and it is the parent's
+    # to handle (one line, exit 130), not theirs to print a traceback each
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=ignore_interrupts)
+    try:
+        # a worker starts (imports, unpickles) before its initializer runs: SIGINT is blocked
+        # while the pool spawns them, so they start with it blocked (a Ctrl-C then would print
+        # a traceback from spawn_main); the parent's own Ctrl-C waits here, not lost
+        with blocked_interrupts():
+            futures = [pool.submit(_run_chunk, c) for c in chunks]
+        for fut in as_completed(futures):
+            collect(fut.result())
+    except BaseException:
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the workers now (shutdown alone waits for them)."""
+    # the executor's own table of its worker processes (pid -> Process), read before shutdown
+    # clears it; a Python without it leaves the workers to exit when their queue closes
+    table = getattr(pool, "_processes", None)
+    processes = list(table.values()) if isinstance(table, dict) else []
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5.0)
 
 
 def _run_dask(todo: list[Task], scheduler: str, workers: int, collect) -> None:

@@ -24,6 +24,7 @@ from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
+from .interrupts import safe_interrupts
 from .integrate import EXPONENTIAL, METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
@@ -318,23 +319,27 @@ def simulate(
         if not (isinstance(n_inner, int) and n_inner >= 1):
             raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
         n_steps = int(round(duration / tau))
-        times, states, outputs, status = spec.run_switching(
-            x_init, 0.0, tau, n_steps, n_inner, tab, args, roll_stop, record_every
-        )
+
+        def segment(x, t, n, every):
+            return spec.run_switching(x, t, tau, n, n_inner, tab, args, roll_stop, every)
+
+        with safe_interrupts():
+            times, states, outputs, status = _run_in_chunks(segment, x_init, tau, n_steps, record_every)
     elif controller is not None:
-        times, states, outputs, status = _run_closed_loop(
-            spec, x_init, duration, dt, method, args, roll_stop, record_every, controller, control_dt
-        )
-    elif method == EXPONENTIAL:
-        n_steps = int(round(duration / dt))
-        times, states, outputs, status = spec.run_exponential(
-            x_init, 0.0, dt, n_steps, args, roll_stop, record_every
-        )
+        with safe_interrupts():
+            times, states, outputs, status = _run_closed_loop(
+                spec, x_init, duration, dt, method, args, roll_stop, record_every, controller, control_dt
+            )
     else:
         n_steps = int(round(duration / dt))
-        times, states, outputs, status = spec.run_fixed(
-            x_init, 0.0, dt, n_steps, tab, args, roll_stop, record_every
-        )
+
+        def segment(x, t, n, every):
+            if method == EXPONENTIAL:
+                return spec.run_exponential(x, t, dt, n, args, roll_stop, every)
+            return spec.run_fixed(x, t, dt, n, tab, args, roll_stop, every)
+
+        with safe_interrupts():
+            times, states, outputs, status = _run_in_chunks(segment, x_init, dt, n_steps, record_every)
     if status == STATUS_NONFINITE:
         raise SimulationError(
             f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "
@@ -347,6 +352,37 @@ def simulate(
     return SimulationResult(
         table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
     )
+
+
+# A compiled run holds the interpreter until it returns, so a Ctrl-C waits for it: a long run
+# is cut into segments of this many steps (about 0.1-0.3 s of compute each). Runs up to this
+# length (every procedure and battery run) are one call, as before: bit for bit the same.
+CHUNK_STEPS = 200_000
+
+
+def _run_in_chunks(segment, x0, dt, n_steps, record_every):
+    """``segment(x, t, n, every)`` over ``n_steps`` steps, in pieces of about
+    :data:`CHUNK_STEPS` (a whole number of ``record_every``), their records joined."""
+    if n_steps <= CHUNK_STEPS:
+        return segment(x0, 0.0, n_steps, record_every)
+    size = max(record_every, (CHUNK_STEPS // record_every) * record_every)
+    times, states, outputs = [], [], []
+    x, t, done = x0, 0.0, 0
+    status = STATUS_DONE
+    while done < n_steps:
+        n = min(size, n_steps - done)
+        seg_t, seg_x, seg_out, status = segment(x, t, n, record_every)
+        done += n
+        last = status != STATUS_DONE or done >= n_steps
+        # a piece's final row is the next piece's first (the same state and time)
+        keep = slice(0, len(seg_t)) if last else slice(0, len(seg_t) - 1)
+        times.append(seg_t[keep])
+        states.append(seg_x[keep])
+        outputs.append(seg_out[keep])
+        if last:
+            break
+        x, t = seg_x[-1].copy(), float(seg_t[-1])
+    return np.concatenate(times), np.concatenate(states), np.concatenate(outputs), status
 
 
 def _run_closed_loop(spec, x0, duration, dt, method, args, roll_stop, record_every, controller, control_dt):

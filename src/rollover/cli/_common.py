@@ -30,6 +30,8 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from ..interrupts import safe_interrupts
+
 # snake_case, lower-case words of letters and digits
 KEY_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
 # a quantity with a unit ends in one of these (deg/s -> _deg_s, m/s^2 -> _m_s2, 1/m -> _per_m)
@@ -310,11 +312,17 @@ def print_pairs(pairs: Iterable[tuple[str, str]], title: str | None = None, out:
 
 
 class RolloverGroup(click.Group):
-    """The command group: Ctrl-C exits 130 with a one-line message instead of a traceback."""
+    """The command group: Ctrl-C exits 130 with one line, ``interrupted``, and no traceback.
+
+    Commands run under :func:`rollover.interrupts.safe_interrupts`: a Ctrl-C that arrives while
+    a compiled kernel runs is delivered where Python can unwind, not inside numba's boxing of
+    the kernel's arrays (where it crashed the interpreter).
+    """
 
     def invoke(self, ctx: click.Context):
         try:
-            return super().invoke(ctx)
+            with safe_interrupts():
+                return super().invoke(ctx)
         except KeyboardInterrupt:
             click.echo("interrupted", err=True)
             ctx.exit(130)
