@@ -24,8 +24,8 @@ from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
 from .inputs import rhs_arguments
-from .interrupts import safe_interrupts
 from .integrate import EXPONENTIAL, METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
+from .interrupts import safe_interrupts
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
