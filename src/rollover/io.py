@@ -25,6 +25,53 @@ class TableFormatError(ValueError):
     """A table file has an unsupported suffix or cannot be written."""
 
 
+class OutputError(OSError):
+    """An output cannot be written where it was asked (found before any work starts)."""
+
+
+def check_writable(path: str | Path, directory: bool = False) -> None:
+    """Refuse an output path that cannot be written, creating nothing.
+
+    The path's nearest existing ancestor must be a folder in which this process can create a
+    file: it is probed with one (created exclusively, removed again), since permission bits
+    alone do not tell (root, read-only mounts, full quotas).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output: a file, or with ``directory`` a folder (created later by the command).
+    directory : bool
+        The path is a folder.
+
+    Raises
+    ------
+    OutputError
+        Naming the path and why, in words (no temporary name).
+    """
+    path = Path(path)
+    if directory and path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, not a directory")
+    if not directory and path.is_dir():
+        raise OutputError(f"{path}: is a directory, not a file")
+    folder = path if directory else path.parent
+    existing = folder
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        raise OutputError(f"{path}: {existing} is a file, not a directory")
+    probe = existing / f".rollover-write-check-{secrets.token_hex(4)}"
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError as exc:
+        reason = os.strerror(exc.errno) if exc.errno else str(exc)
+        raise OutputError(f"{path}: cannot write in {existing} ({reason.lower()})") from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
+
+
 def temporary_name(path: str | Path) -> Path:
     """A hidden temporary name beside ``path`` keeping its suffix (figures pick their format by it).
 

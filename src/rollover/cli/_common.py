@@ -22,6 +22,7 @@ import os
 import re
 import sys
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 import click
 import numpy as np
@@ -323,8 +324,10 @@ class RolloverGroup(click.Group):
         try:
             with safe_interrupts():
                 return super().invoke(ctx)
-        except KeyboardInterrupt:
-            click.echo("interrupted", err=True)
+        except KeyboardInterrupt as exc:
+            # a command may say what it kept (finished runs for --resume), on the same line
+            note = str(exc)
+            click.echo(f"interrupted: {note}" if note else "interrupted", err=True)
             ctx.exit(130)
 
 
@@ -364,3 +367,92 @@ class Forgetting(click.ParamType):
         if not (math.isfinite(lam) and 0.0 < lam <= 1.0):
             self.fail(f"must be in (0, 1] or 'variable', got {number(lam)}", param, ctx)
         return lam
+
+
+def check_outputs(**paths) -> None:
+    """Refuse, before any work, an output the command could not write.
+
+    Each keyword is an option name without dashes (``out_dir="..."`` is ``--out-dir``) and its
+    value the path given, or None; a name ending in ``_dir`` (or ``dir``) is a directory, the
+    others files. Nothing is created: the nearest existing folder is probed with a file of
+    its own, which is removed again (:func:`rollover.io.check_writable`).
+
+    Parameters
+    ----------
+    **paths : str or Path or None
+        The outputs.
+
+    Raises
+    ------
+    click.BadParameter
+        Exit 2, naming the option and the path.
+    """
+    from ..io import OutputError, check_writable
+
+    for name, value in paths.items():
+        if value is None:
+            continue
+        directory = name == "dir" or name.endswith("_dir")
+        option = "--" + name.removesuffix("_dir").replace("_", "-") if name != "dir" else "--dir"
+        try:
+            check_writable(value, directory=directory)
+        except OutputError as exc:
+            raise click.BadParameter(str(exc), param_hint=f"'{option}'") from None
+
+
+class RunFolder:
+    """OUT/runs/ of a resumable command (sweep, battery): created, and tidied when it fails.
+
+    On entry the folder (and OUT) is created and, unless resuming, emptied of earlier results.
+    On Ctrl-C a folder holding finished runs is kept (``--resume`` continues from it) and the
+    interrupt says so; an empty one is removed, with OUT if this command created it empty. On
+    any other failure the folders this command created are removed with what they hold (a
+    half-done, unresumable run of a failed command); a folder that was already there is kept.
+
+    Parameters
+    ----------
+    out : Path
+        The command's output folder.
+    resume : bool
+        Keep the results the folder already holds.
+    """
+
+    def __init__(self, out: Path | str, resume: bool) -> None:
+        self.out = Path(out)
+        self.path = self.out / "runs"
+        self.resume = resume
+        self._created: list = []
+
+    def __enter__(self) -> Path:
+        from ..io import make_parents
+
+        self._created = make_parents(self.path / "x")
+        if not self.resume:
+            for old in self.path.glob("*.pkl"):
+                old.unlink()
+        return self.path
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        import shutil
+
+        if kind is None:
+            return False
+        finished = sorted(self.path.glob("*.pkl")) if self.path.is_dir() else []
+        if issubclass(kind, KeyboardInterrupt) and finished:
+            raise KeyboardInterrupt(
+                f"{len(finished)} finished runs kept in {self.path}/ (--resume continues)"
+            ) from None
+        if self.path in self._created:
+            shutil.rmtree(self.path, ignore_errors=True)  # ours: a failed, unresumable start
+        elif self.path.is_dir() and not any(self.path.iterdir()):
+            _rmdir_empty(self.path)
+        for d in reversed(self._created):  # OUT and its parents, if this command made them
+            _rmdir_empty(d)
+        return False
+
+
+def _rmdir_empty(path) -> None:
+    try:
+        path.rmdir()
+    except OSError:
+        pass

@@ -7,7 +7,7 @@ import math
 import click
 
 from ..units import KMH
-from ._common import console, echo_json, err_console, fail, print_table, user_errors
+from ._common import check_outputs, console, echo_json, err_console, fail, print_table, user_errors
 from ._inputs import in_range, vehicle_option
 
 
@@ -201,6 +201,8 @@ def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
     from ..analysis.lyapunov import RollCoefficients, certified_range, lyapunov_figure, search
     from ..models.roll_plane import RollPlaneParams
     from ..vehicle import load_vehicle
+
+    check_outputs(plot=plot)
 
     try:
         if vehicle_name == "table-i":

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ._common import echo_json, err_console, fail, fmt_value, print_table, user_errors
+from ._common import check_outputs, echo_json, err_console, fail, fmt_value, print_table, user_errors
 from ._inputs import vehicle_option
 
 # rollover.cases.run_cases's columns -> the JSON keys (times in s carry _s)
@@ -80,6 +80,7 @@ def cases_cmd(vehicle_name, names, seed, out_dir, as_json) -> None:
     from ..cases import CASES, case_figure, run_cases
     from ..vehicle import load_vehicle
 
+    check_outputs(out_dir=out_dir)
     try:
         vehicle = load_vehicle(vehicle_name)
         with err_console.status("running the thesis cases (the first run compiles the models)"):

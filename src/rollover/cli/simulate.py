@@ -10,6 +10,7 @@ import numpy as np
 
 from ..registry import MODELS
 from ._common import (
+    check_outputs,
     echo_json,
     err_console,
     fail,
@@ -133,6 +134,8 @@ def simulate_cmd(
     """
     from ..io import atomic_write, write_table
     from ..simulate import SimulationError, simulate
+
+    check_outputs(out=out, plot=plot)
 
     if (sensors or sensor_config) and not out:
         raise click.UsageError("--sensors writes sensor columns into --out FILE; give one")
@@ -305,6 +308,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
     from ..analysis.comparison import compare_models, comparison_figure
 
+    check_outputs(plot=plot)
     names = [m.strip() for m in models.split(",") if m.strip()]
     unknown = [m for m in names if m not in MODELS]
     if unknown or len(names) < 2:

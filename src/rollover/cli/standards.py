@@ -10,7 +10,7 @@ import click
 
 from ..engine import EngineError
 from ..standards import PROCEDURES
-from ._common import echo_json, err_console, fail, plain, print_pairs, user_errors
+from ._common import check_outputs, echo_json, err_console, fail, plain, print_pairs, user_errors
 from ._inputs import vehicle_option
 
 
@@ -93,6 +93,8 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
     from ..standards import run_procedure
     from ..vehicle import load_vehicle
 
+    check_outputs(out_dir=out)
+
     options: dict = {}
     if procedure in ("ncap-fishhook", "fmvss126"):
         options["repeats"] = repeats
@@ -126,6 +128,8 @@ def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
     """Run the four procedures and write one self-contained HTML page (figures embedded)."""
     from ..standards.report import run_all, tilt_table_angle, write_report
     from ..vehicle import load_vehicle
+
+    check_outputs(out_dir=out)
 
     try:
         vehicle = load_vehicle(vehicle_name)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import click
 
-from ._common import err_console, fail, user_errors
-from .evaluate import fresh_run_dir
+from ..io import atomic_write
+from ._common import RunFolder, check_outputs, err_console, fail, user_errors
 
 AXIS_HELP = "{what}: start:stop:step (stop included), a,b,c or one value [{unit}]."
 
@@ -90,6 +90,7 @@ def sweep_cmd(
     from .. import sweep as SW
     from ..engine import EngineError
 
+    check_outputs(out_dir=out_dir)
     try:
         if samples is not None or distributions is not None:
             if samples is None or distributions is None:
@@ -111,10 +112,9 @@ def sweep_cmd(
             }
             runs = SW.grid({k: SW.parse_axis(k, v) for k, v in given.items() if v is not None})
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        run_dir = fresh_run_dir(out / "runs", resume)
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-        with Progress(*columns, console=err_console, transient=True) as bar:
+        bar = Progress(*columns, console=err_console, transient=True)
+        with RunFolder(out, resume) as run_dir, bar:
             job = bar.add_task("sweep", total=len(runs))
 
             def report(done: int, total: int, eta: float) -> None:
@@ -131,8 +131,11 @@ def sweep_cmd(
                 resume_dir=run_dir,
                 progress=report,
             )
-        table.to_csv(out / "sweep.csv", index=False)
-        SW.envelope_figure(table, out / "envelope.png", title=f"{vehicle_name}, {maneuver}")
+        # after the run folder's block: the finished runs stay even if a write fails
+        with atomic_write(out / "sweep.csv") as tmp:
+            table.to_csv(tmp, index=False)
+        with atomic_write(out / "envelope.png") as tmp:
+            SW.envelope_figure(table, tmp, title=f"{vehicle_name}, {maneuver}")
     except (SW.SweepError, EngineError, *user_errors()) as exc:
         fail(exc)
     lifts, rolls = int(table["two_wheel_lift"].sum()), int(table["rollover"].sum())

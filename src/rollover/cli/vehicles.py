@@ -7,7 +7,7 @@ import math
 import click
 
 from ..vehicle import DEFAULT_VEHICLE
-from ._common import console, echo_json, fail, print_table, user_errors
+from ._common import check_outputs, console, echo_json, fail, print_table, user_errors
 
 # the vehicle file's fields and their units (rollover.vehicle: SI throughout)
 FIELD_UNITS = {
@@ -257,6 +257,8 @@ def vehicle_import(
     from pathlib import Path
 
     import tomli_w
+
+    check_outputs(out=out)
 
     from ..vehicle import VehicleError
     from ..vehicle_import import from_commonroad, with_tir
