@@ -10,11 +10,14 @@ directory the write created, so a failed command leaves nothing behind.
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 TABLE_SUFFIXES = (".csv", ".parquet")
@@ -23,6 +26,61 @@ _TEMP_MARK = ".partial-"
 
 class TableFormatError(ValueError):
     """A table file has an unsupported suffix or cannot be written."""
+
+
+# Significant digits a JSON float keeps: far below any quantity's resolution here (a
+# millisecond in an hour, a micro-degree), far above a double's noise (2.2800000000000002).
+JSON_DIGITS = 12
+
+
+def plain(value):
+    """A JSON-ready copy: numpy scalars and arrays as Python, floats to :data:`JSON_DIGITS`
+    significant digits, non-finite floats as None.
+
+    Parameters
+    ----------
+    value : object
+        Dicts, lists, tuples, arrays and scalars, nested.
+
+    Returns
+    -------
+    object
+    """
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        # the shortest repr of the rounded value: 2.28, not 2.2800000000000002
+        return float(f"{v:.{JSON_DIGITS}g}") if math.isfinite(v) else None
+    return value
+
+
+def json_text(obj, indent: int | None = None) -> str:
+    """``obj`` as the project's JSON: :func:`plain` values, no NaN, no ``\\/`` escapes.
+
+    The one JSON writer: ``--json`` output, summary.json, evaluation.json, the procedures' and
+    the report's files all go through it.
+
+    Parameters
+    ----------
+    obj : object
+        The document.
+    indent : int, optional
+        Pretty-print with this indent (one line by default).
+
+    Returns
+    -------
+    str
+    """
+    return json.dumps(plain(obj), allow_nan=False, ensure_ascii=False, indent=indent)
 
 
 class OutputError(OSError):

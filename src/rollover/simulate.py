@@ -424,6 +424,50 @@ def _run_closed_loop(spec, x0, duration, dt, method, args, roll_stop, record_eve
     return np.concatenate(times), np.concatenate(states), np.concatenate(outputs), status
 
 
+# Bytes a recorded row costs at the peak of a run, per state and output slot (the kernel's
+# records, the joined pieces of a long run) and per table column (the DataFrame): measured
+# 0.53 GB at the peak for 2000 s of the full car at 5 ms (400 000 rows).
+_ROW_SLOT_BYTES = 16
+_ROW_COLUMN_BYTES = 8
+_TABLE_COLUMNS = 75
+
+
+def estimated_memory(
+    model: str = "full",
+    duration: float = 10.0,
+    dt: float | None = None,
+    record_every: int = 1,
+    method: str | None = None,
+    scheme: str | None = None,
+) -> float:
+    """The memory a run's trajectory takes at its peak, estimated [bytes].
+
+    Parameters
+    ----------
+    model : str
+        Model name.
+    duration : float
+        Simulated time [s].
+    dt : float, optional
+        Step [s]; the model's default otherwise.
+    record_every : int
+        Keep every n-th step.
+    method, scheme : str, optional
+        As :func:`simulate` takes them.
+
+    Returns
+    -------
+    float
+        Bytes (the trajectory only, not the interpreter and its libraries).
+    """
+    spec = get_model(model)
+    scheme = scheme or ("switching" if spec.group is not None else "monolithic")
+    _, step = default_solver(spec, scheme, False, method, dt)
+    rows = float(duration) / step / max(1, int(record_every)) + 2.0
+    slots = 1 + spec.n_states + spec.n_aux
+    return rows * (slots * _ROW_SLOT_BYTES + _TABLE_COLUMNS * _ROW_COLUMN_BYTES)
+
+
 def default_solver(
     spec: ModelSpec, scheme: str, adaptive: bool, method: str | None, dt: float | None
 ) -> tuple[str, float]:

@@ -16,7 +16,6 @@ Conventions (README, "The command line"):
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
@@ -32,6 +31,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..interrupts import safe_interrupts
+from ..io import json_text, plain  # noqa: F401 - plain: the commands import it from here
 
 # snake_case, lower-case words of letters and digits
 KEY_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
@@ -117,27 +117,9 @@ def json_key(name: str) -> str:
     return key
 
 
-def plain(value):
-    """A JSON-ready copy: numpy scalars and arrays as Python, non-finite floats as None."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    return value
-
-
 def echo_json(obj) -> None:
     """Print ``obj`` as one line of JSON on stdout (plain numbers, no ``\\/`` escapes)."""
-    click.echo(json.dumps(plain(obj), allow_nan=False, ensure_ascii=False))
+    click.echo(json_text(obj))
 
 
 _NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")

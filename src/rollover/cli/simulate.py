@@ -169,6 +169,7 @@ def simulate_cmd(
 
             man = replace(man, speed_hold=True)
         limit = None if rollover_angle is None else math.radians(rollover_angle)
+        _warn_memory(model_name, run["duration"] or man.duration, run["dt"], record_every, method, scheme)
         if controller != "none":
             closed = _closed_loop(
                 vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers
@@ -224,6 +225,27 @@ def simulate_cmd(
         echo_json(summary)
         return
     print_summary(summary)
+
+
+# a trajectory this large is worth a word before the run starts
+MEMORY_WARNING_BYTES = 1e9
+
+
+def _warn_memory(model, duration, dt, record_every, method, scheme) -> None:
+    """Warn (stderr) when the trajectory will take more than :data:`MEMORY_WARNING_BYTES`."""
+    from ..simulate import estimated_memory
+
+    try:
+        need = estimated_memory(model, duration, dt, record_every, method, scheme)
+    except Exception:  # an invalid combination: simulate's own check says what is wrong
+        return
+    if need > MEMORY_WARNING_BYTES:
+        keep = max(2, math.ceil(need * record_every / (0.5 * MEMORY_WARNING_BYTES)))
+        err_console.print(
+            f"warning: a {duration:g} s run keeps its whole trajectory in memory, about "
+            f"{need / 1e9:.1f} GB; --record-every {keep} keeps about 0.5 GB",
+            highlight=False,
+        )
 
 
 def _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers=None):

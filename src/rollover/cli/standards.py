@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
 from ..engine import EngineError
+from ..io import json_text
 from ..standards import PROCEDURES
-from ._common import check_outputs, echo_json, err_console, fail, plain, print_pairs, user_errors
-from ._inputs import vehicle_option
+from ._common import check_outputs, echo_json, err_console, fail, print_pairs, user_errors
+from ._inputs import in_range, vehicle_option
 
 
 def _engine_options(command):
@@ -53,7 +53,7 @@ def _runner(workers, scheduler):
 
 def _write(out: Path, name: str, result) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"{name}.json").write_text(json.dumps(plain(result.as_dict()), allow_nan=False), encoding="utf-8")
+    (out / f"{name}.json").write_text(json_text(result.as_dict()), encoding="utf-8")
     from ..standards.common import png_bytes
 
     (out / f"{name}.png").write_bytes(png_bytes(result.figure()))
@@ -67,9 +67,10 @@ def _write(out: Path, name: str, result) -> None:
 )
 @click.option(
     "--speed",
-    type=click.FloatRange(min=1.0, max=250.0),
+    type=float,
     default=None,
-    help="iso3888-2: entry speed [km/h] (default 60); with --search, ignored.",
+    callback=in_range(1.0, 250.0, "km/h"),
+    help="iso3888-2: entry speed [km/h], in [1, 250] (default 60); with --search, ignored.",
 )
 @click.option(
     "--search", is_flag=True, help="iso3888-2: the highest clearing speed by bisection (40-120 km/h)."
@@ -145,7 +146,7 @@ def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
             "report": str(page),
             "procedures": {n.replace("-", "_"): r.as_dict() for n, r in results.items()},
         }
-        (Path(out) / "report.json").write_text(json.dumps(plain(doc), allow_nan=False), encoding="utf-8")
+        (Path(out) / "report.json").write_text(json_text(doc), encoding="utf-8")
     except (EngineError, *user_errors()) as exc:
         fail(exc)
     if as_json:

@@ -110,7 +110,13 @@ def sweep_cmd(
                 "friction": friction,
                 "bank": bank,
             }
-            runs = SW.grid({k: SW.parse_axis(k, v) for k, v in given.items() if v is not None})
+            try:
+                axes = {k: SW.parse_axis(k, v) for k, v in given.items() if v is not None}
+            except SW.SweepError as exc:
+                # a bad range is a bad option value: exit 2, as the README's exit status says
+                option, _, why = str(exc).partition(": ")
+                raise click.BadParameter(why or str(exc), param_hint=f"'{option}'") from None
+            runs = SW.grid(axes)
         out = Path(out_dir)
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
         bar = Progress(*columns, console=err_console, transient=True)
