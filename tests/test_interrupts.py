@@ -83,9 +83,6 @@ def interrupt(args: list[str], trigger: str, after: float, cwd: Path, timeout: f
 
 
 def check(code: int, text: str, sent: bool) -> None:
-    if os.environ.get("ROLLOVER_DEBUG_DUMP"):
-        with open(os.environ["ROLLOVER_DEBUG_DUMP"], "a", encoding="utf-8") as fh:
-            fh.write(f"=== {code} {sent}\n{text}\n")
     assert sent, f"the command ended before Ctrl-C: {text[-1500:]}"
     assert "Fatal Python error" not in text, text[-3000:]
     assert "Traceback" not in text, text[-3000:]
