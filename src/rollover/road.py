@@ -17,7 +17,7 @@ the peak force at the same cornering stiffness (docs/model.md, "Road friction").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +58,9 @@ class Road:
     friction : array_like, optional
         Friction factor mu at each breakpoint, dimensionless, in [0.05, 2]: it multiplies the
         tires' peak forces (1, the tire's own friction, everywhere when omitted).
+    lip : bool
+        A tilt table's lip along the low edge stops the low-side tires sliding
+        (:func:`rollover.runners.tilt_table_lip_rhs`; the full car and the yaw-roll model).
     """
 
     key: tuple[float, ...]
@@ -66,6 +69,7 @@ class Road:
     curvature: tuple[float, ...]
     by_time: bool = False
     friction: tuple[float, ...] | None = None
+    lip: bool = False
 
     def __post_init__(self) -> None:
         n = len(self.key)
@@ -198,9 +202,17 @@ class Road:
 
     @classmethod
     def tilt_table(
-        cls, rate: float, max_bank: float = math.radians(60), start: float = 0.0, friction: float = 1.0
+        cls,
+        rate: float,
+        max_bank: float = math.radians(60),
+        start: float = 0.0,
+        friction: float = 1.0,
+        lip: bool = True,
     ) -> Road:
         """A tilt table: bank raised at a constant rate in time, vehicle at rest.
+
+        As SAE J2180's table it has a lip along the low edge that the low-side tires rest
+        against, so a car tips instead of sliding off (docs/procedures.md, "Tilt table").
 
         Parameters
         ----------
@@ -212,6 +224,8 @@ class Road:
             Time the tilt starts [s].
         friction : float
             Friction factor mu of the table's surface, in [0.05, 2] (1: the tire's own).
+        lip : bool
+            The low edge's lip (False: a bare table the car may slide off).
 
         Returns
         -------
@@ -220,12 +234,13 @@ class Road:
         if rate == 0:
             raise RoadError("tilt rate must be non-zero")
         t_end = start + abs(max_bank / rate)
-        return cls.piecewise(
+        table = cls.piecewise(
             [start, t_end],
             bank=[0.0, math.copysign(max_bank, rate)],
             by_time=True,
             friction=[float(friction)] * 2,
         )
+        return replace(table, lip=bool(lip))
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Road:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -29,6 +29,7 @@ from .interrupts import safe_interrupts
 from .models.roll_plane import RollPlaneParams
 from .registry import MODELS, ModelSpec, UnknownModelError, get_model
 from .road import Road
+from .runners import tilt_table_exponential, tilt_table_fixed
 from .units import GRAVITY, KMH
 from .vehicle import Vehicle
 
@@ -265,6 +266,9 @@ def simulate(
         spec = get_model(model)
     except UnknownModelError as exc:
         raise SimulationError(str(exc)) from None
+    if road.lip and spec.rhs is get_model("full").rhs:
+        # the tilt table's lip acts on the full car's tires (the yaw-roll model's as well)
+        spec = replace(spec, fixed=tilt_table_fixed, exponential=tilt_table_exponential)
     scheme = scheme or ("switching" if spec.group is not None else "monolithic")
     if scheme not in ("monolithic", "switching"):
         raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")

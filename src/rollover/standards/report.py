@@ -44,6 +44,28 @@ def tilt_table_angle(vehicle, rate_deg_s: float = 2.0, dt: float = 1e-3) -> floa
     return run.summary()["bank_at_two_wheel_lift_deg"]
 
 
+def tilt_table_prediction(vehicle, compliance_roll: float = 0.0) -> float:
+    """The quasi-static tilt-table angle [deg]: the rigid ``atan(T / 2h)``, corrected for the
+    body's compliance roll toward the low side (docs/procedures.md, "Tilt table").
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle.
+    compliance_roll : float
+        The body's roll relative to the table when the first high-side wheel lifts [rad]
+        (0: the rigid car).
+
+    Returns
+    -------
+    float
+        ``atan((T/2 - h sin phi_c) / (h cos phi_c))`` [deg].
+    """
+    h = vehicle.body.cg_height
+    phi = abs(float(compliance_roll))
+    return math.degrees(math.atan2(0.5 * vehicle.track - h * math.sin(phi), h * math.cos(phi)))
+
+
 def _img(fig) -> str:
     data = base64.b64encode(png_bytes(fig)).decode("ascii")
     return f'<img alt="figure" src="data:image/png;base64,{data}">'
