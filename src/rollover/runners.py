@@ -246,7 +246,9 @@ def tilt_table_lip_rhs(t, x, args, aux, dx):
 # not cached: numba refuses these two (its "dynamic globals" check trips on the lip's right-
 # hand side passed as an argument), so a process compiles them on its first tilt table, ~20 s
 @jit(cache=False)
-def tilt_table_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every):
+def tilt_table_fixed(
+    x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
+):
     """``run_fixed_step`` of the full car on a tilt table with its lip."""
     return run_fixed_step(
         tilt_table_lip_rhs,
