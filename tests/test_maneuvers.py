@@ -86,11 +86,36 @@ def test_double_lane_change_follows_the_course_curvature(sedan):
     # handwheel = ratio * atan(L * curvature) at the time the course reaches each point
     k = np.gradient(np.gradient(y, s), s) / (1 + np.gradient(y, s) ** 2) ** 1.5
     hw = m.handwheel(1.0 + s / speed)
-    np.testing.assert_allclose(hw, sedan.steering.ratio * np.arctan(sedan.wheelbase * k), atol=1e-9)
+    asked = sedan.steering.ratio * np.arctan(sedan.wheelbase * k)
+    # as a steering robot turns it: the course's curvature steps where a blend starts, the
+    # handwheel ramps there at HANDWHEEL_RATE_LIMIT (centred on the step); elsewhere exact
+    far = np.ones_like(s, dtype=bool)
+    for edge in (12.0, 25.5, 36.5, 49.0):
+        far &= np.abs(s - edge) > 0.3 * speed
+    np.testing.assert_allclose(hw[far], asked[far], atol=1e-9)
+    t = np.arange(0.0, m.duration, 1e-4)
+    assert np.abs(np.diff(m.handwheel(t))).max() / 1e-4 <= M.HANDWHEEL_RATE_LIMIT * (1 + 1e-9)
+    assert m.description == "ISO 3888-2 double lane change"  # the summary's title adds the speed
     # and the vehicle does move over toward the offset lane, to the left
     r = simulate(sedan, M.double_lane_change(sedan, speed), speed=speed)
     assert r.table["y"].max() > 0.5 * y.max()
     assert r.table["y"].min() > -0.5 * y.max()
+
+
+def test_rate_limit_leaves_the_standard_inputs_as_written():
+    # the fishhook's 720 deg/s, FMVSS 126's largest sine (270 deg at 0.7 Hz): unchanged tables
+    times = np.array([0.0, 1.0, 1.5, 3.0])
+    values = np.array([0.0, 0.0, 720 * DEG * 0.5, 720 * DEG * 0.5])
+    t, v = M.rate_limited(times, values)
+    assert np.array_equal(t, times) and np.array_equal(v, values)
+    sine = M.sine_with_dwell(270 * DEG)
+    grid = np.arange(0.0, 6.0, 1e-4)
+    assert np.abs(np.diff(sine.handwheel(grid))).max() / 1e-4 < M.HANDWHEEL_RATE_LIMIT
+    # a step of 250 deg in 15 ms is ramped, centred on the step, never faster than the limit
+    t, v = M.rate_limited([0.0, 1.0, 1.015, 2.0], [0.0, 0.0, 250 * DEG, 250 * DEG])
+    assert np.abs(np.diff(v) / np.diff(t)).max() <= M.HANDWHEEL_RATE_LIMIT * (1 + 1e-9)
+    assert v[0] == 0.0 and v[-1] == pytest.approx(250 * DEG)
+    assert np.interp(1.0075, t, v) == pytest.approx(125 * DEG, rel=0.02)
 
 
 @pytest.mark.parametrize(

@@ -24,6 +24,60 @@ from .driver import Maneuver, ManeuverError, profile
 from .units import DEG, KMH
 
 
+# What a steering robot turns the handwheel at, at most [rad/s]: test robots reach 1000-1500
+# deg/s; 1200 deg/s keeps every standard input as written (the fishhook's 720 deg/s, the
+# J-turn's 1000 deg/s, FMVSS 126's sine up to 270 deg at 0.7 Hz, 1190 deg/s) and limits only
+# tables that ask for more (the double lane change stepped 250 deg in 15 ms, 29 000 deg/s).
+HANDWHEEL_RATE_LIMIT = 1200 * DEG
+_LIMIT_STEP = 1e-3  # [s] the grid a limited table is sampled on
+
+
+def rate_limited(times, values, max_rate: float = HANDWHEEL_RATE_LIMIT) -> tuple[np.ndarray, np.ndarray]:
+    """A piecewise-linear handwheel table whose rate never exceeds ``max_rate``.
+
+    A table within the limit comes back as it was, bit for bit. Otherwise it is sampled every
+    millisecond and limited twice, forward and backward in time, and the two are averaged:
+    each has its rate within the limit, so their mean does, and the mean starts a fast
+    change as early as it ends it late, so the limited input is centred on the asked one
+    (a forward limiter alone would delay every step).
+
+    Parameters
+    ----------
+    times : array_like
+        Increasing times [s].
+    values : array_like
+        Handwheel angles [rad].
+    max_rate : float
+        The largest handwheel rate [rad/s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Times [s] and angles [rad].
+    """
+    t = np.asarray(times, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if t.size < 2 or np.max(np.abs(np.diff(v)) / np.diff(t)) <= max_rate:
+        return t, v
+    n = int(math.ceil((t[-1] - t[0]) / _LIMIT_STEP))
+    grid = t[0] + _LIMIT_STEP * np.arange(n + 1)
+    grid[-1] = t[-1]
+    asked = np.interp(grid, t, v)
+
+    def forward(u: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        out = np.empty_like(u)
+        out[0] = u[0]
+        for k in range(1, u.size):
+            most = max_rate * steps[k - 1]
+            out[k] = out[k - 1] + min(max(u[k] - out[k - 1], -most), most)
+        return out
+
+    steps = np.diff(grid)
+    ahead = forward(asked, steps)
+    behind = forward(asked[::-1], steps[::-1])[::-1]
+    return grid, 0.5 * (ahead + behind)
+
+
 def _direction_sign(direction: str) -> float:
     if direction not in ("left", "right"):
         raise ManeuverError(f"direction must be 'left' or 'right', got {direction!r}")
@@ -296,6 +350,7 @@ def sine_with_dwell(
         values = values[idx]
     times = np.concatenate([[0.0], times]) if start > 0 else times
     values = np.concatenate([[0.0], values]) if start > 0 else values
+    times, values = rate_limited(times, values)  # unchanged up to 270 deg (1190 deg/s)
     return Maneuver(
         "sine-with-dwell",
         steer=profile(times, values),
@@ -442,12 +497,15 @@ def double_lane_change(
     keep = times > 0
     times = np.concatenate([[0.0], times[keep], [times[-1] + 0.5]])
     hw = np.concatenate([[0.0], hw[keep], [0.0]])
+    # the course's curvature jumps where a blend starts: a robot's handwheel ramps there
+    times, hw = rate_limited(times, hw)
     return Maneuver(
         "double-lane-change",
         steer=profile(times, hw),
         speed_hold=True,
         duration=start + 61.0 / speed + 3.0,
-        description=f"ISO 3888-2 double lane change at {speed / KMH:.0f} km/h",
+        # no speed in the title: the summary's title adds "at ... km/h" itself
+        description="ISO 3888-2 double lane change",
     )
 
 
