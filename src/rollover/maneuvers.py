@@ -21,8 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .driver import Maneuver, ManeuverError, profile
-from .units import DEG, KMH
-
+from .units import DEG, KMH  # noqa: F401 - KMH: rollover.procedures imports it from here
 
 # What a steering robot turns the handwheel at, at most [rad/s]: test robots reach 1000-1500
 # deg/s; 1200 deg/s keeps every standard input as written (the fishhook's 720 deg/s, the
