@@ -138,9 +138,15 @@ def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
             describe(f"report on {vehicle.name}")
             results = run_all(vehicle, runner=runner, quick=quick)
             tilt = tilt_table_angle(vehicle)
-        page = write_report(vehicle, results, out, tilt)
+        from ..standards.report import provenance, vehicle_source
+
+        about = provenance()
+        page = write_report(vehicle, results, out, tilt, source=vehicle_name, quick=quick, about=about)
         doc = {
             "vehicle": vehicle.name,
+            "vehicle_source": vehicle_source(vehicle_name, vehicle),
+            **about,
+            "quick": bool(quick),
             "ssf": vehicle.static_stability_factor,
             "tilt_table_angle_deg": tilt,
             "report": str(page),

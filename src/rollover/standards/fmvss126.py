@@ -117,10 +117,14 @@ def swd_run(vehicle, amplitude: float, reference: float, direction: str, dt: flo
     reasons = []
     if run.stopped or run.events["rollover"] is not None:
         reasons.append("rolled over")
-    if not ratio_1s <= YAW_RATIO_1S:
-        reasons.append(f"yaw rate at COS+1 s {100 * ratio_1s:.0f} % > 35 %")
-    if not ratio_175s <= YAW_RATIO_175S:
-        reasons.append(f"yaw rate at COS+1.75 s {100 * ratio_175s:.0f} % > 20 %")
+    if not (np.isfinite(ratio_1s) and np.isfinite(ratio_175s)):
+        # no yaw-rate peak after the reversal: the ratios mean nothing (not "nan % > 35 %")
+        reasons.append("no yaw-rate peak after the steer reversed (the car spun or rolled over)")
+    else:
+        if ratio_1s > YAW_RATIO_1S:
+            reasons.append(f"yaw rate at COS+1 s {100 * ratio_1s:.0f} % > 35 %")
+        if ratio_175s > YAW_RATIO_175S:
+            reasons.append(f"yaw rate at COS+1.75 s {100 * ratio_175s:.0f} % > 20 %")
     if applies and not displacement >= limit:
         reasons.append(f"lateral displacement {displacement:.2f} m < {limit:.2f} m")
     nan_to_none = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
@@ -162,10 +166,18 @@ class Fmvss126Result:
     reference_angle: float
     runs: list = field(default_factory=list)
 
+    esc_fitted: bool = False
+
     @property
     def passed(self) -> bool:
         """Every run within every limit that applies to it."""
         return all(r["pass"] for r in self.runs)
+
+    @property
+    def applicable(self) -> bool:
+        """FMVSS 126 tests an ESC system: without one fitted there is nothing to pass or fail
+        (the model has no ESC yet, so this is False for every vehicle today)."""
+        return self.esc_fitted
 
     def as_dict(self) -> dict:
         """JSON-ready summary.
@@ -177,6 +189,8 @@ class Fmvss126Result:
         return {
             "procedure": "fmvss126",
             "vehicle": self.vehicle,
+            "applicable": self.applicable,
+            "esc_fitted": self.esc_fitted,
             "pass": self.passed,
             "verdict": self.verdict(),
             "reference_speed_kmh": TEST_SPEED / KMH,
@@ -197,29 +211,42 @@ class Fmvss126Result:
         -------
         str
         """
-        worst_1s = max(self.runs, key=lambda r: _num(r["yaw_ratio_1s"]))
-        worst_175 = max(self.runs, key=lambda r: _num(r["yaw_ratio_1_75s"]))
-        disp = [r for r in self.runs if r["displacement_applies"]]
-        least = min(disp, key=lambda r: _num(r["lateral_displacement_m"], -1e9)) if disp else None
-        figures = (
-            f"A = {self.reference_angle / DEG:.1f} deg; worst yaw-rate ratio at COS+1 s "
-            f"{_pct(worst_1s['yaw_ratio_1s'])} (limit 35 %, {worst_1s['amplitude_deg']:.0f} deg "
-            f"{worst_1s['direction']}), at COS+1.75 s {_pct(worst_175['yaw_ratio_1_75s'])} "
-            f"(limit 20 %)"
-        )
-        if least is not None:
+        measured = [
+            r for r in self.runs if r["yaw_ratio_1s"] is not None and r["yaw_ratio_1_75s"] is not None
+        ]
+        lost = len(self.runs) - len(measured)
+        figures = f"A = {self.reference_angle / DEG:.1f} deg"
+        if measured:
+            worst_1s = max(measured, key=lambda r: r["yaw_ratio_1s"])
+            worst_175 = max(measured, key=lambda r: r["yaw_ratio_1_75s"])
             figures += (
-                f"; least lateral displacement at 1.07 s {_num(least['lateral_displacement_m']):.2f} m "
+                f"; worst yaw-rate ratio at COS+1 s {100 * worst_1s['yaw_ratio_1s']:.0f} % (limit 35 %, "
+                f"{worst_1s['amplitude_deg']:.0f} deg {worst_1s['direction']}), at COS+1.75 s "
+                f"{100 * worst_175['yaw_ratio_1_75s']:.0f} % (limit 20 %)"
+            )
+        else:
+            figures += "; no run had a yaw-rate peak to measure the ratios against (limits 35 % and 20 %)"
+        if lost:
+            figures += f"; in {lost} of {len(self.runs)} runs the car spun or rolled over, so no ratio"
+        disp = [r for r in self.runs if r["displacement_applies"] and r["lateral_displacement_m"] is not None]
+        if disp:
+            least = min(disp, key=lambda r: r["lateral_displacement_m"])
+            figures += (
+                f"; least lateral displacement at 1.07 s {least['lateral_displacement_m']:.2f} m "
                 f"(at least {MIN_DISPLACEMENT['heavy' if self.mass > HEAVY_MASS else 'light']:.2f} m)"
             )
         if self.passed:
-            return f"pass: {figures}"
-        failed = [r for r in self.runs if not r["pass"]]
-        first = failed[0]
-        return (
-            f"fail: {len(failed)} of {len(self.runs)} runs, first at {first['amplitude_deg']:.0f} deg "
-            f"{first['direction']} ({first['reason']}); {figures}"
-        )
+            outcome = f"within the limits: {figures}"
+        else:
+            failed = [r for r in self.runs if not r["pass"]]
+            first = failed[0]
+            outcome = (
+                f"{len(failed)} of {len(self.runs)} runs outside the limits, first at "
+                f"{first['amplitude_deg']:.0f} deg {first['direction']} ({first['reason']}); {figures}"
+            )
+        if not self.applicable:
+            return f"not applicable: no ESC fitted (FMVSS 126 tests an ESC); without one, {outcome}"
+        return f"pass: {figures}" if self.passed else f"fail: {outcome}"
 
     def figure(self):
         """Yaw-rate ratios and lateral displacement against the amplitude, with the limits.
@@ -247,18 +274,15 @@ class Fmvss126Result:
         axes[0].set(xlabel="amplitude [deg]", ylabel="yaw rate at COS+1 s [% of peak]")
         axes[1].set(xlabel="amplitude [deg]", ylabel="yaw rate at COS+1.75 s [% of peak]")
         axes[2].set(xlabel="amplitude [deg]", ylabel="lateral displacement at 1.07 s [m]")
-        axes[0].set_title(f"{self.vehicle}: FMVSS 126 {'pass' if self.passed else 'fail'}")
+        state = ("pass" if self.passed else "fail") if self.applicable else "not applicable (no ESC fitted)"
+        axes[0].set_title(f"{self.vehicle}: FMVSS 126 {state}")
         axes[0].legend(fontsize=7)
         fig.tight_layout()
         return fig
 
 
-def _num(value, default: float = float("inf")) -> float:
+def _num(value, default: float = float("nan")) -> float:
     return default if value is None else float(value)
-
-
-def _pct(value) -> str:
-    return "none (the run rolled over or spun)" if value is None else f"{100 * value:.0f} %"
 
 
 def run(vehicle, *, runner=run_tasks, repeats: int = 3, dt: float = 1e-3) -> Fmvss126Result:
@@ -282,4 +306,6 @@ def run(vehicle, *, runner=run_tasks, repeats: int = 3, dt: float = 1e-3) -> Fmv
     reference_runs, angle = reference_steer(vehicle, TEST_SPEED, repeats, runner, dt)
     tasks = [(vehicle, a, angle, d, dt) for d in ("left", "right") for a in amplitude_ladder(angle)]
     runs = runner(swd_run, tasks)
-    return Fmvss126Result(vehicle.name, vehicle.body.mass, reference_runs, angle, runs)
+    # the model has no ESC yet: a vehicle that carries one would say so here
+    esc = bool(getattr(vehicle, "esc", None))
+    return Fmvss126Result(vehicle.name, vehicle.body.mass, reference_runs, angle, runs, esc_fitted=esc)
