@@ -181,3 +181,9 @@ def test_handler_holds_interrupt_in_numba_boxing():
     assert I._unsafe_frame(namespace["_numba_unpickle"]())
     with pytest.raises(KeyboardInterrupt):
         I._safe_sigint(signal.SIGINT, sys._getframe())
+
+
+def test_ctrl_c_while_the_command_line_starts(tmp_path):
+    # the imports take a second or more: a Ctrl-C then printed a traceback from inside one
+    code, text, sent = interrupt(["simulate", "--duration", "1"], "", 0.2, tmp_path)
+    check(code, text, sent)

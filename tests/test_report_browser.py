@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import html
 import re
 import shutil
@@ -46,9 +47,52 @@ def screenshot(page, png, profile, width: int = 1200, height: int = 1600) -> Non
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    vehicle = load_vehicle("thesis")
+    # a vehicle file of the user's own (named suv.toml, called my_suv inside)
+    source = out / "suv.toml"
+    source.write_text(
+        load_vehicle("thesis").to_toml().replace('name = "thesis"', 'name = "my_suv"'), encoding="utf-8"
+    )
+    vehicle = load_vehicle(source)
     results = run_all(vehicle, quick=True)
-    return write_report(vehicle, results, out, tilt_angle=43.1), results, vehicle
+    page = write_report(vehicle, results, out, tilt_angle=43.1, source=str(source), quick=True)
+    return page, results, vehicle
+
+
+def test_the_page_says_what_made_it(report):
+    page, results, vehicle = report
+    text = html.unescape(page.read_text())
+    source = page.parent / "suv.toml"
+    # the file given, its path and hash, not the name inside it
+    assert f"rollover report --vehicle {source} --quick" in text
+    assert "--vehicle my_suv" not in text
+    assert str(source.resolve()) in text
+    assert hashlib.sha256(source.read_bytes()).hexdigest() in text
+    assert (
+        "rollover version" in text and "commit" in text and re.search(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC", text)
+    )
+    # --quick is marked on the page
+    assert "(quick run)" in text and "Quick run (--quick)" in text
+
+
+def test_parameters_carry_their_units(report):
+    page, results, vehicle = report
+    text = html.unescape(page.read_text())
+    for row in (
+        "<td>mass</td><td>1740</td><td>kg</td>",
+        "<td>spring_front C_1</td><td>34000</td><td>N/m</td>",
+    ):
+        assert row in text
+    assert "<td>spring_rear C_3</td><td>0.21</td><td>m</td>" in text  # the springs
+    assert "<td>lateral_d c1</td><td>1.2</td><td>-</td>" in text  # and the tire's set
+    assert "<td>roll_inertia</td><td>420</td><td>kg m^2</td>" in text
+
+
+def test_verdicts_are_plain_language(report):
+    page, results, vehicle = report
+    text = html.unescape(page.read_text())
+    assert "nan %" not in text and "none (the run" not in text
+    assert "not applicable: no ESC fitted" in text  # FMVSS 126 without an ESC
+    assert "fmvss126</td><td>fail" not in text
 
 
 def test_the_page_is_self_contained_and_holds_the_numbers(report):

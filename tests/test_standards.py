@@ -74,10 +74,15 @@ def test_fmvss126_runs_for_every_preset_and_explains_its_verdict(name):
     doc = result.as_dict()
     assert isinstance(doc["pass"], bool) and doc["runs"]
     verdict = result.verdict()
-    assert verdict.startswith("pass" if doc["pass"] else "fail")
+    # FMVSS 126 tests an ESC: the model has none, so no vehicle passes or fails it
+    assert doc["applicable"] is False and doc["esc_fitted"] is False
+    assert verdict.startswith("not applicable: no ESC fitted")
+    assert ("within the limits" if doc["pass"] else "outside the limits") in verdict
     assert f"A = {doc['reference_angle_deg']:.1f} deg" in verdict and "35 %" in verdict
+    assert "nan" not in verdict and "none (" not in verdict
     for run in doc["runs"]:
         assert run["pass"] == (run["reason"] == "within the limits")
+        assert "nan" not in run["reason"]
         if run["yaw_ratio_1s"] is not None and run["yaw_ratio_1s"] > 0.35:
             assert not run["pass"] and "35 %" in run["reason"]
         if run["displacement_applies"] and run["lateral_displacement_m"] is not None:

@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import _thread
 import contextlib
+import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -143,3 +145,46 @@ def blocked_interrupts() -> Iterator[None]:
         yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _quit_starting(signum, frame) -> None:
+    # nothing is written while the command line imports its libraries: leave at once
+    try:
+        os.write(2, b"interrupted\n")
+    finally:
+        os._exit(130)
+
+
+def _command_line() -> bool:
+    """True in the ``rollover`` command (its script, or ``python -m rollover[.cli]``)."""
+    argv = getattr(sys, "orig_argv", None) or sys.argv
+    if sys.argv and os.path.basename(sys.argv[0]) == "rollover":
+        return True
+    if "-m" in argv[:-1]:
+        return argv[argv.index("-m") + 1] in ("rollover", "rollover.cli")
+    return False
+
+
+def guard_startup() -> None:
+    """In the command line only: a Ctrl-C while it imports its libraries (a second or more)
+    prints ``interrupted`` and exits 130 instead of a traceback from deep inside an import.
+
+    The command group hands SIGINT back to Python (:func:`startup_done`) before a command
+    runs; a library import (not the command) changes nothing.
+    """
+    if not _command_line() or threading.current_thread() is not threading.main_thread():
+        return
+    try:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _quit_starting)
+    except (ValueError, OSError):  # pragma: no cover - no signals here
+        pass
+
+
+def startup_done() -> None:
+    """Give SIGINT back to Python's own handler once the command line has imported."""
+    try:
+        if signal.getsignal(signal.SIGINT) is _quit_starting:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+    except (ValueError, OSError):  # pragma: no cover - no signals here
+        pass

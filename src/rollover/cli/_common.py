@@ -30,7 +30,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ..interrupts import safe_interrupts
+from ..interrupts import safe_interrupts, startup_done
 from ..io import json_text, plain  # noqa: F401 - plain: the commands import it from here
 
 # snake_case, lower-case words of letters and digits
@@ -303,6 +303,7 @@ class RolloverGroup(click.Group):
     """
 
     def invoke(self, ctx: click.Context):
+        startup_done()  # the imports are over: Ctrl-C is KeyboardInterrupt again
         try:
             with safe_interrupts():
                 return super().invoke(ctx)
