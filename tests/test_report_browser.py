@@ -132,3 +132,32 @@ def test_every_procedures_json_keys_follow_the_cli_rule(report):
     _, results, _ = report
     for name, result in results.items():
         assert key_problems(plain(result.as_dict())) == [], name
+
+
+def test_the_browser_shows_the_new_content(report, tmp_path):
+    """What Chromium built from the page (its DOM) holds the provenance, units and verdicts."""
+    if _browser() is None:
+        pytest.skip("no Chromium installed (apt-get install chromium); the page was not rendered")
+    page, results, vehicle = report
+    done = subprocess.run(
+        [
+            _browser(),
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--dump-dom",
+            page.as_uri(),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    dom = html.unescape(done.stdout)
+    assert 'id="provenance"' in dom and "vehicle file SHA-256" in dom
+    assert 'id="quick"' in dom and "Quick run (--quick)" in dom
+    assert "not applicable: no ESC fitted" in dom
+    assert "<td>kg</td>" in dom and "<td>N/m</td>" in dom
