@@ -149,3 +149,15 @@ def test_simulate_json_has_no_float_noise(runner):
 
     for v in floats(doc):
         assert len(repr(v).lstrip("-").replace(".", "").split("e")[0].lstrip("0")) <= 12, v
+
+
+def test_an_os_error_names_the_file_asked_for_not_its_temporary_name():
+    import click
+
+    from rollover.cli._common import fail
+    from rollover.io import temporary_name
+
+    tmp = temporary_name("/x/out/report.html")
+    with pytest.raises(click.ClickException) as err:
+        fail(PermissionError(13, "Permission denied", str(tmp)))
+    assert "/x/out/report.html" in err.value.message and ".partial-" not in err.value.message

@@ -125,9 +125,14 @@ def echo_json(obj) -> None:
 _NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
 
 
+# a temporary name of rollover.io.temporary_name: DIR/.NAME.partial-XXXXXXXX.SUFFIX
+_TEMPORARY = re.compile(r"\.([^/\\'\"\s]+?)\.partial-[0-9a-f]{8}(?:\.[A-Za-z0-9]+)?")
+
+
 def _plain_message(text: str) -> str:
-    # a library message that slipped a numpy repr through prints the number alone
-    return _NUMPY_REPR.sub(r"\1", text)
+    # a library message that slipped a numpy repr through prints the number alone, and an
+    # OS error on a temporary file names the file the user asked for
+    return _TEMPORARY.sub(r"\1", _NUMPY_REPR.sub(r"\1", text))
 
 
 def fail(exc: BaseException) -> None:
