@@ -16,12 +16,12 @@ Conventions (README, "The command line"):
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import re
 import sys
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 import click
 import numpy as np
@@ -29,6 +29,9 @@ from rich import box
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+
+from ..interrupts import safe_interrupts, startup_done
+from ..io import json_text, plain  # noqa: F401 - plain: the commands import it from here
 
 # snake_case, lower-case words of letters and digits
 KEY_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
@@ -114,35 +117,22 @@ def json_key(name: str) -> str:
     return key
 
 
-def plain(value):
-    """A JSON-ready copy: numpy scalars and arrays as Python, non-finite floats as None."""
-    if isinstance(value, dict):
-        return {str(k): plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return plain(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        return v if math.isfinite(v) else None
-    return value
-
-
 def echo_json(obj) -> None:
     """Print ``obj`` as one line of JSON on stdout (plain numbers, no ``\\/`` escapes)."""
-    click.echo(json.dumps(plain(obj), allow_nan=False, ensure_ascii=False))
+    click.echo(json_text(obj))
 
 
 _NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
 
 
+# a temporary name of rollover.io.temporary_name: DIR/.NAME.partial-XXXXXXXX.SUFFIX
+_TEMPORARY = re.compile(r"\.([^/\\'\"\s]+?)\.partial-[0-9a-f]{8}(?:\.[A-Za-z0-9]+)?")
+
+
 def _plain_message(text: str) -> str:
-    # a library message that slipped a numpy repr through prints the number alone
-    return _NUMPY_REPR.sub(r"\1", text)
+    # a library message that slipped a numpy repr through prints the number alone, and an
+    # OS error on a temporary file names the file the user asked for
+    return _TEMPORARY.sub(r"\1", _NUMPY_REPR.sub(r"\1", text))
 
 
 def fail(exc: BaseException) -> None:
@@ -310,13 +300,22 @@ def print_pairs(pairs: Iterable[tuple[str, str]], title: str | None = None, out:
 
 
 class RolloverGroup(click.Group):
-    """The command group: Ctrl-C exits 130 with a one-line message instead of a traceback."""
+    """The command group: Ctrl-C exits 130 with one line, ``interrupted``, and no traceback.
+
+    Commands run under :func:`rollover.interrupts.safe_interrupts`: a Ctrl-C that arrives while
+    a compiled kernel runs is delivered where Python can unwind, not inside numba's boxing of
+    the kernel's arrays (where it crashed the interpreter).
+    """
 
     def invoke(self, ctx: click.Context):
+        startup_done()  # the imports are over: Ctrl-C is KeyboardInterrupt again
         try:
-            return super().invoke(ctx)
-        except KeyboardInterrupt:
-            click.echo("interrupted", err=True)
+            with safe_interrupts():
+                return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            # a command may say what it kept (finished runs for --resume), on the same line
+            note = str(exc)
+            click.echo(f"interrupted: {note}" if note else "interrupted", err=True)
             ctx.exit(130)
 
 
@@ -356,3 +355,92 @@ class Forgetting(click.ParamType):
         if not (math.isfinite(lam) and 0.0 < lam <= 1.0):
             self.fail(f"must be in (0, 1] or 'variable', got {number(lam)}", param, ctx)
         return lam
+
+
+def check_outputs(**paths) -> None:
+    """Refuse, before any work, an output the command could not write.
+
+    Each keyword is an option name without dashes (``out_dir="..."`` is ``--out-dir``) and its
+    value the path given, or None; a name ending in ``_dir`` (or ``dir``) is a directory, the
+    others files. Nothing is created: the nearest existing folder is probed with a file of
+    its own, which is removed again (:func:`rollover.io.check_writable`).
+
+    Parameters
+    ----------
+    **paths : str or Path or None
+        The outputs.
+
+    Raises
+    ------
+    click.BadParameter
+        Exit 2, naming the option and the path.
+    """
+    from ..io import OutputError, check_writable
+
+    for name, value in paths.items():
+        if value is None:
+            continue
+        directory = name == "dir" or name.endswith("_dir")
+        option = "--" + name.removesuffix("_dir").replace("_", "-") if name != "dir" else "--dir"
+        try:
+            check_writable(value, directory=directory)
+        except OutputError as exc:
+            raise click.BadParameter(str(exc), param_hint=f"'{option}'") from None
+
+
+class RunFolder:
+    """OUT/runs/ of a resumable command (sweep, battery): created, and tidied when it fails.
+
+    On entry the folder (and OUT) is created and, unless resuming, emptied of earlier results.
+    On Ctrl-C a folder holding finished runs is kept (``--resume`` continues from it) and the
+    interrupt says so; an empty one is removed, with OUT if this command created it empty. On
+    any other failure the folders this command created are removed with what they hold (a
+    half-done, unresumable run of a failed command); a folder that was already there is kept.
+
+    Parameters
+    ----------
+    out : Path
+        The command's output folder.
+    resume : bool
+        Keep the results the folder already holds.
+    """
+
+    def __init__(self, out: Path | str, resume: bool) -> None:
+        self.out = Path(out)
+        self.path = self.out / "runs"
+        self.resume = resume
+        self._created: list = []
+
+    def __enter__(self) -> Path:
+        from ..io import make_parents
+
+        self._created = make_parents(self.path / "x")
+        if not self.resume:
+            for old in self.path.glob("*.pkl"):
+                old.unlink()
+        return self.path
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        import shutil
+
+        if kind is None:
+            return False
+        finished = sorted(self.path.glob("*.pkl")) if self.path.is_dir() else []
+        if issubclass(kind, KeyboardInterrupt) and finished:
+            raise KeyboardInterrupt(
+                f"{len(finished)} finished runs kept in {self.path}/ (--resume continues)"
+            ) from None
+        if self.path in self._created:
+            shutil.rmtree(self.path, ignore_errors=True)  # ours: a failed, unresumable start
+        elif self.path.is_dir() and not any(self.path.iterdir()):
+            _rmdir_empty(self.path)
+        for d in reversed(self._created):  # OUT and its parents, if this command made them
+            _rmdir_empty(d)
+        return False
+
+
+def _rmdir_empty(path) -> None:
+    try:
+        path.rmdir()
+    except OSError:
+        pass

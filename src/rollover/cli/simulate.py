@@ -10,6 +10,7 @@ import numpy as np
 
 from ..registry import MODELS
 from ._common import (
+    check_outputs,
     echo_json,
     err_console,
     fail,
@@ -134,6 +135,8 @@ def simulate_cmd(
     from ..io import atomic_write, write_table
     from ..simulate import SimulationError, simulate
 
+    check_outputs(out=out, plot=plot)
+
     if (sensors or sensor_config) and not out:
         raise click.UsageError("--sensors writes sensor columns into --out FILE; give one")
     if (sensors or sensor_config) and model_name != "full":
@@ -166,6 +169,7 @@ def simulate_cmd(
 
             man = replace(man, speed_hold=True)
         limit = None if rollover_angle is None else math.radians(rollover_angle)
+        _warn_memory(model_name, run["duration"] or man.duration, run["dt"], record_every, method, scheme)
         if controller != "none":
             closed = _closed_loop(
                 vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers
@@ -221,6 +225,27 @@ def simulate_cmd(
         echo_json(summary)
         return
     print_summary(summary)
+
+
+# a trajectory this large is worth a word before the run starts
+MEMORY_WARNING_BYTES = 1e9
+
+
+def _warn_memory(model, duration, dt, record_every, method, scheme) -> None:
+    """Warn (stderr) when the trajectory will take more than :data:`MEMORY_WARNING_BYTES`."""
+    from ..simulate import estimated_memory
+
+    try:
+        need = estimated_memory(model, duration, dt, record_every, method, scheme)
+    except Exception:  # an invalid combination: simulate's own check says what is wrong
+        return
+    if need > MEMORY_WARNING_BYTES:
+        keep = max(2, math.ceil(need * record_every / (0.5 * MEMORY_WARNING_BYTES)))
+        err_console.print(
+            f"warning: a {duration:g} s run keeps its whole trajectory in memory, about "
+            f"{need / 1e9:.1f} GB; --record-every {keep} keeps about 0.5 GB",
+            highlight=False,
+        )
 
 
 def _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers=None):
@@ -305,6 +330,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
     from ..analysis.comparison import compare_models, comparison_figure
 
+    check_outputs(plot=plot)
     names = [m.strip() for m in models.split(",") if m.strip()]
     unknown = [m for m in names if m not in MODELS]
     if unknown or len(names) < 2:

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import json
 from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
 from ..engine import EngineError
+from ..io import json_text
 from ..standards import PROCEDURES
-from ._common import echo_json, err_console, fail, plain, print_pairs, user_errors
-from ._inputs import vehicle_option
+from ._common import check_outputs, echo_json, err_console, fail, print_pairs, user_errors
+from ._inputs import in_range, vehicle_option
 
 
 def _engine_options(command):
@@ -53,7 +53,7 @@ def _runner(workers, scheduler):
 
 def _write(out: Path, name: str, result) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"{name}.json").write_text(json.dumps(plain(result.as_dict()), allow_nan=False), encoding="utf-8")
+    (out / f"{name}.json").write_text(json_text(result.as_dict()), encoding="utf-8")
     from ..standards.common import png_bytes
 
     (out / f"{name}.png").write_bytes(png_bytes(result.figure()))
@@ -67,9 +67,10 @@ def _write(out: Path, name: str, result) -> None:
 )
 @click.option(
     "--speed",
-    type=click.FloatRange(min=1.0, max=250.0),
+    type=float,
     default=None,
-    help="iso3888-2: entry speed [km/h] (default 60); with --search, ignored.",
+    callback=in_range(1.0, 250.0, "km/h"),
+    help="iso3888-2: entry speed [km/h], in [1, 250] (default 60); with --search, ignored.",
 )
 @click.option(
     "--search", is_flag=True, help="iso3888-2: the highest clearing speed by bisection (40-120 km/h)."
@@ -92,6 +93,8 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
     """
     from ..standards import run_procedure
     from ..vehicle import load_vehicle
+
+    check_outputs(out_dir=out)
 
     options: dict = {}
     if procedure in ("ncap-fishhook", "fmvss126"):
@@ -127,21 +130,29 @@ def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
     from ..standards.report import run_all, tilt_table_angle, write_report
     from ..vehicle import load_vehicle
 
+    check_outputs(out_dir=out)
+
     try:
         vehicle = load_vehicle(vehicle_name)
         with _runner(workers, scheduler) as (runner, describe):
             describe(f"report on {vehicle.name}")
             results = run_all(vehicle, runner=runner, quick=quick)
             tilt = tilt_table_angle(vehicle)
-        page = write_report(vehicle, results, out, tilt)
+        from ..standards.report import provenance, vehicle_source
+
+        about = provenance()
+        page = write_report(vehicle, results, out, tilt, source=vehicle_name, quick=quick, about=about)
         doc = {
             "vehicle": vehicle.name,
+            "vehicle_source": vehicle_source(vehicle_name, vehicle),
+            **about,
+            "quick": bool(quick),
             "ssf": vehicle.static_stability_factor,
             "tilt_table_angle_deg": tilt,
             "report": str(page),
             "procedures": {n.replace("-", "_"): r.as_dict() for n, r in results.items()},
         }
-        (Path(out) / "report.json").write_text(json.dumps(plain(doc), allow_nan=False), encoding="utf-8")
+        (Path(out) / "report.json").write_text(json_text(doc), encoding="utf-8")
     except (EngineError, *user_errors()) as exc:
         fail(exc)
     if as_json:
