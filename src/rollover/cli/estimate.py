@@ -7,13 +7,24 @@ import math
 import click
 
 from ._common import Forgetting, console, echo_json, err_console, fail, user_errors
-from ._inputs import MAP_OPTION, UNIT_OPTION, in_range, table_path, vehicle_option
+from ._inputs import (
+    DBC_OPTION,
+    MAP_OPTION,
+    SIGNALS_OPTION,
+    UNIT_OPTION,
+    in_range,
+    open_any,
+    table_path,
+    vehicle_option,
+)
 
 _LOG_OPTIONS = [
-    click.argument("log", type=click.Path(dir_okay=False)),
+    click.argument("log", type=click.Path(exists=True)),
     vehicle_option(),
     MAP_OPTION,
     UNIT_OPTION,
+    SIGNALS_OPTION,
+    DBC_OPTION,
     click.option(
         "--bank",
         type=float,
@@ -25,7 +36,10 @@ _LOG_OPTIONS = [
 
 
 def log_options(func):
-    """Add the log, vehicle, mapping and unit options of the estimation commands.
+    """Add the log, vehicle, mapping, unit, signal-map and DBC options of the estimation commands.
+
+    A CSV or Parquet log is read with ``--map``/``--unit``; MDF, CAN traces (with ``--dbc``) and
+    ROS 2 bags through a ``--signals`` map, by the reader ``rollover run`` uses (``open_any``).
 
     Parameters
     ----------
@@ -57,15 +71,18 @@ def log_options(func):
     help="Estimates (.csv or .parquet).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json) -> None:
-    """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks)."""
+def estimate_cmd(log, vehicle_name, mapping, units, signals, dbc, bank, observer, out, as_json) -> None:
+    """Estimate roll angle and roll rate from a sensor LOG (read and written in chunks).
+
+    LOG is our CSV/Parquet, or with --signals an MDF4/MDF3 file, a CAN trace (with --dbc) or a
+    ROS 2 bag (docs/logs.md).
+    """
     from ..estimation.runner import estimate_to_file
-    from ..logs import iter_log, parse_pairs
     from ..vehicle import load_vehicle
 
     try:
         vehicle = load_vehicle(vehicle_name)
-        chunks = iter_log(log, mapping=parse_pairs(mapping, "--map"), units=parse_pairs(units, "--unit"))
+        chunks = open_any(log, signals, dbc, mapping, units)
         known_bank = None if bank is None else math.radians(bank)
         with err_console.status("estimating") as status:
             summary = estimate_to_file(
@@ -140,12 +157,38 @@ def estimate_cmd(log, vehicle_name, mapping, units, bank, observer, out, as_json
     "with the CG height and the mass as augmented states (about 100x slower; docs/estimation.md "
     "compares them). --formulation, --forgetting and --min-ay apply to rls only.",
 )
+@click.option(
+    "--roll-source",
+    type=click.Choice(["auto", "suspension", "observer"]),
+    default="auto",
+    show_default=True,
+    help="Roll of the CG regression: suspension (the four meas_susp_* deflections), observer (the "
+    "IMU and the wheel speed: the accelerometer less speed x yaw rate, blended with the roll-rate "
+    "gyro; a car without suspension sensors) or auto (suspension where the log has the four "
+    "columns, else observer).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def estimate_cg_cmd(
-    log, vehicle_name, mapping, units, bank, formulation, forgetting, min_ay, prior, method, out, as_json
+    log,
+    vehicle_name,
+    mapping,
+    units,
+    signals,
+    dbc,
+    bank,
+    formulation,
+    forgetting,
+    min_ay,
+    prior,
+    method,
+    roll_source,
+    out,
+    as_json,
 ) -> None:
     """Estimate the CG height above the ground online from a sensor LOG (Rajamani section V).
 
+    LOG is our CSV/Parquet, or with --signals an MDF4/MDF3 file, a CAN trace (with --dbc) or a
+    ROS 2 bag (docs/logs.md).
     Only informative samples update it: |a_y| above --min-ay and below 6 m/s^2 (no tire
     saturation, no lift-off), |roll| above 0.5 deg, |roll rate| below 20 deg/s, the roll
     acceleration below 2 rad/s^2 and every suspension within 70 % of its travel; the log
@@ -154,27 +197,33 @@ def estimate_cg_cmd(
     with dwell that lifts wheels) carries well under a second of such samples: the estimate
     stays near the prior and its sigma says so.
     The roll axis is the vehicle geometry's (on the ground for the full car); the roll comes
-    from the four suspension-deflection sensors (the tires' share added).
+    from the four suspension-deflection sensors (the tires' share added), or on a car without
+    them from the IMU and the wheel speed (--roll-source).
 
     The mass comes first, from the drive and brake torques against the wheel-speed
     acceleration driving straight (columns drive_torque, brake_torque; |dv/dt| > 0.5 m/s^2):
-    a few seconds of accelerating and braking pin it within a few per cent. Without them
-    the mass is the vehicle file's, and a payload reads as a raised CG.
+    a few seconds of accelerating and braking pin it within a few per cent.
 
     The same braking and accelerating gives a second CG height, from the pitch: the springs'
     front-rear load transfer against the wheel-speed acceleration (|dv/dt| in 1-6 m/s^2,
-    |a_y| below 2 m/s^2). It does not depend on the roll stiffness, which the anti-roll bars
-    set and the roll estimate is told: where the two disagree, the vehicle file's roll
-    stiffness is the suspect (docs/estimation.md).
+    |a_y| below 2 m/s^2; it needs the suspension sensors). It does not depend on the roll
+    stiffness, which the anti-roll bars set and the roll estimate is told.
+
+    The roll regression reads h m / k, the CG height times the mass over the roll stiffness:
+    cg_height and cg_height_sigma are it combined with the pitch's, the mass's and the priors
+    of all three (rollover.monitor.cg_height.combine_log), so what the log does not show (the
+    mass without a speed change, the stiffness without the pitch) stays in the sigma;
+    cg_height_regression is the roll regression's own reading at the estimated mass.
     """
     import numpy as np
+    import pandas as pd
 
     from ..estimation.cg_height import RlsSettings
     from ..estimation.mass import estimate_mass
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
-    from ..estimation.runner import cg_height_summary, estimate_cg_height
+    from ..estimation.runner import cg_height_summary, estimate_cg_height, resolve_roll_source
     from ..io import write_table
-    from ..logs import parse_pairs, read_log
+    from ..monitor.cg_height import LOG_CG_PRIORS, combine_log
     from ..vehicle import load_vehicle
 
     try:
@@ -186,11 +235,17 @@ def estimate_cg_cmd(
             prior=vehicle.body.cg_height if prior is None else prior,
             prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
         )
-        data = read_log(log, parse_pairs(mapping, "--map"), parse_pairs(units, "--unit"))
+        data = pd.concat(list(open_any(log, signals, dbc, mapping, units)), ignore_index=True)
+        source = resolve_roll_source(data.columns, roll_source)
         pitch_missing = ""
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
             mass = estimate_mass(data, vehicle)
             bank_rad = None if bank is None else math.radians(bank)
+            pitch = None
+            try:
+                pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
+            except PitchEstimateError as exc:  # no suspension channels: no pitch estimate, said below
+                pitch_missing = str(exc)
             if method == "joint-ekf":
                 from ..estimation.joint import estimate_cg_height_joint
 
@@ -206,19 +261,42 @@ def estimate_cg_cmd(
                     mass_sigma=float(mass["mass_sigma"].iloc[-1]),
                 )
                 mass = mass.assign(mass=est["mass"].to_numpy(), mass_sigma=est["mass_sigma"].to_numpy())
+                est["cg_height_regression"] = est["cg_height"].to_numpy()
+                est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
             else:
-                est = estimate_cg_height(data, vehicle, settings, bank=bank_rad, mass=mass["mass"].to_numpy())
+                est = estimate_cg_height(
+                    data, vehicle, settings, roll_source=source, bank=bank_rad, mass=mass["mass"].to_numpy()
+                )
+                est["cg_height_regression"] = est["cg_height"].to_numpy()
+                est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
+                # the regression reads h m / k: combined with the pitch, the mass and the priors
+                rms = est.attrs["roll_rms"]
+                post = combine_log(
+                    vehicle,
+                    est["cg_height"].to_numpy(),
+                    est["cg_height_sigma"].to_numpy(),
+                    np.cumsum(est["excited"].to_numpy()) > 0,
+                    mass["mass"].to_numpy(),
+                    mass["mass_sigma"].to_numpy(),
+                    np.cumsum(mass["mass_excited"].to_numpy()),
+                    pitch=None if pitch is None else pitch.at_file_mass_series,
+                    pitch_sigma=None if pitch is None else pitch.sigma_series,
+                    roll_std=est.attrs["roll_offset_sigma"] / rms if rms > 0 else 0.0,
+                    axis=float(est["roll_axis_height"].iloc[-1]),
+                )
+                est["cg_height"] = post["cg_height"]
+                est["cg_height_sigma"] = post["cg_height_sigma"]
+                est["ssf"] = vehicle.track / (2.0 * post["cg_height"])
+                est.attrs["mass_factor"] = float(post["mass_factor"][-1])
+                est.attrs["roll_stiffness_factor"] = float(post["roll_stiffness_factor"][-1])
             est["mass"] = mass["mass"].to_numpy()
             est["mass_sigma"] = mass["mass_sigma"].to_numpy()
-            try:
-                pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
-            except PitchEstimateError as exc:  # no suspension channels: no pitch estimate, said below
-                pitch, pitch_missing = None, str(exc)
             est.attrs["mass_informative_s"] = float(
                 np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[
                     mass["mass_excited"].to_numpy()
                 ].sum()
             )
+            est.attrs["mass_updates"] = int(mass["mass_excited"].sum())
         columns = [
             "t",
             "cg_height",
@@ -229,13 +307,24 @@ def estimate_cg_cmd(
             "valid",
             "mass",
             "mass_sigma",
+            "cg_height_regression",
+            "cg_height_regression_sigma",
         ]
         write_table(est[columns], out)
     except user_errors() as exc:
         fail(exc)
     pitch_found = pitch is not None and pitch.updates >= 2 and math.isfinite(pitch.sigma)
+    mass_observed = est.attrs["mass_updates"] >= LOG_CG_PRIORS.mass_min_updates
     summary = {
         **cg_height_summary(est, vehicle),
+        "regression_cg_height_m": float(est["cg_height_regression"].iloc[-1]),
+        "regression_cg_height_sigma_m": float(est["cg_height_regression_sigma"].iloc[-1]),
+        "roll_source": est.attrs.get("roll_source", "joint-ekf"),
+        "roll_source_detail": est.attrs.get("roll_source_detail", ""),
+        "mass_observed": bool(mass_observed),
+        "roll_stiffness_observed": bool(pitch_found),
+        "mass_factor": est.attrs.get("mass_factor"),
+        "roll_stiffness_factor": est.attrs.get("roll_stiffness_factor"),
         "final_mass_kg": float(est["mass"].iloc[-1]),
         "final_mass_sigma_kg": float(est["mass_sigma"].iloc[-1]),
         "mass_informative_s": est.attrs["mass_informative_s"],
@@ -257,17 +346,37 @@ def estimate_cg_cmd(
             "close to the prior (a steady turn at 0.15-0.6 g for 5 s or more pins it down)",
             highlight=False,
         )
+    if not mass_observed:
+        err_console.print(
+            "note: no mass from the log (it needs drive_torque, brake_torque and a speed change driving "
+            "straight): the CG height's sigma carries the mass prior's "
+            f"+-{100 * LOG_CG_PRIORS.mass_std:.0f} % (a payload reads as a raised CG)",
+            highlight=False,
+        )
+    if not pitch_found:
+        err_console.print(
+            "note: no CG height from pitch (it needs the four suspension deflections and braking or "
+            "accelerating): the CG height's sigma carries the roll stiffness prior's "
+            f"+-{100 * LOG_CG_PRIORS.roll_stiffness_std:.1f} %",
+            highlight=False,
+        )
     if as_json:
         echo_json(summary)
         return
     console().print(
         f"CG height {summary['final_cg_height_m']:.3f} +- {summary['final_cg_height_sigma_m']:.3f} m above "
         f"the ground (SSF {summary['static_stability_factor']:.2f}; "
-        f"roll axis from the {summary['roll_axis_source']}) "
+        f"roll axis from the {summary['roll_axis_source']}; roll from the {summary['roll_source']}: "
+        f"{summary['roll_source_detail'] or 'the joint filter'}) "
         f"after {summary['updates']} updates, informative {summary['informative_s']:.1f} s (vehicle file: "
         f"{summary['vehicle_cg_height_m']:.3f} m); mass {summary['final_mass_kg']:.0f} +- "
         f"{summary['final_mass_sigma_kg']:.0f} kg, informative {summary['mass_informative_s']:.1f} s "
         f"(vehicle file: {summary['vehicle_mass_kg']:.0f} kg) -> {out}",
+        highlight=False,
+    )
+    console().print(
+        f"roll regression (h m / k at the estimated mass) {summary['regression_cg_height_m']:.3f}"
+        f" +- {summary['regression_cg_height_sigma_m']:.3f} m",
         highlight=False,
     )
     if pitch is None:

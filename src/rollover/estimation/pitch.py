@@ -398,6 +398,9 @@ class PitchCgHeightResult:
         Samples that updated the fit.
     informative_s : float
         Time those samples cover [s].
+    at_file_mass_series, sigma_series : numpy.ndarray or None
+        The regression's output m h / m_file [m] and its sigma [m] after each sample of the log
+        (NaN and inf before the fit has its updates), for a combination sample by sample.
     """
 
     cg_height: float
@@ -405,6 +408,8 @@ class PitchCgHeightResult:
     at_file_mass: float
     updates: int
     informative_s: float
+    at_file_mass_series: np.ndarray | None = None
+    sigma_series: np.ndarray | None = None
 
 
 def estimate_pitch_cg_height(
@@ -453,10 +458,17 @@ def estimate_pitch_cg_height(
     d = log[needed[2:]].to_numpy(dtype=float)
     dt = np.diff(t, prepend=t[0] if len(t) else 0.0)
     informative = 0.0
+    series = np.full(len(t), np.nan)
+    sigmas = np.full(len(t), np.inf)
     for k in range(len(t)):
         if est.step(float(t[k]), float(vx[k]), d[k], float(ay[k])):
             informative += float(dt[k])
+            series[k], sigmas[k] = est.estimate
+        elif k:
+            series[k], sigmas[k] = series[k - 1], sigmas[k - 1]  # no update: the estimate holds
     h_file, sigma = est.estimate
     mu = 1.0 if mass is None else mass / geometry.mass
     scale = mu ** (1.0 - geometry.load_exponent)
-    return PitchCgHeightResult(h_file / scale, sigma / scale, h_file, est.updates, informative)
+    return PitchCgHeightResult(
+        h_file / scale, sigma / scale, h_file, est.updates, informative, series, sigmas
+    )

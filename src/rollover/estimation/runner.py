@@ -282,6 +282,153 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 1.0, tilt_lag: float = 0
     return out
 
 
+SUSPENSION_COLUMNS = ("meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl")
+ROLL_SOURCES = ("auto", "suspension", "observer")
+
+# The observer roll's offsets: the IMU's lateral accelerometer and yaw-rate gyro read a bias (up
+# to 0.1 m/s^2 and 1 deg/s in rollover.sensors' defaults: 0.6 deg and, at 60 km/h, 1.7 deg of
+# tilt, 15-50 % of a 3.5 deg cornering roll), taken out over the log's straight driving
+STRAIGHT_MAX_HANDWHEEL = 3.0 * math.pi / 180.0  # rad: wheel near centre
+STRAIGHT_MAX_AY = 0.6  # m/s^2: the accelerometer's bias bound plus its noise, no cornering
+STRAIGHT_MAX_YAW_RATE = 2.0 * math.pi / 180.0  # rad/s: twice the gyro's bias bound
+STRAIGHT_MIN_SPEED = 3.0  # m/s: moving (at rest the wheel-speed product is zero anyway)
+STRAIGHT_MIN_S = 0.5  # s of straight driving before the offsets are taken from it (50 samples)
+# what is left of the tilt's offset after that calibration: the biases' random walk since (the
+# sensors' default densities, rollover.sensors.DEFAULT_SENSORS: 0.002 m/s^2 and 0.02 deg/s per
+# sqrt(s); over a 14 s log at 60 km/h 0.1 deg of tilt RMS) and a straight road's crown or bank
+STRAIGHT_ROAD_BANK = 0.1 * math.pi / 180.0  # rad: the straight stretch's own bank, unknown
+# without straight driving: the sensors' bias bounds (0.1 m/s^2, 1 deg/s at the log's mean speed)
+ACCEL_BIAS_BOUND = 0.1  # m/s^2
+YAW_RATE_BIAS_BOUND = 1.0 * math.pi / 180.0  # rad/s
+# the log's own tilt channel (meas_tilt, an IMU's roll output): its offset, that of the
+# accelerometer it is computed from (0.1 m/s^2 over g)
+TILT_CHANNEL_BIAS = 0.6 * math.pi / 180.0
+
+
+def _calibrated_offset_sigma(duration: float, speed: float) -> float:
+    """The tilt offset's standard deviation after the straight-driving calibration [rad]: the
+    accelerometer's and the yaw gyro's bias walk over the log (RMS over its span, sqrt(T / 2))
+    and the straight road's bank."""
+    from ..sensors import DEFAULT_SENSORS
+
+    walk = math.sqrt(max(duration, 0.0) / 2.0)
+    accel = DEFAULT_SENSORS["ay"].bias_walk * walk
+    gyro = DEFAULT_SENSORS["yaw_rate"].bias_walk * walk * speed
+    return math.hypot(math.hypot(accel, gyro) / GRAVITY, STRAIGHT_ROAD_BANK)
+
+
+def resolve_roll_source(columns, roll_source: str = "auto") -> str:
+    """The CG regression's roll source for a log: ``suspension`` or ``observer``.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        The log's columns.
+    roll_source : str
+        ``auto`` (the four suspension deflections where the log has them, else the observer),
+        ``suspension`` or ``observer`` (:func:`observer_roll`: the IMU and the wheel speed).
+
+    Returns
+    -------
+    str
+        ``suspension`` or ``observer``.
+
+    Raises
+    ------
+    EstimationError
+        An unknown source, or a log lacking the columns the source needs (named).
+    """
+    cols = set(columns)
+    if roll_source not in ROLL_SOURCES:
+        raise EstimationError(f"roll source must be one of {', '.join(ROLL_SOURCES)}, got {roll_source!r}")
+    has_suspension = set(SUSPENSION_COLUMNS) <= cols
+    if roll_source == "auto":
+        roll_source = "suspension" if has_suspension else "observer"
+    if roll_source == "suspension" and not has_suspension:
+        missing = [c for c in SUSPENSION_COLUMNS if c not in cols]
+        raise EstimationError(
+            f"roll source 'suspension' needs the four meas_susp_* columns; the log lacks {', '.join(missing)}"
+            " (--roll-source observer takes the roll from the IMU and the wheel speed)"
+        )
+    if roll_source == "observer":
+        need = ["meas_roll_rate"] + ([] if "meas_tilt" in cols else ["meas_ay", "meas_vx", "meas_yaw_rate"])
+        missing = [c for c in need if c not in cols]
+        if missing:
+            raise EstimationError(
+                f"roll source 'observer' needs the log's {', '.join(missing)} (the roll-rate gyro and the "
+                "tilt: meas_tilt, or the lateral accelerometer, the wheel speed and the yaw-rate gyro)"
+            )
+    return roll_source
+
+
+def _column(log: pd.DataFrame, name: str) -> np.ndarray:
+    """A log column as floats, NaN where the log lacks it."""
+    return log[name].to_numpy(dtype=float) if name in log.columns else np.full(len(log), np.nan)
+
+
+def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
+    """Roll from the IMU and the wheel speed alone: the kinematic observer, model-free.
+
+    The tilt is built from the lateral accelerometer, the wheel speed and the yaw-rate gyro,
+    asin((a_y - v r) / g), which in a turn is the roll plus the sideslip's rate over g (Rajamani
+    (4)); a log without them takes its ``meas_tilt`` channel. Its offset (the accelerometer's and
+    the gyro's biases, or the tilt channel's) is taken out as its median over the log's straight
+    driving, when there are :data:`STRAIGHT_MIN_S` or more of it. The tilt is then blended with
+    the roll-rate gyro (:func:`tilt_roll`, the gyro's bias estimated). The model-based observers
+    (the monitor's EKF) are not used: their roll is their model's, that of the file's CG height,
+    and the regression would read the file back (a car 10 cm higher read 0.697 m against 0.800 m,
+    docs/estimation.md).
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log with ``meas_roll_rate`` and ``meas_ay``, ``meas_vx``, ``meas_yaw_rate``
+        (or ``meas_tilt``); ``meas_handwheel`` helps find the straight driving.
+
+    Returns
+    -------
+    tuple
+        The roll [rad] per sample, the standard deviation of its offset [rad] (what the
+        calibration leaves, or the sensors' bias bounds without straight driving) and how the
+        tilt was found, for the summary.
+    """
+    t = log["t"].to_numpy(dtype=float)
+    ay, vx, r, hw = (_column(log, c) for c in ("meas_ay", "meas_vx", "meas_yaw_rate", "meas_handwheel"))
+    computed = {"meas_ay", "meas_vx", "meas_yaw_rate"} <= set(log.columns)
+    with np.errstate(invalid="ignore"):
+        straight = (
+            (np.abs(np.nan_to_num(hw)) < STRAIGHT_MAX_HANDWHEEL)
+            & (np.abs(np.nan_to_num(ay)) < STRAIGHT_MAX_AY)
+            & (np.abs(np.nan_to_num(r)) < STRAIGHT_MAX_YAW_RATE)
+            & (np.nan_to_num(vx, nan=STRAIGHT_MIN_SPEED + 1.0) > STRAIGHT_MIN_SPEED)
+        )
+    dt = np.diff(t, prepend=t[0]) if len(t) else t
+    straight_s = float(dt[straight].sum())
+    calibrate = straight_s >= STRAIGHT_MIN_S
+    if computed:
+        if calibrate:
+            ay = ay - float(np.nanmedian(ay[straight]))
+            r = r - float(np.nanmedian(r[straight]))
+        with np.errstate(invalid="ignore"):
+            tilt = np.arcsin(np.clip((ay - vx * r) / GRAVITY, -1.0, 1.0))
+        lag, what = 0.0, "the accelerometer less the wheel speed times the yaw rate"
+        speed = float(np.nanmean(np.abs(vx))) if np.isfinite(vx).any() else 0.0
+        bound = math.asin(min((ACCEL_BIAS_BOUND + speed * YAW_RATE_BIAS_BOUND) / GRAVITY, 1.0))
+    else:
+        tilt = log["meas_tilt"].to_numpy(dtype=float)
+        if calibrate:
+            tilt = tilt - float(np.nanmedian(tilt[straight]))
+        lag, what, bound = 0.3, "the log's tilt channel", TILT_CHANNEL_BIAS
+    if calibrate:
+        speed = float(np.nanmean(np.abs(vx))) if np.isfinite(vx).any() else 0.0
+        bias = _calibrated_offset_sigma(float(t[-1] - t[0]), speed)
+        how = f"{what}, offsets from {straight_s:.1f} s of straight driving"
+    else:
+        bias, how = bound, f"{what}, offsets not calibrated (under {STRAIGHT_MIN_S:g} s of straight driving)"
+    frame = pd.DataFrame({"t": t, "meas_tilt": tilt, "meas_roll_rate": _column(log, "meas_roll_rate")})
+    return tilt_roll(frame, tilt_lag=lag), bias, how
+
+
 def suspension_roll(log: pd.DataFrame, vehicle: Vehicle, gains=None) -> np.ndarray:
     """Body roll from the four suspension-deflection sensors, the tires' share added.
 
@@ -496,7 +643,9 @@ def estimate_cg_height(
         settings the prior is the vehicle file's CG height with a sigma of 10 cm.
     roll_source : str
         Where the roll comes from: ``suspension`` (:func:`suspension_roll`, the default: it
-        holds in transients), ``tilt`` (:func:`tilt_roll`: model-free, but the tilt sensor reads
+        holds in transients), ``observer`` (:func:`observer_roll`: the IMU and the wheel speed,
+        for a car without suspension sensors), ``auto`` (:func:`resolve_roll_source`: the
+        suspension where the log has the four deflections, else the observer), ``tilt`` (:func:`tilt_roll`: model-free, but the tilt sensor reads
         the sideslip's rate and the estimate runs 15-25 % low in a sine with dwell),
         any observer of :func:`estimate` (``kinematic`` ...), or ``truth`` for a log's
         ``roll`` column.
@@ -524,7 +673,10 @@ def estimate_cg_height(
         ``cg_height_above_roll_axis``, ``roll_axis_height``, ``ssf`` (track / (2 cg_height)),
         ``excited`` (the sample updated the estimate), ``valid`` (the estimate lies within
         the physical bounds), ``updating`` (as ``excited``) and the ``forgetting`` factor
-        used. ``attrs["roll_axis_source"]`` is ``"geometry"``.
+        used. ``attrs["roll_axis_source"]`` is ``"geometry"``; ``attrs["roll_source"]`` the roll
+        source taken, ``attrs["roll_source_detail"]`` how, ``attrs["roll_offset_sigma"]`` the
+        standard deviation of the roll's offset [rad] (the observer's, 0 otherwise) and
+        ``attrs["roll_rms"]`` the RMS roll of the updating samples [rad].
     """
     import dataclasses
 
@@ -548,13 +700,18 @@ def estimate_cg_height(
         settings = dataclasses.replace(settings, min_height=max(low - axis, 0.0), max_height=high - axis)
     rls = CgHeightEstimator(params, settings)
     z_all = S.measurement_matrix(log)
-    if roll_source == "truth":
+    roll_offset, roll_how = 0.0, ""
+    if roll_source in ("auto", "observer"):
+        roll_source = resolve_roll_source(log.columns, roll_source)
+    if roll_source == "observer":
+        roll, roll_offset, roll_how = observer_roll(log)
+    elif roll_source == "truth":
         if "roll" not in log.columns:
             raise EstimationError("roll_source 'truth' needs a 'roll' column")
         roll = log["roll"].to_numpy(dtype=float)
     elif roll_source == "suspension":
-        if not {"meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl"} <= set(log.columns):
-            raise EstimationError("roll_source 'suspension' needs the four meas_susp_* columns")
+        resolve_roll_source(log.columns, "suspension")  # refuses a log without the four columns
+        roll_how = "the four suspension deflections"
         roll = suspension_roll(log, vehicle, gains=(gain_front, gain_rear))
     elif roll_source == "tilt":
         if "meas_tilt" not in log.columns:
@@ -619,6 +776,10 @@ def estimate_cg_height(
     )
     out.attrs["roll_axis_source"] = ROLL_AXIS_SOURCE
     out.attrs["rejected"] = rls.rejected
+    out.attrs["roll_source"] = roll_source
+    out.attrs["roll_source_detail"] = roll_how
+    out.attrs["roll_offset_sigma"] = roll_offset
+    out.attrs["roll_rms"] = float(np.sqrt(np.mean(np.square(roll[excited])))) if excited.any() else math.nan
     return out
 
 

@@ -276,6 +276,173 @@ def combine(
     return CgHeightPosterior(axis + h_r, sigma, math.exp(x[1]), math.exp(x[2]))
 
 
+@dataclass(frozen=True)
+class LogCgPriors:
+    """The priors a whole log's CG height is combined with (``rollover estimate-cg``, :func:`combine_log`).
+
+    What a log cannot see stays in the sigma: the roll regression reads h mu / kappa, so without
+    the mass (no torques or no speed change) the mass prior's spread is in the CG height's sigma,
+    and without the pitch (no suspension sensors or no braking) the roll stiffness prior's.
+    The spreads are argued from the design notes' model mismatch (the vehicle file differs from
+    the car in mass, CG height and stiffness) and :class:`rollover.mismatch.MismatchSpec`'s draws.
+
+    Parameters
+    ----------
+    cg_shift_std : float
+        Prior standard deviation of the CG height beyond what a payload explains [m]: the
+        mismatch's further CG shift of +-8 cm uniform is 4.6 cm; 5 cm. The CG height's prior
+        spread is this and the payload's lift, ``payload_height`` times ``mass_std``, together
+        (:attr:`cg_height_std`).
+    mass_std : float
+        Prior relative standard deviation of the mass [-]: a roof load of 0-300 kg uniform about
+        the file's mass has an RMS of 173 kg, 10 % of the 1740 kg sedan (300 kg is 1.7 sigma); the
+        mismatch's +-10 % uniform is 5.8 %. 0.10 (the monitor's ``mass_std`` is 0.06: it is told
+        the torques, and its replays are recorded with it).
+    roll_stiffness_std : float
+        Prior relative standard deviation of the roll stiffness [-]: the mismatch's +-20 % uniform
+        is 11.5 % (the monitor's ``cg_height_estimate.roll_stiffness_std``).
+    payload_height : float
+        Height of a payload above the CG [m] (a roof load, the mismatch's 0.6 m), coupling the
+        mass prior to the CG height's.
+    model_std : float
+        Relative standard deviation of what else moves the roll regression's output (roll
+        inertia, damping, tires, the accelerometer's scale) [-] (the monitor's 3 %).
+    pitch_model_std : float
+        The same for the pitch regression (dampers, the pitch mode, wheel slip) [-] (2 %).
+    mass_min_updates : int
+        Updates of the mass regression before its estimate counts as observed (the monitor's
+        ``mass_min_updates``).
+    """
+
+    cg_shift_std: float = 0.05
+    mass_std: float = 0.10
+    roll_stiffness_std: float = 0.115
+    payload_height: float = 0.6
+    model_std: float = 0.03
+    pitch_model_std: float = 0.02
+    mass_min_updates: int = 50
+
+    def __post_init__(self) -> None:
+        names = (
+            "cg_shift_std",
+            "mass_std",
+            "roll_stiffness_std",
+            "payload_height",
+            "model_std",
+            "pitch_model_std",
+        )
+        for name in names:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise MonitorError(f"LogCgPriors: {name} must be a finite number >= 0, got {v!r}")
+        m = self.mass_min_updates
+        if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+            raise MonitorError(f"LogCgPriors: mass_min_updates must be an integer >= 1, got {m!r}")
+
+    @property
+    def cg_height_std(self) -> float:
+        """The CG height's prior standard deviation [m]: the shift and the payload's lift (7.8 cm by default)."""
+        return math.hypot(self.cg_shift_std, self.payload_height * self.mass_std)
+
+
+LOG_CG_PRIORS = LogCgPriors()  # the defaults of estimate-cg (a settings record once the CLI takes one)
+
+
+def combine_log(
+    vehicle: Vehicle,
+    cg_height: np.ndarray,
+    cg_height_sigma: np.ndarray,
+    updated: np.ndarray,
+    mass: np.ndarray,
+    mass_sigma: np.ndarray,
+    mass_updated: np.ndarray,
+    pitch: np.ndarray | None = None,
+    pitch_sigma: np.ndarray | None = None,
+    roll_std: float = 0.0,
+    priors: LogCgPriors = LOG_CG_PRIORS,
+    axis: float = 0.0,
+) -> dict[str, np.ndarray]:
+    """The CG height, mass and roll stiffness of a log, sample by sample, from its regressions (:func:`combine`).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle file (its CG height and mass are the priors' means).
+    cg_height, cg_height_sigma : numpy.ndarray
+        The roll regression's CG height above the ground [m] and its sigma [m]
+        (:func:`rollover.estimation.runner.estimate_cg_height`), at the mass ``mass``.
+    updated : numpy.ndarray
+        Whether the roll regression has been updated by each sample (bool; before that it
+        carries no information).
+    mass, mass_sigma : numpy.ndarray
+        The mass the roll regression took and the torques' estimate of it [kg]
+        (:func:`rollover.estimation.mass.estimate_mass`).
+    mass_updated : numpy.ndarray
+        Updates of the mass regression so far (int); below ``priors.mass_min_updates`` the mass
+        is unobserved and its prior's spread stays in the sigma.
+    pitch, pitch_sigma : numpy.ndarray, optional
+        The pitch regression's CG height at the file's mass [m] and its sigma [m] per sample
+        (NaN and inf: none yet); None: no pitch (no suspension sensors).
+    roll_std : float
+        Relative standard deviation of the roll the regression was fed [-] (its offset over
+        the updating samples' RMS roll: the IMU observer's; 0 for the suspension sensors).
+    priors : LogCgPriors
+        The priors' spreads.
+    axis : float
+        Roll-axis height above the ground [m].
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``cg_height`` [m], ``cg_height_sigma`` [m], ``mass_factor`` and ``roll_stiffness_factor``
+        (over the file's, the posterior means) per sample.
+    """
+    n = len(cg_height)
+    m0, h0 = vehicle.body.mass, vehicle.body.cg_height
+    beta = _pitch_geometry(vehicle).load_exponent if pitch is not None else 0.5
+    model_std = math.hypot(priors.model_std, roll_std if math.isfinite(roll_std) else 0.0)
+    out = {k: np.empty(n) for k in ("cg_height", "cg_height_sigma", "mass_factor", "roll_stiffness_factor")}
+    last_key, last = None, None
+    for k in range(n):
+        mu_used = float(mass[k]) / m0
+        seen, seen_sigma = math.nan, math.inf
+        if updated[k] and float(cg_height[k]) > axis:
+            # the regression at the mass it took reads m h / (m_used kappa): at the file's mass, h mu / kappa
+            seen = axis + (float(cg_height[k]) - axis) * mu_used
+            seen_sigma = float(cg_height_sigma[k]) * mu_used
+        mf, mf_std = math.nan, math.inf
+        if mass_updated[k] >= priors.mass_min_updates:
+            mf, mf_std = mu_used, float(mass_sigma[k]) / m0
+        p, ps = math.nan, math.inf
+        if pitch is not None and pitch_sigma is not None and math.isfinite(pitch[k]) and pitch[k] > 0:
+            p, ps = float(pitch[k]), float(pitch_sigma[k])
+        key = (seen, seen_sigma, mf, mf_std, p, ps)
+        if key != last_key:  # most samples update nothing: the posterior holds
+            last_key = key
+            last = combine(
+                seen if math.isfinite(seen) else h0,
+                seen_sigma,
+                h0,
+                priors.cg_height_std,
+                priors.mass_std,
+                priors.roll_stiffness_std,
+                priors.payload_height,
+                model_std,
+                axis,
+                pitch=p,
+                pitch_sigma=ps,
+                pitch_exponent=beta,
+                pitch_model_std=priors.pitch_model_std,
+                mass_factor=mf,
+                mass_factor_std=mf_std,
+            )
+        out["cg_height"][k] = last.cg_height
+        out["cg_height_sigma"][k] = last.sigma
+        out["mass_factor"][k] = last.mass_factor
+        out["roll_stiffness_factor"][k] = last.roll_stiffness_factor
+    return out
+
+
 @lru_cache(maxsize=16)
 def _pitch_geometry(vehicle: Vehicle) -> PitchGeometry:
     return PitchGeometry.from_vehicle(vehicle)
