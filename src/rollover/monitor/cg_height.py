@@ -341,7 +341,7 @@ class LogCgPriors:
 
     @property
     def cg_height_std(self) -> float:
-        """The CG height's prior standard deviation [m]: the shift and the payload's lift (7.8 cm by default)."""
+        """The CG height's prior standard deviation [m]: the shift and the payload's lift (7.8 cm)."""
         return math.hypot(self.cg_shift_std, self.payload_height * self.mass_std)
 
 
@@ -362,7 +362,9 @@ def combine_log(
     priors: LogCgPriors = LOG_CG_PRIORS,
     axis: float = 0.0,
 ) -> dict[str, np.ndarray]:
-    """The CG height, mass and roll stiffness of a log, sample by sample, from its regressions (:func:`combine`).
+    """The CG height, mass and roll stiffness of a log, sample by sample, from its regressions.
+
+    Each sample's regressions so far go through :func:`combine` with the priors.
 
     Parameters
     ----------
