@@ -221,9 +221,9 @@ def estimate_cg_cmd(
     from ..estimation.cg_height import RlsSettings
     from ..estimation.mass import estimate_mass
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
-    from ..estimation.runner import cg_height_summary, estimate_cg_height, resolve_roll_source
+    from ..estimation.runner import cg_height_summary, resolve_roll_source
     from ..io import write_table
-    from ..monitor.cg_height import LOG_CG_PRIORS, combine_log
+    from ..monitor.cg_height import LOG_CG_PRIORS, estimate_log_cg
     from ..vehicle import load_vehicle
 
     try:
@@ -236,19 +236,19 @@ def estimate_cg_cmd(
             prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
         )
         data = pd.concat(list(open_any(log, signals, dbc, mapping, units)), ignore_index=True)
-        source = resolve_roll_source(data.columns, roll_source)
         pitch_missing = ""
         with err_console.status("estimating the CG height (the first run compiles the observers)"):
-            mass = estimate_mass(data, vehicle)
             bank_rad = None if bank is None else math.radians(bank)
-            pitch = None
-            try:
-                pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
-            except PitchEstimateError as exc:  # no suspension channels: no pitch estimate, said below
-                pitch_missing = str(exc)
             if method == "joint-ekf":
                 from ..estimation.joint import estimate_cg_height_joint
 
+                resolve_roll_source(data.columns, roll_source)  # a bad --roll-source is refused alike
+                mass = estimate_mass(data, vehicle)
+                pitch = None
+                try:
+                    pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
+                except PitchEstimateError as exc:  # no suspension channels: no pitch estimate
+                    pitch_missing = str(exc)
                 # the joint filter takes the mass estimate's final value as its mass prior
                 prior_vehicle = vehicle
                 if prior is not None:
@@ -264,31 +264,10 @@ def estimate_cg_cmd(
                 est["cg_height_regression"] = est["cg_height"].to_numpy()
                 est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
             else:
-                est = estimate_cg_height(
-                    data, vehicle, settings, roll_source=source, bank=bank_rad, mass=mass["mass"].to_numpy()
-                )
-                est["cg_height_regression"] = est["cg_height"].to_numpy()
-                est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
                 # the regression reads h m / k: combined with the pitch, the mass and the priors
-                rms = est.attrs["roll_rms"]
-                post = combine_log(
-                    vehicle,
-                    est["cg_height"].to_numpy(),
-                    est["cg_height_sigma"].to_numpy(),
-                    np.cumsum(est["excited"].to_numpy()) > 0,
-                    mass["mass"].to_numpy(),
-                    mass["mass_sigma"].to_numpy(),
-                    np.cumsum(mass["mass_excited"].to_numpy()),
-                    pitch=None if pitch is None else pitch.at_file_mass_series,
-                    pitch_sigma=None if pitch is None else pitch.sigma_series,
-                    roll_std=est.attrs["roll_offset_sigma"] / rms if rms > 0 else 0.0,
-                    axis=float(est["roll_axis_height"].iloc[-1]),
-                )
-                est["cg_height"] = post["cg_height"]
-                est["cg_height_sigma"] = post["cg_height_sigma"]
-                est["ssf"] = vehicle.track / (2.0 * post["cg_height"])
-                est.attrs["mass_factor"] = float(post["mass_factor"][-1])
-                est.attrs["roll_stiffness_factor"] = float(post["roll_stiffness_factor"][-1])
+                est = estimate_log_cg(data, vehicle, settings, roll_source=roll_source, bank=bank_rad)
+                mass = est[["mass", "mass_sigma", "mass_excited"]]
+                pitch, pitch_missing = est.attrs["pitch"], est.attrs["pitch_missing"]
             est["mass"] = mass["mass"].to_numpy()
             est["mass_sigma"] = mass["mass_sigma"].to_numpy()
             est.attrs["mass_informative_s"] = float(

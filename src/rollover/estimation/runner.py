@@ -646,7 +646,8 @@ def estimate_cg_height(
         holds in transients), ``observer`` (:func:`observer_roll`: the IMU and the wheel speed,
         for a car without suspension sensors), ``auto`` (:func:`resolve_roll_source`: the
         suspension where the log has the four deflections, else the observer), ``tilt``
-        (:func:`tilt_roll` on the log's ``meas_tilt``: model-free, but the tilt sensor reads the sideslip's rate and the estimate runs 15-25 % low in a sine with dwell),
+        (:func:`tilt_roll` on the log's ``meas_tilt``: model-free, but the tilt sensor reads the
+        sideslip's rate and the estimate runs 15-25 % low in a sine with dwell),
         any observer of :func:`estimate` (``kinematic`` ...), or ``truth`` for a log's
         ``roll`` column.
     bank : float, optional

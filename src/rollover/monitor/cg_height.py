@@ -445,6 +445,102 @@ def combine_log(
     return out
 
 
+def estimate_log_cg(
+    log,
+    vehicle: Vehicle,
+    settings: RlsSettings | None = None,
+    roll_source: str = "auto",
+    bank: float | None = None,
+    priors: LogCgPriors = LOG_CG_PRIORS,
+):
+    """The CG height and mass of a whole log (``rollover estimate-cg``): three regressions, combined.
+
+    The mass from the drive and brake torques (:func:`rollover.estimation.mass.estimate_mass`),
+    the roll regression at that mass (:func:`rollover.estimation.runner.estimate_cg_height`, the
+    roll from ``roll_source``), the pitch regression where the log has the suspension
+    deflections (:func:`rollover.estimation.pitch.estimate_pitch_cg_height`), combined sample by
+    sample with the priors (:func:`combine_log`). The mass is taken as the log estimates it so far:
+    a log that drives straight (accelerating, braking) before it corners gives the roll regression
+    its mass.
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log.
+    vehicle : Vehicle
+        The vehicle file.
+    settings : RlsSettings, optional
+        The roll regression's settings (default: the file's CG height, +-10 cm).
+    roll_source : str
+        ``auto``, ``suspension`` or ``observer`` (:func:`rollover.estimation.runner.resolve_roll_source`).
+    bank : float, optional
+        Known road bank [rad].
+    priors : LogCgPriors
+        The priors' spreads.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :func:`rollover.estimation.runner.estimate_cg_height`'s columns with ``cg_height``,
+        ``cg_height_sigma`` and ``ssf`` the combination's, ``cg_height_regression`` and
+        ``cg_height_regression_sigma`` the roll regression's own, ``mass``, ``mass_sigma`` and
+        ``mass_excited`` the torques'. ``attrs`` add ``mass_factor`` and
+        ``roll_stiffness_factor`` (the posterior's, over the file's), ``mass_updates``,
+        ``mass_observed``, ``pitch`` (the :class:`rollover.estimation.pitch.PitchCgHeightResult`
+        or None) and ``pitch_missing`` (why none).
+    """
+    from ..estimation.mass import estimate_mass
+    from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
+    from ..estimation.runner import estimate_cg_height, resolve_roll_source
+
+    source = resolve_roll_source(log.columns, roll_source)
+    mass = estimate_mass(log, vehicle)
+    pitch, pitch_missing = None, ""
+    try:
+        pitch = estimate_pitch_cg_height(log, vehicle, mass=float(mass["mass"].iloc[-1]))
+    except PitchEstimateError as exc:  # no suspension channels: no pitch, the stiffness stays unknown
+        pitch_missing = str(exc)
+    est = estimate_cg_height(
+        log, vehicle, settings, roll_source=source, bank=bank, mass=mass["mass"].to_numpy()
+    )
+    est["cg_height_regression"] = est["cg_height"].to_numpy()
+    est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
+    rms = est.attrs["roll_rms"]
+    mass_updates = np.cumsum(mass["mass_excited"].to_numpy())
+    post = combine_log(
+        vehicle,
+        est["cg_height"].to_numpy(),
+        est["cg_height_sigma"].to_numpy(),
+        np.cumsum(est["excited"].to_numpy()) > 0,
+        mass["mass"].to_numpy(),
+        mass["mass_sigma"].to_numpy(),
+        mass_updates,
+        pitch=None if pitch is None else pitch.at_file_mass_series,
+        pitch_sigma=None if pitch is None else pitch.sigma_series,
+        roll_std=est.attrs["roll_offset_sigma"] / rms if rms > 0 else 0.0,
+        priors=priors,
+        axis=float(est["roll_axis_height"].iloc[-1]),
+    )
+    low, high = cg_height_bounds(vehicle)
+    est["cg_height"] = post["cg_height"]
+    est["cg_height_sigma"] = post["cg_height_sigma"]
+    est["cg_height_above_roll_axis"] = post["cg_height"] - est["roll_axis_height"].to_numpy()
+    est["ssf"] = vehicle.track / (2.0 * post["cg_height"])
+    est["valid"] = (post["cg_height"] >= low) & (post["cg_height"] <= high)
+    est["mass"] = mass["mass"].to_numpy()
+    est["mass_sigma"] = mass["mass_sigma"].to_numpy()
+    est["mass_excited"] = mass["mass_excited"].to_numpy()
+    est.attrs.update(
+        mass_factor=float(post["mass_factor"][-1]),
+        roll_stiffness_factor=float(post["roll_stiffness_factor"][-1]),
+        mass_updates=int(mass_updates[-1]) if len(mass_updates) else 0,
+        mass_observed=bool(len(mass_updates) and mass_updates[-1] >= priors.mass_min_updates),
+        pitch=pitch,
+        pitch_missing=pitch_missing,
+    )
+    return est
+
+
 @lru_cache(maxsize=16)
 def _pitch_geometry(vehicle: Vehicle) -> PitchGeometry:
     return PitchGeometry.from_vehicle(vehicle)
