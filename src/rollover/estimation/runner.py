@@ -296,6 +296,7 @@ STRAIGHT_MIN_S = 0.5  # s of straight driving before the offsets are taken from 
 # what is left of the tilt's offset after that calibration: the biases' random walk since (the
 # sensors' default densities, rollover.sensors.DEFAULT_SENSORS: 0.002 m/s^2 and 0.02 deg/s per
 # sqrt(s); over a 14 s log at 60 km/h 0.1 deg of tilt RMS) and a straight road's crown or bank
+OBSERVER_MAX_GAP = 0.5  # s: a longer gap between samples restarts the observer (MassSettings.max_gap)
 STRAIGHT_ROAD_BANK = 0.1 * math.pi / 180.0  # rad: the straight stretch's own bank, unknown
 # without straight driving: the sensors' bias bounds (0.1 m/s^2, 1 deg/s at the log's mean speed)
 ACCEL_BIAS_BOUND = 0.1  # m/s^2
@@ -426,7 +427,13 @@ def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
     else:
         bias, how = bound, f"{what}, offsets not calibrated (under {STRAIGHT_MIN_S:g} s of straight driving)"
     frame = pd.DataFrame({"t": t, "meas_tilt": tilt, "meas_roll_rate": _column(log, "meas_roll_rate")})
-    return tilt_roll(frame, tilt_lag=lag), bias, how
+    # a gap in the log (a stop, a new trip) restarts the blend: integrating the gyro over it
+    # would throw the roll and the gyro-bias estimate off for seconds
+    edges = [0, *(np.flatnonzero(np.diff(t) > OBSERVER_MAX_GAP) + 1), len(t)]
+    roll = np.concatenate(
+        [tilt_roll(frame.iloc[a:b].reset_index(drop=True), tilt_lag=lag) for a, b in zip(edges, edges[1:])]
+    )
+    return roll, bias, how
 
 
 def suspension_roll(log: pd.DataFrame, vehicle: Vehicle, gains=None) -> np.ndarray:
