@@ -42,6 +42,8 @@ COLUMNS = [
     "valid",
     "mass",
     "mass_sigma",
+    "cg_height_regression",
+    "cg_height_regression_sigma",
 ]
 
 
