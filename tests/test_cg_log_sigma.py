@@ -43,7 +43,9 @@ def thesis():
 
 def _turn(truth, seed: int = 3) -> pd.DataFrame:
     """A steady turn (40 deg of handwheel, 60 km/h, 14 s, about 4 m/s^2) at a held speed."""
-    return with_measurements(simulate(truth, M.constant_steer(40 * DEG, duration=14), 60 * KMH).table, seed=seed)
+    return with_measurements(
+        simulate(truth, M.constant_steer(40 * DEG, duration=14), 60 * KMH).table, seed=seed
+    )
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +144,9 @@ def test_cli_roll_source_option(tmp_path, raised_turn):
     log.drop(columns=PRODUCTION_DROPS).to_csv(prod, index=False)
     runner = CliRunner()
     out = str(tmp_path / "cg.csv")
-    res = runner.invoke(main, ["estimate-cg", str(prod), "--vehicle", "thesis", "--out", out, "--roll-source", "x"])
+    res = runner.invoke(
+        main, ["estimate-cg", str(prod), "--vehicle", "thesis", "--out", out, "--roll-source", "x"]
+    )
     assert res.exit_code == 2 and "'--roll-source'" in res.output
     res = runner.invoke(
         main, ["estimate-cg", str(prod), "--vehicle", "thesis", "--out", out, "--roll-source", "suspension"]
@@ -189,14 +193,28 @@ def test_estimate_cg_reads_mdf_and_can_through_a_signal_map(tmp_path, short_driv
     ours = _json_cg(["estimate-cg", str(csv), "--vehicle", "thesis", "--out", out])
     mdf = write_mdf(drive, tmp_path / "drive.mf4")
     from_mdf = _json_cg(
-        ["estimate-cg", str(mdf), "--signals", str(mdf_signal_map(tmp_path / "mdf.toml")), "--vehicle", "thesis"]
+        [
+            "estimate-cg",
+            str(mdf),
+            "--signals",
+            str(mdf_signal_map(tmp_path / "mdf.toml")),
+            "--vehicle",
+            "thesis",
+        ]
         + ["--out", out]
     )
     dbc = tmp_path / "car.dbc"
     dbc.write_text(dbc_text())
     trace = write_can(drive, tmp_path / "drive.asc")
     from_can = _json_cg(
-        ["estimate-cg", str(trace), "--signals", str(can_signal_map(tmp_path / "can.toml")), "--dbc", str(dbc)]
+        [
+            "estimate-cg",
+            str(trace),
+            "--signals",
+            str(can_signal_map(tmp_path / "can.toml")),
+            "--dbc",
+            str(dbc),
+        ]
         + ["--vehicle", "thesis", "--out", out]
     )
     for got in (from_mdf, from_can):
@@ -204,9 +222,34 @@ def test_estimate_cg_reads_mdf_and_can_through_a_signal_map(tmp_path, short_driv
         # the same drive through another logger: the same estimate within its resampling
         assert got["final_cg_height_m"] == pytest.approx(ours["final_cg_height_m"], abs=0.01)
         assert got["regression_cg_height_m"] == pytest.approx(ours["regression_cg_height_m"], rel=0.02)
-    res = CliRunner().invoke(main, ["estimate-cg", str(csv), "--vehicle", "thesis", "--out", out, "--map", "x=y", "--signals", str(mdf_signal_map(tmp_path / "m2.toml"))])
+    res = CliRunner().invoke(
+        main,
+        [
+            "estimate-cg",
+            str(csv),
+            "--vehicle",
+            "thesis",
+            "--out",
+            out,
+            "--map",
+            "x=y",
+            "--signals",
+            str(mdf_signal_map(tmp_path / "m2.toml")),
+        ],
+    )
     assert res.exit_code == 1 and "--signals" in res.output
-    est = _json_cg(["estimate", str(mdf), "--signals", str(mdf_signal_map(tmp_path / "m3.toml")), "--observer", "dynamic", "--out", str(tmp_path / "e.csv")])
+    est = _json_cg(
+        [
+            "estimate",
+            str(mdf),
+            "--signals",
+            str(mdf_signal_map(tmp_path / "m3.toml")),
+            "--observer",
+            "dynamic",
+            "--out",
+            str(tmp_path / "e.csv"),
+        ]
+    )
     assert est["samples"] > 700
 
 
@@ -229,7 +272,9 @@ def test_the_monitors_combination_keeps_its_figures_and_covers_the_roof_load(the
 
     s = MonitorSettings()
     c = s.cg_height_estimate
-    post = combine(0.85, 0.018, 0.70, s.cg_height_std, s.mass_std, c.roll_stiffness_std, c.payload_height, c.model_std)
+    post = combine(
+        0.85, 0.018, 0.70, s.cg_height_std, s.mass_std, c.roll_stiffness_std, c.payload_height, c.model_std
+    )
     assert abs(post.cg_height - 0.775) < 3 * post.sigma
     # the log priors' CG spread is the shift's and the payload's lift together
     assert LOG_CG_PRIORS.cg_height_std == pytest.approx(math.hypot(0.05, 0.6 * 0.10))

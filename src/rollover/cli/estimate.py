@@ -316,7 +316,13 @@ def estimate_cg_cmd(
     if not summary["informative"]:
         err_console.print(
             "warning: the log was never informative enough (no sample with |a_y| in "
-            f"{min_ay:g}-6 m/s^2, |roll| > 0.5 deg and a bounded roll rate); the CG height is the prior",
+            f"{min_ay:g}-6 m/s^2, |roll| > 0.5 deg and a bounded roll rate"
+            + (
+                "; with the roll from the observer, the yaw rate steady for 1 s"
+                if est.attrs.get("roll_source") == "observer"
+                else ""
+            )
+            + "); the CG height is the prior",
             highlight=False,
         )
     elif summary["informative_s"] < 2.0:

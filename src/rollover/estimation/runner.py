@@ -362,6 +362,50 @@ def resolve_roll_source(columns, roll_source: str = "auto") -> str:
     return roll_source
 
 
+# the observer's roll holds in quasi-steady cornering only: the tilt reads the roll plus the
+# sideslip's rate over g, which in a lane change at 0.5 Hz is as large as the roll (2 deg RMS of
+# error on a 2.8 deg roll, whatever the instantaneous gate); the yaw rate steady for a second
+# (its filtered derivative below 0.1 rad/s^2) passes 86 % of a steady turn's samples and none of a
+# lane change's (tools/cg_coverage.py --maneuver lane-change)
+OBSERVER_MAX_YAW_ACCELERATION = 0.1  # rad/s^2
+OBSERVER_STEADY_S = 1.0  # s the yaw rate must have been steady
+OBSERVER_YAW_FILTER_S = 0.1  # s: time constant of the yaw rate's low-pass before the derivative
+
+
+def quasi_steady(log: pd.DataFrame) -> np.ndarray:
+    """Whether each sample ends a second of steady yaw rate (the observer roll's gate).
+
+    Parameters
+    ----------
+    log : pandas.DataFrame
+        Normalised log with ``t`` and ``meas_yaw_rate``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean per sample: the low-passed yaw rate's derivative has stayed below
+        :data:`OBSERVER_MAX_YAW_ACCELERATION` for :data:`OBSERVER_STEADY_S` (a missing reading
+        or a gap restarts the count).
+    """
+    t = log["t"].to_numpy(dtype=float)
+    r = _column(log, "meas_yaw_rate")
+    out = np.zeros(len(t), dtype=bool)
+    filtered, previous, held = math.nan, math.nan, 0.0
+    for k in range(len(t)):
+        dt = t[k] - t[k - 1] if k else math.nan
+        if not (math.isfinite(r[k]) and math.isfinite(filtered) and dt <= OBSERVER_MAX_GAP):
+            filtered, previous, held = r[k], math.nan, 0.0  # a (re)start
+            continue
+        filtered += (r[k] - filtered) * (1.0 - math.exp(-dt / OBSERVER_YAW_FILTER_S))
+        if math.isfinite(previous) and abs(filtered - previous) / dt < OBSERVER_MAX_YAW_ACCELERATION:
+            held += dt
+        else:
+            held = 0.0
+        previous = filtered
+        out[k] = held >= OBSERVER_STEADY_S
+    return out
+
+
 def _column(log: pd.DataFrame, name: str) -> np.ndarray:
     """A log column as floats, NaN where the log lacks it."""
     return log[name].to_numpy(dtype=float) if name in log.columns else np.full(len(log), np.nan)
@@ -431,7 +475,10 @@ def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
     # would throw the roll and the gyro-bias estimate off for seconds
     edges = [0, *(np.flatnonzero(np.diff(t) > OBSERVER_MAX_GAP) + 1), len(t)]
     roll = np.concatenate(
-        [tilt_roll(frame.iloc[a:b].reset_index(drop=True), tilt_lag=lag) for a, b in zip(edges, edges[1:])]
+        [
+            tilt_roll(frame.iloc[a:b].reset_index(drop=True), tilt_lag=lag)
+            for a, b in zip(edges[:-1], edges[1:], strict=True)
+        ]
     )
     return roll, bias, how
 
@@ -750,6 +797,8 @@ def estimate_cg_height(
         roll = body_roll
     a_all = _road_lateral_acceleration(z_all[:, S.AY], roll, banks)
     a_all[on_stops] = math.nan  # outside the linear regime: no update
+    if roll_source == "observer":
+        a_all[~quasi_steady(log)] = math.nan  # the tilt reads the sideslip's rate in transients
     h = np.empty(n)
     sigma = np.empty(n)
     lam = np.empty(n)
