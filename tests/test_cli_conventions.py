@@ -26,7 +26,7 @@ TIME_WORDS = ("time", "lift", "rollover", "caution", "warning", "countersteer", 
 DIMENSIONLESS = re.compile(
     r"^(peak_abs_ltr|static_stability_factor|ltr_bound|cost|p2|speed_factor|warning_probability|friction"
     r"|[a-z_]*_rate|brier_score(_lift)?|(caution|warning)_auc|[a-z_]*peak_abs_ltr|threshold"
-    r"|ssf|amplitude_factor|yaw_ratio_1(_75)?s"
+    r"|ssf|amplitude_factor|mass_factor|roll_stiffness_factor|yaw_ratio_1(_75)?s"
     r"|low|high|mean_predicted|observed|(informed_oracle_)?roll_prediction_error_\d+ms(_rollover_runs)?_median)$"
 )
 
