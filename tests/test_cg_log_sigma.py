@@ -283,3 +283,22 @@ def test_the_monitors_combination_keeps_its_figures_and_covers_the_roof_load(the
     assert abs(post.cg_height - 0.775) < 3 * post.sigma
     # the log priors' CG spread is the shift's and the payload's lift together
     assert LOG_CG_PRIORS.cg_height_std == pytest.approx(math.hypot(0.05, 0.6 * 0.10))
+
+
+def test_the_monitor_does_not_learn_the_cg_from_its_own_models_roll(thesis, raised_turn):
+    """Without the suspension deflections the monitor's roll is its EKF's, its model's: fed to the
+    regression it read 0.704 +- 0.015 m for this car at 0.800 m and narrowed the posterior to
+    3.7 cm on nothing. It no longer updates; the posterior stays the prior."""
+    from rollover.monitor import MonitorSettings, RolloverMonitor, run_over
+
+    truth, log = raised_turn
+    settings = MonitorSettings()
+    prod = RolloverMonitor(thesis, settings)
+    run_over(prod, log.drop(columns=PRODUCTION_DROPS))
+    assert prod.cg_tracker.estimator.updates == 0
+    post = prod.cg_tracker.posterior
+    assert post.sigma == pytest.approx(settings.cg_height_std)
+    assert abs(post.cg_height - truth.body.cg_height) < 3 * post.sigma
+    with_suspension = RolloverMonitor(thesis, settings)
+    run_over(with_suspension, log)
+    assert with_suspension.cg_tracker.estimator.updates > 500  # the suspension roll still teaches it

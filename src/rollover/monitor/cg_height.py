@@ -2,8 +2,10 @@
 sample by sample in the monitor.
 
 The roll comes from the suspension-deflection sensors where all four read (it holds in
-transients), else from the monitor's observer; the lateral acceleration is the body
-accelerometer's with its gravity share removed. The estimate is the CG height above the
+transients); without them the roll regression does not update, because the monitor's observer's
+roll is its model's, that of the file's CG height (fed it, the regression read 0.704 m for a car at
+0.800 m with a 1.5 cm sigma). The lateral acceleration is the body accelerometer's with its
+gravity share removed. The estimate is the CG height above the
 ground with a calibrated sigma.
 
 With ``cg_height_estimate.pitch`` (the default) a second regression runs beside it: the pitch
@@ -765,8 +767,9 @@ class CgHeightTracker:
         t : float
             Time [s].
         obs : Observer
-            The observer, after this sample (roll, roll rate, lateral acceleration: used where
-            the measurements lack the suspension deflections or the gyro).
+            The observer, after this sample (its roll rate and lateral acceleration are used where
+            the measurements lack the gyro or the accelerometer; its roll is not: without the
+            suspension deflections the roll regression does not update).
         current : float
             The CG height the predictors take now [m].
         z : numpy.ndarray, optional
@@ -791,18 +794,21 @@ class CgHeightTracker:
             drive, brake = torques
             if math.isfinite(drive) and math.isfinite(brake):
                 self.mass_rls.step(t, z[S.VX], drive, brake, z[S.HANDWHEEL], z[S.AY], z[S.YAW_RATE])
-        near_stops = False
+        near_stops, from_suspension = False, False
         if z is not None:
             roll_susp = self.suspension_roll(z)
             if math.isfinite(roll_susp):
-                roll = roll_susp
+                roll, from_suspension = roll_susp, True
                 d = [z[i] for i in _SUSPENSION]
                 near_stops = any(v > self.stops[0] or v < -self.stops[1] for v in d)
             if math.isfinite(z[S.ROLL_RATE]):
                 rate = z[S.ROLL_RATE]
             if math.isfinite(z[S.AY]):
                 a_y = z[S.AY]
-        if near_stops or not (math.isfinite(a_y) and math.isfinite(roll)):
+        if near_stops or not from_suspension or not (math.isfinite(a_y) and math.isfinite(roll)):
+            # without the suspension deflections the roll is the observer's, its model's: the
+            # regression would read the file's CG height back (0.704 m for a car at 0.800 m) and
+            # narrow the sigma on nothing, so it does not update
             a_y = math.nan
         else:  # the body accelerometer's gravity share removed: the road-plane lateral force
             a_y = (a_y - GRAVITY * math.cos(bank) * math.sin(roll)) / math.cos(roll)
