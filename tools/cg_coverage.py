@@ -146,7 +146,7 @@ def run_case(nominal: Vehicle, seed: int, speed_change: bool, suspension: bool, 
     final = est.iloc[-1]
     return {
         "seed": seed,
-        "drive": "speed change + turn" if speed_change else "turn",
+        "drive": ("speed change + " if speed_change else "") + kw.get("maneuver", "turn"),
         "sensors": "suspension" if suspension else "IMU + wheel speed",
         "payload_kg": draw.payload,
         "stiffness": draw.roll_stiffness_factor,

@@ -115,7 +115,7 @@ def main() -> None:
     lines.append(SENSORS_NOTE)
     # kept as they are: tools/cg_method_report.py's section and the monitor's battery comparison
     old = out.read_text(encoding="utf-8") if out.exists() else ""
-    for marker in ("cg-method-comparison", "cg-online-monitor"):  # the other generators' sections
+    for marker in ("cg-method-comparison", "cg-online-monitor", "cg-log-coverage"):  # other sections
         begin, end = f"<!-- {marker} -->", f"<!-- /{marker} -->"
         if begin in old and end in old:
             lines.append("\n" + old[old.index(begin) : old.index(end) + len(end)])
