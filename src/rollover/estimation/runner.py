@@ -411,7 +411,7 @@ def _column(log: pd.DataFrame, name: str) -> np.ndarray:
     return log[name].to_numpy(dtype=float) if name in log.columns else np.full(len(log), np.nan)
 
 
-def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
+def observer_roll(log: pd.DataFrame, bank=None) -> tuple[np.ndarray, float, str]:
     """Roll from the IMU and the wheel speed alone: the kinematic observer, model-free.
 
     The tilt is built from the lateral accelerometer, the wheel speed and the yaw-rate gyro,
@@ -429,6 +429,9 @@ def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
     log : pandas.DataFrame
         Normalised log with ``meas_roll_rate`` and ``meas_ay``, ``meas_vx``, ``meas_yaw_rate``
         (or ``meas_tilt``); ``meas_handwheel`` helps find the straight driving.
+    bank : float or numpy.ndarray, optional
+        The road bank [rad] per sample (or fixed): the tilt reads the roll plus the bank; the
+        roll returned is relative to the road, as the suspension's. Default 0.
 
     Returns
     -------
@@ -450,17 +453,19 @@ def observer_roll(log: pd.DataFrame) -> tuple[np.ndarray, float, str]:
     dt = np.diff(t, prepend=t[0]) if len(t) else t
     straight_s = float(dt[straight].sum())
     calibrate = straight_s >= STRAIGHT_MIN_S
+    banks = np.broadcast_to(np.asarray(0.0 if bank is None else bank, dtype=float), (len(t),))
     if computed:
         if calibrate:
-            ay = ay - float(np.nanmedian(ay[straight]))
+            # the accelerometer's offset over the straight driving, the known bank's share removed
+            ay = ay - float(np.nanmedian(ay[straight] - GRAVITY * np.sin(banks[straight])))
             r = r - float(np.nanmedian(r[straight]))
         with np.errstate(invalid="ignore"):
-            tilt = np.arcsin(np.clip((ay - vx * r) / GRAVITY, -1.0, 1.0))
+            tilt = np.arcsin(np.clip((ay - vx * r) / GRAVITY, -1.0, 1.0)) - banks
         lag, what = 0.0, "the accelerometer less the wheel speed times the yaw rate"
         speed = float(np.nanmean(np.abs(vx))) if np.isfinite(vx).any() else 0.0
         bound = math.asin(min((ACCEL_BIAS_BOUND + speed * YAW_RATE_BIAS_BOUND) / GRAVITY, 1.0))
     else:
-        tilt = log["meas_tilt"].to_numpy(dtype=float)
+        tilt = log["meas_tilt"].to_numpy(dtype=float) - banks
         if calibrate:
             tilt = tilt - float(np.nanmedian(tilt[straight]))
         lag, what, bound = 0.3, "the log's tilt channel", TILT_CHANNEL_BIAS
@@ -759,7 +764,7 @@ def estimate_cg_height(
     if roll_source in ("auto", "observer"):
         roll_source = resolve_roll_source(log.columns, roll_source)
     if roll_source == "observer":
-        roll, roll_offset, roll_how = observer_roll(log)
+        roll, roll_offset, roll_how = observer_roll(log, _bank_series(log, bank))
     elif roll_source == "truth":
         if "roll" not in log.columns:
             raise EstimationError("roll_source 'truth' needs a 'roll' column")
