@@ -363,6 +363,7 @@ def combine_log(
     roll_std: float = 0.0,
     priors: LogCgPriors = LOG_CG_PRIORS,
     axis: float = 0.0,
+    cg_height_prior: float | None = None,
 ) -> dict[str, np.ndarray]:
     """The CG height, mass and roll stiffness of a log, sample by sample, from its regressions.
 
@@ -394,6 +395,8 @@ def combine_log(
         The priors' spreads.
     axis : float
         Roll-axis height above the ground [m].
+    cg_height_prior : float, optional
+        The CG-height prior's mean above the ground [m] (default the vehicle file's).
 
     Returns
     -------
@@ -402,7 +405,8 @@ def combine_log(
         (over the file's, the posterior means) per sample.
     """
     n = len(cg_height)
-    m0, h0 = vehicle.body.mass, vehicle.body.cg_height
+    m0 = vehicle.body.mass
+    h0 = vehicle.body.cg_height if cg_height_prior is None else float(cg_height_prior)
     beta = _pitch_geometry(vehicle).load_exponent if pitch is not None else 0.5
     model_std = math.hypot(priors.model_std, roll_std if math.isfinite(roll_std) else 0.0)
     out = {k: np.empty(n) for k in ("cg_height", "cg_height_sigma", "mass_factor", "roll_stiffness_factor")}
@@ -522,6 +526,10 @@ def estimate_log_cg(
         roll_std=est.attrs["roll_offset_sigma"] / rms if rms > 0 else 0.0,
         priors=priors,
         axis=float(est["roll_axis_height"].iloc[-1]),
+        # a prior the caller set (estimate-cg --prior) is the combination's too
+        cg_height_prior=None
+        if settings is None
+        else settings.prior + float(est["roll_axis_height"].iloc[-1]),
     )
     low, high = cg_height_bounds(vehicle)
     est["cg_height"] = post["cg_height"]
