@@ -1,7 +1,9 @@
 """Does ``rollover estimate-cg``'s sigma cover the truth? Variants x drives x sensor sets (issue 26).
 
 Run: python tools/cg_coverage.py [--seeds N] [--first SEED] [--no-stiffness] [--maneuver turn|lane-change]
-     (default: 12 seeds from 1, the roll-stiffness mismatch on, the steady turn)
+     [--monitor]
+     (default: 12 seeds from 1, the roll-stiffness mismatch on, the steady turn; --monitor adds the
+     monitor's online posterior over the same logs)
 
 Each seed draws a truth from the thesis sedan the estimator is told about (1740 kg, 0.70 m): a
 roof load uniform in 0-300 kg, 0.6 m above the CG (``rollover.mismatch.MismatchDraw``: the CG
@@ -144,6 +146,15 @@ def run_case(nominal: Vehicle, seed: int, speed_change: bool, suspension: bool, 
     est = estimate_log_cg(log, nominal)
     h = truth.body.cg_height
     final = est.iloc[-1]
+    monitor = {}
+    if kw.get("monitor", False):
+        # the monitor's online estimate over the same log (its own priors, the torques as its inputs)
+        from rollover.monitor import MonitorSettings, RolloverMonitor, run_over
+
+        mon = RolloverMonitor(nominal, MonitorSettings())
+        run_over(mon, log)
+        post = mon.cg_tracker.posterior
+        monitor = {"monitor_m": post.cg_height, "monitor_sigma_m": post.sigma}
     return {
         "seed": seed,
         "drive": ("speed change + " if speed_change else "") + kw.get("maneuver", "turn"),
@@ -157,6 +168,7 @@ def run_case(nominal: Vehicle, seed: int, speed_change: bool, suspension: bool, 
         "regression_sigma_m": float(final["cg_height_regression_sigma"]),
         "mass_observed": est.attrs["mass_observed"],
         "roll_source": est.attrs["roll_source"],
+        **monitor,
     }
 
 
@@ -175,7 +187,10 @@ def summarise(rows: pd.DataFrame) -> dict:
         to the truth), and the same prefixed ``regression_``.
     """
     out: dict = {"runs": len(rows)}
-    for prefix, cg, sigma in (("", "cg_m", "sigma_m"), ("regression_", "regression_m", "regression_sigma_m")):
+    kinds = [("", "cg_m", "sigma_m"), ("regression_", "regression_m", "regression_sigma_m")]
+    if "monitor_m" in rows.columns:
+        kinds.append(("monitor_", "monitor_m", "monitor_sigma_m"))
+    for prefix, cg, sigma in kinds:
         err = (rows[cg] - rows["truth_m"]).to_numpy()
         out[f"{prefix}coverage"] = float(np.mean(np.abs(err) <= 3.0 * rows[sigma].to_numpy()))
         out[f"{prefix}rms_error"] = float(np.sqrt(np.mean((err / rows["truth_m"].to_numpy()) ** 2)))
@@ -183,7 +198,7 @@ def summarise(rows: pd.DataFrame) -> dict:
     return out
 
 
-def battery(seeds, stiffness: bool = True, maneuver: str = "turn") -> pd.DataFrame:
+def battery(seeds, stiffness: bool = True, maneuver: str = "turn", monitor: bool = False) -> pd.DataFrame:
     """Every run of the battery: each seed's truth, with and without a speed change and suspension sensors.
 
     Parameters
@@ -194,6 +209,8 @@ def battery(seeds, stiffness: bool = True, maneuver: str = "turn") -> pd.DataFra
         Draw the roll-stiffness factor.
     maneuver : str
         The cornering maneuver (:func:`drive_log`).
+    monitor : bool
+        Also run the monitor's online estimate over each log (``monitor_m``, ``monitor_sigma_m``).
 
     Returns
     -------
@@ -202,7 +219,9 @@ def battery(seeds, stiffness: bool = True, maneuver: str = "turn") -> pd.DataFra
     """
     nominal = load_vehicle("thesis")
     rows = [
-        run_case(nominal, seed, speed_change, suspension, stiffness=stiffness, maneuver=maneuver)
+        run_case(
+            nominal, seed, speed_change, suspension, stiffness=stiffness, maneuver=maneuver, monitor=monitor
+        )
         for seed in seeds
         for speed_change in (False, True)
         for suspension in (True, False)
@@ -216,9 +235,10 @@ def main() -> None:
     parser.add_argument("--first", type=int, default=1)
     parser.add_argument("--no-stiffness", action="store_true")
     parser.add_argument("--maneuver", choices=("turn", "lane-change"), default="turn")
+    parser.add_argument("--monitor", action="store_true", help="also the monitor's online estimate (slower)")
     args = parser.parse_args()
     seeds = range(args.first, args.first + args.seeds)
-    rows = battery(seeds, stiffness=not args.no_stiffness, maneuver=args.maneuver)
+    rows = battery(seeds, stiffness=not args.no_stiffness, maneuver=args.maneuver, monitor=args.monitor)
     print(
         f"thesis sedan told 1740 kg / 0.700 m; roof load 0-300 kg, CG shift +-8 cm, roll stiffness "
         f"{'0.8-1.2' if not args.no_stiffness else '1'}; seeds {seeds.start}-{seeds.stop - 1}; {args.maneuver}\n"
@@ -252,6 +272,17 @@ def main() -> None:
             f"| {100 * m['median_sigma']:.1f} | {100 * m['regression_coverage']:.0f} % "
             f"| {100 * m['regression_rms_error']:.1f} | {100 * m['regression_median_sigma']:.1f} |"
         )
+    if args.monitor:
+        print("\nThe monitor's online posterior (its own priors, MonitorSettings) over the same logs:\n")
+        print(
+            "| runs | kind | within 3 sigma | RMS error [%] | median sigma [% of CG] |\n|---|---|---|---|---|"
+        )
+        for name, g in groups:
+            m = summarise(g)
+            print(
+                f"| {m['runs']} | {name} | {100 * m['monitor_coverage']:.0f} % | {100 * m['monitor_rms_error']:.1f} "
+                f"| {100 * m['monitor_median_sigma']:.1f} |"
+            )
     total = summarise(rows)
     print(f"\ncoverage (truth within 3 sigma): {100 * total['coverage']:.1f} % of {total['runs']} runs")
 
