@@ -285,20 +285,38 @@ def test_the_monitors_combination_keeps_its_figures_and_covers_the_roof_load(the
     assert LOG_CG_PRIORS.cg_height_std == pytest.approx(math.hypot(0.05, 0.6 * 0.10))
 
 
-def test_the_monitor_does_not_learn_the_cg_from_its_own_models_roll(thesis, raised_turn):
-    """Without the suspension deflections the monitor's roll is its EKF's, its model's: fed to the
-    regression it read 0.704 +- 0.015 m for this car at 0.800 m and narrowed the posterior to
-    3.7 cm on nothing. It no longer updates; the posterior stays the prior."""
+def test_the_monitor_learns_a_production_cars_cg_from_the_imu_not_from_its_model(thesis, raised_turn):
+    """Without the suspension deflections the monitor's roll was its EKF's, its model's: fed to the
+    regression it read 0.704 +- 0.015 m for this car at 0.800 m and narrowed the posterior on
+    nothing. It now takes the kinematic roll of the IMU and the wheel speed in quasi-steady
+    cornering (the same as estimate-cg's, sample by sample) and reads 0.792 m."""
     from rollover.monitor import MonitorSettings, RolloverMonitor, run_over
 
     truth, log = raised_turn
+    h = truth.body.cg_height
     settings = MonitorSettings()
     prod = RolloverMonitor(thesis, settings)
     run_over(prod, log.drop(columns=PRODUCTION_DROPS))
-    assert prod.cg_tracker.estimator.updates == 0
-    post = prod.cg_tracker.posterior
-    assert post.sigma == pytest.approx(settings.cg_height_std)
-    assert abs(post.cg_height - truth.body.cg_height) < 3 * post.sigma
+    tracker = prod.cg_tracker
+    assert not tracker.suspension_seen and tracker.estimator.updates > 500
+    assert abs(tracker.estimate[0] / h - 1) < 0.03
+    post = tracker.posterior
+    assert abs(post.cg_height - h) < 3 * post.sigma
     with_suspension = RolloverMonitor(thesis, settings)
     run_over(with_suspension, log)
-    assert with_suspension.cg_tracker.estimator.updates > 500  # the suspension roll still teaches it
+    assert with_suspension.cg_tracker.suspension_seen
+    assert abs(with_suspension.cg_tracker.estimate[0] / h - 1) < 0.03
+    # the streaming observer against the whole log's
+    from rollover.estimation.runner import ObserverRollTracker
+
+    online = ObserverRollTracker()
+    z = log.drop(columns=PRODUCTION_DROPS)
+    rolls = np.array(
+        [
+            online.step(r.t, r.meas_ay, r.meas_vx, r.meas_yaw_rate, r.meas_roll_rate, r.meas_handwheel)
+            for r in z.itertuples()
+        ]
+    )
+    offline, _, _ = observer_roll(z)
+    steady = quasi_steady(z) & (np.abs(log["ay"].to_numpy()) > 2.0)
+    assert np.sqrt(np.mean((rolls[steady] - offline[steady]) ** 2)) < 0.1 * DEG

@@ -488,6 +488,123 @@ def observer_roll(log: pd.DataFrame, bank=None) -> tuple[np.ndarray, float, str]
     return roll, bias, how
 
 
+class ObserverRollTracker:
+    """:func:`observer_roll` and :func:`quasi_steady` sample by sample (the monitor's online CG height).
+
+    The same tilt from the accelerometer, the wheel speed and the yaw-rate gyro, blended with the
+    roll-rate gyro as :func:`tilt_roll` does (no lag), and the same steadiness gate; the offsets are
+    the running means of the accelerometer and the yaw gyro over the straight driving so far
+    (:func:`observer_roll` takes the whole log's medians), and the roll is not offered until
+    :data:`STRAIGHT_MIN_S` of it have been seen.
+    """
+
+    def __init__(self) -> None:
+        self.t_first: float | None = None
+        self.t_last: float | None = None
+        self.straight_s = 0.0
+        self._sums = [0.0, 0.0, 0.0, 0]  # ay, yaw rate, speed over the straight samples; their count
+        self._roll = math.nan
+        self._bias = 0.0
+        self._filtered = math.nan
+        self._previous = math.nan
+        self._held = 0.0
+        self.roll = math.nan
+        self.steady = False
+
+    @property
+    def ready(self) -> bool:
+        """Whether the offsets are calibrated and the yaw rate has been steady for a second."""
+        return self.straight_s >= STRAIGHT_MIN_S and self.steady and math.isfinite(self.roll)
+
+    @property
+    def offset_sigma(self) -> float:
+        """The roll offset's standard deviation [rad] after the calibration so far."""
+        n = self._sums[3]
+        speed = self._sums[2] / n if n else 0.0
+        span = 0.0 if self.t_first is None or self.t_last is None else self.t_last - self.t_first
+        return _calibrated_offset_sigma(span, speed)
+
+    def step(
+        self,
+        t: float,
+        ay: float,
+        vx: float,
+        yaw_rate: float,
+        roll_rate: float,
+        handwheel: float = math.nan,
+        bank: float = 0.0,
+    ) -> float:
+        """Take one sample; the roll relative to the road [rad] (NaN until the first tilt).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        ay, vx, yaw_rate, roll_rate : float
+            The accelerometer [m/s^2], the wheel speed [m/s], the yaw-rate and roll-rate gyros
+            [rad/s] (NaN: missing).
+        handwheel : float
+            The handwheel angle [rad] (NaN: not known, taken as centred).
+        bank : float
+            The road bank [rad].
+
+        Returns
+        -------
+        float
+        """
+        dt = math.nan if self.t_last is None else t - self.t_last
+        if self.t_first is None:
+            self.t_first = t
+        self.t_last = t
+        restart = not dt <= OBSERVER_MAX_GAP  # the first sample, a gap or a time not after the last
+        hw = 0.0 if not math.isfinite(handwheel) else handwheel
+        if (
+            math.isfinite(ay)
+            and math.isfinite(yaw_rate)
+            and math.isfinite(vx)
+            and abs(hw) < STRAIGHT_MAX_HANDWHEEL
+            and abs(ay) < STRAIGHT_MAX_AY
+            and abs(yaw_rate) < STRAIGHT_MAX_YAW_RATE
+            and vx > STRAIGHT_MIN_SPEED
+        ):
+            self._sums[0] += ay - GRAVITY * math.sin(bank)
+            self._sums[1] += yaw_rate
+            self._sums[2] += vx
+            self._sums[3] += 1
+            if not restart:
+                self.straight_s += dt
+        n = self._sums[3]
+        off_ay, off_r = (self._sums[0] / n, self._sums[1] / n) if n else (0.0, 0.0)
+        tilt = math.nan
+        if math.isfinite(ay) and math.isfinite(vx) and math.isfinite(yaw_rate):
+            tilt = math.asin(max(min((ay - off_ay - vx * (yaw_rate - off_r)) / GRAVITY, 1.0), -1.0)) - bank
+        # the blend of tilt_roll (crossover 1 s, the gyro's bias critically damped), restarted on a gap
+        if restart:
+            self._roll, self._bias = math.nan, 0.0
+        elif math.isfinite(self._roll) and math.isfinite(roll_rate):
+            self._roll += (roll_rate - self._bias) * dt
+        if math.isfinite(tilt):
+            if not math.isfinite(self._roll):
+                self._roll = tilt
+            else:
+                innovation = tilt - self._roll
+                self._bias -= innovation * dt / 4.0  # 4 tau^2, tau = 1 s
+                self._roll += (1.0 - math.exp(-dt)) * innovation
+        self.roll = self._roll
+        # the steadiness gate of quasi_steady
+        if restart or not (math.isfinite(yaw_rate) and math.isfinite(self._filtered)):
+            self._filtered, self._previous, self._held = yaw_rate, math.nan, 0.0
+        else:
+            self._filtered += (yaw_rate - self._filtered) * (1.0 - math.exp(-dt / OBSERVER_YAW_FILTER_S))
+            steady = math.isfinite(self._previous) and abs(self._filtered - self._previous) / dt < (
+                OBSERVER_MAX_YAW_ACCELERATION
+            )
+            self._held = self._held + dt if steady else 0.0
+            self._previous = self._filtered
+        self.steady = self._held >= OBSERVER_STEADY_S
+        return self.roll
+
+
 def suspension_roll(log: pd.DataFrame, vehicle: Vehicle, gains=None) -> np.ndarray:
     """Body roll from the four suspension-deflection sensors, the tires' share added.
 

@@ -43,6 +43,7 @@ from ..estimation.cg_height import CgHeightEstimator, RlsSettings
 from ..estimation.mass import MassTracker
 from ..estimation.pitch import PitchCgHeight, PitchGeometry
 from ..estimation.runner import (
+    ObserverRollTracker,
     cg_height_bounds,
     effective_roll_damping,
     roll_axis_height,
@@ -610,6 +611,10 @@ class CgHeightTracker:
         self.tracks = (b.track_front, b.track_rear)
         self.stops = (rls.max_travel_share * s.bump_travel, rls.max_travel_share * s.rebound_travel)
         self.sigma = math.inf
+        # a car without suspension sensors: the roll from the IMU and the wheel speed (model-free)
+        self.observer_roll = ObserverRollTracker()
+        self.suspension_seen = False
+        self._observer_rolls = [0.0, 0]  # sum of squares and count of the observer rolls updating
         # the roll-stiffness and mass factors a predictor can take: within 3 sigma of the file's
         # (the ensemble keeps the anti-roll bars it scales feasible, Ensemble.rebuild)
         self.stiffness_bounds = (
@@ -693,6 +698,10 @@ class CgHeightTracker:
         if not s.combine:
             return CgHeightPosterior(h, sigma)
         pitch, pitch_sigma = self.pitch_estimate
+        model_std = s.model_std
+        squares, count = self._observer_rolls
+        if count:  # the observer roll's offset, relative to the roll it regressed on
+            model_std = math.hypot(model_std, self.observer_roll.offset_sigma / math.sqrt(squares / count))
         post = combine(
             h,
             sigma if self.roll_ready else math.inf,
@@ -701,7 +710,7 @@ class CgHeightTracker:
             self.mass_std,
             s.roll_stiffness_std,
             s.payload_height,
-            s.model_std,
+            model_std,
             self.axis,
             pitch=pitch,
             pitch_sigma=pitch_sigma,
@@ -802,25 +811,41 @@ class CgHeightTracker:
             drive, brake = torques
             if math.isfinite(drive) and math.isfinite(brake):
                 self.mass_rls.step(t, z[S.VX], drive, brake, z[S.HANDWHEEL], z[S.AY], z[S.YAW_RATE])
-        near_stops, from_suspension = False, False
+        near_stops, from_suspension, from_observer = False, False, False
         if z is not None:
+            # not told the monitor's bank estimate: it is learnt from the same accelerometer and
+            # would take the roll with it; the straight driving's calibration takes out a steady bank
+            kinematic = self.observer_roll.step(
+                t, z[S.AY], z[S.VX], z[S.YAW_RATE], z[S.ROLL_RATE], z[S.HANDWHEEL]
+            )
             roll_susp = self.suspension_roll(z)
             if math.isfinite(roll_susp):
                 roll, from_suspension = roll_susp, True
+                self.suspension_seen = True
+            elif not self.suspension_seen and self.observer_roll.ready:
+                # a car without suspension sensors (never one reading): the kinematic roll, in
+                # quasi-steady cornering; a car whose sensors drop out keeps to them
+                roll, from_observer = kinematic, True
                 d = [z[i] for i in _SUSPENSION]
                 near_stops = any(v > self.stops[0] or v < -self.stops[1] for v in d)
             if math.isfinite(z[S.ROLL_RATE]):
                 rate = z[S.ROLL_RATE]
             if math.isfinite(z[S.AY]):
                 a_y = z[S.AY]
-        if near_stops or not from_suspension or not (math.isfinite(a_y) and math.isfinite(roll)):
-            # without the suspension deflections the roll is the observer's, its model's: the
-            # regression would read the file's CG height back (0.704 m for a car at 0.800 m) and
-            # narrow the sigma on nothing, so it does not update
+        if (
+            near_stops
+            or not (from_suspension or from_observer)
+            or not (math.isfinite(a_y) and math.isfinite(roll))
+        ):
+            # never the monitor's observer's roll: it is its model's, and the regression would read
+            # the file's CG height back (0.704 m for a car at 0.800 m) and narrow the sigma on nothing
             a_y = math.nan
         else:  # the body accelerometer's gravity share removed: the road-plane lateral force
             a_y = (a_y - GRAVITY * math.cos(bank) * math.sin(roll)) / math.cos(roll)
         self.estimator.step(t, roll, rate, a_y, roll_damping=self.roll_damping)
+        if from_observer and self.estimator.excited:
+            self._observer_rolls[0] += roll * roll
+            self._observer_rolls[1] += 1
         if not self.ready:
             return None
         post = self.posterior
