@@ -2,10 +2,11 @@
 sample by sample in the monitor.
 
 The roll comes from the suspension-deflection sensors where all four read (it holds in
-transients); without them the roll regression does not update, because the monitor's observer's
-roll is its model's, that of the file's CG height (fed it, the regression read 0.704 m for a car at
-0.800 m with a 1.5 cm sigma). The lateral acceleration is the body accelerometer's with its
-gravity share removed. The estimate is the CG height above the
+transients); on a car without them, the kinematic roll of the IMU and the wheel speed
+(:class:`rollover.estimation.runner.ObserverRollTracker`, in quasi-steady cornering), never the
+monitor's observer's roll, which is its model's, that of the file's CG height (fed it, the
+regression read 0.704 m for a car at 0.800 m with a 1.5 cm sigma). The lateral acceleration is the
+body accelerometer's with its gravity share removed. The estimate is the CG height above the
 ground with a calibrated sigma.
 
 With ``cg_height_estimate.pitch`` (the default) a second regression runs beside it: the pitch
@@ -786,7 +787,7 @@ class CgHeightTracker:
         obs : Observer
             The observer, after this sample (its roll rate and lateral acceleration are used where
             the measurements lack the gyro or the accelerometer; its roll is not: without the
-            suspension deflections the roll regression does not update).
+            suspension deflections the roll is the IMU's kinematic one).
         current : float
             The CG height the predictors take now [m].
         z : numpy.ndarray, optional
