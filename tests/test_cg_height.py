@@ -321,9 +321,10 @@ def test_a_violent_double_lane_change_holds_the_estimate_and_says_so(thesis, loa
     est = estimate_cg_height(log, thesis, mass=mass)
     h = truth.body.cg_height
     prior_error = abs(thesis.body.cg_height - h)
-    # measured: 59 informative samples of 2200, the estimate within 1 cm of the prior's error
+    # measured: 188 informative samples of 2200 since the steering robot's rate limit (1200 deg/s,
+    # issue 26) smoothed the DLC's steps (59 before), the estimate within 2.1 cm of the prior's error
     assert est["excited"].sum() < 200
-    assert (np.abs(est["cg_height"] - h) <= prior_error + 0.02).all()
+    assert (np.abs(est["cg_height"] - h) <= prior_error + 0.025).all()
     assert est["cg_height_sigma"].iloc[-1] > 0.05  # it says how little it knows
     excited = est["excited"].to_numpy()
     inside = np.abs(est["cg_height"].to_numpy() - h) <= 3 * est["cg_height_sigma"].to_numpy()

@@ -251,6 +251,8 @@ def test_estimate_cg_reads_mdf_and_can_through_a_signal_map(tmp_path, short_driv
             str(mdf_signal_map(tmp_path / "m3.toml")),
             "--observer",
             "dynamic",
+            "--vehicle",
+            "thesis",
             "--out",
             str(tmp_path / "e.csv"),
         ]
