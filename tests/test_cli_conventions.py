@@ -191,12 +191,8 @@ def test_every_json_key_is_snake_case_with_its_unit(runner, log, tmp_path, fake_
         assert "\\/" not in text, name
         doc = json.loads(text)
         assert key_problems(doc) == [], name
-    # the summary file the run writes is the --json summary
-    # (the --json numbers go through rollover.io.json_text, rounded to 12 digits; summary.json
-    # will too once mainjob writes it with json_text: until then compare them rounded)
-    from rollover.io import plain
-
-    assert plain(json.loads((tmp_path / "run" / "summary.json").read_text())) == json.loads(outputs["run"])
+    # the summary file the run writes is the --json summary, both through rollover.io.json_text
+    assert json.loads((tmp_path / "run" / "summary.json").read_text()) == json.loads(outputs["run"])
     sim = json.loads(outputs["simulate"])
     assert {"peak_roll_deg", "duration_s", "speed_kmh", "two_wheel_lift_s"} <= set(sim)
     cmp = json.loads(outputs["compare-models"])

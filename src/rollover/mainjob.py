@@ -13,7 +13,6 @@ of each alert tier before that lift.
 
 from __future__ import annotations
 
-import json
 import math
 from importlib import resources
 from pathlib import Path
@@ -21,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .io import OutputDir, TableWriter
+from .io import OutputDir, TableWriter, json_text
 from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over, side_of
 from .units import GRAVITY
 from .vehicle import Vehicle, spring_force
@@ -271,7 +270,7 @@ def run_log(
             warn(f"no {', '.join('meas_' + s for s in absent)} in the log; every row is marked degraded")
         if summary["samples_with_unhealthy_sensor"]:
             warn(f"{summary['samples_with_unhealthy_sensor']} samples had an unhealthy sensor")
-        outputs.stage("summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        outputs.stage("summary.json").write_text(json_text(summary, indent=2) + "\n")
         if plot:
             figure(series, summary, outputs.stage("monitor.png"))
     return summary, series
