@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from . import maneuvers as M
+from . import truth_commonroad as CR
 from .engine import EngineError, Task, run_many
 from .estimation import signals as S
 from .mismatch import MismatchDraw, MismatchError, MismatchSpec
@@ -46,7 +47,7 @@ from .road import Road
 from .scoring import auc, brier_score, judge_run, reliability, roc_curve
 from .sensors import with_measurements
 from .simulate import simulate
-from .units import DEG, KMH
+from .units import DEG, KMH, MPH
 from .vehicle import load_vehicle
 
 HORIZONS = (0.5, 1.0, 2.0)
@@ -55,7 +56,14 @@ NEAR = 0.05  # "near the threshold": within 5 % of the critical speed
 THRESHOLDS = (0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
 CALIBRATION_STEP = 0.1  # s between a run's calibration samples (the monitor runs at 100 Hz)
 STEER_START = 1.0  # s: every battery maneuver starts steering here; calibration starts with it
-NEAR_LOW, NEAR_HIGH = 0.8, 0.97  # the no-lift runs the nuisance figure is about
+NEAR_LOW, NEAR_HIGH = 0.8, 0.97  # speed factors of the no-lift runs just below the threshold
+# the design notes' margin: an alert in a run whose truth stays below this peak |LTR| is a
+# nuisance; one in a run that reaches [NUISANCE_MARGIN, 1] without lifting is a near-miss alert
+NUISANCE_MARGIN = 0.9
+TRUTHS = ("ours", "commonroad")  # the truth families (the design notes): our full car, CommonRoad's MB
+COMMONROAD_MANEUVERS = ("fishhook", "j-turn")
+DIRECTIONS = ("left", "right")
+STEER_MOVING = 10 * DEG  # handwheel rate [rad/s] above which the driver is turning the wheel
 # the road friction of the mismatch needs the road to carry friction (rollover.road)
 _ROAD_HAS_FRICTION = "friction" in Road.constant.__code__.co_varnames
 
@@ -129,6 +137,22 @@ class Battery:
         height and the lead-in is not driven.
     lead_in_s : float
         Length of the lead-in drive [s], in [``LEAD_IN_MIN``, ``LEAD_IN_MAX``].
+    truth : str
+        The truth family (``TRUTHS``): ``"ours"`` (our full car, the vehicles above, the
+        critical-speed grid) or ``"commonroad"`` (CommonRoad's multibody model,
+        :mod:`rollover.truth_commonroad`, over ``commonroad_vehicles`` x maneuvers x
+        ``amplitudes`` x ``commonroad_speeds`` x ``directions`` x seeds, the monitor told the
+        vehicle our importer makes of the same file; no mismatch draw, no normal driving, no
+        lead-in, the production sensors).
+    commonroad_vehicles : tuple of int
+        CommonRoad vehicle numbers (1-3) of a ``"commonroad"`` battery.
+    amplitudes : tuple of float
+        Handwheel amplitudes of a ``"commonroad"`` battery, as multiples of the truth's 0.3 g
+        reference angle A (:func:`rollover.truth_commonroad.reference_handwheel_angle`).
+    commonroad_speeds : tuple of float
+        Entry speeds of a ``"commonroad"`` battery [m/s].
+    directions : tuple of str
+        Sides of the first steer of a ``"commonroad"`` battery (``"left"``, ``"right"``).
     """
 
     vehicles: tuple = ("tall_suv", "thesis")
@@ -147,8 +171,17 @@ class Battery:
     sensor_set: str = "full"
     lead_in: str = "none"
     lead_in_s: float = 30.0
+    truth: str = "ours"
+    commonroad_vehicles: tuple = (1,)
+    amplitudes: tuple = (3.0, 4.0, 5.0, 6.5)
+    commonroad_speeds: tuple = tuple(v * MPH for v in (30.0, 40.0, 50.0, 60.0))
+    directions: tuple = ("left",)
 
     def __post_init__(self) -> None:
+        if self.truth not in TRUTHS:
+            raise BatteryError(f"truth must be one of {', '.join(map(repr, TRUTHS))}, got {self.truth!r}")
+        if self.truth == "commonroad":
+            self._check_commonroad()
         if self.lead_in not in LEAD_INS:
             raise BatteryError(
                 f"lead_in must be one of {', '.join(map(repr, LEAD_INS))}, got {self.lead_in!r}"
@@ -172,6 +205,45 @@ class Battery:
         except MismatchError as exc:
             raise BatteryError(f"[mismatch_factors]: {exc}") from exc
 
+    def _check_commonroad(self) -> None:
+        for n in self.commonroad_vehicles:
+            if isinstance(n, bool) or not isinstance(n, int) or n not in CR.VEHICLE_NUMBERS:
+                raise BatteryError(
+                    f"commonroad_vehicles must be among {', '.join(map(str, CR.VEHICLE_NUMBERS))}, got {n!r}"
+                )
+        for name in self.maneuvers:
+            if name not in COMMONROAD_MANEUVERS:
+                raise BatteryError(
+                    "maneuvers of the commonroad truth must be among "
+                    f"{', '.join(map(repr, COMMONROAD_MANEUVERS))}, got {name!r}"
+                )
+        for d in self.directions:
+            if d not in DIRECTIONS:
+                raise BatteryError(f"directions must be among {', '.join(map(repr, DIRECTIONS))}, got {d!r}")
+        for key, values in (("amplitudes_a", self.amplitudes), ("speeds_mph", self.commonroad_speeds)):
+            if not values or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0
+                for v in values
+            ):
+                raise BatteryError(
+                    f"{key} must be a non-empty list of positive numbers, got {list(values)!r}"
+                )
+        if tuple(self.mismatch) != (False,):
+            raise BatteryError(
+                "mismatch must be [false] with the commonroad truth "
+                "(the truth already differs from the monitor's model)"
+            )
+        if self.normal_driving:
+            raise BatteryError(
+                "normal_driving must be false with the commonroad truth (its runs are maneuvers)"
+            )
+        if self.lead_in != "none":
+            raise BatteryError('lead_in must be "none" with the commonroad truth')
+        if self.sensor_set != "production":
+            raise BatteryError(
+                'sensor_set must be "production" with the commonroad truth (its log has no other sensors)'
+            )
+
     @property
     def mismatch_spec(self) -> MismatchSpec:
         """The mismatch ranges of the battery."""
@@ -180,7 +252,16 @@ class Battery:
     @property
     def size(self) -> int:
         """Number of runs (threshold runs of the combinations that roll over, at most, and
-        normal-driving runs)."""
+        normal-driving runs; a commonroad battery's grid)."""
+        if self.truth == "commonroad":
+            return (
+                len(self.commonroad_vehicles)
+                * len(self.maneuvers)
+                * len(self.amplitudes)
+                * len(self.commonroad_speeds)
+                * len(self.directions)
+                * len(self.seeds)
+            )
         threshold = (
             len(self.vehicles)
             * len(self.maneuvers)
@@ -206,7 +287,13 @@ class Battery:
         - ``min_speed_kmh``, ``max_speed_kmh``: search range of the critical speed [km/h];
         - ``[monitor]``: ``rollover.monitor.MonitorSettings`` fields;
         - ``lead_in`` (``"none"``, ``"normal"`` or ``"speed-change"``) and ``lead_in_s``: the
-          drive before each run (:attr:`Battery.lead_in`); ``lead_in_s`` needs a lead-in.
+          drive before each run (:attr:`Battery.lead_in`); ``lead_in_s`` needs a lead-in;
+        - ``truth``: ``"ours"`` (default) or ``"commonroad"``; with ``"commonroad"``:
+          ``commonroad_vehicles`` (numbers 1-3), ``amplitudes_a`` (multiples of the truth's
+          0.3 g angle), ``speeds_mph`` and ``directions``, and ``mismatch``, ``normal_driving``
+          and ``sensor_set`` default to ``[false]``, ``false`` and ``"production"``; the keys
+          of our family's grid (``vehicles``, ``banks_deg``, ``speed_factors``, the
+          critical-speed range) are refused there, and the commonroad keys without it.
 
         The old ``min_speed`` / ``max_speed`` (m/s) are refused with a message naming the new
         keys, so a speed's unit is never guessed.
@@ -263,16 +350,38 @@ class Battery:
             "sensor_set": "sensor_set",
             "lead_in": "lead_in",
             "lead_in_s": "lead_in_s",
+            "truth": "truth",
+            "commonroad_vehicles": "commonroad_vehicles",
+            "amplitudes_a": "amplitudes",
+            "speeds_mph": "commonroad_speeds",
+            "directions": "directions",
         }
         unknown = sorted(set(data) - set(keys))
         if unknown:
             raise BatteryError(
                 f"{path}: unknown battery key(s) {', '.join(unknown)}; known: {', '.join(sorted(keys))}"
             )
+        truth = data.get("truth", "ours")
+        if truth not in TRUTHS:
+            raise BatteryError(f"{path}: truth must be one of {', '.join(map(repr, TRUTHS))}, got {truth!r}")
+        ours_only = ("vehicles", "banks_deg", "banks", "speed_factors", "min_speed_kmh", "max_speed_kmh")
+        commonroad_only = ("commonroad_vehicles", "amplitudes_a", "speeds_mph", "directions")
+        for key in ours_only if truth == "commonroad" else commonroad_only:
+            if key in data:
+                family, instead = (
+                    ("ours", "commonroad_vehicles, amplitudes_a, speeds_mph and directions")
+                    if truth == "commonroad"
+                    else ("commonroad", 'truth = "commonroad"')
+                )
+                raise BatteryError(
+                    f"{path}: {key} is a key of the {family} truth; with truth = {truth!r} use {instead}"
+                )
         kwargs: dict = {}
+        if truth == "commonroad":
+            kwargs.update(mismatch=(False,), normal_driving=False, sensor_set="production")
         for key, value in data.items():
             name = keys[key]
-            if name in kwargs:
+            if name in kwargs and name not in ("mismatch", "normal_driving", "sensor_set"):
                 raise BatteryError(f"{path}: {name} given twice (as {key} and its other spelling)")
             if name in (
                 "vehicles",
@@ -282,14 +391,22 @@ class Battery:
                 "seeds",
                 "mismatch",
                 "normal_seeds",
+                "commonroad_vehicles",
+                "amplitudes",
+                "commonroad_speeds",
+                "directions",
             ):
                 if not isinstance(value, list):
                     raise BatteryError(f"{path}: {key} must be a list, got {value!r}")
+                if name == "commonroad_speeds":
+                    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+                        raise BatteryError(f"{path}: speeds_mph must be a list of numbers, got {value!r}")
+                    value = [float(v) * MPH for v in value]
                 value = tuple(value)
             elif name in ("monitor", "mismatch_factors"):
                 if not isinstance(value, dict):
                     raise BatteryError(f"{path}: [{key}] must be a table")
-            elif name in ("sensor_set", "lead_in"):
+            elif name in ("sensor_set", "lead_in", "truth"):
                 if not isinstance(value, str):
                     raise BatteryError(f"{path}: {key} must be a string, got {value!r}")
             elif name == "normal_driving":
@@ -310,7 +427,7 @@ class Battery:
             raise BatteryError(f"{path}: {exc}") from exc
         if battery.size == 0:
             raise BatteryError(f"{path}: the battery has no runs")
-        if not 0 < battery.min_speed < battery.max_speed:
+        if battery.truth == "ours" and not 0 < battery.min_speed < battery.max_speed:
             raise BatteryError(
                 f"{path}: needs 0 < min_speed_kmh < max_speed_kmh, got {battery.min_speed / KMH:g} and "
                 f"{battery.max_speed / KMH:g} km/h"
@@ -389,6 +506,15 @@ class RunSpec:
         Entry speed / critical speed (NaN for normal driving).
     mismatched : bool
         Whether the truth is drawn away from the nominal vehicle.
+    truth : str
+        The truth family (``TRUTHS``).
+    amplitude : float
+        Handwheel amplitude as a multiple of the truth's 0.3 g angle (commonroad runs; NaN
+        for ours, whose maneuvers are at their standard amplitudes).
+    direction : str
+        Side of the first steer.
+    commonroad_vehicle : int
+        CommonRoad vehicle number (commonroad runs; 0 for ours).
     """
 
     index: int
@@ -400,6 +526,10 @@ class RunSpec:
     seed: int
     speed_factor: float
     mismatched: bool
+    truth: str = "ours"
+    amplitude: float = math.nan
+    direction: str = "left"
+    commonroad_vehicle: int = 0
 
 
 @lru_cache(maxsize=32)
@@ -486,6 +616,8 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         mismatch) and its calibration samples (``t``, the probabilities of lift and of
         rollover within the horizon, and whether each happened within the horizon).
     """
+    if spec.truth == "commonroad":
+        return run_one_commonroad(spec, battery)
     nominal = _vehicle(spec.vehicle)
     settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
     draw = mismatch_draw(nominal, battery.mismatch_spec, spec.seed) if spec.mismatched else MismatchDraw()
@@ -530,8 +662,10 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     hw = man.handwheel(hw_t, res.events.get("countersteer"))
     informed_first = None
     informed_roll = {h: np.full(n, np.nan) for h in HORIZONS}
+    alert_side = _FirstAlertSide()
     for k, inputs in zip(range(n), log_inputs(log), strict=True):
         s = mon.update(float(t[k]), z_all[k], inputs)
+        alert_side.see(s)
         p_roll[k] = s.probability
         # the lift probability where the monitor gives one; else the nominal prediction's lift
         lift_p = getattr(s, "probability_lift", None)
@@ -593,6 +727,10 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         **{f"roll_error_{h:g}s": errors[h] for h in HORIZONS},
         **{f"informed_oracle_roll_error_{h:g}s": informed_errors[h] for h in HORIZONS},
         "roll_estimate_rms_deg": float(np.sqrt(np.mean((est_roll - truth) ** 2))) / DEG,
+        **_family_columns(
+            spec, t, truth, est_roll, true_handwheel, log["ltr"].to_numpy(), lift, judged, first_warning
+        ),
+        "first_alert_side": alert_side.side,
         **draw.as_dict(),
     }
     if battery.lead_in != "none":
@@ -611,6 +749,189 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
 
 
 LEVEL_RANK = {"none": 0, "caution": 1, "warning": 2}
+
+
+class _FirstAlertSide:
+    """The side the monitor names at its first alert (``MonitorStatus.lift_side`` where the
+    monitor has it; None before it does, or without an alert)."""
+
+    def __init__(self) -> None:
+        self.side: str | None = None
+        self._seen = False
+
+    def see(self, status) -> None:
+        if self._seen or LEVEL_RANK.get(status.level, 0) < 1:
+            return
+        self._seen = True
+        side = getattr(status, "lift_side", None)
+        self.side = None if side is None else str(side)
+
+
+def steer_onset(t: np.ndarray, handwheel: np.ndarray, lift: float | None) -> float | None:
+    """Start of the steering that leads to the lift: the start of the last handwheel movement
+    (rate above ``STEER_MOVING``) at or before the lift.
+
+    In a J-turn it is the start of the ramp; in a fishhook that lifts after the countersteer,
+    the start of the countersteer.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times [s].
+    handwheel : numpy.ndarray
+        The true handwheel angle [rad].
+    lift : float or None
+        The two-wheel lift [s].
+
+    Returns
+    -------
+    float or None
+        None without a lift or without any steering before it.
+    """
+    if lift is None or len(t) < 2:
+        return None
+    moving = np.abs(np.gradient(handwheel, t)) > STEER_MOVING
+    before = np.flatnonzero(moving[: int(np.searchsorted(t, lift, side="right"))])
+    if not before.size:
+        return None
+    k = int(before[-1])
+    while k > 0 and moving[k - 1]:
+        k -= 1
+    return float(t[k])
+
+
+def _family_columns(spec, t, truth_roll, est_roll, handwheel, ltr, lift, judged, first_warning) -> dict:
+    """The columns both truth families give: family, lift side, time available, lead share,
+    the roll estimate's error before the lift and the alert class by the nuisance margin."""
+    lift_ltr = float(np.interp(lift, t, ltr)) if lift is not None else None
+    onset = steer_onset(t, handwheel, lift)
+    available = lift - onset if (lift is not None and onset is not None) else None
+    lead = judged.lead_time
+    before = t < lift if lift is not None else np.ones_like(t, dtype=bool)
+    err = (est_roll - truth_roll)[before]
+    peak = float(np.max(np.abs(ltr)))
+    alerted = judged.first_alert is not None
+    return {
+        "truth_family": spec.truth,
+        "truth_lift_side": CR.lift_side_of_ltr(lift_ltr),
+        "steer_onset": onset,
+        "time_available": available,
+        "lead_share": lead / available if (lead is not None and available) else None,
+        "warned_before_lift": (first_warning is not None and first_warning < lift)
+        if lift is not None
+        else None,
+        "roll_estimate_rms_before_lift_deg": float(np.sqrt(np.mean(err**2))) / DEG if err.size else math.nan,
+        # the design notes' margin (overrides scoring's "any alert in a run that never lifts")
+        "nuisance": bool(lift is None and alerted and peak < NUISANCE_MARGIN),
+        "near_miss_alert": bool(lift is None and alerted and peak >= NUISANCE_MARGIN),
+    }
+
+
+def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
+    """One run of the commonroad truth: CommonRoad's multibody model through the maneuver, its
+    production-sensor log, the monitor on our importer's vehicle, judged as :func:`run_one`.
+
+    No oracle columns: the oracles start our model from the truth's state, which the
+    multibody model's 29 states are not.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run (``truth = "commonroad"``).
+    battery : Battery
+        Duration and monitor settings.
+
+    Returns
+    -------
+    (dict, pandas.DataFrame)
+        The run's row and its calibration samples, as :func:`run_one`.
+    """
+    number = spec.commonroad_vehicle
+    vehicle = CR.monitor_vehicle(number)
+    settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
+    amplitude = spec.amplitude * CR.reference_handwheel_angle(number)
+    if spec.maneuver == "fishhook":
+        man = M.fishhook(amplitude, start=STEER_START, direction=spec.direction)
+    else:
+        man = M.j_turn(amplitude, start=STEER_START, direction=spec.direction)
+    run = CR.simulate_commonroad(number, man, spec.speed, duration=battery.duration)
+    log = CR.sensor_log(run, seed=spec.seed)
+    mon = RolloverMonitor(vehicle, settings)
+    t = log["t"].to_numpy()
+    z_all = S.measurement_matrix(log)
+    truth = log["roll"].to_numpy()
+    n = len(t)
+    steps = {h: int(round(h / settings.dt)) for h in HORIZONS}
+    predicted = {h: np.full(n, np.nan) for h in HORIZONS}
+    p_roll, p_lift = np.zeros(n), np.zeros(n)
+    levels = np.zeros(n, dtype=np.int8)
+    est_roll = np.zeros(n)
+    alert_side = _FirstAlertSide()
+    for k in range(n):
+        s = mon.update(float(t[k]), z_all[k], None)
+        alert_side.see(s)
+        p_roll[k] = s.probability
+        lift_p = getattr(s, "probability_lift", None)
+        p_lift[k] = lift_p if lift_p is not None else (1.0 if math.isfinite(s.time_to_lift) else 0.0)
+        levels[k] = LEVEL_RANK[s.level]
+        est_roll[k] = s.roll
+        for h, i in steps.items():
+            predicted[h][k] = mon.predictor.roll[min(i, mon.predictor.rows - 1)]
+    lift = run.events["two_wheel_lift"]
+    first_caution = float(t[np.argmax(levels >= 1)]) if np.any(levels >= 1) else None
+    first_warning = float(t[np.argmax(levels >= 2)]) if np.any(levels >= 2) else None
+    judged = judge_run(lift, None, first_caution, first_warning)
+    peak = float(np.max(np.abs(truth)))
+    errors = _roll_errors(predicted, truth, peak, float(np.median(np.diff(t))))
+    first_lift_p = _first_crossings(t, p_lift)
+    first_roll_p = _first_crossings(t, p_roll)
+    row = {
+        "index": spec.index,
+        "kind": spec.kind,
+        "vehicle": vehicle.name,
+        "maneuver": spec.maneuver,
+        "direction": spec.direction,
+        "amplitude_a": spec.amplitude,
+        "reference_angle_deg": CR.reference_handwheel_angle(number) / DEG,
+        "bank_deg": 0.0,
+        "speed_kmh": spec.speed / KMH,
+        "speed_mph": spec.speed / MPH,
+        "speed_factor": math.nan,
+        "near_threshold": False,
+        "seed": spec.seed,
+        "mismatched": False,
+        "two_wheel_lift": lift,
+        "rollover": None,
+        "countersteer": run.events["countersteer"],
+        "truth_completed": run.completed,
+        "peak_abs_ltr": float(np.max(np.abs(run.table["ltr"].to_numpy()))),
+        "peak_roll_deg": peak / DEG,
+        "first_caution": first_caution,
+        "first_warning": first_warning,
+        **judged.as_dict(),
+        "caution_score": _peak_before(t, p_lift, lift),
+        "warning_score": _peak_before(t, p_roll, lift),
+        **{f"first_lift_p{q:g}": first_lift_p[q] for q in THRESHOLDS},
+        **{f"first_rollover_p{q:g}": first_roll_p[q] for q in THRESHOLDS},
+        **{f"roll_error_{h:g}s": errors[h] for h in HORIZONS},
+        "roll_estimate_rms_deg": float(np.sqrt(np.mean((est_roll - truth) ** 2))) / DEG,
+        **_family_columns(
+            spec,
+            t,
+            truth,
+            est_roll,
+            log["handwheel"].to_numpy(),
+            log["ltr"].to_numpy(),
+            lift,
+            judged,
+            first_warning,
+        ),
+        "first_alert_side": alert_side.side,
+    }
+    samples = _calibration_samples(t, p_lift, p_roll, lift, None, settings.horizon, spec.index)
+    return row, samples
+
+
 _LEAD_IN_CACHE: dict[str, CgHeightPrior] = {}
 
 
@@ -758,6 +1079,30 @@ def plan(
     def add(**kw) -> None:
         runs.append(RunSpec(index=len(runs), **kw))
 
+    if battery.truth == "commonroad":
+        # a fixed grid (the NHTSA tests' speeds and amplitudes), no critical-speed search
+        for number in battery.commonroad_vehicles:
+            for maneuver in battery.maneuvers:
+                for amplitude in battery.amplitudes:
+                    for speed in battery.commonroad_speeds:
+                        for direction in battery.directions:
+                            for seed in battery.seeds:
+                                add(
+                                    kind="threshold",
+                                    vehicle=f"commonroad{number}",
+                                    maneuver=maneuver,
+                                    bank=0.0,
+                                    speed=float(speed),
+                                    seed=seed,
+                                    speed_factor=math.nan,
+                                    mismatched=False,
+                                    truth="commonroad",
+                                    amplitude=float(amplitude),
+                                    direction=direction,
+                                    commonroad_vehicle=int(number),
+                                )
+        return runs, skipped
+
     combos = [(v, m, b) for v in battery.vehicles for m in battery.maneuvers for b in battery.banks]
     if progress:
         progress(f"critical speeds of {len(combos)} combinations")
@@ -833,7 +1178,14 @@ def summarise(runs: pd.DataFrame, samples: pd.DataFrame | None = None) -> dict:
         snake_case keys, times ending in ``_s``; rates, scores and the roll-prediction errors
         (relative to the run's peak roll, at horizons named in ms) are dimensionless. The
         figures over all runs, then ``by_mismatch`` with the same figures for the nominal and
-        the mismatched truth.
+        the mismatched truth, and ``by_truth_family`` with them for each truth family in the
+        table (``ours``, ``commonroad``; a table without ``truth_family`` is ours).
+
+        Nuisance by margin (the design notes): ``nuisance_rate`` is the share of the runs that
+        never lift and stay below a peak |LTR| of ``NUISANCE_MARGIN`` (``below_margin_runs``)
+        with an alert; ``near_miss_alert_rate`` the share of those that reach
+        [``NUISANCE_MARGIN``, 1] without lifting (``near_miss_runs``) with one;
+        ``no_lift_alert_rate`` the share of all no-lift runs with one.
     """
     out = _figures(runs, samples)
     if "mismatched" in runs and runs["mismatched"].nunique() > 1:
@@ -842,7 +1194,40 @@ def summarise(runs: pd.DataFrame, samples: pd.DataFrame | None = None) -> dict:
             sel = runs[runs["mismatched"] == flag]
             sub = None if samples is None else samples[samples["run"].isin(sel["index"])]
             out["by_mismatch"][label] = _figures(sel, sub)
+    family = runs["truth_family"] if "truth_family" in runs else pd.Series("ours", index=runs.index)
+    out["by_truth_family"] = {}
+    for label in TRUTHS:
+        sel = runs[family == label]
+        if len(sel):
+            sub = None if samples is None else samples[samples["run"].isin(sel["index"])]
+            out["by_truth_family"][label] = _figures(sel, sub)
     return out
+
+
+def _times(values: pd.Series) -> pd.Series:
+    """Event times as floats, NaN where absent (None or NaN)."""
+    return pd.to_numeric(values, errors="coerce").astype(float)
+
+
+def margin_classes(runs: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The no-lift threshold runs split by the nuisance margin.
+
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        Run rows with ``two_wheel_lift`` and ``peak_abs_ltr``.
+
+    Returns
+    -------
+    (pandas.DataFrame, pandas.DataFrame)
+        The runs that never lift with a peak |LTR| below ``NUISANCE_MARGIN`` (an alert there
+        is a nuisance), and those that never lift with a peak in [``NUISANCE_MARGIN``, 1]
+        (an alert there is a near-miss alert; a peak of exactly 1 without a lift event counts
+        here: the lift is the event, not the ratio).
+    """
+    no_lift = runs[_times(runs["two_wheel_lift"]).isna()]
+    peak = no_lift["peak_abs_ltr"].astype(float)
+    return no_lift[peak < NUISANCE_MARGIN], no_lift[peak >= NUISANCE_MARGIN]
 
 
 def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
@@ -857,6 +1242,9 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
         (no_lift["speed_factor"] >= NEAR_LOW - 1e-9) & (no_lift["speed_factor"] <= NEAR_HIGH + 1e-9)
     ]
     lead = lifted["lead_time"].dropna().to_numpy(dtype=float)
+    below, near_miss = margin_classes(thr)
+    below_alerted = below["first_alert"].notna()
+    near_alerted = near_miss["first_alert"].notna()
     out = {
         "runs": int(len(runs)),
         "threshold_runs": int(len(thr)),
@@ -874,15 +1262,20 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
         else None,
         "lead_time_median_s": _quantile(lead, 50),
         "lead_time_p5_s": _quantile(lead, 5),
-        "nuisance_rate": _rate(no_lift["nuisance"].astype(bool)) if len(no_lift) else None,
-        "nuisance_runs": int(no_lift["nuisance"].sum()) if len(no_lift) else 0,
-        "nuisance_peak_abs_ltr": [
-            round(float(v), 3) for v in no_lift.loc[no_lift["nuisance"], "peak_abs_ltr"]
-        ],
+        "nuisance_rate": _rate(below_alerted) if len(below) else None,
+        "nuisance_runs": int(below_alerted.sum()),
+        "below_margin_runs": int(len(below)),
+        "nuisance_peak_abs_ltr": [round(float(v), 3) for v in below.loc[below_alerted, "peak_abs_ltr"]],
+        "near_miss_alert_rate": _rate(near_alerted) if len(near_miss) else None,
+        "near_miss_alert_runs": int(near_alerted.sum()),
+        "near_miss_runs": int(len(near_miss)),
+        "near_miss_peak_abs_ltr": [round(float(v), 3) for v in near_miss.loc[near_alerted, "peak_abs_ltr"]],
+        "no_lift_alert_rate": _rate(no_lift["first_alert"].notna()) if len(no_lift) else None,
         "over_warning_rate": _rate(lift_only["over_warning"].astype(bool)) if len(lift_only) else None,
         "normal_driving_runs": int(len(normal)),
         "normal_driving_alerts": int(normal["first_alert"].notna().sum()) if len(normal) else 0,
         "normal_driving_peak_abs_ltr": float(normal["peak_abs_ltr"].max()) if len(normal) else None,
+        **_family_figures(lifted, thr),
     }
     if samples is not None and len(samples):
         lift_s = samples[samples["lift_open"]]
@@ -900,9 +1293,7 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
     if "oracle_first_prediction" in thr and len(lifted):
         oracle_lead = (lifted["two_wheel_lift"] - lifted["oracle_first_prediction"]).dropna().to_numpy(float)
         out["oracle_lead_time_median_s"] = _quantile(oracle_lead, 50)
-        out["oracle_nuisance_rate"] = (
-            _rate(no_lift["oracle_first_prediction"].notna()) if len(no_lift) else None
-        )
+        out["oracle_nuisance_rate"] = _rate(below["oracle_first_prediction"].notna()) if len(below) else None
     if "informed_oracle_first_lift" in thr and len(lifted):
         informed = thr["informed_oracle_first_lift"]
         informed_lead = (lifted["two_wheel_lift"] - informed[lifted.index]).dropna().to_numpy(float)
@@ -911,9 +1302,7 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
         )
         out["informed_oracle_lead_time_median_s"] = _quantile(informed_lead, 50)
         out["informed_oracle_lead_time_p5_s"] = _quantile(informed_lead, 5)
-        out["informed_oracle_nuisance_rate"] = (
-            _rate(informed[no_lift.index].notna()) if len(no_lift) else None
-        )
+        out["informed_oracle_nuisance_rate"] = _rate(informed[below.index].notna()) if len(below) else None
     for h in HORIZONS:
         col = f"roll_error_{h:g}s"
         ms = int(round(h * 1000))
@@ -927,6 +1316,38 @@ def _figures(runs: pd.DataFrame, samples: pd.DataFrame | None) -> dict:
             out[f"informed_oracle_roll_prediction_error_{ms}ms_rollover_runs_median"] = float(
                 rolled[informed_col].median()
             )
+    return out
+
+
+def _family_figures(lifted: pd.DataFrame, thr: pd.DataFrame) -> dict:
+    """Figures of the runs that lift which both truth families give: warnings before the
+    lift, the lead as a share of the time available, the lift side named, the roll error."""
+    lift_t = _times(lifted["two_wheel_lift"])
+    out: dict = {
+        "tip_up_warned_before_lift_rate": _rate((_times(lifted["first_warning"]) < lift_t).fillna(False))
+        if len(lifted)
+        else None
+    }
+    if "lead_share" in lifted:
+        share = _times(lifted["lead_share"]).dropna().to_numpy(float)
+        available = _times(lifted["time_available"]).dropna().to_numpy(float)
+        out["lead_share_median"] = _quantile(share, 50)
+        out["time_available_median_s"] = _quantile(available, 50)
+    if "first_alert_side" in lifted and "truth_lift_side" in lifted:
+        named = lifted["first_alert_side"].notna()
+        # None while the monitor names no side (before MonitorStatus.lift_side exists)
+        out["lift_side_named_rate"] = (
+            _rate((lifted["first_alert_side"] == lifted["truth_lift_side"]) & named)
+            if len(lifted) and named.any()
+            else None
+        )
+        out["lift_side_runs"] = {
+            side: int((lifted["truth_lift_side"] == side).sum()) for side in ("left", "right")
+        }
+    if "roll_estimate_rms_before_lift_deg" in thr:
+        rms = thr["roll_estimate_rms_before_lift_deg"].astype(float).dropna().to_numpy()
+        out["roll_estimate_rms_before_lift_deg_median"] = _quantile(rms, 50)
+        out["roll_estimate_rms_before_lift_deg_p95"] = _quantile(rms, 95)
     return out
 
 
@@ -955,7 +1376,7 @@ def _tradeoff(thr: pd.DataFrame) -> list[dict]:
     """Per threshold of each tier: detection, lead time and false alerts, if it were the level."""
     lifted = thr[thr["two_wheel_lift"].notna()]
     rolled = thr[thr["rollover"].notna()]
-    no_lift = thr[thr["two_wheel_lift"].isna()]
+    below, near_miss = margin_classes(thr)
     rows = []
     for q in THRESHOLDS:
         col = f"first_lift_p{q:g}"
@@ -972,7 +1393,8 @@ def _tradeoff(thr: pd.DataFrame) -> list[dict]:
                 else None,
                 "lead_time_median_s": _quantile(lead, 50),
                 "lead_time_p5_s": _quantile(lead, 5),
-                "nuisance_rate": _rate(no_lift[col].notna()) if len(no_lift) else None,
+                "nuisance_rate": _rate(below[col].notna()) if len(below) else None,
+                "near_miss_alert_rate": _rate(near_miss[col].notna()) if len(near_miss) else None,
                 "rollover_warned_before_lift_rate": _rate((warned < rolled["two_wheel_lift"]).fillna(False))
                 if len(rolled)
                 else None,
@@ -1045,6 +1467,8 @@ def run_battery(
             workers=workers,
             scheduler=scheduler,
         )
+        if battery.truth == "commonroad":
+            CR.vehiclemodels()  # the missing package in one line, before any worker starts
         if not any(r.kind == "threshold" for r in runs):
             raise BatteryError(
                 "no combination of the battery rolls over below max_speed: nothing to evaluate"

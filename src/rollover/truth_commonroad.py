@@ -551,7 +551,6 @@ def reference_handwheel_angle(number: int, rate: float = 13.5 * DEG) -> float:
     """
     from .maneuvers import ramp_steer
 
-    ratio = monitor_vehicle(number).steering.ratio
     # 4.5 s of ramp: past 0.375 g on each of the three cars (they need about 2 deg of road wheel)
     man = ramp_steer(rate, start=0.5, maximum=rate * 4.5, duration=5.0, speed_hold=True)
     run = simulate_commonroad(number, man, REFERENCE_SPEED, duration=5.0)
