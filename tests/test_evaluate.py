@@ -140,8 +140,8 @@ def test_summary_counts_on_constructed_runs():
         _row(index=0, lift=2.0, roll=3.0, caution=1.0, warning=1.5),  # rollover warned 0.5 s before lift
         _row(index=1, lift=2.0, roll=3.0, caution=1.9, warning=2.2),  # warned after the lift
         _row(index=2, lift=2.0, roll=None, caution=1.2, warning=1.4),  # over-warning
-        _row(index=3, lift=None, roll=None, caution=2.0, warning=None, peak_abs_ltr=0.97),  # nuisance
-        _row(index=4, lift=None, roll=None, caution=None, warning=None),
+        _row(index=3, lift=None, roll=None, caution=2.0, warning=None, peak_abs_ltr=0.85),  # nuisance
+        _row(index=4, lift=None, roll=None, caution=None, warning=None),  # peak 0.9: a near miss
         {
             **_row(index=5, lift=None, roll=None, caution=None, warning=None),
             "kind": "normal",
@@ -152,7 +152,10 @@ def test_summary_counts_on_constructed_runs():
     assert s["lift_runs"] == 3 and s["rollover_runs"] == 2 and s["no_lift_runs"] == 2
     assert s["tip_up_detection_rate"] == 1.0
     assert s["rollover_warned_before_lift_rate"] == 0.5 and s["rollover_warned_before_rollover_rate"] == 1.0
-    assert s["nuisance_rate"] == 0.5 and s["nuisance_peak_abs_ltr"] == [0.97]
+    # nuisance by margin (the design notes): of the runs below a peak |LTR| of 0.9, one alerted
+    assert s["nuisance_rate"] == 1.0 and s["nuisance_peak_abs_ltr"] == [0.85]
+    assert s["near_miss_runs"] == 1 and s["near_miss_alert_rate"] == 0.0
+    assert s["no_lift_alert_rate"] == 0.5
     assert s["over_warning_rate"] == 1.0
     assert s["normal_driving_runs"] == 1 and s["normal_driving_alerts"] == 0
     np.testing.assert_allclose(s["lead_time_median_s"], 0.8)  # leads 1.0, 0.1, 0.8
@@ -245,7 +248,10 @@ def test_the_informed_oracle_is_summarised_per_run():
         (None, None, None, None, None),
     ]
     rows = [
-        {**_row(index=i, lift=lift, roll=roll, caution=c, warning=w), "informed_oracle_first_lift": first}
+        {
+            **_row(index=i, lift=lift, roll=roll, caution=c, warning=w, peak_abs_ltr=1.0 if lift else 0.5),
+            "informed_oracle_first_lift": first,
+        }
         for i, (lift, roll, c, w, first) in enumerate(cases)
     ]
     s = summarise(pd.DataFrame(rows))

@@ -63,6 +63,7 @@ Z_REAR = 21  # rear unsprung mass vertical position, positive down [m]
 WHEEL_SPEED_FL, WHEEL_SPEED_FR, WHEEL_SPEED_RL, WHEEL_SPEED_RR = 23, 24, 25, 26  # [rad/s]
 
 AFTER_LIFT = 0.3  # s a run goes on after the two-wheel lift (the model has no lift-off)
+MIN_SPEED = 1.0  # m/s: the slowest entry speed the model runs at (see simulate_commonroad)
 SAMPLE_DT = 0.01  # s between the truth table's rows (the sensors' 100 Hz)
 SPEED_HOLD_GAIN = 2.0  # 1/s: acceleration per m/s of speed error for a maneuver that holds speed
 REFERENCE_SPEED = 80 * KMH  # the slowly-increasing-steer run of the 0.3 g reference angle
@@ -248,8 +249,8 @@ class CommonRoadRun:
         wheel), ``vx``, ``vy``, ``yaw_rate``, ``roll``, ``roll_rate``, ``ay`` (horizontal
         lateral acceleration of the sprung mass), the body-frame ``ay_body``,
         ``yaw_rate_body``, ``roll_rate_body`` (what an IMU at the sprung-mass CG reads),
-        ``wheel_speed_fl`` ... ``wheel_speed_rl``, ``fz_fl`` ... ``fz_rl`` (unclipped) and
-        ``ltr``.
+        ``wheel_speed_fl`` ... ``wheel_speed_rl`` (held while the wheel is off the road),
+        ``fz_fl`` ... ``fz_rl`` (unclipped) and ``ltr``.
     events : dict
         ``two_wheel_lift``, ``countersteer``, ``rollover`` (always None: after the lift the
         model means nothing), ``end`` [s] (None when absent).
@@ -298,7 +299,7 @@ def simulate_commonroad(
     maneuver : Maneuver
         The driver program (handwheel positive left).
     speed : float
-        Entry speed [m/s].
+        Entry speed [m/s], at least ``MIN_SPEED``.
     duration : float, optional
         Longest run [s]; the maneuver's own by default.
     after_lift : float
@@ -317,8 +318,10 @@ def simulate_commonroad(
     p = parameters(number)
     if np.any(maneuver.brake[1] != 0) or np.any(maneuver.drive[1] != 0):
         raise CommonRoadTruthError("the CommonRoad truth takes no brake or drive torque tables")
-    if not (math.isfinite(speed) and speed > 0):
-        raise CommonRoadTruthError(f"speed must be a positive number of m/s, got {speed!r}")
+    if not (math.isfinite(speed) and speed >= MIN_SPEED):
+        # below 0.1 m/s the model turns kinematic, and at standstill its wheels chatter between
+        # the tire's zero-slip force and the "no negative spin" clamp: the integrator stalls
+        raise CommonRoadTruthError(f"speed must be at least {MIN_SPEED:g} m/s, got {speed!r}")
     ratio = monitor_vehicle(number).steering.ratio
     t_end = float(maneuver.duration if duration is None else duration)
     settings = maneuver.settings(speed)
@@ -471,10 +474,10 @@ def _table(t, y, p, maneuver: Maneuver, ratio: float, t_switch: float, mb) -> pd
             # body-frame gyros: the yaw rate turned by the roll (pitch coupling left out: under 2 deg)
             "yaw_rate_body": yaw_rate * np.cos(roll),
             "roll_rate_body": y[ROLL_RATE],
-            "wheel_speed_fl": y[WHEEL_SPEED_FL],
-            "wheel_speed_fr": y[WHEEL_SPEED_FR],
-            "wheel_speed_rr": y[WHEEL_SPEED_RR],
-            "wheel_speed_rl": y[WHEEL_SPEED_RL],
+            "wheel_speed_fl": _held_off_the_road(y[WHEEL_SPEED_FL], fl),
+            "wheel_speed_fr": _held_off_the_road(y[WHEEL_SPEED_FR], fr),
+            "wheel_speed_rr": _held_off_the_road(y[WHEEL_SPEED_RR], rr),
+            "wheel_speed_rl": _held_off_the_road(y[WHEEL_SPEED_RL], rl),
             "fz_fl": fl,
             "fz_fr": fr,
             "fz_rr": rr,
@@ -482,6 +485,20 @@ def _table(t, y, p, maneuver: Maneuver, ratio: float, t_switch: float, mb) -> pd
             "ltr": load_transfer_ratio(left, right),
         }
     )
+
+
+def _held_off_the_road(wheel_speed: np.ndarray, load: np.ndarray) -> np.ndarray:
+    """A wheel's speed, held at its last value while its normal load is zero or negative.
+
+    On a negative load the model's tire force changes sign and spins the wheel up (several
+    m/s of surface speed in a tenth of a second); a real wheel in the air, unbraked and
+    undriven, spins on at its speed. The wheel-speed sensor reads the held value.
+    """
+    out = np.asarray(wheel_speed, dtype=float).copy()
+    for k in range(1, len(out)):
+        if load[k] <= 0.0:
+            out[k] = out[k - 1]
+    return out
 
 
 GRAVITY_CR = 9.81  # m/s^2: CommonRoad's gravity (vehicle_dynamics_mb hard-codes it)
