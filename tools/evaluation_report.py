@@ -41,7 +41,8 @@ def _f(x, fmt="{:.2f}"):
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else fmt.format(x)
 
 
-KEPT_SECTIONS = ("sensor-sets",)  # tools/sensor_set_report.py
+# tools/sensor_set_report.py; the CommonRoad truth's section (written by hand from its battery run)
+KEPT_SECTIONS = ("sensor-sets", "commonroad-truth")
 
 
 def main() -> None:
@@ -429,26 +430,36 @@ def _num(x) -> str:
 
 
 def _nuisance_line(s) -> str:
+    # nuisance by margin (the design notes): alerts in no-lift runs below a peak |LTR| of 0.9;
+    # those at 0.9-1.0 are near-miss alerts, counted apart
     ltr = sorted(s["nuisance_peak_abs_ltr"])
-    if not ltr:
-        return "No nuisance alert."
-    return (
-        f"The {len(ltr)} nuisance runs' peak |LTR|: {ltr[0]:.3f} to {ltr[-1]:.3f}, median "
-        f"{ltr[len(ltr) // 2]:.3f}: runs that come within a few per cent of lifting two wheels."
+    near = sorted(s.get("near_miss_peak_abs_ltr", []))
+    text = (
+        "No nuisance alert (no alert in a no-lift run below a peak |LTR| of 0.9)."
+        if not ltr
+        else f"The {len(ltr)} nuisance runs' peak |LTR| (no-lift runs below 0.9): {ltr[0]:.3f} to {ltr[-1]:.3f}, "
+        f"median {ltr[len(ltr) // 2]:.3f}."
     )
+    if s.get("near_miss_runs") is not None:
+        text += (
+            f" Near-miss alerts (no-lift runs that reach a peak |LTR| of 0.9-1.0): {len(near)} of"
+            f" {s['near_miss_runs']} runs, reported apart."
+        )
+    return text
 
 
 LTR_BANDS = (0.0, 0.9, 0.95, 0.98, 1.0)
 
 
 def _nuisance_by_ltr(runs) -> list[str]:
-    """Nuisance alerts of the no-lift threshold runs by how close their truth came to the lift."""
+    """Alerts of the no-lift threshold runs by how close their truth came to the lift (below a
+    peak |LTR| of 0.9 nuisance, from 0.9 near-miss alerts)."""
     thr = runs[(runs["kind"] == "threshold") & runs["two_wheel_lift"].isna()]
     if thr.empty:
         return []
     L = [
-        "Nuisance by how close the truth came to the lift (no-lift threshold runs, by their peak"
-        " |LTR|; alerted / runs):",
+        "Alerts by how close the truth came to the lift (no-lift threshold runs, by their peak"
+        " |LTR|; alerted / runs; below 0.9 they are nuisance alerts, from 0.9 near-miss alerts):",
         "",
         "| truth's peak \\|LTR\\| | nominal truth | mismatched truth | informed oracle, nominal | informed oracle, mismatched |",
         "|---|---|---|---|---|",
@@ -462,7 +473,8 @@ def _nuisance_by_ltr(runs) -> list[str]:
                 if col not in sel:
                     cells.append("-")
                     continue
-                hits = sel[col].astype(bool) if col == "nuisance" else sel[col].notna()
+                # any alert in the band (the nuisance column is the margin's: below 0.9 only)
+                hits = sel["first_alert"].notna() if col == "nuisance" else sel[col].notna()
                 cells.append(f"{int(hits.sum())} / {len(sel)}")
         L.append(f"| {lo:.2f}-{hi:.2f} | " + " | ".join(cells) + " |")
     L.append("")
@@ -483,15 +495,15 @@ def _frontier(s, by, runs) -> list[str]:
             f" the tip-ups is {_pct(best['nuisance_rate'])} (threshold {best['threshold']:g}, median lead"
             f" {_secs(best['lead_time_median_s'])}); the lowest at any threshold is {_pct(low['nuisance_rate'])}"
             f" (threshold {low['threshold']:g}), where tip-up detection has fallen to {_pct(low['tip_up_detection_rate'])}."
-            " The 2 % goal is far off on this battery: its no-lift runs are the speeds just below the"
-            " lift (0.8-0.9 of the critical speed), whose truth reaches a peak |LTR| of 0.86-1.00."
+            " (Nuisance by margin: alerts in no-lift runs below a peak |LTR| of 0.9; near-miss alerts,"
+            f" at 0.9-1.0, are {_pct(s.get('near_miss_alert_rate'))} of those runs.)"
         )
     thr = runs[runs["kind"] == "threshold"]
     nl_mis = thr[thr["two_wheel_lift"].isna() & thr["mismatched"]]
     mis_all = thr[thr["mismatched"]]
     L.append(
         f"- The oracle (the held-input predictor from the *true* state) alerts in"
-        f" {_pct(nom.get('oracle_nuisance_rate'))} of the nominal no-lift runs and in"
+        f" {_pct(nom.get('oracle_nuisance_rate'))} of the nominal no-lift runs below the margin and in"
         f" {_pct(mis.get('oracle_nuisance_rate'))} of the mismatched ones. So the mismatched nuisance is"
         " mostly model error: the nominal model lifts where the truth does not. Those truths have"
         f" less grip than the model (mean drawn friction {nl_mis['mismatch_friction'].mean():.2f} against"
@@ -575,7 +587,7 @@ def _baseline_rows(b) -> list[str]:
         _goal_row("rollover warned before the lift", "100 %", "rollover_warned_before_lift_rate", b),
         _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", b, _secs),
         _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", b, _secs),
-        _goal_row("nuisance alerts", "<= 2 %", "nuisance_rate", b),
+        _goal_row("nuisance alerts (the definition of the baseline's commit)", "<= 2 %", "nuisance_rate", b),
         _goal_row("over-warning", "-", "over_warning_rate", b),
         _goal_row(
             "normal-driving runs with an alert",
@@ -656,7 +668,12 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         _goal_row("rollover warned before the rollover", "100 %", "rollover_warned_before_rollover_rate", s),
         _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", s, _secs),
         _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", s, _secs),
-        _goal_row("nuisance alerts (of the no-lift runs)", "<= 2 %", "nuisance_rate", s),
+        _goal_row("nuisance alerts (no-lift runs below peak \\|LTR\\| 0.9)", "<= 2 %", "nuisance_rate", s),
+        _goal_row("near-miss alerts (no-lift runs at peak \\|LTR\\| 0.9-1.0)", "-", "near_miss_alert_rate", s),
+        _goal_row("alerts in runs that never lift", "-", "no_lift_alert_rate", s),
+        _goal_row("tip-ups warned before the lift", "-", "tip_up_warned_before_lift_rate", s),
+        _goal_row("lead / time available (steer onset to lift), median", "-", "lead_share_median", s),
+        _goal_row("first alert names the side that lifts", "100 %", "lift_side_named_rate", s),
         _goal_row("over-warning (of the runs that lift, no rollover)", "-", "over_warning_rate", s),
         _goal_row(
             "normal-driving runs with an alert",

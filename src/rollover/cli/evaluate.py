@@ -15,7 +15,10 @@ factors of each combination's critical speed), seeds (sensor-noise and mismatch 
 (a run [s]), min_speed_kmh and max_speed_kmh (search range of the critical speed [km/h]), mismatch
 (list of true/false: runs with the truth drawn away from the monitor's vehicle, without, or both),
 a [mismatch_factors] table (mass, cg_height, roll_inertia, ... ranges, false to switch one off),
-normal_driving (true/false) and normal_seeds, and a [monitor] table of monitor settings."""
+normal_driving (true/false) and normal_seeds, and a [monitor] table of monitor settings. truth =
+"commonroad" makes CommonRoad's multibody model the truth (needs rollover[commonroad]), over
+commonroad_vehicles (1-3), maneuvers (fishhook, j-turn), amplitudes_a (multiples of the 0.3 g
+angle), speeds_mph and directions (left, right)."""
 
 
 @click.command("evaluate")
@@ -149,7 +152,8 @@ def fresh_run_dir(path: Path, resume: bool) -> Path:
 
 def print_evaluation(summary: dict) -> None:
     """Print a battery summary: one row a figure, over all runs and (when the battery has both)
-    with the nominal and the mismatched truth side by side, and its unit.
+    with the nominal and the mismatched truth side by side (else, with both, the truth
+    families), and its unit.
 
     Parameters
     ----------
@@ -157,6 +161,8 @@ def print_evaluation(summary: dict) -> None:
         From :func:`rollover.evaluate.run_battery`.
     """
     groups = summary.get("by_mismatch", {})
+    if not groups and len(summary.get("by_truth_family", {})) > 1:
+        groups = summary["by_truth_family"]  # a table of both truth families: side by side
     headers = ["figure", "all runs", *(f"{g} truth" for g in groups), "unit"]
     rows = []
     for key, value in summary.items():
