@@ -809,6 +809,10 @@ def _family_columns(spec, t, truth_roll, est_roll, handwheel, ltr, lift, judged,
     lead = judged.lead_time
     before = t < lift if lift is not None else np.ones_like(t, dtype=bool)
     err = (est_roll - truth_roll)[before]
+    # the same from the first steering on: the straight run-up would dilute it
+    moving = np.flatnonzero(np.abs(np.gradient(handwheel, t)) > STEER_MOVING) if len(t) > 1 else []
+    steering = before & (t >= t[moving[0]]) if len(moving) else before & False
+    err_steering = (est_roll - truth_roll)[steering]
     peak = float(np.max(np.abs(ltr)))
     alerted = judged.first_alert is not None
     return {
@@ -821,6 +825,12 @@ def _family_columns(spec, t, truth_roll, est_roll, handwheel, ltr, lift, judged,
         if lift is not None
         else None,
         "roll_estimate_rms_before_lift_deg": float(np.sqrt(np.mean(err**2))) / DEG if err.size else math.nan,
+        "roll_estimate_rms_steering_deg": float(np.sqrt(np.mean(err_steering**2))) / DEG
+        if err_steering.size
+        else math.nan,
+        "roll_estimate_error_at_lift_deg": float(np.interp(lift, t, est_roll - truth_roll)) / DEG
+        if lift is not None
+        else math.nan,
         # the design notes' margin (overrides scoring's "any alert in a run that never lifts")
         "nuisance": bool(lift is None and alerted and peak < NUISANCE_MARGIN),
         "near_miss_alert": bool(lift is None and alerted and peak >= NUISANCE_MARGIN),
@@ -1348,6 +1358,12 @@ def _family_figures(lifted: pd.DataFrame, thr: pd.DataFrame) -> dict:
         rms = thr["roll_estimate_rms_before_lift_deg"].astype(float).dropna().to_numpy()
         out["roll_estimate_rms_before_lift_deg_median"] = _quantile(rms, 50)
         out["roll_estimate_rms_before_lift_deg_p95"] = _quantile(rms, 95)
+    if "roll_estimate_rms_steering_deg" in thr:
+        rms = thr["roll_estimate_rms_steering_deg"].astype(float).dropna().to_numpy()
+        out["roll_estimate_rms_steering_deg_median"] = _quantile(rms, 50)
+        out["roll_estimate_rms_steering_deg_p95"] = _quantile(rms, 95)
+        at_lift = lifted["roll_estimate_error_at_lift_deg"].astype(float).dropna().to_numpy()
+        out["roll_estimate_error_at_lift_deg_median"] = _quantile(at_lift, 50)
     return out
 
 
