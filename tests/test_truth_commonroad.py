@@ -132,6 +132,15 @@ def test_sensor_log_columns_and_units(j_turns):
     assert not log["meas_ay"].equals(CR.sensor_log(run, seed=4)["meas_ay"])
 
 
+def test_written_log_reads_as_a_log(j_turns, tmp_path):
+    from rollover.logs import read_log
+
+    path = CR.write_sensor_log(j_turns["right"], tmp_path / "cr.csv", seed=1)
+    log = read_log(path, required=tuple(f"meas_{c}" for c in CR.LOG_CHANNELS))
+    assert list(log.columns[: len(CR.log_columns())]) == CR.log_columns()
+    assert log["ltr"].min() == pytest.approx(-1.0, abs=1e-6)  # the right wheels lift
+
+
 def test_monitor_vehicle_is_the_importers_and_keeps_its_steering_ratio():
     from rollover.vehicle_import import from_commonroad
 

@@ -1537,8 +1537,10 @@ def battery_figure(table: pd.DataFrame, path) -> None:
     ax[0].set_xlabel("first alert before two-wheel lift [s]")
     ax[0].set_ylabel("runs that lift")
     ax[0].legend(fontsize=8)
+    # a grid of fixed speeds (the commonroad truth) has no speed factors: plot against speed
+    x_col = "speed_factor" if thr["speed_factor"].notna().any() else "speed_kmh"
     for i, ((veh, man), grp) in enumerate(thr.groupby(["vehicle", "maneuver"])):
-        g = grp.groupby("speed_factor")
+        g = grp.groupby(x_col)
         ax[1].plot(
             g["two_wheel_lift"].apply(lambda s: s.notna().mean()),
             "o-",
@@ -1551,7 +1553,7 @@ def battery_figure(table: pd.DataFrame, path) -> None:
             color=f"C{i}",
             label=f"{veh} {man}: alerted",
         )
-    ax[1].set_xlabel("entry speed / critical speed")
+    ax[1].set_xlabel("entry speed / critical speed" if x_col == "speed_factor" else "entry speed [km/h]")
     ax[1].set_ylabel("share of runs")
     ax[1].legend(fontsize=7)
     fig.savefig(path, dpi=110)

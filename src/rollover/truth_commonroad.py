@@ -544,6 +544,29 @@ def log_columns() -> list[str]:
     return ["t", *(f"meas_{c}" for c in LOG_CHANNELS), "roll", "ltr"]
 
 
+def write_sensor_log(run: CommonRoadRun, path, seed: int):
+    """Write the run's production-sensor log as a file ``rollover run`` reads.
+
+    Parameters
+    ----------
+    run : CommonRoadRun
+        The truth.
+    path : str or Path
+        ``.csv`` or ``.parquet``.
+    seed : int
+        Sensor-noise seed.
+
+    Returns
+    -------
+    Path
+        The file: the columns of :func:`log_columns` (SI units, docs/log-format.md; ``roll`` and
+        ``ltr`` are the truth's, which ``rollover run`` scores its alerts against).
+    """
+    from .io import write_table
+
+    return write_table(sensor_log(run, seed)[log_columns()], path)
+
+
 @lru_cache(maxsize=8)
 def reference_handwheel_angle(number: int, rate: float = 13.5 * DEG) -> float:
     """The truth's 0.3 g handwheel angle A, from a slowly-increasing-steer run on the model.
