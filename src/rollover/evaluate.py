@@ -1356,14 +1356,14 @@ def _family_figures(lifted: pd.DataFrame, thr: pd.DataFrame) -> dict:
         }
     if "roll_estimate_rms_before_lift_deg" in thr:
         rms = thr["roll_estimate_rms_before_lift_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_rms_before_lift_deg_median"] = _quantile(rms, 50)
-        out["roll_estimate_rms_before_lift_deg_p95"] = _quantile(rms, 95)
+        out["roll_estimate_rms_before_lift_median_deg"] = _quantile(rms, 50)
+        out["roll_estimate_rms_before_lift_p95_deg"] = _quantile(rms, 95)
     if "roll_estimate_rms_steering_deg" in thr:
         rms = thr["roll_estimate_rms_steering_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_rms_steering_deg_median"] = _quantile(rms, 50)
-        out["roll_estimate_rms_steering_deg_p95"] = _quantile(rms, 95)
+        out["roll_estimate_rms_steering_median_deg"] = _quantile(rms, 50)
+        out["roll_estimate_rms_steering_p95_deg"] = _quantile(rms, 95)
         at_lift = lifted["roll_estimate_error_at_lift_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_error_at_lift_deg_median"] = _quantile(at_lift, 50)
+        out["roll_estimate_error_at_lift_median_deg"] = _quantile(at_lift, 50)
     return out
 
 
