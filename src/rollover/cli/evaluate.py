@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import click
 
-from ._common import echo_json, err_console, fail, fmt_value, plain, print_table, unit_of, user_errors
+from ._common import (
+    RunFolder,
+    echo_json,
+    err_console,
+    fail,
+    fmt_value,
+    print_table,
+    unit_of,
+    user_errors,
+)
 
 BATTERY_HELP = """Battery TOML (docs/battery-format.md), every key optional: vehicles (list of presets
 or files), maneuvers (list of names), banks_deg (road banks [deg]), speed_factors (entry speeds as
@@ -75,49 +83,54 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from ..evaluate import Battery, battery_figure, calibration_figure, run_battery
-    from ..io import OutputDir
+    from ..io import OutputDir, json_text
 
     try:
         battery = Battery.from_toml(battery_file) if battery_file else Battery()
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        run_dir = fresh_run_dir(out / "runs", resume)
-        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-        with Progress(*columns, console=err_console, transient=True) as progress:
-            task = progress.add_task("finding critical speeds", total=battery.size)
-
-            def report(message, done, total):
-                progress.update(task, description=message, completed=done, total=total)
-
-            table, summary = run_battery(
-                battery, report, workers=workers, scheduler=scheduler, resume_dir=run_dir
+        # OUT/runs/: kept on Ctrl-C when it holds finished runs (--resume), removed on a failure
+        with RunFolder(out, resume) as run_dir:
+            columns = (
+                TextColumn("{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TimeRemainingColumn(),
             )
-            if controller != "none":
-                from ..prevention import control_summary, run_control_battery
+            with Progress(*columns, console=err_console, transient=True) as progress:
+                task = progress.add_task("finding critical speeds", total=battery.size)
 
-                control = run_control_battery(
-                    battery, (controller,), workers=workers, progress=report, scheduler=scheduler
+                def report(message, done, total):
+                    progress.update(task, description=message, completed=done, total=total)
+
+                table, summary = run_battery(
+                    battery, report, workers=workers, scheduler=scheduler, resume_dir=run_dir
                 )
-                control.to_csv(out / "control_runs.csv", index=False)
-                figures = control_summary(control, controller)
-                summary["control"] = figures
-                if control["mismatched"].nunique() > 1:
-                    summary["control_by_mismatch"] = {
-                        label: control_summary(control[control["mismatched"] == flag], controller)
-                        for label, flag in (("nominal", False), ("mismatched", True))
-                    }
-                for key in (
-                    "rollovers_prevented_rate",
-                    "tip_ups_prevented_rate",
-                    "normal_driving_interventions",
-                    "median_speed_loss_kmh",
-                ):
-                    summary[key] = figures[key]
+                if controller != "none":
+                    from ..prevention import control_summary, run_control_battery
+
+                    control = run_control_battery(
+                        battery, (controller,), workers=workers, progress=report, scheduler=scheduler
+                    )
+                    control.to_csv(out / "control_runs.csv", index=False)
+                    figures = control_summary(control, controller)
+                    summary["control"] = figures
+                    if control["mismatched"].nunique() > 1:
+                        summary["control_by_mismatch"] = {
+                            label: control_summary(control[control["mismatched"] == flag], controller)
+                            for label, flag in (("nominal", False), ("mismatched", True))
+                        }
+                    for key in (
+                        "rollovers_prevented_rate",
+                        "tip_ups_prevented_rate",
+                        "normal_driving_interventions",
+                        "median_speed_loss_kmh",
+                    ):
+                        summary[key] = figures[key]
         samples = summary.pop("_samples")
         with OutputDir(out) as outputs:  # all five files, complete, or none
             table.to_csv(outputs.stage("runs.csv"), index=False)
             samples.to_csv(outputs.stage("calibration.csv"), index=False)
-            outputs.stage("evaluation.json").write_text(json.dumps(plain(summary), indent=2) + "\n")
+            outputs.stage("evaluation.json").write_text(json_text(summary, indent=2) + "\n")
             battery_figure(table, outputs.stage("evaluation.png"))
             calibration_figure(summary, table, outputs.stage("calibration.png"))
     except user_errors() as exc:
@@ -127,27 +140,6 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
         return
     print_evaluation(summary)
     click.echo(f"wrote {out}/runs.csv, calibration.csv, evaluation.json, evaluation.png, calibration.png")
-
-
-def fresh_run_dir(path: Path, resume: bool) -> Path:
-    """The directory of finished runs: emptied of earlier results unless resuming.
-
-    Parameters
-    ----------
-    path : Path
-        The directory (OUT/runs).
-    resume : bool
-        Keep what it holds.
-
-    Returns
-    -------
-    Path
-    """
-    path.mkdir(parents=True, exist_ok=True)
-    if not resume:
-        for old in path.glob("*.pkl"):
-            old.unlink()
-    return path
 
 
 def print_evaluation(summary: dict) -> None:
