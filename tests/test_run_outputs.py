@@ -73,6 +73,23 @@ def test_allow_degraded_runs_and_marks_every_row_and_the_summary(runner, tmp_pat
     assert table["degraded"].all()
 
 
+def test_a_finished_run_keeps_one_table_and_a_black_box_means_it_stopped_early(runner, tmp_path):
+    """monitor.csv is the result; blackbox.csv is the record of a run that did not finish.
+
+    Before issue 26 a finished run left both, byte for byte the same.
+    """
+    log = tmp_path / "drive.csv"
+    straight_drive(300).to_csv(log, index=False)
+    out = tmp_path / "o"
+    (out).mkdir()
+    (out / "blackbox.csv").write_text("t\n0\n")  # an earlier run's, killed
+    res = _run(runner, log, out)
+    assert res.exit_code == 0, res.output
+    assert not (out / "blackbox.csv").exists()
+    assert len(pd.read_csv(out / "monitor.csv")) == 300
+    assert "blackbox.csv" not in res.output
+
+
 def test_a_channel_never_healthy_is_refused_and_leaves_only_the_black_box(runner, tmp_path):
     df = straight_drive(300)
     df["meas_ay"] = 45.0  # beyond the accelerometer's range from the first sample: never healthy

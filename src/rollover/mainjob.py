@@ -79,7 +79,7 @@ def run_log(
     warn=None,
 ):
     """Run the monitor over a chunked log and write ``monitor.csv``, ``summary.json``
-    (and ``monitor.png``, ``blackbox.csv``).
+    (and ``monitor.png``; ``blackbox.csv`` while it runs).
 
     Nothing half-written: the first chunk is read and checked before ``out_dir`` is
     created; ``monitor.csv``, ``summary.json`` and ``monitor.png`` are written under
@@ -110,7 +110,8 @@ def run_log(
     plot : bool
         Also write ``monitor.png`` (:func:`figure`).
     black_box : bool
-        Write ``blackbox.csv``.
+        Write ``blackbox.csv`` while the run goes on: it survives a kill, and a run that
+        finishes removes it (``monitor.csv`` then holds the same rows).
     warn : callable, optional
         Called with each warning's text (the CLI prints them on stderr).
 
@@ -273,6 +274,11 @@ def run_log(
         outputs.stage("summary.json").write_text(json_text(summary, indent=2) + "\n")
         if plot:
             figure(series, summary, outputs.stage("monitor.png"))
+    if box is not None:
+        # the black box is the record of a run that did not finish (a kill, a crash, a power
+        # cut); once monitor.csv is complete it holds the same rows, so a finished run keeps
+        # one table, and a blackbox.csv in OUT always means the run stopped early (issue 26)
+        (Path(out) / "blackbox.csv").unlink(missing_ok=True)
     return summary, series
 
 

@@ -91,7 +91,10 @@ class BankMode(click.ParamType):
 )
 @ACCEPT_IMPLAUSIBLE_OPTION
 @click.option(
-    "--no-black-box", is_flag=True, help="Skip OUT/blackbox.csv (append-only, flushed every second)."
+    "--no-black-box",
+    is_flag=True,
+    help="Skip OUT/blackbox.csv (append-only while the run goes on, flushed every second; removed "
+    "when the run finishes, so it is only ever found after a run that stopped early).",
 )
 @click.option("--no-plot", is_flag=True, help="Skip the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
@@ -118,8 +121,9 @@ def run_cmd(
     Writes OUT/monitor.csv (one row a sample, SI units: roll in rad, ttr in s, inf when
     nothing is predicted within the horizon), OUT/summary.json (the --json summary) and
     OUT/monitor.png, all complete or not at all (an error or Ctrl-C leaves none of them),
-    and the black box OUT/blackbox.csv (every status, append-only, flushed every second of
-    samples: it survives a kill). A log lacking a channel the monitor needs (meas_vx,
+    and, while it runs, the black box OUT/blackbox.csv (every status, append-only, flushed every
+    second of samples: it survives a kill; a run that finishes removes it, monitor.csv then
+    holding the same rows). A log lacking a channel the monitor needs (meas_vx,
     meas_ay, meas_yaw_rate, meas_roll_rate, meas_handwheel), or one never healthy, is
     refused unless --allow-degraded. A LOG needs --vehicle (or a signal map naming the
     vehicle): it is never guessed. A log whose channels contradict each other (a clock or
@@ -169,9 +173,7 @@ def run_cmd(
     if summary["degraded"]:
         con.print(f"DEGRADED: {summary['degraded_samples']} of {summary['samples']} samples", markup=False)
     con.print(
-        f"wrote {Path(out_dir) / 'monitor.csv'}, summary.json"
-        + ("" if no_plot else ", monitor.png")
-        + ("" if no_black_box else ", blackbox.csv"),
+        f"wrote {Path(out_dir) / 'monitor.csv'}, summary.json" + ("" if no_plot else ", monitor.png"),
         markup=False,
         highlight=False,
     )
