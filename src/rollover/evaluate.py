@@ -876,10 +876,12 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
     p_roll, p_lift = np.zeros(n), np.zeros(n)
     levels = np.zeros(n, dtype=np.int8)
     est_roll = np.zeros(n)
+    est_ltr = np.zeros(n)
     alert_side = _FirstAlertSide()
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k], None)
         alert_side.see(s)
+        est_ltr[k] = s.ltr
         p_roll[k] = s.probability
         lift_p = getattr(s, "probability_lift", None)
         p_lift[k] = lift_p if lift_p is not None else (1.0 if math.isfinite(s.time_to_lift) else 0.0)
@@ -937,6 +939,10 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
             first_warning,
         ),
         "first_alert_side": alert_side.side,
+        # our model's |LTR| at the monitor's estimate when the truth lifts (the spread of the
+        # truth families the lift margin is calibrated on, ``MonitorSettings.lift_margin``)
+        "monitor_ltr_at_lift": float(abs(np.interp(lift, t, est_ltr))) if lift is not None else math.nan,
+        "monitor_peak_ltr": float(np.max(np.abs(est_ltr))),
     }
     samples = _calibration_samples(t, p_lift, p_roll, lift, None, settings.horizon, spec.index)
     return row, samples

@@ -184,12 +184,16 @@ def full_state_from_separated(
 
 
 @jit
-def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_out, stop_at_lift=False):
+def predict_kernel(
+    x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_out, stop_at_lift=False, lift_ltr=np.inf
+):
     """Integrate the full-car model from ``x0`` with the inputs in ``args``.
 
     Writes roll and LTR at the start of every step into ``roll_out`` / ``ltr_out`` (length
     at least ``n_steps + 1``) and stops at rollover or a non-finite state, and at the
-    two-wheel lift when ``stop_at_lift`` (the reachable set needs no more). Returns
+    two-wheel lift when ``stop_at_lift`` (the reachable set needs no more). The lift is
+    both tires of a side unloaded, or |LTR| reaching ``lift_ltr`` (1 - the model-structure
+    margin, ``MonitorSettings.lift_margin``; inf: the tires alone). Returns
     (time to rollover, time to two-wheel lift, peak |LTR|, peak |roll|, rows written); the
     times are inf when the event is not reached.
     """
@@ -220,7 +224,8 @@ def predict_kernel(x0, dt, n_steps, a, b, c, args, rollover_roll, roll_out, ltr_
         peak_roll = max(peak_roll, roll)
         if t_lift == np.inf:
             d = aux_first[FC.AUX_TIRE_DEFL :]
-            if max(d[0], d[3]) <= 0.0 or max(d[1], d[2]) <= 0.0:  # both tires of a side
+            # both tires of a side, or the margin's |LTR| (our model lifts late, docs/evaluation.md)
+            if max(d[0], d[3]) <= 0.0 or max(d[1], d[2]) <= 0.0 or abs(ltr) >= lift_ltr:
                 t_lift = t
                 if stop_at_lift:
                     break
@@ -276,6 +281,10 @@ class FastPredictor:
         by the difference of the two static compressions, so that a member of another mass
         starts from the same deflections, not from springs pushed off its own static state.
         None: the predictor's own vehicle.
+    lift_ltr : float
+        |LTR| at which the prediction counts as lifting, besides both tires of a side leaving
+        the road: 1 - the model-structure margin (``MonitorSettings.lift_margin``); inf (the
+        default) counts the tires alone.
     """
 
     def __init__(
@@ -288,7 +297,11 @@ class FastPredictor:
         rollover_roll: float | None = None,
         free_rolling: bool = True,
         state_vehicle: Vehicle | None = None,
+        lift_ltr: float = math.inf,
     ):
+        if not lift_ltr > 0.0:  # NaN fails too
+            raise ValueError(f"lift_ltr must be above 0 (inf: the tires alone), got {lift_ltr!r}")
+        self.lift_ltr = float(lift_ltr)
         if not (math.isfinite(horizon) and 0 < horizon <= 30):
             raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
         if not (math.isfinite(dt) and 1e-4 <= dt <= 0.05 and dt < horizon):
@@ -444,6 +457,7 @@ class FastPredictor:
             self.roll,
             self.ltr,
             stop_at_lift,
+            self.lift_ltr,
         )
         self.rows = rows
         return float(ttr), float(t_lift), float(peak_ltr)

@@ -42,6 +42,7 @@ from .blackbox import BlackBox
 from .cg_height import CgHeightPrior, CgHeightTracker
 from .driver_model import DriverModel
 from .ensemble import Ensemble, trajectory_side
+from .grip import GripEstimate, GripReference
 from .health import SensorHealth
 from .inputs import HandwheelTracker, measurement_vector, torques
 from .observer import Observer, make_observer
@@ -102,6 +103,8 @@ class RolloverMonitor:
             else None
         )
         self.ensemble = Ensemble(vehicle, s, vehicle.body.cg_height)
+        # the grip the car shows lowers the predictors' friction (never above the file's)
+        self.grip = GripEstimate(GripReference.of(vehicle)) if s.grip_estimate else None
         # with a CG margin: the ensemble at the posterior mean, for the reported probabilities
         self.calibration: Ensemble | None = None
         self.decision_probability = self.decision_probability_lift = 0.0
@@ -202,6 +205,14 @@ class RolloverMonitor:
         ttr, t_lift, peak_ltr = pred.predict(x_full, *inputs_now)
         ltr_now = float(pred.ltr[0])
         hw = self.handwheel_tracker
+        if self.grip is not None:
+            # from the next sample on (this one's prediction is made); a move below 1 % of
+            # the factor keeps the predictors as they are
+            factor = self.grip.step(t, z_used[S.VX], z_used[S.AY], z_used[S.YAW_RATE], hw.angle, ltr_now)
+            if abs(factor - self.ensemble.friction) > 0.01:
+                self.ensemble.set_friction(factor)
+                if self.calibration is not None:
+                    self.calibration.set_friction(factor)
         self.driver_model.step(t, hw.angle, hw.rate)
         continuations = None
         gate_ltr = peak_ltr
@@ -376,6 +387,7 @@ class RolloverMonitor:
         if self.calibration is None:
             self.calibration = Ensemble(self.vehicle, self.settings, post.cg_height)
         self.calibration.rebuild(post.cg_height, spread, post.mass_factor, post.roll_stiffness_factor)
+        self.calibration.set_friction(self.ensemble.friction)
 
     def _inputs(self, bank: float) -> tuple[float, float, float, float]:
         """The predictor's driver inputs: handwheel, bank, handwheel rate, extrapolation."""

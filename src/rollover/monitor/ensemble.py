@@ -156,6 +156,7 @@ class Ensemble:
         self.fresh = np.zeros(n_cont, dtype=bool)
         self.next_pair = 0
         self.probability_lift = 0.0
+        self.friction = 1.0  # the road friction factor every predictor takes (the grip estimate)
         self.rebuild(cg_height)
 
     # the old name of the outcome flags (the share of members that roll over, held input)
@@ -200,6 +201,8 @@ class Ensemble:
             "model": s.model,
             "rollover_roll": self.vehicle.critical_roll,
             "state_vehicle": self.vehicle,  # the observer's states are on the file's springs
+            # the model-structure margin: the caution's lift at |LTR| = 1 - m
+            "lift_ltr": 1.0 - s.lift_margin if s.lift_margin > 0 else math.inf,
         }
         base = (
             self.vehicle
@@ -233,14 +236,33 @@ class Ensemble:
             for sign in (1.0, -1.0):
                 stiff = with_roll_stiffness(base, 1.0 + sign * k)
                 self.parameter_members.append(FastPredictor(stiff, **args))
+        # each predictor with its friction over the ensemble's factor (the friction members')
+        self._friction_scales = [
+            (p, 1.0) for p in (self.nominal, self.members_predictor, *self.parameter_members)
+        ]
         if s.friction_std > 0:  # the road friction hook (needs rollover.road.ROAD_FRICTION)
-            row = road_module.ROAD_FRICTION
             for sign in (1.0, -1.0):
                 pred = at(cg_height)
-                pred.road[row, :] = max(1.0 + sign * self.spread * s.friction_std, 0.05)
+                self._friction_scales.append((pred, max(1.0 + sign * self.spread * s.friction_std, 0.05)))
                 self.parameter_members.append(pred)
         self.cg_height = cg_height
+        self.set_friction(self.friction)
         self.fresh[:] = False
+
+    def set_friction(self, factor: float) -> None:
+        """Set the road friction factor every predictor takes (the friction members spread
+        around it).
+
+        Parameters
+        ----------
+        factor : float
+            Road friction over the vehicle file's tires' (1 = the file's; the grip estimate,
+            :mod:`.grip`).
+        """
+        row = road_module.ROAD_FRICTION
+        self.friction = float(factor)
+        for pred, scale in self._friction_scales:
+            pred.road[row, :] = max(scale * self.friction, 0.05)
 
     def members(self, obs: Observer, x_full: np.ndarray) -> list[tuple[FastPredictor, np.ndarray]]:
         """The sigma points, each with the predictor to run it on.

@@ -581,6 +581,19 @@ class MonitorSettings:
         to 0.4 s, and the roll follows it by its own lag. The latch never moves a first
         alert (the lead times, detection and nuisance-run figures stay), only how long an
         alert lasts. 0 turns latching off (``alert_lift_margin`` too).
+    lift_margin : float
+        Model-structure margin m on the predicted lift: a prediction counts as lifting once
+        its |LTR| reaches 1 - m (besides both tires of a side leaving the road), for the
+        caution tier (the ensemble's probability of lift, the held-input prediction's time to
+        lift, the reachable-set bound); the warning tier stays on the rollover. Our model
+        reaches |LTR| = 1 later than another truth family does (CommonRoad's multibody model:
+        docs/evaluation.md); m is calibrated on the tuning vehicle as a quantile of
+        1 - |LTR_ours| at that truth's lift, never on the check vehicles. 0 (the default): the
+        tires alone decide (see docs/evaluation.md for the decision).
+    grip_estimate : bool
+        Lower the predictors' road friction to the grip the car shows (:mod:`.grip`: achieved
+        lateral acceleration saturating below the model's linear demand while the load
+        transfer is clear of the lift), never above the vehicle file's. Off by default.
     alert_lift_margin : float
         The latched alert holds until the predicted lift (the earliest of the held-input
         prediction's, the reachable-set bound's and the ensemble's lifting members') has
@@ -630,6 +643,8 @@ class MonitorSettings:
     record: int = 100_000
     alert_hold: float = 0.5
     alert_lift_margin: float = 0.2
+    lift_margin: float = 0.0
+    grip_estimate: bool = False
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
     driver_model: DriverModelSettings = field(default_factory=DriverModelSettings)
@@ -686,6 +701,10 @@ class MonitorSettings:
         # the latch: 0 is allowed (off), a negative time is a slip
         _number("alert_hold", self.alert_hold, hi=60.0, lo_closed=True)
         _number("alert_lift_margin", self.alert_lift_margin, hi=60.0, lo_closed=True)
+        # a margin of half the load transfer would call a lift at |LTR| 0.5: a slip
+        _number("lift_margin", self.lift_margin, hi=0.5, lo_closed=True)
+        if not isinstance(self.grip_estimate, bool):
+            raise MonitorError(f"grip_estimate must be true or false, got {self.grip_estimate!r}")
         if not (isinstance(self.record, int) and self.record >= 0):
             raise MonitorError(f"record must be a non-negative integer, got {self.record!r}")
         if isinstance(self.bank, str):
