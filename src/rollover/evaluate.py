@@ -878,9 +878,13 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
     est_roll = np.zeros(n)
     est_ltr = np.zeros(n)
     alert_side = _FirstAlertSide()
+    lift_at = run.events["two_wheel_lift"]
+    side_at_lift = None  # the side the alert in force just before the lift names
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k], None)
         alert_side.see(s)
+        if lift_at is not None and t[k] < lift_at:
+            side_at_lift = str(s.lift_side) if LEVEL_RANK.get(s.level, 0) >= 1 else None
         est_ltr[k] = s.ltr
         p_roll[k] = s.probability
         lift_p = getattr(s, "probability_lift", None)
@@ -939,6 +943,7 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
             first_warning,
         ),
         "first_alert_side": alert_side.side,
+        "alert_side_at_lift": side_at_lift,
         # our model's |LTR| at the monitor's estimate when the truth lifts (the spread of the
         # truth families the lift margin is calibrated on, ``MonitorSettings.lift_margin``)
         "monitor_ltr_at_lift": float(abs(np.interp(lift, t, est_ltr))) if lift is not None else math.nan,
@@ -1357,6 +1362,10 @@ def _family_figures(lifted: pd.DataFrame, thr: pd.DataFrame) -> dict:
             if len(lifted) and named.any()
             else None
         )
+        if "alert_side_at_lift" in lifted:
+            # a fishhook's first alert may name the first steer's side, whose lift did not
+            # come; the alert in force at the lift names the side that lifted
+            out["lift_side_at_lift_rate"] = _rate(lifted["alert_side_at_lift"] == lifted["truth_lift_side"])
         out["lift_side_runs"] = {
             side: int((lifted["truth_lift_side"] == side).sum()) for side in ("left", "right")
         }
