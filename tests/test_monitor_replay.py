@@ -146,7 +146,30 @@ def test_fan_matches_the_recording():
         )
 
 
+def _spans(t: pd.Series, old: pd.Series, new: pd.Series) -> list[str]:
+    """The runs of consecutive samples whose value changed, as 't0-t1 s old -> new (n)'."""
+    out, k, n = [], 0, len(t)
+    changed = (old.to_numpy() != new.to_numpy()).tolist()
+    while k < n:
+        if not changed[k]:
+            k += 1
+            continue
+        j = k
+        while (
+            j + 1 < n and changed[j + 1] and old.iloc[j + 1] == old.iloc[k] and new.iloc[j + 1] == new.iloc[k]
+        ):
+            j += 1
+        out.append(f"{t.iloc[k]:.2f}-{t.iloc[j]:.2f} s {old.iloc[k]} -> {new.iloc[k]} ({j - k + 1})")
+        k = j + 1
+    return out
+
+
 if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    # a change meant to move the raw level too (the predictor's lift, issue 25's lift margin):
+    # ``python tests/test_monitor_replay.py --raw-level-moves``; the changes are printed
+    raw_moves = "--raw-level-moves" in sys.argv[1:]
     for key in CONFIGS:
         new = _replay(key)
         if _path(key).exists():
@@ -154,10 +177,11 @@ if __name__ == "__main__":  # pragma: no cover
             before = old["raw_level"] if "raw_level" in old.columns else old["level"]
             same = (new["raw_level"].to_numpy() == before.to_numpy()).mean()
             # the raw level is the level before the latch: it must not move (the loose config
-            # to its tolerance)
-            assert same == 1.0 or (key in LOOSE and same >= 0.99), f"{key}: raw level moved ({same:.1%})"
-            changed = new["level"].to_numpy() != old["level"].to_numpy()
-            print(f"{key}: {int(changed.sum())} samples change level", list(new["t"][changed]))
+            # to its tolerance) unless the change is meant to move it
+            ok = raw_moves or same == 1.0 or (key in LOOSE and same >= 0.99)
+            assert ok, f"{key}: raw level moved ({same:.1%})"
+            for col in ("raw_level", "level", "lift_side"):
+                print(f"{key} {col}:", "; ".join(_spans(new["t"], old[col], new[col])) or "unchanged")
         new.to_csv(_path(key), index=False)
         print("wrote", _path(key))
     _fan().to_csv(DATA / "monitor_fan_default.csv", index=False)
