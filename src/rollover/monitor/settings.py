@@ -585,11 +585,14 @@ class MonitorSettings:
         Model-structure margin m on the predicted lift: a prediction counts as lifting once
         its |LTR| reaches 1 - m (besides both tires of a side leaving the road), for the
         caution tier (the ensemble's probability of lift, the held-input prediction's time to
-        lift, the reachable-set bound); the warning tier stays on the rollover. Our model
-        reaches |LTR| = 1 later than another truth family does (CommonRoad's multibody model:
-        docs/evaluation.md); m is calibrated on the tuning vehicle as a quantile of
-        1 - |LTR_ours| at that truth's lift, never on the check vehicles. 0 (the default): the
-        tires alone decide (see docs/evaluation.md for the decision).
+        lift, the reachable-set bound); the warning tier stays on the rollover. Another truth
+        family (CommonRoad's multibody model) lifts where our model's |LTR| is still short of 1.
+        0.05 by default: the 90th percentile of 1 - |LTR_ours| at that truth's lift over the
+        tuning vehicle's 16 tip-ups (CommonRoad vehicle 1; 0.045, rounded up), calibrated there
+        and never on the check vehicles; it met the pre-registered rule on the check vehicles
+        (43 of 43 tip-ups alerted before the lift against 42, lead share median 0.77 against
+        0.73, nuisance 0 of 18) and on our family (no fewer rollovers warned before the lift,
+        normal-driving alerts 0), docs/evaluation.md. 0: the tires alone decide.
     grip_estimate : bool
         Lower the predictors' road friction to the grip the car shows (:mod:`.grip`: achieved
         lateral acceleration saturating below the model's linear demand while the load
@@ -643,7 +646,7 @@ class MonitorSettings:
     record: int = 100_000
     alert_hold: float = 0.5
     alert_lift_margin: float = 0.2
-    lift_margin: float = 0.0
+    lift_margin: float = 0.05
     grip_estimate: bool = False
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
