@@ -65,6 +65,6 @@ def test_monitor_predictors_take_the_margin(vehicle):
     e = mon.ensemble
     for pred in (e.nominal, e.members_predictor, *e.parameter_members):
         assert pred.lift_ltr == pytest.approx(0.95)
-    assert RolloverMonitor(vehicle, MonitorSettings(record=0)).predictor.lift_ltr == pytest.approx(0.95)
+    assert RolloverMonitor(vehicle, MonitorSettings(record=0)).predictor.lift_ltr == math.inf
     assert RolloverMonitor(vehicle, MonitorSettings(lift_margin=0.0, record=0)).predictor.lift_ltr == math.inf
     assert MonitorSettings.from_dict(MonitorSettings(lift_margin=0.05).to_dict()).lift_margin == 0.05

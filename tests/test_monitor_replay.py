@@ -17,25 +17,9 @@ before the lift at 2.17 s; no first alert moved):
   none -> warning, 1.67-1.91 s caution -> warning (43);
 - known_bank: 1.65-1.83 s none -> warning, 1.84-1.86 s caution -> warning (22).
 
-Issue 25 (deliverable 3) put the lift margin on by default (``MonitorSettings.lift_margin``
-0.05: the caution's lift at |LTR| >= 0.95), which moves the raw level (regenerated with
-``--raw-level-moves``). The changed samples: the caution comes in the first steer, where the
-sample's truth reaches |LTR| 0.951 on the left (1.4 s), and names the left side; the
-reversal lull's raw caution is filled (the held alert was a warning there already):
-
-- default, file_cg: raw 1.19-1.27 s none -> caution (9), 1.65-1.86 s none -> caution (22);
-  level 1.19-1.27 s none -> caution (9); side 1.19-1.27 s none -> left (9), 1.28-1.63 s
-  right -> left (36);
-- separated: raw 1.09-1.33 s none -> caution (25), 1.70-1.75 s none -> caution (6); level
-  1.09-1.33 s none -> caution (25); side 1.09-1.33 s none -> left, 1.34-1.51 s right -> left (18);
-- degraded: raw 1.15-1.18, 1.33-1.36, 1.64-1.66 s none -> caution (4, 4, 3); level
-  1.15-1.18 s none -> caution (4); side 1.15-1.18 s none -> left, 1.19-1.40 s and 1.52-1.66 s
-  right -> left (22, 15);
-- known_bank: raw 1.19-1.27 s none -> caution (9), 1.65-1.83 s none -> caution (19); level
-  1.19-1.27 s none -> caution (9); side 1.19-1.27 s none -> left, 1.28-1.66 s right -> left (39).
-
-The warnings, the probabilities of rollover and the fan are unchanged (the fan's file kept:
-its regeneration differed by rounding only, 7e-10).
+Issue 25 (deliverable 3) added the lift margin (``MonitorSettings.lift_margin``), off by
+default: the fixtures are unchanged. A change meant to move the raw level regenerates with
+``python tests/test_monitor_replay.py --raw-level-moves``, which prints the changed spans.
 """
 
 from __future__ import annotations

@@ -587,12 +587,15 @@ class MonitorSettings:
         caution tier (the ensemble's probability of lift, the held-input prediction's time to
         lift, the reachable-set bound); the warning tier stays on the rollover. Another truth
         family (CommonRoad's multibody model) lifts where our model's |LTR| is still short of 1.
-        0.05 by default: the 90th percentile of 1 - |LTR_ours| at that truth's lift over the
-        tuning vehicle's 16 tip-ups (CommonRoad vehicle 1; 0.045, rounded up), calibrated there
-        and never on the check vehicles; it met the pre-registered rule on the check vehicles
-        (43 of 43 tip-ups alerted before the lift against 42, lead share median 0.77 against
-        0.73, nuisance 0 of 18) and on our family (no fewer rollovers warned before the lift,
-        normal-driving alerts 0), docs/evaluation.md. 0: the tires alone decide.
+        Calibrated at 0.05: the 90th percentile of 1 - |LTR_ours| at that truth's lift over
+        the tuning vehicle's 16 tip-ups (CommonRoad vehicle 1; 0.045, rounded up), never on the
+        check vehicles; with it the check vehicles' tip-ups alerted before the lift are 43 of 43
+        (42 without), the lead share median 0.77 (0.73), nuisance 0 of 18 (docs/evaluation.md).
+        0 (the default, the tires alone): at 0.05 the caution comes in a fishhook's first steer
+        and names that side where the lift comes after the countersteer on the other (our
+        family's first-alert side 3 of 10 against 6 of 10; the bundled sample's alerts name the
+        left side from 1.19 s, the lift is on the right), which the lift side's contract
+        (tests/test_monitor_latch.py) does not allow; see docs/evaluation.md.
     grip_estimate : bool
         Lower the predictors' road friction to the grip the car shows (:mod:`.grip`: achieved
         lateral acceleration saturating below the model's linear demand while the load
@@ -646,7 +649,7 @@ class MonitorSettings:
     record: int = 100_000
     alert_hold: float = 0.5
     alert_lift_margin: float = 0.2
-    lift_margin: float = 0.05
+    lift_margin: float = 0.0
     grip_estimate: bool = False
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
