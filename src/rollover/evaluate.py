@@ -1371,14 +1371,14 @@ def _family_figures(lifted: pd.DataFrame, thr: pd.DataFrame) -> dict:
         }
     if "roll_estimate_rms_before_lift_deg" in thr:
         rms = thr["roll_estimate_rms_before_lift_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_rms_before_lift_deg_median"] = _quantile(rms, 50)
-        out["roll_estimate_rms_before_lift_deg_p95"] = _quantile(rms, 95)
+        out["roll_estimate_rms_before_lift_median_deg"] = _quantile(rms, 50)
+        out["roll_estimate_rms_before_lift_p95_deg"] = _quantile(rms, 95)
     if "roll_estimate_rms_steering_deg" in thr:
         rms = thr["roll_estimate_rms_steering_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_rms_steering_deg_median"] = _quantile(rms, 50)
-        out["roll_estimate_rms_steering_deg_p95"] = _quantile(rms, 95)
+        out["roll_estimate_rms_steering_median_deg"] = _quantile(rms, 50)
+        out["roll_estimate_rms_steering_p95_deg"] = _quantile(rms, 95)
         at_lift = lifted["roll_estimate_error_at_lift_deg"].astype(float).dropna().to_numpy()
-        out["roll_estimate_error_at_lift_deg_median"] = _quantile(at_lift, 50)
+        out["roll_estimate_error_at_lift_median_deg"] = _quantile(at_lift, 50)
     return out
 
 
@@ -1552,8 +1552,10 @@ def battery_figure(table: pd.DataFrame, path) -> None:
     ax[0].set_xlabel("first alert before two-wheel lift [s]")
     ax[0].set_ylabel("runs that lift")
     ax[0].legend(fontsize=8)
+    # a grid of fixed speeds (the commonroad truth) has no speed factors: plot against speed
+    x_col = "speed_factor" if thr["speed_factor"].notna().any() else "speed_kmh"
     for i, ((veh, man), grp) in enumerate(thr.groupby(["vehicle", "maneuver"])):
-        g = grp.groupby("speed_factor")
+        g = grp.groupby(x_col)
         ax[1].plot(
             g["two_wheel_lift"].apply(lambda s: s.notna().mean()),
             "o-",
@@ -1566,7 +1568,7 @@ def battery_figure(table: pd.DataFrame, path) -> None:
             color=f"C{i}",
             label=f"{veh} {man}: alerted",
         )
-    ax[1].set_xlabel("entry speed / critical speed")
+    ax[1].set_xlabel("entry speed / critical speed" if x_col == "speed_factor" else "entry speed [km/h]")
     ax[1].set_ylabel("share of runs")
     ax[1].legend(fontsize=7)
     fig.savefig(path, dpi=110)
