@@ -24,6 +24,9 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
    members that lift / roll over. Pairs are refreshed ``sigma_per_update`` a sample (all of
    them when the gate opens), so the figures are at most a few samples old; the reachable
    set (:mod:`.reachable`) bounds the earliest lift any admissible steering could cause;
+   with ``MonitorSettings.lift_margin`` (off) a prediction lifts for the caution at
+   |LTR| >= 1 - m; with ``grip_estimate`` (off) the predictors take the road friction the
+   car shows (:mod:`.grip`);
 6. **level** -- ``warning`` when the probability of rollover reaches
    ``warning_probability``; ``caution`` when the probability of lift reaches
    ``caution_probability`` or the reachable-set bound lifts within ``reachable.horizon``;
@@ -43,7 +46,7 @@ Every threshold and heuristic is a :class:`MonitorSettings` field (:mod:`.settin
 defaults are argued in ``docs/evaluation.md``. :class:`RolloverMonitor` (:mod:`.core`) only
 coordinates. Inside the package the modules import downwards only: ``status`` <
 ``health``, ``inputs``, ``observer`` < ``settings`` < ``road_bank``, ``cg_height``,
-``ensemble``, ``blackbox``, ``driver_model``, ``reachable`` < ``core`` < ``replay``.
+``ensemble``, ``blackbox``, ``driver_model``, ``reachable``, ``grip`` < ``core`` < ``replay``.
 """
 
 from .blackbox import BlackBox, BlackBoxFile, read_black_box, status_table
