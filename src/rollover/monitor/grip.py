@@ -6,14 +6,17 @@ keeps rising with it. A car that runs out of roll stability also stops gaining l
 acceleration, but its load transfer is then near the lift. So the estimate lowers the
 friction factor (the road friction row the predictors take, 1 = the file's tires) only while
 
-- the model's linear demand exceeds the achieved lateral acceleration and yaw rate both by
-  ``saturation_ratio`` (a sliding car misses both; a sensor bias would miss one),
+- the model's linear demand (through a first-order lag of ``response_time``: the achieved
+  response lags the steer in any transient) exceeds the achieved lateral acceleration and
+  yaw rate both by ``saturation_ratio`` (a sliding car misses both; a sensor bias would
+  miss one),
 - the achieved lateral acceleration is at least ``min_lateral_acceleration`` (below it the
   tires are far from their limit and the ratio is noise),
 - the estimated |LTR| stays below ``max_ltr`` (above it the plateau may be the lift's),
 
-and this has lasted ``hold_time``; it then takes the achieved lateral acceleration over the
-model's friction-limited one, plus ``slack``. It raises the factor at once whenever the car
+and this has lasted ``hold_time``; it then takes the most grip the car showed in that
+saturation (its achieved lateral acceleration over the model's friction-limited one), plus
+``slack``, never more than the factor it had when the saturation began. It raises the factor at once whenever the car
 achieves more than the factor allows (evidence of grip; the conservative direction for a
 rollover warning) and never above 1 (the file's). Bad samples (non-finite readings) are
 skipped and leave the estimate where it is.
