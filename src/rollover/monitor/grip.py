@@ -18,8 +18,8 @@ and this has lasted ``hold_time``; it then takes the most grip the car showed in
 saturation (its achieved lateral acceleration over the model's friction-limited one), plus
 ``slack``, never more than the factor it had when the saturation began. It raises the
 factor at once whenever the car achieves more than the factor allows (evidence of grip; the
-conservative direction for a rollover warning) and never above 1 (the file's). Bad samples (non-finite readings) are
-skipped and leave the estimate where it is.
+conservative direction for a rollover warning) and never above 1 (the file's). Bad samples
+(non-finite readings) are skipped and leave the estimate where it is.
 
 The model's references are the steady linear single-track model (its understeer gradient
 from the file's tires at the static axle loads) and its friction-limited lateral
