@@ -581,6 +581,25 @@ class MonitorSettings:
         to 0.4 s, and the roll follows it by its own lag. The latch never moves a first
         alert (the lead times, detection and nuisance-run figures stay), only how long an
         alert lasts. 0 turns latching off (``alert_lift_margin`` too).
+    lift_margin : float
+        Model-structure margin m on the predicted lift: a prediction counts as lifting once
+        its |LTR| reaches 1 - m (besides both tires of a side leaving the road), for the
+        caution tier (the ensemble's probability of lift, the held-input prediction's time to
+        lift, the reachable-set bound); the warning tier stays on the rollover. Another truth
+        family (CommonRoad's multibody model) lifts where our model's |LTR| is still short of 1.
+        Calibrated at 0.05: the 90th percentile of 1 - |LTR_ours| at that truth's lift over
+        the tuning vehicle's 16 tip-ups (CommonRoad vehicle 1; 0.045, rounded up), never on the
+        check vehicles; with it the check vehicles' tip-ups alerted before the lift are 43 of 43
+        (42 without), the lead share median 0.77 (0.73), nuisance 0 of 18 (docs/evaluation.md).
+        0 (the default, the tires alone): at 0.05 the caution comes in a fishhook's first steer
+        and names that side where the lift comes after the countersteer on the other (our
+        family's first-alert side 3 of 10 against 6 of 10; the bundled sample's alerts name the
+        left side from 1.19 s, the lift is on the right), which the lift side's contract
+        (tests/test_monitor_latch.py) does not allow; see docs/evaluation.md.
+    grip_estimate : bool
+        Lower the predictors' road friction to the grip the car shows (:mod:`.grip`: achieved
+        lateral acceleration saturating below the model's linear demand while the load
+        transfer is clear of the lift), never above the vehicle file's. Off by default.
     alert_lift_margin : float
         The latched alert holds until the predicted lift (the earliest of the held-input
         prediction's, the reachable-set bound's and the ensemble's lifting members') has
@@ -630,6 +649,8 @@ class MonitorSettings:
     record: int = 100_000
     alert_hold: float = 0.5
     alert_lift_margin: float = 0.2
+    lift_margin: float = 0.0
+    grip_estimate: bool = False
     bank_estimate: BankSettings = field(default_factory=BankSettings)
     handwheel: HandwheelSettings = field(default_factory=HandwheelSettings)
     driver_model: DriverModelSettings = field(default_factory=DriverModelSettings)
@@ -686,6 +707,10 @@ class MonitorSettings:
         # the latch: 0 is allowed (off), a negative time is a slip
         _number("alert_hold", self.alert_hold, hi=60.0, lo_closed=True)
         _number("alert_lift_margin", self.alert_lift_margin, hi=60.0, lo_closed=True)
+        # a margin of half the load transfer would call a lift at |LTR| 0.5: a slip
+        _number("lift_margin", self.lift_margin, hi=0.5, lo_closed=True)
+        if not isinstance(self.grip_estimate, bool):
+            raise MonitorError(f"grip_estimate must be true or false, got {self.grip_estimate!r}")
         if not (isinstance(self.record, int) and self.record >= 0):
             raise MonitorError(f"record must be a non-negative integer, got {self.record!r}")
         if isinstance(self.bank, str):
