@@ -26,9 +26,22 @@ def tilt(vehicle, lip: bool = True):
     return simulate(vehicle, Maneuver("tilt-table", duration=0.5 + 58 / RATE_DEG_S), 0.0, road, dt=1e-3)
 
 
-@pytest.mark.parametrize("name", preset_names())
+def _commonroad(n: int):
+    """CommonRoad's vehicle n as ``rollover vehicle import --from commonroad`` makes it."""
+    pytest.importorskip("vehiclemodels")  # commonroad-vehicle-models (the test extra)
+    from importlib import resources
+
+    from rollover.vehicle_import import from_commonroad
+
+    return from_commonroad(
+        resources.files("vehiclemodels") / "parameters" / f"parameters_vehicle{n}.yaml"
+    ).vehicle
+
+
+@pytest.mark.parametrize("name", [*preset_names(), "commonroad1", "commonroad2", "commonroad3"])
 def test_every_preset_tips_at_its_quasi_static_angle_without_sliding(name):
-    vehicle = load_vehicle(name)
+    """Every preset and the CommonRoad imports (issue 26's must-show), within 2 deg."""
+    vehicle = _commonroad(int(name[-1])) if name.startswith("commonroad") else load_vehicle(name)
     run = tilt(vehicle)
     df = run.table
     t2 = run.events["two_wheel_lift"]
