@@ -2,7 +2,10 @@
 
 The same run in another process can load its kernels from numba's cache where this process
 compiled them (or the other way round); fast-math code then rounds differently in the last
-bits. Equal summaries are compared key by key, floats to a relative 1e-9.
+bits. Equal summaries are compared key by key, floats to a relative 1e-9, or an absolute 1e-9
+for figures that are small differences of large ones (the roll estimate's error at the lift,
+a few thousandths of a degree out of several degrees: the last bits of the two angles are
+1e-11 of it, seen when the runs of a battery fall on the workers differently under load).
 """
 
 from __future__ import annotations
@@ -25,6 +28,6 @@ def assert_same_summary(a, b, path: str = "summary") -> None:
         if math.isnan(a):
             assert math.isnan(b), f"{path}: nan against {b!r}"
         else:
-            assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12), f"{path}: {a!r} against {b!r}"
+            assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), f"{path}: {a!r} against {b!r}"
     else:
         assert a == b, f"{path}: {a!r} against {b!r}"

@@ -93,11 +93,38 @@ def test_a_lifting_car_is_not_read_as_sliding(reference):
     assert grip.step(0.0, 20.0, 4.0, 0.2, 3.0, 0.95) == 1.0
 
 
+def _lane_change_friction(vehicle, speed: float) -> float:
+    """The lowest friction factor the grip estimate reads over the ISO lane change at ``speed``."""
+    tb = simulate(
+        vehicle, M.double_lane_change(vehicle, speed), speed, duration=5.0, record_interval=0.01
+    ).table
+    mon = RolloverMonitor(vehicle, MonitorSettings(grip_estimate=True, record=0))
+    low = 1.0
+    for r in tb.iloc[::2].itertuples(index=False):
+        mon.update(
+            r.t,
+            {c: getattr(r, c) for c in ("vx", "ay", "yaw_rate", "roll_rate")},
+            {"handwheel": r.handwheel},
+        )
+        low = min(low, mon.ensemble.friction)
+    return low
+
+
+@pytest.mark.xfail(strict=True, reason="known defect, why grip_estimate is off by default")
+def test_a_lane_change_at_the_tires_own_limit_is_not_read_as_lost_friction(vehicle):
+    # at 20 m/s the ISO lane change holds the car at its tires' own limit (peak a_y 0.80 g at
+    # 15, 17 and 20 m/s alike, |LTR| 0.91) on the file's road: the estimate reads 0.83 of the
+    # file's friction, taking the tires' saturation against its linear single-track demand for a
+    # slide (measured after the steering robot's rate limit smoothed the lane change's steps)
+    assert _lane_change_friction(vehicle, 20.0) == 1.0
+
+
 def test_monitor_keeps_the_predictors_on_a_nominal_drive(vehicle):
-    # a lane change well inside the grip: the monitor with the estimate on never moves the
-    # predictors' friction and gives the same statuses as without it
-    man = M.double_lane_change(vehicle, 20.0)
-    run = simulate(vehicle, man, 20.0, duration=5.0, record_interval=0.01)
+    # a lane change inside the grip (12 m/s: peak a_y 0.75 g, |LTR| 0.83; at 20 m/s the car is at
+    # its limit, the test above): the monitor with the estimate on never moves the predictors'
+    # friction and gives the same statuses as without it
+    man = M.double_lane_change(vehicle, 12.0)
+    run = simulate(vehicle, man, 12.0, duration=5.0, record_interval=0.01)
     tb = run.table
     on = RolloverMonitor(vehicle, MonitorSettings(grip_estimate=True, record=0))
     off = RolloverMonitor(vehicle, MonitorSettings(record=0))
