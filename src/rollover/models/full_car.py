@@ -46,10 +46,10 @@ STATE_NAMES = (
     "wheel_speed_fr",
     "wheel_speed_rr",
     "wheel_speed_rl",
-    "susp_fl",
-    "susp_fr",
-    "susp_rr",
-    "susp_rl",
+    "spring_compression_fl",
+    "spring_compression_fr",
+    "spring_compression_rr",
+    "spring_compression_rl",
 )
 X, VX_ROAD, Y, VY_ROAD, Z, VZ = 0, 1, 2, 3, 4, 5
 YAW, YAW_RATE, PITCH, PITCH_RATE, ROLL, ROLL_RATE = 6, 7, 8, 9, 10, 11

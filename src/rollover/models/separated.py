@@ -57,8 +57,8 @@ STATE_NAMES = (
     "vz",
     "roll",
     "roll_rate",
-    "susp_left",
-    "susp_right",
+    "spring_compression_left",
+    "spring_compression_right",
 )
 
 YAW_GROUP = np.array([1.0] * N_YAW + [0.0] * (N_STATES - N_YAW))

@@ -1,0 +1,68 @@
+"""One word, one meaning: a name the outputs share means the same in each of them."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rollover.cli import main
+from rollover.sensors import DEFAULT_SENSORS
+
+MONITOR_CHANNELS = (
+    "vx",
+    "ay",
+    "yaw_rate",
+    "roll_rate",
+    "susp_fl",
+    "susp_fr",
+    "susp_rr",
+    "susp_rl",
+    "handwheel",
+)
+
+
+@pytest.fixture(scope="module")
+def runner():
+    return CliRunner()
+
+
+def test_a_simulated_table_read_as_a_log_does_not_alert_on_a_straight_road(runner, tmp_path):
+    """The table's columns named as the monitor's channels mean what the monitor reads.
+
+    Each channel is read from the table's column of the same name where there is one,
+    otherwise from the column its sensor model measures (rollover.sensors). A table whose
+    ``susp_fl`` was the spring's compression from free length (0.1-0.16 m at rest) read as
+    the deflection from static warned within half a second of driving straight.
+    """
+    table = tmp_path / "straight.csv"
+    res = runner.invoke(
+        main,
+        ["simulate", "--vehicle", "thesis", "--maneuver", "straight", "--speed", "80", "--duration", "3"]
+        + ["--record-every", "2", "--out", str(table)],
+    )
+    assert res.exit_code == 0, res.output
+    columns = set(pd.read_csv(table, nrows=1).columns)
+    maps = []
+    for channel in MONITOR_CHANNELS:
+        source = channel if channel in columns else DEFAULT_SENSORS[channel].truth
+        assert source in columns, channel
+        maps += ["--map", f"meas_{channel}={source}"]
+    res = runner.invoke(
+        main,
+        ["run", str(table), "--vehicle", "thesis", "--out", str(tmp_path / "run"), "--no-plot", "--json"]
+        + ["--allow-degraded", *maps],
+    )
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    assert summary["first_alert_s"] is None, summary
+    # the suspension channels at rest read zero, as a deflection from static does
+    assert (
+        pd.read_csv(table)[[DEFAULT_SENSORS[f"susp_{w}"].truth for w in ("fl", "fr", "rr", "rl")]]
+        .abs()
+        .max()
+        .max()
+        < 1e-3
+    )
