@@ -66,3 +66,32 @@ def test_a_simulated_table_read_as_a_log_does_not_alert_on_a_straight_road(runne
         .max()
         < 1e-3
     )
+
+
+@pytest.mark.parametrize("direction", ["left", "right"])
+def test_peak_roll_deg_is_the_peak_absolute_roll_everywhere(runner, tmp_path, direction):
+    """simulate's peak_roll_deg is |roll| as in sweep, evaluate and the standard tests; the sign is a side."""
+    import numpy as np
+
+    table = tmp_path / "t.csv"
+    res = runner.invoke(
+        main,
+        ["simulate", "--maneuver", "j-turn", "--direction", direction, "--speed", "60", "--duration", "2"]
+        + ["--out", str(table), "--json"],
+    )
+    assert res.exit_code == 0, res.output
+    s = json.loads(res.stdout)
+    roll = pd.read_csv(table)["roll"].to_numpy()
+    assert s["peak_roll_deg"] == pytest.approx(np.degrees(np.abs(roll).max()))
+    # a left turn rolls the body right side down (positive roll), lifting the left wheels
+    assert s["peak_roll_side"] == ("left" if direction == "left" else "right")
+
+
+def test_the_evaluate_table_names_the_tier_of_its_lead_time(capsys):
+    import rollover.evaluate as E
+    from rollover.cli.evaluate import print_evaluation
+    from test_cli_conventions import _fake_battery_runs
+
+    print_evaluation(E.summarise(_fake_battery_runs()))
+    out = capsys.readouterr().out
+    assert "lead_time_median_s" in out and "first alert of the caution tier" in out

@@ -80,7 +80,9 @@ class SimulationResult:
         """Peak values and event times, JSON-ready (times in s, null when absent).
 
         Keys are snake_case with the unit as the suffix (``_s``, ``_deg``, ``_m_s2`` ...);
-        dimensionless figures (LTR) carry none.
+        dimensionless figures (LTR) carry none. ``peak_roll_deg`` is the peak |roll| (as in
+        ``rollover sweep``, ``evaluate`` and the standard tests), ``peak_roll_side`` the side
+        that roll lifts.
 
         Returns
         -------
@@ -99,7 +101,8 @@ class SimulationResult:
             "description": self.maneuver.description,
             "speed_kmh": round(self.speed / KMH, 3),
             "duration_s": float(df["t"].iloc[-1]),
-            "peak_roll_deg": float(np.degrees(peak["roll"])),
+            "peak_roll_deg": float(np.degrees(abs(peak["roll"]))),
+            "peak_roll_side": roll_side(float(peak["roll"])),
             "peak_abs_ltr": float(df["ltr"].abs().max()),
             "peak_ay_m_s2": float(df["ay"].abs().max()),
             "peak_ay_g": float(df["ay"].abs().max() / GRAVITY),
@@ -111,6 +114,26 @@ class SimulationResult:
             "bank_at_two_wheel_lift_deg": bank_at_lift,
             "stopped": self.stopped,
         }
+
+
+def roll_side(roll: float) -> str | None:
+    """The side a roll angle lifts: positive roll lifts the left wheels.
+
+    Parameters
+    ----------
+    roll : float
+        Roll angle relative to the road [rad].
+
+    Returns
+    -------
+    str or None
+        ``"left"``, ``"right"``, or None for zero roll.
+    """
+    if roll > 0:
+        return "left"
+    if roll < 0:
+        return "right"
+    return None
 
 
 def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | None = None) -> dict:

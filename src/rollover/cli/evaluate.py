@@ -142,6 +142,13 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
     click.echo(f"wrote {out}/runs.csv, calibration.csv, evaluation.json, evaluation.png, calibration.png")
 
 
+# what lead_time_* is in the table (the design notes' lead time of one tier, docs/glossary.md)
+LEAD_TIME_NOTE = (
+    "lead_time_*: two-wheel lift minus the first alert of the caution tier (a caution or a warning, "
+    "whichever came first); the warning tier's lead is warning_lead_time in runs.csv"
+)
+
+
 def print_evaluation(summary: dict) -> None:
     """Print a battery summary: one row a figure, over all runs and (when the battery has both)
     with the nominal and the mismatched truth side by side (else, with both, the truth
@@ -167,3 +174,4 @@ def print_evaluation(summary: dict) -> None:
         title=f"battery: {summary['runs']} runs ({summary['rollover_runs']} with rollover)",
         right=(False, *([True] * (len(headers) - 2)), False),
     )
+    click.echo(LEAD_TIME_NOTE)

@@ -279,7 +279,11 @@ def print_summary(s: dict) -> None:
         The summary.
     """
     rows = [
-        ("peak roll", f"{s['peak_roll_deg']:.2f} deg"),
+        (
+            "peak |roll|",
+            f"{s['peak_roll_deg']:.2f} deg"
+            + (f" (lifting the {s['peak_roll_side']} side)" if s["peak_roll_side"] else ""),
+        ),
         ("peak |LTR|", f"{s['peak_abs_ltr']:.3f}"),
         ("peak lateral acceleration", f"{s['peak_ay_m_s2']:.2f} m/s^2 ({s['peak_ay_g']:.2f} g)"),
         ("first wheel lift", fmt_time(s["first_wheel_lift_s"])),
