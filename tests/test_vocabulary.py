@@ -95,3 +95,19 @@ def test_the_evaluate_table_names_the_tier_of_its_lead_time(capsys):
     print_evaluation(E.summarise(_fake_battery_runs()))
     out = capsys.readouterr().out
     assert "lead_time_median_s" in out and "first alert of the caution tier" in out
+
+
+def test_the_ncap_tip_up_is_named_apart_from_a_two_wheel_lift():
+    """two_wheel_lift is |LTR| = 1 (a time or a bool); the NCAP's 2-inch criterion is a tip-up."""
+    import math
+
+    from rollover.standards.ncap_fishhook import NcapFishhookResult, fishhook_run
+    from rollover.vehicle import load_vehicle
+
+    run = fishhook_run(load_vehicle("tall_suv"), math.radians(200), "left", 50.0, dt=2e-3)
+    assert "two_wheel_lift" not in run["_table"] and "two_wheel_lift_height" in run["_table"]
+    assert "tip_up_s" in run and "two_wheel_lift_s" not in run
+    result = NcapFishhookResult(
+        vehicle="tall_suv", ssf=1.0, reference_runs=[], reference_angle=0.1, runs=[{**run, "tip_up": False}]
+    )
+    assert "two-wheel lift" not in result.verdict()

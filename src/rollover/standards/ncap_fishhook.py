@@ -66,7 +66,7 @@ def fishhook_run(vehicle, amplitude: float, direction: str, speed_mph: float, dt
         "max_two_wheel_lift_mm": float(lift.max() * 1000.0),
         "countersteer_s": run.events["countersteer"],
         "rolled_over": run.events["rollover"] is not None,
-        "_table": table[["t", "handwheel", "roll", "roll_rate", "ay"]].assign(two_wheel_lift=lift),
+        "_table": table[["t", "handwheel", "roll", "roll_rate", "ay"]].assign(two_wheel_lift_height=lift),
     }
 
 
@@ -144,7 +144,7 @@ class NcapFishhookResult:
         return (
             f"no tip-up up to {max(r['speed_mph'] for r in self.runs):g} mph either way: at most "
             f"{worst['max_two_wheel_lift_mm']:.0f} mm "
-            f"two-wheel lift (limit {TIP_UP_LIFT * 1000:.0f} mm), peak roll "
+            f"lift of both wheels of a side (tip-up at {TIP_UP_LIFT * 1000:.0f} mm), peak roll "
             f"{max(r['max_roll_deg'] for r in self.runs):.1f} deg; SSF {self.ssf:.2f}"
         )
 
@@ -166,11 +166,13 @@ class NcapFishhookResult:
             style = "-" if r["direction"] == "left" else "--"
             label = f"{r['speed_mph']:g} mph {r['direction']}"
             axes[0].plot(tab["t"], np.degrees(tab["roll"]), style, lw=1, label=label)
-            axes[1].plot(tab["t"], tab["two_wheel_lift"] * 1000, style, lw=1, label=label)
+            axes[1].plot(tab["t"], tab["two_wheel_lift_height"] * 1000, style, lw=1, label=label)
         axes[1].axhline(TIP_UP_LIFT * 1000, color="k", lw=0.8, ls=":", label="2 in")
         axes[0].set(xlabel="t [s]", ylabel="roll [deg]", title=f"{self.vehicle}: fishhook 6.5 A")
         axes[1].set(
-            xlabel="t [s]", ylabel="two-wheel lift [mm]", title="tip-up" if self.tip_up else "no tip-up"
+            xlabel="t [s]",
+            ylabel="lift of both wheels of a side [mm]",
+            title="tip-up" if self.tip_up else "no tip-up",
         )
         axes[1].set_ylim(0, max(4 * TIP_UP_LIFT * 1000, 1))
         axes[0].legend(fontsize=6, ncol=2)
