@@ -280,7 +280,7 @@ def print_summary(s: dict) -> None:
     """
     rows = [
         (
-            "peak |roll|",
+            "peak roll (absolute)",
             f"{s['peak_roll_deg']:.2f} deg"
             + (f" (lifting the {s['peak_roll_side']} side)" if s["peak_roll_side"] else ""),
         ),
