@@ -206,11 +206,12 @@ def test_run_command_on_the_sample(tmp_path):
         "predicted_two_wheel_lift_s",
         "two_wheel_lift_s",
         "rollover_s",
-        "lead_time_s",
+        "lead_time_caution_s",
+        "lead_time_warning_s",
         "first_alert_s",
     ):
         assert key in summary
-    assert summary["lead_time_s"] > 0
+    assert summary["lead_time_warning_s"] > 0
     assert summary["first_alert_s"] == min(summary["first_caution_s"], summary["first_warning_s"])
     table = pd.read_csv(out / "monitor.csv")
     for col in ("t", "roll", "roll_rate", "ltr", "ttr", "probability", "probability_lift", "level"):

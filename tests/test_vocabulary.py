@@ -111,3 +111,16 @@ def test_the_ncap_tip_up_is_named_apart_from_a_two_wheel_lift():
         vehicle="tall_suv", ssf=1.0, reference_runs=[], reference_angle=0.1, runs=[{**run, "tip_up": False}]
     )
     assert "two-wheel lift" not in result.verdict()
+
+
+def test_every_lead_time_key_of_the_run_summary_names_its_tier(runner, tmp_path):
+    """Lead time is lift minus the first alert of a tier; a key without its tier is ambiguous."""
+    res = runner.invoke(main, ["run", "--out", str(tmp_path / "run"), "--no-plot", "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    leads = sorted(k for k in summary if "lead_time" in k)
+    assert leads == ["lead_time_caution_s", "lead_time_warning_s"]
+    lift = summary["two_wheel_lift_s"]
+    assert summary["lead_time_caution_s"] == pytest.approx(lift - summary["first_alert_s"])
+    assert summary["lead_time_warning_s"] == pytest.approx(lift - summary["first_warning_s"])
+    assert summary["first_alert_s"] == summary["first_caution_s"]

@@ -411,7 +411,8 @@ def summarise(
     - the lead (the design notes' lead time, lift minus the first alert, per tier):
       ``lead_time_caution_s`` (lift minus the first alert of either tier) and
       ``lead_time_warning_s`` (lift minus the first warning: the tier a detection is judged
-      by); ``lead_time_s`` is ``lead_time_warning_s`` under its old name.
+      by). Every lead-time key names its tier (the old ``lead_time_s``, the warning's, is gone:
+      ``evaluate``'s ``lead_time`` is the caution tier's).
 
     Parameters
     ----------
@@ -513,7 +514,6 @@ def summarise(
     # the lead, defined once: the lift minus the first alert of the tier named
     for tier, first in (("caution", first_caution), ("warning", first_warning)):
         summary[f"lead_time_{tier}_s"] = None if lift is None or first is None else lift - first
-    summary["lead_time_s"] = summary["lead_time_warning_s"]  # the old key: the warning's lead
     return summary
 
 
