@@ -156,7 +156,7 @@ def test_run_on_a_quiet_log_is_warning_free(runner, quiet_log, tmp_path):
     assert res.exception is None
     assert "Warning" not in res.stderr
     s = json.loads(res.stdout)
-    assert s["first_warning_s"] is None and s["two_wheel_lift_s"] is None and s["lead_time_s"] is None
+    assert s["first_warning_s"] is None and s["two_wheel_lift_s"] is None and s["lead_time_warning_s"] is None
     assert (tmp_path / "run" / "monitor.png").stat().st_size > 10_000
 
 
