@@ -220,7 +220,7 @@ def test_the_summary_says_how_close_the_sample_came_against_the_truth(tmp_path):
     assert s["first_alert_side"] == "right"
     assert s["lead_time_caution_s"] == pytest.approx(s["two_wheel_lift_s"] - s["first_caution_s"])
     assert s["lead_time_warning_s"] == pytest.approx(s["two_wheel_lift_s"] - s["first_warning_s"])
-    assert s["lead_time_s"] == s["lead_time_warning_s"] > 0
+    assert s["lead_time_warning_s"] > 0 and "lead_time_s" not in s
     assert s["least_time_to_lift_s"] == 0.0 and s["least_time_to_lift_at_s"] == pytest.approx(lift, abs=STEP)
     assert s["least_time_to_rollover_s"] >= 0 and s["least_time_to_rollover_at_s"] <= s["rollover_s"] + STEP
     assert 0 < s["peak_probability"] <= 1 and 0 < s["peak_lift_probability"] <= 1
@@ -253,7 +253,7 @@ def test_without_truth_the_suspension_tells_the_lift_and_without_it_nobody_does(
     blind = _run(tmp_path, log.drop(columns=["roll", "ltr", *SUSP_COLUMNS]), "blind")
     assert blind["lift_evidence"] == "none" and blind["lifted"] == "unknown"
     assert blind["two_wheel_lift_s"] is None and blind["two_wheel_lift_side"] is None
-    assert blind["lead_time_s"] is None and blind["lead_time_caution_s"] is None
+    assert blind["lead_time_warning_s"] is None and blind["lead_time_caution_s"] is None
 
 
 def test_the_suspension_reads_no_lift_on_a_quiet_drive():
