@@ -120,8 +120,10 @@ def written(tmp_path_factory) -> dict[str, set[str]]:
         out[name] = json_keys(json.loads(_invoke(runner, [*args, "--json"])), set())
     out["estimate table"] = csv_columns(tmp / "e.csv")
     out["estimate-cg table"] = csv_columns(tmp / "cg.csv")
-    for name in ("monitor.csv", "blackbox.csv"):
-        out[f"run {name}"] = csv_columns(tmp / "run" / name)
+    # a finished run keeps monitor.csv; blackbox.csv (the same columns) only outlives a run
+    # that stopped early (tests/test_run_outputs.py)
+    assert not (tmp / "run" / "blackbox.csv").exists()
+    out["run monitor.csv"] = csv_columns(tmp / "run" / "monitor.csv")
     out["run summary.json"] = json_keys(json.loads((tmp / "run" / "summary.json").read_text()), set())
     _invoke(
         runner,
