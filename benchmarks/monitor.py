@@ -15,6 +15,11 @@ sample (a monitor handed a CG prior, as after a lead-in): then the alerts are de
 CG's upper quantile and a second ensemble at the estimate reports the probabilities
 (``cg_height_estimate.margin_sigmas``), which near lift doubles the ensemble's work. The
 ratio of the two medians and p99s is measured in the same run.
+
+A third case turns everything on (issue 25's cost target, median <= 1 ms, p99 <= 3 ms): the
+CG estimate in from the first sample, the lift margin at 0.05 and the grip estimate
+(``MonitorSettings.lift_margin``, ``grip_estimate``; both off by default), in the same
+alternating passes.
 """
 
 from __future__ import annotations
@@ -27,7 +32,10 @@ import time
 from rollover import load_vehicle
 from rollover.estimation import signals as S
 from rollover.mainjob import SAMPLE_VEHICLE, read_sample
-from rollover.monitor import RolloverMonitor
+from rollover.monitor import MonitorSettings, RolloverMonitor
+
+# issue 25's "everything on": the options that are off by default, at the values its notes measure
+ALL_ON = MonitorSettings(lift_margin=0.05, grip_estimate=True)
 
 
 def main() -> None:
@@ -40,10 +48,14 @@ def main() -> None:
     z_all = S.measurement_matrix(log)
     t_all = log["t"].to_numpy()
     prior = (v.body.cg_height, 0.02)  # an estimate in from the start: the file's CG, 2 cm sigma
-    times: dict[str, list[float]] = {"file": [], "estimate_in": []}
+    times: dict[str, list[float]] = {"file": [], "estimate_in": [], "all_on": []}
     for rep in range(args.repeat + 1):
         for case in times:
-            mon = RolloverMonitor(v, cg_height_prior=prior if case == "estimate_in" else None)
+            mon = RolloverMonitor(
+                v,
+                ALL_ON if case == "all_on" else None,
+                cg_height_prior=None if case == "file" else prior,
+            )
             for t, z in zip(t_all, z_all, strict=True):
                 t0 = time.perf_counter()
                 mon.update(float(t), z)
@@ -59,9 +71,10 @@ def main() -> None:
             "samples": len(ts),
         }
     out = dict(figures["file"])
-    out["estimate_in"] = figures["estimate_in"]
-    for key in ("median_ms", "p99_ms"):
-        out["estimate_in"][f"{key[:-3]}_ratio"] = figures["estimate_in"][key] / figures["file"][key]
+    for case in ("estimate_in", "all_on"):
+        out[case] = figures[case]
+        for key in ("median_ms", "p99_ms"):
+            out[case][f"{key[:-3]}_ratio"] = figures[case][key] / figures["file"][key]
     if args.json:
         print(json.dumps(out))
         return
@@ -74,6 +87,12 @@ def main() -> None:
         f"with the online CG estimate in (two ensembles near lift): median {e['median_ms']:.3f} ms "
         f"({e['median_ratio']:.2f} x), p99 {e['p99_ms']:.3f} ms ({e['p99_ratio']:.2f} x), "
         f"max {e['max_ms']:.3f} ms"
+    )
+    a = out["all_on"]
+    print(
+        f"everything on (CG estimate in, lift margin 0.05, grip estimate): median {a['median_ms']:.3f} ms "
+        f"({a['median_ratio']:.2f} x), p99 {a['p99_ms']:.3f} ms ({a['p99_ratio']:.2f} x), "
+        f"max {a['max_ms']:.3f} ms"
     )
 
 

@@ -61,9 +61,16 @@ SUBSTITUTIONS = {
     "rollover run drive.mf4 --vehicle tall_suv --signals car.toml": HELP,
     "rollover run trace.blf --vehicle tall_suv --signals car.toml --dbc car.dbc": HELP,
     "rollover convert bag_dir --signals ros.toml --out drive.parquet": HELP,
-    "rollover evaluate --battery docs/batteries/commonroad_check.toml --workers 1"
-    " --out out/commonroad_check": HELP,
 }
+# the CommonRoad batteries of docs/evaluation.md: minutes each (tests/test_truth_commonroad.py runs
+# a small one end to end and one normal-driving run)
+SUBSTITUTIONS.update(
+    {
+        f"rollover evaluate --battery docs/batteries/commonroad_{name}.toml --workers 1"
+        f" --out out/commonroad_{name}": HELP
+        for name in ("check", "tune", "check_margin", "normal")
+    }
+)
 # the CG lead-in batteries of docs/estimation.md: hours each
 SUBSTITUTIONS.update(
     {

@@ -196,6 +196,36 @@ def test_battery_keys_of_the_commonroad_truth(tmp_path):
     assert Battery().truth == "ours"  # the default battery is unchanged
 
 
+def test_normal_driving_on_the_commonroad_truth(tmp_path):
+    """The multibody model drives our lane changes and slaloms (flat road, no brakes): planned
+    per vehicle and seed, and a 0.6 g lane change stays well inside the lift without an alert."""
+    from rollover.evaluate import commonroad_scenarios, run_one
+    from rollover.normal_driving import scenarios
+
+    b = Battery.from_toml(
+        _write(
+            tmp_path,
+            'truth = "commonroad"\ncommonroad_vehicles = [2, 3]\nmaneuvers = []\n'
+            "normal_driving = true\nnormal_seeds = [1, 2]\n",
+        )
+    )
+    kinds = {sc.kind for sc in commonroad_scenarios()}
+    assert kinds == {"double lane change", "slalom"}
+    assert len(commonroad_scenarios()) == sum(sc.kind in kinds for sc in scenarios())
+    runs, _ = plan(b)
+    assert len(runs) == b.size == 2 * len(commonroad_scenarios()) * 2
+    assert {r.kind for r in runs} == {"normal"} and {r.commonroad_vehicle for r in runs} == {2, 3}
+    spec = next(
+        r for r in runs if r.maneuver == "double lane change 0.6 g 80 km/h" and r.commonroad_vehicle == 2
+    )
+    row, _ = run_one(spec, b)
+    assert row["truth_completed"] and row["two_wheel_lift"] is None
+    # steered for 0.6 g on the vehicle file, the truth's load transfer is far from the lift
+    assert 0.4 < row["peak_abs_ltr"] < 0.7
+    assert row["first_caution"] is None and row["first_warning"] is None
+    assert abs(row["monitor_peak_ltr"] - row["peak_abs_ltr"]) < 0.05
+
+
 @pytest.mark.parametrize(
     ("text", "match"),
     [
@@ -231,6 +261,8 @@ def test_shipped_commonroad_batteries_parse():
     assert set(check.commonroad_vehicles) == {2, 3} and 60 <= check.size <= 70
     assert Battery.from_toml(root / "commonroad_tune.toml").commonroad_vehicles == (1,)
     assert Battery.from_toml(root / "commonroad_small.toml").size <= 4
+    normal = Battery.from_toml(root / "commonroad_normal.toml")
+    assert normal.normal_driving and normal.commonroad_vehicles == (1, 2, 3) and normal.size == 42
 
 
 def _row(index, lift, caution, peak, family="ours", warning=None, side=None, truth_side=None) -> dict:

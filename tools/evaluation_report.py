@@ -62,6 +62,12 @@ def main() -> None:
         default=None,
         help="a directory with the evaluation.json of another monitor on the same battery, shown beside",
     )
+    ap.add_argument(
+        "--bench-from",
+        default=None,
+        help="the output of `python benchmarks/monitor.py --json` (measured on a quiet machine) "
+        "instead of running the benchmark here",
+    )
     args = ap.parse_args()
     fig_dir = ROOT / "docs" / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
@@ -110,7 +116,9 @@ def main() -> None:
     (ROOT / "out" / "evaluation.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
 
     bench = json.loads(
-        subprocess.run(
+        Path(args.bench_from).read_text()
+        if args.bench_from
+        else subprocess.run(
             [sys.executable, str(ROOT / "benchmarks" / "monitor.py"), "--json"],
             check=True,
             capture_output=True,
@@ -441,6 +449,10 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         f"probabilities), in the same run: median {bench['estimate_in']['median_ms']:.3f} ms"
         f" ({bench['estimate_in']['median_ratio']:.2f} x), p99 {bench['estimate_in']['p99_ms']:.3f} ms"
         f" ({bench['estimate_in']['p99_ratio']:.2f} x).",
+        "Everything on (issue 25's target, median <= 1 ms, p99 <= 3 ms: the CG estimate in, the lift",
+        "margin at 0.05 and the grip estimate, both off by default), in the same run: median",
+        f"{bench['all_on']['median_ms']:.3f} ms ({bench['all_on']['median_ratio']:.2f} x), p99"
+        f" {bench['all_on']['p99_ms']:.3f} ms ({bench['all_on']['p99_ratio']:.2f} x).",
         "",
     ]
     return L
@@ -704,7 +716,9 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", s, _secs),
         _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", s, _secs),
         _goal_row("nuisance alerts (no-lift runs below peak \\|LTR\\| 0.9)", "<= 2 %", "nuisance_rate", s),
-        _goal_row("near-miss alerts (no-lift runs at peak \\|LTR\\| 0.9-1.0)", "-", "near_miss_alert_rate", s),
+        _goal_row(
+            "near-miss alerts (no-lift runs at peak \\|LTR\\| 0.9-1.0)", "-", "near_miss_alert_rate", s
+        ),
         _goal_row("alerts in runs that never lift", "-", "no_lift_alert_rate", s),
         _goal_row("tip-ups warned before the lift", "-", "tip_up_warned_before_lift_rate", s),
         _goal_row("lead / time available (steer onset to lift), median", "-", "lead_share_median", s),

@@ -233,10 +233,6 @@ class Battery:
                 "mismatch must be [false] with the commonroad truth "
                 "(the truth already differs from the monitor's model)"
             )
-        if self.normal_driving:
-            raise BatteryError(
-                "normal_driving must be false with the commonroad truth (its runs are maneuvers)"
-            )
         if self.lead_in != "none":
             raise BatteryError('lead_in must be "none" with the commonroad truth')
         if self.sensor_set != "production":
@@ -254,13 +250,14 @@ class Battery:
         """Number of runs (threshold runs of the combinations that roll over, at most, and
         normal-driving runs; a commonroad battery's grid)."""
         if self.truth == "commonroad":
-            return (
-                len(self.commonroad_vehicles)
-                * len(self.maneuvers)
+            normal = len(commonroad_scenarios()) * len(self.normal_seeds) if self.normal_driving else 0
+            return len(self.commonroad_vehicles) * (
+                len(self.maneuvers)
                 * len(self.amplitudes)
                 * len(self.commonroad_speeds)
                 * len(self.directions)
                 * len(self.seeds)
+                + normal
             )
         threshold = (
             len(self.vehicles)
@@ -535,6 +532,21 @@ class RunSpec:
 @lru_cache(maxsize=32)
 def _vehicle(name: str):
     return load_vehicle(name)
+
+
+def commonroad_scenarios() -> list:
+    """The normal-driving scenarios the commonroad truth can drive.
+
+    CommonRoad's multibody model has no road geometry and takes no brake or drive torque
+    tables: its normal driving is the lane changes and slaloms of
+    :func:`rollover.normal_driving.scenarios` (flat road, speed held), without the banked and
+    graded highway curves and the braking in a curve.
+
+    Returns
+    -------
+    list of rollover.normal_driving.Scenario
+    """
+    return [sc for sc in scenarios() if sc.kind in ("double lane change", "slalom")]
 
 
 def _scenario(name: str):
@@ -859,12 +871,19 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
     number = spec.commonroad_vehicle
     vehicle = CR.monitor_vehicle(number)
     settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
-    amplitude = spec.amplitude * CR.reference_handwheel_angle(number)
-    if spec.maneuver == "fishhook":
-        man = M.fishhook(amplitude, start=STEER_START, direction=spec.direction)
+    if spec.kind == "normal":
+        # the driver steers for the vehicle file, as in our family's normal driving
+        sc = _scenario(spec.maneuver)
+        man = build_normal(vehicle, sc)
+        duration = sc.duration
     else:
-        man = M.j_turn(amplitude, start=STEER_START, direction=spec.direction)
-    run = CR.simulate_commonroad(number, man, spec.speed, duration=battery.duration)
+        amplitude = spec.amplitude * CR.reference_handwheel_angle(number)
+        if spec.maneuver == "fishhook":
+            man = M.fishhook(amplitude, start=STEER_START, direction=spec.direction)
+        else:
+            man = M.j_turn(amplitude, start=STEER_START, direction=spec.direction)
+        duration = battery.duration
+    run = CR.simulate_commonroad(number, man, spec.speed, duration=duration)
     log = CR.sensor_log(run, seed=spec.seed)
     mon = RolloverMonitor(vehicle, settings)
     t = log["t"].to_numpy()
@@ -1122,6 +1141,23 @@ def plan(
                                     direction=direction,
                                     commonroad_vehicle=int(number),
                                 )
+            if battery.normal_driving:
+                for sc in commonroad_scenarios():
+                    for seed in battery.normal_seeds:
+                        add(
+                            kind="normal",
+                            vehicle=f"commonroad{number}",
+                            maneuver=sc.name,
+                            bank=0.0,
+                            speed=sc.speed,
+                            seed=seed,
+                            speed_factor=math.nan,
+                            mismatched=False,
+                            truth="commonroad",
+                            amplitude=math.nan,
+                            direction="left",
+                            commonroad_vehicle=int(number),
+                        )
         return runs, skipped
 
     combos = [(v, m, b) for v in battery.vehicles for m in battery.maneuvers for b in battery.banks]
@@ -1500,7 +1536,9 @@ def run_battery(
         )
         if battery.truth == "commonroad":
             CR.vehiclemodels()  # the missing package in one line, before any worker starts
-        if not any(r.kind == "threshold" for r in runs):
+        if not runs:
+            raise BatteryError("the battery has no runs: nothing to evaluate")
+        if battery.truth == "ours" and not any(r.kind == "threshold" for r in runs):
             raise BatteryError(
                 "no combination of the battery rolls over below max_speed: nothing to evaluate"
             )
