@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from rollover import load_vehicle, reference_steer_angle, simulate
 from rollover import maneuvers as M
 from rollover.units import KMH
+
+
+def pytest_configure(config):
+    """Figures draw off screen, whatever the machine's display: the library picks no backend.
+
+    Set before any test module loads matplotlib, and inherited by the commands the tests start.
+    """
+    os.environ["MPLBACKEND"] = "Agg"
 
 
 @pytest.fixture(scope="session")

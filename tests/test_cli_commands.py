@@ -187,12 +187,13 @@ def test_run_on_a_quiet_log_under_python_w_error(quiet_log, tmp_path):
 
 def test_the_quiet_figure_says_what_it_cannot_draw(quiet_log, tmp_path, sedan):
     from rollover.logs import iter_log
-    from rollover.mainjob import draw, run_log
+    from rollover.mainjob import run_log
+    from rollover.plotting.monitor import monitor_figure
 
     summary, series = run_log(iter_log(quiet_log), sedan, tmp_path)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        fig = draw(series, summary)
+        fig = monitor_figure(series, summary)
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert any("nothing to draw" in t and "fan" in t for t in texts)
     assert any("nothing to draw" in t and "horizon" in t for t in texts)

@@ -11,7 +11,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from rollover.standards.report import run_all, write_report
+from rollover.plotting.report import write_report
+from rollover.standards.report import run_all
 from rollover.vehicle import load_vehicle
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome")

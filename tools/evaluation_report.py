@@ -17,14 +17,20 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib
 import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from rollover import load_vehicle
-from rollover.cases import CASES, case_figure, run_cases
-from rollover.evaluate import Battery, battery_figure, calibration_figure, run_battery, tradeoff_figure
-from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
+from rollover.cases import CASES, run_cases
+from rollover.evaluate import Battery, run_battery
+from rollover.mainjob import SAMPLE_VEHICLE, run_log, sample_log_path
+from rollover.plotting.battery import battery_figure, calibration_figure, tradeoff_figure
+from rollover.plotting.cases import case_figure
+from rollover.plotting.monitor import monitor_figure
 from rollover.units import DEG, KMH, MPH
+
+matplotlib.use("Agg")  # the figures go to files
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,7 +78,7 @@ def main() -> None:
     summary_run, series = run_log(
         iter_log(sample_log_path()), load_vehicle(SAMPLE_VEHICLE), ROOT / "out" / "report-run"
     )
-    figure(series, summary_run, fig_dir / "monitor_sample.png")
+    monitor_figure(series, summary_run, fig_dir / "monitor_sample.png")
 
     # thesis cases
     sedan = load_vehicle("thesis")
@@ -704,7 +710,9 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         _goal_row("lead time before lift, median", ">= 0.75 s", "lead_time_median_s", s, _secs),
         _goal_row("lead time before lift, 5th percentile", ">= 0.3 s", "lead_time_p5_s", s, _secs),
         _goal_row("nuisance alerts (no-lift runs below peak \\|LTR\\| 0.9)", "<= 2 %", "nuisance_rate", s),
-        _goal_row("near-miss alerts (no-lift runs at peak \\|LTR\\| 0.9-1.0)", "-", "near_miss_alert_rate", s),
+        _goal_row(
+            "near-miss alerts (no-lift runs at peak \\|LTR\\| 0.9-1.0)", "-", "near_miss_alert_rate", s
+        ),
         _goal_row("alerts in runs that never lift", "-", "no_lift_alert_rate", s),
         _goal_row("tip-ups warned before the lift", "-", "tip_up_warned_before_lift_rate", s),
         _goal_row("lead / time available (steer onset to lift), median", "-", "lead_share_median", s),

@@ -12,6 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
@@ -22,12 +23,14 @@ from rollover.analysis.comparison import (
     PEAK_ROLL_ERROR_FRACTION,
     VerdictCriterion,
     compare_models,
-    comparison_figure,
     event_side,
 )
-from rollover.analysis.switching import switching_error_study, switching_figure
+from rollover.analysis.switching import switching_error_study
+from rollover.plotting.analysis import comparison_figure, switching_figure
 from rollover.tire import lateral_curve
 from rollover.units import KMH, MPH
+
+matplotlib.use("Agg")  # the figures go to files
 
 
 def scenarios():

@@ -11,11 +11,12 @@ import argparse
 import math
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from scipy.stats import spearmanr
 
 from rollover import build, load_vehicle
-from rollover.analysis.lyapunov import RollCoefficients, certified_range, lyapunov_figure, search
+from rollover.analysis.lyapunov import RollCoefficients, certified_range, search
 from rollover.analysis.observability import normalised
 from rollover.analysis.vehicle_observability import (
     SENSOR_COST,
@@ -27,8 +28,10 @@ from rollover.analysis.vehicle_observability import (
 )
 from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
+from rollover.plotting.analysis import lyapunov_figure
 from rollover.units import KMH
 
+matplotlib.use("Agg")  # the figures go to files
 ROOT = Path(__file__).resolve().parents[1]
 
 

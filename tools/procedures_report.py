@@ -16,22 +16,23 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 
 from rollover.maneuvers import constant_steer, straight
 from rollover.path_driver import DriverSettings, PathFollower, circle_path, straight_path
+from rollover.plotting.report import write_report
+from rollover.plotting.standards import png_bytes, procedure_figure
 from rollover.simulate import simulate
 from rollover.standards import fmvss126, iso3888_2, iso4138, ncap_fishhook
-from rollover.standards.common import png_bytes
-from rollover.standards.report import run_all, tilt_table_angle, write_report
+from rollover.standards.report import run_all, tilt_table_angle
 from rollover.units import GRAVITY, KMH
 from rollover.vehicle import load_vehicle, preset_names
 
+matplotlib.use("Agg")  # the figures go to files
+
 
 def driver_checks(fig_dir: Path) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     car = load_vehicle("thesis")
@@ -142,7 +143,7 @@ def main() -> None:
         )
         if name in ("thesis", "tall_suv"):
             for key, res in (("ncap", n), ("fmvss126", f), ("iso3888", i60), ("iso4138", c)):
-                (fig_dir / f"{key}_{name}.png").write_bytes(png_bytes(res.figure()))
+                (fig_dir / f"{key}_{name}.png").write_bytes(png_bytes(procedure_figure(res)))
         if name == "thesis":
             thesis_4138 = c
     # the roll gradient against a steady open-loop turn of simulate at 0.3 g

@@ -11,7 +11,6 @@ import pandas as pd
 from ..maneuvers import Maneuver
 from ..road import Road
 from ..simulate import SimulationResult, simulate
-from ..units import KMH
 from ..vehicle import Vehicle
 
 SIGNALS = {"roll": "rad", "roll_rate": "rad/s", "ay": "m/s^2", "yaw_rate": "rad/s"}
@@ -299,65 +298,3 @@ def compare_models(
         rows.append(row)
     # absent event times are NaN in the table (null in JSON)
     return Comparison(results, pd.DataFrame(rows), models[0], criterion)
-
-
-def comparison_figure(comp: Comparison, path=None, title: str | None = None):
-    """Overlay the models' responses (thesis Figs. 4.2, 4.3 and 5.6 layout).
-
-    Upper row: longitudinal, lateral and vertical velocity; lower row: yaw rate, roll rate,
-    roll angle.
-
-    Parameters
-    ----------
-    comp : Comparison
-        The runs.
-    path : str or Path, optional
-        Write the figure there.
-    title : str, optional
-        Figure title.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    panels = [
-        ("vx", 1.0, "longitudinal velocity [m/s]"),
-        ("vy", 1.0, "lateral velocity [m/s]"),
-        ("vz", 1.0, "vertical velocity [m/s]"),
-        ("yaw_rate", math.degrees(1), "yaw rate [deg/s]"),
-        ("roll_rate", math.degrees(1), "roll rate [deg/s]"),
-        ("roll", math.degrees(1), "roll angle [deg]"),
-    ]
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
-    styles = ["-", "--", "-.", ":", (0, (5, 1, 1, 1))]
-    for ax, (col, scale, label) in zip(axes.flat, panels, strict=True):
-        for k, (name, res) in enumerate(comp.results.items()):
-            df = res.table
-            if col in df:
-                ax.plot(
-                    df["t"],
-                    df[col] * scale,
-                    ls=styles[k % len(styles)],
-                    lw=1.5 if k == 0 else 1.2,
-                    label=name,
-                )
-        ax.set_ylabel(label)
-        ax.set_xlabel("time [s]")
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    first = next(iter(comp.results.values()))
-    fig.suptitle(
-        title or f"{first.vehicle.name}: {first.maneuver.description} at {first.speed / KMH:.0f} km/h"
-    )
-    if path is not None:
-        from pathlib import Path
-
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-    return fig

@@ -7,6 +7,8 @@ in :mod:`rollover.cli._common` and the README's "The command line".
 
 from __future__ import annotations
 
+import os
+
 import click
 
 from ._common import RolloverGroup
@@ -30,6 +32,17 @@ def main() -> None:
     Results go to stdout, progress and warnings to stderr. Exit status: 0 done, 1 the input
     (a file, a vehicle, a log) or the run failed, 2 a bad option or argument, 130 Ctrl-C.
     """
+    _figure_backend()
+
+
+def _figure_backend() -> None:
+    """Agg for the figures, unless the user chose a backend (``MPLBACKEND``).
+
+    The commands only write figures to files, with or without a display. The environment
+    variable is read when matplotlib loads (here or in a worker process), so the command
+    imports nothing for it; the library itself never picks a backend.
+    """
+    os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 # one line each in ``rollover --help`` (click would cut the first sentence with "...")

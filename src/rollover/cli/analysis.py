@@ -198,8 +198,9 @@ def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
     JSON: a [1/s^2] and b [1/s] of phi'' = -a sin(phi) - b phi' cos(phi); the certificate
     V = p1 phi^2 + p2 phi'^2 + 2 p3 phi phi' (p1 [1/s^2], p3 [1/s]), its strip and region [deg].
     """
-    from ..analysis.lyapunov import RollCoefficients, certified_range, lyapunov_figure, search
+    from ..analysis.lyapunov import RollCoefficients, certified_range, search
     from ..models.roll_plane import RollPlaneParams
+    from ..plotting.analysis import lyapunov_figure
     from ..vehicle import load_vehicle
 
     check_outputs(plot=plot)

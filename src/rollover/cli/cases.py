@@ -77,7 +77,8 @@ def cases_cmd(vehicle_name, names, seed, out_dir, as_json) -> None:
     held; the driver changes the steer at 8 s (docs/evaluation.md). The verdict is correct
     when the system's rollover call matches the truth's.
     """
-    from ..cases import CASES, case_figure, run_cases
+    from ..cases import CASES, run_cases
+    from ..plotting.cases import case_figure
     from ..vehicle import load_vehicle
 
     check_outputs(out_dir=out_dir)

@@ -82,8 +82,9 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..evaluate import Battery, battery_figure, calibration_figure, run_battery
+    from ..evaluate import Battery, run_battery
     from ..io import OutputDir, json_text
+    from ..plotting.battery import battery_figure, calibration_figure
 
     try:
         battery = Battery.from_toml(battery_file) if battery_file else Battery()

@@ -203,12 +203,13 @@ def simulate_cmd(
             write_table(table, out)
         if plot:
             if model_name != "full":
-                from ..analysis.comparison import Comparison, comparison_figure
+                from ..analysis.comparison import Comparison
+                from ..plotting.analysis import comparison_figure
 
                 with atomic_write(plot) as tmp:
                     comparison_figure(Comparison({model_name: result}, None, model_name), tmp)
             else:
-                from ..plots import response_figure
+                from ..plotting.runs import response_figure
 
                 with atomic_write(plot) as tmp:
                     response_figure(result, tmp)
@@ -332,7 +333,8 @@ def print_summary(s: dict) -> None:
 )
 def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
-    from ..analysis.comparison import compare_models, comparison_figure
+    from ..analysis.comparison import compare_models
+    from ..plotting.analysis import comparison_figure
 
     check_outputs(plot=plot)
     names = [m.strip() for m in models.split(",") if m.strip()]

@@ -54,9 +54,9 @@ def _runner(workers, scheduler):
 def _write(out: Path, name: str, result) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json_text(result.as_dict()), encoding="utf-8")
-    from ..standards.common import png_bytes
+    from ..plotting.standards import png_bytes, procedure_figure
 
-    (out / f"{name}.png").write_bytes(png_bytes(result.figure()))
+    (out / f"{name}.png").write_bytes(png_bytes(procedure_figure(result)))
 
 
 @click.command("test")
@@ -127,7 +127,8 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
 @click.option("--json", "as_json", is_flag=True, help="Print the report's figures as one JSON object.")
 def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
     """Run the four procedures and write one self-contained HTML page (figures embedded)."""
-    from ..standards.report import run_all, tilt_table_angle, write_report
+    from ..plotting.report import write_report
+    from ..standards.report import run_all, tilt_table_angle
     from ..vehicle import load_vehicle
 
     check_outputs(out_dir=out)

@@ -140,8 +140,10 @@ def sweep_cmd(
         # after the run folder's block: the finished runs stay even if a write fails
         with atomic_write(out / "sweep.csv") as tmp:
             table.to_csv(tmp, index=False)
+        from ..plotting.sweep import envelope_figure
+
         with atomic_write(out / "envelope.png") as tmp:
-            SW.envelope_figure(table, tmp, title=f"{vehicle_name}, {maneuver}")
+            envelope_figure(table, tmp, title=f"{vehicle_name}, {maneuver}")
     except (SW.SweepError, EngineError, *user_errors()) as exc:
         fail(exc)
     lifts, rolls = int(table["two_wheel_lift"].sum()), int(table["rollover"].sum())

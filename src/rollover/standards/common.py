@@ -1,9 +1,7 @@
-"""What the procedures share: the slowly-increasing-steer reference angle as tasks, wheel
-lift from the tire deflections, and a figure's PNG bytes."""
+"""What the procedures share: the slowly-increasing-steer reference angle as tasks and wheel
+lift from the tire deflections."""
 
 from __future__ import annotations
-
-import io
 
 import numpy as np
 import pandas as pd
@@ -126,23 +124,3 @@ def value_at(table: pd.DataFrame, column: str, t: float) -> float:
     if t > times[-1] + 1e-9:
         return float("nan")
     return float(np.interp(t, times, table[column].to_numpy()))
-
-
-def png_bytes(fig) -> bytes:
-    """A matplotlib figure as PNG bytes (and the figure closed).
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-        The figure.
-
-    Returns
-    -------
-    bytes
-    """
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()

@@ -248,42 +248,6 @@ class Fmvss126Result:
             return f"not applicable: no ESC fitted (FMVSS 126 tests an ESC); without one, {outcome}"
         return f"pass: {figures}" if self.passed else f"fail: {outcome}"
 
-    def figure(self):
-        """Yaw-rate ratios and lateral displacement against the amplitude, with the limits.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
-        for direction, marker in (("left", "o"), ("right", "s")):
-            rs = [r for r in self.runs if r["direction"] == direction]
-            amp = [r["amplitude_deg"] for r in rs]
-            axes[0].plot(amp, [100 * _num(r["yaw_ratio_1s"]) for r in rs], marker + "-", label=direction)
-            axes[1].plot(amp, [100 * _num(r["yaw_ratio_1_75s"]) for r in rs], marker + "-", label=direction)
-            axes[2].plot(amp, [_num(r["lateral_displacement_m"]) for r in rs], marker + "-", label=direction)
-        axes[0].axhline(35, color="r", lw=0.8)
-        axes[1].axhline(20, color="r", lw=0.8)
-        axes[2].axhline(MIN_DISPLACEMENT["heavy" if self.mass > HEAVY_MASS else "light"], color="r", lw=0.8)
-        axes[2].axvline(5 * self.reference_angle / DEG, color="0.5", lw=0.8, ls=":")
-        axes[0].set(xlabel="amplitude [deg]", ylabel="yaw rate at COS+1 s [% of peak]")
-        axes[1].set(xlabel="amplitude [deg]", ylabel="yaw rate at COS+1.75 s [% of peak]")
-        axes[2].set(xlabel="amplitude [deg]", ylabel="lateral displacement at 1.07 s [m]")
-        state = ("pass" if self.passed else "fail") if self.applicable else "not applicable (no ESC fitted)"
-        axes[0].set_title(f"{self.vehicle}: FMVSS 126 {state}")
-        axes[0].legend(fontsize=7)
-        fig.tight_layout()
-        return fig
-
-
-def _num(value, default: float = float("nan")) -> float:
-    return default if value is None else float(value)
-
 
 def run(vehicle, *, runner=run_tasks, repeats: int = 3, dt: float = 1e-3) -> Fmvss126Result:
     """The FMVSS 126 test.

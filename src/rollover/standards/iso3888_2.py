@@ -486,39 +486,6 @@ class Iso3888Result:
             text += f"; highest clearing speed {max(cleared):.1f} km/h" if cleared else "; no speed cleared"
         return text
 
-    def figure(self):
-        """The course, the cones, the driver's line and the CG path; roll and ay along it.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        tab = self.run["_table"]
-        fig, axes = plt.subplots(2, 1, figsize=(10, 5.2), sharex=True)
-        line_x, line_y = self.run["_line"]
-        c = cones(self.width)
-        axes[0].plot(c[:, 0], c[:, 1], "^", color="orange", label="cones")
-        for cx, cy in self.run["cone_positions_m"]:
-            axes[0].plot(cx, cy, "x", color="r", ms=10)
-        axes[0].plot(line_x, line_y, "k:", lw=0.8, label="driver's line")
-        axes[0].plot(tab["x"], tab["y"], lw=1.2, label=f"CG at {self.run['speed_kmh']:.0f} km/h")
-        axes[0].set(
-            ylabel="y [m]", xlim=(-10, 75), title=f"{self.vehicle}: ISO 3888-2, {self.verdict()[:70]}"
-        )
-        axes[0].legend(fontsize=7)
-        axes[1].plot(tab["x"], tab["ay"] / GRAVITY, label="ay [g]")
-        axes[1].plot(tab["x"], np.degrees(tab["roll"]) / 10, label="roll [10 deg]")
-        axes[1].plot(tab["x"], tab["ltr"], label="LTR")
-        axes[1].set(xlabel="x along the course [m]")
-        axes[1].legend(fontsize=7)
-        fig.tight_layout()
-        return fig
-
 
 def run(
     vehicle,

@@ -156,32 +156,6 @@ class Iso4138Result:
             f"lateral acceleration limit {self.lateral_acceleration_limit:.2f} g on R = {self.radius:g} m"
         )
 
-    def figure(self):
-        """Road-wheel angle and roll against the lateral acceleration.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        held = [p for p in self.points if p["held"]]
-        ay = [p["ay_g"] for p in held]
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
-        axes[0].plot(ay, [p["road_wheel_deg"] for p in held], "o-")
-        axes[0].set(xlabel="lateral acceleration [g]", ylabel="road-wheel angle [deg]")
-        axes[0].set_title(f"{self.vehicle}: K = {self.understeer_gradient:.2f} deg/g", fontsize=9)
-        axes[1].plot(ay, [p["roll_deg"] for p in held], "o-")
-        axes[1].set(xlabel="lateral acceleration [g]", ylabel="roll [deg]")
-        axes[1].set_title(f"roll gradient {self.roll_gradient:.2f} deg/g", fontsize=9)
-        for ax in axes:
-            ax.axvline(LINEAR_RANGE_G, color="0.6", ls=":", lw=0.8)
-        fig.tight_layout()
-        return fig
-
 
 def run(
     vehicle, *, runner=run_tasks, radius: float = RADIUS, accelerations_g=ACCELERATIONS_G, dt: float = 1e-3

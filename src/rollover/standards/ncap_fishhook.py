@@ -148,37 +148,6 @@ class NcapFishhookResult:
             f"{max(r['max_roll_deg'] for r in self.runs):.1f} deg; SSF {self.ssf:.2f}"
         )
 
-    def figure(self):
-        """Roll angle and two-wheel lift of the runs.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-        for r in self.runs:
-            tab = r["_table"]
-            style = "-" if r["direction"] == "left" else "--"
-            label = f"{r['speed_mph']:g} mph {r['direction']}"
-            axes[0].plot(tab["t"], np.degrees(tab["roll"]), style, lw=1, label=label)
-            axes[1].plot(tab["t"], tab["two_wheel_lift_height"] * 1000, style, lw=1, label=label)
-        axes[1].axhline(TIP_UP_LIFT * 1000, color="k", lw=0.8, ls=":", label="2 in")
-        axes[0].set(xlabel="t [s]", ylabel="roll [deg]", title=f"{self.vehicle}: fishhook 6.5 A")
-        axes[1].set(
-            xlabel="t [s]",
-            ylabel="lift of both wheels of a side [mm]",
-            title="tip-up" if self.tip_up else "no tip-up",
-        )
-        axes[1].set_ylim(0, max(4 * TIP_UP_LIFT * 1000, 1))
-        axes[0].legend(fontsize=6, ncol=2)
-        fig.tight_layout()
-        return fig
-
 
 def run(vehicle, *, runner=run_tasks, speeds_mph=SPEEDS_MPH, repeats: int = 3, dt: float = 1e-3):
     """The NCAP fishhook test.

@@ -1,17 +1,14 @@
-"""Figures: the thesis's six-panel response figure with a panel of tire loads."""
+"""A simulated run: the thesis's six-panel response figure with a panel of tire loads."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .simulate import WHEELS, SimulationResult  # noqa: E402
-from .units import GRAVITY, KMH
+from ..simulate import WHEELS, SimulationResult
+from ..units import GRAVITY, KMH
 
 _EVENT_STYLE = {
     "first_wheel_lift": ("tab:orange", "first wheel lift"),
