@@ -1,91 +1,143 @@
-"""Every public function documents every parameter (numpydoc), as python-control does."""
+"""Every public function documents every parameter (numpydoc), as python-control does.
+
+The check is a lint step, tools/check_docstrings.py (CI runs it after ruff); the suite runs it
+once over the package and proves on a toy package that it fails where it should.
+"""
 
 from __future__ import annotations
 
-import importlib
-import inspect
-import pkgutil
-import re
+import importlib.util
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import pytest
 
-import rollover
-
-SKIP_MODULES = {"rollover.cli", "rollover.__main__"}  # click commands document themselves through --help
+TOOL = Path(__file__).resolve().parents[1] / "tools" / "check_docstrings.py"
 
 
-def _skipped(name: str) -> bool:
-    return name in SKIP_MODULES or name.startswith("rollover.cli.")
+@pytest.fixture(scope="module")
+def lint():
+    spec = importlib.util.spec_from_file_location("check_docstrings", TOOL)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def _public_modules():
-    for info in pkgutil.walk_packages(rollover.__path__, "rollover."):
-        name = info.name
-        if _skipped(name) or any(part.startswith("_") for part in name.split(".")[1:]):
-            continue
-        if ".data" in name:
-            continue
-        yield importlib.import_module(name)
+@pytest.fixture
+def toy(tmp_path, monkeypatch):
+    """A package ``toy_api`` written from ``{module: source}``, importable from tmp_path."""
+
+    def write(files: dict[str, str]) -> str:
+        pkg = tmp_path / "toy_api"
+        pkg.mkdir()
+        (pkg / "__init__.py").write_text('"""A toy package."""\n')
+        for name, source in files.items():
+            (pkg / f"{name}.py").write_text(textwrap.dedent(source))
+        monkeypatch.syspath_prepend(str(tmp_path))
+        for name in [m for m in sys.modules if m == "toy_api" or m.startswith("toy_api.")]:
+            monkeypatch.delitem(sys.modules, name)
+        return "toy_api"
+
+    return write
 
 
-def _public_callables():
-    seen = set()
-    for mod in _public_modules():
-        for name, obj in vars(mod).items():
-            if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
-                continue
-            compiled = hasattr(obj, "py_func")
-            if inspect.isclass(obj):
-                yield f"{mod.__name__}.{name}", obj, False
-                for meth_name, meth in vars(obj).items():
-                    if meth_name.startswith("_") or not callable(meth) and not isinstance(meth, classmethod):
-                        continue
-                    func = meth.__func__ if isinstance(meth, (classmethod, staticmethod)) else meth
-                    if inspect.isfunction(func):
-                        yield f"{mod.__name__}.{name}.{meth_name}", func, False
-            elif compiled or inspect.isfunction(obj):
-                key = f"{mod.__name__}.{name}"
-                if key not in seen:
-                    seen.add(key)
-                    yield key, obj, compiled
+GOOD = '''
+    """A module."""
 
 
-def _documented_parameters(doc: str) -> set[str]:
-    m = re.search(
-        r"Parameters\n\s*-+\n(.*?)(\n\s*\n\s*(Returns|Raises|Yields|Attributes|Notes|Examples)\n|\Z)",
-        doc,
-        re.S,
+    def scale(x, factor=2.0, *args, **kwargs):
+        """Scale a number.
+
+        Parameters
+        ----------
+        x, factor : float
+            The number and the factor.
+        *args, **kwargs
+            Passed on.
+
+        Returns
+        -------
+        float
+        """
+        return x * factor
+
+
+    def _private(y):
+        return y
+'''
+
+
+def test_the_public_api_documents_every_parameter(lint):
+    count, problems = lint.check("rollover")
+    assert count > 600  # the walk reaches the whole API, not an empty corner of it
+    assert problems == []
+
+
+def test_the_walk_finds_the_api_and_leaves_out_the_command_line(lint):
+    names = {n for n, _, _ in lint.public_callables("rollover")}
+    assert {"rollover.simulate.simulate", "rollover.vehicle.load_vehicle"} <= names
+    assert "rollover.plotting.runs.response_figure" in names
+    assert not any(n.startswith("rollover.cli.") for n in names)
+
+
+def test_a_documented_toy_passes_and_private_names_are_left_out(lint, toy):
+    package = toy({"good": GOOD})
+    count, problems = lint.check(package)
+    assert (count, problems) == (1, [])
+
+
+def test_an_undocumented_parameter_fails_the_check(lint, toy, capsys):
+    package = toy(
+        {
+            "good": GOOD,
+            "bad": '''
+                """A module."""
+
+
+                def lift(load, side):
+                    """Lift a side.
+
+                    Parameters
+                    ----------
+                    load : float
+                        The load [N].
+                    """
+
+
+                class Car:
+                    """A car with a method that forgets a parameter."""
+
+                    def turn(self, angle):
+                        """Turn the wheel by some amount, documented nowhere."""
+
+
+                def bare(a):
+                    pass
+            ''',
+        }
     )
-    if not m:
-        return set()
-    names = set()
-    for line in m.group(1).splitlines():
-        hit = re.match(r"\s*(\*{0,2}\w+(?:,\s*\*{0,2}\w+)*)\s*(?::|$)", line)
-        if hit and not line.startswith("        "):
-            for part in hit.group(1).split(","):
-                names.add(part.strip().lstrip("*"))
-    return names
+    count, problems = lint.check(package)
+    assert count == 5
+    assert sorted(problems) == [
+        "toy_api.bad.Car.turn: undocumented parameter(s) ['angle']",
+        "toy_api.bad.bare has no docstring",
+        "toy_api.bad.lift: undocumented parameter(s) ['side']",
+    ]
+    assert lint.main([package]) == 1
+    assert "undocumented parameter(s) ['side']" in capsys.readouterr().out
 
 
-CALLABLES = list(_public_callables())
-
-
-def test_the_walk_finds_the_api():
-    names = {n for n, _, _ in CALLABLES}
-    assert "rollover.simulate.simulate" in names and "rollover.vehicle.load_vehicle" in names
-    assert len(CALLABLES) > 40
-
-
-@pytest.mark.parametrize("name,obj,compiled", CALLABLES, ids=[c[0] for c in CALLABLES])
-def test_public_callable_is_documented(name, obj, compiled):
-    func = obj.py_func if compiled else obj
-    doc = inspect.getdoc(func)
-    assert doc and len(doc) > 10, f"{name} has no docstring"
-    if compiled or inspect.isclass(obj):
-        return  # compiled kernels: a docstring; their arguments are the packed layouts
-    params = [p for p in inspect.signature(func).parameters if p not in ("self", "cls")]
-    if not params:
-        return
-    documented = _documented_parameters(doc)
-    missing = [p for p in params if p not in documented]
-    assert not missing, f"{name}: undocumented parameter(s) {missing}"
+def test_the_script_exits_1_on_a_problem(toy, tmp_path):
+    package = toy({"bad": '"""A module."""\n\n\ndef f(a):\n    """No parameters section."""\n'})
+    done = subprocess.run(
+        [sys.executable, str(TOOL), package],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={"PYTHONPATH": str(tmp_path)},
+        timeout=60,
+    )
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "toy_api.bad.f: undocumented parameter(s) ['a']" in done.stdout
