@@ -121,16 +121,21 @@ def _fake(events: dict, peak_roll_deg: float = 10.0):
     return SimpleNamespace(table=pd.DataFrame({"t": t, "roll": roll}), events=full)
 
 
-def test_criterion_constants_and_text():
-    crit = VerdictCriterion()
-    assert (crit.event_time_tolerance_s, crit.peak_roll_error_deg, crit.peak_roll_error_fraction) == (
-        EVENT_TIME_TOLERANCE_S,
-        PEAK_ROLL_ERROR_DEG,
-        PEAK_ROLL_ERROR_FRACTION,
+def test_a_stated_criterion_is_the_one_applied_and_described():
+    """A criterion other than the default reaches the verdict and its sentence (not the module's
+    constants): 0.3 s, 2 deg or 5 % of the reference's peak |roll|."""
+    crit = VerdictCriterion(
+        event_time_tolerance_s=0.3, peak_roll_error_deg=2.0, peak_roll_error_fraction=0.05
     )
-    assert crit.roll_error_limit_deg(2.0) == PEAK_ROLL_ERROR_DEG
-    assert crit.roll_error_limit_deg(-69.0) == pytest.approx(PEAK_ROLL_ERROR_FRACTION * 69.0)
-    assert f"{EVENT_TIME_TOLERANCE_S:g} s" in crit.text and f"{PEAK_ROLL_ERROR_DEG:g} deg" in crit.text
+    assert crit.roll_error_limit_deg(30.0) == 2.0  # the floor: 5 % of 30 deg is 1.5 deg
+    assert crit.roll_error_limit_deg(-60.0) == pytest.approx(3.0)  # 5 % of |peak|, either side
+    ref = _fake({"two_wheel_lift": 3.0}, peak_roll_deg=10.0)
+    late = _fake({"two_wheel_lift": 3.25}, peak_roll_deg=10.0)
+    assert verdict(ref, late, 1.9, criterion=crit)[0] == "agrees"  # the default (0.1 s, 1 deg) differs
+    assert verdict(ref, late, 1.9)[0] == "differs"
+    result, reason = verdict(ref, late, 2.1, criterion=crit)
+    assert result == "differs" and reason == "peak roll error 2.10 deg above 2.00 deg"
+    assert "within 0.3 s" in crit.text and "at most 2 deg or 5 % of" in crit.text
 
 
 @pytest.mark.parametrize(

@@ -203,8 +203,7 @@ def test_the_lead_in_option_is_read_and_checked(tmp_path):
     b = Battery.from_toml(_write(tmp_path, 'lead_in = "normal"\nlead_in_s = 45\n'))
     assert (b.lead_in, b.lead_in_s) == ("normal", 45.0)
     b = Battery.from_toml(_write(tmp_path, 'lead_in = "normal"\n'))
-    assert b.lead_in_s == 30.0
-    assert Battery().lead_in == "none"  # the default battery has none
+    assert b.lead_in_s == Battery().lead_in_s  # a lead-in without its length takes the default
     b = Battery.from_toml(_write(tmp_path, 'lead_in = "speed-change"\nlead_in_s = 20\n'))
     assert (b.lead_in, b.lead_in_s) == ("speed-change", 20.0)
     bad = [

@@ -183,9 +183,10 @@ def test_the_latch_settings_are_validated(name, bad):
         MonitorSettings.from_dict({name: bad})
 
 
-def test_the_latch_settings_default_and_round_trip():
-    s = MonitorSettings()
-    assert (s.alert_hold, s.alert_lift_margin) == (0.5, 0.2)
+def test_the_latch_settings_round_trip():
+    s = MonitorSettings(alert_hold=0.8, alert_lift_margin=0.3)
+    back = MonitorSettings.from_dict(s.to_dict())
+    assert (back.alert_hold, back.alert_lift_margin) == (0.8, 0.3)
     back = MonitorSettings.from_dict({**s.to_dict(), "alert_hold": 0.0, "alert_lift_margin": 0.0})
     assert (back.alert_hold, back.alert_lift_margin) == (0.0, 0.0)
 

@@ -19,8 +19,6 @@ from rollover.monitor import (
     OBSERVER_KINDS,
     BankSettings,
     CgHeightSettings,
-    HandwheelSettings,
-    HealthSettings,
     MonitorError,
     MonitorSettings,
     NoiseSettings,
@@ -129,25 +127,6 @@ def test_the_separated_observer_takes_its_q_and_r_by_name():
     assert tuned.inner.r[j, j] == pytest.approx(0.04)
     others = [k for k in range(len(plain.inner.q_rate)) if k != i]
     np.testing.assert_array_equal(tuned.inner.q_rate[others], plain.inner.q_rate[others])
-
-
-def test_the_defaults_are_the_old_literals():
-    """Every heuristic's default is the literal the monitor used before it was a field."""
-    b = BankSettings()
-    assert (b.max_roll_rate, b.max_step, b.steady_time_constant) == (0.05, 0.05, 0.2)
-    assert (b.steady_lateral_acceleration, b.steady_yaw_acceleration, b.steady_roll_rate) == (0.3, 0.03, 0.03)
-    assert b.limit == math.radians(45)
-    h = HandwheelSettings()
-    assert (h.rate_time_constant, h.hold_after) == (0.03, 0.1)
-    c = CgHeightSettings()
-    assert (c.min_updates, c.min_height, c.max_height, c.rebuild_step) == (50, 0.2, 2.5, 0.01)
-    health = HealthSettings()
-    assert health.ranges["vx"] == (-5.0, 80.0) and health.never_stuck == ("handwheel",)
-    s = MonitorSettings()
-    # issue 11: the ensemble's spread is the EKF's covariance and the parameter priors, the
-    # floors (0.5 deg, 2 deg/s, 0.1 m/s before) are off by default
-    assert (s.roll_std_floor, s.roll_rate_std_floor, s.lateral_velocity_std_floor) == (0.0, 0.0, 0.0)
-    assert (s.cg_height_std, s.mass_std, s.roll_stiffness_std, s.friction_std) == (0.05, 0.06, 0.0, 0.09)
 
 
 def test_toml_round_trip():

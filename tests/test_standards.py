@@ -34,12 +34,13 @@ def test_tall_suv_tips_up_in_the_fishhook_and_the_sedan_does_not():
     assert doc["amplitude_deg"] == pytest.approx(6.5 * doc["reference_angle_deg"])
     tipped = [r for r in doc["runs"] if r["tip_up"]]
     assert all(r["max_two_wheel_lift_mm"] >= 2 * INCH * 1000 for r in tipped)
-    # each direction stops at its first tip-up
+    # each direction climbs the ladder in order and stops at its first tip-up: a tip-up is the
+    # direction's last run, and a direction without one ran every speed
     for direction in ("left", "right"):
         runs = [r for r in doc["runs"] if r["direction"] == direction]
-        assert [r["tip_up"] for r in runs].count(True) <= 1 and (
-            not runs[-1]["tip_up"] or runs[-1] is runs[-1]
-        )
+        assert [r["speed_mph"] for r in runs] == [45.0, 50.0][: len(runs)]
+        assert not any(r["tip_up"] for r in runs[:-1])
+        assert runs[-1]["tip_up"] or len(runs) == 2
     sedan = ncap_fishhook.run(load_vehicle("thesis"), repeats=1, speeds_mph=(50.0,))
     assert not sedan.tip_up and sedan.lowest_tip_up_speed_mph is None
     assert "no tip-up" in sedan.verdict() and "SSF 1.04" in sedan.verdict()

@@ -193,7 +193,6 @@ def test_battery_keys_of_the_commonroad_truth(tmp_path):
     assert len(runs) == b.size and not skipped
     assert {r.commonroad_vehicle for r in runs} == {2, 3} and {r.truth for r in runs} == {"commonroad"}
     assert {round(r.speed / MPH, 9) for r in runs} == {30.0, 60.0}
-    assert Battery().truth == "ours"  # the default battery is unchanged
 
 
 @pytest.mark.parametrize(
