@@ -17,14 +17,20 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib
 import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from rollover import load_vehicle
-from rollover.cases import CASES, case_figure, run_cases
-from rollover.evaluate import Battery, battery_figure, calibration_figure, run_battery, tradeoff_figure
-from rollover.mainjob import SAMPLE_VEHICLE, figure, run_log, sample_log_path
+from rollover.cases import CASES, run_cases
+from rollover.evaluate import Battery, run_battery
+from rollover.mainjob import SAMPLE_VEHICLE, run_log, sample_log_path
+from rollover.plotting.battery import battery_figure, calibration_figure, tradeoff_figure
+from rollover.plotting.cases import case_figure
+from rollover.plotting.monitor import monitor_figure
 from rollover.units import DEG, KMH, MPH
+
+matplotlib.use("Agg")  # the figures go to files
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -78,7 +84,7 @@ def main() -> None:
     summary_run, series = run_log(
         iter_log(sample_log_path()), load_vehicle(SAMPLE_VEHICLE), ROOT / "out" / "report-run"
     )
-    figure(series, summary_run, fig_dir / "monitor_sample.png")
+    monitor_figure(series, summary_run, fig_dir / "monitor_sample.png")
 
     # thesis cases
     sedan = load_vehicle("thesis")
