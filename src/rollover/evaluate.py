@@ -674,7 +674,7 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
     hw = man.handwheel(hw_t, res.events.get("countersteer"))
     informed_first = None
     informed_roll = {h: np.full(n, np.nan) for h in HORIZONS}
-    alert_side = _FirstAlertSide()
+    alert_side = _AlertSides(res.events["two_wheel_lift"])
     for k, inputs in zip(range(n), log_inputs(log), strict=True):
         s = mon.update(float(t[k]), z_all[k], inputs)
         alert_side.see(s)
@@ -742,7 +742,8 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
         **_family_columns(
             spec, t, truth, est_roll, true_handwheel, log["ltr"].to_numpy(), lift, judged, first_warning
         ),
-        "first_alert_side": alert_side.side,
+        "first_alert_side": alert_side.first,
+        "alert_side_at_lift": alert_side.at_lift,
         **draw.as_dict(),
     }
     if battery.lead_in != "none":
@@ -763,20 +764,26 @@ def run_one(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFrame]:
 LEVEL_RANK = {"none": 0, "caution": 1, "warning": 2}
 
 
-class _FirstAlertSide:
-    """The side the monitor names at its first alert (``MonitorStatus.lift_side`` where the
-    monitor has it; None before it does, or without an alert)."""
+class _AlertSides:
+    """The sides the monitor names (``MonitorStatus.lift_side`` where the monitor has it):
+    ``first`` at its first alert, ``at_lift`` in the alert in force at the last sample before
+    the truth's lift (None without an alert then, or without a lift)."""
 
-    def __init__(self) -> None:
-        self.side: str | None = None
+    def __init__(self, lift_at: float | None) -> None:
+        self.first: str | None = None
+        self.at_lift: str | None = None
         self._seen = False
+        self._lift_at = lift_at
 
     def see(self, status) -> None:
-        if self._seen or LEVEL_RANK.get(status.level, 0) < 1:
-            return
-        self._seen = True
+        alerted = LEVEL_RANK.get(status.level, 0) >= 1
         side = getattr(status, "lift_side", None)
-        self.side = None if side is None else str(side)
+        side = None if side is None else str(side)
+        if self._lift_at is not None and status.t < self._lift_at:
+            self.at_lift = side if alerted else None
+        if alerted and not self._seen:
+            self._seen = True
+            self.first = side
 
 
 def steer_onset(t: np.ndarray, handwheel: np.ndarray, lift: float | None) -> float | None:
@@ -896,14 +903,10 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
     levels = np.zeros(n, dtype=np.int8)
     est_roll = np.zeros(n)
     est_ltr = np.zeros(n)
-    alert_side = _FirstAlertSide()
-    lift_at = run.events["two_wheel_lift"]
-    side_at_lift = None  # the side the alert in force just before the lift names
+    alert_side = _AlertSides(run.events["two_wheel_lift"])
     for k in range(n):
         s = mon.update(float(t[k]), z_all[k], None)
         alert_side.see(s)
-        if lift_at is not None and t[k] < lift_at:
-            side_at_lift = str(s.lift_side) if LEVEL_RANK.get(s.level, 0) >= 1 else None
         est_ltr[k] = s.ltr
         p_roll[k] = s.probability
         lift_p = getattr(s, "probability_lift", None)
@@ -961,8 +964,8 @@ def run_one_commonroad(spec: RunSpec, battery: Battery) -> tuple[dict, pd.DataFr
             judged,
             first_warning,
         ),
-        "first_alert_side": alert_side.side,
-        "alert_side_at_lift": side_at_lift,
+        "first_alert_side": alert_side.first,
+        "alert_side_at_lift": alert_side.at_lift,
         # our model's |LTR| at the monitor's estimate when the truth lifts (the spread of the
         # truth families the lift margin is calibrated on, ``MonitorSettings.lift_margin``)
         "monitor_ltr_at_lift": float(abs(np.interp(lift, t, est_ltr))) if lift is not None else math.nan,
