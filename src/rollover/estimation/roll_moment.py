@@ -240,6 +240,30 @@ def _solve(x, q, args, aux, dx, tol=1e-6, iterations=30) -> np.ndarray:
     return q
 
 
+def suspension_roll_gains(vehicle: Vehicle) -> tuple[float, float]:
+    """Body roll per suspension roll, front and rear: 1 + K_susp / K_tire per axle.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle (springs' local rate at its static load, bars, tire stiffness).
+
+    Returns
+    -------
+    tuple of float
+        ``(front, rear)``.
+    """
+    from ..mismatch import axle_roll_stiffness
+
+    sf, bf, sr, br = axle_roll_stiffness(vehicle)
+    kt = vehicle.tire.vertical_stiffness
+    b = vehicle.body
+    return (
+        1.0 + (sf + bf) / (0.5 * kt * b.track_front**2),
+        1.0 + (sr + br) / (0.5 * kt * b.track_rear**2),
+    )
+
+
 def roll_moment_curve(
     vehicle: Vehicle, max_roll: float = CURVE_MAX_ROLL, step: float = CURVE_STEP, gains=None
 ) -> RollMomentCurve:
@@ -260,7 +284,7 @@ def roll_moment_curve(
     step : float
         Roll increment [rad].
     gains : tuple of float, optional
-        The suspension-roll gains of the reading (:func:`rollover.estimation.runner.suspension_roll_gains`
+        The suspension-roll gains of the reading (:func:`suspension_roll_gains`
         of ``vehicle`` by default).
 
     Returns
@@ -273,8 +297,6 @@ def roll_moment_curve(
         When the equilibrium cannot be solved below 3 deg of roll (beyond it the curve ends
         at the last solved roll), or the suspension reading is not monotonic in the roll.
     """
-    from ..estimation.runner import suspension_roll_gains
-
     if not (math.isfinite(max_roll) and 0 < max_roll < math.radians(45.0)):
         raise ValueError(f"max_roll must be in (0, 45 deg), got {max_roll!r}")
     if not (math.isfinite(step) and 0 < step <= max_roll):
@@ -368,7 +390,5 @@ def cached_roll_moment_curve(vehicle: Vehicle, gains: tuple[float, float] | None
     -------
     RollMomentCurve
     """
-    from ..estimation.runner import suspension_roll_gains
-
     g = suspension_roll_gains(vehicle) if gains is None else gains
     return _cached(vehicle, (float(g[0]), float(g[1])))

@@ -13,6 +13,7 @@ from ..vehicle import Vehicle
 from . import signals as S
 from .cg_height import CgHeightEstimator, RlsSettings
 from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
+from .roll_moment import RollMomentError, cached_roll_moment_curve, suspension_roll_gains
 
 OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 
@@ -622,7 +623,7 @@ def suspension_roll(log: pd.DataFrame, vehicle: Vehicle, gains=None) -> np.ndarr
         The vehicle (tracks, roll stiffness of springs and bars, tire stiffness).
     gains : tuple of numpy.ndarray or float, optional
         Front and rear body roll per suspension roll (per sample, for a changing load);
-        default :func:`suspension_roll_gains` of the vehicle.
+        default :func:`rollover.estimation.roll_moment.suspension_roll_gains` of the vehicle.
 
     Returns
     -------
@@ -721,8 +722,6 @@ class _LoadedModels:
 
     def curve(self, key: int):
         """The roll-moment curve of the file's car loaded to ``key`` x 10 kg."""
-        from .roll_moment import cached_roll_moment_curve
-
         return cached_roll_moment_curve(loaded_vehicle(self.vehicle, key * CURVE_MASS_STEP))
 
     def at(self, mass: float) -> tuple[float, float, float, float]:
@@ -764,30 +763,6 @@ def suspension_near_stops(log: pd.DataFrame, vehicle: Vehicle, share: float) -> 
             d = log[col].to_numpy(dtype=float)
             near |= (d > share * s.bump_travel) | (d < -share * s.rebound_travel)
     return near
-
-
-def suspension_roll_gains(vehicle: Vehicle) -> tuple[float, float]:
-    """Body roll per suspension roll, front and rear: 1 + K_susp / K_tire per axle.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle (springs' local rate at its static load, bars, tire stiffness).
-
-    Returns
-    -------
-    tuple of float
-        ``(front, rear)``.
-    """
-    from ..mismatch import axle_roll_stiffness
-
-    sf, bf, sr, br = axle_roll_stiffness(vehicle)
-    kt = vehicle.tire.vertical_stiffness
-    b = vehicle.body
-    return (
-        1.0 + (sf + bf) / (0.5 * kt * b.track_front**2),
-        1.0 + (sr + br) / (0.5 * kt * b.track_rear**2),
-    )
 
 
 def _road_lateral_acceleration(a_body: np.ndarray, roll: np.ndarray, banks: np.ndarray) -> np.ndarray:
@@ -899,8 +874,6 @@ def estimate_cg_height(
     banks = _bank_series(log, bank)
     on_stops = suspension_near_stops(log, vehicle, settings.max_travel_share)
     if roll_moment == "full-car":
-        from .roll_moment import RollMomentError
-
         keys = np.array([models.curve_key(m) for m in masses])
         stiffness = np.array(stiffness, dtype=float)
         body_roll = np.array(roll, dtype=float)
