@@ -8,7 +8,7 @@ the way ``rollover convert`` does and says whether the outcome is acceptable: ch
 pass the canonical log's rules, or a one-line :class:`rollover.logs.LogError`. Anything
 else (another exception, a traceback-worthy error, a non-finite time, an infinite value)
 is a crash. Used by tests/test_fuzz.py (a few hundred cases every run) and
-tools/fuzz_logs.py (10,000 or more).
+tools/validation/fuzz_logs.py (10,000 or more).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Write one simulated drive as other loggers would: MDF4, a CAN trace + DBC, a ROS 2 bag.
 
-Used by tests/test_readers.py and tools/fuzz_readers.py; every file is generated here from
-the drive, nothing is checked in.
+Used by tests/test_readers.py and tests/_fuzz_cases.py (tools/validation/fuzz_logs.py); every file
+is generated here from the drive, nothing is checked in.
 """
 
 from __future__ import annotations

@@ -246,7 +246,7 @@ def _repeated(one, n, gap, name):
 
 
 # the handwheel amplitude amplitude_for_peak_ay finds for a peak of 4.5 m/s^2 on the file's car in
-# normal_driving's double lane change at 80 km/h (tools/estimation_report.py sizes it so; the test
+# normal_driving's double lane change at 80 km/h (tools/docs/estimation_report.py sizes it so; the test
 # checks the peak on the truth below instead of spending 25 s on the bisection)
 LANE_CHANGE_AMPLITUDE = 29.3 * DEG
 

@@ -30,7 +30,7 @@ from rollover.units import DEG, KMH
 from rollover.vehicle import load_vehicle
 
 sys.path.insert(0, str(Path(__file__).parent))
-sys.path.insert(0, str(Path(__file__).parents[1] / "tools"))
+sys.path.insert(0, str(Path(__file__).parents[1] / "tools" / "validation"))
 
 from _log_writers import can_signal_map, dbc_text, mdf_signal_map, write_can, write_mdf  # noqa: E402
 
@@ -261,7 +261,8 @@ def test_estimate_cg_reads_mdf_and_can_through_a_signal_map(tmp_path, short_driv
 
 
 def test_the_fast_coverage_subset():
-    """tools/cg_coverage.py's battery on two seeds: every run within 3 sigma, the sigma under 10 %."""
+    """tools/validation/cg_coverage.py's battery on two seeds: every run within 3 sigma, the sigma
+    under 10 %."""
     import cg_coverage
 
     rows = cg_coverage.battery([4, 7])

@@ -1,7 +1,7 @@
 """The fault and fuzz battery (issue 15): every reader and the signal map fed broken files,
 the monitor fed sensor faults. Each case ends in a one-line error or a flagged, finite
 result, never a traceback, a NaN in the output or a silent wrong answer. A few hundred
-cases here; ``python tools/fuzz_logs.py`` runs 10,000 and more."""
+cases here; ``python tools/validation/fuzz_logs.py`` runs 10,000 and more."""
 
 from __future__ import annotations
 
@@ -122,7 +122,7 @@ def cornering():
 @given(seed=st.integers(0, 2**32 - 1))
 def test_every_unit_and_clock_slip_is_refused_with_its_cause_or_flagged(cornering, work, seed):
     """Issue 26: a unit or clock slip over CSV, MDF and CAN never gives a silent result
-    (``python tools/fuzz_logs.py --cases 0 --monitor-cases 0`` runs 1,000)."""
+    (``python tools/validation/fuzz_logs.py --cases 0 --monitor-cases 0`` runs 1,000)."""
     case = F.make_slip_case(cornering, np.random.default_rng(seed), work / "slip")
     outcome, said = F.check_slip_case(case)
     assert outcome in ("refused", "flagged", "absorbed"), f"{case.name}: {outcome}: {said}"

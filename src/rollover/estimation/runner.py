@@ -367,7 +367,7 @@ def resolve_roll_source(columns, roll_source: str = "auto") -> str:
 # sideslip's rate over g, which in a lane change at 0.5 Hz is as large as the roll (2 deg RMS of
 # error on a 2.8 deg roll, whatever the instantaneous gate); the yaw rate steady for a second
 # (its filtered derivative below 0.1 rad/s^2) passes 80-90 % of a steady turn's samples and none of a
-# lane change's (tools/cg_coverage.py --maneuver lane-change)
+# lane change's (tools/validation/cg_coverage.py --maneuver lane-change)
 OBSERVER_MAX_YAW_ACCELERATION = 0.1  # rad/s^2
 OBSERVER_STEADY_S = 1.0  # s the yaw rate must have been steady
 OBSERVER_YAW_FILTER_S = 0.3  # s: time constant of the yaw rate's low-pass before the derivative

@@ -228,7 +228,7 @@ class ReachableSettings:
     ----------
     horizon : float
         The bound looks this far ahead; a lift within it raises a caution [s] (0.25 s: on
-        the tuning set a longer look raised the nuisance rate, tools/tune_monitor.py).
+        the tuning set a longer look raised the nuisance rate, tools/analysis/tune_monitor.py).
     rate : float
         Handwheel rate bound [rad/s] (720 deg/s, the NHTSA steering robot's; the largest
         rate seen if higher).
@@ -534,7 +534,7 @@ class MonitorSettings:
         Prior relative standard deviation of the roll stiffness (worn springs and bushes,
         other bars: +-20 % uniform is 11.5 %); 0 (the default) leaves the axis out: on the
         tuning set 0.1 widened the spread (sqrt(6) sigma points) and lowered both the
-        rollover detection and the nuisance figures (tools/tune_monitor.py).
+        rollover detection and the nuisance figures (tools/analysis/tune_monitor.py).
     friction_std : float
         Prior standard deviation of the road friction factor (1 = nominal): 0.09, the spread
         of a factor anywhere between 0.8 (worn, wet) and 1.1 (0.3 / sqrt(12)). Its members

@@ -1,6 +1,6 @@
 """The production sensor set beside the full set on the default battery (docs/evaluation.md).
 
-Run: python tools/sensor_set_report.py [--workers 2] [--from DIR]
+Run: python tools/docs/sensor_set_report.py [--workers 2] [--from DIR]
 
 Runs the default battery (``rollover.evaluate.Battery()``) twice, once with every sensor
 (``sensor_set = "full"``) and once with the production ESC cluster only (``"production"``:
@@ -25,7 +25,7 @@ import pandas as pd
 from rollover.evaluate import Battery, run_battery
 from rollover.io import OutputDir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "evaluation.md"
 BEGIN, END = "<!-- sensor-sets:begin -->", "<!-- sensor-sets:end -->"
 SETS = ("full", "production")
@@ -95,7 +95,7 @@ def section(out: Path) -> list[str]:
         "of production roll stability control. `rollover run` picks it by itself when a log has no",
         "suspension or tilt channel (`sensor_set` in the summary; docs/logs.md). The default battery",
         "with the production set: the same runs and seeds as above, the suspension and tilt columns",
-        "left out of every log (`python tools/sensor_set_report.py --workers 2`, which also runs the",
+        "left out of every log (`python tools/docs/sensor_set_report.py --workers 2`, which also runs the",
         "full set; the runs are kept in `out/sensor-sets/`):",
         "",
         f"| figure | {head} |",

@@ -1,6 +1,6 @@
 """Our MF 6.1 evaluator against MFeval 4.3.1 outputs stored in the Open-Grid repository.
 
-Run: python tools/mfeval_check.py PATH [--tire opengrid_mf61_synthetic] [--tir FILE] [--cases FILE] [--rows]
+Run: python tools/validation/mfeval_check.py PATH [--tire opengrid_mf61_synthetic] [--tir FILE] [--cases FILE] [--rows]
 
 PATH is a checkout of github Konstantinos-Chatzistavrou/Open-Grid (Apache-2.0; its .tir files
 carry their own notices). Nothing of it is copied into this repository: the script reads, at

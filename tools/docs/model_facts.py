@@ -1,6 +1,6 @@
 """Print the model figures quoted in docs/model.md and docs/errata.md.
 
-Run: python tools/model_facts.py
+Run: python tools/docs/model_facts.py
 
 Every number it prints is computed here from the presets and the model, so the docs can be
 checked against it.

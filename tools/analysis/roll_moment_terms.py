@@ -1,6 +1,6 @@
 """Where the roll-plane equivalent softens with the roll: the full car's steady turns, term by term.
 
-Run: python tools/roll_moment_terms.py [--vehicles thesis tall_suv] [--payload-change]
+Run: python tools/analysis/roll_moment_terms.py [--vehicles thesis tall_suv] [--payload-change]
 
 Prints, per vehicle: (1) steady turns of the file's car and of variants (``constant_steer`` at
 60 km/h, the last 0.5 s, truth roll and a_y): the height the linear equivalent (k - m g h_m)
@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -156,14 +158,15 @@ def inertia(v0):
 
 def payload_change():
     """The estimation report's payload change mid-drive, with the estimated and the true mass."""
-    from estimation_report import payload_change_log  # tools/ is the script's directory
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))  # tools/docs/
+    from estimation_report import payload_change_log
 
     from rollover.estimation.cg_height import RlsSettings
     from rollover.estimation.mass import estimate_mass
     from rollover.estimation.runner import estimate_cg_height
 
     v = load_vehicle("thesis")
-    print("\n## thesis: payload change mid-drive (tools/estimation_report.py's log), CG height [m]\n")
+    print("\n## thesis: payload change mid-drive (tools/docs/estimation_report.py's log), CG height [m]\n")
     loaded, log, shift = payload_change_log(v)  # the report's own log, built once there
     m = estimate_mass(log, v)
     t = log["t"].to_numpy()

@@ -1,6 +1,6 @@
 """Reference values of the MF 6.1 test tire from an independent open implementation.
 
-Run: python tools/mf61_reference.py --tyredyn PATH [--out tests/data/tires/sample_mf61_reference.csv]
+Run: python tools/validation/mf61_reference.py --tyredyn PATH [--out tests/data/tires/sample_mf61_reference.csv]
 
 PATH is a checkout of TyreDyn (github NiekvanRossem/TyreDyn, MIT licence, an MF 6.1/6.2
 implementation in Python following Pacejka 2012 and MFeval). It needs numpy and pydantic;
@@ -27,7 +27,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TIRE = ROOT / "tests" / "data" / "tires" / "sample_mf61.tir"
 PI_HALF = "* np.pi / 2 * self.atan(BT * CT * alpha_t))"
 TWO_OVER_PI = "* 2.0 / np.pi * self.atan(BT * CT * alpha_t))"
@@ -90,7 +90,9 @@ def main() -> None:
             mz = float(np.ravel(tyre.find_mz_combined(a, k, f, **kw))[0])
             rows.append((fz, kappa, alpha, gamma, pressure, fx, fy, mz))
     with args.out.open("w", newline="") as fh:
-        fh.write("# MF 6.1 reference values of sample_mf61.tir from TyreDyn; tools/mf61_reference.py\n")
+        fh.write(
+            "# MF 6.1 reference values of sample_mf61.tir from TyreDyn; tools/validation/mf61_reference.py\n"
+        )
         w = csv.writer(fh)
         w.writerow(
             (

@@ -1,6 +1,6 @@
 """The battery lead-in's CG-height estimates against the mismatched truths, seed by seed (docs/estimation.md).
 
-Run: python tools/cg_lead_in_estimates.py [--lead-in normal|speed-change] [--no-mass] [SEEDS...]
+Run: python tools/analysis/cg_lead_in_estimates.py [--lead-in normal|speed-change] [--no-mass] [SEEDS...]
      (default seeds 1-8)
 
 For each default-battery vehicle and seed: the drawn truth's CG height, roll-stiffness factor and

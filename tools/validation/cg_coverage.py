@@ -1,6 +1,6 @@
 """Does ``rollover estimate-cg``'s sigma cover the truth? Variants x drives x sensor sets (issue 26).
 
-Run: python tools/cg_coverage.py [--seeds N] [--first SEED] [--no-stiffness] [--maneuver turn|lane-change]
+Run: python tools/validation/cg_coverage.py [--seeds N] [--first SEED] [--no-stiffness] [--maneuver turn|lane-change]
      [--monitor]
      (default: 12 seeds from 1, the roll-stiffness mismatch on, the steady turn; --monitor adds the
      monitor's online posterior over the same logs)

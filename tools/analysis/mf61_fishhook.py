@@ -1,6 +1,6 @@
 """tall_suv fishhook at 50 mph: the thesis tire against its MF 6.1 fit (docs/tires.md).
 
-Run: python tools/mf61_fishhook.py [--json]
+Run: python tools/analysis/mf61_fishhook.py [--json]
 
 Fits an MF 6.1 property file to tall_suv's thesis tire (rollover.tire_fit: same peak
 friction, cornering and longitudinal slip stiffness), runs the NHTSA fishhook (6.5 x the

@@ -1,6 +1,6 @@
 """Tune the monitor's alerts on a tuning set of its own (not the default battery's seeds).
 
-Run: python tools/tune_monitor.py [--quick] [--cache PATH] [--json]
+Run: python tools/analysis/tune_monitor.py [--quick] [--cache PATH] [--json]
 
 The set: tall_suv and thesis, fishhook and J-turn on a flat road (a combination that never
 rolls over below 144 km/h is left out), sensor seeds 101-103, entry speeds at 0.85, 0.93,

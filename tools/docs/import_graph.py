@@ -5,8 +5,8 @@ The layers are read from the ``layers`` contract in ``pyproject.toml`` (the one
 builder, so the figure shows exactly what the linter checked. Each box is a top-level module
 or sub-package of ``rollover``; an arrow goes from the importer to the imported module.
 
-    python tools/import_graph.py                 # writes docs/figures/import_graph.png
-    python tools/import_graph.py --out graph.png
+    python tools/docs/import_graph.py                 # writes docs/figures/import_graph.png
+    python tools/docs/import_graph.py --out graph.png
 
 Exits 1 when an import points up or sideways between independent modules, or when two
 modules import each other through any chain (a cycle).
@@ -25,7 +25,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = "rollover"
 
 

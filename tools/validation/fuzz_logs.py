@@ -1,6 +1,6 @@
 """The fault and fuzz battery at full size (issue 15): prints the cases run and the crashes.
 
-Run: python tools/fuzz_logs.py [--cases 10000] [--monitor-cases 100] [--slip-cases 1000]
+Run: python tools/validation/fuzz_logs.py [--cases 10000] [--monitor-cases 100] [--slip-cases 1000]
 [--run-cases 10] [--seed 0]; ``--cases 0 --monitor-cases 0`` runs the slips alone (issue 26).
 
 Writes one short simulated drive as CSV, Parquet, MDF4, CAN traces (ASC, BLF, candump log,
@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 import _fuzz_cases as F  # noqa: E402
 from rollover.mainjob import read_sample  # noqa: E402
 from rollover.vehicle import load_vehicle  # noqa: E402

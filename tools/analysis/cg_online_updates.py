@@ -1,6 +1,6 @@
 """How many updates the monitor's online CG gets in the battery's maneuvers (docs/estimation.md).
 
-Run: python tools/cg_online_updates.py
+Run: python tools/analysis/cg_online_updates.py
 
 The first 6 s of each default-battery maneuver at 60 km/h, nominal truth, sensor seed 1.
 """

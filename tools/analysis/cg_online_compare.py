@@ -1,6 +1,6 @@
 """Compare two `rollover evaluate` outputs: online CG off against on (docs/estimation.md).
 
-Run: python tools/cg_online_compare.py OFF_DIR ON_DIR
+Run: python tools/analysis/cg_online_compare.py OFF_DIR ON_DIR
 
 Prints a markdown table of the mismatched runs' figures from each directory's evaluation.json
 and whether ON meets session 6's criterion against OFF;

@@ -1,7 +1,7 @@
 """Write the bundled sample log: tall_suv, NHTSA fishhook at 50 mph (it tips up and rolls
 over), 100 Hz default sensors (seed 7) plus the truth columns roll and ltr.
 
-Run: python tools/make_sample_log.py
+Run: python tools/docs/make_sample_log.py
 """
 
 from __future__ import annotations
