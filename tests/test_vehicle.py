@@ -65,7 +65,7 @@ def test_thesis_as_printed_matches_appendix_b():
 
 
 def test_static_compression_repair_matches_design_note():
-    """DESIGN.md: C2 = 300 gives ~0.208 m and >1 MN/m; C2 = 3 gives ~0.155 m and ~42 kN/m."""
+    """The design notes: C2 = 300 gives ~0.208 m and >1 MN/m; C2 = 3 gives ~0.155 m and ~42 kN/m."""
     printed = load_vehicle("thesis_as_printed")
     repaired = load_vehicle("thesis")
     assert printed.static_compressions[0] == pytest.approx(0.208, abs=0.002)

@@ -1,7 +1,7 @@
 """Normal driving: hard but safe runs on which a rollover monitor must never alert.
 
 Each scenario is a maneuver, an entry speed and a road, with its steering sized from the
-vehicle so that the run reaches a stated peak lateral acceleration (DESIGN.md: lane changes
+vehicle so that the run reaches a stated peak lateral acceleration (the design notes: lane changes
 and slaloms up to about 0.6 g, highway curves with bank and grade, braking in a curve):
 
 - ``double lane change``: one full sine of steer, 1 s straight, one full sine back (a lane

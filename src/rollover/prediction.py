@@ -3,7 +3,7 @@
 The thesis's predictor (4.5, Fig. 4.4) integrates the integrated yaw-roll model from the
 estimated state with the current steering held (coasting); here any model of ``rollover.models`` can
 serve. :func:`predict` returns the predicted roll angle and load-transfer ratio over the
-horizon, the time to rollover (DESIGN.md: first time the predicted roll reaches the rollover
+horizon, the time to rollover (the design notes: first time the predicted roll reaches the rollover
 angle; infinite when the horizon ends first) and the time to two-wheel lift (|LTR| = 1).
 
 :class:`FastPredictor` is the streaming monitor's predictor: the full-car model (or the
@@ -232,7 +232,7 @@ def predict_kernel(
         if roll >= rollover_roll:
             if k == 0:
                 ttr = 0.0
-            else:  # DESIGN.md: first crossing of the rollover angle, interpolated
+            else:  # the design notes: first crossing of the rollover angle, interpolated
                 r0 = abs(roll_out[k - 1])
                 ttr = t - dt + (rollover_roll - r0) / (roll - r0) * dt
             break

@@ -1,6 +1,6 @@
 """How a monitor's alerts and probabilities are judged against the truth of a run.
 
-The definitions are the project's (DESIGN.md, docs/evaluation.md):
+The definitions are the project's (the design notes, docs/evaluation.md):
 
 - an *alert* is a ``caution`` (two-wheel lift likely within the horizon) or a ``warning``
   (rollover likely);

@@ -618,7 +618,7 @@ SENSORS_HEAD = """
 |---|---|---|---|---|---|---|---|"""
 
 SENSORS_NOTE = """
-SI units (m/s, m/s^2, rad, rad/s, m). The defaults follow DESIGN.md: a 0.05 m/s^2 accelerometer
+SI units (m/s, m/s^2, rad, rad/s, m). The defaults follow the design notes: a 0.05 m/s^2 accelerometer
 with up to 0.1 m/s^2 of bias, 0.2 deg/s gyros with up to 1 deg/s of bias drifting as a random
 walk (Rajamani II's time-varying bias), 0.5 mm suspension sensors, 0.1 m/s wheel-speed noise.
 The tilt sensor removes the centripetal term vx * yaw rate from the lateral specific force and
