@@ -7,9 +7,11 @@ or sub-package of ``rollover``; an arrow goes from the importer to the imported 
 
     python tools/docs/import_graph.py                 # writes docs/figures/import_graph.png
     python tools/docs/import_graph.py --out graph.png
+    python tools/docs/import_graph.py --check         # the checks only, no figure (.ci/run)
 
-Exits 1 when an import points up or sideways between independent modules, or when two
-modules import each other through any chain (a cycle).
+Exits 1 when an import points up or sideways between independent modules, when two
+modules import each other through any chain (a cycle), function-local imports included, or
+when a top-level module is in no layer; 0 otherwise.
 """
 
 from __future__ import annotations
@@ -18,12 +20,9 @@ import argparse
 import sys
 import tomllib
 from pathlib import Path
+from typing import NamedTuple
 
 import grimp
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGE = "rollover"
@@ -82,25 +81,18 @@ def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "import_graph.png"))
-    args = parser.parse_args()
-    rows, independent = layers()
-    level = {m: i for i, row in enumerate(rows) for m in row}
-    edges = collapsed_graph()
-    missing = sorted(set(edges) - set(level))
+def draw(
+    rows: list[list[str]],
+    edges: dict[str, set[str]],
+    bad: list[tuple[str, str]],
+    found: list[list[str]],
+    out: str,
+) -> None:
+    """The figure: one row of boxes a layer, grey arrows down, red ones up or sideways."""
+    import matplotlib
 
-    def points_down(a: str, b: str) -> bool:
-        return level[b] > level[a] or (level[b] == level[a] and not independent[level[a]])
-
-    bad = [
-        (a, b)
-        for a, targets in edges.items()
-        for b in targets
-        if a in level and b in level and not points_down(a, b)
-    ]
-    found = cycles(module_graph())
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     pos = {}
     for i, row in enumerate(rows):
@@ -142,10 +134,53 @@ def main() -> int:
     ax.set_title(
         f"rollover: imports between modules by layer (grimp); {len(bad)} upward, {len(found)} cycles"
     )
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=130, bbox_inches="tight")
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=130, bbox_inches="tight")
+
+
+class Report(NamedTuple):
+    """What the checks found: the layers (highest first, the data packages last), the imports
+    between top-level modules, those that point up or sideways, the cycles between modules and
+    the top-level modules in no layer."""
+
+    rows: list[list[str]]
+    edges: dict[str, set[str]]
+    bad: list[tuple[str, str]]
+    cycles: list[list[str]]
+    missing: list[str]
+
+
+def check() -> Report:
+    """Read the layers and grimp's graph and run every check."""
+    rows, independent = layers()
+    level = {m: i for i, row in enumerate(rows) for m in row}
+    edges = collapsed_graph()
+    missing = sorted(set(edges) - set(level))
+
+    def points_down(a: str, b: str) -> bool:
+        return level[b] > level[a] or (level[b] == level[a] and not independent[level[a]])
+
+    bad = [
+        (a, b)
+        for a, targets in edges.items()
+        for b in targets
+        if a in level and b in level and not points_down(a, b)
+    ]
+    return Report(rows, edges, bad, cycles(module_graph()), missing)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "docs" / "figures" / "import_graph.png"))
+    parser.add_argument("--check", action="store_true", help="check only: do not draw the figure")
+    args = parser.parse_args()
+    rows, edges, bad, found, missing = check()
+    level = {m: i for i, row in enumerate(rows) for m in row}
+    if not args.check:
+        draw(rows, edges, bad, found, args.out)
     n_edges = sum(len(t) for t in edges.values())
-    print(f"{len(edges)} modules, {n_edges} imports between them, {len(rows)} layers -> {args.out}")
+    target = "checked" if args.check else f"-> {args.out}"
+    print(f"{len(edges)} modules, {n_edges} imports between them, {len(rows)} layers {target}")
     for m in missing:
         print(f"not in any layer: {m}")
     for a, b in sorted(bad):
