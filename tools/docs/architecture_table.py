@@ -49,6 +49,10 @@ def summary(module: str) -> str:
     path = base / "__init__.py" if base.is_dir() else base.with_suffix(".py")
     doc = ast.get_docstring(ast.parse(path.read_text()))
     if not doc:
+        if module not in NO_DOCSTRING:
+            raise SystemExit(
+                f"{path.relative_to(ROOT)}: no docstring (its first paragraph is the table's row)"
+            )
         return NO_DOCSTRING[module]
     text = " ".join(doc.split("\n\n")[0].split())
     # Sphinx roles as Sphinx shows them: :func:`~a.b` as `b`, :mod:`a.b` as `a.b`
