@@ -31,12 +31,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import command as C
+from .errors import RolloverError
 
 RPM = 2.0 * math.pi / 60.0  # rad/s per rev/min
 WHEELS = ("fl", "fr", "rr", "rl")
 
 
-class ActuatorError(ValueError):
+class ActuatorError(RolloverError, ValueError):
     """Invalid actuator parameters."""
 
 

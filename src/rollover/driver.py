@@ -29,6 +29,7 @@ import numpy as np
 
 from ._interp import table_at
 from ._jit import jit
+from .errors import RolloverError
 
 NEVER = 1e300  # time of a switch that has not fired
 
@@ -59,7 +60,7 @@ def switch_fires(t: float, roll_rate: float, settings: np.ndarray) -> bool:
     return settings[TRIGGER_SIGN] * roll_rate <= settings[TRIGGER_RATE] or t >= settings[TRIGGER_LATEST]
 
 
-class ManeuverError(ValueError):
+class ManeuverError(RolloverError, ValueError):
     """A maneuver description is invalid."""
 
 

@@ -32,13 +32,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import RolloverError
 from .interrupts import blocked_interrupts, ignore_interrupts
 
 LOCAL = "local"
 _KEY = re.compile(r"^[A-Za-z0-9_.=+-]{1,200}$")
 
 
-class EngineError(ValueError):
+class EngineError(RolloverError, ValueError):
     """A run set is malformed (duplicate or unsafe keys, bad worker count, no scheduler)."""
 
 

@@ -33,6 +33,7 @@ import pandas as pd
 from . import maneuvers as M
 from . import truth_commonroad as CR
 from .engine import EngineError, Task, run_many
+from .errors import RolloverError
 from .estimation import signals as S
 from .mismatch import MismatchDraw, MismatchError, MismatchSpec
 from .mismatch import draw as mismatch_draw
@@ -87,7 +88,7 @@ LEAD_INS = ("none", "normal", "speed-change")  # the battery's lead-in drives
 LEAD_IN_MIN, LEAD_IN_MAX = 5.0, 600.0  # s: the lead-in's length
 
 
-class BatteryError(ValueError):
+class BatteryError(RolloverError, ValueError):
     """An invalid battery description."""
 
 

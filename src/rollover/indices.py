@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from .errors import InputError
 from .units import GRAVITY
 
 
@@ -143,7 +144,7 @@ def time_to_threshold(t, signal, threshold: float) -> float:
     if t.shape != s.shape or t.ndim != 1 or t.size == 0:
         raise ValueError("t and signal must be 1-d arrays of equal length")
     if not threshold > 0:
-        raise ValueError(f"threshold must be positive, got {threshold!r}")
+        raise InputError(f"threshold must be positive, got {threshold!r}")
     hit = np.flatnonzero(s >= threshold)
     if hit.size == 0:
         return math.inf
@@ -156,6 +157,6 @@ def time_to_threshold(t, signal, threshold: float) -> float:
 
 def _check_geometry(cg_height: float, track: float) -> None:
     if not (math.isfinite(cg_height) and cg_height > 0):
-        raise ValueError(f"cg_height must be positive, got {cg_height!r}")
+        raise InputError(f"cg_height must be positive, got {cg_height!r}")
     if not (math.isfinite(track) and track > 0):
-        raise ValueError(f"track must be positive, got {track!r}")
+        raise InputError(f"track must be positive, got {track!r}")

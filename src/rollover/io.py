@@ -20,11 +20,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .errors import RolloverError
+
 TABLE_SUFFIXES = (".csv", ".parquet")
 _TEMP_MARK = ".partial-"
 
 
-class TableFormatError(ValueError):
+class TableFormatError(RolloverError, ValueError):
     """A table file has an unsupported suffix or cannot be written."""
 
 
@@ -83,7 +85,7 @@ def json_text(obj, indent: int | None = None) -> str:
     return json.dumps(plain(obj), allow_nan=False, ensure_ascii=False, indent=indent)
 
 
-class OutputError(OSError):
+class OutputError(RolloverError, OSError):
     """An output cannot be written where it was asked (found before any work starts)."""
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .errors import RolloverError
 from .plausibility import (
     ABSOLUTE_CLOCK_S,
     COLUMN_KINDS,
@@ -92,7 +93,7 @@ COLUMNS = ("t", *SIGNALS, *EXTRA_COLUMNS)
 PLAUSIBILITY_KEYS = ("plausibility_warnings", "plausibility_overridden", "clock_start_s", "clock_start_utc")
 
 
-class LogError(ValueError):
+class LogError(RolloverError, ValueError):
     """A log cannot be used as given; the message names the problem."""
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .errors import RolloverError
 from .io import OutputDir, TableWriter, json_text
 from .monitor import LEVELS, SENSORS, MonitorError, MonitorSettings, RolloverMonitor, run_over, side_of
 from .units import GRAVITY
@@ -50,7 +51,7 @@ def _first(t: np.ndarray, mask: np.ndarray) -> float | None:
     return float(t[idx[0]]) if idx.size else None
 
 
-class BlindRunError(ValueError):
+class BlindRunError(RolloverError, ValueError):
     """The log cannot give a result worth trusting (needed channels absent or never healthy,
     an implausible speed); the message names the channels."""
 

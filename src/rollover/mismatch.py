@@ -31,12 +31,13 @@ from typing import Any
 
 import numpy as np
 
+from .errors import RolloverError
 from .sensors import ImuMounting
 from .units import DEG
 from .vehicle import Vehicle, VehicleError
 
 
-class MismatchError(ValueError):
+class MismatchError(RolloverError, ValueError):
     """An invalid mismatch description."""
 
 

@@ -27,6 +27,7 @@ import numpy as np
 
 from . import maneuvers as M
 from .driver import profile
+from .errors import InputError
 from .params import pack
 from .road import Road
 from .simulate import simulate
@@ -216,7 +217,7 @@ def _amplitude_cached(
     while _peak_ay(vehicle, kind, hi, speed, road) < target_ay:
         lo, hi = hi, 2.0 * hi
         if hi > 4 * math.pi:
-            raise ValueError(
+            raise InputError(
                 f"{vehicle.name} cannot reach {target_ay:.2f} m/s^2 in a {kind} at {speed / KMH:.0f} km/h"
             )
     for _ in range(iterations):

@@ -40,11 +40,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import command as C
+from .errors import RolloverError
 from .models.full_car import VX_ROAD, VY_ROAD, YAW, YAW_RATE, X, Y
 from .units import DEG
 
 
-class PathError(ValueError):
+class PathError(RolloverError, ValueError):
     """A path or driver setting that cannot be followed."""
 
 

@@ -24,6 +24,7 @@ from . import params as P
 from ._interp import crossing_time
 from ._jit import jit
 from .driver import Maneuver
+from .errors import InputError
 from .indices import time_to_threshold
 from .inputs import model_options, rhs_arguments
 from .integrate import HEUN, RK4, STATUS_NONFINITE, all_finite, rk_step
@@ -99,15 +100,15 @@ def predict(
     Prediction
     """
     if not (math.isfinite(horizon) and 0 < horizon <= 30):
-        raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
+        raise InputError(f"horizon must be in (0, 30] s, got {horizon!r}")
     if not math.isfinite(handwheel):
-        raise ValueError("handwheel must be finite")
+        raise InputError("handwheel must be finite")
     if not (math.isfinite(dt) and 1e-6 <= dt <= 0.02):
-        raise ValueError(f"dt must be between 1e-6 and 0.02 s, got {dt!r}")
+        raise InputError(f"dt must be between 1e-6 and 0.02 s, got {dt!r}")
     spec = get_model(model)
     x0 = np.asarray(state, dtype=float).copy()
     if x0.shape != (spec.n_states,) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"state must be {spec.n_states} finite numbers for model {model!r}")
+        raise InputError(f"state must be {spec.n_states} finite numbers for model {model!r}")
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
     roll_stop = max(1.2, min(rollover_roll + 0.1, math.pi / 2))  # the simulator's stop rule
     man = Maneuver.held(handwheel, duration=horizon)
@@ -300,16 +301,16 @@ class FastPredictor:
         lift_ltr: float = math.inf,
     ):
         if not lift_ltr > 0.0:  # NaN fails too
-            raise ValueError(f"lift_ltr must be above 0 (inf: the tires alone), got {lift_ltr!r}")
+            raise InputError(f"lift_ltr must be above 0 (inf: the tires alone), got {lift_ltr!r}")
         self.lift_ltr = float(lift_ltr)
         if not (math.isfinite(horizon) and 0 < horizon <= 30):
-            raise ValueError(f"horizon must be in (0, 30] s, got {horizon!r}")
+            raise InputError(f"horizon must be in (0, 30] s, got {horizon!r}")
         if not (math.isfinite(dt) and 1e-4 <= dt <= 0.05 and dt < horizon):
-            raise ValueError(f"dt must be in [0.1, 50] ms and below the horizon, got {dt!r} s")
+            raise InputError(f"dt must be in [0.1, 50] ms and below the horizon, got {dt!r} s")
         if method not in PREDICTOR_METHODS:
-            raise ValueError(f"method must be one of {', '.join(PREDICTOR_METHODS)}, got {method!r}")
+            raise InputError(f"method must be one of {', '.join(PREDICTOR_METHODS)}, got {method!r}")
         if model not in ("full", "yaw-roll"):
-            raise ValueError(f"model must be 'full' or 'yaw-roll', got {model!r}")
+            raise InputError(f"model must be 'full' or 'yaw-roll', got {model!r}")
         self.vehicle = vehicle
         self.model = model
         self.horizon = float(horizon)
@@ -421,13 +422,13 @@ class FastPredictor:
         """
         m = len(times)
         if not (1 <= m <= N_STEER_BREAKS and len(angles) == m):
-            raise ValueError(f"a handwheel profile has 1 to {N_STEER_BREAKS} breakpoints with an angle each")
+            raise InputError(f"a handwheel profile has 1 to {N_STEER_BREAKS} breakpoints with an angle each")
         steer = self.profile_steer
         last_t = 0.0
         for i in range(m):
             ti = float(times[i])
             if i and not ti > last_t:
-                raise ValueError(f"profile times must increase, got {list(times)!r}")
+                raise InputError(f"profile times must increase, got {list(times)!r}")
             steer[0, i], steer[1, i] = ti, float(angles[i])
             last_t = ti
         for i in range(m, N_STEER_BREAKS):

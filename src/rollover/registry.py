@@ -29,6 +29,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from .errors import RolloverError
 from .estimation import kernels as K
 from .inputs import ModelOptions, RhsArgs, model_options
 from .integrate import ButcherTableau, run_exponential, run_fixed_step, run_switching
@@ -44,7 +45,7 @@ from .runners import (
 )
 
 
-class UnknownModelError(KeyError, ValueError):
+class UnknownModelError(RolloverError, KeyError, ValueError):
     """No model is registered under a name."""
 
     def __str__(self) -> str:

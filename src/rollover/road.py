@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ._jit import jit
+from .errors import RolloverError
 
 # rows of the packed road table
 ROAD_KEY, ROAD_BANK, ROAD_GRADE, ROAD_CURVATURE = 0, 1, 2, 3
@@ -34,7 +35,7 @@ N_ROAD_ROWS = 5
 FRICTION_MIN, FRICTION_MAX = 0.05, 2.0
 
 
-class RoadError(ValueError):
+class RoadError(RolloverError, ValueError):
     """A road description is invalid."""
 
 

@@ -32,10 +32,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .errors import RolloverError
 from .units import DEG, GRAVITY
 
 
-class SensorError(ValueError):
+class SensorError(RolloverError, ValueError):
     """A sensor configuration is invalid."""
 
 

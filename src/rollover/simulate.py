@@ -23,6 +23,7 @@ import pandas as pd
 from . import params as P
 from ._interp import crossing_time
 from .driver import NEVER, Maneuver
+from .errors import RolloverError
 from .inputs import rhs_arguments
 from .integrate import EXPONENTIAL, METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from .interrupts import safe_interrupts
@@ -43,7 +44,7 @@ FAST_DT = 5e-3  # s: the default step of exponential RK4 (models with stiff rows
 CLASSIC_DT = 1e-3  # s: the default step otherwise (and the adaptive solver's output interval)
 
 
-class SimulationError(RuntimeError):
+class SimulationError(RolloverError, RuntimeError):
     """The integration failed (non-finite state) or was asked something impossible."""
 
 

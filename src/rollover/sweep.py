@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .engine import Task, run_many
+from .errors import RolloverError
 from .maneuvers import MANEUVER_NAMES
 from .procedures import build, reference_steer_angle
 from .road import Road
@@ -45,7 +46,7 @@ DISTRIBUTIONS = ("uniform", "normal", "triangular", "fixed")
 MAX_RUNS = 1_000_000
 
 
-class SweepError(ValueError):
+class SweepError(RolloverError, ValueError):
     """An invalid sweep axis, distribution file or combination."""
 
 

@@ -21,6 +21,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .errors import RolloverError
+
 # The coefficient names the MF 5.2 and 6.1 equations read (MF 6.2 files carry these too).
 # 5.2 and 6.1 share most; the 6.1-only ones are the pressure terms (PPX*, PPY*, PPZ*,
 # QPZ*), PKY4-PKY7, PEY5, QDZ10-11 and a few more. A name outside the list is kept in the
@@ -41,6 +43,7 @@ ALIGNING = (
 SCALING = (
     "LFZO LCX LMUX LEX LKX LHX LVX LCY LMUY LEY LKY LKYC LKZC LHY LVY LTR LRES LXAL LYKA LVYKA LS"
 ).split()
+
 # dimensional parameters and their kind (for the unit conversion)
 DIMENSIONAL = {
     "FNOMIN": "force",
@@ -125,7 +128,7 @@ _ASSIGN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)\s*=\s*(.*)$")
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?$")
 
 
-class TirError(ValueError):
+class TirError(RolloverError, ValueError):
     """A tire property file is malformed or cannot be evaluated; the message names why."""
 
 

@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from .driver import NEVER, TRIGGER_ARMED, TRIGGER_LATEST, Maneuver, handwheel_at, switch_fires
+from .errors import RolloverError
 from .indices import load_transfer_ratio
 from .sensors import DEFAULT_SENSORS, with_measurements
 from .units import DEG, GRAVITY, KMH
@@ -72,7 +73,7 @@ LOG_CHANNELS = ("vx", "ay", "yaw_rate", "roll_rate", "handwheel")
 SIDES = ("left", "right", "none")
 
 
-class CommonRoadTruthError(ValueError):
+class CommonRoadTruthError(RolloverError, ValueError):
     """The CommonRoad truth cannot run: the package is missing or a request is invalid."""
 
 

@@ -23,13 +23,14 @@ from typing import Any
 import tomli_w
 from scipy.optimize import brentq
 
+from .errors import RolloverError
 from .tir import TirError, check_magic_formula, read_tir_cached
 from .units import GRAVITY
 
 Poly = tuple[float, float, float]  # c0 + c1*Fz + c2*Fz^2, Fz in N
 
 
-class VehicleError(ValueError):
+class VehicleError(RolloverError, ValueError):
     """A vehicle file or parameter record is invalid; the message names the field."""
 
 

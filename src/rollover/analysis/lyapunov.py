@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 
@@ -157,7 +158,7 @@ def search(coef: RollCoefficients, strip: float, n_phi: int = 200, n_p3: int = 4
     Certificate or None
     """
     if not (0 < strip < math.pi / 2):
-        raise ValueError(f"strip must be in (0, pi/2), got {strip!r}")
+        raise InputError(f"strip must be in (0, pi/2), got {strip!r}")
     if coef.a <= 0 or coef.b < 0:
         return None  # no restoring moment: the upright equilibrium is not stable
     phi = np.linspace(strip / n_phi, strip, n_phi)

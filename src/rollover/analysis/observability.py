@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ..errors import InputError
+
 # -- linear ---------------------------------------------------------------------------------
 
 
@@ -114,13 +116,13 @@ def gramian(a: np.ndarray, c: np.ndarray, horizon: float | None = None) -> np.nd
     n = a.shape[0]
     if horizon is None:
         if np.max(np.linalg.eigvals(a).real) >= 0:
-            raise ValueError(
+            raise InputError(
                 "the infinite-horizon gramian needs a stable A (all eigenvalues in the left half-plane)"
             )
         w = sla.solve_continuous_lyapunov(a.T, -q)
     else:
         if not (math.isfinite(horizon) and horizon > 0):
-            raise ValueError(f"horizon must be positive, got {horizon!r}")
+            raise InputError(f"horizon must be positive, got {horizon!r}")
         # Van Loan over a short interval h, where expm(-A' h) cannot overflow for a stiff
         # stable A, then doubling: W(2h) = W(h) + Phi(h)' W(h) Phi(h)
         norm = float(np.linalg.norm(a, 1))

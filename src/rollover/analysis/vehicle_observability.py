@@ -22,6 +22,7 @@ import numpy as np
 from .. import maneuvers as M
 from .. import params as P
 from ..driver import NEVER
+from ..errors import InputError
 from ..inputs import model_options, rhs_arguments
 from ..integrate import RK4
 from ..models import full_car as FC
@@ -66,10 +67,10 @@ FULL_PERTURBATION = np.array(
 def _check_outputs(outputs, known) -> list[str]:
     names = [o.strip() for o in outputs if o.strip()]
     if not names:
-        raise ValueError("give at least one output")
+        raise InputError("give at least one output")
     unknown = [o for o in names if o not in known]
     if unknown:
-        raise ValueError(f"unknown output(s) {', '.join(unknown)}; known: {', '.join(known)}")
+        raise InputError(f"unknown output(s) {', '.join(unknown)}; known: {', '.join(known)}")
     return names
 
 
@@ -307,7 +308,7 @@ def trajectory_gramian(
     table = truth.table
     t_end = float(table["t"].iloc[-1]) - window
     if t_end <= 0:
-        raise ValueError("the maneuver is shorter than the window")
+        raise InputError("the maneuver is shorter than the window")
     times = np.linspace(0.1 * t_end, t_end, points)
     _, args, settings, switch = _full_rhs_args(vehicle, maneuver, speed)
     fired = truth.events.get("countersteer")
@@ -529,7 +530,7 @@ def achieved_roll_error(vehicle: Vehicle, maneuvers, channels, seeds=(1, 2)) -> 
 
     channels = set(channels)
     if "tilt" in channels and channels != {"roll_rate", "tilt"}:
-        raise ValueError(
+        raise InputError(
             "a set with a tilt sensor is evaluated only as roll gyro + tilt (the kinematic observer)"
         )
 

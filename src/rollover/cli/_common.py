@@ -320,24 +320,14 @@ class RolloverGroup(click.Group):
 
 
 def user_errors() -> tuple[type[BaseException], ...]:
-    """The library's user-facing errors (bad vehicle, maneuver, road, log, file ...)."""
-    from ..io import TableFormatError
-    from ..logs import LogError
-    from ..maneuvers import ManeuverError
-    from ..road import RoadError
-    from ..simulate import SimulationError
-    from ..vehicle import VehicleError
+    """The errors a user can cause: :class:`rollover.errors.RolloverError` and :class:`OSError`.
 
-    return (
-        VehicleError,
-        ManeuverError,
-        RoadError,
-        SimulationError,
-        TableFormatError,
-        LogError,
-        OSError,
-        ValueError,
-    )
+    A command prints these as one ``Error: ...`` line (exit 1); anything else is a bug and
+    propagates with its traceback.
+    """
+    from ..errors import RolloverError
+
+    return (RolloverError, OSError)
 
 
 class Forgetting(click.ParamType):

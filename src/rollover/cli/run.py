@@ -131,7 +131,7 @@ def run_cmd(
     with an absolute clock start at its first sample (summary: clock_start_s). The log
     format: docs/log-format.md; other loggers' files: docs/logs.md.
     """
-    from ..mainjob import SAMPLE_VEHICLE, BlindRunError, monitor_settings, run_log, sample_log_path
+    from ..mainjob import SAMPLE_VEHICLE, monitor_settings, run_log, sample_log_path
     from ..vehicle import load_vehicle
 
     path = log or str(sample_log_path())
@@ -158,7 +158,7 @@ def run_cmd(
                 black_box=not no_black_box,
                 warn=lambda message: click.echo(f"warning: {message}", err=True),
             )
-    except (*user_errors(), BlindRunError) as exc:
+    except user_errors() as exc:
         fail(exc)
     if as_json:
         echo_json(summary)

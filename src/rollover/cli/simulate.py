@@ -133,7 +133,7 @@ def simulate_cmd(
     --amplitude 0 drives straight ahead and --speed 0 starts at rest.
     """
     from ..io import atomic_write, write_table
-    from ..simulate import SimulationError, simulate
+    from ..simulate import simulate
 
     check_outputs(out=out, plot=plot)
 
@@ -212,7 +212,7 @@ def simulate_cmd(
 
                 with atomic_write(plot) as tmp:
                     response_figure(result, tmp)
-    except (*user_errors(), SimulationError) as exc:
+    except user_errors() as exc:
         fail(exc)
     summary = closed[0].summary(closed[1]) if closed else result.summary()
     # the road's friction factor: its value, or the lowest along a road file that varies it

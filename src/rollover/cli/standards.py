@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 
-from ..engine import EngineError
 from ..io import json_text
 from ..standards import PROCEDURES
 from ._common import check_outputs, echo_json, err_console, fail, print_pairs, user_errors
@@ -109,7 +108,7 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
             describe(f"{procedure} on {vehicle.name}")
             result = run_procedure(procedure, vehicle, runner=runner, **options)
         _write(Path(out), procedure, result)
-    except (EngineError, *user_errors()) as exc:
+    except user_errors() as exc:
         fail(exc)
     if as_json:
         echo_json(result.as_dict())
@@ -153,7 +152,7 @@ def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
             "procedures": {n.replace("-", "_"): r.as_dict() for n, r in results.items()},
         }
         (Path(out) / "report.json").write_text(json_text(doc), encoding="utf-8")
-    except (EngineError, *user_errors()) as exc:
+    except user_errors() as exc:
         fail(exc)
     if as_json:
         echo_json(doc)

@@ -88,7 +88,6 @@ def sweep_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .. import sweep as SW
-    from ..engine import EngineError
 
     check_outputs(out_dir=out_dir)
     try:
@@ -142,7 +141,7 @@ def sweep_cmd(
             table.to_csv(tmp, index=False)
         with atomic_write(out / "envelope.png") as tmp:
             SW.envelope_figure(table, tmp, title=f"{vehicle_name}, {maneuver}")
-    except (SW.SweepError, EngineError, *user_errors()) as exc:
+    except user_errors() as exc:
         fail(exc)
     lifts, rolls = int(table["two_wheel_lift"].sum()), int(table["rollover"].sum())
     click.echo(f"{len(table)} runs: {lifts} with two-wheel lift, {rolls} with rollover")

@@ -26,6 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from ..command import NO_LIMIT
+from ..errors import InputError
 from ..monitor.status import MonitorStatus
 
 FL, FR, RR, RL = 0, 1, 2, 3
@@ -130,7 +131,7 @@ class _Latched:
 
     def __init__(self, max_front: float, rear_share: float, release_time: float, side_lead: float):
         if not (max_front > 0 and 0.0 <= rear_share <= 1.0 and release_time >= 0 and side_lead >= 0):
-            raise ValueError(
+            raise InputError(
                 "controller: max_front must be > 0, rear_share in [0, 1], release_time and side_lead >= 0"
             )
         self.max_front = float(max_front)
@@ -316,4 +317,4 @@ def make_controller(name: str) -> Controller:
         return Rsc()
     if name == "reactive":
         return Reactive()
-    raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+    raise InputError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")

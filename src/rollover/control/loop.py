@@ -34,6 +34,7 @@ from .. import command as C
 from .._interp import table_at
 from ..actuators import WHEELS, Actuators, BrakeHydraulics, Powertrain
 from ..driver import SPEED_HOLD, SPEED_TARGET, Maneuver
+from ..errors import InputError
 from ..models import full_car as FC
 from ..monitor import MonitorSettings, RolloverMonitor
 from ..path_driver import Path, PathFollower
@@ -277,7 +278,7 @@ def run_closed_loop(
     sample_dt = 1.0 / stream.rate
     n_sub = int(round(sample_dt / actuator_dt))
     if n_sub < 1 or abs(n_sub * actuator_dt - sample_dt) > 1e-9:
-        raise ValueError(f"actuator_dt ({actuator_dt:g} s) must divide the sensor interval ({sample_dt:g} s)")
+        raise InputError(f"actuator_dt ({actuator_dt:g} s) must divide the sensor interval ({sample_dt:g} s)")
     use_monitor = ctrl.name != "none" if monitor is None else bool(monitor)
     mon = RolloverMonitor(monitor_vehicle or vehicle, monitor_settings) if use_monitor else None
     settings = maneuver.settings(speed)
@@ -293,7 +294,7 @@ def run_closed_loop(
     )
     n_driver = int(round(driver_dt / actuator_dt))
     if driver is not None and (n_driver < 1 or abs(n_driver * actuator_dt - driver_dt) > 1e-9):
-        raise ValueError(
+        raise InputError(
             f"driver_dt ({driver_dt:g} s) must be a whole number of actuator_dt ({actuator_dt:g} s)"
         )
     pedal = _DriverDemand(driver.actuator.brake_front_share) if driver is not None else None

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 
+from ..errors import InputError
 from ..units import GRAVITY
 
 
@@ -45,7 +46,7 @@ class BankEstimator:
             ("max_step", max_step),
         ):
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be positive, got {value!r}")
+                raise InputError(f"{name} must be positive, got {value!r}")
         self.time_constant = float(time_constant)
         self.max_roll_rate = float(max_roll_rate)
         self.limit = float(limit)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import jit
+from ..errors import InputError
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 
@@ -136,14 +137,14 @@ class RlsSettings:
 
     def __post_init__(self) -> None:
         if self.formulation not in (1, 2):
-            raise ValueError(f"formulation must be 1 or 2, got {self.formulation!r}")
+            raise InputError(f"formulation must be 1 or 2, got {self.formulation!r}")
         if self.forgetting != "variable":
             f = self.forgetting
             if isinstance(f, str) or not (0.0 < float(f) <= 1.0):
-                raise ValueError(f"forgetting must be in (0, 1] or 'variable', got {f!r}")
+                raise InputError(f"forgetting must be in (0, 1] or 'variable', got {f!r}")
         for name in ("large", "small"):
             if not 0.0 < getattr(self, name) <= 1.0:
-                raise ValueError(f"{name} forgetting factor must be in (0, 1]")
+                raise InputError(f"{name} forgetting factor must be in (0, 1]")
         for name in (
             "alarm_d",
             "alarm_h",
@@ -158,7 +159,7 @@ class RlsSettings:
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+                raise InputError(f"{name} must be a finite number >= 0, got {v!r}")
         for name in (
             "max_lateral_acceleration",
             "max_roll_rate",
@@ -168,11 +169,11 @@ class RlsSettings:
         ):
             v = getattr(self, name)
             if math.isnan(v) or v <= 0:
-                raise ValueError(f"{name} must be > 0, got {v!r}")
+                raise InputError(f"{name} must be > 0, got {v!r}")
         if math.isnan(self.min_height) or self.min_height == math.inf:
-            raise ValueError(f"min_height must be a number below max_height, got {self.min_height!r}")
+            raise InputError(f"min_height must be a number below max_height, got {self.min_height!r}")
         if not self.min_height < self.max_height:
-            raise ValueError(f"min_height {self.min_height} must be below max_height {self.max_height}")
+            raise InputError(f"min_height {self.min_height} must be below max_height {self.max_height}")
 
 
 @jit
@@ -410,7 +411,7 @@ class CgHeightEstimator:
         """
         dt = 0.0 if self.t_last is None else t - self.t_last
         if self.t_last is not None and not dt > 0:
-            raise ValueError(f"time must increase: {t} after {self.t_last}")
+            raise InputError(f"time must increase: {t} after {self.t_last}")
         self.t_last = t
         s, p = self.settings, self.params
         self.excited = self.is_excited(roll, roll_rate, lateral_acceleration)

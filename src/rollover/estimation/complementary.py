@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from .._jit import jit
+from ..errors import InputError
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 from . import signals as S
@@ -74,7 +75,7 @@ class _Blend:
 
     def __init__(self, gain: float, estimate_bias: bool, bias_gain: float | None):
         if not (math.isfinite(gain) and gain > 0):
-            raise ValueError(f"observer gain must be positive, got {gain!r}")
+            raise InputError(f"observer gain must be positive, got {gain!r}")
         self.gain = float(gain)
         self.bias_gain = (
             (0.25 * gain * gain if bias_gain is None else float(bias_gain)) if estimate_bias else 0.0
@@ -89,7 +90,7 @@ class _Blend:
             return 0.0
         dt = t - self.t_last
         if not dt > 0:
-            raise ValueError(f"time must increase: {t} after {self.t_last}")
+            raise InputError(f"time must increase: {t} after {self.t_last}")
         self.t_last = t
         return min(dt, 0.5)  # a long gap: do not integrate across it
 

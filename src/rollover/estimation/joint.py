@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 
 from .. import params as P
+from ..errors import InputError
 from ..vehicle import Vehicle
 from . import kernels as K
 from . import signals as S
@@ -76,7 +77,7 @@ class JointCgMassFilter:
             ("mass_walk", mass_walk),
         ):
             if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
         self.vehicle = vehicle
         self.inner = FullCarKalmanObserver(vehicle)
         b = vehicle.body
@@ -86,7 +87,7 @@ class JointCgMassFilter:
         self.x = np.zeros(N_JOINT)
         prior_mass = b.mass if mass is None else float(mass)
         if not (math.isfinite(prior_mass) and prior_mass > 0 and math.isfinite(sm) and sm >= 0):
-            raise ValueError(
+            raise InputError(
                 f"the prior mass must be > 0 kg with a finite sigma, got {mass!r} +- {mass_sigma!r}"
             )
         self.x[CG_HEIGHT], self.x[MASS] = b.cg_height, prior_mass

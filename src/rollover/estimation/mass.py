@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..errors import InputError
 from ..units import DEG, GRAVITY
 from ..vehicle import Vehicle
 
@@ -85,11 +86,11 @@ class MassSettings:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.forgetting <= 1.0:
-            raise ValueError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
+            raise InputError(f"forgetting must be in (0, 1], got {self.forgetting!r}")
         for name in ("tau", "prior_sigma", "correlation_samples", "force_noise", "max_gap"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+                raise InputError(f"{name} must be a finite number > 0, got {v!r}")
         for name in (
             "min_acceleration",
             "min_speed",
@@ -100,7 +101,7 @@ class MassSettings:
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+                raise InputError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
 def rotating_mass(vehicle: Vehicle) -> float:
@@ -306,7 +307,7 @@ class MassTracker:
             and math.isfinite(prior_sigma)
             and prior_sigma > 0
         ):
-            raise ValueError(
+            raise InputError(
                 f"mass prior must be (mass within 0.5-2 x the file's, sigma > 0) in kg, got {prior!r}"
             )
         self.has_prior = prior is not None

@@ -22,6 +22,7 @@ import numpy as np
 from .. import params as P
 from .._jit import jit
 from ..driver import N_SETTINGS, NEVER
+from ..errors import InputError
 from ..inputs import model_options
 from ..models import separated as SEP
 from ..road import Road
@@ -111,7 +112,7 @@ class _ModelObserverBase:
         first = self.t_last is None
         dt = 0.0 if first else t - self.t_last
         if not first and not dt > 0:
-            raise ValueError(f"time must increase: {t} after {self.t_last}")
+            raise InputError(f"time must increase: {t} after {self.t_last}")
         self.t_last = t
         if not math.isnan(z[S.HANDWHEEL]):
             self.steer[1, 0] = z[S.HANDWHEEL]
@@ -193,9 +194,9 @@ class SeparatedKalmanObserver(_ModelObserverBase):
     ):
         super().__init__(vehicle, speed)
         if substeps not in (None, "auto") and not (isinstance(substeps, int) and 1 <= substeps <= 50):
-            raise ValueError(f"substeps must be an integer in 1..50, 'auto' or None, got {substeps!r}")
+            raise InputError(f"substeps must be an integer in 1..50, 'auto' or None, got {substeps!r}")
         if kind not in ("ekf", "iekf", "ukf"):
-            raise ValueError(f"kind must be ekf, iekf or ukf, got {kind!r}")
+            raise InputError(f"kind must be ekf, iekf or ukf, got {kind!r}")
         self.kind = kind
         self.name = kind
         self.iterations = iterations if kind == "iekf" else 1
@@ -394,7 +395,7 @@ class FullCarKalmanObserver(_ModelObserverBase):
         from ..models import full_car as FC
 
         if not (math.isfinite(max_step) and 1e-4 <= max_step <= 0.05):
-            raise ValueError(f"max_step must be in [0.1, 50] ms, got {max_step!r}")
+            raise InputError(f"max_step must be in [0.1, 50] ms, got {max_step!r}")
         super().__init__(vehicle, speed, free_rolling=True)
         self.max_step = max_step
         self.x = np.zeros(K.N_FC_FILTER)

@@ -36,13 +36,14 @@ import numpy as np
 import pandas as pd
 
 from .. import params as P
+from ..errors import RolloverError
 from ..models.full_car import corner_geometry
 from ..suspension import spring_force
 from ..units import GRAVITY
 from ..vehicle import Vehicle
 
 
-class PitchEstimateError(ValueError):
+class PitchEstimateError(RolloverError, ValueError):
     """Invalid settings of the pitch-based CG-height regression."""
 
 

@@ -35,6 +35,7 @@ from functools import lru_cache
 import numpy as np
 
 from .. import params as P
+from ..errors import RolloverError
 from ..inputs import model_options
 from ..models import full_car as FC
 from ..vehicle import Vehicle
@@ -47,7 +48,7 @@ CURVE_MAX_ROLL = math.radians(12.0)  # beyond it the suspension is on its stops 
 CURVE_STEP = math.radians(0.25)
 
 
-class RollMomentError(ValueError):
+class RollMomentError(RolloverError, ValueError):
     """The full car's vertical equilibrium could not be solved at some roll."""
 
 
@@ -276,9 +277,9 @@ def roll_moment_curve(
     from ..estimation.runner import suspension_roll_gains
 
     if not (math.isfinite(max_roll) and 0 < max_roll < math.radians(45.0)):
-        raise ValueError(f"max_roll must be in (0, 45 deg), got {max_roll!r}")
+        raise RollMomentError(f"max_roll must be in (0, 45 deg), got {max_roll!r}")
     if not (math.isfinite(step) and 0 < step <= max_roll):
-        raise ValueError(f"step must be in (0, max_roll], got {step!r}")
+        raise RollMomentError(f"step must be in (0, max_roll], got {step!r}")
     if gains is None:
         gains = suspension_roll_gains(vehicle)
     p = P.pack(vehicle)

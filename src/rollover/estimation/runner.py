@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from ..errors import RolloverError
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
 from ..vehicle import Vehicle
@@ -17,7 +18,7 @@ from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
 OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 
 
-class EstimationError(ValueError):
+class EstimationError(RolloverError, ValueError):
     """The log lacks what the observer needs."""
 
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import params as P
 from .._jit import jit
+from ..errors import InputError
 from ..road import gravity_in_road_frame, road_at
 from ..vehicle import GRAVITY, Vehicle
 from . import separated as S
@@ -76,9 +77,9 @@ class RollPlaneParams:
         for name in ("mass", "roll_inertia", "cg_height", "stiffness", "damping", "spring_spacing", "track"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"roll-plane {name} must be positive and finite, got {value!r}")
+                raise InputError(f"roll-plane {name} must be positive and finite, got {value!r}")
         if self.gravity_arm is not None and not (math.isfinite(self.gravity_arm) and self.gravity_arm >= 0):
-            raise ValueError(f"roll-plane gravity_arm must be >= 0 and finite, got {self.gravity_arm!r}")
+            raise InputError(f"roll-plane gravity_arm must be >= 0 and finite, got {self.gravity_arm!r}")
 
     @classmethod
     def table_i(cls) -> RollPlaneParams:

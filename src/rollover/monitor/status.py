@@ -6,6 +6,7 @@ import enum
 import math
 from dataclasses import dataclass
 
+from ..errors import RolloverError
 from ..estimation import signals as S
 
 LEVELS = ("none", "caution", "warning")
@@ -115,7 +116,7 @@ def side_of(ltr: float) -> str:
     return "left" if ltr > 0 else "right"
 
 
-class MonitorError(ValueError):
+class MonitorError(RolloverError, ValueError):
     """Invalid monitor settings or input."""
 
 

@@ -9,6 +9,8 @@ not depend on each other are listed as tasks and handed to :func:`rollover.stand
 
 from __future__ import annotations
 
+from ..errors import InputError
+
 PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
 
 
@@ -41,5 +43,5 @@ def run_procedure(name: str, vehicle, runner=None, **options):
         "iso4138": iso4138,
     }
     if name not in modules:
-        raise ValueError(f"unknown procedure {name!r}; known: {', '.join(PROCEDURES)}")
+        raise InputError(f"unknown procedure {name!r}; known: {', '.join(PROCEDURES)}")
     return modules[name].run(vehicle, runner=runner or run_tasks, **options)

@@ -8,6 +8,7 @@ import io
 import numpy as np
 import pandas as pd
 
+from ..errors import InputError
 from ..procedures import reference_angle_one_side
 from ..units import DEG
 from .tasks import run_tasks
@@ -35,7 +36,7 @@ def sis_angles(vehicle, speed: float, repeats: int = 3, runner=run_tasks, dt: fl
         ``direction`` and ``angle_deg`` of each run.
     """
     if not (isinstance(repeats, int) and repeats >= 1):
-        raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
+        raise InputError(f"repeats must be a positive integer, got {repeats!r}")
     directions = ["left"] * repeats + ["right"] * repeats
     angles = runner(reference_angle_one_side, [(vehicle, d, speed, 13.5 * DEG, dt) for d in directions])
     return [

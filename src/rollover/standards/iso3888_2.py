@@ -24,6 +24,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..driver import Maneuver
+from ..errors import InputError
 from ..maneuvers import straight
 from ..path_driver import DriverSettings, Path, PathFollower
 from ..simulate import simulate
@@ -123,7 +124,7 @@ def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing:
 
     width = vehicle_width(vehicle)
     if not 0.0 <= safety < 0.25:
-        raise ValueError(f"safety must be in [0, 0.25) m, got {safety!r}")
+        raise InputError(f"safety must be in [0, 0.25) m, got {safety!r}")
     s = np.arange(-RUN_UP, 61.0 + RUN_OUT + 1e-9, spacing)
     n = len(s)
     lo, hi = np.full(n, -20.0), np.full(n, 20.0)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..maneuvers import straight
 from ..path_driver import DriverSettings, PathFollower, circle_path
 from ..simulate import simulate
@@ -101,7 +102,7 @@ class Iso4138Result:
     def _linear(self):
         pts = [p for p in self.points if p["held"] and p["ay_g"] <= LINEAR_RANGE_G + 1e-9]
         if len(pts) < 2:
-            raise ValueError("fewer than two steady points in the linear range")
+            raise InputError("fewer than two steady points in the linear range")
         ay = np.array([p["ay_g"] for p in pts])
         return ay, pts
 
@@ -206,6 +207,6 @@ def run(
     Iso4138Result
     """
     if not (math.isfinite(radius) and radius >= 10.0):
-        raise ValueError(f"the radius must be at least 10 m, got {radius!r}")
+        raise InputError(f"the radius must be at least 10 m, got {radius!r}")
     points = runner(circle_point, [(vehicle, float(radius), float(a), dt) for a in accelerations_g])
     return Iso4138Result(vehicle.name, float(radius), points)
