@@ -43,7 +43,7 @@ from .monitor.inputs import log_inputs
 from .normal_driving import LEAD_IN_SPEED, lead_in, scenarios, stop_and_go
 from .normal_driving import build as build_normal
 from .prediction import N_STEER_BREAKS, FastPredictor
-from .procedures import build
+from .procedures import MANEUVERS, build
 from .road import Road
 from .scoring import auc, brier_score, judge_run, reliability, roc_curve
 from .sensors import with_measurements
@@ -101,7 +101,7 @@ class Battery:
     vehicles : tuple of str
         Presets or TOML files.
     maneuvers : tuple of str
-        Maneuver names (``rollover.maneuvers.MANEUVER_NAMES``), at their standard amplitudes.
+        Maneuver names (``rollover.procedures.MANEUVERS``), at their standard amplitudes.
     banks : tuple of float
         Road banks [deg].
     speed_factors : tuple of float
@@ -280,7 +280,7 @@ class Battery:
         Keys, every one optional (the default battery's value otherwise):
 
         - ``vehicles``: list of presets or vehicle TOML files;
-        - ``maneuvers``: list of maneuver names (``rollover.maneuvers.MANEUVER_NAMES``);
+        - ``maneuvers``: list of maneuver names (``rollover.procedures.MANEUVERS``);
         - ``banks_deg`` (or ``banks``): road banks [deg];
         - ``speed_factors``: entry speeds as factors of each combination's critical speed;
         - ``seeds``: sensor-noise seeds (integers);
@@ -434,7 +434,7 @@ class Battery:
                 f"{battery.max_speed / KMH:g} km/h"
             )
         for name in battery.maneuvers:
-            if name not in M.MANEUVER_NAMES:
+            if name not in MANEUVERS:
                 raise BatteryError(f"{path}: unknown maneuver {name!r}")
         try:
             MonitorSettings.from_dict(battery.monitor)  # fail early on bad monitor settings

@@ -10,6 +10,7 @@ slowly-increasing-steer run of the same vehicle (:func:`reference_steer_angle`),
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Callable
 from functools import lru_cache
 
 import numpy as np
@@ -17,6 +18,7 @@ import numpy as np
 from . import maneuvers as M
 from .driver import Maneuver, ManeuverError
 from .maneuvers import DEG, KMH
+from .registries import Registry
 from .simulate import simulate
 from .vehicle import GRAVITY, vehicle_from_dict
 
@@ -101,6 +103,91 @@ def reference_angle_one_side(
     return float(slope * REFERENCE_ACCEL + intercept)
 
 
+def _standard_amplitude(amplitude: float | None, multiple: float, vehicle) -> float:
+    # the standards' amplitude: a multiple of the 0.3 g reference angle A (a simulation, so
+    # only when the user gave none)
+    return amplitude if amplitude is not None else multiple * reference_steer_angle(vehicle)
+
+
+def _rate(rate: float | None) -> dict:
+    return {"rate": rate} if rate else {}
+
+
+def _maximum(amplitude: float | None) -> dict:
+    return {"maximum": amplitude} if amplitude is not None else {}
+
+
+# each builder: (vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver
+
+
+def _straight(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.straight()
+
+
+def _step(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.step_steer(
+        _standard_amplitude(amplitude, 1.0, vehicle), start, **_rate(rate), direction=direction
+    )
+
+
+def _constant(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.constant_steer(_standard_amplitude(amplitude, 1.0, vehicle), start, direction=direction)
+
+
+def _ramp(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.ramp_steer(rate or 50 * DEG, start, direction=direction, **_maximum(amplitude))
+
+
+def _swept(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.swept_steer(start, rate or 13.5 * DEG, direction=direction, **_maximum(amplitude))
+
+
+def _j_turn(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.j_turn(_standard_amplitude(amplitude, 8.0, vehicle), start, **_rate(rate), direction=direction)
+
+
+def _sine_with_dwell(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.sine_with_dwell(_standard_amplitude(amplitude, 5.0, vehicle), start, direction=direction)
+
+
+def _fishhook(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.fishhook(_standard_amplitude(amplitude, 6.5, vehicle), start, **_rate(rate), direction=direction)
+
+
+def _double_lane_change(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    return M.double_lane_change(vehicle, speed, start, direction=direction)
+
+
+def _table(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
+    if table is None:
+        raise ManeuverError("maneuver 'table' needs a CSV file (--table FILE)")
+    return M.from_csv(table, vehicle.steering.ratio)
+
+
+MANEUVERS: Registry[Callable[..., Maneuver]] = Registry("maneuver", ManeuverError)
+"""The named maneuvers (``--maneuver``) by name, in ``rollover.maneuvers.MANEUVER_NAMES``'s order:
+``builder(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver``, the
+amplitude None for the standard's default."""
+for _name, _builder in zip(
+    M.MANEUVER_NAMES,
+    (
+        _straight,
+        _step,
+        _constant,
+        _ramp,
+        _swept,
+        _j_turn,
+        _sine_with_dwell,
+        _fishhook,
+        _double_lane_change,
+        _table,
+    ),
+    strict=True,
+):
+    MANEUVERS.register(_name, _builder)
+del _name, _builder
+
+
 def build(
     name: str,
     vehicle,
@@ -117,7 +204,7 @@ def build(
     Parameters
     ----------
     name : str
-        One of ``M.MANEUVER_NAMES``.
+        A registered maneuver (``MANEUVERS``; the built-in ones are ``M.MANEUVER_NAMES``).
     vehicle : Vehicle
         The vehicle (for the 0.3 g reference angle, ratio and width).
     speed : float
@@ -137,44 +224,11 @@ def build(
     Returns
     -------
     Maneuver
+
+    Raises
+    ------
+    ManeuverError
+        For an unknown name (naming the known ones) or ``table`` without a file.
     """
-    defaults = {"fishhook": 6.5, "j-turn": 8.0, "sine-with-dwell": 5.0, "step": 1.0, "constant": 1.0}
-
-    def amp() -> float:
-        if amplitude is not None:
-            return amplitude
-        return defaults[name] * reference_steer_angle(vehicle)
-
-    if name == "straight":
-        return M.straight()
-    if name == "step":
-        return M.step_steer(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "constant":
-        return M.constant_steer(amp(), start, direction=direction)
-    if name == "ramp":
-        return M.ramp_steer(
-            rate or 50 * DEG,
-            start,
-            direction=direction,
-            **({"maximum": amplitude} if amplitude is not None else {}),
-        )
-    if name == "swept":
-        return M.swept_steer(
-            start,
-            rate or 13.5 * DEG,
-            direction=direction,
-            **({"maximum": amplitude} if amplitude is not None else {}),
-        )
-    if name == "j-turn":
-        return M.j_turn(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "sine-with-dwell":
-        return M.sine_with_dwell(amp(), start, direction=direction)
-    if name == "fishhook":
-        return M.fishhook(amp(), start, **({"rate": rate} if rate else {}), direction=direction)
-    if name == "double-lane-change":
-        return M.double_lane_change(vehicle, speed, start, direction=direction)
-    if name == "table":
-        if table is None:
-            raise ManeuverError("maneuver 'table' needs a CSV file (--table FILE)")
-        return M.from_csv(table, vehicle.steering.ratio)
-    raise ManeuverError(f"unknown maneuver {name!r}; known: {', '.join(M.MANEUVER_NAMES)}")
+    builder = MANEUVERS[name]
+    return builder(vehicle, speed, amplitude, direction, start, rate, table)

@@ -29,12 +29,12 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import RolloverError
 from .estimation import kernels as K
 from .inputs import ModelOptions, RhsArgs, model_options
 from .integrate import ButcherTableau, run_exponential, run_fixed_step, run_switching
 from .models import full_car, roll_plane, separated
 from .models.roll_plane import RollPlaneParams
+from .registries import Registry, UnknownNameError
 from .runners import (
     full_car_exponential,
     full_car_fixed,
@@ -45,11 +45,8 @@ from .runners import (
 )
 
 
-class UnknownModelError(RolloverError, KeyError, ValueError):
-    """No model is registered under a name."""
-
-    def __str__(self) -> str:
-        return str(self.args[0]) if self.args else ""
+class UnknownModelError(UnknownNameError):
+    """No model is registered under a name (a ``KeyError`` and a ``ValueError``)."""
 
 
 @dataclass(frozen=True)
@@ -362,7 +359,7 @@ class ModelSpec:
         return t[:rows], x[:rows], out[:rows], int(status)
 
 
-MODELS: dict[str, ModelSpec] = {}
+MODELS: Registry[ModelSpec] = Registry("model", UnknownModelError)
 """The registered models by command-line name (read it; change it through register_model)."""
 
 
@@ -383,13 +380,10 @@ def register_model(spec: ModelSpec, replace: bool = False) -> ModelSpec:
 
     Raises
     ------
-    ValueError
-        If the name is taken and ``replace`` is false.
+    rollover.registries.NameTakenError
+        A ``ValueError``: the name is taken and ``replace`` is false.
     """
-    if spec.name in MODELS and not replace:
-        raise ValueError(f"a model named {spec.name!r} is already registered")
-    MODELS[spec.name] = spec
-    return spec
+    return MODELS.register(spec.name, spec, replace=replace)
 
 
 def unregister_model(name: str) -> ModelSpec:
@@ -410,9 +404,7 @@ def unregister_model(name: str) -> ModelSpec:
     UnknownModelError
         If no model has that name.
     """
-    spec = get_model(name)
-    del MODELS[name]
-    return spec
+    return MODELS.unregister(name)
 
 
 @contextmanager
@@ -429,11 +421,8 @@ def registered(spec: ModelSpec) -> Iterator[ModelSpec]:
     ModelSpec
         ``spec``.
     """
-    register_model(spec)
-    try:
+    with MODELS.registered(spec.name, spec):
         yield spec
-    finally:
-        MODELS.pop(spec.name, None)
 
 
 def get_model(name: str) -> ModelSpec:
@@ -453,10 +442,7 @@ def get_model(name: str) -> ModelSpec:
     UnknownModelError
         Naming the known models.
     """
-    try:
-        return MODELS[name]
-    except (KeyError, TypeError):
-        raise UnknownModelError(f"unknown model {name!r}; known: {', '.join(MODELS)}") from None
+    return MODELS[name]
 
 
 # -- the production models ---------------------------------------------------------------------

@@ -27,8 +27,7 @@ import pandas as pd
 
 from .engine import Task, run_many
 from .errors import RolloverError
-from .maneuvers import MANEUVER_NAMES
-from .procedures import build, reference_steer_angle
+from .procedures import MANEUVERS, build, reference_steer_angle
 from .road import Road
 from .simulate import simulate
 from .units import DEG, KMH
@@ -298,7 +297,7 @@ def run_sweep_point(vehicle_name: str, maneuver: str, run: SweepRun, duration: f
     vehicle_name : str
         A preset or vehicle file.
     maneuver : str
-        Maneuver name (``rollover.maneuvers.MANEUVER_NAMES``).
+        Maneuver name (``rollover.procedures.MANEUVERS``).
     run : SweepRun
         The run's inputs.
     duration : float, optional
@@ -386,7 +385,7 @@ def sweep_table(
     SweepError
         For an unknown maneuver or vehicle, or a CG height the vehicle cannot take.
     """
-    if maneuver not in MANEUVER_NAMES or maneuver in ("table", "tilt-table"):
+    if maneuver not in MANEUVERS or maneuver in ("table", "tilt-table"):
         raise SweepError(f"unknown or unsweepable maneuver {maneuver!r}")
     nominal = load_vehicle(vehicle_name)  # fail here, not in a worker
     for cg in {r.cg_height_m for r in runs if not math.isnan(r.cg_height_m)}:

@@ -330,6 +330,55 @@ def user_errors() -> tuple[type[BaseException], ...]:
     return (RolloverError, OSError)
 
 
+class RegistryChoice(click.Choice):
+    """A choice among a registry's names (:class:`rollover.registries.Registry`), in its order.
+
+    The names are read when the command runs, not when the CLI is imported, so an entry
+    registered later (a plug-in, a test's ``with REG.registered(...)``) is a choice too, and
+    the registry's module loads only when an option needs it.
+
+    Parameters
+    ----------
+    registry : Registry or callable
+        The registry, or a function without arguments that returns it (imports it late).
+    extra : sequence of str
+        Choices the command handles itself, after the registry's (``tilt-table``).
+    """
+
+    def __init__(self, registry, extra: Sequence[str] = ()) -> None:
+        self._registry = registry
+        self.extra = tuple(extra)
+        super().__init__((), case_sensitive=True)
+
+    @property
+    def registry(self):
+        """The registry the names come from."""
+        return self._registry if hasattr(self._registry, "names") else self._registry()
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        """The registry's names, then ``extra``."""
+        return (*self.registry.names(), *self.extra)
+
+    @choices.setter
+    def choices(self, value) -> None:
+        pass  # click's __init__ sets them; the registry holds them
+
+
+def controllers():
+    """The controller registry (``rollover.control.controllers.CONTROLLERS``), imported late."""
+    from ..control.controllers import CONTROLLERS
+
+    return CONTROLLERS
+
+
+def estimation_observers():
+    """The registry of ``rollover estimate``'s observers, imported late."""
+    from ..estimation.runner import OBSERVER_BUILDERS
+
+    return OBSERVER_BUILDERS
+
+
 class Forgetting(click.ParamType):
     """A forgetting factor in (0, 1] or the word ``variable``."""
 

@@ -13,10 +13,10 @@ from pathlib import Path
 import click
 
 from .. import maneuvers as M
-from ..procedures import build
+from ..procedures import MANEUVERS, build
 from ..road import FRICTION_MAX, FRICTION_MIN, Road
 from ..vehicle import DEFAULT_VEHICLE, load_vehicle
-from ._common import number
+from ._common import RegistryChoice, number
 
 # maneuvers whose --amplitude is a handwheel amplitude (ramp and swept: their maximum)
 AMPLITUDE_MANEUVERS = ("step", "constant", "j-turn", "sine-with-dwell", "fishhook", "ramp", "swept")
@@ -140,7 +140,7 @@ _RUN_OPTIONS = [
         "--maneuver",
         default="fishhook",
         show_default=True,
-        type=click.Choice([*M.MANEUVER_NAMES, "tilt-table"]),
+        type=RegistryChoice(MANEUVERS, extra=("tilt-table",)),
         help="Driver input program.",
     ),
     click.option(

@@ -6,7 +6,16 @@ import math
 
 import click
 
-from ._common import Forgetting, console, echo_json, err_console, fail, user_errors
+from ._common import (
+    Forgetting,
+    RegistryChoice,
+    console,
+    echo_json,
+    err_console,
+    estimation_observers,
+    fail,
+    user_errors,
+)
 from ._inputs import (
     ACCEPT_IMPLAUSIBLE_OPTION,
     DBC_OPTION,
@@ -63,7 +72,7 @@ def log_options(func):
 @log_options
 @click.option(
     "--observer",
-    type=click.Choice(["kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis"]),
+    type=RegistryChoice(estimation_observers),
     default="ekf",
     show_default=True,
 )

@@ -7,7 +7,9 @@ from pathlib import Path
 import click
 
 from ._common import (
+    RegistryChoice,
     RunFolder,
+    controllers,
     echo_json,
     err_console,
     fail,
@@ -52,7 +54,7 @@ angle), speeds_mph and directions (left, right)."""
 )
 @click.option(
     "--controller",
-    type=click.Choice(["none", "rsc", "reactive"]),
+    type=RegistryChoice(controllers),
     default="none",
     show_default=True,
     help="Also drive every run uncontrolled and, where it lifts two wheels and in normal driving, "

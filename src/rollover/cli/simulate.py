@@ -10,7 +10,9 @@ import numpy as np
 
 from ..registry import MODELS
 from ._common import (
+    RegistryChoice,
     check_outputs,
+    controllers,
     echo_json,
     err_console,
     fail,
@@ -29,7 +31,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option(
     "--model",
     "model_name",
-    type=click.Choice(list(MODELS)),
+    type=RegistryChoice(MODELS),
     default="full",
     show_default=True,
     help="Vehicle model (docs/models.md).",
@@ -84,7 +86,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 @click.option(
     "--controller",
-    type=click.Choice(["none", "rsc", "reactive"]),
+    type=RegistryChoice(controllers),
     default="none",
     show_default=True,
     help="Stability controller in closed loop (docs/control.md): roll stability control on the "

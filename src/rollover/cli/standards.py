@@ -9,7 +9,7 @@ import click
 
 from ..io import json_text
 from ..standards import PROCEDURES
-from ._common import check_outputs, echo_json, err_console, fail, print_pairs, user_errors
+from ._common import RegistryChoice, check_outputs, echo_json, err_console, fail, print_pairs, user_errors
 from ._inputs import in_range, vehicle_option
 
 
@@ -59,7 +59,7 @@ def _write(out: Path, name: str, result) -> None:
 
 
 @click.command("test")
-@click.argument("procedure", type=click.Choice(list(PROCEDURES)))
+@click.argument("procedure", type=RegistryChoice(PROCEDURES))
 @vehicle_option()
 @click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Directory for PROCEDURE.json and .png."

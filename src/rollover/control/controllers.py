@@ -19,7 +19,7 @@ sample of delay: the computation and the bus) through the brake hydraulics and t
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -28,6 +28,7 @@ import numpy as np
 from ..command import NO_LIMIT
 from ..errors import InputError
 from ..monitor.status import MonitorStatus
+from ..registries import Registry
 
 FL, FR, RR, RL = 0, 1, 2, 3
 
@@ -291,7 +292,11 @@ class Reactive(_Latched):
         return 1.0
 
 
-CONTROLLERS = ("none", "rsc", "reactive")
+CONTROLLERS: Registry[Callable[[], Controller]] = Registry("controller", InputError)
+"""The controllers by command-line name: a factory of a fresh controller each."""
+CONTROLLERS.register("none", NoControl)
+CONTROLLERS.register("rsc", Rsc)
+CONTROLLERS.register("reactive", Reactive)
 
 
 def make_controller(name: str) -> Controller:
@@ -300,7 +305,7 @@ def make_controller(name: str) -> Controller:
     Parameters
     ----------
     name : str
-        One of ``CONTROLLERS``.
+        A registered controller (``CONTROLLERS``).
 
     Returns
     -------
@@ -308,13 +313,7 @@ def make_controller(name: str) -> Controller:
 
     Raises
     ------
-    ValueError
-        For an unknown name.
+    rollover.errors.InputError
+        A ``ValueError``: for an unknown name, naming the known ones.
     """
-    if name == "none":
-        return NoControl()
-    if name == "rsc":
-        return Rsc()
-    if name == "reactive":
-        return Reactive()
-    raise InputError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+    return CONTROLLERS[name]()

@@ -3,23 +3,55 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
 
 from ..errors import RolloverError
 from ..models.roll_plane import RollPlaneParams
+from ..registries import Registry
 from ..units import GRAVITY
 from ..vehicle import Vehicle
 from . import signals as S
 from .cg_height import CgHeightEstimator, RlsSettings
 from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
 
-OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
-
 
 class EstimationError(RolloverError, ValueError):
-    """The log lacks what the observer needs."""
+    """The log lacks what the observer needs, or no observer has the name asked for."""
+
+
+def _kinematic(vehicle: Vehicle, **options):
+    return KinematicObserver(**options)
+
+
+def _dynamic(vehicle: Vehicle, **options):
+    return DynamicObserver(RollPlaneParams.from_vehicle(vehicle), **options)
+
+
+def _integrator(vehicle: Vehicle, **options):
+    return GyroIntegrator(**options)
+
+
+def _model_based(name: str) -> Callable[..., object]:
+    def build(vehicle: Vehicle, **options):
+        from .model_observers import make_model_observer  # the filters load on first use
+
+        return make_model_observer(name, vehicle, **options)
+
+    return build
+
+
+OBSERVER_BUILDERS: Registry[Callable[..., object]] = Registry("observer", EstimationError)
+"""The observers of ``rollover estimate`` by name: ``build(vehicle, **options) -> observer``."""
+OBSERVER_BUILDERS.register("kinematic", _kinematic)
+OBSERVER_BUILDERS.register("dynamic", _dynamic)
+OBSERVER_BUILDERS.register("integrator", _integrator)
+for _name in ("ekf", "iekf", "ukf", "ekf-full", "thesis"):
+    OBSERVER_BUILDERS.register(_name, _model_based(_name))
+del _name
+OBSERVERS = OBSERVER_BUILDERS.names()  # the built-in observers
 
 
 NEEDS = {
@@ -48,7 +80,7 @@ def make_observer(name: str, vehicle: Vehicle, **options):
     Parameters
     ----------
     name : str
-        One of ``OBSERVERS``.
+        A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
         The vehicle (model parameters of the model-based observers).
     **options
@@ -59,17 +91,7 @@ def make_observer(name: str, vehicle: Vehicle, **options):
     object
         An observer with ``step(t, z, bank)``, ``roll`` and ``roll_rate``.
     """
-    if name == "kinematic":
-        return KinematicObserver(**options)
-    if name == "dynamic":
-        return DynamicObserver(RollPlaneParams.from_vehicle(vehicle), **options)
-    if name == "integrator":
-        return GyroIntegrator(**options)
-    if name in ("ekf", "iekf", "ukf", "ekf-full", "thesis"):
-        from .model_observers import make_model_observer
-
-        return make_model_observer(name, vehicle, **options)
-    raise EstimationError(f"unknown observer {name!r}; known: {', '.join(OBSERVERS)}")
+    return OBSERVER_BUILDERS[name](vehicle, **options)
 
 
 def _bank_series(log: pd.DataFrame, bank: float | None) -> np.ndarray:
@@ -81,8 +103,8 @@ def _bank_series(log: pd.DataFrame, bank: float | None) -> np.ndarray:
 
 
 def _check_needs(columns, observer: str) -> None:
-    if observer not in OBSERVERS:
-        raise EstimationError(f"unknown observer {observer!r}; known: {', '.join(OBSERVERS)}")
+    if observer not in OBSERVER_BUILDERS:
+        raise OBSERVER_BUILDERS.unknown(observer)
     missing = [c for c in NEEDS.get(observer, ()) if c not in columns]
     if missing:
         raise EstimationError(f"observer {observer!r} needs column(s) {', '.join(missing)} in the log")
@@ -139,7 +161,7 @@ def estimate(
     log : pandas.DataFrame
         Normalised log with ``t`` and ``meas_*`` columns.
     observer : str
-        One of ``OBSERVERS``.
+        A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
         The vehicle.
     bank : float, optional
@@ -165,7 +187,7 @@ def estimate_stream(chunks, observer: str, vehicle: Vehicle, bank: float | None 
     chunks : iterable of pandas.DataFrame
         Normalised chunks in time order (``rollover.logs.iter_log``).
     observer : str
-        One of ``OBSERVERS``.
+        A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
         The vehicle.
     bank : float, optional
@@ -1016,7 +1038,7 @@ def estimate_to_file(
     chunks : iterable of pandas.DataFrame
         Normalised chunks in time order (``rollover.logs.iter_log``).
     observer : str
-        One of ``OBSERVERS``.
+        A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
         The vehicle.
     out : str or Path

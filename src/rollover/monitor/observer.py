@@ -30,6 +30,7 @@ from ..estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanO
 from ..models import full_car as FC
 from ..models import separated as SEP
 from ..prediction import full_state_from_separated
+from ..registries import Registry
 from ..vehicle import Vehicle
 from .status import MonitorError
 
@@ -344,7 +345,7 @@ class ObserverKind:
     settable: tuple[str, ...] = NOISE_KINDS
 
 
-OBSERVER_KINDS: dict[str, ObserverKind] = {}
+OBSERVER_KINDS: Registry[ObserverKind] = Registry("observer")
 
 
 def register_observer(kind: ObserverKind) -> None:
@@ -355,12 +356,12 @@ def register_observer(kind: ObserverKind) -> None:
     kind : ObserverKind
         The entry.
     """
-    OBSERVER_KINDS[kind.name] = kind
+    OBSERVER_KINDS.register(kind.name, kind, replace=True)
 
 
 register_observer(ObserverKind("full", FullCarObserver, FULL_CAR_STATES, FULL_CAR_MEASUREMENTS))
 register_observer(ObserverKind("separated", SeparatedObserver, SEPARATED_STATES, SEPARATED_MEASUREMENTS))
-OBSERVERS = tuple(OBSERVER_KINDS)  # the built-in kinds
+OBSERVERS = OBSERVER_KINDS.names()  # the built-in kinds
 
 
 def check_noise(observer: str, noise: Mapping[str, Mapping[str, float]], field: str = "noise") -> None:

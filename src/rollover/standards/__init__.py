@@ -9,9 +9,29 @@ not depend on each other are listed as tasks and handed to :func:`rollover.stand
 
 from __future__ import annotations
 
-from ..errors import InputError
+import importlib
+from collections.abc import Callable
 
-PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
+from ..errors import InputError
+from ..registries import Registry
+
+PROCEDURES: Registry[Callable[..., object]] = Registry("procedure", InputError)
+"""The procedures by CLI name: ``run(vehicle, runner=..., **options) -> result`` each."""
+
+
+def _module_run(module: str) -> Callable[..., object]:
+    """The ``run`` of a procedure module, imported on first use (the CLI starts without them)."""
+
+    def run(vehicle, runner, **options):
+        return importlib.import_module(f"{__name__}.{module}").run(vehicle, runner=runner, **options)
+
+    return run
+
+
+PROCEDURES.register("ncap-fishhook", _module_run("ncap_fishhook"))
+PROCEDURES.register("fmvss126", _module_run("fmvss126"))
+PROCEDURES.register("iso3888-2", _module_run("iso3888_2"))
+PROCEDURES.register("iso4138", _module_run("iso4138"))
 
 
 def run_procedure(name: str, vehicle, runner=None, **options):
@@ -20,7 +40,7 @@ def run_procedure(name: str, vehicle, runner=None, **options):
     Parameters
     ----------
     name : str
-        One of ``PROCEDURES``.
+        A registered procedure (``PROCEDURES``).
     vehicle : Vehicle
         The vehicle.
     runner : callable, optional
@@ -33,15 +53,7 @@ def run_procedure(name: str, vehicle, runner=None, **options):
     object
         The procedure's result.
     """
-    from . import fmvss126, iso3888_2, iso4138, ncap_fishhook
     from .tasks import run_tasks
 
-    modules = {
-        "ncap-fishhook": ncap_fishhook,
-        "fmvss126": fmvss126,
-        "iso3888-2": iso3888_2,
-        "iso4138": iso4138,
-    }
-    if name not in modules:
-        raise InputError(f"unknown procedure {name!r}; known: {', '.join(PROCEDURES)}")
-    return modules[name].run(vehicle, runner=runner or run_tasks, **options)
+    procedure = PROCEDURES[name]  # an unknown name: InputError naming the known ones
+    return procedure(vehicle, runner=runner or run_tasks, **options)
