@@ -10,7 +10,9 @@ import numpy as np
 
 from ..registry import MODELS
 from ._common import (
+    RegistryChoice,
     check_outputs,
+    controllers,
     echo_json,
     err_console,
     fail,
@@ -29,7 +31,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option(
     "--model",
     "model_name",
-    type=click.Choice(list(MODELS)),
+    type=RegistryChoice(MODELS),
     default="full",
     show_default=True,
     help="Vehicle model (docs/models.md).",
@@ -84,7 +86,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 @click.option(
     "--controller",
-    type=click.Choice(["none", "rsc", "reactive"]),
+    type=RegistryChoice(controllers),
     default="none",
     show_default=True,
     help="Stability controller in closed loop (docs/control.md): roll stability control on the "
@@ -133,7 +135,7 @@ def simulate_cmd(
     --amplitude 0 drives straight ahead and --speed 0 starts at rest.
     """
     from ..io import atomic_write, write_table
-    from ..simulate import SimulationError, simulate
+    from ..simulate import simulate
 
     check_outputs(out=out, plot=plot)
 
@@ -213,7 +215,7 @@ def simulate_cmd(
 
                 with atomic_write(plot) as tmp:
                     response_figure(result, tmp)
-    except (*user_errors(), SimulationError) as exc:
+    except user_errors() as exc:
         fail(exc)
     summary = closed[0].summary(closed[1]) if closed else result.summary()
     # the road's friction factor: its value, or the lowest along a road file that varies it
