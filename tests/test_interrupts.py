@@ -161,7 +161,8 @@ def test_report(tmp_path):
 
 def test_run_monitor(tmp_path):
     out = tmp_path / "run"
-    code, text, sent = interrupt(["run", "--out", str(out)], "monitoring", 2.0, tmp_path)
+    # 0.3 s into the monitoring: with a warm numba cache the whole sample takes 1-2 s
+    code, text, sent = interrupt(["run", "--out", str(out)], "monitoring", 0.3, tmp_path)
     check(code, text, sent)
     assert not (out / "summary.json").exists()
     assert leftovers(tmp_path) == []
