@@ -136,11 +136,14 @@ def test_accel_scale_scales(suv):
 @pytest.mark.parametrize(
     ("data", "match"),
     [
-        ({"mass": 0.9}, "mass"),
-        ({"friction": [1.1, 0.8]}, "friction"),
-        ({"roll_inertia": "lots"}, "roll_inertia"),
-        ({"payload": 0.1}, "unknown mismatch key"),
-        ({"cg_height": math.nan}, "cg_height"),
+        ({"mass": 0.9}, r"^mismatch: mass must be a number in \[0, 0\.5\], got 0\.9$"),
+        (
+            {"friction": [1.1, 0.8]},
+            r"^mismatch: friction must be a range within \[0\.2, 1\.5\], got \(1\.1, 0\.8\)$",
+        ),
+        ({"roll_inertia": "lots"}, r"^mismatch: roll_inertia must be a number or false, got 'lots'$"),
+        ({"payload": 0.1}, r"^mismatch: unknown key\(s\) payload; known: accel_scale, cg_height, "),
+        ({"cg_height": math.nan}, r"^mismatch: cg_height must be a number or false, got nan$"),
     ],
 )
 def test_bad_mismatch_tables_are_named(data, match):

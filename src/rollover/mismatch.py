@@ -27,10 +27,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import Field, field_validator
 
+from .config import ConfigModel, validate, validate_record
 from .errors import RolloverError
 from .sensors import ImuMounting
 from .units import DEG
@@ -83,27 +85,7 @@ class MismatchSpec:
     mount_pitch: float = 1.0 * DEG
 
     def __post_init__(self) -> None:
-        limits = {
-            "mass": 0.5,
-            "payload_height": 2.0,
-            "cg_height": 0.3,
-            "roll_inertia": 0.8,
-            "roll_stiffness": 0.8,
-            "roll_damping": 0.8,
-            "cornering_stiffness": 0.8,
-            "accel_scale": 0.2,
-            "mount_roll": 10 * DEG,
-            "mount_pitch": 10 * DEG,
-        }
-        for name, hi in limits.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise MismatchError(f"mismatch {name} must be a finite number, got {value!r}")
-            if not 0.0 <= value <= hi:
-                raise MismatchError(f"mismatch {name} must be in [0, {hi:g}], got {value:g}")
-        lo, hi = self.friction
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0.2 <= lo <= hi <= 1.5):
-            raise MismatchError(f"mismatch friction must be a range within [0.2, 1.5], got ({lo:g}, {hi:g})")
+        validate_record(_MismatchRanges, self, "mismatch", MismatchError)
 
     @classmethod
     def off(cls) -> MismatchSpec:
@@ -132,28 +114,72 @@ class MismatchSpec:
         -------
         MismatchSpec
         """
-        known = {f.name for f in fields(cls)} - {"mount_roll", "mount_pitch"}
-        known |= {"mount_roll_deg", "mount_pitch_deg"}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise MismatchError(
-                f"unknown mismatch key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}"
-            )
+        table = validate(_MismatchTable, data, "mismatch", MismatchError)
         kwargs: dict[str, Any] = {}
-        for key, value in data.items():
+        for key in table.model_fields_set:
+            value = getattr(table, key)
             name = key.removesuffix("_deg")
             if value is False:
                 kwargs[name] = (1.0, 1.0) if name == "friction" else 0.0
-                continue
-            if name == "friction":
-                if not (isinstance(value, (list, tuple)) and len(value) == 2):
-                    raise MismatchError(f"mismatch friction must be [low, high], got {value!r}")
+            elif name == "friction":
                 kwargs[name] = (float(value[0]), float(value[1]))
-            elif isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise MismatchError(f"mismatch {key} must be a number or false, got {value!r}")
             else:
                 kwargs[name] = float(value) * (DEG if key.endswith("_deg") else 1.0)
         return cls(**kwargs)
+
+
+def _range(hi: float) -> Any:
+    """A half-range in [0, hi]."""
+    return Field(0.0, ge=0.0, le=hi)
+
+
+class _MismatchRanges(ConfigModel):
+    """The schema of :class:`MismatchSpec`'s values (SI units, angles in radians)."""
+
+    mass: float = _range(0.5)
+    payload_height: float = _range(2.0)
+    cg_height: float = _range(0.3)
+    roll_inertia: float = _range(0.8)
+    roll_stiffness: float = _range(0.8)
+    roll_damping: float = _range(0.8)
+    cornering_stiffness: float = _range(0.8)
+    friction: list[float] = Field(
+        [1.0, 1.0], min_length=2, max_length=2, json_schema_extra={"allowed": "[low, high]"}
+    )
+    accel_scale: float = _range(0.2)
+    mount_roll: float = _range(10 * DEG)
+    mount_pitch: float = _range(10 * DEG)
+
+    @field_validator("friction")
+    @classmethod
+    def _friction_within(cls, value: list[float]) -> list[float]:
+        lo, hi = value
+        if not 0.2 <= lo <= hi <= 1.5:
+            raise ValueError(f"must be a range within [0.2, 1.5], got ({lo:g}, {hi:g})")
+        return value
+
+
+# a factor in a battery's [mismatch] table: a number, or false for off
+_Factor = Annotated[float | Literal[False], Field(json_schema_extra={"allowed": "a number or false"})]
+
+
+class _MismatchTable(ConfigModel):
+    """The schema of a battery's ``[mismatch]`` table (angles in degrees; ranges: the record's)."""
+
+    mass: _Factor = 0.0
+    payload_height: _Factor = 0.0
+    cg_height: _Factor = 0.0
+    roll_inertia: _Factor = 0.0
+    roll_stiffness: _Factor = 0.0
+    roll_damping: _Factor = 0.0
+    cornering_stiffness: _Factor = 0.0
+    friction: Annotated[
+        Annotated[list[float], Field(min_length=2, max_length=2)] | Literal[False],
+        Field(json_schema_extra={"allowed": "[low, high] or false"}),
+    ] = False
+    accel_scale: _Factor = 0.0
+    mount_roll_deg: _Factor = 0.0
+    mount_pitch_deg: _Factor = 0.0
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,66 @@
+"""The configuration schemas (rollover.config): frozen, no unknown keys, one-line errors.
+
+Each converted loader gets a property test: a random unknown key, or a value out of its range,
+is one line that names the source and the field, never a traceback.
+"""
+
+from __future__ import annotations
+
+import pydantic
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rollover.config import ConfigModel
+from rollover.errors import RolloverError
+from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+
+# every schema a loader validates through
+MODELS = [_MismatchRanges, _MismatchTable]
+
+# a key no schema knows: lower-case words that are no field name
+unknown_keys = st.from_regex(r"\Azz_[a-z]{1,8}\Z", fullmatch=True)
+
+
+def _one_line(exc: BaseException, *words: str) -> None:
+    text = str(exc)
+    assert isinstance(exc, RolloverError)
+    assert "\n" not in text and "Traceback" not in text and "pydantic" not in text
+    for word in words:
+        assert word in text, (word, text)
+
+
+@pytest.mark.parametrize("model", MODELS, ids=lambda m: m.__name__)
+def test_every_schema_is_frozen_and_forbids_extra_keys(model):
+    assert issubclass(model, ConfigModel)
+    assert model.model_config["frozen"] is True and model.model_config["extra"] == "forbid"
+    with pytest.raises(pydantic.ValidationError, match="Extra inputs"):
+        model.model_validate({"zz_unknown": 1})
+    instance = model.model_validate({})
+    name = next(iter(model.model_fields))
+    with pytest.raises(pydantic.ValidationError, match="frozen"):
+        setattr(instance, name, getattr(instance, name))
+
+
+# --- mismatch ---------------------------------------------------------------------------------
+
+
+@settings(max_examples=30, deadline=None)
+@given(unknown_keys, st.floats(0.0, 0.1))
+def test_an_unknown_mismatch_key_is_one_line(key, value):
+    with pytest.raises(MismatchError) as info:
+        MismatchSpec.from_dict({"mass": 0.05, key: value})
+    _one_line(info.value, "mismatch: ", key, "unknown key(s)", "known: accel_scale")
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.sampled_from(["mass", "cg_height", "roll_inertia", "accel_scale", "mount_roll_deg"]),
+    st.one_of(st.floats(-1e6, -1e-3), st.floats(11.0, 1e6), st.text(max_size=3), st.booleans()),
+)
+def test_a_bad_mismatch_value_is_one_line(key, value):
+    if value is False:  # false switches a factor off: valid
+        return
+    with pytest.raises(MismatchError) as info:
+        MismatchSpec.from_dict({key: value})
+    _one_line(info.value, "mismatch: ", key.removesuffix("_deg"), "must be")
