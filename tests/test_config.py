@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 from rollover.config import ConfigModel
 from rollover.errors import RolloverError
 from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+from rollover.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
 
-# every schema a loader validates through
-MODELS = [_MismatchRanges, _MismatchTable]
+# every schema a loader validates through (each takes {} : all its fields have defaults)
+MODELS = [_MismatchRanges, _MismatchTable, _MountingSchema, _SensorTable]
 
 # a key no schema knows: lower-case words that are no field name
 unknown_keys = st.from_regex(r"\Azz_[a-z]{1,8}\Z", fullmatch=True)
@@ -64,3 +65,34 @@ def test_a_bad_mismatch_value_is_one_line(key, value):
     with pytest.raises(MismatchError) as info:
         MismatchSpec.from_dict({key: value})
     _one_line(info.value, "mismatch: ", key.removesuffix("_deg"), "must be")
+
+
+# --- sensors ----------------------------------------------------------------------------------
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys, st.sampled_from(["ay", "sensors.ay"]))
+def test_an_unknown_sensor_key_is_one_line(tmp_path_factory, key, table):
+    path = tmp_path_factory.mktemp("s") / "sensors.toml"
+    path.write_text(f"[{table}]\n{key} = 1\n")
+    with pytest.raises(SensorError) as info:
+        load_sensor_config(path)
+    _one_line(info.value, f"{path}: [{table}]: unknown key(s) {key}; known: bias")
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.sampled_from(["rate", "noise", "bias", "lag", "saturation"]),
+    st.one_of(st.floats(-1e6, -1e-3), st.just(20000.0), st.just("fast"), st.booleans()),
+)
+def test_a_bad_sensor_value_is_one_line(tmp_path_factory, key, value):
+    if value == 20000.0 and key != "rate":
+        return  # only the rate has an upper bound
+    path = tmp_path_factory.mktemp("s") / "sensors.toml"
+    shown = (
+        {True: "true", False: "false"}.get(value, repr(value)) if not isinstance(value, str) else f'"{value}"'
+    )
+    path.write_text(f"[yaw_rate]\n{key} = {shown}\n")
+    with pytest.raises(SensorError) as info:
+        load_sensor_config(path)
+    _one_line(info.value, f"{path}: [yaw_rate] {key} must be ", "got ")

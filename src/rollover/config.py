@@ -163,7 +163,12 @@ def config_error(
     if kind in ("value_error", "assertion_error"):
         reason = str(first.get("ctx", {}).get("error", first["msg"]))
         return error(f"{head}{where} {reason}" if where else f"{head}{reason}")
-    allowed = _allowed(info) if info is not None else first["msg"].removeprefix("Input should be ")
+    if info is not None:
+        allowed = _allowed(info)
+    elif kind in ("model_type", "dict_type"):
+        allowed = "a table"
+    else:
+        allowed = first["msg"].removeprefix("Input should be ")
     return error(f"{head}{where} must be {allowed}, got {_shown(value)}")
 
 

@@ -26,12 +26,15 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from pydantic import Field
 
+from .config import ConfigModel, validate, validate_record
 from .errors import RolloverError
 from .units import DEG, GRAVITY
 
@@ -80,18 +83,34 @@ class SensorSpec:
     dropout_length: float = 0.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            if f.name == "truth":
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-                raise SensorError(f"sensor {self.truth}: {f.name} must be a number, got {value!r}")
-            if value < 0:
-                raise SensorError(f"sensor {self.truth}: {f.name} must be >= 0, got {value!r}")
-        if not 0 < self.rate <= 10000:
-            raise SensorError(f"sensor {self.truth}: rate must be in (0, 10000] Hz, got {self.rate!r}")
-        if self.saturation == 0:
-            raise SensorError(f"sensor {self.truth}: saturation must be > 0")
+        validate_record(_SensorSchema, self, f"sensor {self.truth}", SensorError)
+
+
+def _amount(default: float = 0.0) -> Any:
+    """A non-negative amount (infinity allowed: a sensor that saturates nowhere)."""
+    return Field(default, ge=0.0, allow_inf_nan=True)
+
+
+class _SensorSchema(ConfigModel):
+    """The schema of :class:`SensorSpec`."""
+
+    truth: str
+    rate: float = Field(100.0, gt=0.0, le=10000.0, json_schema_extra={"allowed": "in (0, 10000] Hz"})
+    noise: float = _amount()
+    bias: float = _amount()
+    bias_walk: float = _amount()
+    lag: float = _amount()
+    quantization: float = _amount()
+    saturation: float = Field(math.inf, gt=0.0, allow_inf_nan=True)
+    dropout_rate: float = _amount()
+    dropout_length: float = _amount()
+
+
+class _SensorTable(_SensorSchema):
+    """The schema of one sensor's table in a sensor config file (absent keys keep the defaults)."""
+
+    truth: str | None = None  # type: ignore[assignment]
+    enabled: bool = True
 
 
 DEFAULT_SENSORS: dict[str, SensorSpec] = {
@@ -165,17 +184,7 @@ class ImuMounting:
     accel_scale: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("roll", "pitch", "accel_scale"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise SensorError(f"IMU mounting: {name} must be a finite number, got {value!r}")
-        if abs(self.roll) > 0.35 or abs(self.pitch) > 0.35:
-            raise SensorError(
-                f"IMU mounting: misalignment beyond 20 deg (roll {math.degrees(self.roll):g} deg, "
-                f"pitch {math.degrees(self.pitch):g} deg) is a mounting, not an error"
-            )
-        if not 0.5 <= self.accel_scale <= 1.5:
-            raise SensorError(f"IMU mounting: accel_scale must be in [0.5, 1.5], got {self.accel_scale!r}")
+        validate_record(_MountingSchema, self, "IMU mounting", SensorError)
 
     def rotation(self) -> np.ndarray:
         """The body-to-sensor rotation matrix: ``v_s = R v_b``.
@@ -292,6 +301,23 @@ def _sample(spec: SensorSpec, t_truth, truth, t_log, rng) -> np.ndarray:
     return x[idx]
 
 
+# a misalignment beyond 20 deg is a mounting, not an error
+_MISALIGNMENT = Field(
+    0.0,
+    ge=-0.35,
+    le=0.35,
+    json_schema_extra={"allowed": "within +-0.35 rad (20 deg; more is a mounting, not an error)"},
+)
+
+
+class _MountingSchema(ConfigModel):
+    """The schema of :class:`ImuMounting`."""
+
+    roll: float = _MISALIGNMENT
+    pitch: float = _MISALIGNMENT
+    accel_scale: float = Field(1.0, ge=0.5, le=1.5)
+
+
 def load_sensor_config(path: str | Path) -> dict[str, SensorSpec]:
     """Sensor specs from a TOML file: one table a sensor, keys as :class:`SensorSpec`.
 
@@ -312,21 +338,18 @@ def load_sensor_config(path: str | Path) -> dict[str, SensorSpec]:
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise SensorError(f"{path}: cannot read sensor config: {exc}") from exc
     sensors = dict(DEFAULT_SENSORS)
-    known = {f.name for f in fields(SensorSpec)}
-    for name, table in data.get("sensors", data).items():
-        if not isinstance(table, dict):
-            raise SensorError(f"{path}: [{name}] must be a table")
-        table = dict(table)
-        if table.pop("enabled", True) is False:
+    tables = data.get("sensors", data)
+    prefix = "sensors." if "sensors" in data else ""
+    for name, table in tables.items():
+        spec = validate(_SensorTable, table, str(path), SensorError, table=f"{prefix}{name}")
+        given = {key: getattr(spec, key) for key in spec.model_fields_set - {"enabled"}}
+        if not spec.enabled:
             sensors.pop(name, None)
             continue
-        unknown = set(table) - known
-        if unknown:
-            raise SensorError(f"{path}: unknown key(s) in [{name}]: {', '.join(sorted(unknown))}")
         base = sensors.get(name)
-        if base is None and "truth" not in table:
-            raise SensorError(f"{path}: new sensor [{name}] needs a 'truth' column")
-        sensors[name] = replace(base, **table) if base else SensorSpec(**table)
+        if base is None and "truth" not in given:
+            raise SensorError(f"{path}: new sensor [{prefix}{name}] needs a 'truth' column")
+        sensors[name] = replace(base, **given) if base else SensorSpec(**given)
     return sensors
 
 
