@@ -159,7 +159,7 @@ def test_kind_of_picks_the_reader_by_file_type(files, tmp_path):
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ('[signals.meas_ay]\nchannel = "A"\nunit = "furlong"', "unknown unit"),
+        ('[signals.meas_ay]\nchannel = "A"\nunit = "furlong"', "unit must be one of the units"),
         ('[signals.meas_zz]\nchannel = "A"', "unknown column"),
         ('[signals.meas_ay]\nchannel = "A"\nsign = 2', "sign must be"),
         ('[signals.meas_ay]\nchannel = "A"\ncode = "import os"', "unknown key"),

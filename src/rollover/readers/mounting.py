@@ -24,10 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Annotated, Any
 
 import numpy as np
 import pandas as pd
+from pydantic import Field, model_validator
 
+from ..config import ConfigModel, validate
 from ..logs import LogError
 from ..units import GRAVITY
 
@@ -84,6 +87,40 @@ def angles(rot: np.ndarray) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
+def _vector(limit: float, default: list[float] | None) -> Any:
+    """Three finite numbers within +-``limit``."""
+    return Field(
+        default,
+        min_length=3,
+        max_length=3,
+        json_schema_extra={"allowed": f"three finite numbers within +-{limit:g}"},
+    )
+
+
+class MountingTable(ConfigModel):
+    """The schema of a signal map's ``[mounting]`` table (see the module docstring).
+
+    Parameters
+    ----------
+    rotation_deg : list of float, optional
+        Roll, pitch, yaw of the sensor [deg].
+    lever_arm_m : list of float
+        The accelerometer's position from the CG [m].
+    calibrate : bool
+        Find the rotation from the log instead.
+    """
+
+    rotation_deg: list[Annotated[float, Field(ge=-180.0, le=180.0)]] | None = _vector(180.0, None)
+    lever_arm_m: list[Annotated[float, Field(ge=-10.0, le=10.0)]] = _vector(10.0, [0.0, 0.0, 0.0])
+    calibrate: bool = False
+
+    @model_validator(mode="after")
+    def _rotation_or_calibrate(self) -> MountingTable:
+        if self.calibrate == (self.rotation_deg is not None):
+            raise ValueError("takes either rotation_deg or calibrate = true")
+        return self
+
+
 @dataclass
 class Mounting:
     """How the IMU sits: the rotation into the body frame and the accelerometer's lever arm.
@@ -121,26 +158,30 @@ class Mounting:
         -------
         Mounting
         """
-        unknown = sorted(set(data) - {"rotation_deg", "lever_arm_m", "calibrate"})
-        if unknown:
-            raise LogError(
-                f"{source}: [mounting]: unknown key(s) {', '.join(unknown)}; "
-                "known: calibrate, lever_arm_m, rotation_deg"
-            )
-        calibrate = data.get("calibrate", False)
-        if not isinstance(calibrate, bool):
-            raise LogError(f"{source}: [mounting] calibrate must be true or false")
-        if calibrate == ("rotation_deg" in data):
-            raise LogError(f"{source}: [mounting] takes either rotation_deg or calibrate = true")
-        lever = _vector(data.get("lever_arm_m", [0.0, 0.0, 0.0]), "lever_arm_m", source, 10.0)
+        return cls.from_table(validate(MountingTable, data, source, LogError, table="mounting"))
+
+    @classmethod
+    def from_table(cls, table: MountingTable) -> Mounting:
+        """A mounting from its validated table.
+
+        Parameters
+        ----------
+        table : MountingTable
+            The table.
+
+        Returns
+        -------
+        Mounting
+        """
+        lever = np.array(table.lever_arm_m, dtype=float)
         rot = None
-        report: dict = {"source": "calibrated from the log" if calibrate else "signal map"}
-        if not calibrate:
-            r, p, y = np.radians(_vector(data["rotation_deg"], "rotation_deg", source, 180.0))
+        report: dict = {"source": "calibrated from the log" if table.calibrate else "signal map"}
+        if not table.calibrate:
+            r, p, y = np.radians(np.array(table.rotation_deg, dtype=float))
             rot = rotation(r, p, y)
             report.update(roll_deg=math.degrees(r), pitch_deg=math.degrees(p), yaw_deg=math.degrees(y))
         report["lever_arm_m"] = [float(v) for v in lever]
-        return cls(rot=rot, lever_arm=lever, calibrate=calibrate, report=report)
+        return cls(rot=rot, lever_arm=lever, calibrate=table.calibrate, report=report)
 
     def find(self, head: pd.DataFrame) -> None:
         """Calibrate the rotation from the log's beginning (``imu_*`` columns, SI, on the clock).
@@ -239,13 +280,3 @@ def _first_run(mask: np.ndarray, n: int) -> int | None:
         if run >= n:
             return i - n + 1
     return None
-
-
-def _vector(value, name: str, source: str, limit: float) -> np.ndarray:
-    ok = isinstance(value, list) and len(value) == 3
-    ok = ok and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value
-    )
-    if not ok or any(abs(v) > limit for v in value):
-        raise LogError(f"{source}: [mounting] {name} must be three finite numbers within +-{limit:g}")
-    return np.array(value, dtype=float)

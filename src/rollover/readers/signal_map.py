@@ -29,21 +29,86 @@ A TOML file (parsed with :mod:`tomllib` only: nothing in it is ever executed)::
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Any, Literal
 
+from pydantic import Field, StringConstraints, field_validator
+
+from ..config import ConfigModel, validate
 from ..logs import COLUMNS, UNITS, LogError
 from ..plausibility import unit_kind_problem
-from .mounting import IMU_COLUMNS, IMU_YZ_RAW, Mounting
+from .mounting import IMU_COLUMNS, IMU_YZ_RAW, Mounting, MountingTable
 
 ALIGN_METHODS = ("interpolate", "hold")
 FRAMES = ("flu", "frd")
 # columns measured along the IMU's y or z axis: their sign flips between FRD and FLU
 IMU_YZ = ("meas_ay", "meas_yaw_rate")
-_SIGNAL_KEYS = {"channel", "unit", "sign", "rate_hz", "align", "topic", "max_gap_s"}
-_TOP_KEYS = {"frame", "clock", "signals", "mounting", "vehicle"}
+
+# a non-empty string, stripped
+_Name = Annotated[str, StringConstraints(strip_whitespace=True, min_length=1)]
+_Align = Annotated[
+    Literal["interpolate", "hold"], Field(json_schema_extra={"allowed": "interpolate or hold"})
+]
+
+
+def _positive() -> Any:
+    return Field(None, gt=0.0, json_schema_extra={"allowed": "a positive number"})
+
+
+class _SignalTable(ConfigModel):
+    """The schema of a ``[signals.<column>]`` table."""
+
+    channel: _Name = Field(json_schema_extra={"allowed": "a non-empty string"})
+    unit: str = Field("si", json_schema_extra={"allowed": f"one of the units {', '.join(sorted(UNITS))}"})
+    sign: int = Field(1, json_schema_extra={"allowed": "1 or -1"})
+    rate_hz: float | None = _positive()
+    align: _Align | None = None  # None: the clock's
+    topic: str | None = Field(None, min_length=1, json_schema_extra={"allowed": "a non-empty string"})
+    max_gap_s: float | None = _positive()
+
+    @field_validator("unit")
+    @classmethod
+    def _known_unit(cls, unit: str) -> str:
+        if unit.strip().lower() not in UNITS:
+            raise ValueError(f"must be one of the units {', '.join(sorted(UNITS))}, got {unit!r}")
+        return unit
+
+    @field_validator("sign")
+    @classmethod
+    def _unit_sign(cls, sign: int) -> int:
+        if sign not in (1, -1):
+            raise ValueError(f"must be 1 or -1, got {sign!r}")
+        return sign
+
+
+class _FrameTable(ConfigModel):
+    """The schema of the ``[frame]`` table."""
+
+    imu: Literal["flu", "frd"] = "flu"
+
+    @field_validator("imu", mode="before")
+    @classmethod
+    def _lower(cls, imu: Any) -> Any:
+        return imu.lower() if isinstance(imu, str) else imu
+
+
+class _ClockTable(ConfigModel):
+    """The schema of the ``[clock]`` table."""
+
+    rate_hz: float | None = _positive()
+    align: _Align = "interpolate"
+
+
+class _SignalMapFile(ConfigModel):
+    """The schema of a signal map file (see the module docstring)."""
+
+    vehicle: _Name | None = Field(None, json_schema_extra={"allowed": "a preset name or a vehicle TOML file"})
+    frame: _FrameTable = _FrameTable()
+    clock: _ClockTable = _ClockTable()
+    signals: dict[str, _SignalTable] = {}
+    mounting: MountingTable | None = None
 
 
 @dataclass(frozen=True)
@@ -138,63 +203,35 @@ class SignalMap:
         """
         if not isinstance(data, dict):
             raise LogError(f"{source}: a signal map is a TOML table")
-        unknown = sorted(set(data) - _TOP_KEYS)
-        if unknown:
-            raise LogError(
-                f"{source}: unknown table(s) {', '.join(unknown)}; "
-                "known: vehicle, frame, clock, signals, mounting"
-            )
-        frame = _table(data, "frame", source)
-        clock = _table(data, "clock", source)
-        _only(frame, {"imu"}, "[frame]", source)
-        _only(clock, {"rate_hz", "align"}, "[clock]", source)
-        imu = str(frame.get("imu", "flu")).lower()
-        if imu not in FRAMES:
-            raise LogError(f"{source}: [frame] imu must be one of {', '.join(FRAMES)}, not {imu!r}")
-        default_align = _align(clock.get("align", "interpolate"), "[clock]", source)
-        rate = _positive(clock.get("rate_hz"), "[clock] rate_hz", source)
+        doc = validate(_SignalMapFile, data, source, LogError)
+        imu = doc.frame.imu
         signals = {}
-        for column, spec in _table(data, "signals", source).items():
+        for column, spec in doc.signals.items():
             where = f"[signals.{column}]"
             if (column not in COLUMNS and column not in IMU_COLUMNS) or column == "t":
                 raise LogError(
                     f"{source}: {where}: unknown column {column!r}; "
                     f"ours: {', '.join(COLUMNS[1:] + IMU_COLUMNS)}"
                 )
-            if not isinstance(spec, dict):
-                raise LogError(f"{source}: {where} must be a table with a channel")
-            _only(spec, _SIGNAL_KEYS, where, source)
-            channel = spec.get("channel")
-            if not isinstance(channel, str) or not channel.strip():
-                raise LogError(f"{source}: {where}: channel must be a non-empty string")
-            unit = spec.get("unit", "si")
-            if not isinstance(unit, str) or unit.strip().lower() not in UNITS:
-                raise LogError(f"{source}: {where}: unknown unit {unit!r}; known: {', '.join(sorted(UNITS))}")
-            wrong = unit_kind_problem(column, unit)
+            wrong = unit_kind_problem(column, spec.unit)
             if wrong:
-                raise LogError(f"{source}: {where}: unit {unit!r}: {wrong}")
-            sign = spec.get("sign", 1)
-            if isinstance(sign, bool) or sign not in (1, -1):
-                raise LogError(f"{source}: {where}: sign must be 1 or -1, not {sign!r}")
-            topic = spec.get("topic")
-            if topic is not None and (not isinstance(topic, str) or not topic):
-                raise LogError(f"{source}: {where}: topic must be a non-empty string")
+                raise LogError(f"{source}: {where}: unit {spec.unit!r}: {wrong}")
             frame_sign = -1.0 if imu == "frd" and (column in IMU_YZ or column in IMU_YZ_RAW) else 1.0
             signals[column] = Signal(
                 column=column,
-                channel=channel.strip(),
-                unit=unit,
-                sign=float(sign) * frame_sign,
-                rate_hz=_positive(spec.get("rate_hz"), f"{where} rate_hz", source),
-                align=_align(spec.get("align", default_align), where, source),
-                topic=topic,
-                max_gap_s=_positive(spec.get("max_gap_s"), f"{where} max_gap_s", source),
+                channel=spec.channel,
+                unit=spec.unit,
+                sign=float(spec.sign) * frame_sign,
+                rate_hz=None if spec.rate_hz is None else float(spec.rate_hz),
+                align=spec.align or doc.clock.align,
+                topic=spec.topic,
+                max_gap_s=None if spec.max_gap_s is None else float(spec.max_gap_s),
             )
         if not signals:
             raise LogError(f"{source}: no [signals.<column>] tables: the map feeds no column")
         raw = [c for c in IMU_COLUMNS if c in signals]
         mounting = None
-        if raw or "mounting" in data:
+        if raw or doc.mounting is not None:
             if len(raw) != len(IMU_COLUMNS):
                 missing = [c for c in IMU_COLUMNS if c not in signals]
                 raise LogError(
@@ -204,19 +241,14 @@ class SignalMap:
             clash = [c for c in ("meas_ay", "meas_roll_rate", "meas_yaw_rate") if c in signals]
             if clash:
                 raise LogError(f"{source}: {', '.join(clash)} come from the raw IMU here; map them only once")
-            mounting = Mounting.from_dict(
-                _table(data, "mounting", source) or {"rotation_deg": [0, 0, 0]}, source
-            )
-        vehicle = data.get("vehicle")
-        if vehicle is not None and (not isinstance(vehicle, str) or not vehicle.strip()):
-            raise LogError(f"{source}: vehicle must be a preset name or a vehicle TOML file, not {vehicle!r}")
+            mounting = Mounting.from_table(doc.mounting or MountingTable(rotation_deg=[0.0, 0.0, 0.0]))
         return cls(
             signals=signals,
             imu_frame=imu,
-            rate_hz=rate,
+            rate_hz=None if doc.clock.rate_hz is None else float(doc.clock.rate_hz),
             source=source,
             mounting=mounting,
-            vehicle=vehicle.strip() if vehicle else None,
+            vehicle=doc.vehicle,
         )
 
 
@@ -248,37 +280,3 @@ def load_signal_map(path: str | Path) -> SignalMap:
     except OSError as exc:
         raise LogError(f"{path}: cannot read the signal map: {exc}") from exc
     return SignalMap.from_dict(data, source=str(path))
-
-
-def _table(data: dict, key: str, source: str) -> dict:
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise LogError(f"{source}: [{key}] must be a table")
-    return value
-
-
-def _only(table: dict, allowed: set, where: str, source: str) -> None:
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise LogError(
-            f"{source}: {where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(allowed))}"
-        )
-
-
-def _align(value, where: str, source: str) -> str:
-    if value not in ALIGN_METHODS:
-        raise LogError(f"{source}: {where}: align must be interpolate or hold, not {value!r}")
-    return value
-
-
-def _positive(value, where: str, source: str) -> float | None:
-    if value is None:
-        return None
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        or not math.isfinite(value)
-        or value <= 0
-    ):
-        raise LogError(f"{source}: {where} must be a positive number, not {value!r}")
-    return float(value)
