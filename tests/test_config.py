@@ -13,11 +13,26 @@ from hypothesis import strategies as st
 
 from rollover.config import ConfigModel
 from rollover.errors import RolloverError
+from rollover.logs import LogError
 from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+from rollover.readers.mounting import MountingTable
+from rollover.readers.signal_map import _ClockTable, _FrameTable, _SignalMapFile, load_signal_map
 from rollover.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
+from rollover.sweep import SweepError, _Distribution, _DistributionsFile, read_distributions
 
-# every schema a loader validates through (each takes {} : all its fields have defaults)
-MODELS = [_MismatchRanges, _MismatchTable, _MountingSchema, _SensorTable]
+# every schema a loader validates through, with a valid table for each
+MODELS = {
+    _MismatchRanges: {},
+    _MismatchTable: {},
+    _MountingSchema: {},
+    _SensorTable: {},
+    MountingTable: {"calibrate": True},
+    _FrameTable: {},
+    _ClockTable: {},
+    _SignalMapFile: {},
+    _Distribution: {"distribution": "fixed", "value": 1.0},
+    _DistributionsFile: {"speed": {"distribution": "fixed", "value": 50.0}},
+}
 
 # a key no schema knows: lower-case words that are no field name
 unknown_keys = st.from_regex(r"\Azz_[a-z]{1,8}\Z", fullmatch=True)
@@ -36,8 +51,8 @@ def test_every_schema_is_frozen_and_forbids_extra_keys(model):
     assert issubclass(model, ConfigModel)
     assert model.model_config["frozen"] is True and model.model_config["extra"] == "forbid"
     with pytest.raises(pydantic.ValidationError, match="Extra inputs"):
-        model.model_validate({"zz_unknown": 1})
-    instance = model.model_validate({})
+        model.model_validate({**MODELS[model], "zz_unknown": 1})
+    instance = model.model_validate(MODELS[model])
     name = next(iter(model.model_fields))
     with pytest.raises(pydantic.ValidationError, match="frozen"):
         setattr(instance, name, getattr(instance, name))
@@ -96,3 +111,86 @@ def test_a_bad_sensor_value_is_one_line(tmp_path_factory, key, value):
     with pytest.raises(SensorError) as info:
         load_sensor_config(path)
     _one_line(info.value, f"{path}: [yaw_rate] {key} must be ", "got ")
+
+
+# --- signal map -------------------------------------------------------------------------------
+
+_MAP = '[signals.meas_ay]\nchannel = "A"\n'
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys, st.sampled_from(["", "signals.meas_ay", "clock", "frame", "mounting"]))
+def test_an_unknown_signal_map_key_is_one_line(tmp_path_factory, key, table):
+    path = tmp_path_factory.mktemp("m") / "map.toml"
+    if table == "signals.meas_ay":
+        path.write_text(f"{_MAP}{key} = 1\n")
+    elif table:
+        path.write_text(f"{_MAP}[{table}]\n{key} = 1\n")
+    else:
+        path.write_text(f"{key} = 1\n{_MAP}")
+    with pytest.raises(LogError) as info:
+        load_signal_map(path)
+    where = f"[{table}]: " if table else ""
+    _one_line(info.value, f"{path}: {where}unknown key(s) {key}; known: ")
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.sampled_from(
+        [
+            ("[clock]", "rate_hz", "[clock] rate_hz must be a positive number"),
+            ("[clock]", "align", "[clock] align must be interpolate or hold"),
+            ("[frame]", "imu", "[frame] imu must be one of"),
+            ("[signals.meas_ay]", "sign", "[signals.meas_ay] sign must be 1 or -1"),
+            ("[signals.meas_ay]", "max_gap_s", "[signals.meas_ay] max_gap_s must be a positive number"),
+            ("[mounting]", "lever_arm_m", "[mounting] lever_arm_m must be three finite numbers within +-10"),
+        ]
+    ),
+    st.one_of(st.integers(-1000, -2), st.just('"x"'), st.just("true"), st.just("[1e3, 0, 0]")),
+)
+def test_a_bad_signal_map_value_is_one_line(tmp_path_factory, case, value):
+    table, key, words = case
+    path = tmp_path_factory.mktemp("m") / "map.toml"
+    head = "" if table == "[signals.meas_ay]" else f"{table}\n{key} = {value}\n"
+    body = f"{_MAP}{key} = {value}\n" if table == "[signals.meas_ay]" else _MAP
+    path.write_text(head + body)
+    with pytest.raises(LogError) as info:
+        load_signal_map(path)
+    _one_line(info.value, f"{path}: {words}", ", got ")
+
+
+# --- sweep distributions ----------------------------------------------------------------------
+
+_SPEED = '[speed]\ndistribution = "fixed"\nvalue = 50\n'
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys, st.booleans())
+def test_an_unknown_distributions_key_is_one_line(tmp_path_factory, key, in_table):
+    path = tmp_path_factory.mktemp("d") / "mc.toml"
+    path.write_text(f"{_SPEED}{key} = 1\n" if in_table else f"{key} = 1\n{_SPEED}")
+    with pytest.raises(SweepError) as info:
+        read_distributions(path)
+    where = "[speed]: " if in_table else ""
+    _one_line(info.value, f"{path}: {where}unknown key(s) {key}; known: ")
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.sampled_from(["seed", "value", "distribution"]),
+    st.one_of(st.integers(-1000, -1), st.just('"gamma"'), st.just("nan"), st.just("true")),
+)
+def test_a_bad_distributions_value_is_one_line(tmp_path_factory, key, value):
+    if key == "value" and isinstance(value, int):
+        return  # any finite number is a fixed value
+    path = tmp_path_factory.mktemp("d") / "mc.toml"
+    if key == "seed":
+        path.write_text(f"seed = {value}\n{_SPEED}")
+        words = "seed must be a non-negative integer"
+    else:
+        lines = {"distribution": '"fixed"', "value": "50", key: str(value)}
+        path.write_text("[speed]\n" + "".join(f"{k} = {v}\n" for k, v in lines.items()))
+        words = f"[speed] {key} must be "
+    with pytest.raises(SweepError) as info:
+        read_distributions(path)
+    _one_line(info.value, f"{path}: {words}", ", got ")

@@ -131,7 +131,8 @@ def config_error(
         An instance of ``error`` (not raised).
     """
     errors = exc.errors(include_url=False)
-    first = errors[0]
+    # an unknown key first: a misspelt table also leaves a required one missing
+    first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     loc = tuple(first["loc"])
     # a list index names no field: the list itself is the field
     while loc and isinstance(loc[-1], int):

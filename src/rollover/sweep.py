@@ -21,10 +21,13 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import Field, model_validator
 
+from .config import ConfigModel, validate
 from .engine import Task, run_many
 from .errors import RolloverError
 from .procedures import MANEUVERS, build, reference_steer_angle
@@ -198,27 +201,54 @@ def read_distributions(path: str | Path) -> dict[str, dict]:
         data = tomllib.loads(Path(path).read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise SweepError(f"{path}: {exc}") from None
-    out: dict[str, dict] = {"seed": data.pop("seed", 0)}
-    if not isinstance(out["seed"], int) or out["seed"] < 0:
-        raise SweepError(f"{path}: seed must be a non-negative integer")
-    need = {
-        "uniform": ("low", "high"),
-        "normal": ("mean", "sd"),
-        "triangular": ("low", "mode", "high"),
-        "fixed": ("value",),
-    }
-    for axis, table in data.items():
-        if axis not in AXES:
-            raise SweepError(f"{path}: unknown axis [{axis}]; known: {', '.join(AXES)}")
-        if not isinstance(table, dict) or table.get("distribution") not in DISTRIBUTIONS:
-            raise SweepError(f"{path}: [{axis}] needs distribution = one of {', '.join(DISTRIBUTIONS)}")
-        for key in need[table["distribution"]]:
-            if not isinstance(table.get(key), (int, float)) or not math.isfinite(table[key]):
-                raise SweepError(f"{path}: [{axis}] {table['distribution']} needs a number {key}")
-        out[axis] = table
-    if "speed" not in out:
-        raise SweepError(f"{path}: a Monte Carlo sweep needs a [speed] distribution")
+    doc = validate(_DistributionsFile, data, str(path), SweepError)
+    out: dict[str, dict] = {"seed": doc.seed}
+    for axis in AXES:
+        table = getattr(doc, axis)
+        if table is not None:
+            out[axis] = table.model_dump(exclude_none=True)
     return out
+
+
+# the parameters each distribution takes
+_NEEDS = {
+    "uniform": ("low", "high"),
+    "normal": ("mean", "sd"),
+    "triangular": ("low", "mode", "high"),
+    "fixed": ("value",),
+}
+
+
+class _Distribution(ConfigModel):
+    """The schema of one axis's table in a distributions file."""
+
+    distribution: Literal[DISTRIBUTIONS] = Field(  # type: ignore[valid-type]
+        json_schema_extra={"allowed": f"one of {', '.join(DISTRIBUTIONS)}"}
+    )
+    low: float | None = None
+    high: float | None = None
+    mean: float | None = None
+    sd: float | None = None
+    mode: float | None = None
+    value: float | None = None
+
+    @model_validator(mode="after")
+    def _parameters(self) -> _Distribution:
+        for key in _NEEDS[self.distribution]:
+            if getattr(self, key) is None:
+                raise ValueError(f"{self.distribution} needs a number {key}")
+        return self
+
+
+class _DistributionsFile(ConfigModel):
+    """The schema of a Monte Carlo distributions file (:func:`read_distributions`)."""
+
+    seed: int = Field(0, ge=0, json_schema_extra={"allowed": "a non-negative integer"})
+    speed: _Distribution = Field(json_schema_extra={"allowed": "a distribution table"})
+    amplitude: _Distribution | None = None
+    cg_height: _Distribution | None = None
+    friction: _Distribution | None = None
+    bank: _Distribution | None = None
 
 
 def _draw(table: dict, rng: np.random.Generator, lo: float, hi: float) -> float:
