@@ -27,6 +27,8 @@ _PACKAGE = Path(__file__).resolve().parent
 def compiled_sources_fingerprint(root: Path = _PACKAGE) -> str:
     """SHA-1 over the modules below ``root`` that compile code with this decorator.
 
+    ``slots.py`` is included: the kernels fold the slot numbers it computes in as constants.
+
     Parameters
     ----------
     root : pathlib.Path
@@ -39,7 +41,7 @@ def compiled_sources_fingerprint(root: Path = _PACKAGE) -> str:
     digest = hashlib.sha1()
     for path in sorted(root.rglob("*.py")):
         text = path.read_bytes()
-        if path.name == "_jit.py" or b"_jit import" in text:
+        if path.name in ("_jit.py", "slots.py") or b"_jit import" in text:
             digest.update(path.relative_to(root).as_posix().encode())
             digest.update(text)
     return digest.hexdigest()

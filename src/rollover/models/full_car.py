@@ -25,6 +25,7 @@ from .._interp import table_at
 from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_profile_at
+from ..slots import WHEELS, SlotLayout
 from ..suspension import spring_force
 from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
 
@@ -59,64 +60,66 @@ SPRING = 17  # 4 slots, spring compressions H_1..H_4
 N_STATES = 21
 
 # -- auxiliary outputs written by the right-hand side ---------------------------------------
-AUX_FZ = 0  # 4: tire normal loads [N]
-AUX_FX = 4  # 4: tire forces along the vehicle heading [N]
-AUX_FY = 8  # 4: tire forces across the vehicle heading [N]
-AUX_SLIP_RATIO = 12  # 4
-AUX_SLIP_ANGLE = 16  # 4 [rad]
-AUX_STEER = 20  # mean front road-wheel angle [rad]
-AUX_STEER_FL = 21
-AUX_STEER_FR = 22
-AUX_AX = 23  # CG acceleration along the heading, in the road plane [m/s^2]
-AUX_AY = 24  # CG acceleration across the heading, in the road plane [m/s^2]
-AUX_AX_BODY = 25  # accelerometer on the body (specific force, gravity included) [m/s^2]
-AUX_AY_BODY = 26
-AUX_AZ_BODY = 27
-AUX_LTR = 28  # load-transfer ratio (right - left) / total
-AUX_BANK = 29
-AUX_GRADE = 30
-AUX_CURVATURE = 31
-AUX_VX = 32  # CG velocity along the heading [m/s]
-AUX_VY = 33  # CG velocity across the heading [m/s]
-AUX_HANDWHEEL = 34
-AUX_DRIVE = 35  # total drive torque [N m]
-AUX_BRAKE = 36  # total brake torque [N m]
-AUX_SUSP_DEFL = 37  # 4: spring compression beyond static [m]
-AUX_TIRE_DEFL = 41  # 4: tire deflection [m], negative when lifted
-AUX_ROLL_RATE_BODY = 45  # body-frame angular rates (gyros) [rad/s]
-AUX_PITCH_RATE_BODY = 46
-AUX_YAW_RATE_BODY = 47
-N_AUX = 48
-
-AUX_NAMES = {
-    **{f"fz_{w}": AUX_FZ + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    **{f"fx_{w}": AUX_FX + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    **{f"fy_{w}": AUX_FY + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    **{f"slip_ratio_{w}": AUX_SLIP_RATIO + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    **{f"slip_angle_{w}": AUX_SLIP_ANGLE + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    "steer": AUX_STEER,
-    "steer_fl": AUX_STEER_FL,
-    "steer_fr": AUX_STEER_FR,
-    "ax": AUX_AX,
-    "ay": AUX_AY,
-    "ax_body": AUX_AX_BODY,
-    "ay_body": AUX_AY_BODY,
-    "az_body": AUX_AZ_BODY,
-    "ltr": AUX_LTR,
-    "bank": AUX_BANK,
-    "grade": AUX_GRADE,
-    "curvature": AUX_CURVATURE,
-    "vx": AUX_VX,
-    "vy": AUX_VY,
-    "handwheel": AUX_HANDWHEEL,
-    "drive_torque": AUX_DRIVE,
-    "brake_torque": AUX_BRAKE,
-    **{f"susp_defl_{w}": AUX_SUSP_DEFL + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    **{f"tire_defl_{w}": AUX_TIRE_DEFL + i for i, w in enumerate(("fl", "fr", "rr", "rl"))},
-    "roll_rate_body": AUX_ROLL_RATE_BODY,
-    "pitch_rate_body": AUX_PITCH_RATE_BODY,
-    "yaw_rate_body": AUX_YAW_RATE_BODY,
-}
+# declared once, in slot order; the AUX_* constants below are bound to it (plain ints, which
+# numba folds), AUX_NAMES is one name a slot
+AUX_LAYOUT = SlotLayout(
+    ("fz", WHEELS),  # tire normal loads [N]
+    ("fx", WHEELS),  # tire forces along the vehicle heading [N]
+    ("fy", WHEELS),  # tire forces across the vehicle heading [N]
+    ("slip_ratio", WHEELS),
+    ("slip_angle", WHEELS),  # [rad]
+    "steer",  # mean front road-wheel angle [rad]
+    "steer_fl",
+    "steer_fr",
+    "ax",  # CG acceleration along the heading, in the road plane [m/s^2]
+    "ay",  # CG acceleration across the heading, in the road plane [m/s^2]
+    "ax_body",  # accelerometer on the body (specific force, gravity included) [m/s^2]
+    "ay_body",
+    "az_body",
+    "ltr",  # load-transfer ratio (right - left) / total
+    "bank",
+    "grade",
+    "curvature",
+    "vx",  # CG velocity along the heading [m/s]
+    "vy",  # CG velocity across the heading [m/s]
+    "handwheel",
+    "drive_torque",  # total drive torque [N m]
+    "brake_torque",  # total brake torque [N m]
+    ("susp_defl", WHEELS),  # spring compression beyond static [m]
+    ("tire_defl", WHEELS),  # tire deflection [m], negative when lifted
+    "roll_rate_body",  # body-frame angular rates (gyros) [rad/s]
+    "pitch_rate_body",
+    "yaw_rate_body",
+)
+AUX_FZ = AUX_LAYOUT.offset("fz")
+AUX_FX = AUX_LAYOUT.offset("fx")
+AUX_FY = AUX_LAYOUT.offset("fy")
+AUX_SLIP_RATIO = AUX_LAYOUT.offset("slip_ratio")
+AUX_SLIP_ANGLE = AUX_LAYOUT.offset("slip_angle")
+AUX_STEER = AUX_LAYOUT.offset("steer")
+AUX_STEER_FL = AUX_LAYOUT.offset("steer_fl")
+AUX_STEER_FR = AUX_LAYOUT.offset("steer_fr")
+AUX_AX = AUX_LAYOUT.offset("ax")
+AUX_AY = AUX_LAYOUT.offset("ay")
+AUX_AX_BODY = AUX_LAYOUT.offset("ax_body")
+AUX_AY_BODY = AUX_LAYOUT.offset("ay_body")
+AUX_AZ_BODY = AUX_LAYOUT.offset("az_body")
+AUX_LTR = AUX_LAYOUT.offset("ltr")
+AUX_BANK = AUX_LAYOUT.offset("bank")
+AUX_GRADE = AUX_LAYOUT.offset("grade")
+AUX_CURVATURE = AUX_LAYOUT.offset("curvature")
+AUX_VX = AUX_LAYOUT.offset("vx")
+AUX_VY = AUX_LAYOUT.offset("vy")
+AUX_HANDWHEEL = AUX_LAYOUT.offset("handwheel")
+AUX_DRIVE = AUX_LAYOUT.offset("drive_torque")
+AUX_BRAKE = AUX_LAYOUT.offset("brake_torque")
+AUX_SUSP_DEFL = AUX_LAYOUT.offset("susp_defl")
+AUX_TIRE_DEFL = AUX_LAYOUT.offset("tire_defl")
+AUX_ROLL_RATE_BODY = AUX_LAYOUT.offset("roll_rate_body")
+AUX_PITCH_RATE_BODY = AUX_LAYOUT.offset("pitch_rate_body")
+AUX_YAW_RATE_BODY = AUX_LAYOUT.offset("yaw_rate_body")
+N_AUX = len(AUX_LAYOUT)
+AUX_NAMES = AUX_LAYOUT.slots
 
 # the yaw-roll-pitch split of the switching scheme (thesis 6.2): planar rows first, body rows second
 PLANAR_GROUP = np.zeros(N_STATES)

@@ -31,6 +31,7 @@ from .._interp import table_at
 from .._jit import jit
 from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
 from ..road import gravity_in_road_frame, road_at, road_profile_at
+from ..slots import SlotLayout
 from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
 from .full_car import BRAKE_SPEED_SCALE, planar_translation
 
@@ -65,46 +66,58 @@ YAW_GROUP = np.array([1.0] * N_YAW + [0.0] * (N_STATES - N_YAW))
 YAW_GROUP.setflags(write=False)
 
 # -- outputs -----------------------------------------------------------------------------------
-AUX_FZ_LEFT, AUX_FZ_RIGHT = 0, 1  # side normal loads [N]
-AUX_FZ_FRONT, AUX_FZ_REAR = 2, 3  # axle loads seen by the yaw model [N]
-AUX_FY_FRONT, AUX_FY_REAR = 4, 5  # imaginary-tire forces across the heading [N]
-AUX_FX_FRONT, AUX_FX_REAR = 6, 7
-AUX_AX, AUX_AY = 8, 9  # road-plane CG acceleration in the heading frame [m/s^2]
-AUX_AY_BODY = 10
-AUX_LTR = 11
-AUX_VX, AUX_VY = 12, 13
-AUX_STEER, AUX_HANDWHEEL = 14, 15
-AUX_BANK, AUX_GRADE, AUX_CURVATURE = 16, 17, 18
-# the more deflected of the side's two tires: <= 0 only when both have lifted
-AUX_TIRE_DEFL_LEFT, AUX_TIRE_DEFL_RIGHT = 19, 20
-AUX_SLIP_ANGLE_FRONT, AUX_SLIP_ANGLE_REAR = 21, 22
-N_AUX = 23
-
-AUX_NAMES = {
-    "fz_left": AUX_FZ_LEFT,
-    "fz_right": AUX_FZ_RIGHT,
-    "fz_front": AUX_FZ_FRONT,
-    "fz_rear": AUX_FZ_REAR,
-    "fy_front": AUX_FY_FRONT,
-    "fy_rear": AUX_FY_REAR,
-    "fx_front": AUX_FX_FRONT,
-    "fx_rear": AUX_FX_REAR,
-    "ax": AUX_AX,
-    "ay": AUX_AY,
-    "ay_body": AUX_AY_BODY,
-    "ltr": AUX_LTR,
-    "vx": AUX_VX,
-    "vy": AUX_VY,
-    "steer": AUX_STEER,
-    "handwheel": AUX_HANDWHEEL,
-    "bank": AUX_BANK,
-    "grade": AUX_GRADE,
-    "curvature": AUX_CURVATURE,
-    "tire_defl_left": AUX_TIRE_DEFL_LEFT,
-    "tire_defl_right": AUX_TIRE_DEFL_RIGHT,
-    "slip_angle_front": AUX_SLIP_ANGLE_FRONT,
-    "slip_angle_rear": AUX_SLIP_ANGLE_REAR,
-}
+# declared once, in slot order; the AUX_* constants are bound to it (plain ints, which numba
+# folds), AUX_NAMES is one name a slot
+AUX_LAYOUT = SlotLayout(
+    "fz_left",  # side normal loads [N]
+    "fz_right",
+    "fz_front",  # axle loads seen by the yaw model [N]
+    "fz_rear",
+    "fy_front",  # imaginary-tire forces across the heading [N]
+    "fy_rear",
+    "fx_front",
+    "fx_rear",
+    "ax",  # road-plane CG acceleration in the heading frame [m/s^2]
+    "ay",
+    "ay_body",
+    "ltr",
+    "vx",
+    "vy",
+    "steer",
+    "handwheel",
+    "bank",
+    "grade",
+    "curvature",
+    "tire_defl_left",  # the more deflected of the side's two tires: <= 0 only when both have lifted
+    "tire_defl_right",
+    "slip_angle_front",
+    "slip_angle_rear",
+)
+AUX_FZ_LEFT = AUX_LAYOUT.offset("fz_left")
+AUX_FZ_RIGHT = AUX_LAYOUT.offset("fz_right")
+AUX_FZ_FRONT = AUX_LAYOUT.offset("fz_front")
+AUX_FZ_REAR = AUX_LAYOUT.offset("fz_rear")
+AUX_FY_FRONT = AUX_LAYOUT.offset("fy_front")
+AUX_FY_REAR = AUX_LAYOUT.offset("fy_rear")
+AUX_FX_FRONT = AUX_LAYOUT.offset("fx_front")
+AUX_FX_REAR = AUX_LAYOUT.offset("fx_rear")
+AUX_AX = AUX_LAYOUT.offset("ax")
+AUX_AY = AUX_LAYOUT.offset("ay")
+AUX_AY_BODY = AUX_LAYOUT.offset("ay_body")
+AUX_LTR = AUX_LAYOUT.offset("ltr")
+AUX_VX = AUX_LAYOUT.offset("vx")
+AUX_VY = AUX_LAYOUT.offset("vy")
+AUX_STEER = AUX_LAYOUT.offset("steer")
+AUX_HANDWHEEL = AUX_LAYOUT.offset("handwheel")
+AUX_BANK = AUX_LAYOUT.offset("bank")
+AUX_GRADE = AUX_LAYOUT.offset("grade")
+AUX_CURVATURE = AUX_LAYOUT.offset("curvature")
+AUX_TIRE_DEFL_LEFT = AUX_LAYOUT.offset("tire_defl_left")
+AUX_TIRE_DEFL_RIGHT = AUX_LAYOUT.offset("tire_defl_right")
+AUX_SLIP_ANGLE_FRONT = AUX_LAYOUT.offset("slip_angle_front")
+AUX_SLIP_ANGLE_REAR = AUX_LAYOUT.offset("slip_angle_rear")
+N_AUX = len(AUX_LAYOUT)
+AUX_NAMES = AUX_LAYOUT.slots
 
 
 @jit(inline="always")
