@@ -11,7 +11,7 @@ from numba import njit
 from rollover import maneuvers as M
 from rollover import simulate
 from rollover.driver import N_SETTINGS, NEVER
-from rollover.integrate import METHODS, forced_oscillator_rhs, run_fixed_step
+from rollover.integrate import METHODS, forced_oscillator_rhs, run_config, run_fixed_step
 from rollover.models import full_car as FC
 from rollover.units import KMH
 
@@ -43,23 +43,16 @@ def test_observed_order_on_forced_oscillator(name):
     def final(dt):
         n = int(round(2.0 / dt))
         settings = np.zeros(N_SETTINGS)
+        config = run_config(dt, n, n_aux=1, roll_slot=0, roll_rate_slot=1, roll_stop=1e9)
         out = run_fixed_step(
             forced_oscillator_rhs,
             np.array([1.0, 0.0]),
             0.0,
-            dt,
-            n,
-            tab.a,
-            tab.b,
-            tab.c,
+            config,
+            tab.arrays,
             (w,),
             np.array([NEVER]),
             settings,
-            1,
-            0,
-            1,
-            1e9,
-            1,
         )
         return out[1][out[3] - 1]
 
@@ -124,21 +117,17 @@ def _run_exp(dt, rows, lam=-2000.0, t_end=2.0):
     from rollover.integrate import run_exponential
 
     n = int(round(t_end / dt))
+    config = run_config(dt, n, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)
+    stiff_rows = np.asarray(rows, dtype=np.int64)
     t, x, _, k, status = run_exponential(
         _stiff_relaxation_rhs,
         np.array([3.0, 1.0, 0.0]),
         0.0,
-        dt,
-        n,
-        np.asarray(rows, dtype=np.int64),
+        config,
+        stiff_rows,
         (lam,),
         np.array([NEVER]),
         np.zeros(N_SETTINGS),
-        1,
-        1,
-        2,
-        1e9,
-        1,
     )
     return t[k - 1], x[k - 1], status
 
@@ -159,23 +148,16 @@ def test_exponential_rk4_without_stiff_rows_is_classical_rk4():
 
     dt = 0.01
     _, x_exp, status = _run_exp(dt, [], lam=-1.0)
+    config = run_config(dt, 200, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)
     t, x, _, k, _ = run_fixed_step(
         _stiff_relaxation_rhs,
         np.array([3.0, 1.0, 0.0]),
         0.0,
-        dt,
-        200,
-        RK4.a,
-        RK4.b,
-        RK4.c,
+        config,
+        RK4.arrays,
         (-1.0,),
         np.array([NEVER]),
         np.zeros(N_SETTINGS),
-        1,
-        1,
-        2,
-        1e9,
-        1,
     )
     assert status == 0
     np.testing.assert_allclose(x_exp, x[k - 1], rtol=0, atol=1e-14)

@@ -14,11 +14,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from ._jit import borrowed, jit, keep_alive
 from .driver import NEVER, TRIGGER_ARMED, TRIGGER_LATEST, TRIGGER_RATE, TRIGGER_SIGN, switch_fires
+
+
+class TableauArrays(NamedTuple):
+    """The arrays of a :class:`ButcherTableau`, as the compiled run loops take them.
+
+    Attributes
+    ----------
+    a : numpy.ndarray
+        Strictly lower-triangular stage matrix (s x s).
+    b : numpy.ndarray
+        Weights (s).
+    c : numpy.ndarray
+        Nodes (s).
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -49,6 +68,11 @@ class ButcherTableau:
     def stages(self) -> int:
         """Number of stages s."""
         return len(self.b)
+
+    @property
+    def arrays(self) -> TableauArrays:
+        """The stage matrix, weights and nodes as one record for the run loops."""
+        return TableauArrays(self.a, self.b, self.c)
 
 
 def _tableau(name: str, a, b, c, order: int) -> ButcherTableau:
@@ -124,14 +148,89 @@ STATUS_NONFINITE = 1
 STATUS_ROLL_LIMIT = 2
 
 
+class RunConfig(NamedTuple):
+    """How a run loop steps, records and stops: everything but the model and its method.
+
+    Build one with :func:`run_config`, which fixes the field types (numba compiles one
+    specialisation per combination of types).
+
+    Attributes
+    ----------
+    dt : float
+        The step (the switching scheme's interval tau) [s].
+    n_steps : int
+        Number of steps.
+    record_every : int
+        Keep every n-th step.
+    n_aux : int
+        Length of the model's output vector.
+    roll_slot, roll_rate_slot : int
+        State slots of roll and roll rate: the run stops on roll, the countersteer switch
+        fires on its rate.
+    roll_stop : float
+        Stop when |roll| exceeds this [rad].
+    """
+
+    dt: float
+    n_steps: int
+    record_every: int
+    n_aux: int
+    roll_slot: int
+    roll_rate_slot: int
+    roll_stop: float
+
+
+def run_config(
+    dt: float,
+    n_steps: int,
+    n_aux: int,
+    roll_slot: int,
+    roll_rate_slot: int,
+    roll_stop: float,
+    record_every: int = 1,
+) -> RunConfig:
+    """A :class:`RunConfig` with its field types fixed.
+
+    Parameters
+    ----------
+    dt : float
+        The step (the switching interval) [s].
+    n_steps : int
+        Number of steps.
+    n_aux : int
+        Length of the model's output vector.
+    roll_slot : int
+        State slot of roll.
+    roll_rate_slot : int
+        State slot of roll rate.
+    roll_stop : float
+        Stop when |roll| exceeds this [rad].
+    record_every : int
+        Keep every n-th step.
+
+    Returns
+    -------
+    RunConfig
+    """
+    return RunConfig(
+        float(dt),
+        int(n_steps),
+        int(record_every),
+        int(n_aux),
+        int(roll_slot),
+        int(roll_rate_slot),
+        float(roll_stop),
+    )
+
+
 @jit(inline="always")
-def after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop):
+def after_step(t, x, switch, settings, config):
     """Checks after a step: non-finite state, the countersteer switch, the roll limit."""
     if not all_finite(x):
         return STATUS_NONFINITE
-    if switch[0] >= NEVER and switch_fires(t, x[roll_rate_slot], settings):
+    if switch[0] >= NEVER and switch_fires(t, x[config.roll_rate_slot], settings):
         switch[0] = t
-    if abs(x[roll_slot]) > roll_stop:
+    if abs(x[config.roll_slot]) > config.roll_stop:
         return STATUS_ROLL_LIMIT
     return STATUS_DONE
 
@@ -155,31 +254,21 @@ def switch_time(t, h, roll_rate_start, roll_rate_end, settings):
 
 
 @jit(cache=False, model=True)
-def run_fixed_step(
-    rhs,
-    x0,
-    t0,
-    dt,
-    n_steps,
-    a,
-    b,
-    c,
-    args,
-    switch,
-    settings,
-    n_aux,
-    roll_slot,
-    roll_rate_slot,
-    roll_stop,
-    record_every,
-):
-    """Integrate ``n_steps`` fixed steps, recording every ``record_every``-th state.
+def run_fixed_step(rhs, x0, t0, config, tableau, args, switch, settings):
+    """Integrate ``config.n_steps`` fixed steps of ``tableau`` (a :class:`TableauArrays`).
 
-    Returns (times, states, outputs, rows, status). ``rows`` is the number of recorded
-    rows filled; the run stops early when |roll| exceeds ``roll_stop`` or a state becomes
-    non-finite. ``switch[0]`` receives the time the countersteer switch fired, located
-    inside its step (:func:`switch_time`) and the step redone with it.
+    ``config`` is a :class:`RunConfig`; ``args`` goes to ``rhs`` unchanged. ``switch`` and
+    ``settings`` are the countersteer switch and the maneuver's settings vector (an
+    :class:`~rollover.inputs.RhsArgs` carries both; the loop reads them beside an ``args`` it
+    does not know). Returns (times, states, outputs, rows, status). ``rows`` is the number
+    of recorded rows filled (every ``config.record_every``-th state); the run stops early
+    when |roll| exceeds ``config.roll_stop`` or a state becomes non-finite. ``switch[0]``
+    receives the time the countersteer switch fired, located inside its step
+    (:func:`switch_time`) and the step redone with it.
     """
+    dt, n_steps, record_every, n_aux = config.dt, config.n_steps, config.record_every, config.n_aux
+    roll_rate_slot = config.roll_rate_slot
+    a, b, c = tableau
     n = x0.shape[0]
     n_rec = n_steps // record_every + 2
     times = np.empty(n_rec)
@@ -209,7 +298,7 @@ def run_fixed_step(
             rk_step(rhs, t, x, dt, a, b, c, args, aux, scratch, work, stage, x_new)
         t = t_end
         x, x_new = x_new, x
-        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        status = after_step(t, x, switch, settings, config)
         if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:  # the final state and its outputs
@@ -241,33 +330,17 @@ def rk_step_masked(rhs, t, x, h, a, b, c, args, aux, k, stage, out, mask):
 
 
 @jit(cache=False, model=True)
-def run_switching(
-    rhs,
-    x0,
-    t0,
-    tau,
-    n_steps,
-    group,
-    n_inner,
-    a,
-    b,
-    c,
-    args,
-    switch,
-    settings,
-    n_aux,
-    roll_slot,
-    roll_rate_slot,
-    roll_stop,
-    record_every,
-):
+def run_switching(rhs, x0, t0, config, tableau, group, n_inner, args, switch, settings):
     """The switching (ADI-like) scheme of thesis (4.5)-(4.8), (4.17).
 
-    Each switching interval ``tau``: advance the rows with ``group == 1`` over tau (``n_inner``
-    steps of the given tableau) with the other rows frozen, then the other rows over the
-    same interval with the fresh values of the first group. Euler with ``n_inner = 1`` is
-    (4.7); RK4 with fine inner steps approaches (4.17). Returns what ``run_fixed_step`` does.
+    Each switching interval ``tau = config.dt``: advance the rows with ``group == 1`` over
+    tau (``n_inner`` steps of ``tableau``) with the other rows frozen, then the other rows
+    over the same interval with the fresh values of the first group. Euler with
+    ``n_inner = 1`` is (4.7); RK4 with fine inner steps approaches (4.17). Takes and returns
+    what ``run_fixed_step`` does.
     """
+    tau, n_steps, record_every, n_aux = config.dt, config.n_steps, config.record_every, config.n_aux
+    a, b, c = tableau
     n = x0.shape[0]
     n_rec = n_steps // record_every + 2
     times = np.empty(n_rec)
@@ -303,7 +376,7 @@ def run_switching(
                 rk_step_masked(rhs, t + j * h, x, h, a, b, c, args, aux, work, stage, scratch, mask)
                 x[:] = scratch
         t = t0 + (k + 1) * tau
-        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        status = after_step(t, x, switch, settings, config)
         if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:  # the final state and its outputs
@@ -433,27 +506,15 @@ def etd_step(rhs, t, x, h, stiff_rows, args, aux, aux_first, work, coef, out):
 
 
 @jit(cache=False, model=True)
-def run_exponential(
-    rhs,
-    x0,
-    t0,
-    dt,
-    n_steps,
-    stiff_rows,
-    args,
-    switch,
-    settings,
-    n_aux,
-    roll_slot,
-    roll_rate_slot,
-    roll_stop,
-    record_every,
-):
+def run_exponential(rhs, x0, t0, config, stiff_rows, args, switch, settings):
     """``run_fixed_step`` with ETDRK4 steps (:func:`etd_step`), stiff on ``stiff_rows``.
 
-    ``stiff_rows`` is an int64 array of state slots (empty: classical RK4). Returns what
-    ``run_fixed_step`` does; the countersteer switch is located inside its step the same way.
+    ``stiff_rows`` is an int64 array of state slots (empty: classical RK4). Takes and
+    returns what ``run_fixed_step`` does; the countersteer switch is located inside its
+    step the same way.
     """
+    dt, n_steps, record_every, n_aux = config.dt, config.n_steps, config.record_every, config.n_aux
+    roll_rate_slot = config.roll_rate_slot
     n = x0.shape[0]
     n_rec = n_steps // record_every + 2
     times = np.empty(n_rec)
@@ -489,7 +550,7 @@ def run_exponential(
             etd_step(rhs, t, x, dt, stiff_rows, args, aux, first, work, coef, x_new)
         t = t_end
         x, x_new = x_new, x
-        status = after_step(t, x, switch, settings, roll_slot, roll_rate_slot, roll_stop)
+        status = after_step(t, x, switch, settings, config)
         if status != STATUS_DONE:
             break
     if status != STATUS_NONFINITE:  # the final state and its outputs

@@ -24,14 +24,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from functools import partial
 from types import MappingProxyType
 
 import numpy as np
 
 from .estimation import kernels as K
 from .inputs import ModelOptions, RhsArgs, model_options
-from .integrate import ButcherTableau, run_exponential, run_fixed_step, run_switching
+from .integrate import ButcherTableau, RunConfig, run_config, run_exponential, run_fixed_step, run_switching
 from .models import full_car, roll_plane, separated
 from .models.roll_plane import RollPlaneParams
 from .registries import Registry, UnknownNameError
@@ -47,6 +46,33 @@ from .runners import (
 
 class UnknownModelError(UnknownNameError):
     """No model is registered under a name (a ``KeyError`` and a ``ValueError``)."""
+
+
+@dataclass(frozen=True)
+class _BoundRunner:
+    """``run_fixed_step`` or ``run_exponential`` of ``rhs`` with the cached runners'
+    signature ``(x0, t0, config, method, args)``, the switch and settings read from ``args``
+    (compiled once per process; a class, not a closure, so that a spec pickles)."""
+
+    runner: Callable
+    rhs: Callable
+
+    def __call__(self, x0, t0, config, method, args):
+        return self.runner(self.rhs, x0, t0, config, method, args, args.switch, args.settings)
+
+
+@dataclass(frozen=True)
+class _BoundSwitching:
+    """``run_switching`` of ``rhs`` with the cached runners' signature
+    ``(x0, t0, config, (tableau, group, n_inner), args)``."""
+
+    rhs: Callable
+
+    def __call__(self, x0, t0, config, split, args):
+        tableau, group, n_inner = split
+        return run_switching(
+            self.rhs, x0, t0, config, tableau, group, n_inner, args, args.switch, args.settings
+        )
 
 
 @dataclass(frozen=True)
@@ -81,11 +107,15 @@ class ModelSpec:
     group : numpy.ndarray, optional
         1.0 for the rows of the first switching group; None for a monolithic model.
     fixed : callable, optional
-        Cached fixed-step runner: ``run_fixed_step`` of ``rhs`` without its first argument.
-        By default ``run_fixed_step`` itself with ``rhs`` bound (compiled once per process).
+        Cached fixed-step runner ``(x0, t0, config, tableau, args)``: ``run_fixed_step`` of
+        ``rhs`` (a :class:`~rollover.integrate.RunConfig`, the method's
+        :class:`~rollover.integrate.TableauArrays`, the switch and settings read from
+        ``args``, as in :mod:`rollover.runners`). By default ``run_fixed_step`` itself with
+        ``rhs`` bound (compiled once per process).
     switching : callable, optional
-        Cached switching runner (``run_switching`` of ``rhs``); by default ``run_switching``
-        with ``rhs`` bound when the model has a ``group``.
+        Cached switching runner ``(x0, t0, config, (tableau, group, n_inner), args)``
+        (``run_switching`` of ``rhs``); by default ``run_switching`` with ``rhs`` bound when
+        the model has a ``group``.
     filters : mapping, optional
         The model's filter functions by name: ``(fx, hx)`` pairs of
         :mod:`rollover.estimation.kernels` that the observers' cached steps call.
@@ -93,8 +123,8 @@ class ModelSpec:
         State slots of fast, nearly linear decays (the wheel spins) that the exponential
         runner integrates exactly; a model with some defaults to it (``rollover.simulate``).
     exponential : callable, optional
-        Cached exponential runner: ``run_exponential`` of ``rhs`` without its first
-        argument; by default ``run_exponential`` with ``rhs`` bound.
+        Cached exponential runner ``(x0, t0, config, stiff_rows, args)``:
+        ``run_exponential`` of ``rhs``; by default ``run_exponential`` with ``rhs`` bound.
     """
 
     name: str
@@ -128,13 +158,13 @@ class ModelSpec:
         if self.group is not None and np.shape(self.group) != (self.n_states,):
             raise ValueError(f"model {self.name!r}: the switching group needs one entry a state")
         if self.fixed is None:
-            object.__setattr__(self, "fixed", partial(run_fixed_step, self.rhs))
+            object.__setattr__(self, "fixed", _BoundRunner(run_fixed_step, self.rhs))
         if any(not 0 <= r < self.n_states for r in self.stiff_rows):
             raise ValueError(f"model {self.name!r}: a stiff row lies outside the state")
         if self.exponential is None:
-            object.__setattr__(self, "exponential", partial(run_exponential, self.rhs))
+            object.__setattr__(self, "exponential", _BoundRunner(run_exponential, self.rhs))
         if self.switching is None and self.group is not None:
-            object.__setattr__(self, "switching", partial(run_switching, self.rhs))
+            object.__setattr__(self, "switching", _BoundSwitching(self.rhs))
         object.__setattr__(self, "aux_names", MappingProxyType(dict(self.aux_names)))
         object.__setattr__(self, "filters", MappingProxyType(dict(self.filters)))
 
@@ -187,6 +217,28 @@ class ModelSpec:
             rp = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack()
         return model_options(pitch_locked=self.pitch_locked, roll_plane=rp)
 
+    def run_config(self, dt: float, n_steps: int, roll_stop: float, record_every: int = 1) -> RunConfig:
+        """The run loops' record for this model: its output length and roll slots.
+
+        Parameters
+        ----------
+        dt : float
+            Step (the switching interval) [s].
+        n_steps : int
+            Number of steps.
+        roll_stop : float
+            Stop when |roll| exceeds this [rad].
+        record_every : int
+            Keep every n-th step.
+
+        Returns
+        -------
+        rollover.integrate.RunConfig
+        """
+        return run_config(
+            dt, n_steps, self.n_aux, self.roll_slot, self.roll_rate_slot, roll_stop, record_every
+        )
+
     def run_fixed(
         self,
         x0: np.ndarray,
@@ -225,23 +277,8 @@ class ModelSpec:
             Times, states and outputs of the recorded rows, and the run status
             (``rollover.integrate.STATUS_*``).
         """
-        t, x, out, rows, status = self.fixed(
-            x0,
-            float(t0),
-            float(dt),
-            int(n_steps),
-            tableau.a,
-            tableau.b,
-            tableau.c,
-            args,
-            args.switch,
-            args.settings,
-            self.n_aux,
-            self.roll_slot,
-            self.roll_rate_slot,
-            float(roll_stop),
-            int(record_every),
-        )
+        config = self.run_config(dt, n_steps, roll_stop, record_every)
+        t, x, out, rows, status = self.fixed(x0, float(t0), config, tableau.arrays, args)
         return t[:rows], x[:rows], out[:rows], int(status)
 
     def run_exponential(
@@ -278,21 +315,9 @@ class ModelSpec:
         (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
             As :meth:`run_fixed`.
         """
-        t, x, out, rows, status = self.exponential(
-            x0,
-            float(t0),
-            float(dt),
-            int(n_steps),
-            np.asarray(self.stiff_rows, dtype=np.int64),
-            args,
-            args.switch,
-            args.settings,
-            self.n_aux,
-            self.roll_slot,
-            self.roll_rate_slot,
-            float(roll_stop),
-            int(record_every),
-        )
+        config = self.run_config(dt, n_steps, roll_stop, record_every)
+        stiff_rows = np.asarray(self.stiff_rows, dtype=np.int64)
+        t, x, out, rows, status = self.exponential(x0, float(t0), config, stiff_rows, args)
         return t[:rows], x[:rows], out[:rows], int(status)
 
     def run_switching(
@@ -337,25 +362,9 @@ class ModelSpec:
         """
         if self.switching is None:
             raise ValueError(f"model {self.name!r} has no switching split")
-        t, x, out, rows, status = self.switching(
-            x0,
-            float(t0),
-            float(tau),
-            int(n_steps),
-            self.group,
-            int(n_inner),
-            tableau.a,
-            tableau.b,
-            tableau.c,
-            args,
-            args.switch,
-            args.settings,
-            self.n_aux,
-            self.roll_slot,
-            self.roll_rate_slot,
-            float(roll_stop),
-            int(record_every),
-        )
+        config = self.run_config(tau, n_steps, roll_stop, record_every)
+        split = (tableau.arrays, self.group, int(n_inner))
+        t, x, out, rows, status = self.switching(x0, float(t0), config, split, args)
         return t[:rows], x[:rows], out[:rows], int(status)
 
 

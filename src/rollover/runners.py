@@ -19,153 +19,53 @@ from .models import full_car as FC
 from .models import roll_plane as RP
 from .models import separated as SEP
 
+# Explicit one-liners, not made by a factory: numba keys a cache entry by the function's
+# source location, which all the functions of one factory share. Each takes ``(x0, t0,
+# config, method, args)``: ``config`` a RunConfig, ``method`` the loop's TableauArrays (its
+# stiff rows for the exponential, its (tableau, group, n_inner) for the switching runners),
+# ``args`` an RhsArgs, whose switch and settings the loop reads.
+
 
 @jit
-def full_car_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every):
+def full_car_fixed(x0, t0, config, tableau, args):
     """``run_fixed_step`` of the full-car model (and the yaw-roll model, pitch locked in p)."""
-    return run_fixed_step(
-        FC.full_car_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_fixed_step(FC.full_car_rhs, x0, t0, config, tableau, args, args.switch, args.settings)
 
 
 @jit
-def full_car_exponential(
-    x0, t0, dt, n, stiff_rows, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def full_car_exponential(x0, t0, config, stiff_rows, args):
     """``run_exponential`` of the full-car model (ETDRK4, the wheel spins exponential)."""
-    return run_exponential(
-        FC.full_car_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        stiff_rows,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_exponential(FC.full_car_rhs, x0, t0, config, stiff_rows, args, args.switch, args.settings)
 
 
 @jit
-def full_car_switching(
-    x0, t0, tau, n, group, n_inner, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def full_car_switching(x0, t0, config, split, args):
     """``run_switching`` of the full-car model (the separated yaw-roll-pitch model)."""
+    tableau, group, n_inner = split
     return run_switching(
-        FC.full_car_rhs,
-        x0,
-        t0,
-        tau,
-        n,
-        group,
-        n_inner,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
+        FC.full_car_rhs, x0, t0, config, tableau, group, n_inner, args, args.switch, args.settings
     )
 
 
 @jit
-def separated_fixed(x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every):
+def separated_fixed(x0, t0, config, tableau, args):
     """``run_fixed_step`` of the separated yaw-roll model."""
-    return run_fixed_step(
-        SEP.separated_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_fixed_step(SEP.separated_rhs, x0, t0, config, tableau, args, args.switch, args.settings)
 
 
 @jit
-def separated_switching(
-    x0, t0, tau, n, group, n_inner, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def separated_switching(x0, t0, config, split, args):
     """``run_switching`` of the separated yaw-roll model."""
+    tableau, group, n_inner = split
     return run_switching(
-        SEP.separated_rhs,
-        x0,
-        t0,
-        tau,
-        n,
-        group,
-        n_inner,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
+        SEP.separated_rhs, x0, t0, config, tableau, group, n_inner, args, args.switch, args.settings
     )
 
 
 @jit
-def roll_plane_fixed(
-    x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def roll_plane_fixed(x0, t0, config, tableau, args):
     """``run_fixed_step`` of the yaw model with Rajamani's roll-plane model."""
-    return run_fixed_step(
-        RP.roll_plane_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_fixed_step(RP.roll_plane_rhs, x0, t0, config, tableau, args, args.switch, args.settings)
 
 
 # -- the tilt table's lip (SAE J2180) ---------------------------------------------------------
@@ -246,48 +146,12 @@ def tilt_table_lip_rhs(t, x, args, aux, dx):
 # not cached: numba refuses these two (its "dynamic globals" check trips on the lip's right-
 # hand side passed as an argument), so a process compiles them on its first tilt table, ~20 s
 @jit(cache=False)
-def tilt_table_fixed(
-    x0, t0, dt, n, a, b, c, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def tilt_table_fixed(x0, t0, config, tableau, args):
     """``run_fixed_step`` of the full car on a tilt table with its lip."""
-    return run_fixed_step(
-        tilt_table_lip_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        a,
-        b,
-        c,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_fixed_step(tilt_table_lip_rhs, x0, t0, config, tableau, args, args.switch, args.settings)
 
 
 @jit(cache=False)
-def tilt_table_exponential(
-    x0, t0, dt, n, stiff_rows, args, switch, settings, n_aux, roll_slot, rate_slot, stop, every
-):
+def tilt_table_exponential(x0, t0, config, stiff_rows, args):
     """``run_exponential`` of the full car on a tilt table with its lip."""
-    return run_exponential(
-        tilt_table_lip_rhs,
-        x0,
-        t0,
-        dt,
-        n,
-        stiff_rows,
-        args,
-        switch,
-        settings,
-        n_aux,
-        roll_slot,
-        rate_slot,
-        stop,
-        every,
-    )
+    return run_exponential(tilt_table_lip_rhs, x0, t0, config, stiff_rows, args, args.switch, args.settings)

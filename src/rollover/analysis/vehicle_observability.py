@@ -24,7 +24,7 @@ from .. import params as P
 from ..driver import NEVER
 from ..errors import InputError
 from ..inputs import model_options, rhs_arguments
-from ..integrate import RK4
+from ..integrate import RK4, run_config
 from ..models import full_car as FC
 from ..models import separated as SEP
 from ..procedures import build
@@ -310,9 +310,10 @@ def trajectory_gramian(
     if t_end <= 0:
         raise InputError("the maneuver is shorter than the window")
     times = np.linspace(0.1 * t_end, t_end, points)
-    _, args, settings, switch = _full_rhs_args(vehicle, maneuver, speed)
+    _, args, _, switch = _full_rhs_args(vehicle, maneuver, speed)
     fired = truth.events.get("countersteer")
     n_steps = int(round(window / dt))
+    config = run_config(dt, n_steps, FC.N_AUX, FC.ROLL, FC.ROLL_RATE, math.pi, record_every)
     tab = RK4
     bias_channels = [] if channels is None else [c for c in channels if CHANNELS[c].bias]
     n = FC.N_STATES + len(bias_channels)
@@ -325,23 +326,7 @@ def trajectory_gramian(
 
         def run(x0, t0=float(table["t"].iloc[k])):
             switch[0] = NEVER if fired is None else fired
-            _, xs, outs, rows, _ = full_car_fixed(
-                x0,
-                t0,
-                dt,
-                n_steps,
-                tab.a,
-                tab.b,
-                tab.c,
-                args,
-                switch,
-                settings,
-                FC.N_AUX,
-                FC.ROLL,
-                FC.ROLL_RATE,
-                math.pi,
-                record_every,
-            )
+            _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args)
             xs, outs = xs[:rows], outs[:rows]
             want = n_steps // record_every + 1
             if rows < want:  # stopped early (rollover): hold the last sample

@@ -269,26 +269,13 @@ def constant_lateral_acceleration_response(
         Times [s] and roll angles [rad].
     """
     from ..driver import N_SETTINGS, NEVER
-    from ..integrate import RK4, run_fixed_step
+    from ..integrate import RK4, run_config, run_fixed_step
 
     rp = params.pack()
     n = int(round(duration / dt))
+    config = run_config(dt, n, n_aux=1, roll_slot=0, roll_rate_slot=1, roll_stop=10.0)
+    args = (rp, float(lateral_acceleration), GRAVITY)
     t, x, _, rows, _ = run_fixed_step(
-        _constant_ay_rhs,
-        np.zeros(2),
-        0.0,
-        dt,
-        n,
-        RK4.a,
-        RK4.b,
-        RK4.c,
-        (rp, float(lateral_acceleration), GRAVITY),
-        np.array([NEVER]),
-        np.zeros(N_SETTINGS),
-        1,
-        0,
-        1,
-        10.0,
-        1,
+        _constant_ay_rhs, np.zeros(2), 0.0, config, RK4.arrays, args, np.array([NEVER]), np.zeros(N_SETTINGS)
     )
     return t[:rows], x[:rows, 0]
