@@ -48,7 +48,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from rollover.engine import Task, run_many
-    from rollover.evaluate import Battery, plan, run_key, run_one
+    from rollover.evaluation import Battery, plan, run_key, run_one
     from rollover.sweep import grid, sweep_table
 
     result: dict = {"load_average_start": os.getloadavg()[0], "workers": args.workers}

@@ -86,8 +86,8 @@ def log(tmp_path_factory):
 
 
 def _fake_battery_runs() -> pd.DataFrame:
-    """A made-up run table of the columns rollover.evaluate.run_one writes."""
-    from rollover.evaluate import THRESHOLDS
+    """A made-up run table of the columns rollover.evaluation.run_one writes."""
+    from rollover.evaluation import THRESHOLDS
     from rollover.scoring import judge_run
 
     rows = []
@@ -125,16 +125,17 @@ def _fake_battery_runs() -> pd.DataFrame:
 @pytest.fixture
 def fake_battery(monkeypatch):
     """run_battery replaced by the summary of a made-up table (the summary code is the real one)."""
-    import rollover.evaluate as E
+    import rollover.evaluation as E
 
-    def run_battery(battery, progress=None, workers=None, scheduler=None, resume_dir=None):
+    def run_battery(battery, progress=None, workers=None, scheduler=None, resume_dir=None, planned=None):
         table = _fake_battery_runs()
         summary = E.summarise(table)
         summary["left_out_never_roll_over"] = ["tall_suv j-turn bank 0 deg"]
-        summary["_samples"] = pd.DataFrame({"run": [2], "t": [1.0], "p_lift": [0.5], "p_rollover": [0.4]})
-        return table, summary
+        samples = pd.DataFrame({"run": [2], "t": [1.0], "p_lift": [0.5], "p_rollover": [0.4]})
+        return E.BatteryResult(runs=table, summary=summary, samples=samples)
 
     monkeypatch.setattr(E, "run_battery", run_battery)
+    monkeypatch.setattr(E, "plan_battery", lambda *args, **kwargs: ([], []))  # no critical-speed search
 
 
 @pytest.fixture
@@ -249,7 +250,7 @@ def test_tables_stay_readable_at_any_width_when_piped(runner, columns, monkeypat
 
 @pytest.mark.parametrize("columns", ["60", "200"])
 def test_evaluate_and_ranking_tables_keep_their_units(capsys, monkeypatch, columns):
-    import rollover.evaluate as E
+    import rollover.evaluation as E
     from rollover.cli.analysis import print_ranking
     from rollover.cli.evaluate import print_evaluation
 
@@ -400,7 +401,7 @@ def test_help_documents_the_battery_and_the_steering_table(runner):
 
 
 def test_battery_speeds_carry_their_unit(tmp_path):
-    from rollover.evaluate import Battery, BatteryError
+    from rollover.evaluation import Battery, BatteryError
 
     path = tmp_path / "b.toml"
     path.write_text(

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.prevention import control_summary
+from rollover.evaluation import control_summary
 from test_cli_conventions import key_problems
 
 
@@ -78,16 +78,14 @@ def test_evaluate_with_rsc_reports_prevention_figures_on_a_small_battery(tmp_pat
     critical speed (it rolls over uncontrolled) and one normal-driving run (a gentle 0.3 g
     double lane change). The summary carries the issue's keys; the rollover is prevented and
     normal driving sees no intervention."""
-    import rollover.evaluate as ev
-    import rollover.prevention as prev
+    import rollover.evaluation.scenarios as SC
     from rollover.normal_driving import scenarios
 
     gentle = [s for s in scenarios() if s.name.startswith("double lane change 0.3 g")]
     assert len(gentle) == 1
     # one normal-driving scenario instead of the eleven (the battery's plan and the control
     # runs look the scenarios up by name)
-    monkeypatch.setattr(ev, "scenarios", lambda: gentle)
-    monkeypatch.setattr(prev, "scenarios", lambda: gentle)
+    monkeypatch.setattr(SC, "scenarios", lambda: gentle)
     battery = tmp_path / "b.toml"
     battery.write_text(
         'vehicles = ["tall_suv"]\nmaneuvers = ["fishhook"]\nbanks_deg = [0.0]\nspeed_factors = [1.2]\n'

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from _compare import assert_same_summary
 from rollover.cli import main
 from rollover.engine import EngineError, Task, run_many
-from rollover.evaluate import Battery, run_battery
+from rollover.evaluation import Battery, run_battery
 from rollover.sweep import SweepError, grid, monte_carlo, parse_axis, read_distributions
 
 TASKS = [Task(f"t{i}", operator.mul, (i, i + 1)) for i in range(12)]
@@ -68,11 +68,11 @@ def _tiny_battery() -> Battery:
 def test_a_dask_local_cluster_gives_the_serial_runs_table():
     pytest.importorskip("distributed")
     b = _tiny_battery()
-    serial, s1 = run_battery(b, workers=1)
-    dask, s2 = run_battery(b, workers=2, scheduler="local")
-    pd.testing.assert_frame_equal(serial, dask)
-    pd.testing.assert_frame_equal(s1.pop("_samples"), s2.pop("_samples"))
-    assert_same_summary(s1, s2)  # to rounding: see tests/_compare.py
+    serial = run_battery(b, workers=1)
+    dask = run_battery(b, workers=2, scheduler="local")
+    pd.testing.assert_frame_equal(serial.runs, dask.runs)
+    pd.testing.assert_frame_equal(serial.samples, dask.samples)
+    assert_same_summary(serial.summary, dask.summary)  # to rounding: see tests/_compare.py
 
 
 def test_evaluate_resume_reuses_the_finished_runs(tmp_path):

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 
 from _compare import assert_same_summary
 from rollover.cli import main
-from rollover.evaluate import (
+from rollover.evaluation import (
     NEAR_HIGH,
     NEAR_LOW,
     THRESHOLDS,
@@ -106,11 +106,11 @@ def test_results_do_not_depend_on_the_worker_count():
         duration=4.0,
         normal_driving=False,
     )
-    one, s1 = run_battery(b, workers=1)
-    two, s2 = run_battery(b, workers=2)
-    pd.testing.assert_frame_equal(one, two)
-    pd.testing.assert_frame_equal(s1.pop("_samples"), s2.pop("_samples"))
-    assert_same_summary(s1, s2)  # to rounding: see tests/_compare.py
+    one = run_battery(b, workers=1)
+    two = run_battery(b, workers=2)
+    pd.testing.assert_frame_equal(one.runs, two.runs)
+    pd.testing.assert_frame_equal(one.samples, two.samples)
+    assert_same_summary(one.summary, two.summary)  # to rounding: see tests/_compare.py
 
 
 def _row(**kw) -> dict:

@@ -78,16 +78,16 @@ def _invoke(runner: CliRunner, args: list[str]) -> str:
     return res.stdout
 
 
-def _fake_run_battery(battery, progress=None, workers=None, scheduler=None, resume_dir=None):
+def _fake_run_battery(battery, progress=None, workers=None, scheduler=None, resume_dir=None, planned=None):
     import pandas as pd
 
-    import rollover.evaluate as E
+    import rollover.evaluation as E
 
     table = _fake_battery_runs()
     summary = E.summarise(table)
     summary["left_out_never_roll_over"] = ["tall_suv j-turn bank 0 deg"]
-    summary["_samples"] = pd.DataFrame({"run": [2], "t": [1.0], "p_lift": [0.5], "p_rollover": [0.4]})
-    return table, summary
+    samples = pd.DataFrame({"run": [2], "t": [1.0], "p_lift": [0.5], "p_rollover": [0.4]})
+    return E.BatteryResult(runs=table, summary=summary, samples=samples)
 
 
 @pytest.fixture(scope="module")
@@ -132,10 +132,11 @@ def written(tmp_path_factory) -> dict[str, set[str]]:
     )
     out["sweep.csv"] = csv_columns(tmp / "sweep" / "sweep.csv")
     # evaluate's summary code over a made-up run table (the real battery: the test below)
-    import rollover.evaluate as E
+    import rollover.evaluation as E
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(E, "run_battery", _fake_run_battery)
+        mp.setattr(E, "plan_battery", lambda *args, **kwargs: ([], []))  # no critical-speed search
         _invoke(runner, ["evaluate", "--out", str(tmp / "ev")])
     summary = json.loads((tmp / "ev" / "evaluation.json").read_text())
     out["evaluation.json (made-up runs)"] = json_keys(summary, set())

@@ -13,8 +13,7 @@ import pytest
 
 from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
-from rollover.evaluate import (
-    _LEAD_IN_CACHE,
+from rollover.evaluation import (
     Battery,
     BatteryError,
     RunSpec,
@@ -22,6 +21,7 @@ from rollover.evaluate import (
     lead_in_seed,
     run_one,
 )
+from rollover.evaluation.lead_in import _LEAD_IN_CACHE
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor
 from rollover.normal_driving import LEAD_IN_SPEED, lead_in
 from rollover.prediction import FastPredictor

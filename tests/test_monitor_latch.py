@@ -62,7 +62,7 @@ def sample():
 def test_the_level_compares_with_the_constants_the_numbers_and_the_names():
     """An IntEnum: equal to its number and to its name, ordered, the name as its text, hashed
     as its name (the tables that look a level up key it by name, as evaluate's LEVEL_RANK)."""
-    from rollover.evaluate import LEVEL_RANK
+    from rollover.evaluation import LEVEL_RANK
 
     assert WARNING is AlertLevel.WARNING and (NONE, CAUTION, WARNING) == (0, 1, 2)
     w = AlertLevel.WARNING

@@ -26,7 +26,7 @@ from rollover.estimation.pitch import (
     estimate_pitch_cg_height,
     spring_load_exponent,
 )
-from rollover.evaluate import Battery, RunSpec, lead_in_prior
+from rollover.evaluation import Battery, RunSpec, lead_in_prior
 from rollover.mismatch import MismatchSpec
 from rollover.mismatch import draw as mismatch_draw
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor

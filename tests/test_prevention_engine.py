@@ -6,11 +6,10 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-import rollover.prevention as prev
+import rollover.evaluation.control as prev
 from _compare import assert_same_summary
-from rollover.evaluate import Battery, plan
+from rollover.evaluation import Battery, control_run, plan, run_control_battery
 from rollover.normal_driving import scenarios
-from rollover.prevention import control_run, run_control_battery
 
 BATTERY = Battery(
     vehicles=("tall_suv",),

@@ -17,7 +17,7 @@ from rollover import maneuvers as M  # noqa: E402
 from rollover import truth_commonroad as CR  # noqa: E402
 from rollover.cli import main  # noqa: E402
 from rollover.driver import Maneuver  # noqa: E402
-from rollover.evaluate import Battery, BatteryError, plan, steer_onset, summarise  # noqa: E402
+from rollover.evaluation import Battery, BatteryError, plan, steer_onset, summarise  # noqa: E402
 from rollover.scoring import judge_run  # noqa: E402
 from rollover.units import DEG, GRAVITY, MPH  # noqa: E402
 
@@ -198,7 +198,7 @@ def test_battery_keys_of_the_commonroad_truth(tmp_path):
 def test_normal_driving_on_the_commonroad_truth(tmp_path):
     """The multibody model drives our lane changes and slaloms (flat road, no brakes): planned
     per vehicle and seed, and a 0.6 g lane change stays well inside the lift without an alert."""
-    from rollover.evaluate import commonroad_scenarios, run_one
+    from rollover.evaluation import commonroad_scenarios, run_one
     from rollover.normal_driving import scenarios
 
     b = Battery.from_toml(

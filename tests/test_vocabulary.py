@@ -88,7 +88,7 @@ def test_peak_roll_deg_is_the_peak_absolute_roll_everywhere(runner, tmp_path, di
 
 
 def test_the_evaluate_table_names_the_tier_of_its_lead_time(capsys):
-    import rollover.evaluate as E
+    import rollover.evaluation as E
     from rollover.cli.evaluate import print_evaluation
     from test_cli_conventions import _fake_battery_runs
 

@@ -4,7 +4,7 @@ Run: python tools/analysis/cg_lead_in_estimates.py [--lead-in normal|speed-chang
      (default seeds 1-8)
 
 For each default-battery vehicle and seed: the drawn truth's CG height, roll-stiffness factor and
-payload; the regression's estimate and sigma a 30 s lead-in (``rollover.evaluate.lead_in_prior``)
+payload; the regression's estimate and sigma a 30 s lead-in (``rollover.evaluation.lead_in_prior``)
 hands to the run's monitor; and what the run's monitor makes of it with the default
 ``cg_height_estimate.combine`` (:attr:`rollover.monitor.cg_height.CgHeightTracker.posterior`: the
 regression's output read as h (m / m_file) (k_file / k) and combined with the priors of the three).
@@ -24,7 +24,8 @@ import sys
 import numpy as np
 
 from rollover.estimation.pitch import PitchGeometry
-from rollover.evaluate import Battery, RunSpec, _vehicle, lead_in_prior
+from rollover.evaluation import Battery, RunSpec, lead_in_prior
+from rollover.evaluation.plan import _vehicle
 from rollover.mismatch import draw as mismatch_draw
 from rollover.monitor import MonitorSettings, RolloverMonitor
 

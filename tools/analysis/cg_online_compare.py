@@ -79,7 +79,7 @@ def _threshold_runs(directory: Path) -> pd.DataFrame:
 
 def by_seed(off_dir: Path, on_dir: Path) -> None:
     """Per vehicle and seed: the CG errors and the two warning counts, off against on."""
-    from rollover.evaluate import _vehicle
+    from rollover.evaluation.plan import _vehicle
 
     off, on = _threshold_runs(off_dir), _threshold_runs(on_dir)
     if "truth_cg_height_m" not in off or "truth_cg_height_m" not in on:

@@ -5,7 +5,7 @@ Run: python tools/analysis/lift_recalibration.py OURS_DIR COMMONROAD_DIR
 Each DIR is written by ``rollover evaluate --out DIR`` (its ``calibration.csv``): OURS_DIR the
 default battery (our full car as the truth), COMMONROAD_DIR the CommonRoad check battery
 (docs/batteries/commonroad_check.toml). Prints, per family, the reliability bins of the lift
-probability as the monitor reports it (the samples that ``rollover.evaluate`` scores: those
+probability as the monitor reports it (the samples that ``rollover.evaluation`` scores: those
 whose horizon is still open), then the same after the best monotone recalibration map fitted
 on the two families pooled (pool-adjacent-violators on the probability), and after a map
 fitted on each family alone. Where the families need corrections of opposite sign in the

@@ -38,7 +38,7 @@ import numpy as np
 from rollover import load_vehicle, simulate
 from rollover import normal_driving as ND
 from rollover.estimation import signals as S
-from rollover.evaluate import Battery, critical_speed
+from rollover.evaluation import Battery, critical_speed
 from rollover.mismatch import MismatchSpec, draw
 from rollover.monitor import MonitorSettings, RolloverMonitor
 from rollover.procedures import build

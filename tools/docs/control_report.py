@@ -30,8 +30,7 @@ import pandas as pd  # noqa: E402
 
 from rollover.actuators import BrakeHydraulics, Powertrain  # noqa: E402
 from rollover.control import run_closed_loop  # noqa: E402
-from rollover.evaluate import Battery  # noqa: E402
-from rollover.prevention import control_summary, run_control_battery  # noqa: E402
+from rollover.evaluation import Battery, control_summary, run_control_battery  # noqa: E402
 from rollover.procedures import build  # noqa: E402
 from rollover.units import DEG, KMH  # noqa: E402
 from rollover.vehicle import load_vehicle  # noqa: E402

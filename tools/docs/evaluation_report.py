@@ -23,7 +23,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from rollover import load_vehicle
 from rollover.cases import CASES, run_cases
-from rollover.evaluate import Battery, run_battery
+from rollover.evaluation import Battery, run_battery
 from rollover.mainjob import SAMPLE_VEHICLE, run_log, sample_log_path
 from rollover.plotting.battery import battery_figure, calibration_figure, tradeoff_figure
 from rollover.plotting.cases import case_figure
@@ -107,12 +107,12 @@ def main() -> None:
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
         with Progress(*columns, transient=True) as progress:
             task = progress.add_task("battery", total=battery.size)
-            runs, summary = run_battery(
+            result = run_battery(
                 battery,
                 lambda m, done, total: progress.update(task, description=m, completed=done, total=total),
                 workers=args.workers,
             )
-        samples = summary.pop("_samples")
+        runs, summary, samples = result.runs, result.summary, result.samples
     battery_figure(runs, fig_dir / "evaluation.png")
     calibration_figure(summary, runs, fig_dir / "calibration.png")
     tradeoff_figure(summary, fig_dir / "tradeoff.png")
@@ -661,7 +661,7 @@ def _baseline_rows(b) -> list[str]:
 
 
 def _battery_section(battery, s, runs, baseline=None) -> list[str]:
-    from rollover.evaluate import NEAR_HIGH, NEAR_LOW
+    from rollover.evaluation import NEAR_HIGH, NEAR_LOW
     from rollover.mismatch import MismatchSpec
 
     spec = MismatchSpec.from_dict(dict(battery.mismatch_factors))

@@ -2,7 +2,7 @@
 
 Run: python tools/docs/sensor_set_report.py [--workers 2] [--from DIR]
 
-Runs the default battery (``rollover.evaluate.Battery()``) twice, once with every sensor
+Runs the default battery (``rollover.evaluation.Battery()``) twice, once with every sensor
 (``sensor_set = "full"``) and once with the production ESC cluster only (``"production"``:
 lateral acceleration, yaw and roll rate, speed, steering angle; no suspension or tilt
 sensor), saves each run's ``runs.csv`` and ``evaluation.json`` under ``DIR/full`` and
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from rollover.evaluate import Battery, run_battery
+from rollover.evaluation import Battery, run_battery
 from rollover.io import OutputDir
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,8 +64,8 @@ def run(out: Path, workers: int | None, sets=RUN_ORDER) -> None:
     for name in sets:
         battery = replace(Battery(), sensor_set=name)
         print(f"battery with the {name} sensor set ({battery.size} runs) ...", flush=True)
-        runs, summary = run_battery(battery, workers=workers)
-        summary.pop("_samples")
+        result = run_battery(battery, workers=workers)
+        runs, summary = result.runs, result.summary
         with OutputDir(out / name) as d:
             runs.to_csv(d.stage("runs.csv"), index=False)
             d.stage("evaluation.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")

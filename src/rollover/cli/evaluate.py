@@ -84,7 +84,7 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..evaluate import Battery, run_battery
+    from ..evaluation import Battery, plan_battery, run_battery, run_control_battery
     from ..io import OutputDir, json_text
     from ..plotting.battery import battery_figure, calibration_figure
 
@@ -105,37 +105,30 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
                 def report(message, done, total):
                     progress.update(task, description=message, completed=done, total=total)
 
-                table, summary = run_battery(
-                    battery, report, workers=workers, scheduler=scheduler, resume_dir=run_dir
+                # one plan for both batteries: the critical speeds are searched once
+                planned = plan_battery(battery, report, workers=workers, scheduler=scheduler)
+                result = run_battery(
+                    battery, report, workers=workers, scheduler=scheduler, resume_dir=run_dir, planned=planned
                 )
+                summary = result.summary
                 if controller != "none":
-                    from ..prevention import control_summary, run_control_battery
-
                     control = run_control_battery(
-                        battery, (controller,), workers=workers, progress=report, scheduler=scheduler
+                        battery,
+                        (controller,),
+                        workers=workers,
+                        progress=report,
+                        scheduler=scheduler,
+                        resume_dir=run_dir,
+                        planned=planned,
                     )
                     control.to_csv(out / "control_runs.csv", index=False)
-                    figures = control_summary(control, controller)
-                    summary["control"] = figures
-                    if control["mismatched"].nunique() > 1:
-                        summary["control_by_mismatch"] = {
-                            label: control_summary(control[control["mismatched"] == flag], controller)
-                            for label, flag in (("nominal", False), ("mismatched", True))
-                        }
-                    for key in (
-                        "rollovers_prevented_rate",
-                        "tip_ups_prevented_rate",
-                        "normal_driving_interventions",
-                        "median_speed_loss_kmh",
-                    ):
-                        summary[key] = figures[key]
-        samples = summary.pop("_samples")
+                    _add_control(summary, control, controller)
         with OutputDir(out) as outputs:  # all five files, complete, or none
-            table.to_csv(outputs.stage("runs.csv"), index=False)
-            samples.to_csv(outputs.stage("calibration.csv"), index=False)
+            result.runs.to_csv(outputs.stage("runs.csv"), index=False)
+            result.samples.to_csv(outputs.stage("calibration.csv"), index=False)
             outputs.stage("evaluation.json").write_text(json_text(summary, indent=2) + "\n")
-            battery_figure(table, outputs.stage("evaluation.png"))
-            calibration_figure(summary, table, outputs.stage("calibration.png"))
+            battery_figure(result.runs, outputs.stage("evaluation.png"))
+            calibration_figure(summary, result.runs, outputs.stage("calibration.png"))
     except user_errors() as exc:
         fail(exc)
     if as_json:
@@ -143,6 +136,27 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
         return
     print_evaluation(summary)
     click.echo(f"wrote {out}/runs.csv, calibration.csv, evaluation.json, evaluation.png, calibration.png")
+
+
+def _add_control(summary: dict, control, controller: str) -> None:
+    """The control battery's figures into the summary: ``control`` (and ``control_by_mismatch``
+    when the battery has both truths) and four of its keys at the top level."""
+    from ..evaluation import control_summary
+
+    figures = control_summary(control, controller)
+    summary["control"] = figures
+    if control["mismatched"].nunique() > 1:
+        summary["control_by_mismatch"] = {
+            label: control_summary(control[control["mismatched"] == flag], controller)
+            for label, flag in (("nominal", False), ("mismatched", True))
+        }
+    for key in (
+        "rollovers_prevented_rate",
+        "tip_ups_prevented_rate",
+        "normal_driving_interventions",
+        "median_speed_loss_kmh",
+    ):
+        summary[key] = figures[key]
 
 
 # what lead_time_* is in the table (the design notes' lead time of one tier, docs/glossary.md)
@@ -160,7 +174,7 @@ def print_evaluation(summary: dict) -> None:
     Parameters
     ----------
     summary : dict
-        From :func:`rollover.evaluate.run_battery`.
+        From :func:`rollover.evaluation.run_battery` (its ``summary``).
     """
     groups = summary.get("by_mismatch", {})
     if not groups and len(summary.get("by_truth_family", {})) > 1:

@@ -8,7 +8,7 @@
 - :mod:`.loop`: the closed loop, sample by sample, with the actuators of
   ``rollover.actuators`` in the truth.
 
-``rollover.prevention`` drives a battery's runs with and without control.
+``rollover.evaluation.control`` drives a battery's runs with and without control.
 """
 
 from .controllers import CONTROLLERS, Controller, ControlRequest, NoControl, Reactive, Rsc, make_controller

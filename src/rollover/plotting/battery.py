@@ -1,4 +1,4 @@
-"""A scenario battery's figures (``rollover evaluate``, rollover.evaluate): lead times and
+"""A scenario battery's figures (``rollover evaluate``, rollover.evaluation): lead times and
 the share of runs lifted and alerted, the calibration of the probabilities, and the tiers'
 trade-off over their thresholds."""
 
@@ -61,7 +61,7 @@ def calibration_figure(summary: dict, table: pd.DataFrame, path) -> None:
     Parameters
     ----------
     summary : dict
-        :func:`rollover.evaluate.run_battery`'s summary (its reliability tables).
+        :func:`rollover.evaluation.run_battery`'s summary (its reliability tables).
     table : pandas.DataFrame
         One row a run (the tiers' scores).
     path : str or Path
@@ -113,7 +113,7 @@ def tradeoff_figure(summary: dict, path) -> None:
     Parameters
     ----------
     summary : dict
-        :func:`rollover.evaluate.run_battery`'s summary (its ``tradeoff`` rows, overall and by mismatch).
+        :func:`rollover.evaluation.run_battery`'s summary (its ``tradeoff`` rows, overall and by mismatch).
     path : str or Path
         PNG path.
     """

@@ -1,52 +1,29 @@
-"""A battery's runs with and without a stability controller.
+"""The control battery: a battery's runs with and without a stability controller
+(``rollover evaluate --controller``).
 
-Each run of ``rollover.evaluate.plan`` (the same vehicles, maneuvers, banks, speeds, seeds,
-model mismatch and normal-driving scenarios) is driven once uncontrolled, through the same
-actuators and powertrain, and, where the uncontrolled run lifts two wheels or is a
-normal-driving run, once with each controller asked for, the monitor and the controller
-running on the nominal vehicle while the truth is the drawn one.
+Each run of the battery's plan (:func:`rollover.evaluation.plan`: the same vehicles,
+maneuvers, banks, speeds, seeds, model mismatch and normal-driving scenarios) is driven once
+uncontrolled, through the same actuators and powertrain, and, where the uncontrolled run lifts
+two wheels or is a normal-driving run, once with each controller asked for, the monitor and
+the controller running on the nominal vehicle while the truth is the drawn one. It runs on the
+battery runner (:mod:`rollover.evaluation.runner`): the same plan, resume and progress.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .control import run_closed_loop
-from .engine import EngineError, Task, run_many
-from .evaluate import Battery, BatteryError, RunSpec, plan, run_key
-from .mismatch import MismatchDraw
-from .mismatch import draw as mismatch_draw
-from .monitor import MonitorSettings
-from .normal_driving import build as build_normal
-from .normal_driving import scenarios
-from .procedures import build
-from .road import Road
-from .units import DEG, KMH
-from .vehicle import load_vehicle
-
-
-def _setup(spec: RunSpec, battery: Battery):
-    nominal = load_vehicle(spec.vehicle)
-    draw = mismatch_draw(nominal, battery.mismatch_spec, spec.seed) if spec.mismatched else MismatchDraw()
-    truth = draw.vehicle(nominal)
-    if spec.kind == "normal":
-        sc = next(s for s in scenarios() if s.name == spec.maneuver)
-        man = build_normal(nominal, sc)
-        road = replace(
-            sc.road, friction=None if draw.friction == 1.0 else (draw.friction,) * len(sc.road.key)
-        )
-        duration = sc.duration
-    else:
-        man = build(spec.maneuver, nominal, spec.speed)
-        road = Road.constant(bank=spec.bank, friction=draw.friction)
-        duration = battery.duration
-    mounting = None if draw.is_nominal else draw.mounting()
-    return nominal, truth, man, road, duration, mounting
+from ..control import run_closed_loop
+from ..engine import Task
+from ..monitor import MonitorSettings
+from ..units import DEG, KMH
+from .battery import Battery, BatteryError
+from .plan import RunSpec
+from .runner import Planned, Progress, plan_battery, run_key, run_tasks
+from .truth import run_truth
 
 
 def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -> list[dict]:
@@ -67,10 +44,12 @@ def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -
         One row a controller (threshold runs without a two-wheel lift uncontrolled are not
         run controlled: one row with the controller ``none``).
     """
-    nominal, truth, man, road, duration, mounting = _setup(spec, battery)
+    truth = run_truth(spec, battery)
+    nominal, man, road = truth.nominal, truth.maneuver, truth.road
     settings = MonitorSettings.from_dict({**battery.monitor, "record": 0})
-    common = dict(duration=duration, seed=spec.seed, mounting=mounting, monitor_vehicle=nominal)
-    ref = run_closed_loop(truth, man, spec.speed, road, controller="none", **common).result
+    mounting = None if truth.draw.is_nominal else truth.draw.mounting()
+    common = dict(duration=truth.duration, seed=spec.seed, mounting=mounting, monitor_vehicle=nominal)
+    ref = run_closed_loop(truth.vehicle, man, spec.speed, road, controller="none", **common).result
     base = {
         "index": spec.index,
         "kind": spec.kind,
@@ -90,7 +69,7 @@ def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -
     rows = []
     for name in controllers:
         run = run_closed_loop(
-            truth, man, spec.speed, road, controller=name, monitor_settings=settings, **common
+            truth.vehicle, man, spec.speed, road, controller=name, monitor_settings=settings, **common
         )
         ev = run.result.events
         rows.append(
@@ -116,12 +95,13 @@ def run_control_battery(
     mismatched_only: bool | tuple[str, ...] = False,
     kinds: tuple[str, ...] = ("threshold", "normal"),
     workers: int | None = None,
-    progress=None,
+    progress: Progress | None = None,
     scheduler: str | None = None,
     resume_dir: str | Path | None = None,
+    planned: Planned | None = None,
 ) -> pd.DataFrame:
-    """Every run of a battery uncontrolled and controlled, on the project's engine
-    (:func:`rollover.engine.run_many`: a process pool or a Dask cluster, resumable).
+    """Every run of a battery uncontrolled and controlled, on the battery runner
+    (:func:`rollover.evaluation.runner.run_tasks`: a process pool or a Dask cluster, resumable).
 
     Parameters
     ----------
@@ -143,13 +123,16 @@ def run_control_battery(
     resume_dir : str or Path, optional
         Each run's rows are written here as it finishes; the runs already there are not
         run again.
+    planned : (list of RunSpec, list of str), optional
+        The battery's :func:`rollover.evaluation.plan_battery`, when the caller has it (the
+        monitor battery's); planned here otherwise.
 
     Returns
     -------
     pandas.DataFrame
         :func:`control_run` rows, by run index.
     """
-    runs, _ = plan(battery)
+    runs, _ = plan_battery(battery, progress, workers, scheduler) if planned is None else planned
     if mismatched_only is True:
         mismatched_only = ("threshold", "normal")
     elif mismatched_only is False:
@@ -168,18 +151,7 @@ def run_control_battery(
         Task(f"control-{tag}-{run_key(spec, battery)}", control_run, (spec, battery, tuple(controllers)))
         for spec in runs
     ]
-
-    def report(done: int, total: int, eta: float) -> None:
-        if progress is not None:
-            left = "" if not math.isfinite(eta) else f", {eta:.0f} s left"
-            progress(f"{done} of {total} runs{left}", done, total)
-
-    try:
-        results = run_many(
-            tasks, workers=workers, scheduler=scheduler, resume_dir=resume_dir, progress=report
-        )
-    except EngineError as exc:
-        raise BatteryError(str(exc)) from None
+    results = run_tasks(tasks, progress, workers=workers, scheduler=scheduler, resume_dir=resume_dir)
     rows = [row for rows in results for row in rows]
     return pd.DataFrame(rows).sort_values(["index", "controller"]).reset_index(drop=True)
 
@@ -243,6 +215,3 @@ def _lead(thr: pd.DataFrame) -> float | None:
     sel = thr[thr["intervention_start"].notna() & thr["uncontrolled_two_wheel_lift"].notna()]
     lead = sel["uncontrolled_two_wheel_lift"] - sel["intervention_start"]
     return float(np.median(lead)) if len(lead) else None
-
-
-__all__ = ["control_run", "control_summary", "run_control_battery"]
