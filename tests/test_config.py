@@ -14,7 +14,10 @@ from hypothesis import strategies as st
 from rollover.config import ConfigModel
 from rollover.errors import RolloverError
 from rollover.logs import LogError
+from rollover.mainjob import monitor_settings
 from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+from rollover.monitor import MonitorError
+from rollover.monitor.settings import _SCHEMAS, MonitorSettings, _defaults, _MonitorSchema, _RangesSchema
 from rollover.readers.mounting import MountingTable
 from rollover.readers.signal_map import _ClockTable, _FrameTable, _SignalMapFile, load_signal_map
 from rollover.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
@@ -32,6 +35,9 @@ MODELS = {
     _SignalMapFile: {},
     _Distribution: {"distribution": "fixed", "value": 1.0},
     _DistributionsFile: {"speed": {"distribution": "fixed", "value": 50.0}},
+    _MonitorSchema: _defaults(MonitorSettings),
+    _RangesSchema: {},
+    **{schema: _defaults(record) for record, schema in _SCHEMAS.items()},
 }
 
 # a key no schema knows: lower-case words that are no field name
@@ -194,3 +200,49 @@ def test_a_bad_distributions_value_is_one_line(tmp_path_factory, key, value):
     with pytest.raises(SweepError) as info:
         read_distributions(path)
     _one_line(info.value, f"{path}: {words}", ", got ")
+
+
+# --- monitor settings -------------------------------------------------------------------------
+
+_NESTED = ["", "bank_estimate", "handwheel", "driver_model", "reachable", "cg_height_estimate", "health"]
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys, st.sampled_from([*_NESTED, "health.ranges", "noise"]))
+def test_an_unknown_monitor_settings_key_is_one_line(tmp_path_factory, key, table):
+    path = tmp_path_factory.mktemp("s") / "settings.toml"
+    name = f"monitor.{table}" if table else "monitor"
+    path.write_text(f"[{name}]\n{key} = 1\n")
+    with pytest.raises(MonitorError) as info:
+        monitor_settings(path)
+    _one_line(info.value, f"{path}: [{name}]: unknown key(s) {key}; known: ")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from(
+        [
+            ("", "horizon"),
+            ("", "sigma_per_update"),
+            ("", "alert_hold"),
+            ("", "continuations"),
+            ("", "method"),
+            ("bank_estimate", "limit"),
+            ("handwheel", "hold_after"),
+            ("driver_model", "reverse_weight"),
+            ("reachable", "per_update"),
+            ("reachable", "switch_times"),
+            ("cg_height_estimate", "margin_sigmas"),
+            ("health", "never_stuck"),
+        ]
+    ),
+    st.one_of(st.integers(-1000, -1), st.just('"x"'), st.just("nan"), st.just("[1e3, -1]")),
+)
+def test_a_bad_monitor_settings_value_is_one_line(tmp_path_factory, case, value):
+    table, key = case
+    path = tmp_path_factory.mktemp("s") / "settings.toml"
+    name = f"monitor.{table}" if table else "monitor"
+    path.write_text(f"[{name}]\n{key} = {value}\n")
+    with pytest.raises(MonitorError) as info:
+        monitor_settings(path)
+    _one_line(info.value, f"{path}: [{name}] {key} must be ", ", got ")

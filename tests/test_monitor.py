@@ -147,7 +147,7 @@ def test_monitor_rejects_bad_input(suv):
         mon.update(math.nan, {"vx": 20.0})
     with pytest.raises(MonitorError, match="caution_probability"):
         MonitorSettings(caution_probability=1.5)
-    with pytest.raises(MonitorError, match="unknown monitor setting"):
+    with pytest.raises(MonitorError, match=r"^\[monitor\]: unknown key\(s\) horizn; known: alert_hold, "):
         MonitorSettings.from_dict({"horizn": 2.0})
     with pytest.raises(MonitorError, match="bank"):
         MonitorSettings(bank="guess")

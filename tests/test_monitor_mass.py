@@ -191,7 +191,9 @@ def test_a_bad_mass_prior_is_refused_by_name(fields, message):
 
 
 def test_mass_settings_are_checked():
-    with pytest.raises(MonitorError, match="cg_height_estimate.mass "):
+    with pytest.raises(
+        MonitorError, match=r"^\[monitor\.cg_height_estimate\] mass must be true or false, got 1$"
+    ):
         CgHeightSettings(mass=1)
     with pytest.raises(MonitorError, match="mass_min_updates"):
         CgHeightSettings(mass_min_updates=0)

@@ -84,9 +84,18 @@ BAD = [
 ]
 
 
+def _naming(record: str, name: str) -> str:
+    """The start of the message that names the field at fault."""
+    if record == "noise":  # the observer's names and sigmas: check_noise's words
+        return rf"^noise\.{name}[:.]"
+    if (record, name) == ("health", "ranges"):  # a channel is a key of the sub-table
+        return r"^\[monitor\.health\.ranges\](: unknown key\(s\)| \w+ must be \[low, high\])"
+    return rf"^\[monitor\.{record}\] {name} must "
+
+
 @pytest.mark.parametrize("record,name,value", BAD, ids=[f"{r}.{n}={v!r}" for r, n, v in BAD])
 def test_a_bad_value_is_refused_naming_the_field(record, name, value):
-    with pytest.raises(MonitorError, match=rf"{record}\.{name}"):
+    with pytest.raises(MonitorError, match=_naming(record, name)):
         MonitorSettings.from_dict({record: {name: value}})
 
 
@@ -95,7 +104,7 @@ def test_a_bad_value_is_refused_naming_the_field(record, name, value):
     ["bank_estimate", "handwheel", "driver_model", "reachable", "cg_height_estimate", "health", "noise"],
 )
 def test_an_unknown_nested_key_is_refused_with_the_known_ones(record):
-    with pytest.raises(MonitorError, match=rf"unknown {record} setting\(s\): bogus; known: "):
+    with pytest.raises(MonitorError, match=rf"^\[monitor\.{record}\]: unknown key\(s\) bogus; known: "):
         MonitorSettings.from_dict({record: {"bogus": 1.0}})
 
 
@@ -337,4 +346,5 @@ def test_rollover_run_reads_nested_settings_from_toml(tmp_path):
     result = CliRunner().invoke(
         main, ["run", "--settings", str(bad), "--out", str(tmp_path / "b"), "--no-plot"]
     )
-    assert result.exit_code != 0 and "handwheel.hold_after" in result.output
+    message = f"{bad}: [monitor.handwheel] hold_after must be a number in (0, 10], got -1.0"
+    assert result.exit_code != 0 and message in result.output

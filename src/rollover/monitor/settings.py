@@ -19,11 +19,16 @@ nested records (``bank_estimate``, ``handwheel``, ``driver_model``, ``reachable`
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, Field, ValidationInfo, create_model, field_validator, model_validator
 
 from .. import road as road_module
+from ..config import ConfigModel, validate
 from ..vehicle import Vehicle
 from .health import NEVER_STUCK, SENSOR_RANGE
 from .observer import NOISE_KINDS, OBSERVER_KINDS, check_noise
@@ -58,34 +63,34 @@ class Table(Mapping):
         return repr(self._data)
 
 
-def _number(where: str, value, lo: float = 0.0, hi: float = math.inf, lo_closed: bool = False) -> None:
-    """Refuse a value that is not a finite number in (lo, hi] ([lo, hi] if lo_closed)."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not (ok and (lo <= value if lo_closed else lo < value) and value <= hi):
-        left = "[" if lo_closed else "("
-        raise MonitorError(f"{where} must be in {left}{lo:g}, {hi:g}], got {value!r}")
+def _in(lo: float, hi: float, lo_closed: bool = False) -> Any:
+    """A number in (lo, hi] ([lo, hi] if lo_closed)."""
+    return Field(ge=lo, le=hi) if lo_closed else Field(gt=lo, le=hi)
 
 
-def _integer(where: str, value, lo: int, hi: int | None = None) -> None:
-    ok = (
-        isinstance(value, int) and not isinstance(value, bool) and value >= lo and (hi is None or value <= hi)
-    )
-    if not ok:
-        span = f"in {lo}..{hi}" if hi is not None else f">= {lo}"
-        raise MonitorError(f"{where} must be an integer {span}, got {value!r}")
+def _check(schema: type[ConfigModel], record: Any, table: str) -> None:
+    """Validate a record's fields (as the TOML table they are written as) against its schema."""
+    data = {name: _plain(getattr(record, name)) for name in schema.model_fields}
+    validate(schema, data, "", MonitorError, table)
 
 
-def _record_from(cls, where: str, data):
-    """A nested record from a record or a mapping, naming unknown keys."""
+@functools.cache
+def _defaults(cls: type) -> dict[str, Any]:
+    """A record's default fields as a TOML table."""
+    return {
+        f.name: _plain(f.default if f.default is not MISSING else f.default_factory()) for f in fields(cls)
+    }
+
+
+def _record_from(cls: type, schema: type[ConfigModel], table: str, data: Any) -> Any:
+    """A record from a record or a table; unknown keys named first, absent keys at their defaults."""
     if isinstance(data, cls):
         return data
-    if not isinstance(data, Mapping):
-        raise MonitorError(f"{where} must be a table, got {data!r}")
-    known = [f.name for f in fields(cls)]
-    unknown = sorted(set(data) - set(known))
-    if unknown:
-        raise MonitorError(f"unknown {where} setting(s): {', '.join(unknown)}; known: {', '.join(known)}")
-    return cls(**dict(data))
+    if isinstance(data, Mapping):
+        # checked whole first: an unknown key would otherwise be a TypeError of the record
+        validate(schema, {**_defaults(cls), **_plain(data)}, "", MonitorError, table)
+        return cls(**dict(data))
+    return validate(schema, data, "", MonitorError, table)  # not a table: its error
 
 
 def _plain(value):
@@ -133,15 +138,20 @@ class BankSettings:
     steady_yaw_acceleration: float = 0.03
     steady_roll_rate: float = 0.03
 
-    def __post_init__(self):
-        w = "bank_estimate."
-        _number(w + "max_roll_rate", self.max_roll_rate, hi=1.0)
-        _number(w + "limit", self.limit, hi=math.pi / 2)
-        _number(w + "max_step", self.max_step, hi=1.0)
-        _number(w + "steady_time_constant", self.steady_time_constant, hi=10.0)
-        _number(w + "steady_lateral_acceleration", self.steady_lateral_acceleration, hi=10.0)
-        _number(w + "steady_yaw_acceleration", self.steady_yaw_acceleration, hi=10.0)
-        _number(w + "steady_roll_rate", self.steady_roll_rate, hi=1.0)
+    def __post_init__(self) -> None:
+        _check(_BankSchema, self, "monitor.bank_estimate")
+
+
+class _BankSchema(ConfigModel):
+    """The schema of :class:`BankSettings` (``[monitor.bank_estimate]``)."""
+
+    max_roll_rate: float = _in(0.0, 1.0)
+    limit: float = _in(0.0, math.pi / 2)
+    max_step: float = _in(0.0, 1.0)
+    steady_time_constant: float = _in(0.0, 10.0)
+    steady_lateral_acceleration: float = _in(0.0, 10.0)
+    steady_yaw_acceleration: float = _in(0.0, 10.0)
+    steady_roll_rate: float = _in(0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -159,9 +169,15 @@ class HandwheelSettings:
     rate_time_constant: float = 0.03
     hold_after: float = 0.1
 
-    def __post_init__(self):
-        _number("handwheel.rate_time_constant", self.rate_time_constant, hi=1.0)
-        _number("handwheel.hold_after", self.hold_after, hi=10.0)
+    def __post_init__(self) -> None:
+        _check(_HandwheelSchema, self, "monitor.handwheel")
+
+
+class _HandwheelSchema(ConfigModel):
+    """The schema of :class:`HandwheelSettings` (``[monitor.handwheel]``)."""
+
+    rate_time_constant: float = _in(0.0, 1.0)
+    hold_after: float = _in(0.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -203,19 +219,29 @@ class DriverModelSettings:
     min_weight: float = 0.02
     same_angle: float = math.radians(1.0)
 
-    def __post_init__(self):
-        w = "driver_model."
-        _number(w + "fast_rate", self.fast_rate, hi=100.0)
-        _number(w + "large_steer", self.large_steer, hi=20.0)
-        _number(w + "memory", self.memory, hi=60.0)
-        _number(w + "reverse_weight", self.reverse_weight, hi=1.0, lo_closed=True)
-        _number(w + "centre_weight", self.centre_weight, hi=1.0, lo_closed=True)
+    def __post_init__(self) -> None:
+        _check(_DriverModelSchema, self, "monitor.driver_model")
+
+
+class _DriverModelSchema(ConfigModel):
+    """The schema of :class:`DriverModelSettings` (``[monitor.driver_model]``)."""
+
+    fast_rate: float = _in(0.0, 100.0)
+    large_steer: float = _in(0.0, 20.0)
+    memory: float = _in(0.0, 60.0)
+    reverse_weight: float = _in(0.0, 1.0, lo_closed=True)
+    centre_weight: float = _in(0.0, 1.0, lo_closed=True)
+    reversal_dwell: float = _in(0.0, 10.0, lo_closed=True)
+    min_rate: float = _in(0.0, 100.0)
+    min_weight: float = _in(0.0, 1.0, lo_closed=True)
+    same_angle: float = _in(0.0, 1.0, lo_closed=True)
+
+    @model_validator(mode="after")
+    def _weights_share_one(self) -> _DriverModelSchema:
+        # the reversal and the return share the weight the hold gives up
         if self.reverse_weight + self.centre_weight > 1.0:
-            raise MonitorError("driver_model.reverse_weight + centre_weight must not exceed 1")
-        _number(w + "reversal_dwell", self.reversal_dwell, hi=10.0, lo_closed=True)
-        _number(w + "min_rate", self.min_rate, hi=100.0)
-        _number(w + "min_weight", self.min_weight, hi=1.0, lo_closed=True)
-        _number(w + "same_angle", self.same_angle, hi=1.0, lo_closed=True)
+            raise ValueError("reverse_weight + centre_weight must not exceed 1")
+        return self
 
 
 @dataclass(frozen=True)
@@ -253,25 +279,26 @@ class ReachableSettings:
     per_update: int = 2
     gate_ltr: float = 0.6
 
-    def __post_init__(self):
-        w = "reachable."
-        _number(w + "horizon", self.horizon, hi=30.0)
-        _number(w + "rate", self.rate, hi=100.0)
-        if isinstance(self.angle, str):
-            if self.angle != "seen":
-                raise MonitorError(f"reachable.angle must be 'seen' or an angle in rad, got {self.angle!r}")
-        else:
-            _number(w + "angle", self.angle, hi=20.0)
-        _number(w + "angle_limit", self.angle_limit, hi=20.0)
-        times = self.switch_times
-        if isinstance(times, str) or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) and x >= 0
-            for x in times
-        ):
-            raise MonitorError(f"reachable.switch_times must be a list of times >= 0 s, got {times!r}")
-        object.__setattr__(self, "switch_times", tuple(float(x) for x in times))
-        _integer(w + "per_update", self.per_update, 1, 64)
-        _number(w + "gate_ltr", self.gate_ltr, hi=1.0, lo_closed=True)
+    def __post_init__(self) -> None:
+        _check(_ReachableSchema, self, "monitor.reachable")
+        object.__setattr__(self, "switch_times", tuple(float(x) for x in self.switch_times))
+
+
+class _ReachableSchema(ConfigModel):
+    """The schema of :class:`ReachableSettings` (``[monitor.reachable]``)."""
+
+    horizon: float = _in(0.0, 30.0)
+    rate: float = _in(0.0, 100.0)
+    angle: Annotated[
+        Literal["seen"] | Annotated[float, Field(gt=0.0, le=20.0)],
+        Field(json_schema_extra={"allowed": "'seen' or an angle in (0, 20] rad"}),
+    ]
+    angle_limit: float = _in(0.0, 20.0)
+    switch_times: list[Annotated[float, Field(ge=0.0)]] = Field(
+        json_schema_extra={"allowed": "a list of times >= 0 s"}
+    )
+    per_update: int = Field(ge=1, le=64)
+    gate_ltr: float = _in(0.0, 1.0, lo_closed=True)
 
 
 @dataclass(frozen=True)
@@ -358,30 +385,8 @@ class CgHeightSettings:
     mass_min_updates: int = 50
     margin_sigmas: float = 1.645
 
-    def __post_init__(self):
-        _integer("cg_height_estimate.min_updates", self.min_updates, 1)
-        _number("cg_height_estimate.min_height", self.min_height, hi=5.0)
-        _number("cg_height_estimate.max_height", self.max_height, hi=5.0)
-        if self.max_height <= self.min_height:
-            raise MonitorError(
-                f"cg_height_estimate.max_height must exceed min_height, got {self.max_height!r}"
-                f" <= {self.min_height!r}"
-            )
-        _number("cg_height_estimate.rebuild_step", self.rebuild_step, hi=1.0)
-        _number("cg_height_estimate.mount_margin", self.mount_margin, hi=1.0)
-        if not isinstance(self.combine, bool):
-            raise MonitorError(f"cg_height_estimate.combine must be true or false, got {self.combine!r}")
-        _number("cg_height_estimate.roll_stiffness_std", self.roll_stiffness_std, hi=0.5, lo_closed=True)
-        _number("cg_height_estimate.payload_height", self.payload_height, hi=2.0, lo_closed=True)
-        _number("cg_height_estimate.model_std", self.model_std, hi=0.5, lo_closed=True)
-        if not isinstance(self.pitch, bool):
-            raise MonitorError(f"cg_height_estimate.pitch must be true or false, got {self.pitch!r}")
-        _number("cg_height_estimate.pitch_model_std", self.pitch_model_std, hi=0.5, lo_closed=True)
-        _number("cg_height_estimate.member_std_floor", self.member_std_floor, hi=0.5, lo_closed=True)
-        if not isinstance(self.mass, bool):
-            raise MonitorError(f"cg_height_estimate.mass must be true or false, got {self.mass!r}")
-        _integer("cg_height_estimate.mass_min_updates", self.mass_min_updates, 1)
-        _number("cg_height_estimate.margin_sigmas", self.margin_sigmas, hi=5.0, lo_closed=True)
+    def __post_init__(self) -> None:
+        _check(_CgHeightSchema, self, "monitor.cg_height_estimate")
 
     def floor(self, vehicle: Vehicle) -> float:
         """The lowest CG height a predictor of this vehicle takes [m].
@@ -396,6 +401,34 @@ class CgHeightSettings:
         float
         """
         return max(self.min_height, vehicle.body.mount_below_cg + self.mount_margin)
+
+
+class _CgHeightSchema(ConfigModel):
+    """The schema of :class:`CgHeightSettings` (``[monitor.cg_height_estimate]``)."""
+
+    min_updates: int = Field(ge=1)
+    min_height: float = _in(0.0, 5.0)
+    max_height: float = _in(0.0, 5.0)
+    rebuild_step: float = _in(0.0, 1.0)
+    mount_margin: float = _in(0.0, 1.0)
+    combine: bool
+    roll_stiffness_std: float = _in(0.0, 0.5, lo_closed=True)
+    payload_height: float = _in(0.0, 2.0, lo_closed=True)
+    model_std: float = _in(0.0, 0.5, lo_closed=True)
+    pitch: bool
+    pitch_model_std: float = _in(0.0, 0.5, lo_closed=True)
+    member_std_floor: float = _in(0.0, 0.5, lo_closed=True)
+    mass: bool
+    mass_min_updates: int = Field(ge=1)
+    margin_sigmas: float = _in(0.0, 5.0, lo_closed=True)
+
+    @field_validator("max_height")
+    @classmethod
+    def _above_min(cls, value: float, info: ValidationInfo) -> float:
+        low = info.data.get("min_height")
+        if low is not None and value <= low:
+            raise ValueError(f"must exceed min_height, got {value!r} <= {low!r}")
+        return value
 
 
 @dataclass(frozen=True)
@@ -415,34 +448,43 @@ class HealthSettings:
     ranges: Mapping = field(default_factory=lambda: Table(SENSOR_RANGE))
     never_stuck: tuple = NEVER_STUCK
 
-    def __post_init__(self):
-        if not isinstance(self.ranges, Mapping):
-            raise MonitorError(f"health.ranges must be a table of channel = [low, high], got {self.ranges!r}")
+    def __post_init__(self) -> None:
+        _check(_HealthSchema, self, "monitor.health")
+        # a channel left out keeps its default range
         merged = dict(SENSOR_RANGE)
-        for name, span in self.ranges.items():
-            where = f"health.ranges.{name}"
-            if name not in SENSORS:
-                raise MonitorError(f"health.ranges: unknown channel {name!r}; known: {', '.join(SENSORS)}")
-            if not (isinstance(span, (tuple, list)) and len(span) == 2):
-                raise MonitorError(f"{where} must be [low, high], got {span!r}")
-            lo, hi = span
-            for v in (lo, hi):
-                if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
-                    raise MonitorError(f"{where} must be two finite numbers, got {span!r}")
-            if not lo < hi:
-                raise MonitorError(f"{where}: low must be below high, got {span!r}")
-            merged[name] = (float(lo), float(hi))
+        merged.update({name: (float(lo), float(hi)) for name, (lo, hi) in self.ranges.items()})
         object.__setattr__(self, "ranges", Table(merged))
-        if isinstance(self.never_stuck, str) or not all(isinstance(n, str) for n in self.never_stuck):
-            raise MonitorError(
-                f"health.never_stuck must be a list of channel names, got {self.never_stuck!r}"
-            )
-        unknown = [n for n in self.never_stuck if n not in SENSORS]
-        if unknown:
-            raise MonitorError(
-                f"health.never_stuck: unknown channel(s) {', '.join(unknown)}; known: {', '.join(SENSORS)}"
-            )
         object.__setattr__(self, "never_stuck", tuple(self.never_stuck))
+
+
+def _ordered(span: list[float]) -> list[float]:
+    if not span[0] < span[1]:
+        raise ValueError(f"must be [low, high] with low below high, got {span!r}")
+    return span
+
+
+# a channel's physical range: two finite numbers, low below high
+_Span = Annotated[list[float], Field(min_length=2, max_length=2), AfterValidator(_ordered)]
+
+# one optional key per channel: an unknown channel is an unknown key
+_RangesSchema = create_model(
+    "_RangesSchema",
+    __base__=ConfigModel,
+    __doc__="The schema of ``[monitor.health.ranges]``: channel = [low, high].",
+    **{
+        name: (_Span | None, Field(None, json_schema_extra={"allowed": "[low, high], two finite numbers"}))
+        for name in SENSORS
+    },
+)
+
+
+class _HealthSchema(ConfigModel):
+    """The schema of :class:`HealthSettings` (``[monitor.health]``)."""
+
+    ranges: _RangesSchema  # type: ignore[valid-type]
+    never_stuck: list[Literal[SENSORS]] = Field(  # type: ignore[valid-type]
+        json_schema_extra={"allowed": f"a list of channel names ({', '.join(SENSORS)})"}
+    )
 
 
 @dataclass(frozen=True)
@@ -469,12 +511,11 @@ class NoiseSettings:
     measurement: Mapping = field(default_factory=Table)
     initial: Mapping = field(default_factory=Table)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
+        # the names and sigmas depend on the observer: MonitorSettings checks them
+        _check(_NoiseSchema, self, "monitor.noise")
         for which in NOISE_KINDS:
-            value = getattr(self, which)
-            if not isinstance(value, Mapping):
-                raise MonitorError(f"noise.{which} must be a table of name = sigma, got {value!r}")
-            object.__setattr__(self, which, Table(value))
+            object.__setattr__(self, which, Table(getattr(self, which)))
 
     def as_dict(self) -> dict[str, Mapping]:
         """The three mappings by kind.
@@ -486,6 +527,18 @@ class NoiseSettings:
         return {which: getattr(self, which) for which in NOISE_KINDS}
 
 
+# a noise table's names and sigmas are the observer's: check_noise checks them
+_Sigmas = Annotated[dict[str, Any], Field(json_schema_extra={"allowed": "a table of name = sigma"})]
+
+
+class _NoiseSchema(ConfigModel):
+    """The schema of :class:`NoiseSettings` (``[monitor.noise]``)."""
+
+    process: _Sigmas
+    measurement: _Sigmas
+    initial: _Sigmas
+
+
 NESTED = {
     "bank_estimate": BankSettings,
     "handwheel": HandwheelSettings,
@@ -494,6 +547,88 @@ NESTED = {
     "cg_height_estimate": CgHeightSettings,
     "health": HealthSettings,
     "noise": NoiseSettings,
+}
+
+
+def _probability() -> Any:
+    return _in(0.0, 1.0)
+
+
+# a nested record in the [monitor] table: its own schema checks it
+_Nested = Annotated[dict[str, Any], Field(json_schema_extra={"allowed": "a table"})]
+
+
+class _MonitorSchema(ConfigModel):
+    """The schema of :class:`MonitorSettings` (``[monitor]``; the nested tables: theirs)."""
+
+    horizon: float = _in(0.0, 30.0)
+    dt: float = _in(0.0, 0.05)
+    method: Literal["heun", "rk4"]
+    model: Literal["full", "yaw-roll"]
+    observer: str = Field(json_schema_extra={"allowed": "an observer kind"})
+    caution_probability: float = _probability()
+    warning_probability: float = _probability()
+    probability_gate_ltr: float = _probability()
+    sigma_per_update: int = Field(ge=1, le=64)
+    cg_height_std: float = _in(0.0, 1.0)
+    mass_std: float = _in(0.0, 0.5, lo_closed=True)
+    roll_stiffness_std: float = _in(0.0, 0.5, lo_closed=True)
+    friction_std: float = _in(0.0, 0.5, lo_closed=True)
+    roll_std_floor: float = _in(0.0, 0.5, lo_closed=True)
+    roll_rate_std_floor: float = _in(0.0, 1.0, lo_closed=True)
+    lateral_velocity_std_floor: float = _in(0.0, 5.0, lo_closed=True)
+    continuations: bool
+    reachable_caution: bool
+    steer_extrapolation: float = Field(ge=0.0, json_schema_extra={"allowed": "a number in [0, horizon]"})
+    bank: Annotated[
+        Literal["estimate", "none"] | Annotated[float, Field(gt=-1.0, lt=1.0)],
+        Field(json_schema_extra={"allowed": "'estimate', 'none' or an angle below 1 rad"}),
+    ]
+    bank_time_constant: float = _in(0.0, 100.0)
+    cg_height_online: bool
+    stuck_samples: int = Field(ge=2)
+    max_gap: float = _in(0.0, 60.0)
+    record: int = Field(ge=0)
+    # the latch: 0 is allowed (off), a negative time is a slip
+    alert_hold: float = _in(0.0, 60.0, lo_closed=True)
+    alert_lift_margin: float = _in(0.0, 60.0, lo_closed=True)
+    # a margin of half the load transfer would call a lift at |LTR| 0.5: a slip
+    lift_margin: float = _in(0.0, 0.5, lo_closed=True)
+    grip_estimate: bool
+    bank_estimate: _Nested
+    handwheel: _Nested
+    driver_model: _Nested
+    reachable: _Nested
+    cg_height_estimate: _Nested
+    health: _Nested
+    noise: _Nested
+
+    @field_validator("observer")
+    @classmethod
+    def _registered(cls, value: str) -> str:
+        # the registry, not a fixed list: a test or a plug-in may add a kind
+        if value not in OBSERVER_KINDS:
+            raise ValueError(f"must be one of {', '.join(OBSERVER_KINDS)}, got {value!r}")
+        return value
+
+    @field_validator("steer_extrapolation")
+    @classmethod
+    def _within_horizon(cls, value: float, info: ValidationInfo) -> float:
+        horizon = info.data.get("horizon")
+        if horizon is not None and value > horizon:
+            raise ValueError(f"must be a number in [0, horizon], got {value!r}")
+        return value
+
+
+# each nested record's schema
+_SCHEMAS: dict[type, type[ConfigModel]] = {
+    BankSettings: _BankSchema,
+    HandwheelSettings: _HandwheelSchema,
+    DriverModelSettings: _DriverModelSchema,
+    ReachableSettings: _ReachableSchema,
+    CgHeightSettings: _CgHeightSchema,
+    HealthSettings: _HealthSchema,
+    NoiseSettings: _NoiseSchema,
 }
 
 
@@ -659,67 +794,17 @@ class MonitorSettings:
     health: HealthSettings = field(default_factory=HealthSettings)
     noise: NoiseSettings = field(default_factory=NoiseSettings)
 
-    def __post_init__(self):
-        def positive(name, hi=math.inf):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v <= hi):
-                raise MonitorError(f"{name} must be in (0, {hi:g}], got {v!r}")
-
-        positive("horizon", 30.0)
-        positive("dt", 0.05)
-        positive("cg_height_std", 1.0)
-        _number("mass_std", self.mass_std, hi=0.5, lo_closed=True)
-        _number("roll_stiffness_std", self.roll_stiffness_std, hi=0.5, lo_closed=True)
-        _number("friction_std", self.friction_std, hi=0.5, lo_closed=True)
+    def __post_init__(self) -> None:
+        _check(_MonitorSchema, self, "monitor")
         if self.friction_std > 0 and not hasattr(road_module, "ROAD_FRICTION"):
             # hook for the road friction (issue 11): used once rollover.road has the row
             raise MonitorError(
                 "friction_std needs the road table's friction row (rollover.road.ROAD_FRICTION),"
                 " which this version does not have; leave friction_std at 0"
             )
-        _number("roll_std_floor", self.roll_std_floor, hi=0.5, lo_closed=True)
-        _number("roll_rate_std_floor", self.roll_rate_std_floor, hi=1.0, lo_closed=True)
-        _number("lateral_velocity_std_floor", self.lateral_velocity_std_floor, hi=5.0, lo_closed=True)
-        for name in ("continuations", "reachable_caution", "cg_height_online"):
-            if not isinstance(getattr(self, name), bool):
-                raise MonitorError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        positive("bank_time_constant", 100.0)
-        positive("max_gap", 60.0)
-        if not (
-            isinstance(self.steer_extrapolation, (int, float))
-            and 0 <= self.steer_extrapolation <= self.horizon
-        ):
-            raise MonitorError(
-                f"steer_extrapolation must be in [0, horizon], got {self.steer_extrapolation!r}"
-            )
-        for name in ("caution_probability", "warning_probability", "probability_gate_ltr"):
-            positive(name, 1.0)
-        if self.method not in ("heun", "rk4"):
-            raise MonitorError(f"method must be heun or rk4, got {self.method!r}")
-        if self.observer not in OBSERVER_KINDS:
-            raise MonitorError(f"observer must be one of {', '.join(OBSERVER_KINDS)}, got {self.observer!r}")
-        if self.model not in ("full", "yaw-roll"):
-            raise MonitorError(f"model must be full or yaw-roll, got {self.model!r}")
-        if not (isinstance(self.sigma_per_update, int) and 1 <= self.sigma_per_update <= 64):
-            raise MonitorError(f"sigma_per_update must be an integer in 1..64, got {self.sigma_per_update!r}")
-        if not (isinstance(self.stuck_samples, int) and self.stuck_samples >= 2):
-            raise MonitorError(f"stuck_samples must be an integer >= 2, got {self.stuck_samples!r}")
-        # the latch: 0 is allowed (off), a negative time is a slip
-        _number("alert_hold", self.alert_hold, hi=60.0, lo_closed=True)
-        _number("alert_lift_margin", self.alert_lift_margin, hi=60.0, lo_closed=True)
-        # a margin of half the load transfer would call a lift at |LTR| 0.5: a slip
-        _number("lift_margin", self.lift_margin, hi=0.5, lo_closed=True)
-        if not isinstance(self.grip_estimate, bool):
-            raise MonitorError(f"grip_estimate must be true or false, got {self.grip_estimate!r}")
-        if not (isinstance(self.record, int) and self.record >= 0):
-            raise MonitorError(f"record must be a non-negative integer, got {self.record!r}")
-        if isinstance(self.bank, str):
-            if self.bank not in ("estimate", "none"):
-                raise MonitorError(f"bank must be 'estimate', 'none' or an angle in rad, got {self.bank!r}")
-        elif not (isinstance(self.bank, (int, float)) and math.isfinite(self.bank) and abs(self.bank) < 1.0):
-            raise MonitorError(f"bank must be 'estimate', 'none' or an angle below 1 rad, got {self.bank!r}")
         for name, cls in NESTED.items():
-            object.__setattr__(self, name, _record_from(cls, name, getattr(self, name)))
+            record = _record_from(cls, _SCHEMAS[cls], f"monitor.{name}", getattr(self, name))
+            object.__setattr__(self, name, record)
         check_noise(self.observer, self.noise.as_dict())
 
     @classmethod
@@ -736,13 +821,7 @@ class MonitorSettings:
         -------
         MonitorSettings
         """
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise MonitorError(
-                f"unknown monitor setting(s): {', '.join(unknown)}; known: {', '.join(sorted(known))}"
-            )
-        return cls(**dict(data))
+        return _record_from(cls, _MonitorSchema, "monitor", data)
 
     def to_dict(self) -> dict:
         """The settings as a TOML-writable table (``from_dict`` reads it back).
