@@ -173,7 +173,9 @@ def test_bad_battery_is_named(tmp_path):
     with pytest.raises(BatteryError, match="mismatch"):
         Battery.from_toml(bad)
     bad.write_text("[mismatch_factors]\ncg_height = 3.0\n")
-    with pytest.raises(BatteryError, match="cg_height"):
+    # the table named once, the field, its range and the value
+    once = r": \[mismatch_factors\] cg_height must be a number in \[0, 0\.3\], got 3\.0$"
+    with pytest.raises(BatteryError, match=once):
         Battery.from_toml(bad)
     bad.write_text('normal_driving = "yes"\n')
     with pytest.raises(BatteryError, match="normal_driving"):

@@ -141,7 +141,8 @@ class Battery:
         try:
             MismatchSpec.from_dict(dict(self.mismatch_factors))
         except MismatchError as exc:
-            raise BatteryError(f"[mismatch_factors]: {exc}") from exc
+            # the table's name once: "[mismatch_factors] mass must be ...", not "...: mismatch: mass"
+            raise BatteryError(f"[mismatch_factors] {str(exc).removeprefix('mismatch: ')}") from exc
 
     def _check_commonroad(self) -> None:
         for n in self.commonroad_vehicles:
