@@ -103,6 +103,8 @@ def main() -> None:
         samples = pd.read_csv(src / "calibration.csv")
         if summary.get("runs") != len(runs):
             sys.exit(f"{src}: evaluation.json and runs.csv disagree on the number of runs")
+        if (src / "commit.txt").exists():  # the commit the battery ran at, where the folder says
+            summary["_commit"] = (src / "commit.txt").read_text().strip()
     else:
         columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
         with Progress(*columns, transient=True) as progress:
@@ -330,7 +332,8 @@ def _page(run, cases, battery, s, runs, bench, checks, baseline=None) -> list[st
         "  shares of the members that lift or roll over. The ensemble runs when the nominal peak",
         "  |LTR| reaches 0.7 (below it both are 0), refreshing two members a sample.",
         "- **Levels**: `caution` when P(lift) >= 0.5 or a reachable lift within 0.25 s; `warning`",
-        "  when P(rollover) >= 0.3. The thresholds were chosen on the tuning set. A level is a",
+        "  when P(rollover) >= 0.3. The thresholds were chosen on the tuning set. `lift_margin` (0,",
+        "  off) would let a prediction lift for the caution at |LTR| >= 1 - m (the CommonRoad section). A level is a",
         "  `rollover.monitor.AlertLevel` (an `IntEnum`: `level >= CAUTION`, `level == WARNING` and",
         '  `level == "warning"` all hold; the CSV writes the names).',
         "- **Latch** (`alert_hold` 0.5 s, `alert_lift_margin` 0.2 s): once raised, an alert holds",
@@ -554,15 +557,21 @@ def _frontier(s, by, runs) -> list[str]:
     thr = runs[runs["kind"] == "threshold"]
     nl_mis = thr[thr["two_wheel_lift"].isna() & thr["mismatched"]]
     mis_all = thr[thr["mismatched"]]
+
+    def _of_nominal(rate) -> str:
+        # where no nominal no-lift run stays below the margin there is no rate to give
+        return "none (no nominal no-lift run stays below 0.9)" if rate is None else _pct(rate)
+
     L.append(
         f"- The oracle (the held-input predictor from the *true* state) alerts in"
-        f" {_pct(nom.get('oracle_nuisance_rate'))} of the nominal no-lift runs below the margin and in"
-        f" {_pct(mis.get('oracle_nuisance_rate'))} of the mismatched ones. So the mismatched nuisance is"
+        f" {_of_nominal(nom.get('oracle_nuisance_rate'))} of the nominal no-lift runs below the margin"
+        f" and in {_pct(mis.get('oracle_nuisance_rate'))} of the mismatched ones. So the mismatched nuisance is"
         " mostly model error: the nominal model lifts where the truth does not. Those truths have"
         f" less grip than the model (mean drawn friction {nl_mis['mismatch_friction'].mean():.2f} against"
         f" {mis_all['mismatch_friction'].mean():.2f} over all mismatched runs): they slide rather than lift."
-        " The nominal nuisance is the ensemble's spread (its CG, mass and friction priors) meeting"
-        " runs that miss the lift by a few per cent of load."
+        " The nominal runs' alerts without a lift are all near-miss alerts (peak |LTR| >= 0.9): the"
+        " ensemble's spread (its CG, mass and friction priors) meeting runs that miss the lift by a"
+        " few per cent of load."
     )
     nl_nom = thr[thr["two_wheel_lift"].isna() & ~thr["mismatched"]]
     informed_nom = (
@@ -577,7 +586,10 @@ def _frontier(s, by, runs) -> list[str]:
             "- The *informed* oracle is the floor of any predictor on the nominal vehicle: it starts"
             " from the true state and is told the driver's actual handwheel over the horizon, so"
             " neither the estimate nor the driver's next input is unknown, only the vehicle. It"
-            f" alerts in {_pct(nom.get('informed_oracle_nuisance_rate'))} of the nominal no-lift runs"
+            f" alerts in {_of_nominal(nom.get('informed_oracle_nuisance_rate'))} of the nominal no-lift runs"
+            " below the margin, in"
+            f" {_pct((nl_nom['informed_oracle_first_lift'].notna()).mean() if len(nl_nom) else None)}"
+            " of all the nominal no-lift runs"
             f" (lead median {_secs(nom.get('informed_oracle_lead_time_median_s'))}; {close_alerts} of those"
             f" {nom_alerts} runs came within 2 % of the lift, peak |LTR| >= 0.98, a margin the"
             " predictor's own approximations match: free-rolling wheels, a 10 ms Heun step, the"
@@ -690,7 +702,9 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         "",
         "### The battery",
         "",
-        f"`rollover evaluate` with its default battery ({s['runs']} runs):",
+        f"`rollover evaluate` with its default battery ({s['runs']} runs"
+        + (f"; measured at commit {s['_commit']}" if s.get("_commit") else "")
+        + "):",
         "",
         f"- **threshold runs** ({s['threshold_runs']}): vehicles {', '.join(battery.vehicles)}; maneuvers",
         f"  {', '.join(battery.maneuvers)} at their standard amplitudes; banks {', '.join(f'{b:g}' for b in battery.banks)} deg;",
@@ -729,6 +743,7 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         _goal_row("tip-ups warned before the lift", "-", "tip_up_warned_before_lift_rate", s),
         _goal_row("lead / time available (steer onset to lift), median", "-", "lead_share_median", s),
         _goal_row("first alert names the side that lifts", "100 %", "lift_side_named_rate", s),
+        _goal_row("the alert in force at the lift names it", "-", "lift_side_at_lift_rate", s),
         _goal_row("over-warning (of the runs that lift, no rollover)", "-", "over_warning_rate", s),
         _goal_row(
             "normal-driving runs with an alert",

@@ -147,7 +147,8 @@ def tradeoff_figure(summary: dict, path) -> None:
             )
     ax[0].axhline(0.75, color="k", ls=":", lw=0.8, label="goal 0.75 s")
     ax[0].axvline(2.0, color="k", ls="--", lw=0.8, label="goal 2 % nuisance")
-    ax[0].set_xlabel("nuisance alerts [% of the runs that never lift]")
+    # nuisance by margin (the design notes): no-lift runs whose truth stays below a peak |LTR| of 0.9
+    ax[0].set_xlabel("nuisance alerts [% of the no-lift runs below peak |LTR| 0.9]")
     ax[0].set_ylabel("first alert before lift [s]")
     ax[0].set_title("caution tier over its threshold (labels)", fontsize=9)
     ax[0].legend(fontsize=7)
