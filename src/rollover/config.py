@@ -75,6 +75,7 @@ def validate_record(
     record: Any,
     source: str = "",
     error: type[RolloverError] = InputError,
+    table: str = "",
 ) -> None:
     """Check a frozen dataclass record's fields against its schema (its ``__post_init__``).
 
@@ -90,13 +91,15 @@ def validate_record(
         Named first in a message.
     error : type, optional
         The error class raised.
+    table : str, optional
+        The table the record is written as (``"body"``: fields are named ``[body] x``).
     """
     data = {
         f.name: list(v) if isinstance(v := getattr(record, f.name), tuple) else v
         for f in dataclasses.fields(record)
         if f.name in model.model_fields
     }
-    validate(model, data, source, error)
+    validate(model, data, source, error, table)
 
 
 def config_error(
