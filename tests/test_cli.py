@@ -158,7 +158,8 @@ def test_broken_vehicle_file_is_named(runner, tmp_path):
     text = load_vehicle("thesis").to_toml().replace("track_front = 1.45", "track_front = 0.0")
     path.write_text(text)
     res = runner.invoke(main, ["simulate", "--vehicle", str(path)])
-    assert res.exit_code != 0 and "body.track_front" in res.output
+    assert res.exit_code != 0
+    assert f"{path}: [body] track_front must be a number in [0.5, 3.5], got 0.0" in res.output
 
 
 @pytest.mark.parametrize(

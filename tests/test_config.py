@@ -6,8 +6,13 @@ is one line that names the source and the field, never a traceback.
 
 from __future__ import annotations
 
+import dataclasses
+import math
+import tomllib
+
 import pydantic
 import pytest
+import tomli_w
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,6 +27,11 @@ from rollover.readers.mounting import MountingTable
 from rollover.readers.signal_map import _ClockTable, _FrameTable, _SignalMapFile, load_signal_map
 from rollover.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
 from rollover.sweep import SweepError, _Distribution, _DistributionsFile, read_distributions
+from rollover.vehicle import _SCHEMAS as _VEHICLE_SCHEMAS
+from rollover.vehicle import VehicleError, _VehicleFile, load_vehicle
+
+# a vehicle file as its TOML layout: every section table filled
+_CAR = tomllib.loads(load_vehicle("thesis").to_toml())
 
 # every schema a loader validates through, with a valid table for each
 MODELS = {
@@ -38,6 +48,8 @@ MODELS = {
     _MonitorSchema: _defaults(MonitorSettings),
     _RangesSchema: {},
     **{schema: _defaults(record) for record, schema in _SCHEMAS.items()},
+    _VehicleFile: _CAR,
+    **{schema: _CAR[record.__name__.lower()] for record, schema in _VEHICLE_SCHEMAS.items()},
 }
 
 # a key no schema knows: lower-case words that are no field name
@@ -246,3 +258,54 @@ def test_a_bad_monitor_settings_value_is_one_line(tmp_path_factory, case, value)
     with pytest.raises(MonitorError) as info:
         monitor_settings(path)
     _one_line(info.value, f"{path}: [{name}] {key} must be ", ", got ")
+
+
+# --- vehicle files ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("record", _VEHICLE_SCHEMAS, ids=lambda r: r.__name__)
+def test_a_vehicle_schema_has_its_records_fields_and_defaults(record):
+    schema = _VEHICLE_SCHEMAS[record]
+    assert list(schema.model_fields) == [f.name for f in dataclasses.fields(record)]
+    for f in dataclasses.fields(record):
+        info = schema.model_fields[f.name]
+        assert info.is_required() == (f.default is dataclasses.MISSING), f.name
+        if not info.is_required():
+            assert info.default == f.default, f.name
+
+
+def _write_car(path, data):
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys, st.sampled_from(["", "body", "suspension", "tire", "steering", "drivetrain"]))
+def test_an_unknown_vehicle_key_is_one_line(tmp_path_factory, key, table):
+    data = {name: dict(value) if isinstance(value, dict) else value for name, value in _CAR.items()}
+    (data[table] if table else data)[key] = 1.0
+    path = _write_car(tmp_path_factory.mktemp("v") / "car.toml", data)
+    with pytest.raises(VehicleError) as info:
+        load_vehicle(path)
+    where = f"[{table}]: " if table else ""
+    _one_line(info.value, f"{path}: {where}unknown key(s) {key}; known: ")
+
+
+_VEHICLE_FIELDS = [(sec, key) for sec, table in _CAR.items() if isinstance(table, dict) for key in table]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from(_VEHICLE_FIELDS),
+    st.one_of(st.just(1e12), st.just(-1e12), st.just("x"), st.just(True), st.just(math.nan), st.just([1.0])),
+)
+def test_a_bad_vehicle_value_is_one_line(tmp_path_factory, field, value):
+    sec, key = field
+    if isinstance(_CAR[sec][key], bool) and isinstance(value, bool):
+        return  # true is a valid switch
+    data = {name: dict(table) if isinstance(table, dict) else table for name, table in _CAR.items()}
+    data[sec][key] = value
+    path = _write_car(tmp_path_factory.mktemp("v") / "car.toml", data)
+    with pytest.raises(VehicleError) as info:
+        load_vehicle(path)
+    _one_line(info.value, f"{path}: [{sec}] {key} must be ", ", got ")

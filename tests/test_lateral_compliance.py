@@ -125,7 +125,9 @@ def test_the_field_is_packed_named_and_round_trips(sedan, tmp_path):
 
 @pytest.mark.parametrize("bad", [-1e-6, math.nan, math.inf, 0.01, "1e-5", True])
 def test_bad_compliance_is_refused_naming_the_field(sedan, bad):
-    with pytest.raises(VehicleError, match=r"tire\.lateral_compliance"):
+    with pytest.raises(
+        VehicleError, match=r"^\[tire\] lateral_compliance must be a number in \[0, 0\.001\], got "
+    ):
         sedan.with_changes(tire={"lateral_compliance": bad})
 
 

@@ -139,7 +139,7 @@ def test_vehicle_toml_resolves_the_tire_file_next_to_it(tmp_path):
     ("insert", "message"),
     [
         ('model = "mf61"\n', "needs tire.file"),
-        ('model = "mf52"\n', "tire.model must be"),
+        ('model = "mf52"\n', r"\[tire\] model must be one of 'thesis', 'mf61', got 'mf52'"),
         ('model = "mf61"\nfile = "missing.tir"\n', "not found"),
         ('file = "front.tir"\n', "tire.model is not 'mf61'"),
     ],

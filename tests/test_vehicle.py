@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 
 import pytest
@@ -85,38 +86,84 @@ def _data(name="thesis"):
 @pytest.mark.parametrize(
     "section,key,value,message",
     [
-        ("body", "mass", -100.0, "body.mass"),
-        ("body", "track_front", 0.0, "body.track_front"),
-        ("body", "cg_height", 12.0, "body.cg_height"),
-        ("body", "cg_height", float("nan"), "finite"),
-        ("body", "roll_inertia", "heavy", "must be a number"),
-        ("body", "sprung_mass", 1000.0, "differs by more than 1 %"),
-        ("tire", "radius", 30.0, "tire.radius"),
-        ("suspension", "damping_front", 0.0, "suspension.damping_front"),
-        ("drivetrain", "driven_axle", "middle", "driven_axle"),
-        ("tire", "lateral_d", [0.0, -1.0, 0.0], "tire.lateral_d"),
+        ("body", "mass", -100.0, "[body] mass must be a number in [100, 60000], got -100.0"),
+        ("body", "track_front", 0.0, "[body] track_front must be a number in [0.5, 3.5], got 0.0"),
+        ("body", "cg_height", 12.0, "[body] cg_height must be a number in [0.15, 3], got 12.0"),
+        ("body", "cg_height", float("nan"), "[body] cg_height must be a number in [0.15, 3], got nan"),
+        ("body", "roll_inertia", "heavy", "[body] roll_inertia must be a number in [10, 1e+06], got 'heavy'"),
+        (
+            "body",
+            "sprung_mass",
+            1000.0,
+            "body.mass = 1740 kg differs by more than 1 % from sprung_mass + 4 unsprung masses = 1140 kg",
+        ),
+        ("tire", "radius", 30.0, "[tire] radius must be a number in [0.1, 2], got 30.0"),
+        (
+            "suspension",
+            "damping_front",
+            0.0,
+            "[suspension] damping_front must be a number in [1, 1e+06], got 0.0",
+        ),
+        (
+            "drivetrain",
+            "driven_axle",
+            "middle",
+            "[drivetrain] driven_axle must be one of 'front', 'rear', 'all', got 'middle'",
+        ),
+        ("tire", "lateral_d", [0.0, "x"], "[tire] lateral_d must be a list of 3 numbers, got [0.0, 'x']"),
+        (
+            "tire",
+            "lateral_d",
+            [0.0, -1.0, 0.0],
+            "tire.lateral_d gives a peak force of -3658 N at the static load 3658 N;"
+            " expected between 0 and 5 x the load",
+        ),
     ],
 )
 def test_invalid_values_are_named(section, key, value, message):
     data = _data()
     data[section][key] = value
-    with pytest.raises(VehicleError, match=message.replace("(", r"\(").replace(".", r"\.")):
+    with pytest.raises(VehicleError) as info:
         vehicle_from_dict(data)
+    assert str(info.value) == message
 
 
-def test_missing_and_unknown_keys():
+def test_missing_and_unknown_keys(tmp_path):
     data = _data()
     del data["body"]["yaw_inertia"]
-    with pytest.raises(VehicleError, match="missing key in \\[body\\]: yaw_inertia"):
+    with pytest.raises(VehicleError, match=r"^\[body\] yaw_inertia is required$"):
         vehicle_from_dict(data)
     data = _data()
     data["suspension"]["antiroll"] = 1.0
-    with pytest.raises(VehicleError, match="unknown key in \\[suspension\\]: antiroll"):
+    with pytest.raises(
+        VehicleError, match=r"^\[suspension\]: unknown key\(s\) antiroll; known: anti_roll_front, "
+    ):
         vehicle_from_dict(data)
     data = _data()
     del data["tire"]
-    with pytest.raises(VehicleError, match="missing section \\[tire\\]"):
+    with pytest.raises(VehicleError, match=r"^\[tire\] is required$"):
         vehicle_from_dict(data)
+    data = _data()
+    data["colour"] = "red"
+    with pytest.raises(VehicleError, match=r"^unknown key\(s\) colour; known: body, description, "):
+        vehicle_from_dict(data)
+    # a file's error names the file first
+    path = tmp_path / "car.toml"
+    path.write_text(load_vehicle("thesis").to_toml().replace("[body]\n", "[body]\ncolour = 1\n"))
+    with pytest.raises(
+        VehicleError, match=rf"^{re.escape(str(path))}: \[body\]: unknown key\(s\) colour; known: "
+    ):
+        load_vehicle(path)
+
+
+def test_a_record_built_in_code_is_checked_by_the_same_schema(sedan):
+    with pytest.raises(VehicleError) as info:
+        sedan.with_changes(tire={"radius": 30.0})
+    assert str(info.value) == "[tire] radius must be a number in [0.1, 2], got 30.0"
+    # a record holds tuples; a list is the TOML spelling only
+    with pytest.raises(VehicleError) as info:
+        sedan.with_changes(tire={"lateral_d": [1.0, 2.0, 3.0]})
+    assert str(info.value) == "[tire] lateral_d must be a tuple of 3 numbers, got [1.0, 2.0, 3.0]"
 
 
 def test_unknown_preset_and_bad_toml(tmp_path):

@@ -14,15 +14,18 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import MISSING, asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import tomli_w
+from pydantic import Field
 from scipy.optimize import brentq
 
+from .config import ConfigModel, validate_record
+from .config import validate as validate_table
 from .errors import RolloverError
 from .tir import TirError, check_magic_formula, read_tir_cached
 from .units import GRAVITY
@@ -333,53 +336,128 @@ def solve_spring_compression(spring: tuple[float, float, float], load: float) ->
 
 # -- validation ---------------------------------------------------------------------------
 
-# (lower, upper) bounds, inclusive; None for unbounded. Bounds are generous: they catch a
-# wrong unit (mm for m, g for kg) or a sign error, not an unusual vehicle.
-_BOUNDS: dict[str, tuple[float | None, float | None]] = {
-    "body.mass": (100.0, 60000.0),
-    "body.sprung_mass": (50.0, 60000.0),
-    "body.unsprung_mass_front": (1.0, 2000.0),
-    "body.unsprung_mass_rear": (1.0, 2000.0),
-    "body.roll_inertia": (10.0, 1e6),
-    "body.pitch_inertia": (10.0, 1e7),
-    "body.yaw_inertia": (10.0, 1e7),
-    "body.cg_to_front_axle": (0.1, 10.0),
-    "body.cg_to_rear_axle": (0.1, 10.0),
-    "body.track_front": (0.5, 3.5),
-    "body.track_rear": (0.5, 3.5),
-    "body.cg_height": (0.15, 3.0),
-    "body.mount_below_cg": (0.0, 2.0),
-    "suspension.damping_front": (1.0, 1e6),
-    "suspension.damping_rear": (1.0, 1e6),
-    "suspension.anti_roll_front": (0.0, 1e7),
-    "suspension.anti_roll_rear": (0.0, 1e7),
-    "suspension.bump_travel": (0.005, 1.0),
-    "suspension.bump_stiffness": (0.0, 1e9),
-    "suspension.rebound_travel": (0.005, 1.0),
-    "suspension.rebound_stiffness": (0.0, 1e9),
-    "suspension.roll_steer_front": (-1.0, 1.0),
-    "suspension.roll_steer_rear": (-1.0, 1.0),
-    "tire.radius": (0.1, 2.0),
-    "tire.wheel_inertia": (0.05, 500.0),
-    "tire.vertical_stiffness": (1e4, 1e8),
-    "tire.camber_thrust": (-1e6, 1e6),
-    "tire.nominal_load": (100.0, 1e6),
-    "tire.rolling_radius_load_share": (0.0, 1.0),
-    "tire.lateral_compliance": (0.0, 1e-3),
-    "steering.ratio": (1.0, 50.0),
-    "steering.max_road_wheel_angle": (0.05, 1.2),
-    "drivetrain.brake_front_share": (0.0, 1.0),
-    "drivetrain.max_drive_torque": (0.0, 1e6),
-    "drivetrain.speed_hold_gain": (0.0, 100.0),
+# The schemas of the sections: one a record, the layout of its TOML table. Bounds are
+# inclusive and generous: they catch a wrong unit (mm for m, g for kg) or a sign error, not
+# an unusual vehicle. Defaults are the records' own (tests/test_config.py checks).
+
+
+def _within(lo: float, hi: float, default: Any = ...) -> Any:
+    """A number in ``[lo, hi]`` (required without ``default``)."""
+    return Field(default, ge=lo, le=hi)
+
+
+def _three() -> Any:
+    """Three numbers: a load polynomial or a spring's (C1, C2, C3)."""
+    return Field(min_length=3, max_length=3, json_schema_extra={"allowed": "a list of 3 numbers"})
+
+
+class _BodySchema(ConfigModel):
+    """The schema of :class:`Body`, the ``[body]`` table."""
+
+    mass: float = _within(100.0, 60000.0)
+    sprung_mass: float = _within(50.0, 60000.0)
+    unsprung_mass_front: float = _within(1.0, 2000.0)
+    unsprung_mass_rear: float = _within(1.0, 2000.0)
+    roll_inertia: float = _within(10.0, 1e6)
+    pitch_inertia: float = _within(10.0, 1e7)
+    yaw_inertia: float = _within(10.0, 1e7)
+    cg_to_front_axle: float = _within(0.1, 10.0)
+    cg_to_rear_axle: float = _within(0.1, 10.0)
+    track_front: float = _within(0.5, 3.5)
+    track_rear: float = _within(0.5, 3.5)
+    cg_height: float = _within(0.15, 3.0)
+    mount_below_cg: float = _within(0.0, 2.0)
+
+
+class _SuspensionSchema(ConfigModel):
+    """The schema of :class:`Suspension`, the ``[suspension]`` table."""
+
+    spring_front: list[float] = _three()
+    spring_rear: list[float] = _three()
+    damping_front: float = _within(1.0, 1e6)
+    damping_rear: float = _within(1.0, 1e6)
+    anti_roll_front: float = _within(0.0, 1e7)
+    anti_roll_rear: float = _within(0.0, 1e7)
+    bump_travel: float = _within(0.005, 1.0)
+    bump_stiffness: float = _within(0.0, 1e9)
+    rebound_travel: float = _within(0.005, 1.0)
+    rebound_stiffness: float = _within(0.0, 1e9)
+    roll_steer_front: float = _within(-1.0, 1.0)
+    roll_steer_rear: float = _within(-1.0, 1.0)
+
+
+class _TireSchema(ConfigModel):
+    """The schema of :class:`Tire`, the ``[tire]`` table."""
+
+    radius: float = _within(0.1, 2.0)
+    wheel_inertia: float = _within(0.05, 500.0)
+    vertical_stiffness: float = _within(1e4, 1e8)
+    camber_thrust: float = _within(-1e6, 1e6)
+    nominal_load: float = _within(100.0, 1e6)
+    lateral_b: list[float] = _three()
+    lateral_c: list[float] = _three()
+    lateral_d: list[float] = _three()
+    lateral_e: list[float] = _three()
+    tracking_b: list[float] = _three()
+    tracking_c: list[float] = _three()
+    tracking_d: list[float] = _three()
+    tracking_e: list[float] = _three()
+    braking_b: list[float] = _three()
+    braking_c: list[float] = _three()
+    braking_d: list[float] = _three()
+    braking_e: list[float] = _three()
+    friction_ellipse: bool = True
+    rolling_radius_load_share: float = _within(0.0, 1.0, 0.0)
+    lateral_compliance: float = _within(0.0, 1e-3, 0.0)
+    model: Literal["thesis", "mf61"] = "thesis"
+    file: str = ""
+    file_rear: str = ""
+
+
+class _SteeringSchema(ConfigModel):
+    """The schema of :class:`Steering`, the ``[steering]`` table."""
+
+    ratio: float = _within(1.0, 50.0)
+    ackermann: bool = True
+    max_road_wheel_angle: float = _within(0.05, 1.2, 0.6)
+
+
+class _DrivetrainSchema(ConfigModel):
+    """The schema of :class:`Drivetrain`, the ``[drivetrain]`` table."""
+
+    driven_axle: Literal["front", "rear", "all"] = "front"
+    brake_front_share: float = _within(0.0, 1.0, 0.65)
+    max_drive_torque: float = _within(0.0, 1e6, 4000.0)
+    speed_hold_gain: float = _within(0.0, 100.0, 2.0)
+
+
+class _VehicleFile(ConfigModel):
+    """The schema of a vehicle file: its top-level keys and one table a section."""
+
+    name: str = Field("unnamed", min_length=1, json_schema_extra={"allowed": "a non-empty string"})
+    description: str = ""
+    sources: dict[str, str] = Field(default_factory=dict)
+    body: _BodySchema
+    suspension: _SuspensionSchema
+    tire: _TireSchema
+    steering: _SteeringSchema | None = None
+    drivetrain: _DrivetrainSchema | None = None
+
+
+# each section record and its schema
+_SCHEMAS: dict[type, type[ConfigModel]] = {
+    Body: _BodySchema,
+    Suspension: _SuspensionSchema,
+    Tire: _TireSchema,
+    Steering: _SteeringSchema,
+    Drivetrain: _DrivetrainSchema,
 }
 
 
-def _check_number(path: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise VehicleError(f"{path} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise VehicleError(f"{path} must be finite, got {value!r}")
-    return float(value)
+def _record(cls: type, table: ConfigModel) -> Any:
+    """The section record a validated table builds (lists become the record's tuples)."""
+    values = {k: tuple(v) if isinstance(v, list) else v for k, v in table}
+    return cls(**values)
 
 
 def validate(v: Vehicle) -> None:
@@ -401,31 +479,12 @@ def validate(v: Vehicle) -> None:
         rec = getattr(v, sec)
         if not isinstance(rec, cls):
             raise VehicleError(f"section {sec} must be a {cls.__name__}, got {type(rec).__name__}")
-        for f in fields(rec):
-            path = f"{sec}.{f.name}"
-            value = getattr(rec, f.name)
-            kind = str(f.type)
-            if kind in ("Poly", "tuple[float, float, float]"):
-                if not isinstance(value, tuple) or len(value) != 3:
-                    raise VehicleError(f"{path} must be a list of 3 numbers, got {value!r}")
-                for i, c in enumerate(value):
-                    _check_number(f"{path}[{i}]", c)
-            elif kind == "str":
-                if not isinstance(value, str):
-                    raise VehicleError(f"{path} must be a string, got {value!r}")
-            elif kind == "bool":
-                if not isinstance(value, bool):
-                    raise VehicleError(f"{path} must be true or false, got {value!r}")
-            else:
-                x = _check_number(path, value)
-                lo, hi = _BOUNDS.get(path, (None, None))
-                if (lo is not None and x < lo) or (hi is not None and x > hi):
-                    raise VehicleError(f"{path} = {x:g} is outside the plausible range [{lo:g}, {hi:g}]")
+        # the record holds tuples (frozen, hashable); a list is only the TOML spelling
+        listed = next((f.name for f in fields(rec) if isinstance(getattr(rec, f.name), list)), None)
+        if listed is not None:
+            raise VehicleError(f"[{sec}] {listed} must be a tuple of 3 numbers, got {getattr(rec, listed)!r}")
+        validate_record(_SCHEMAS[cls], rec, "", VehicleError, sec)
     b = v.body
-    if v.drivetrain.driven_axle not in ("front", "rear", "all"):
-        raise VehicleError(
-            f"drivetrain.driven_axle must be 'front', 'rear' or 'all', got {v.drivetrain.driven_axle!r}"
-        )
     unsprung = 2.0 * (b.unsprung_mass_front + b.unsprung_mass_rear)
     if abs(b.sprung_mass + unsprung - b.mass) > 0.01 * b.mass:
         raise VehicleError(
@@ -443,8 +502,6 @@ def validate(v: Vehicle) -> None:
         if not -1.0 <= c3 <= 2.0:
             raise VehicleError(f"suspension.spring_{axle}[2] (C3) = {c3:g} m is outside [-1, 2]")
     t = v.tire
-    if t.model not in ("thesis", "mf61"):
-        raise VehicleError(f"tire.model must be 'thesis' or 'mf61', got {t.model!r}")
     if t.model == "mf61":
         if not t.file:
             raise VehicleError("tire.model = 'mf61' needs tire.file (a .tir property file)")
@@ -497,30 +554,6 @@ def poly(c: Poly, fz: float) -> float:
 # -- files --------------------------------------------------------------------------------
 
 
-def _section_from_dict(sec: str, data: Any) -> Any:
-    cls = _SECTIONS[sec]
-    if not isinstance(data, dict):
-        raise VehicleError(f"[{sec}] must be a table, got {type(data).__name__}")
-    known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(data) - set(known))
-    if unknown:
-        raise VehicleError(
-            f"unknown key{'s' if len(unknown) > 1 else ''} in [{sec}]: {', '.join(unknown)}"
-            f" (known: {', '.join(known)})"
-        )
-    required = [n for n, f in known.items() if f.default is MISSING and f.default_factory is MISSING]
-    missing = [n for n in required if n not in data]
-    if missing:
-        raise VehicleError(f"missing key{'s' if len(missing) > 1 else ''} in [{sec}]: {', '.join(missing)}")
-    kwargs = {}
-    for name, value in data.items():
-        if isinstance(value, list):
-            kwargs[name] = tuple(_check_number(f"{sec}.{name}[{i}]", x) for i, x in enumerate(value))
-        else:
-            kwargs[name] = value
-    return cls(**kwargs)
-
-
 def vehicle_from_dict(data: dict[str, Any], base_dir: str | Path | None = None) -> Vehicle:
     """Build and validate a vehicle from nested plain data (the TOML layout).
 
@@ -544,36 +577,24 @@ def vehicle_from_dict(data: dict[str, Any], base_dir: str | Path | None = None) 
     """
     if not isinstance(data, dict):
         raise VehicleError("a vehicle must be a table")
-    allowed = {"name", "description", "sources", *_SECTIONS}
-    unknown = sorted(set(data) - allowed)
-    if unknown:
-        raise VehicleError(
-            f"unknown top-level key(s): {', '.join(unknown)} (known: {', '.join(sorted(allowed))})"
-        )
-    for sec in ("body", "suspension", "tire"):
-        if sec not in data:
-            raise VehicleError(f"missing section [{sec}]")
-    kwargs: dict[str, Any] = {"name": data.get("name", "unnamed")}
-    if "description" in data:
-        kwargs["description"] = str(data["description"])
-    if "sources" in data:
-        src = data["sources"]
-        if not isinstance(src, dict) or not all(isinstance(x, str) for x in src.values()):
-            raise VehicleError("[sources] must be a table of strings")
-        kwargs["sources"] = tuple((str(k), x) for k, x in src.items())
-    for sec in _SECTIONS:
-        if sec in data:
-            table = data[sec]
-            if sec == "tire" and isinstance(table, dict) and base_dir is not None:
-                table = dict(table)
-                for key in ("file", "file_rear"):
-                    if isinstance(table.get(key), str) and table[key] and not Path(table[key]).is_absolute():
-                        table[key] = str((Path(base_dir) / table[key]).resolve())
-            kwargs[sec] = _section_from_dict(sec, table)
-    try:
-        return Vehicle(**kwargs)
-    except TypeError as exc:  # a wrong type that slipped past the number checks
-        raise VehicleError(str(exc)) from exc
+    data = dict(data)
+    tire = data.get("tire")
+    if isinstance(tire, dict) and base_dir is not None:
+        tire = data["tire"] = dict(tire)
+        for key in ("file", "file_rear"):
+            if isinstance(tire.get(key), str) and tire[key] and not Path(tire[key]).is_absolute():
+                tire[key] = str((Path(base_dir) / tire[key]).resolve())
+    spec = validate_table(_VehicleFile, data, "", VehicleError)
+    kwargs: dict[str, Any] = {
+        "name": spec.name,
+        "description": spec.description,
+        "sources": tuple(spec.sources.items()),
+    }
+    for sec, cls in _SECTIONS.items():
+        table = getattr(spec, sec)
+        if table is not None:  # an absent [steering] or [drivetrain] keeps the record's default
+            kwargs[sec] = _record(cls, table)
+    return Vehicle(**kwargs)
 
 
 def load_vehicle(source: str | Path) -> Vehicle:
