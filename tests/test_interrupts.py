@@ -29,6 +29,10 @@ ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def interrupt(args: list[str], trigger: str, after: float, cwd: Path, timeout: float = 180.0):
     """Run ``rollover ARGS``; once stderr shows ``trigger``, wait ``after`` s and press Ctrl-C.
 
@@ -48,6 +52,9 @@ def interrupt(args: list[str], trigger: str, after: float, cwd: Path, timeout: f
         cwd=cwd,
         env=env,
         start_new_session=True,
+        # a Ctrl-C at a terminal reaches a process whose SIGINT is the default: a shell's
+        # background job (a CI runner started with `&`) ignores it, and Python keeps ignoring it
+        preexec_fn=_default_sigint,
     )
     os.close(slave)
     seen = b""
