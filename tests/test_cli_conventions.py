@@ -417,13 +417,13 @@ def test_battery_speeds_carry_their_unit(tmp_path):
     ):
         Battery.from_toml(path)
     path.write_text("banks = [0.0]\nbanks_deg = [1.0]\n")
-    with pytest.raises(BatteryError, match="banks given twice"):
+    with pytest.raises(BatteryError, match=r"banks given twice \(as banks_deg and banks\)$"):
         Battery.from_toml(path)
     path.write_text("min_speed_kmh = 100\nmax_speed_kmh = 50\n")
     with pytest.raises(BatteryError, match="min_speed_kmh < max_speed_kmh"):
         Battery.from_toml(path)
     path.write_text("seeds = 3\n")
-    with pytest.raises(BatteryError, match="seeds must be a list"):
+    with pytest.raises(BatteryError, match=r": seeds must be a list of integers, got 3$"):
         Battery.from_toml(path)
 
 

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from rollover.config import ConfigModel
 from rollover.errors import RolloverError
+from rollover.evaluation.battery import Battery, BatteryError, _BatteryFile
 from rollover.logs import LogError
 from rollover.mainjob import monitor_settings
 from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
@@ -49,6 +50,7 @@ MODELS = {
     _RangesSchema: {},
     **{schema: _defaults(record) for record, schema in _SCHEMAS.items()},
     _VehicleFile: _CAR,
+    _BatteryFile: {},
     **{schema: _CAR[record.__name__.lower()] for record, schema in _VEHICLE_SCHEMAS.items()},
 }
 
@@ -309,3 +311,33 @@ def test_a_bad_vehicle_value_is_one_line(tmp_path_factory, field, value):
     with pytest.raises(VehicleError) as info:
         load_vehicle(path)
     _one_line(info.value, f"{path}: [{sec}] {key} must be ", ", got ")
+
+
+# --- battery ----------------------------------------------------------------------------------
+
+
+@settings(max_examples=25, deadline=None)
+@given(unknown_keys)
+def test_an_unknown_battery_key_is_one_line(tmp_path_factory, key):
+    path = tmp_path_factory.mktemp("b") / "battery.toml"
+    path.write_text(tomli_w.dumps({"seeds": [1], key: 1.0}))
+    with pytest.raises(BatteryError) as info:
+        Battery.from_toml(path)
+    _one_line(info.value, f"{path}: unknown key(s) {key}; known: amplitudes_a, banks, ")
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from(sorted(_BatteryFile.model_fields)),
+    # each the wrong kind for every key (true is only a switch's)
+    st.sampled_from(["x", True, math.nan, [{"a": 1}]]),
+)
+def test_a_bad_battery_value_is_one_line(tmp_path_factory, key, value):
+    if key == "normal_driving" and value is True:
+        return  # a valid switch
+    path = tmp_path_factory.mktemp("b") / "battery.toml"
+    path.write_text(tomli_w.dumps({key: value}))
+    with pytest.raises(BatteryError) as info:
+        Battery.from_toml(path)
+    table = key in ("monitor", "mismatch_factors")
+    _one_line(info.value, f"{path}: {f'[{key}]' if table else key} must be ", ", got ")

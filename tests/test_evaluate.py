@@ -164,13 +164,15 @@ def test_summary_counts_on_constructed_runs():
 def test_bad_battery_is_named(tmp_path):
     bad = tmp_path / "b.toml"
     bad.write_text('vehicles = ["tall_suv"]\nspeeds = [1]\n')
-    with pytest.raises(BatteryError, match="unknown battery key"):
+    with pytest.raises(
+        BatteryError, match=r": unknown key\(s\) speeds; known: amplitudes_a, banks, banks_deg, "
+    ):
         Battery.from_toml(bad)
     bad.write_text('maneuvers = ["moonwalk"]\n')
     with pytest.raises(BatteryError, match="moonwalk"):
         Battery.from_toml(bad)
     bad.write_text("mismatch = [1]\n")
-    with pytest.raises(BatteryError, match="mismatch"):
+    with pytest.raises(BatteryError, match=r": mismatch must be a non-empty list of true/false, got \[1\]$"):
         Battery.from_toml(bad)
     bad.write_text("[mismatch_factors]\ncg_height = 3.0\n")
     # the table named once, the field, its range and the value

@@ -208,7 +208,7 @@ def test_the_lead_in_option_is_read_and_checked(tmp_path):
     assert (b.lead_in, b.lead_in_s) == ("speed-change", 20.0)
     bad = [
         ('lead_in = "highway"\n', "lead_in must be one of 'none', 'normal', 'speed-change'"),
-        ("lead_in = true\n", "lead_in must be a string"),
+        ("lead_in = true\n", "lead_in must be one of 'none', 'normal', 'speed-change', got True"),
         ('lead_in = "normal"\nlead_in_s = -3\n', r"lead_in_s must be a number of seconds in \[5, 600\]"),
         ('lead_in = "normal"\nlead_in_s = 3600\n', r"lead_in_s must be a number of seconds in \[5, 600\]"),
         ('lead_in = "normal"\nlead_in_s = "30"\n', "lead_in_s must be a finite number"),

@@ -7,8 +7,12 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
 
 from .. import truth_commonroad as CR
+from ..config import ConfigModel, validate
 from ..errors import RolloverError
 from ..mismatch import MismatchError, MismatchSpec
 from ..monitor import SENSOR_SETS, MonitorSettings
@@ -269,96 +273,18 @@ class Battery:
                     if isinstance(data[old], (int, float))
                     else f"{path}: {old} is gone (it was in m/s); give {old}_kmh in km/h"
                 )
-        keys = {
-            "vehicles": "vehicles",
-            "maneuvers": "maneuvers",
-            "banks_deg": "banks",
-            "banks": "banks",
-            "speed_factors": "speed_factors",
-            "seeds": "seeds",
-            "duration_s": "duration",
-            "duration": "duration",
-            "min_speed_kmh": "min_speed",
-            "max_speed_kmh": "max_speed",
-            "monitor": "monitor",
-            "mismatch": "mismatch",
-            "mismatch_factors": "mismatch_factors",
-            "normal_driving": "normal_driving",
-            "normal_seeds": "normal_seeds",
-            "sensor_set": "sensor_set",
-            "lead_in": "lead_in",
-            "lead_in_s": "lead_in_s",
-            "truth": "truth",
-            "commonroad_vehicles": "commonroad_vehicles",
-            "amplitudes_a": "amplitudes",
-            "speeds_mph": "commonroad_speeds",
-            "directions": "directions",
-        }
-        unknown = sorted(set(data) - set(keys))
-        if unknown:
-            raise BatteryError(
-                f"{path}: unknown battery key(s) {', '.join(unknown)}; known: {', '.join(sorted(keys))}"
-            )
-        truth = data.get("truth", "ours")
-        if truth not in TRUTHS:
-            raise BatteryError(f"{path}: truth must be one of {', '.join(map(repr, TRUTHS))}, got {truth!r}")
-        ours_only = ("vehicles", "banks_deg", "banks", "speed_factors", "min_speed_kmh", "max_speed_kmh")
-        commonroad_only = ("commonroad_vehicles", "amplitudes_a", "speeds_mph", "directions")
-        for key in ours_only if truth == "commonroad" else commonroad_only:
-            if key in data:
-                family, instead = (
-                    ("ours", "commonroad_vehicles, amplitudes_a, speeds_mph and directions")
-                    if truth == "commonroad"
-                    else ("commonroad", 'truth = "commonroad"')
-                )
-                raise BatteryError(
-                    f"{path}: {key} is a key of the {family} truth; with truth = {truth!r} use {instead}"
-                )
+        table = validate(_BatteryFile, data, str(path), BatteryError)
         kwargs: dict = {}
-        if truth == "commonroad":
+        if table.truth == "commonroad":
             kwargs.update(mismatch=(False,), normal_driving=False, sensor_set="production")
-        for key, value in data.items():
-            name = keys[key]
-            if name in kwargs and name not in ("mismatch", "normal_driving", "sensor_set"):
-                raise BatteryError(f"{path}: {name} given twice (as {key} and its other spelling)")
-            if name in (
-                "vehicles",
-                "maneuvers",
-                "banks",
-                "speed_factors",
-                "seeds",
-                "mismatch",
-                "normal_seeds",
-                "commonroad_vehicles",
-                "amplitudes",
-                "commonroad_speeds",
-                "directions",
-            ):
-                if not isinstance(value, list):
-                    raise BatteryError(f"{path}: {key} must be a list, got {value!r}")
-                if name == "commonroad_speeds":
-                    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
-                        raise BatteryError(f"{path}: speeds_mph must be a list of numbers, got {value!r}")
-                    value = [float(v) * MPH for v in value]
-                value = tuple(value)
-            elif name in ("monitor", "mismatch_factors"):
-                if not isinstance(value, dict):
-                    raise BatteryError(f"{path}: [{key}] must be a table")
-            elif name in ("sensor_set", "lead_in", "truth"):
-                if not isinstance(value, str):
-                    raise BatteryError(f"{path}: {key} must be a string, got {value!r}")
-            elif name == "normal_driving":
-                if not isinstance(value, bool):
-                    raise BatteryError(f"{path}: normal_driving must be true or false, got {value!r}")
-            else:
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                    raise BatteryError(f"{path}: {key} must be a finite number, got {value!r}")
-                value = float(value) * KMH if key.endswith("_kmh") else float(value)
-            kwargs[name] = value
-        if "lead_in_s" in kwargs and kwargs.get("lead_in", "none") == "none":
-            raise BatteryError(
-                f'{path}: lead_in_s needs lead_in = "normal" or "speed-change" (without it: no lead-in)'
-            )
+        for key in table.model_fields_set:
+            value = getattr(table, key)
+            if isinstance(value, list):
+                # a list keeps its numbers as written (an integer bank stays one)
+                value = tuple(float(v) * MPH for v in value) if key == "speeds_mph" else tuple(value)
+            elif isinstance(value, float):
+                value = value * KMH if key.endswith("_kmh") else value
+            kwargs[_FIELDS.get(key, key)] = value
         try:
             battery = cls(**kwargs)
         except BatteryError as exc:
@@ -378,3 +304,80 @@ class Battery:
         except ValueError as exc:
             raise BatteryError(f"{path}: [monitor]: {exc}") from exc
         return battery
+
+
+# a file key to the record field it sets (the others are the field's own name)
+_FIELDS = {
+    "banks_deg": "banks",
+    "duration_s": "duration",
+    "min_speed_kmh": "min_speed",
+    "max_speed_kmh": "max_speed",
+    "amplitudes_a": "amplitudes",
+    "speeds_mph": "commonroad_speeds",
+}
+_OURS_ONLY = ("vehicles", "banks_deg", "banks", "speed_factors", "min_speed_kmh", "max_speed_kmh")
+_COMMONROAD_ONLY = ("commonroad_vehicles", "amplitudes_a", "speeds_mph", "directions")
+
+_SENSOR_SET_NAMES = tuple(SENSOR_SETS)
+
+# a list of numbers as written: an integer stays an integer, true is no number
+_Numbers = list[int | float]
+
+
+def _listed(allowed: str) -> Any:
+    """An optional list field that says what it accepts."""
+    return Field(None, json_schema_extra={"allowed": allowed})
+
+
+class _BatteryFile(ConfigModel):
+    """The schema of a battery file (:meth:`Battery.from_toml`); a key left out is ``None``.
+
+    The values' ranges and the fields' relations are :class:`Battery`'s own checks.
+    """
+
+    vehicles: list[str] | None = _listed("a list of strings")
+    maneuvers: list[str] | None = _listed("a list of strings")
+    banks_deg: _Numbers | None = _listed("a list of numbers")
+    banks: _Numbers | None = _listed("a list of numbers")
+    speed_factors: _Numbers | None = _listed("a list of numbers")
+    seeds: list[int] | None = _listed("a list of integers")
+    duration_s: float | None = None
+    duration: float | None = None
+    min_speed_kmh: float | None = None
+    max_speed_kmh: float | None = None
+    monitor: dict[str, Any] | None = None
+    mismatch: list[bool] | None = _listed("a non-empty list of true/false")
+    mismatch_factors: dict[str, Any] | None = None
+    normal_driving: bool | None = None
+    normal_seeds: list[int] | None = _listed("a list of integers")
+    sensor_set: Literal[_SENSOR_SET_NAMES] | None = Field(  # type: ignore[valid-type]
+        None, json_schema_extra={"allowed": f"one of {', '.join(SENSOR_SETS)}"}
+    )
+    lead_in: Literal[LEAD_INS] | None = None  # type: ignore[valid-type]
+    lead_in_s: float | None = None
+    truth: Literal[TRUTHS] | None = None  # type: ignore[valid-type]
+    commonroad_vehicles: list[int] | None = _listed("a list of integers")
+    amplitudes_a: _Numbers | None = _listed("a list of numbers")
+    speeds_mph: _Numbers | None = _listed("a list of numbers")
+    directions: list[str] | None = _listed("a list of strings")
+
+    @model_validator(mode="after")
+    def _keys_agree(self) -> _BatteryFile:
+        given = self.model_fields_set
+        truth = self.truth or "ours"
+        for key in _OURS_ONLY if truth == "commonroad" else _COMMONROAD_ONLY:
+            if key in given:
+                family, instead = (
+                    ("ours", "commonroad_vehicles, amplitudes_a, speeds_mph and directions")
+                    if truth == "commonroad"
+                    else ("commonroad", 'truth = "commonroad"')
+                )
+                raise ValueError(
+                    f"{key} is a key of the {family} truth; with truth = {truth!r} use {instead}"
+                )
+        for key, name in _FIELDS.items():
+            if key in given and name in given:
+                raise ValueError(f"{name} given twice (as {key} and {name})")
+        if "lead_in_s" in given and (self.lead_in or "none") == "none":
+            raise ValueError('lead_in_s needs lead_in = "normal" or "speed-change" (without it: no lead-in)')
+        return self
