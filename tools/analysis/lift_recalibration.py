@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import isotonic_regression
 
 EDGES = np.linspace(0.0, 1.0, 11)
 MIN_SAMPLES = 20  # a bin counts from 20 samples (the issue's rule)
@@ -33,20 +34,16 @@ def load(folder: str) -> pd.DataFrame:
 
 
 def isotonic(p: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pool-adjacent-violators: the non-decreasing step map p -> frequency (knots, values)."""
+    """Pool-adjacent-violators (scipy's): the non-decreasing step map p -> frequency.
+
+    Returns the upper knot (the largest p) of each pooled block and the block's frequency.
+    """
     order = np.argsort(p, kind="stable")
     ps, ys = p[order], y[order]
-    blocks: list[list[float]] = []  # [sum y, count, max p]
-    for pi, yi in zip(ps, ys, strict=True):
-        blocks.append([yi, 1.0, pi])
-        while len(blocks) > 1 and blocks[-2][0] / blocks[-2][1] > blocks[-1][0] / blocks[-1][1]:
-            s, n, top = blocks.pop()
-            blocks[-1][0] += s
-            blocks[-1][1] += n
-            blocks[-1][2] = top
-    knots = np.array([b[2] for b in blocks])
-    values = np.array([b[0] / b[1] for b in blocks])
-    return knots, values
+    fit = isotonic_regression(ys)
+    starts = fit.blocks[:-1]
+    knots = ps[fit.blocks[1:] - 1]
+    return knots, fit.x[starts]
 
 
 def apply(knots: np.ndarray, values: np.ndarray, p: np.ndarray) -> np.ndarray:
