@@ -195,6 +195,13 @@ def test_battery_keys_of_the_commonroad_truth(tmp_path):
     assert {round(r.speed / MPH, 9) for r in runs} == {30.0, 60.0}
 
 
+def test_a_commonroad_battery_without_runs_is_refused_by_name(tmp_path):
+    # no maneuver and no normal driving: one line naming the file, not an empty evaluation
+    path = _write(tmp_path, 'truth = "commonroad"\ncommonroad_vehicles = [2]\nmaneuvers = []\n')
+    with pytest.raises(BatteryError, match=r"battery\.toml: the battery has no runs$"):
+        Battery.from_toml(path)
+
+
 def test_normal_driving_on_the_commonroad_truth(tmp_path):
     """The multibody model drives our lane changes and slaloms (flat road, no brakes): planned
     per vehicle and seed, and a 0.6 g lane change stays well inside the lift without an alert."""
