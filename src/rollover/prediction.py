@@ -27,7 +27,7 @@ from .driver import Maneuver
 from .errors import InputError
 from .indices import time_to_threshold
 from .inputs import model_options, rhs_arguments
-from .integrate import HEUN, RK4, STATUS_NONFINITE, all_finite, rk_step
+from .integrate import HEUN, KUTTA3, RK4, STATUS_NONFINITE, all_finite, rk_step
 from .models import full_car as FC
 from .models import separated as SEP
 from .registry import get_model
@@ -243,7 +243,7 @@ def predict_kernel(
     return ttr, t_lift, peak_ltr, peak_roll, rows
 
 
-PREDICTOR_METHODS = {"heun": HEUN, "rk4": RK4}
+PREDICTOR_METHODS = {"heun": HEUN, "kutta3": KUTTA3, "rk4": RK4}
 # breakpoints of the predictor's handwheel table: enough for hold, a ramp to an angle and a
 # reversal with its hold (the continuations and the reachable set's bang-bang family)
 N_STEER_BREAKS = 6

@@ -278,6 +278,12 @@ class Ensemble:
         -------
         list of (FastPredictor, numpy.ndarray)
         """
+        offsets = self._state_offsets(obs, x_full)
+        return [self._member(m, x_full, offsets) for m in range(self.n_members)]
+
+    def _state_offsets(self, obs: Observer, x_full: np.ndarray) -> np.ndarray:
+        """The state members' offsets: row j for the +j / -j pair, columns roll, roll rate,
+        and the road-frame velocities (the lateral velocity's column in road axes)."""
         s = self.settings
         cov = obs.roll_covariance()
         floors = (s.roll_std_floor, s.roll_rate_std_floor, s.lateral_velocity_std_floor)
@@ -290,17 +296,31 @@ class Ensemble:
         rel_yaw = x_full[FC.YAW] - x_full[FC.ROAD_YAW]
         across = (-math.sin(rel_yaw), math.cos(rel_yaw))  # the heading frame's y in road axes
         k = self.spread
-        out = []
+        offsets = np.empty((N_STATE_AXES, 4))
         for j in range(N_STATE_AXES):
-            for sign in (1.0, -1.0):
-                x = x_full.copy()
-                x[FC.ROLL] += sign * k * chol[0, j]
-                x[FC.ROLL_RATE] += sign * k * chol[1, j]
-                x[FC.VX_ROAD] += sign * k * chol[2, j] * across[0]
-                x[FC.VY_ROAD] += sign * k * chol[2, j] * across[1]
-                out.append((self.members_predictor, x))
-        out.extend((pred, x_full) for pred in self.parameter_members)
-        return out
+            offsets[j] = (k * chol[0, j], k * chol[1, j], k * chol[2, j] * across[0], k * chol[2, j] * across[1])
+        return offsets
+
+    def _member(self, m: int, x_full: np.ndarray, offsets: np.ndarray | None) -> tuple[FastPredictor, np.ndarray]:
+        """Member ``m``: the state sigma points first (+ then - along each axis), then the
+        parameter members on the estimate itself."""
+        n_state = 2 * N_STATE_AXES
+        if m >= n_state:
+            return self.parameter_members[m - n_state], x_full
+        j, sign = divmod(m, 2)
+        d = offsets[j]
+        x = x_full.copy()
+        if sign == 0:
+            x[FC.ROLL] += d[0]
+            x[FC.ROLL_RATE] += d[1]
+            x[FC.VX_ROAD] += d[2]
+            x[FC.VY_ROAD] += d[3]
+        else:
+            x[FC.ROLL] += -d[0]
+            x[FC.ROLL_RATE] += -d[1]
+            x[FC.VX_ROAD] += -d[2]
+            x[FC.VY_ROAD] += -d[3]
+        return self.members_predictor, x
 
     def probability(
         self,
@@ -343,7 +363,6 @@ class Ensemble:
             return 0.0
         if continuations is None:
             continuations = [Continuation("hold", 1.0, (0.0,), (inputs[0],))]
-        members = self.members(obs, x_full)
         active = [CONTINUATIONS.index(c.name) for c in continuations]
         pairs = []
         stale = []
@@ -361,8 +380,12 @@ class Ensemble:
         for c in set(range(len(CONTINUATIONS))) - set(active):
             self.fresh[c] = False
         by_index = dict(zip(active, continuations, strict=True))
+        # only the members this sample runs are built (the Cholesky factor once, if a state
+        # member is among them)
+        n_state = 2 * N_STATE_AXES
+        offsets = self._state_offsets(obs, x_full) if any(m < n_state for m, _ in pairs) else None
         for m, c in pairs:
-            pred, x = members[m]
+            pred, x = self._member(m, x_full, offsets)
             cont = by_index[c]
             if cont.name == "hold":
                 ttr, lift, _ = pred.predict(x, *inputs)
@@ -374,8 +397,9 @@ class Ensemble:
             # only a lifting pair votes on the side (lift_side): skip the others' search
             self.sides[m, c] = trajectory_side(pred, lift) if math.isfinite(lift) else 0.0
         self.weights = {c: cont.weight for c, cont in by_index.items()}
-        p_lift = sum(cont.weight * float(np.mean(self.lifts[:, c])) for c, cont in by_index.items())
-        p_roll = sum(cont.weight * float(np.mean(self.rolls[:, c])) for c, cont in by_index.items())
+        n = self.n_members  # the shares as np.mean would give them, without its overhead
+        p_lift = sum(cont.weight * (np.count_nonzero(self.lifts[:, c]) / n) for c, cont in by_index.items())
+        p_roll = sum(cont.weight * (np.count_nonzero(self.rolls[:, c]) / n) for c, cont in by_index.items())
         self.probability_lift = float(min(max(p_lift, 0.0), 1.0))
         return float(min(max(p_roll, 0.0), 1.0))
 
