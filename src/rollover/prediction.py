@@ -266,7 +266,7 @@ class FastPredictor:
         Prediction horizon [s].
     dt : float
         Step [s].
-    method : {"heun", "rk4"}
+    method : {"heun", "kutta3", "rk4"}
         Explicit Runge-Kutta method.
     model : {"full", "yaw-roll"}
         Predictor model.
