@@ -162,3 +162,60 @@ def test_stop_at_lift_and_a_short_horizon(sedan):
         fast.predict_profile(state, (0.0, 0.2, 0.1), (0.0, 0.1, 0.2))
     with pytest.raises(ValueError, match="breakpoints"):
         fast.predict_profile(state, tuple(range(7)), (0.0,) * 7)
+
+
+def test_a_batch_gives_each_pair_the_single_prediction_bit_for_bit(sedan):
+    """``PredictionBatch`` runs pairs on several predictors in one compiled call: each pair's
+    times, peak |LTR|, rows and trajectory equal the single call's exactly (held, extrapolated,
+    profile, short horizon with stop at lift, a heavier predictor with its spring shift), and a
+    batch past its planned size grows instead of refusing."""
+    from rollover.monitor.ensemble import trajectory_side, with_mass
+    from rollover.prediction import (
+        PAIR_LIFT,
+        PAIR_PEAK_LTR,
+        PAIR_ROWS,
+        PAIR_TTR,
+        FastPredictor,
+        PredictionBatch,
+    )
+
+    a = reference_steer_angle(sedan)
+    truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)
+    tab = truth.table
+    light = FastPredictor(sedan, horizon=2.0)
+    heavy = FastPredictor(with_mass(sedan, 1.3), horizon=2.0, state_vehicle=sedan)
+    assert heavy.shifts_springs and not light.shifts_springs
+    batch = PredictionBatch([light, heavy], capacity=1)
+    calls = []
+    for t0 in (0.5, 0.8, 1.0):
+        k = int(round(t0 / 1e-3))
+        state = tab[list(FC.STATE_NAMES)].iloc[k].to_numpy()
+        hw = float(tab["handwheel"].iloc[k])
+        for index, pred in enumerate((light, heavy)):
+            calls.append((pred, "hold", (state, hw, 0.0, 0.0)))
+            batch.add_hold(index, state, hw)
+            calls.append((pred, "hold", (state, hw, 0.0, 0.3, 0.2)))
+            batch.add_hold(index, state, hw, 0.3, 0.2)
+            times, angles = (0.0, 0.2, 0.5), (hw, -hw, -hw)
+            calls.append((pred, "profile", (state, times, angles, 0.0)))
+            batch.add_profile(index, state, times, angles)
+            calls.append((pred, "short", (state, times, angles, 0.0, 0.25, True)))
+            batch.add_profile(index, state, times, angles, horizon=0.25, stop_at_lift=True)
+    results = batch.run(0.0).copy()
+    assert len(results) == len(calls) > 1  # grown from a capacity of one
+    for k, (pred, kind, args) in enumerate(calls):
+        if kind == "hold":
+            state, hw, bank, *rest = args
+            single = pred.predict(state, hw, bank, *rest)
+        elif kind == "profile":
+            single = pred.predict_profile(*args)
+        else:
+            state, times, angles, bank, horizon, stop = args
+            single = pred.predict_profile(state, times, angles, bank, horizon=horizon, stop_at_lift=stop)
+        assert (results[k, PAIR_TTR], results[k, PAIR_LIFT], results[k, PAIR_PEAK_LTR]) == single
+        rows = int(results[k, PAIR_ROWS])
+        assert rows == pred.rows
+        assert np.array_equal(batch.roll[k, :rows], pred.roll[:rows])
+        assert np.array_equal(batch.ltr[k, :rows], pred.ltr[:rows])
+        assert batch.side(k) == trajectory_side(pred, single[1])
+    assert np.isfinite(results[:, PAIR_LIFT]).any()  # the J-turn lifts: the side vote is exercised

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba.typed import List
 
 from . import params as P
 from ._interp import crossing_time
@@ -26,7 +27,7 @@ from ._jit import jit
 from .driver import Maneuver
 from .errors import InputError
 from .indices import time_to_threshold
-from .inputs import model_options, rhs_arguments
+from .inputs import RhsArgs, model_options, rhs_arguments
 from .integrate import HEUN, KUTTA3, RK4, STATUS_NONFINITE, all_finite, rk_step
 from .models import full_car as FC
 from .models import separated as SEP
@@ -243,11 +244,135 @@ def predict_kernel(
     return ttr, t_lift, peak_ltr, peak_roll, rows
 
 
+# the columns of ``predict_pairs``'s results
+PAIR_TTR, PAIR_LIFT, PAIR_PEAK_LTR, PAIR_PEAK_ROLL, PAIR_ROWS = range(5)
+
+
+@jit
+def predict_pairs(
+    x0s,
+    dt,
+    n_steps,
+    a,
+    b,
+    c,
+    args_list,
+    which,
+    held,
+    hold_steer,
+    profile_steer,
+    stop_at_lift,
+    rollover_roll,
+    lift_ltr,
+    roll_out,
+    ltr_out,
+    results,
+):
+    """Several predictions in one call: pair ``k`` runs :func:`predict_kernel` from ``x0s[k]``
+    on the predictor record ``args_list[which[k]]`` with its handwheel table replaced by
+    ``hold_steer[k]`` (``held[k]``: the two-breakpoint table of a held or extrapolated angle)
+    or ``profile_steer[k]`` (a continuation's), for ``n_steps[k]`` steps. Each pair's roll and
+    LTR go to row ``k`` of ``roll_out`` / ``ltr_out``, its (ttr, time to lift, peak |LTR|, peak
+    |roll|, rows) to row ``k`` of ``results`` (``PAIR_*`` columns). The arithmetic is the
+    single call's: the same answers bit for bit, without a Python round trip a pair.
+    """
+    for k in range(x0s.shape[0]):
+        base = args_list[which[k]]
+        steer = hold_steer[k] if held[k] else profile_steer[k]
+        args = RhsArgs(
+            base.p,
+            base.road,
+            base.road_by_time,
+            steer,
+            base.steer_after,
+            base.brake,
+            base.drive,
+            base.settings,
+            base.switch,
+            base.options,
+            base.command,
+        )
+        ttr, t_lift, peak_ltr, peak_roll, rows = predict_kernel(
+            x0s[k],
+            dt,
+            n_steps[k],
+            a,
+            b,
+            c,
+            args,
+            rollover_roll,
+            roll_out[k],
+            ltr_out[k],
+            stop_at_lift[k],
+            lift_ltr,
+        )
+        results[k, PAIR_TTR] = ttr
+        results[k, PAIR_LIFT] = t_lift
+        results[k, PAIR_PEAK_LTR] = peak_ltr
+        results[k, PAIR_PEAK_ROLL] = peak_roll
+        results[k, PAIR_ROWS] = rows
+
+
 PREDICTOR_METHODS = {"heun": HEUN, "kutta3": KUTTA3, "rk4": RK4}
 # breakpoints of the predictor's handwheel table: enough for hold, a ramp to an angle and a
 # reversal with its hold (the continuations and the reachable set's bang-bang family)
 N_STEER_BREAKS = 6
 FAR = 1.0e3  # [s] keys of unused breakpoints: past any horizon, the last angle is held
+
+
+def profile_table(times, angles, steer: np.ndarray) -> None:
+    """Write a piecewise-linear handwheel profile into a (2, ``N_STEER_BREAKS``) table.
+
+    The unused breakpoints go ``FAR`` apart past the last and hold its angle, so the kernel
+    reads the same table whatever the number of breakpoints.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Strictly increasing breakpoint times from now [s], the first 0.
+    angles : sequence of float
+        Handwheel angles at those times [rad].
+    steer : numpy.ndarray
+        The (2, ``N_STEER_BREAKS``) table, written in place.
+
+    Raises
+    ------
+    rollover.errors.InputError
+        For more than ``N_STEER_BREAKS`` breakpoints, a missing angle or times that do not
+        increase.
+    """
+    m = len(times)
+    if not (1 <= m <= N_STEER_BREAKS and len(angles) == m):
+        raise InputError(f"a handwheel profile has 1 to {N_STEER_BREAKS} breakpoints with an angle each")
+    last_t = 0.0
+    for i in range(m):
+        ti = float(times[i])
+        if i and not ti > last_t:
+            raise InputError(f"profile times must increase, got {list(times)!r}")
+        steer[0, i], steer[1, i] = ti, float(angles[i])
+        last_t = ti
+    for i in range(m, N_STEER_BREAKS):
+        steer[0, i], steer[1, i] = last_t + FAR * i, steer[1, m - 1]
+    steer[0, 0] = 0.0
+
+
+def hold_table(handwheel: float, handwheel_rate: float, rate_time: float, steer: np.ndarray) -> None:
+    """Write a held (or extrapolated, then held) handwheel into a (2, 2) table.
+
+    Parameters
+    ----------
+    handwheel : float
+        Handwheel angle now [rad].
+    handwheel_rate : float
+        Handwheel rate now [rad/s].
+    rate_time : float
+        How long the rate is extrapolated [s]; 0 holds the angle.
+    steer : numpy.ndarray
+        The (2, 2) table, written in place (its first key stays 0).
+    """
+    steer[0, 1] = max(rate_time, 1e-6)
+    steer[1, 0] = handwheel
+    steer[1, 1] = handwheel + handwheel_rate * rate_time
 
 
 class FastPredictor:
@@ -324,6 +449,7 @@ class FastPredictor:
         own = self.p[springs]
         ref = own if state_vehicle is None else P.pack(state_vehicle)[springs]
         self.spring_offset = np.array(own - ref, dtype=float)
+        self.shifts_springs = bool(self.spring_offset.any())  # once, not a numpy call a prediction
         self.man = Maneuver("held", steer=np.zeros((2, 2)), duration=self.horizon, speed_hold=False)
         self.road = Road.flat().table().copy()
         options = model_options(pitch_locked=model == "yaw-roll", free_rolling=free_rolling)
@@ -379,9 +505,7 @@ class FastPredictor:
             Time to rollover [s] (inf if none within the horizon), time to two-wheel lift [s]
             (inf if none), peak |LTR| over the horizon.
         """
-        self.steer[0, 1] = max(rate_time, 1e-6)
-        self.steer[1, 0] = handwheel
-        self.steer[1, 1] = handwheel + handwheel_rate * rate_time
+        hold_table(handwheel, handwheel_rate, rate_time, self.steer)
         return self._run(state, bank, self.n_steps, False, self.args)
 
     def predict_profile(
@@ -420,30 +544,30 @@ class FastPredictor:
         (float, float, float)
             Time to rollover [s], time to two-wheel lift [s] (inf if none), peak |LTR|.
         """
-        m = len(times)
-        if not (1 <= m <= N_STEER_BREAKS and len(angles) == m):
-            raise InputError(f"a handwheel profile has 1 to {N_STEER_BREAKS} breakpoints with an angle each")
-        steer = self.profile_steer
-        last_t = 0.0
-        for i in range(m):
-            ti = float(times[i])
-            if i and not ti > last_t:
-                raise InputError(f"profile times must increase, got {list(times)!r}")
-            steer[0, i], steer[1, i] = ti, float(angles[i])
-            last_t = ti
-        for i in range(m, N_STEER_BREAKS):
-            steer[0, i], steer[1, i] = last_t + FAR * i, steer[1, m - 1]
-        steer[0, 0] = 0.0
-        n_steps = self.n_steps
-        if horizon is not None:
-            n_steps = min(n_steps, int(math.ceil(horizon / self.dt - 1e-9)))
-        return self._run(state, bank, n_steps, stop_at_lift, self.profile_args)
+        profile_table(times, angles, self.profile_steer)
+        return self._run(state, bank, self.steps_for(horizon), stop_at_lift, self.profile_args)
+
+    def steps_for(self, horizon: float | None) -> int:
+        """The steps of a prediction over ``horizon`` (the predictor's own when None).
+
+        Parameters
+        ----------
+        horizon : float or None
+            Horizon [s]; at most the predictor's.
+
+        Returns
+        -------
+        int
+        """
+        if horizon is None:
+            return self.n_steps
+        return min(self.n_steps, int(math.ceil(horizon / self.dt - 1e-9)))
 
     def _run(self, state: np.ndarray, bank: float, n_steps: int, stop_at_lift: bool, args) -> tuple:
         self.road[ROAD_BANK, :] = bank
         tab = self.tableau
         x0 = np.asarray(state, dtype=float)
-        if self.spring_offset.any():
+        if self.shifts_springs:
             x0 = x0.copy()
             x0[FC.SPRING : FC.SPRING + 4] += self.spring_offset
         ttr, t_lift, peak_ltr, _, rows = predict_kernel(
@@ -462,3 +586,234 @@ class FastPredictor:
         )
         self.rows = rows
         return float(ttr), float(t_lift), float(peak_ltr)
+
+
+class PredictionBatch:
+    """Predictions of several predictors run in one compiled call (:func:`predict_pairs`).
+
+    The predictors must share the step, the horizon, the method, the rollover angle and the
+    lift threshold (an ensemble's do); each pair names its predictor by index. The records
+    the kernel reads are the predictors' own (their parameter and road tables, shared, not
+    copied): a friction or bank written into a predictor's road table is what its pairs see.
+
+    Parameters
+    ----------
+    predictors : sequence of FastPredictor
+        The predictors pairs may run on.
+    capacity : int
+        The pairs one run is expected to hold (the buffers grow past it when needed).
+    """
+
+    def __init__(self, predictors, capacity: int):
+        first = predictors[0]
+        for pred in predictors[1:]:
+            same = (pred.dt, pred.n_steps, pred.tableau.name, pred.rollover_roll, pred.lift_ltr)
+            if same != (first.dt, first.n_steps, first.tableau.name, first.rollover_roll, first.lift_ltr):
+                raise InputError(
+                    "a prediction batch needs predictors of one step, horizon, method and limits"
+                )
+        self.predictors = list(predictors)
+        self.first = first
+        self.records = List()
+        for pred in self.predictors:
+            self.records.append(pred.args)
+        self.size = 0
+        self._allocate(max(int(capacity), 1))
+
+    def _allocate(self, capacity: int) -> None:
+        """(Re)allocate the buffers for ``capacity`` pairs, keeping the queued ones."""
+        n = self.first.n_steps + 1
+        old = getattr(self, "x0", None)
+        fields = {
+            "x0": np.zeros((capacity, FC.N_STATES)),
+            "which": np.zeros(capacity, dtype=np.int64),
+            "held": np.zeros(capacity, dtype=np.bool_),
+            "hold_steer": np.zeros((capacity, 2, 2)),
+            "profile_steer": np.zeros((capacity, 2, N_STEER_BREAKS)),
+            "n_steps": np.zeros(capacity, dtype=np.int64),
+            "stop_at_lift": np.zeros(capacity, dtype=np.bool_),
+            "roll": np.zeros((capacity, n)),
+            "ltr": np.zeros((capacity, n)),
+            "results": np.zeros((capacity, 5)),
+        }
+        fields["profile_steer"][:, 0] = FAR * np.arange(N_STEER_BREAKS)
+        for name, buffer in fields.items():
+            if old is not None:
+                buffer[: self.size] = getattr(self, name)[: self.size]
+            setattr(self, name, buffer)
+
+    def clear(self) -> None:
+        """Empty the batch (the buffers stay)."""
+        self.size = 0
+
+    def _slot(self, index: int, state: np.ndarray, held: bool, horizon, stop_at_lift: bool) -> int:
+        k = self.size
+        if k >= self.x0.shape[0]:
+            self._allocate(2 * self.x0.shape[0])  # more pairs than planned: grow, never refuse
+        pred = self.predictors[index]
+        self.x0[k] = state
+        if pred.shifts_springs:
+            self.x0[k, FC.SPRING : FC.SPRING + 4] += pred.spring_offset
+        self.which[k] = index
+        self.held[k] = held
+        self.n_steps[k] = pred.steps_for(horizon)
+        self.stop_at_lift[k] = stop_at_lift
+        self.size = k + 1
+        return k
+
+    def add_hold(
+        self,
+        index: int,
+        state: np.ndarray,
+        handwheel: float,
+        handwheel_rate: float = 0.0,
+        rate_time: float = 0.0,
+    ) -> int:
+        """Queue a held-input prediction (:meth:`FastPredictor.predict`).
+
+        Parameters
+        ----------
+        index : int
+            The predictor's index.
+        state : numpy.ndarray
+            The 21 full-car states now.
+        handwheel : float
+            Handwheel angle [rad].
+        handwheel_rate : float
+            Handwheel rate now [rad/s].
+        rate_time : float
+            How long the rate is extrapolated [s].
+
+        Returns
+        -------
+        int
+            The pair's row.
+        """
+        k = self._slot(index, state, True, None, False)
+        hold_table(handwheel, handwheel_rate, rate_time, self.hold_steer[k])
+        return k
+
+    def add_profile(
+        self,
+        index: int,
+        state: np.ndarray,
+        times,
+        angles,
+        horizon: float | None = None,
+        stop_at_lift: bool = False,
+    ) -> int:
+        """Queue a handwheel-profile prediction (:meth:`FastPredictor.predict_profile`).
+
+        Parameters
+        ----------
+        index : int
+            The predictor's index.
+        state : numpy.ndarray
+            The 21 full-car states now.
+        times, angles : sequence of float
+            The profile's breakpoints (:func:`profile_table`).
+        horizon : float, optional
+            A shorter horizon [s].
+        stop_at_lift : bool
+            Stop at the two-wheel lift.
+
+        Returns
+        -------
+        int
+            The pair's row.
+        """
+        k = self._slot(index, state, False, horizon, stop_at_lift)
+        profile_table(times, angles, self.profile_steer[k])
+        return k
+
+    def run(self, bank: float) -> np.ndarray:
+        """Run the queued pairs on a road of constant bank.
+
+        Parameters
+        ----------
+        bank : float
+            Road bank ahead [rad], written into every predictor's road table.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``results[:size]``: a row a pair, the ``PAIR_*`` columns; each pair's roll and LTR
+            in ``roll[k, :rows]`` and ``ltr[k, :rows]``.
+        """
+        n = self.size
+        if n == 0:
+            return self.results[:0]
+        for pred in self.predictors:
+            pred.road[ROAD_BANK, :] = bank
+        tab = self.first.tableau
+        predict_pairs(
+            self.x0[:n],
+            self.first.dt,
+            self.n_steps[:n],
+            tab.a,
+            tab.b,
+            tab.c,
+            self.records,
+            self.which[:n],
+            self.held[:n],
+            self.hold_steer[:n],
+            self.profile_steer[:n],
+            self.stop_at_lift[:n],
+            self.first.rollover_roll,
+            self.first.lift_ltr,
+            self.roll,
+            self.ltr,
+            self.results,
+        )
+        return self.results[:n]
+
+    def side(self, k: int) -> float:
+        """Pair ``k``'s lift side, as :func:`rollover.monitor.ensemble.trajectory_side` reads a
+        predictor's last prediction: the sign of the LTR where it lifts, else at its peak.
+
+        Parameters
+        ----------
+        k : int
+            The pair's row.
+
+        Returns
+        -------
+        float
+            +1.0 (left), -1.0 (right) or 0.0.
+        """
+        rows = int(self.results[k, PAIR_ROWS])
+        return lean_at(
+            self.roll[k, :rows], self.ltr[k, :rows], float(self.results[k, PAIR_LIFT]), self.first.dt
+        )
+
+
+def lean_at(roll: np.ndarray, ltr: np.ndarray, t_lift: float, dt: float) -> float:
+    """The sign of a predicted LTR where it lifts, or at its peak |LTR| if it does not.
+
+    Positive: the left wheels lift. Where the LTR is level (the start), the roll's sign.
+
+    Parameters
+    ----------
+    roll, ltr : numpy.ndarray
+        The prediction's roll [rad] and LTR, a row a step.
+    t_lift : float
+        Its time to two-wheel lift [s] (inf if none).
+    dt : float
+        Its step [s].
+
+    Returns
+    -------
+    float
+        +1.0, -1.0, or 0.0 for an empty or level prediction.
+    """
+    rows = ltr.shape[0]
+    if rows == 0:
+        return 0.0
+    if math.isfinite(t_lift):
+        k = min(int(round(t_lift / dt)), rows - 1)
+    else:
+        k = int(np.argmax(np.abs(ltr)))
+    value = float(ltr[k])
+    if value == 0.0:  # a level LTR (the start): the roll leans the same way
+        value = float(roll[k])
+    return float(np.sign(value)) if math.isfinite(value) else 0.0

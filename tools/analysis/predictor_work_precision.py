@@ -65,7 +65,7 @@ def _states(every: float) -> list[tuple[object, np.ndarray, float]]:
             continue  # the thesis's printed parameters are not a car (the design notes)
         v = load_vehicle(name)
         a_ref = reference_steer_angle(v, 50 * KMH)
-        for kind, make in (("fishhook", fishhook), ("j-turn", j_turn)):
+        for make in (fishhook, j_turn):
             for factor in (4.0, 6.5):
                 for mph in (35, 45, 55):
                     man = make(factor * a_ref)

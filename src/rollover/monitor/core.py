@@ -242,7 +242,7 @@ class RolloverMonitor:
             dm = self.driver_model
             reach = self.reachable.step(
                 t,
-                self.ensemble.members_predictor,
+                self.ensemble.batch,
                 x_full,
                 hw.angle,
                 bank,

@@ -28,7 +28,7 @@ import numpy as np
 from .. import road as road_module
 from ..mismatch import MismatchDraw, axle_roll_stiffness
 from ..models import full_car as FC
-from ..prediction import FastPredictor
+from ..prediction import PAIR_LIFT, PAIR_TTR, FastPredictor, PredictionBatch, lean_at
 from ..vehicle import Vehicle
 from .driver_model import CONTINUATIONS, Continuation
 from .observer import Observer
@@ -57,17 +57,7 @@ def trajectory_side(pred: FastPredictor, t_lift: float) -> float:
         +1.0, -1.0, or 0.0 for an empty or level prediction.
     """
     rows = pred.rows
-    if rows == 0:
-        return 0.0
-    ltr = pred.ltr[:rows]
-    if math.isfinite(t_lift):
-        k = min(int(round(t_lift / pred.dt)), rows - 1)
-    else:
-        k = int(np.argmax(np.abs(ltr)))
-    value = float(ltr[k])
-    if value == 0.0:  # a level LTR (the start): the roll leans the same way
-        value = float(pred.roll[k])
-    return float(np.sign(value)) if math.isfinite(value) else 0.0
+    return lean_at(pred.roll[:rows], pred.ltr[:rows], t_lift, pred.dt)
 
 
 def with_mass(vehicle: Vehicle, factor: float) -> Vehicle:
@@ -246,6 +236,11 @@ class Ensemble:
                 self._friction_scales.append((pred, max(1.0 + sign * self.spread * s.friction_std, 0.05)))
                 self.parameter_members.append(pred)
         self.cg_height = cg_height
+        # every (member, continuation) pair of a sample in one compiled call: the state members
+        # on predictor 0, the parameter members after it
+        self.batch = PredictionBatch(
+            [self.members_predictor, *self.parameter_members], self.n_members * len(CONTINUATIONS)
+        )
         self.set_friction(self.friction)
         self.fresh[:] = False
 
@@ -279,7 +274,10 @@ class Ensemble:
         list of (FastPredictor, numpy.ndarray)
         """
         offsets = self._state_offsets(obs, x_full)
-        return [self._member(m, x_full, offsets) for m in range(self.n_members)]
+        predictors = self.batch.predictors
+        return [
+            (predictors[i], x) for i, x in (self._member(m, x_full, offsets) for m in range(self.n_members))
+        ]
 
     def _state_offsets(self, obs: Observer, x_full: np.ndarray) -> np.ndarray:
         """The state members' offsets: row j for the +j / -j pair, columns roll, roll rate,
@@ -298,15 +296,21 @@ class Ensemble:
         k = self.spread
         offsets = np.empty((N_STATE_AXES, 4))
         for j in range(N_STATE_AXES):
-            offsets[j] = (k * chol[0, j], k * chol[1, j], k * chol[2, j] * across[0], k * chol[2, j] * across[1])
+            offsets[j] = (
+                k * chol[0, j],
+                k * chol[1, j],
+                k * chol[2, j] * across[0],
+                k * chol[2, j] * across[1],
+            )
         return offsets
 
-    def _member(self, m: int, x_full: np.ndarray, offsets: np.ndarray | None) -> tuple[FastPredictor, np.ndarray]:
-        """Member ``m``: the state sigma points first (+ then - along each axis), then the
-        parameter members on the estimate itself."""
+    def _member(self, m: int, x_full: np.ndarray, offsets: np.ndarray | None) -> tuple[int, np.ndarray]:
+        """Member ``m`` as (its predictor's index in ``batch``, its state): the state sigma
+        points first (+ then - along each axis) on predictor 0, then the parameter members on
+        the estimate itself."""
         n_state = 2 * N_STATE_AXES
         if m >= n_state:
-            return self.parameter_members[m - n_state], x_full
+            return 1 + m - n_state, x_full
         j, sign = divmod(m, 2)
         d = offsets[j]
         x = x_full.copy()
@@ -320,7 +324,7 @@ class Ensemble:
             x[FC.ROLL_RATE] += -d[1]
             x[FC.VX_ROAD] += -d[2]
             x[FC.VY_ROAD] += -d[3]
-        return self.members_predictor, x
+        return 0, x
 
     def probability(
         self,
@@ -384,18 +388,24 @@ class Ensemble:
         # member is among them)
         n_state = 2 * N_STATE_AXES
         offsets = self._state_offsets(obs, x_full) if any(m < n_state for m, _ in pairs) else None
+        batch = self.batch
+        batch.clear()
+        handwheel, bank, handwheel_rate, rate_time = inputs
         for m, c in pairs:
-            pred, x = self._member(m, x_full, offsets)
+            index, x = self._member(m, x_full, offsets)
             cont = by_index[c]
             if cont.name == "hold":
-                ttr, lift, _ = pred.predict(x, *inputs)
+                batch.add_hold(index, x, handwheel, handwheel_rate, rate_time)
             else:
-                ttr, lift, _ = pred.predict_profile(x, cont.times, cont.angles, inputs[1])
+                batch.add_profile(index, x, cont.times, cont.angles)
+        results = batch.run(bank)
+        for k, (m, c) in enumerate(pairs):
+            lift = float(results[k, PAIR_LIFT])
             self.lifts[m, c] = math.isfinite(lift)
-            self.rolls[m, c] = math.isfinite(ttr)
+            self.rolls[m, c] = math.isfinite(results[k, PAIR_TTR])
             self.lift_times[m, c] = lift
             # only a lifting pair votes on the side (lift_side): skip the others' search
-            self.sides[m, c] = trajectory_side(pred, lift) if math.isfinite(lift) else 0.0
+            self.sides[m, c] = batch.side(k) if math.isfinite(lift) else 0.0
         self.weights = {c: cont.weight for c, cont in by_index.items()}
         n = self.n_members  # the shares as np.mean would give them, without its overhead
         p_lift = sum(cont.weight * (np.count_nonzero(self.lifts[:, c]) / n) for c, cont in by_index.items())

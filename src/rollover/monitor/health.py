@@ -8,6 +8,7 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
+from .._jit import jit
 from ..estimation import signals as S
 from .status import SENSORS
 
@@ -69,11 +70,28 @@ class SensorHealth:
         numpy.ndarray
             Booleans, True for a healthy reading.
         """
-        same = z == self.last
-        self.repeats = np.where(same, self.repeats + 1, 0)
-        self.last = z.copy()
-        finite = np.isfinite(z)
-        with np.errstate(invalid="ignore"):
-            in_range = (z >= self.lo) & (z <= self.hi)
-        stuck = self.may_stick & (self.repeats >= self.stuck_samples - 1)
-        return finite & in_range & ~stuck
+        healthy = np.empty(z.shape[0], dtype=np.bool_)
+        _check(
+            np.asarray(z, dtype=float),
+            self.last,
+            self.repeats,
+            self.lo,
+            self.hi,
+            self.may_stick,
+            self.stuck_samples,
+            healthy,
+        )
+        return healthy
+
+
+@jit
+def _check(z, last, repeats, lo, hi, may_stick, stuck_samples, healthy):
+    """The checks of one sample, in place: a channel's repeat count rises while its reading
+    equals the last one (a NaN never equals), and it is healthy when finite, within its
+    range and not stuck (``may_stick`` and ``stuck_samples`` readings alike)."""
+    for i in range(z.shape[0]):
+        repeats[i] = repeats[i] + 1 if z[i] == last[i] else 0
+        last[i] = z[i]
+        in_range = z[i] >= lo[i] and z[i] <= hi[i]  # False for a NaN
+        stuck = may_stick[i] and repeats[i] >= stuck_samples - 1
+        healthy[i] = math.isfinite(z[i]) and in_range and not stuck

@@ -27,6 +27,7 @@ import numpy as np
 from ..estimation import kernels as K
 from ..estimation import signals as S
 from ..estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
+from ..integrate import all_finite
 from ..models import full_car as FC
 from ..models import separated as SEP
 from ..prediction import full_state_from_separated
@@ -186,7 +187,10 @@ class _KalmanAdapter:
     @property
     def finite(self) -> bool:
         """Whether the estimate and its covariance are finite."""
-        return bool(np.all(np.isfinite(self.inner.x)) and np.all(np.isfinite(self.inner.cov)))
+        inner = self.inner  # a compiled bit test: the numpy reductions cost more than the test
+        return all_finite(np.ascontiguousarray(inner.x).ravel()) and all_finite(
+            np.ascontiguousarray(inner.cov).ravel()
+        )
 
     def step(self, t: float, z: np.ndarray, bank: float) -> None:
         """Take one sample.

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from ..prediction import FastPredictor
+from ..prediction import PAIR_LIFT, FastPredictor, PredictionBatch
 from .settings import ReachableSettings
 
 
@@ -94,6 +94,7 @@ class ReachableSet:
         self.fresh = False
         self.next = 0
         self.time_to_lift = math.inf
+        self._own: PredictionBatch | None = None
 
     def bounds(self, peak_angle: float, peak_rate: float) -> tuple[float, float]:
         """The admissible angle and rate bounds.
@@ -114,10 +115,19 @@ class ReachableSet:
         angle = peak_angle if s.angle == "seen" else float(s.angle)
         return min(angle, s.angle_limit), max(s.rate, peak_rate)
 
+    def _batch(self, predictor: FastPredictor | PredictionBatch) -> PredictionBatch:
+        """A batch to run the family on: the ensemble's (its predictor 0), or one of our own
+        around a lone predictor (kept while the predictor is the same)."""
+        if isinstance(predictor, PredictionBatch):
+            return predictor
+        if self._own is None or self._own.predictors[0] is not predictor:
+            self._own = PredictionBatch([predictor], len(self.family))
+        return self._own
+
     def step(
         self,
         t: float,
-        predictor: FastPredictor,
+        predictor: FastPredictor | PredictionBatch,
         x_full: np.ndarray,
         angle: float,
         bank: float,
@@ -132,8 +142,9 @@ class ReachableSet:
         ----------
         t : float
             Time [s].
-        predictor : FastPredictor
-            A predictor to run the family on (its trajectory is overwritten).
+        predictor : FastPredictor or PredictionBatch
+            A predictor to run the family on, or a batch whose predictor 0 it is (the
+            ensemble's: the family's members then run in one compiled call).
         x_full : numpy.ndarray
             The estimate as full-car states.
         angle : float
@@ -167,13 +178,15 @@ class ReachableSet:
         else:
             todo = [(self.next + k) % n for k in range(min(s.per_update, n))]
             self.next = (self.next + s.per_update) % n
+        batch = self._batch(predictor)
+        batch.clear()
         for i in todo:
             sign, sw = self.family[i]
             times, angles = bang_bang(angle, bound, rate, sign, sw)
-            _, lift, _ = predictor.predict_profile(
-                x_full, times, angles, bank, horizon=s.horizon, stop_at_lift=True
-            )
-            self.lift_at[i] = t + lift
+            batch.add_profile(0, x_full, times, angles, horizon=s.horizon, stop_at_lift=True)
+        results = batch.run(bank)  # the family's members in one compiled call
+        for k, i in enumerate(todo):
+            self.lift_at[i] = t + float(results[k, PAIR_LIFT])
         earliest = float(np.min(self.lift_at)) - t
         earliest = max(earliest, 0.0) if math.isfinite(earliest) else math.inf
         self.time_to_lift = min(earliest, nominal_lift)
