@@ -2,31 +2,74 @@
 
 The package follows the documents of ``docs/``: the full-car model of Hsu (2006) on a
 banked, graded, curved road, with the estimation and indices of Rajamani et al. (2011).
+
+The public names (``rollover.simulate``, ``rollover.load_vehicle`` ...) load on first use
+(PEP 562): ``import rollover`` and the command line's ``--help`` import neither numba nor
+pandas nor scipy; ``from rollover import simulate`` works as before.
 """
 
-# first, before the heavy imports: Ctrl-C while the command line starts exits 130, quietly
+# first, before anything else: Ctrl-C while the command line starts exits 130, quietly
 from .interrupts import guard_startup as _guard_startup
 
 _guard_startup()
 
-from .driver import Maneuver  # noqa: E402
-from .procedures import build, reference_steer_angle  # noqa: E402
-from .road import Road  # noqa: E402
-from .simulate import SimulationResult, simulate  # noqa: E402
-from .vehicle import DEFAULT_VEHICLE, Vehicle, VehicleError, load_vehicle, preset_names  # noqa: E402
+import importlib as _importlib  # noqa: E402
+import types as _types  # noqa: E402
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "DEFAULT_VEHICLE",
-    "Maneuver",
-    "Road",
-    "SimulationResult",
-    "Vehicle",
-    "VehicleError",
-    "build",
-    "load_vehicle",
-    "preset_names",
-    "reference_steer_angle",
-    "simulate",
-]
+# public name -> the module that defines it
+_PUBLIC = {
+    "DEFAULT_VEHICLE": "names",
+    "Maneuver": "driver",
+    "Road": "road",
+    "SimulationResult": "simulate",
+    "Vehicle": "vehicle",
+    "VehicleError": "vehicle",
+    "build": "procedures",
+    "load_vehicle": "vehicle",
+    "preset_names": "vehicle",
+    "reference_steer_angle": "procedures",
+    "simulate": "simulate",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str):
+    """A public name, imported from its module on first use (PEP 562)."""
+    module = _PUBLIC.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(_importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # the next lookup is a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_PUBLIC))
+
+
+class _Package(_types.ModuleType):
+    """The package module: ``rollover.simulate`` stays the function.
+
+    The import system binds every loaded submodule on its package (``rollover.simulate``,
+    the module, when anything imports it); the eager ``from .simulate import simulate`` this
+    file used to run rebound the name to the function afterwards. Here the binding itself
+    keeps the function.
+    """
+
+    def __setattr__(self, name: str, value) -> None:
+        if (
+            name in _PUBLIC
+            and isinstance(value, _types.ModuleType)
+            and value.__name__ == f"{__name__}.{name}"
+            and hasattr(value, name)
+        ):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+import sys as _sys  # noqa: E402
+
+_sys.modules[__name__].__class__ = _Package

@@ -19,3 +19,12 @@ class InputError(RolloverError, ValueError):
 
     The message names the value and what it must be.
     """
+
+
+class MissingExtraError(RolloverError, ImportError):
+    """A feature needs a package of an optional extra that is not installed.
+
+    The message is one line naming the feature, the package and the install command:
+    ``reading MDF files needs asammdf: pip install "rollover[logs]"``. It is an
+    :class:`ImportError` too, so ``except ImportError`` in callers still catches it.
+    """

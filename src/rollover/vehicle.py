@@ -27,6 +27,7 @@ from scipy.optimize import brentq
 from .config import ConfigModel, validate_record
 from .config import validate as validate_table
 from .errors import RolloverError
+from .names import DEFAULT_VEHICLE  # noqa: F401 - the default preset, declared with the CLI's names
 from .tir import TirError, check_magic_formula, read_tir_cached
 from .units import GRAVITY
 
@@ -648,6 +649,3 @@ def preset_names() -> list[str]:
     """
     folder = resources.files("rollover.data.vehicles")
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
-
-
-DEFAULT_VEHICLE = "thesis"

@@ -16,7 +16,9 @@ Conventions (README, "The command line"):
 
 from __future__ import annotations
 
+import importlib
 import math
+import numbers
 import os
 import re
 import sys
@@ -24,14 +26,16 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import click
-import numpy as np
 from rich import box
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
 from ..interrupts import safe_interrupts, startup_done
-from ..io import json_text, plain  # noqa: F401 - plain: the commands import it from here
+
+# This module, like every command module, imports nothing of the library at the top: the
+# commands import what they run in their bodies, so ``--help`` loads neither numba nor pandas
+# (tests/test_cli_startup.py).
 
 # snake_case, lower-case words of letters and digits
 KEY_PATTERN = re.compile(r"^[a-z][a-z0-9]*(_[a-z0-9]+)*$")
@@ -119,6 +123,8 @@ def json_key(name: str) -> str:
 
 def echo_json(obj) -> None:
     """Print ``obj`` as one line of JSON on stdout (plain numbers, no ``\\/`` escapes)."""
+    from ..io import json_text
+
     click.echo(json_text(obj))
 
 
@@ -186,7 +192,8 @@ def fmt_value(value) -> str:
         return "-"
     if isinstance(value, bool):
         return "yes" if value else "no"
-    if isinstance(value, (float, np.floating)):
+    # a float or a numpy floating scalar (both Real, neither Integral), without importing numpy
+    if isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral):
         return number(value) if not math.isfinite(value) else f"{float(value):.4g}"
     if isinstance(value, (list, tuple)):
         return ", ".join(str(v) for v in value) or "none"
@@ -333,50 +340,64 @@ def user_errors() -> tuple[type[BaseException], ...]:
 class RegistryChoice(click.Choice):
     """A choice among a registry's names (:class:`rollover.registries.Registry`), in its order.
 
-    The names are read when the command runs, not when the CLI is imported, so an entry
-    registered later (a plug-in, a test's ``with REG.registered(...)``) is a choice too, and
-    the registry's module loads only when an option needs it.
+    ``--help`` lists the names without importing the registry's module (the modules of the
+    models and the maneuvers import numba): while that module is not loaded the choices are
+    its built-in names, declared in :mod:`rollover.names`; once it is loaded they are the
+    registry's own, so an entry registered later (a plug-in, a test's
+    ``with REG.registered(...)``) is a choice too. A value given on the command line is
+    checked against the registry itself, its module loaded first (the command is about to
+    load it anyway).
 
     Parameters
     ----------
-    registry : Registry or callable
-        The registry, or a function without arguments that returns it (imports it late).
+    registry : str
+        ``"module:name"`` of the registry, ``"rollover.procedures:MANEUVERS"``.
+    names : sequence of str
+        Its built-in names (:mod:`rollover.names`), shown while its module is not loaded.
     extra : sequence of str
         Choices the command handles itself, after the registry's (``tilt-table``).
     """
 
-    def __init__(self, registry, extra: Sequence[str] = ()) -> None:
-        self._registry = registry
+    def __init__(self, registry: str, names: Sequence[str], extra: Sequence[str] = ()) -> None:
+        self._module, _, self._attribute = registry.partition(":")
+        self.builtin = tuple(names)
         self.extra = tuple(extra)
         super().__init__((), case_sensitive=True)
 
     @property
     def registry(self):
-        """The registry the names come from."""
-        return self._registry if hasattr(self._registry, "names") else self._registry()
+        """The registry the names come from (its module imported on first use)."""
+        return getattr(importlib.import_module(self._module), self._attribute)
 
     @property
     def choices(self) -> tuple[str, ...]:
-        """The registry's names, then ``extra``."""
-        return (*self.registry.names(), *self.extra)
+        """The registry's names (the built-in ones while its module is not loaded), then ``extra``."""
+        names = self.registry.names() if self._module in sys.modules else self.builtin
+        return (*names, *self.extra)
 
     @choices.setter
     def choices(self, value) -> None:
         pass  # click's __init__ sets them; the registry holds them
 
+    def convert(self, value, param, ctx):
+        """The value, checked against the registry's names (its module loaded first).
 
-def controllers():
-    """The controller registry (``rollover.control.controllers.CONTROLLERS``), imported late."""
-    from ..control.controllers import CONTROLLERS
+        Parameters
+        ----------
+        value : str
+            What the command line gave.
+        param : click.Parameter
+            The option or argument.
+        ctx : click.Context
+            The click context.
 
-    return CONTROLLERS
-
-
-def estimation_observers():
-    """The registry of ``rollover estimate``'s observers, imported late."""
-    from ..estimation.runner import OBSERVER_BUILDERS
-
-    return OBSERVER_BUILDERS
+        Returns
+        -------
+        str
+        """
+        if value not in self.extra:
+            self.registry  # noqa: B018 - loads the module: the registry's names are the choices
+        return super().convert(value, param, ctx)
 
 
 class Forgetting(click.ParamType):

@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
-from .. import maneuvers as M
-from ..procedures import MANEUVERS, build
-from ..road import FRICTION_MAX, FRICTION_MIN, Road
-from ..vehicle import DEFAULT_VEHICLE, load_vehicle
+from .. import names as builtin
+from ..names import DEFAULT_VEHICLE
 from ._common import RegistryChoice, number
+
+if TYPE_CHECKING:
+    from ..driver import Maneuver
 
 # maneuvers whose --amplitude is a handwheel amplitude (ramp and swept: their maximum)
 AMPLITUDE_MANEUVERS = ("step", "constant", "j-turn", "sine-with-dwell", "fishhook", "ramp", "swept")
@@ -83,6 +85,8 @@ def friction_factor(ctx: click.Context, param: click.Parameter, value):
     """
     if value is None:
         return value
+    from ..road import FRICTION_MAX, FRICTION_MIN
+
     if not (math.isfinite(value) and FRICTION_MIN <= value <= FRICTION_MAX):
         raise click.BadParameter(
             f"must be a finite friction factor in [{number(FRICTION_MIN)}, {number(FRICTION_MAX)}] "
@@ -94,7 +98,7 @@ def friction_factor(ctx: click.Context, param: click.Parameter, value):
 
 
 def table_path(ctx: click.Context, param: click.Parameter, value):
-    """A click callback: an output table path must end in .csv or .parquet.
+    """A click callback: an output table path must end in .csv or .parquet (Parquet: pyarrow installed).
 
     Parameters
     ----------
@@ -111,6 +115,14 @@ def table_path(ctx: click.Context, param: click.Parameter, value):
     """
     if value is not None and Path(value).suffix.lower() not in (".csv", ".parquet"):
         raise click.BadParameter(f"must end in .csv or .parquet, got {value}", ctx, param)
+    if value is not None and Path(value).suffix.lower() == ".parquet":
+        from .._optional import require
+        from ..errors import MissingExtraError
+
+        try:  # before any work: a run's table is written after the run
+            require("pyarrow.parquet", extra="parquet", purpose="writing Parquet files")
+        except MissingExtraError as exc:
+            raise click.ClickException(str(exc)) from None
     return value
 
 
@@ -140,7 +152,7 @@ _RUN_OPTIONS = [
         "--maneuver",
         default="fishhook",
         show_default=True,
-        type=RegistryChoice(MANEUVERS, extra=("tilt-table",)),
+        type=RegistryChoice("rollover.procedures:MANEUVERS", builtin.MANEUVERS, extra=("tilt-table",)),
         help="Driver input program.",
     ),
     click.option(
@@ -252,8 +264,10 @@ def run_options(func):
     return func
 
 
-def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_file) -> M.Maneuver:
+def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_file) -> Maneuver:
     """The named maneuver; amplitude 0 is the same program with the handwheel at zero."""
+    from ..procedures import build
+
     kwargs = {"direction": direction, "start": start, "table": table_file}
     kwargs["rate"] = None if rate is None else math.radians(rate)
     amp = None if amplitude is None else math.radians(amplitude)
@@ -294,6 +308,10 @@ def run_inputs(
     """
     if maneuver == "table" and not table_file:
         raise click.UsageError("--maneuver table needs a CSV file (--table FILE)")
+    from ..driver import Maneuver
+    from ..road import Road
+    from ..vehicle import load_vehicle
+
     vehicle = load_vehicle(vehicle_name)
     v = speed / 3.6
     if maneuver == "tilt-table":
@@ -304,7 +322,7 @@ def run_inputs(
             start=start,
             friction=1.0 if friction is None else friction,
         )
-        man = M.Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
+        man = Maneuver("tilt-table", duration=duration or 62.0, description="tilt table")
         return vehicle, man, 0.0, road
     if road_file:
         road = Road.from_csv(road_file)

@@ -6,13 +6,13 @@ import math
 
 import click
 
+from .. import names as builtin
 from ._common import (
     Forgetting,
     RegistryChoice,
     console,
     echo_json,
     err_console,
-    estimation_observers,
     fail,
     user_errors,
 )
@@ -72,7 +72,7 @@ def log_options(func):
 @log_options
 @click.option(
     "--observer",
-    type=RegistryChoice(estimation_observers),
+    type=RegistryChoice("rollover.estimation.runner:OBSERVER_BUILDERS", builtin.OBSERVERS),
     default="ekf",
     show_default=True,
 )

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import click
 
+from .. import names as builtin
 from ._common import (
     RegistryChoice,
     RunFolder,
-    controllers,
     echo_json,
     err_console,
     fail,
@@ -54,7 +54,7 @@ angle), speeds_mph and directions (left, right)."""
 )
 @click.option(
     "--controller",
-    type=RegistryChoice(controllers),
+    type=RegistryChoice("rollover.control.controllers:CONTROLLERS", builtin.CONTROLLERS),
     default="none",
     show_default=True,
     help="Also drive every run uncontrolled and, where it lifts two wheels and in normal driving, "

@@ -6,13 +6,11 @@ import math
 from pathlib import Path
 
 import click
-import numpy as np
 
-from ..registry import MODELS
+from .. import names as builtin
 from ._common import (
     RegistryChoice,
     check_outputs,
-    controllers,
     echo_json,
     err_console,
     fail,
@@ -31,7 +29,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option(
     "--model",
     "model_name",
-    type=RegistryChoice(MODELS),
+    type=RegistryChoice("rollover.registry:MODELS", builtin.MODELS),
     default="full",
     show_default=True,
     help="Vehicle model (docs/models.md).",
@@ -86,7 +84,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the sensor noise.")
 @click.option(
     "--controller",
-    type=RegistryChoice(controllers),
+    type=RegistryChoice("rollover.control.controllers:CONTROLLERS", builtin.CONTROLLERS),
     default="none",
     show_default=True,
     help="Stability controller in closed loop (docs/control.md): roll stability control on the "
@@ -320,7 +318,7 @@ def print_summary(s: dict) -> None:
 @run_options
 @click.option(
     "--models",
-    default=",".join(MODELS),
+    default=",".join(builtin.MODELS),
     show_default=True,
     help="Comma-separated model names; the first is the reference.",
 )
@@ -337,6 +335,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
     from ..analysis.comparison import compare_models
     from ..plotting.analysis import comparison_figure
+    from ..registry import MODELS
 
     check_outputs(plot=plot)
     names = [m.strip() for m in models.split(",") if m.strip()]
@@ -373,6 +372,8 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
 
 def _summary_table(summary) -> tuple[list[str], list[list[str]]]:
     """Headers (units in brackets, from the column's suffix) and cells of the comparison summary."""
+    import numpy as np
+
     headers = []
     for col in summary.columns:
         unit = unit_of(col)

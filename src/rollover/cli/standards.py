@@ -7,8 +7,7 @@ from pathlib import Path
 
 import click
 
-from ..io import json_text
-from ..standards import PROCEDURES
+from .. import names as builtin
 from ._common import RegistryChoice, check_outputs, echo_json, err_console, fail, print_pairs, user_errors
 from ._inputs import in_range, vehicle_option
 
@@ -51,6 +50,8 @@ def _runner(workers, scheduler):
 
 
 def _write(out: Path, name: str, result) -> None:
+    from ..io import json_text
+
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json_text(result.as_dict()), encoding="utf-8")
     from ..plotting.standards import png_bytes, procedure_figure
@@ -59,7 +60,7 @@ def _write(out: Path, name: str, result) -> None:
 
 
 @click.command("test")
-@click.argument("procedure", type=RegistryChoice(PROCEDURES))
+@click.argument("procedure", type=RegistryChoice("rollover.standards:PROCEDURES", builtin.PROCEDURES))
 @vehicle_option()
 @click.option(
     "--out", type=click.Path(file_okay=False), required=True, help="Directory for PROCEDURE.json and .png."
@@ -126,6 +127,7 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
 @click.option("--json", "as_json", is_flag=True, help="Print the report's figures as one JSON object.")
 def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
     """Run the four procedures and write one self-contained HTML page (figures embedded)."""
+    from ..io import json_text
     from ..plotting.report import write_report
     from ..standards.report import run_all, tilt_table_angle
     from ..vehicle import load_vehicle

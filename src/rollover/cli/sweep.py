@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 
-from ..io import atomic_write
 from ._common import RunFolder, check_outputs, err_console, fail, user_errors
 
 AXIS_HELP = "{what}: start:stop:step (stop included), a,b,c or one value [{unit}]."
@@ -88,6 +87,7 @@ def sweep_cmd(
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from .. import sweep as SW
+    from ..io import atomic_write
 
     check_outputs(out_dir=out_dir)
     try:

@@ -6,7 +6,7 @@ import math
 
 import click
 
-from ..vehicle import DEFAULT_VEHICLE
+from ..names import DEFAULT_VEHICLE
 from ._common import check_outputs, console, echo_json, fail, print_table, user_errors
 
 # the vehicle file's fields and their units (rollover.vehicle: SI throughout)
