@@ -17,6 +17,7 @@ from rollover import maneuvers as M  # noqa: E402
 from rollover import truth_commonroad as CR  # noqa: E402
 from rollover.cli import main  # noqa: E402
 from rollover.driver import Maneuver  # noqa: E402
+from rollover.errors import MissingExtraError  # noqa: E402
 from rollover.evaluation import Battery, BatteryError, plan, steer_onset, summarise  # noqa: E402
 from rollover.scoring import judge_run  # noqa: E402
 from rollover.units import DEG, GRAVITY, MPH  # noqa: E402
@@ -161,16 +162,16 @@ def test_missing_package_is_one_clear_line(monkeypatch, tmp_path):
     for name in [m for m in sys.modules if m == "vehiclemodels" or m.startswith("vehiclemodels.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "vehiclemodels", None)  # import vehiclemodels -> ImportError
-    with pytest.raises(CR.CommonRoadTruthError) as err:
+    with pytest.raises(MissingExtraError) as err:
         CR.vehiclemodels()
-    assert "install rollover[commonroad]" in str(err.value) and "\n" not in str(err.value)
+    assert 'pip install "rollover[commonroad]"' in str(err.value) and "\n" not in str(err.value)
     battery = tmp_path / "b.toml"
     battery.write_text(
         'truth = "commonroad"\ncommonroad_vehicles = [1]\namplitudes_a = [5.0]\nspeeds_mph = [50]\n'
     )
     result = CliRunner().invoke(main, ["evaluate", "--battery", str(battery), "--out", str(tmp_path / "o")])
     assert result.exit_code != 0
-    assert "install rollover[commonroad]" in result.output
+    assert 'pip install "rollover[commonroad]"' in result.output
 
 
 def _write(tmp_path, text: str):

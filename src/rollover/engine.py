@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ._optional import require
 from .errors import RolloverError
 from .interrupts import blocked_interrupts, ignore_interrupts
 
@@ -182,7 +183,11 @@ def run_many(
     ------
     EngineError
         For duplicate or unsafe keys or a worker count below 1.
+    MissingExtraError
+        A scheduler without Dask distributed installed (the ``dask`` extra), before any run.
     """
+    if scheduler is not None:
+        require_dask()
     tasks = list(tasks)
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
@@ -268,12 +273,28 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
         proc.join(timeout=5.0)
 
 
+def require_dask():
+    """``distributed``, or the one-line refusal without the ``dask`` extra.
+
+    Returns
+    -------
+    module
+
+    Raises
+    ------
+    MissingExtraError
+        Dask distributed is not installed.
+    """
+    return require("distributed", extra="dask", purpose="--scheduler (a Dask cluster)")
+
+
 def _run_dask(todo: list[Task], scheduler: str, workers: int, collect) -> None:
-    try:
-        from distributed import Client, LocalCluster
-        from distributed import as_completed as dask_completed
-    except ImportError as exc:  # pragma: no cover - depends on the install
-        raise EngineError("--scheduler needs Dask distributed: pip install 'dask[distributed]'") from exc
+    distributed = require_dask()
+    Client, LocalCluster, dask_completed = (
+        distributed.Client,
+        distributed.LocalCluster,
+        distributed.as_completed,
+    )
     cluster = None
     if scheduler == LOCAL:
         cluster = LocalCluster(

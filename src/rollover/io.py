@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._optional import require
 from .errors import RolloverError
 
 TABLE_SUFFIXES = (".csv", ".parquet")
@@ -302,7 +303,24 @@ def _check_suffix(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in TABLE_SUFFIXES:
         raise TableFormatError(f"{path}: output must end in .csv or .parquet, not {suffix or '(none)'!r}")
+    if suffix == ".parquet":
+        parquet()  # refused before any work without the parquet extra
     return suffix
+
+
+def parquet():
+    """``pyarrow.parquet``, or the one-line refusal without the ``parquet`` extra.
+
+    Returns
+    -------
+    module
+
+    Raises
+    ------
+    MissingExtraError
+        pyarrow is not installed.
+    """
+    return require("pyarrow.parquet", extra="parquet", purpose="reading and writing Parquet files")
 
 
 def write_table(df: pd.DataFrame, path: str | Path) -> Path:
@@ -371,9 +389,8 @@ class TableWriter:
             mode = "a" if self._started else "w"
             df.to_csv(self.tmp, mode=mode, header=not self._started, index=False, float_format="%.9g")
         else:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-
+            pa = require("pyarrow", extra="parquet", purpose="writing Parquet files")
+            pq = parquet()
             table = pa.Table.from_pandas(df, preserve_index=False)
             if self._parquet is None:
                 self._parquet = pq.ParquetWriter(self.tmp, table.schema)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._optional import require
 from .errors import RolloverError
 from .plausibility import (
     ABSOLUTE_CLOCK_S,
@@ -120,6 +121,8 @@ def _read(path: Path) -> pd.DataFrame:
     if not path.exists():
         raise LogError(f"{path}: no such file")
     suffix = path.suffix.lower()
+    if suffix == ".parquet":
+        _parquet()  # without the extra: one line saying how to install it, not a read error
     try:
         if suffix == ".csv":
             return pd.read_csv(path)
@@ -130,6 +133,11 @@ def _read(path: Path) -> pd.DataFrame:
     except Exception as exc:  # pandas and pyarrow raise many types for a broken file
         raise LogError(f"{path}: cannot read the table: {_first_line(exc)}") from exc
     raise LogError(f"{path}: a log must be .csv or .parquet, not {suffix or '(no suffix)'!r}")
+
+
+def _parquet():
+    """``pyarrow.parquet``, or :class:`~rollover.errors.MissingExtraError` without the extra."""
+    return require("pyarrow.parquet", extra="parquet", purpose="reading Parquet logs")
 
 
 def _first_line(exc: BaseException) -> str:
@@ -387,8 +395,7 @@ def _iter_chunks(
         except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
             raise LogError(f"{path}: not a readable table (its header): {_first_line(exc)}") from exc
     elif suffix == ".parquet":
-        import pyarrow.parquet as pq
-
+        pq = _parquet()
         try:
             batches = pq.ParquetFile(path).iter_batches(batch_size=chunk_rows)
         except Exception as exc:  # pyarrow raises several types for a broken file

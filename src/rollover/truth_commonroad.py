@@ -25,7 +25,7 @@ notes' definition, |LTR| = 1 with the loads clipped at zero); past it the model 
 nothing, so a run ends ``AFTER_LIFT`` later. The LTR is (right - left) / (right + left) of
 the clipped loads (rollover.indices, Rajamani (1)): +1 when the left wheels are off the road.
 
-Needs the optional extra: ``pip install rollover[commonroad]``.
+Needs the optional extra: ``pip install "rollover[commonroad]"``.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from importlib import resources
 import numpy as np
 import pandas as pd
 
+from ._optional import require
 from .driver import NEVER, TRIGGER_ARMED, TRIGGER_LATEST, Maneuver, handwheel_at, switch_fires
 from .errors import RolloverError
 from .indices import load_transfer_ratio
@@ -74,7 +75,8 @@ SIDES = ("left", "right", "none")
 
 
 class CommonRoadTruthError(RolloverError, ValueError):
-    """The CommonRoad truth cannot run: the package is missing or a request is invalid."""
+    """The CommonRoad truth cannot run: a request is invalid (a missing package raises
+    :class:`~rollover.errors.MissingExtraError`)."""
 
 
 def vehiclemodels():
@@ -86,17 +88,13 @@ def vehiclemodels():
 
     Raises
     ------
-    CommonRoadTruthError
-        When ``commonroad-vehicle-models`` is not installed.
+    MissingExtraError
+        When ``commonroad-vehicle-models`` is not installed (the ``commonroad`` extra).
     """
-    try:
-        import vehiclemodels as vm
-        import vehiclemodels.vehicle_dynamics_mb  # noqa: F401  (the model itself)
-        import vehiclemodels.vehicle_parameters  # noqa: F401
-    except ImportError:
-        raise CommonRoadTruthError(
-            "the CommonRoad truth needs the package commonroad-vehicle-models: install rollover[commonroad]"
-        ) from None
+    purpose = "the CommonRoad truth"
+    vm = require("vehiclemodels", extra="commonroad", purpose=purpose)
+    require("vehiclemodels.vehicle_dynamics_mb", extra="commonroad", purpose=purpose)  # the model itself
+    require("vehiclemodels.vehicle_parameters", extra="commonroad", purpose=purpose)
     return vm
 
 

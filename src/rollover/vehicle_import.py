@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ._optional import require
 from .tir import TirError, check_magic_formula, read_tir
 from .units import GRAVITY
 from .vehicle import Body, Drivetrain, Steering, Suspension, Tire, Vehicle, VehicleError
@@ -128,8 +129,7 @@ def read_commonroad(path: str | Path) -> dict[str, Any]:
     VehicleError
         If the file is missing, not YAML, or not a table.
     """
-    import yaml
-
+    yaml = require("yaml", extra="commonroad", purpose="reading CommonRoad's parameter files")
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))

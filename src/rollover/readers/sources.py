@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._optional import require
 from ..logs import LogError
 from .signal_map import SignalMap
 
@@ -71,10 +72,7 @@ def mdf_blocks(path: Path, signals: SignalMap, records: int = MDF_RECORDS) -> It
     ------
     Block
     """
-    try:
-        from asammdf import MDF
-    except ImportError as exc:  # pragma: no cover - a declared dependency
-        raise LogError("reading MDF needs asammdf (pip install asammdf)") from exc
+    MDF = require("asammdf", extra="logs", purpose="reading MDF files").MDF
     failure = None
     with _quiet():
         try:
@@ -150,8 +148,7 @@ def load_dbc(path: str | Path):
     -------
     cantools.database.can.Database
     """
-    import cantools
-
+    cantools = require("cantools", extra="logs", purpose="decoding CAN traces with a DBC")
     path = Path(path)
     if not path.exists():
         raise LogError(f"{path}: no such DBC file")
@@ -212,8 +209,7 @@ def can_blocks(
         raise LogError(f"{path}: a CAN trace needs a DBC to decode it (--dbc CAR.dbc)")
     db = load_dbc(dbc)
     wanted = _dbc_signals(db, signals, dbc)
-    import can
-
+    can = require("can", extra="logs", purpose="reading CAN traces")
     try:
         with _quiet():
             reader = can.LogReader(str(path))
@@ -321,8 +317,7 @@ def rosbag_blocks(path: Path, signals: SignalMap, block_messages: int = 5000) ->
     ------
     Block
     """
-    from rosbags.highlevel import AnyReader
-
+    AnyReader = require("rosbags.highlevel", extra="logs", purpose="reading ROS 2 bags").AnyReader
     bag = path if path.is_dir() else path.parent
     missing_topic = [c for c, s in signals.signals.items() if not s.topic]
     if missing_topic:
