@@ -57,6 +57,8 @@ SUBSTITUTIONS = {
         "rollover test fmvss126 --vehicle thesis --out tests_out/ --repeats 1 --workers 1"
     ),
     "rollover report --vehicle thesis --out report/": HELP,  # all four procedures
+    # every kernel group (minutes from an empty cache; tests/test_compile.py runs it whole): one
+    "rollover compile": "rollover compile --only mf61",
     # inputs the test machine lacks
     "rollover run drive.mf4 --vehicle tall_suv --signals car.toml": HELP,
     "rollover run trace.blf --vehicle tall_suv --signals car.toml --dbc car.dbc": HELP,

@@ -14,6 +14,7 @@ recompiles them all, an edit elsewhere (the CLI, the monitor's Python) recompile
 from __future__ import annotations
 
 import hashlib
+import warnings
 from pathlib import Path
 
 import numba
@@ -98,8 +99,42 @@ def jit(func=None, *, model: bool = False, **kwargs):
         **kwargs,
     }
     if func is None:
-        return numba.njit(**opts)
-    return numba.njit(**opts)(func)
+        return lambda f: _compiled(f, opts)
+    return _compiled(func, opts)
+
+
+def _compiled(func, opts: dict):
+    """``numba.njit(**opts)(func)``, in memory only where no cache folder can be written.
+
+    numba looks for a writable cache folder when the function is decorated: the package's
+    ``__pycache__``, ``NUMBA_CACHE_DIR``, the per-user cache (``~/.cache/numba``). Where none
+    is (a read-only install and a read-only home) it raises ``RuntimeError: cannot cache
+    function ...: no locator available``, and the package could not even be imported; here
+    it warns once and compiles without a cache (every process compiles again).
+    """
+    try:
+        return numba.njit(**opts)(func)
+    except RuntimeError as exc:
+        if not opts.get("cache") or "no locator available" not in str(exc):
+            raise
+        _warn_no_cache()
+        return numba.njit(**{**opts, "cache": False})(func)
+
+
+_warned_no_cache = False
+
+
+def _warn_no_cache() -> None:
+    global _warned_no_cache
+    if not _warned_no_cache:
+        _warned_no_cache = True
+        warnings.warn(
+            "rollover: no writable numba cache folder (the package's __pycache__, NUMBA_CACHE_DIR, "
+            "~/.cache/numba): every process compiles the kernels again; set NUMBA_CACHE_DIR to a "
+            "writable folder",
+            RuntimeWarning,
+            stacklevel=4,  # the module whose function is decorated
+        )
 
 
 # -- borrowed views: no reference counting on the hot path ------------------------------------

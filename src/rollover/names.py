@@ -34,3 +34,18 @@ PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
 CONTROLLERS = ("none", "rsc", "reactive")
 # rollover.estimation.runner.OBSERVER_BUILDERS: rollover estimate --observer
 OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
+# rollover.precompile.GROUPS: rollover compile --only, in the order they compile
+KERNEL_GROUPS = (
+    "full-car",
+    "tilt-table",
+    "models",
+    "adaptive",
+    "mf61",
+    "monitor",
+    "observers",
+    "cg-height",
+    "cases",
+    "closed-loop",
+    "battery",
+    "analysis",
+)

@@ -14,6 +14,7 @@ import click
 from ._common import RolloverGroup
 from .analysis import lyapunov_cmd, observability_cmd, sensors_group
 from .cases import cases_cmd
+from .compile import compile_cmd
 from .convert import convert_cmd
 from .estimate import estimate_cg_cmd, estimate_cmd
 from .evaluate import evaluate_cmd
@@ -63,6 +64,7 @@ _SHORT_HELP = {
     report_cmd: "A vehicle report: the four procedures on one HTML page.",
     vehicles_cmd: "List the bundled vehicle presets.",
     vehicle_group: "Inspect one vehicle; import CommonRoad or .tir files.",
+    compile_cmd: "Compile every kernel once, ahead of the first run (optional).",
 }
 for _command, _help in _SHORT_HELP.items():
     _command.short_help = _help
