@@ -123,6 +123,30 @@ def install(venv: Path, spec: str, work: Path) -> dict:
     return {"install_s": wall, "install_cpu_s": cpu, "size_mb": du_mb(site_packages(venv))}
 
 
+def clean_copy(dest: Path) -> Path:
+    """The repository's sources copied to ``dest``, without build output, caches or kernels.
+
+    pip builds a local project in its folder (``build/``, ``*.egg-info``): building from a
+    copy leaves the checkout as it was, and no stale ``build/lib`` of an earlier install
+    slips into the wheel.
+
+    Parameters
+    ----------
+    dest : Path
+        Where to copy (must not exist).
+
+    Returns
+    -------
+    Path
+        ``dest``.
+    """
+    skip = shutil.ignore_patterns(
+        ".git", "build", "dist", "*.egg-info", "__pycache__", ".venv*", "out", ".*_cache", ".hypothesis"
+    )
+    shutil.copytree(ROOT, dest, ignore=skip)
+    return dest
+
+
 def clear_kernels(venv: Path) -> int:
     """Empty the installed package's numba cache (its ``__pycache__`` kernels).
 
@@ -307,8 +331,9 @@ def main() -> None:
         work.mkdir()
         installs = {}
         if not args.skip_install:
-            installs["core"] = install(base / "core", str(ROOT), work)
-            installs["all"] = install(base / "all", f"{ROOT}[all]", work)
+            source = clean_copy(Path(tmp) / "rollover")
+            installs["core"] = install(base / "core", str(source), work)
+            installs["all"] = install(base / "all", f"{source}[all]", work)
         figures = measure(base / "core", work)
     if args.json:
         print(json.dumps({"installs": installs, **figures}, indent=1))

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from rollover.driver import Maneuver
+from rollover.models.tilt_table import LIP_GAP
 from rollover.road import Road
-from rollover.runners import LIP_GAP
 from rollover.simulate import simulate
 from rollover.standards.report import tilt_table_prediction
 from rollover.vehicle import load_vehicle, preset_names

@@ -99,11 +99,13 @@ def _tilt_table(work: Path) -> None:
     from .simulate import simulate
     from .vehicle import load_vehicle
 
-    # rollover simulate --maneuver tilt-table and rollover report: the road tilts under the car
-    # at rest; the lip's right-hand side is cached, the two runners around it cannot be
+    # rollover simulate --maneuver tilt-table and rollover report: the road tilts under the car at rest
     table = Road.tilt_table(rate=math.radians(1.0), max_bank=math.radians(60), start=1.0, friction=1.0)
     maneuver = Maneuver("tilt-table", duration=0.05, description="tilt table")
-    simulate(load_vehicle("thesis"), maneuver, 0.0, table)
+    vehicle = load_vehicle("thesis")
+    simulate(vehicle, maneuver, 0.0, table)  # rollover simulate's default: exponential RK4
+    # the report's tilt-table angle (1 ms) and --method: the fixed-step runner
+    simulate(vehicle, maneuver, 0.0, table, dt=1e-3, record_every=20)
 
 
 def _reduced_models(work: Path) -> None:
@@ -272,8 +274,7 @@ GROUPS: tuple[KernelGroup, ...] = (
     ),
     KernelGroup(
         "tilt-table",
-        "the tilt table's lip (simulate --maneuver tilt-table, report); its two runners numba cannot "
-        "cache: every process compiles them again",
+        "the tilt table with its lip (simulate --maneuver tilt-table, report)",
         _tilt_table,
     ),
     KernelGroup(

@@ -61,7 +61,7 @@ class Road:
         tires' peak forces (1, the tire's own friction, everywhere when omitted).
     lip : bool
         A tilt table's lip along the low edge stops the low-side tires sliding
-        (:func:`rollover.runners.tilt_table_lip_rhs`; the full car and the yaw-roll model).
+        (:func:`rollover.models.tilt_table.tilt_table_lip_rhs`; the full car and the yaw-roll model).
     """
 
     key: tuple[float, ...]
