@@ -84,11 +84,17 @@ def _cache_files(folder: Path) -> dict[str, tuple[int, int]]:
 
 @pytest.mark.slow
 def test_after_rollover_compile_the_commands_compile_nothing(tmp_path):
-    """In an empty cache: ``rollover compile``, then the first calls of ``rollover run`` on the
-    sample, ``simulate`` and ``estimate``; none adds or rewrites a cache file (a new kernel
-    or a new specialisation of one). Minutes: it compiles everything from nothing."""
+    """In an empty cache: ``rollover compile``, then the first calls of commands; none adds or
+    rewrites a cache file (a new kernel or a new specialisation of one).
+
+    By default (the suite, CI) the main job's group: ``rollover compile --only monitor``, then
+    ``rollover run`` on the sample (about a minute). With ``ROLLOVER_COMPILE_CHECK=all`` every
+    group, then ``run``, ``simulate`` and ``estimate`` (minutes: it compiles everything from
+    nothing, more than the suite's whole budget on two cores)."""
     from test_cli_conventions import key_problems
 
+    full = os.environ.get("ROLLOVER_COMPILE_CHECK") == "all"
+    groups = list(names.KERNEL_GROUPS) if full else ["monitor"]
     cache = tmp_path / "numba"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=str(ROOT / "src"), MPLBACKEND="Agg")
 
@@ -104,30 +110,33 @@ def test_after_rollover_compile_the_commands_compile_nothing(tmp_path):
         assert done.returncode == 0, (args, done.stderr[-2000:])
         return done
 
-    done = rollover("compile", "--json")
+    only = [] if full else [arg for g in groups for arg in ("--only", g)]
+    done = rollover("compile", *only, "--json")
     report = json.loads(done.stdout)
     assert key_problems(report) == []
-    assert [g["group"] for g in report["groups"]] == list(names.KERNEL_GROUPS)
+    assert [g["group"] for g in report["groups"]] == groups
     assert sum(g["compiled"] for g in report["groups"]) > 0
     assert report["cache_dir"].startswith(str(cache))
-    for group in names.KERNEL_GROUPS:  # one line a group on stderr, with its time
+    for group in groups:  # one line a group on stderr, with its time
         assert any(line.startswith(group) and " s " in line for line in done.stderr.splitlines()), group
     compiled = _cache_files(cache)
     assert compiled
-    rollover(
-        "simulate",
-        "--maneuver",
-        "sine-with-dwell",
-        "--speed",
-        "60",
-        "--duration",
-        "3",
-        "--sensors",
-        "--out",
-        "log.csv",
-    )
+    if full:
+        rollover(
+            "simulate",
+            "--maneuver",
+            "sine-with-dwell",
+            "--speed",
+            "60",
+            "--duration",
+            "3",
+            "--sensors",
+            "--out",
+            "log.csv",
+        )
     rollover("run", "--out", "run")
-    rollover("estimate", "log.csv", "--vehicle", "thesis", "--out", "est.csv")
+    if full:
+        rollover("estimate", "log.csv", "--vehicle", "thesis", "--out", "est.csv")
     after = _cache_files(cache)
     assert sorted(set(after) - set(compiled)) == [], "new cache files: kernels rollover compile missed"
     changed = sorted(k for k in compiled if after[k] != compiled[k])
