@@ -17,6 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rollover.config import ConfigModel
+from rollover.control.esc_settings import EscSettings, EscSettingsError, _EscSchema
 from rollover.errors import RolloverError
 from rollover.evaluation.battery import Battery, BatteryError, _BatteryFile
 from rollover.logs import LogError
@@ -51,6 +52,7 @@ MODELS = {
     **{schema: _defaults(record) for record, schema in _SCHEMAS.items()},
     _VehicleFile: _CAR,
     _BatteryFile: {},
+    _EscSchema: EscSettings().to_dict(),
     **{schema: _CAR[record.__name__.lower()] for record, schema in _VEHICLE_SCHEMAS.items()},
 }
 
@@ -341,3 +343,38 @@ def test_a_bad_battery_value_is_one_line(tmp_path_factory, key, value):
         Battery.from_toml(path)
     table = key in ("monitor", "mismatch_factors")
     _one_line(info.value, f"{path}: {f'[{key}]' if table else key} must be ", ", got ")
+
+
+# --- ESC settings -----------------------------------------------------------------------------
+
+
+@settings(max_examples=30, deadline=None)
+@given(key=unknown_keys)
+def test_an_unknown_esc_settings_key_is_one_line(tmp_path_factory, key):
+    path = tmp_path_factory.mktemp("esc") / "esc.toml"
+    path.write_text(tomli_w.dumps({"esc": {key: 1.0}}))
+    with pytest.raises(EscSettingsError) as err:
+        EscSettings.from_toml(path)
+    _one_line(err.value, str(path), "[esc]", f"unknown key(s) {key}", "known:", "yaw_rate_threshold")
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    case=st.sampled_from(
+        [
+            ("response_time", -0.1),
+            ("exit_fraction", 1.0),
+            ("yaw_rate_threshold_share", 2.0),
+            ("friction_cap", 1),
+            ("max_torque", "3000"),
+            ("side_slip_limit", math.nan),
+        ]
+    )
+)
+def test_a_bad_esc_settings_value_is_one_line(tmp_path_factory, case):
+    key, value = case
+    path = tmp_path_factory.mktemp("esc") / "esc.toml"
+    path.write_text(f"[esc]\n{key} = {tomli_w.dumps({'v': value}).split('=', 1)[1].strip()}\n")
+    with pytest.raises(EscSettingsError) as err:
+        EscSettings.from_toml(path)
+    _one_line(err.value, str(path), f"[esc] {key}")

@@ -65,10 +65,10 @@ def test_the_builtin_names_keep_their_order_and_spelling():
     assert OBSERVERS == ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
     assert OBSERVER_BUILDERS.names() == OBSERVERS
     assert OBSERVER_KINDS.names() == ("full", "separated")
-    assert CONTROLLERS.names() == ("none", "rsc", "reactive")
+    assert CONTROLLERS.names() == ("none", "rsc", "reactive", "esc", "esc+rsc")
     assert PROCEDURES.names() == ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
     assert MANEUVERS.names() == M.MANEUVER_NAMES
-    assert "[none|rsc|reactive]" in _help("simulate")
+    assert "[none|rsc|reactive|esc|esc+rsc]" in _help("simulate")
     assert "[full|yaw-roll|separated|separated-pitch|roll-plane]" in _help("simulate")
     assert (
         "[straight|step|constant|ramp|swept|j-turn|sine-with-dwell|fishhook|double-lane-change|table|tilt-table]"
@@ -83,7 +83,7 @@ def test_unknown_names_raise_the_errors_callers_catch():
         get_model("bicycle")
     with pytest.raises(EstimationError, match="unknown observer 'toy'; known: kinematic, dynamic"):
         make_observer("toy", None)
-    with pytest.raises(InputError, match="unknown controller 'toy'; known: none, rsc, reactive"):
+    with pytest.raises(InputError, match=r"unknown controller .toy.; known: none, rsc, reactive, esc, esc"):
         make_controller("toy")
     with pytest.raises(InputError, match="unknown procedure 'toy'; known: ncap-fishhook, fmvss126"):
         run_procedure("toy", None)
@@ -114,11 +114,12 @@ def test_a_toy_observer_is_a_choice_and_a_factory_inside_the_block_only(sedan):
 def test_a_toy_controller_is_a_choice_and_a_factory_inside_the_block_only():
     with CONTROLLERS.registered("toy", NoControl):
         assert isinstance(make_controller("toy"), NoControl)
-        assert "[none|rsc|reactive|toy]" in _help("simulate")
-        assert "[none|rsc|reactive|toy]" in _help("evaluate")
-    assert "[none|rsc|reactive]" in _help("simulate")
+        for command in ("simulate", "evaluate", "test"):
+            assert "[none|rsc|reactive|esc|esc+rsc|toy]" in _help(command)
+    assert "[none|rsc|reactive|esc|esc+rsc]" in _help("simulate")
     res = CliRunner().invoke(main, ["simulate", "--controller", "toy"])
-    assert res.exit_code == 2 and "'toy' is not one of 'none', 'rsc', 'reactive'" in res.output
+    assert res.exit_code == 2
+    assert "'toy' is not one of 'none', 'rsc', 'reactive', 'esc', 'esc+rsc'" in res.output
 
 
 def test_a_toy_procedure_runs_by_name_inside_the_block_only():

@@ -89,8 +89,10 @@ from ._inputs import in_range, run_inputs, run_options, table_path
     type=RegistryChoice(controllers),
     default="none",
     show_default=True,
-    help="Stability controller in closed loop (docs/control.md): roll stability control on the "
-    "monitor's prediction, or the reactive LTR threshold. Runs the actuators, sensors and monitor.",
+    help="Stability controller in closed loop (docs/control.md): rsc (roll stability control on the "
+    "monitor's prediction), reactive (an LTR threshold), esc (electronic stability control on the yaw "
+    "rate and side slip) or esc+rsc (both, roll before yaw). Runs the actuators and sensors, and the "
+    "monitor for a controller that reads it (not esc).",
 )
 @click.option(
     "--monitor-vehicle",

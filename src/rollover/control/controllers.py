@@ -1,11 +1,11 @@
-"""Stability controllers: what they read, what they command, and two of them.
+"""Stability controllers: the roll stability controllers, and the registry of every controller.
 
-A controller is called once a sensor sample with that sample (the ``meas_*`` readings a log
-would carry, nothing else) and the monitor's status after it; it returns a
-:class:`ControlRequest`: four brake torque requests and a cap on the engine torque. The
-closed loop (``rollover.control.loop``) applies a request from the next sample on (one
-sample of delay: the computation and the bus) through the brake hydraulics and the engine of
-``rollover.actuators``.
+The interface (:class:`ControlRequest`, :class:`Controller`) is :mod:`.request`'s: a
+controller is called once a sensor sample with that sample (the ``meas_*`` readings a log
+would carry, nothing else) and the monitor's status after it; it returns four brake torque
+requests and a cap on the engine torque, which the closed loop (``rollover.control.loop``)
+applies from the next sample on (one sample of delay: the computation and the bus) through
+the brake hydraulics and the engine of ``rollover.actuators``.
 
 - :class:`Rsc`, roll stability control: acts on the prediction. It engages when the monitor
   warns, or cautions with a predicted two-wheel lift or rollover within ``trigger_time``;
@@ -14,77 +14,50 @@ sample of delay: the computation and the bus) through the brake hydraulics and t
   lets go once the prediction has been clear for ``release_time``.
 - :class:`Reactive`, the baseline: the same actuation, engaged only when the estimated
   load-transfer ratio now crosses ``threshold`` (no prediction).
+- ``esc`` (:class:`rollover.control.esc.Esc`): electronic stability control on the yaw rate
+  and the side slip, one wheel braked; it needs no monitor.
+- ``esc+rsc`` (:class:`rollover.control.arbitration.RollBeforeYaw`): both, one request per
+  wheel, roll before yaw when the monitor predicts a lift.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from ..command import NO_LIMIT
 from ..errors import InputError
 from ..monitor.status import MonitorStatus
 from ..registries import Registry
+from ..vehicle import Vehicle
+from .arbitration import RollBeforeYaw
+from .esc import Esc
+from .request import FL, FR, RELEASED, RL, RR, Controller, ControlRequest
 
-FL, FR, RR, RL = 0, 1, 2, 3
-
-
-@dataclass(frozen=True)
-class ControlRequest:
-    """A controller's output for one sample.
-
-    Parameters
-    ----------
-    brake : numpy.ndarray
-        Brake torque requests [N m], wheels FL, FR, RR, RL.
-    engine_limit : float
-        Cap on the engine torque [N m]; ``rollover.command.NO_LIMIT`` for none.
-    """
-
-    brake: np.ndarray = field(default_factory=lambda: np.zeros(4))
-    engine_limit: float = NO_LIMIT
-
-    @property
-    def active(self) -> bool:
-        """Whether the request brakes a wheel or cuts the engine."""
-        return bool(np.any(self.brake > 0.0)) or self.engine_limit < NO_LIMIT
-
-
-RELEASED = ControlRequest()
-
-
-class Controller(Protocol):
-    """What the closed loop calls: ``step(t, sample, status) -> ControlRequest``."""
-
-    name: str
-
-    def step(self, t: float, sample: Mapping[str, float], status: MonitorStatus | None) -> ControlRequest:
-        """One sample's request.
-
-        Parameters
-        ----------
-        t : float
-            Time of the sample [s].
-        sample : Mapping
-            The sensor readings (``meas_*``), as a log carries them.
-        status : MonitorStatus or None
-            The monitor's status after the sample (None when no monitor runs).
-
-        Returns
-        -------
-        ControlRequest
-        """
-        ...
+__all__ = [
+    "CONTROLLERS",
+    "FL",
+    "FR",
+    "RELEASED",
+    "RL",
+    "RR",
+    "ControlRequest",
+    "Controller",
+    "NoControl",
+    "Reactive",
+    "Rsc",
+    "make_controller",
+]
 
 
 class NoControl:
     """A controller that never acts (the uncontrolled run)."""
 
     name = "none"
+    needs_monitor = False
+    esc_fitted = False
 
     def step(self, t: float, sample: Mapping[str, float], status: MonitorStatus | None) -> ControlRequest:
         """Release everything.
@@ -129,6 +102,8 @@ class _Latched:
     """Engage / hold / release logic shared by the controllers."""
 
     name = "latched"
+    needs_monitor = True
+    esc_fitted = False
 
     def __init__(self, max_front: float, rear_share: float, release_time: float, side_lead: float):
         if not (max_front > 0 and 0.0 <= rear_share <= 1.0 and release_time >= 0 and side_lead >= 0):
@@ -292,20 +267,43 @@ class Reactive(_Latched):
         return 1.0
 
 
-CONTROLLERS: Registry[Callable[[], Controller]] = Registry("controller", InputError)
-"""The controllers by command-line name: a factory of a fresh controller each."""
+CONTROLLERS: Registry[Callable[..., Controller]] = Registry("controller", InputError)
+"""The controllers by command-line name: a factory of a fresh controller each (called with
+``vehicle=`` when it takes a ``vehicle`` parameter: the vehicle the controller believes in)."""
+
+
+def _esc(vehicle: Vehicle) -> Esc:
+    return Esc(vehicle)
+
+
+def _esc_rsc(vehicle: Vehicle) -> RollBeforeYaw:
+    return RollBeforeYaw(Rsc(), Esc(vehicle), name="esc+rsc")
+
+
 CONTROLLERS.register("none", NoControl)
 CONTROLLERS.register("rsc", Rsc)
 CONTROLLERS.register("reactive", Reactive)
+CONTROLLERS.register("esc", _esc)
+CONTROLLERS.register("esc+rsc", _esc_rsc)
 
 
-def make_controller(name: str) -> Controller:
+def _takes_vehicle(factory: Callable[..., Controller]) -> bool:
+    try:
+        return "vehicle" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):  # a builtin without a signature takes none
+        return False
+
+
+def make_controller(name: str, vehicle: Vehicle | None = None) -> Controller:
     """A fresh controller by name.
 
     Parameters
     ----------
     name : str
         A registered controller (``CONTROLLERS``).
+    vehicle : Vehicle, optional
+        The vehicle the controller believes in (the monitor's: the nominal one), for a
+        controller that needs one (``esc``, ``esc+rsc``: the bicycle model's references).
 
     Returns
     -------
@@ -314,6 +312,12 @@ def make_controller(name: str) -> Controller:
     Raises
     ------
     rollover.errors.InputError
-        A ``ValueError``: for an unknown name, naming the known ones.
+        A ``ValueError``: for an unknown name, naming the known ones; for a controller that
+        needs a vehicle when none is given.
     """
-    return CONTROLLERS[name]()
+    factory = CONTROLLERS[name]
+    if _takes_vehicle(factory):
+        if vehicle is None:
+            raise InputError(f"controller {name!r} needs the vehicle it controls")
+        return factory(vehicle=vehicle)
+    return factory()

@@ -43,7 +43,8 @@ from ..sensors import ImuMounting, SensorSpec
 from ..simulate import SimulationResult, simulate
 from ..units import KMH
 from ..vehicle import Vehicle
-from .controllers import RELEASED, Controller, ControlRequest, make_controller
+from .controllers import make_controller
+from .request import RELEASED, Controller, ControlRequest
 from .sensing import SensorStream
 
 
@@ -234,13 +235,17 @@ def run_closed_loop(
     road : Road, optional
         The road; flat by default.
     controller : str or Controller
-        ``none``, ``rsc``, ``reactive`` or an object with ``step(t, sample, status)``.
+        ``none``, ``rsc``, ``reactive``, ``esc``, ``esc+rsc`` (``CONTROLLERS``) or an object
+        with ``step(t, sample, status)``; a controller by name is built on
+        ``monitor_vehicle``.
     monitor_vehicle : Vehicle, optional
         The vehicle the monitor (and so the controller) believes in; the truth by default.
     monitor_settings : MonitorSettings, optional
         The monitor's settings; the defaults by default.
     monitor : bool, optional
-        Run the monitor; by default only when a controller acts on it.
+        Run the monitor; by default only for a controller that reads it (its
+        ``needs_monitor``, True when it has none): not for ``none`` nor ``esc``, whose
+        controller is then handed no status.
     sensors : dict, optional
         Sensor specs; the defaults by default.
     seed : int
@@ -271,7 +276,8 @@ def run_closed_loop(
     -------
     ClosedLoopResult
     """
-    ctrl = make_controller(controller) if isinstance(controller, str) else controller
+    believed = monitor_vehicle or vehicle
+    ctrl = make_controller(controller, believed) if isinstance(controller, str) else controller
     duration = maneuver.duration if duration is None else float(duration)
     stream = SensorStream(duration, sensors, seed, mounting)
     dt = 1e-3 if dt is None else float(dt)
@@ -279,8 +285,12 @@ def run_closed_loop(
     n_sub = int(round(sample_dt / actuator_dt))
     if n_sub < 1 or abs(n_sub * actuator_dt - sample_dt) > 1e-9:
         raise InputError(f"actuator_dt ({actuator_dt:g} s) must divide the sensor interval ({sample_dt:g} s)")
-    use_monitor = ctrl.name != "none" if monitor is None else bool(monitor)
-    mon = RolloverMonitor(monitor_vehicle or vehicle, monitor_settings) if use_monitor else None
+    if monitor is None:
+        # the monitor costs most of a closed-loop run: only for a controller that reads it
+        use_monitor = ctrl.name != "none" and bool(getattr(ctrl, "needs_monitor", True))
+    else:
+        use_monitor = bool(monitor)
+    mon = RolloverMonitor(believed, monitor_settings) if use_monitor else None
     settings = maneuver.settings(speed)
     hold = settings[SPEED_HOLD] > 0.5
     target = float(settings[SPEED_TARGET])
