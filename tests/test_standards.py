@@ -75,7 +75,7 @@ def test_fmvss126_runs_for_every_preset_and_explains_its_verdict(name):
     doc = result.as_dict()
     assert isinstance(doc["pass"], bool) and doc["runs"]
     verdict = result.verdict()
-    # FMVSS 126 tests an ESC: the model has none, so no vehicle passes or fails it
+    # FMVSS 126 tests an ESC: the bare vehicle (no controller) neither passes nor fails it
     assert doc["applicable"] is False and doc["esc_fitted"] is False
     assert verdict.startswith("not applicable: no ESC fitted")
     assert ("within the limits" if doc["pass"] else "outside the limits") in verdict

@@ -9,7 +9,16 @@ import click
 
 from ..io import json_text
 from ..standards import PROCEDURES
-from ._common import RegistryChoice, check_outputs, echo_json, err_console, fail, print_pairs, user_errors
+from ._common import (
+    RegistryChoice,
+    check_outputs,
+    controllers,
+    echo_json,
+    err_console,
+    fail,
+    print_pairs,
+    user_errors,
+)
 from ._inputs import in_range, vehicle_option
 
 
@@ -81,14 +90,26 @@ def _write(out: Path, name: str, result) -> None:
     show_default=True,
     help="Slowly-increasing-steer runs each side (ncap-fishhook, fmvss126).",
 )
+@click.option(
+    "--controller",
+    type=RegistryChoice(controllers),
+    default="none",
+    show_default=True,
+    help="fmvss126: the stability controller every sine-with-dwell run is driven with in closed "
+    "loop (docs/control.md); with esc or esc+rsc the verdict is a pass or a fail, with none (the "
+    "bare vehicle, open loop) not applicable.",
+)
 @_engine_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as one JSON object.")
-def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, scheduler, as_json) -> None:
+def test_cmd(
+    procedure, vehicle_name, out, speed, search, repeats, controller, workers, scheduler, as_json
+) -> None:
     """Run a standard test procedure on a vehicle (docs/procedures.md).
 
     ncap-fishhook: NHTSA's fishhook ladder and tip-up; fmvss126: sine with dwell against the
-    ESC limits; iso3888-2: the obstacle-avoidance lane change with the path-following driver;
-    iso4138: steady-state circular driving (understeer and roll gradients).
+    ESC limits (--controller esc: with the ESC in closed loop); iso3888-2: the obstacle-avoidance
+    lane change with the path-following driver; iso4138: steady-state circular driving
+    (understeer and roll gradients).
     """
     from ..standards import run_procedure
     from ..vehicle import load_vehicle
@@ -102,10 +123,16 @@ def test_cmd(procedure, vehicle_name, out, speed, search, repeats, workers, sche
         options["speed_kmh"] = None if search else (60.0 if speed is None else speed)
     elif speed is not None or search:
         raise click.UsageError("--speed and --search apply to iso3888-2 only")
+    if procedure == "fmvss126":
+        options["controller"] = controller
+    elif controller != "none":
+        raise click.UsageError("--controller applies to fmvss126 only")
     try:
         vehicle = load_vehicle(vehicle_name)
         with _runner(workers, scheduler) as (runner, describe):
-            describe(f"{procedure} on {vehicle.name}")
+            describe(
+                f"{procedure} on {vehicle.name}" + (f" with {controller}" if controller != "none" else "")
+            )
             result = run_procedure(procedure, vehicle, runner=runner, **options)
         _write(Path(out), procedure, result)
     except user_errors() as exc:

@@ -10,15 +10,26 @@ left first and to the right first. Per run:
 - for runs of 5 A or more, the CG's lateral displacement 1.07 s after the beginning of steer
   (BOS) is at least 1.83 m (vehicles up to 3500 kg; 1.52 m above) (S5.2.3).
 
-The model has no stability controller: the verdict is the bare vehicle's.
+FMVSS 126 tests an ESC system. Without a controller (``controller="none"``) the runs are the
+bare vehicle's, open loop (``rollover.simulate.simulate``), and the verdict says no ESC is
+fitted. With one (``esc``, ``esc+rsc``: ``rollover.control.CONTROLLERS``) every run of the
+ladder is a closed loop (``rollover.control.run_closed_loop``: sensors, actuators, the monitor
+when the controller reads it, the controller on the vehicle itself), the throttle released
+(the maneuver has no drive table and no speed hold: the powertrain's throttle is 0 from the
+start, as the regulation's coasting), and the verdict is a pass or a fail per S5.2 when the
+controller contains ESC. The yaw rate of the ratios is the truth's, the test's instrumentation
+(the regulation uses the vehicle's measured yaw rate), not the ESC's own gyro; the lateral
+displacement is the truth CG's, as in open loop.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control import make_controller, run_closed_loop
 from ..maneuvers import sine_with_dwell
 from ..simulate import simulate
 from ..units import DEG, KMH
@@ -70,7 +81,15 @@ def completion_of_steer() -> float:
     return START + 1.0 / FREQUENCY + DWELL
 
 
-def swd_run(vehicle, amplitude: float, reference: float, direction: str, dt: float = 1e-3) -> dict:
+def swd_run(
+    vehicle,
+    amplitude: float,
+    reference: float,
+    direction: str,
+    dt: float = 1e-3,
+    controller: str = "none",
+    seed: int = 0,
+) -> dict:
     """One sine-with-dwell run and its figures against the limits.
 
     Parameters
@@ -85,18 +104,33 @@ def swd_run(vehicle, amplitude: float, reference: float, direction: str, dt: flo
         First half-wave.
     dt : float
         Integration step [s].
+    controller : str
+        ``none`` (open loop, the bare vehicle) or a controller's name: the run in closed loop
+        with it, on the vehicle itself.
+    seed : int
+        Sensor-noise seed of a closed-loop run.
 
     Returns
     -------
     dict
         ``amplitude_deg``, ``amplitude_factor``, ``direction``, ``peak_yaw_rate_deg_s``,
         ``yaw_ratio_1s`` and ``yaw_ratio_1_75s`` (fractions of the peak), ``lateral_displacement_m``,
-        ``displacement_applies``, ``pass`` and ``reason``.
+        ``displacement_applies``, ``two_wheel_lift_s``, ``pass`` and ``reason``; with a
+        controller also ``intervention_start_s`` (null when it never acted) and
+        ``max_brake_torque_nm``.
     """
     sign = 1.0 if direction == "left" else -1.0
     cos = completion_of_steer()
     man = sine_with_dwell(amplitude, START, FREQUENCY, DWELL, direction, duration=cos + 2.0)
-    run = simulate(vehicle, man, TEST_SPEED, dt=dt, record_every=5)
+    closed = None
+    if controller == "none":
+        run = simulate(vehicle, man, TEST_SPEED, dt=dt, record_every=5)
+    else:
+        # the actuators step every 2 ms: a 1 ms step kept every second (open loop: every fifth)
+        closed = run_closed_loop(
+            vehicle, man, TEST_SPEED, controller=controller, dt=dt, record_every=2, seed=seed
+        )
+        run = closed.result
     tab = run.table
     t = tab["t"].to_numpy()
     reversed_rate = -sign * tab["yaw_rate"].to_numpy()  # the yaw rate of the second half-wave
@@ -128,6 +162,12 @@ def swd_run(vehicle, amplitude: float, reference: float, direction: str, dt: flo
     if applies and not displacement >= limit:
         reasons.append(f"lateral displacement {displacement:.2f} m < {limit:.2f} m")
     nan_to_none = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
+    control = {}
+    if closed is not None:
+        control = {
+            "intervention_start_s": closed.intervention_start,
+            "max_brake_torque_nm": closed.max_brake_torque,
+        }
     return {
         "amplitude_deg": amplitude / DEG,
         "amplitude_factor": round(factor, 3),
@@ -140,6 +180,7 @@ def swd_run(vehicle, amplitude: float, reference: float, direction: str, dt: flo
         "two_wheel_lift_s": run.events["two_wheel_lift"],
         "pass": not reasons,
         "reason": "; ".join(reasons) if reasons else "within the limits",
+        **control,
         "_table": tab[["t", "handwheel", "yaw_rate", "y", "roll"]],
     }
 
@@ -158,6 +199,10 @@ class Fmvss126Result:
         A [rad].
     runs : list of dict
         The sine-with-dwell runs, both series.
+    esc_fitted : bool
+        The controller of the runs contains ESC (the test applies).
+    controller : str
+        The controller the runs were driven with (``none``: open loop, the bare vehicle).
     """
 
     vehicle: str
@@ -167,6 +212,7 @@ class Fmvss126Result:
     runs: list = field(default_factory=list)
 
     esc_fitted: bool = False
+    controller: str = "none"
 
     @property
     def passed(self) -> bool:
@@ -176,7 +222,8 @@ class Fmvss126Result:
     @property
     def applicable(self) -> bool:
         """FMVSS 126 tests an ESC system: without one fitted there is nothing to pass or fail
-        (the model has no ESC yet, so this is False for every vehicle today)."""
+        (the bare vehicle, ``controller="none"``); with a controller that contains ESC
+        (``esc``, ``esc+rsc``) the verdict is a pass or a fail."""
         return self.esc_fitted
 
     def as_dict(self) -> dict:
@@ -191,6 +238,7 @@ class Fmvss126Result:
             "vehicle": self.vehicle,
             "applicable": self.applicable,
             "esc_fitted": self.esc_fitted,
+            "controller": self.controller,
             "pass": self.passed,
             "verdict": self.verdict(),
             "reference_speed_kmh": TEST_SPEED / KMH,
@@ -249,7 +297,15 @@ class Fmvss126Result:
         return f"pass: {figures}" if self.passed else f"fail: {outcome}"
 
 
-def run(vehicle, *, runner=run_tasks, repeats: int = 3, dt: float = 1e-3) -> Fmvss126Result:
+def run(
+    vehicle,
+    *,
+    runner=run_tasks,
+    repeats: int = 3,
+    dt: float = 1e-3,
+    controller: str = "none",
+    factors: Sequence[float] | None = None,
+) -> Fmvss126Result:
     """The FMVSS 126 test.
 
     Parameters
@@ -262,14 +318,23 @@ def run(vehicle, *, runner=run_tasks, repeats: int = 3, dt: float = 1e-3) -> Fmv
         Slowly-increasing-steer runs each side.
     dt : float
         Integration step [s].
+    controller : str
+        ``none`` (the bare vehicle, open loop) or a controller of ``rollover.control.CONTROLLERS``
+        driving every run in closed loop.
+    factors : sequence of float, optional
+        Run these multiples of A only, instead of the regulation's ladder (:func:`amplitude_ladder`;
+        a check of a few amplitudes, not the test).
 
     Returns
     -------
     Fmvss126Result
     """
+    # a controller that does not exist fails here, before the reference runs
+    esc = bool(getattr(make_controller(controller, vehicle), "esc_fitted", False))
     reference_runs, angle = reference_steer(vehicle, TEST_SPEED, repeats, runner, dt)
-    tasks = [(vehicle, a, angle, d, dt) for d in ("left", "right") for a in amplitude_ladder(angle)]
+    amplitudes = amplitude_ladder(angle) if factors is None else [f * angle for f in factors]
+    tasks = [(vehicle, a, angle, d, dt, controller) for d in ("left", "right") for a in amplitudes]
     runs = runner(swd_run, tasks)
-    # the model has no ESC yet: a vehicle that carries one would say so here
-    esc = bool(getattr(vehicle, "esc", None))
-    return Fmvss126Result(vehicle.name, vehicle.body.mass, reference_runs, angle, runs, esc_fitted=esc)
+    return Fmvss126Result(
+        vehicle.name, vehicle.body.mass, reference_runs, angle, runs, esc_fitted=esc, controller=controller
+    )
