@@ -128,3 +128,53 @@ def test_evaluate_with_rsc_reports_prevention_figures_on_a_small_battery(tmp_pat
     # and less than the entry speed
     assert s["median_speed_loss_kmh"] == pytest.approx(thr["speed_loss_kmh"])
     assert 0.0 < s["median_speed_loss_kmh"] < thr["speed_kmh"]
+
+
+def test_a_spin_out_is_a_side_slip_beyond_15_deg_above_20_kmh():
+    from rollover.evaluation.control import peak_side_slip, spin_out
+
+    v = 25.0
+    slip = np.radians([0.0, 5.0, 14.0, 16.0, 30.0])
+    fast = pd.DataFrame({"vx": v * np.cos(slip), "vy": v * np.sin(slip)})
+    assert spin_out(fast) and peak_side_slip(fast) == pytest.approx(np.radians(30.0))
+    calm = fast.iloc[:3]
+    assert not spin_out(calm)
+    # the same slip below 20 km/h is a tight turn's kinematics, not a spin
+    slow = pd.DataFrame({"vx": [5.0, 5.0], "vy": [-5.0 * np.tan(np.radians(40.0)), 0.0]})
+    assert not spin_out(slow) and peak_side_slip(slow) == 0.0
+    # mirror: a slide to the other side is one too
+    assert spin_out(fast.assign(vy=-fast["vy"]))
+
+
+def test_control_summary_counts_spin_outs_and_reads_none_off_the_uncontrolled_runs():
+    nan = np.nan
+    rows = [
+        # kind, unc. lift, unc. rollover, lift, rollover, intervention, loss, dev, spin, unc. spin
+        ("threshold", 2.0, 3.0, nan, nan, 1.2, 10.0, 2.0, False, True),
+        ("threshold", 2.0, nan, nan, nan, nan, 0.0, 0.0, True, False),
+        ("normal", nan, nan, nan, nan, nan, 0.0, 0.0, False, False),
+    ]
+    columns = [
+        "kind",
+        "uncontrolled_two_wheel_lift",
+        "uncontrolled_rollover",
+        "two_wheel_lift",
+        "rollover",
+        "intervention_start",
+        "speed_loss_kmh",
+        "path_deviation_m",
+        "spin_out",
+        "uncontrolled_spin_out",
+    ]
+    table = pd.DataFrame(rows, columns=columns).assign(controller="esc")
+    s = control_summary(table, "esc")
+    assert s["spin_outs"] == 1 and s["uncontrolled_spin_outs"] == 1
+    assert s["threshold_interventions"] == 1 and s["rollovers_prevented"] == 1
+    none = control_summary(table, "none")
+    assert none["controller"] == "none" and none["rollover_runs"] == 1 and none["rollovers_prevented"] == 0
+    assert none["spin_outs"] == 1 and none["normal_driving_interventions"] == 0
+    assert none["median_speed_loss_kmh"] is None
+    assert key_problems(s) == [] and key_problems(none) == []
+    # a table of before the spin-out columns: the counts are unknown, not zero
+    old = control_summary(table.drop(columns=["spin_out", "uncontrolled_spin_out"]), "esc")
+    assert old["spin_outs"] is None

@@ -1,5 +1,6 @@
-"""Write docs/control.md: roll stability control against the reactive baseline on the default
-battery's runs with model mismatch, and the bundled sample controlled against uncontrolled.
+"""Write docs/control.md: roll stability control against the reactive baseline, ESC and ESC
+beside roll stability control on the default battery's runs with model mismatch, FMVSS 126 with
+and without ESC, and the bundled sample controlled against uncontrolled.
 
     python tools/docs/control_report.py --seeds 1 2 3 4 --normal-seeds 1 2 --workers 1
                                               # the page as committed: the threshold runs with
@@ -8,14 +9,18 @@ battery's runs with model mismatch, and the bundled sample controlled against un
                                               # mismatched truth: the default battery's 88)
     python tools/docs/control_report.py --from DIR/control_runs.csv   # the page from a finished run
 
-The battery's table goes to DIR/control_runs.csv (``--out DIR``, default build/control); the
-figure docs/figures/control_sample.png is drawn by the same command (``sample_figure``).
+The battery's table goes to DIR/control_runs.csv (``--out DIR``, default build/control), the
+FMVSS 126 runs (every preset and CommonRoad's vehicles 1-3 as imported, with the controllers
+none, esc and esc+rsc) to DIR/fmvss126.json, which ``--from`` reuses when it lies beside the
+first table; the figure docs/figures/control_sample.png is drawn by the same command
+(``sample_figure``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
 import sys
 import time
@@ -29,17 +34,77 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from rollover.actuators import BrakeHydraulics, Powertrain  # noqa: E402
-from rollover.control import run_closed_loop  # noqa: E402
+from rollover.control import EscSettings, run_closed_loop  # noqa: E402
 from rollover.evaluation import Battery, control_summary, run_control_battery  # noqa: E402
+from rollover.evaluation.control import SPIN_OUT_MIN_SPEED, SPIN_OUT_SLIP  # noqa: E402
 from rollover.procedures import build  # noqa: E402
+from rollover.standards import fmvss126  # noqa: E402
 from rollover.units import DEG, KMH  # noqa: E402
-from rollover.vehicle import load_vehicle  # noqa: E402
+from rollover.vehicle import load_vehicle, preset_names  # noqa: E402
+from rollover.vehicle_import import from_commonroad  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "control.md"
 FIG = ROOT / "docs" / "figures"
 # the bundled sample (tools/docs/make_sample_log.py): tall SUV, fishhook, 50 mph
 SAMPLE = {"vehicle": "tall_suv", "maneuver": "fishhook", "speed_mph": 50.0, "duration": 6.0, "seed": 1}
+# the controllers of the battery; "none" is the uncontrolled run every row carries
+CONTROLLERS = ("rsc", "reactive", "esc", "esc+rsc")
+FMVSS_CONTROLLERS = ("none", "esc", "esc+rsc")
+
+
+def fmvss_vehicles() -> list:
+    """Every preset and CommonRoad's vehicles 1-3 as ``rollover vehicle import`` maps them."""
+    from importlib import resources
+
+    cars = [load_vehicle(n) for n in preset_names()]
+    folder = resources.files("vehiclemodels") / "parameters"
+    for n in (1, 2, 3):
+        cars.append(
+            from_commonroad(folder / f"parameters_vehicle{n}.yaml", name=f"commonroad_vehicle{n}").vehicle
+        )
+    return cars
+
+
+def fmvss_table(workers: int) -> list[dict]:
+    """FMVSS 126 of every vehicle with each of ``FMVSS_CONTROLLERS`` (three reference runs a side)."""
+    from rollover.standards.tasks import engine_runner
+
+    runner = engine_runner(workers)
+    rows = []
+    for car in fmvss_vehicles():
+        for controller in FMVSS_CONTROLLERS:
+            t0 = time.time()
+            result = fmvss126.run(car, runner=runner, controller=controller)
+            doc = result.as_dict()
+            measured = [
+                r for r in doc["runs"] if r["yaw_ratio_1s"] is not None and r["yaw_ratio_1_75s"] is not None
+            ]
+            disp = [
+                r
+                for r in doc["runs"]
+                if r["displacement_applies"] and r["lateral_displacement_m"] is not None
+            ]
+            rows.append(
+                {
+                    "vehicle": car.name,
+                    "controller": controller,
+                    "pass": doc["pass"],
+                    "applicable": doc["applicable"],
+                    "runs": len(doc["runs"]),
+                    "failed": sum(not r["pass"] for r in doc["runs"]),
+                    "rolled_over": sum("rolled over" in r["reason"] for r in doc["runs"]),
+                    "lifted": sum(r["two_wheel_lift_s"] is not None for r in doc["runs"]),
+                    "reference_angle_deg": doc["reference_angle_deg"],
+                    "worst_ratio_1s": max((r["yaw_ratio_1s"] for r in measured), default=None),
+                    "worst_ratio_1_75s": max((r["yaw_ratio_1_75s"] for r in measured), default=None),
+                    "least_displacement_m": min((r["lateral_displacement_m"] for r in disp), default=None),
+                    "verdict": doc["verdict"],
+                    "seconds": time.time() - t0,
+                }
+            )
+            print(f"fmvss126 {car.name} {controller}: {doc['verdict'][:100]}", file=sys.stderr, flush=True)
+    return rows
 
 
 def sample_figure(path: Path) -> dict:
@@ -50,7 +115,7 @@ def sample_figure(path: Path) -> dict:
         name: run_closed_loop(
             car, man, speed, controller=name, duration=SAMPLE["duration"], seed=SAMPLE["seed"]
         )
-        for name in ("none", "rsc", "reactive")
+        for name in ("none", *CONTROLLERS)
     }
     ref = runs["none"].result
     fig, axes = plt.subplots(5, 1, figsize=(8, 13))
@@ -76,7 +141,7 @@ def sample_figure(path: Path) -> dict:
     axes[1].axhline(-1.0, color="k", lw=0.5)
     for ax in axes[:4]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("tall SUV, fishhook at 50 mph: uncontrolled, rsc and reactive")
+    fig.suptitle("tall SUV, fishhook at 50 mph: uncontrolled and with " + ", ".join(CONTROLLERS))
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -108,7 +173,7 @@ def notes(table: pd.DataFrame) -> list[str]:
                 "  not late by construction: it acts on any turn that loads the outer wheels that far,",
                 "  the predictor only where a lift is coming.",
             ]
-    for c in ("rsc", "reactive"):
+    for c in [c for c in CONTROLLERS if c in set(thr["controller"])]:
         r = thr[(thr["controller"] == c) & thr["uncontrolled_rollover"].notna() & thr["rollover"].notna()]
         if len(r):
             cols = ["vehicle", "maneuver", "bank_deg", "speed_factor", "seed"]
@@ -131,6 +196,183 @@ def notes(table: pd.DataFrame) -> list[str]:
     return out
 
 
+def _ratio(x) -> str:
+    return "-" if x is None else f"{100 * x:.0f} %"
+
+
+def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list[dict] | None) -> list[str]:
+    """The ESC section: what it does, its defaults, FMVSS 126 with and without it, the battery."""
+    e = EscSettings()
+    out = [
+        "## ESC: electronic stability control beside roll stability control",
+        "",
+        "`esc` (`rollover.control.esc.Esc`, settings `rollover.control.EscSettings`, loadable from",
+        "the `[esc]` table of a TOML file with `EscSettings.from_toml`) sees the sensor readings only:",
+        "the wheel-speed mean, the lateral acceleration, the yaw rate, the handwheel and the",
+        "suspension (and the monitor's roll and bank estimates when a monitor runs, in `esc+rsc`).",
+        "Every default below is argued in `EscSettings`'s docstring, from first principles and the",
+        "project's sensor and actuator defaults; no production ESC's calibration was at hand to cite",
+        "(the search tool was not available to this work), so none is claimed.",
+        "",
+        "- **Reference yaw rate**: the steady state of the linear bicycle model of the vehicle the",
+        "  ESC is given (the nominal one; `rollover.control.BicycleModel`, the axles' cornering",
+        "  stiffnesses at the static loads), r_ss = v delta / (L + K v^2), delta the handwheel over",
+        "  the steering ratio and K = (m / L) (b / C_f - a / C_r) the understeer gradient; bounded",
+        f"  by the grip, |r_ss| <= mu g / v with mu = max({e.nominal_friction:g}, peak |a_y| / g): a dry",
+        "  road's friction until the car shows more (the peak of the low-passed lateral",
+        f"  acceleration, decaying over {e.grip_memory:g} s). The reference follows r_ss through a",
+        "  first-order lag of the bicycle model's own low-frequency delay at the speed",
+        "  (0.12-0.16 s at 70-80 km/h on the presets).",
+        "- **Speed**: the wheel-speed mean, or where that is lower in a turn (a locked wheel: the",
+        "  truth has no ABS, and an inner rear braked in a curve locks), the kinematic a_y / r,",
+        "  never above the last estimate.",
+        "- **Side slip**: dv_y/dt = a_y - g sin(phi) - r v (phi the monitor's roll and bank, or",
+        "  the suspension's roll without a monitor), pulled toward the bicycle model's v beta_b",
+        f"  (beta_b = b r / v - m a a_y / (L C_r)) with a {e.side_slip_leak:g} s time constant, which",
+        "  bounds the drift from the sensors' biases to about 1.3 deg.",
+        f"- **Engaging**: the yaw-rate error beyond {math.degrees(e.yaw_rate_threshold):g} deg/s +",
+        f"  {e.yaw_rate_threshold_share:g} |r_ref| + {e.delay_uncertainty * 1e3:.0f} ms x |dr_ref/dt|, or the side slip",
+        f"  {math.degrees(e.side_slip_limit):g} deg beyond the bicycle model's; an error in the sense of",
+        "  the rotation (the car yaws faster than asked) only while the slip grows in the spin's",
+        f"  sense faster than {math.degrees(e.slip_rate_gate):g} deg/s or beyond {e.ungated_error_factor:g} bands (a car",
+        "  braked in a curve tightens its line on a stable slip). Released below",
+        f"  {e.exit_fraction:g} of the band; nothing below {e.speed_floor / KMH:g} km/h.",
+        f"- **Yaw moment**: M = -(I_z / {e.response_time:g} s) (e_x + {e.derivative_time * 1e3:.0f} ms de/dt - s / {e.side_slip_time:g} s),",
+        "  e_x the error beyond the exit band, s the slip beyond its limit.",
+        "- **One wheel**: oversteer (|r| > |r_ref| same sign, a yaw rate against the reference,",
+        "  or the slip over its limit) brakes the outer front wheel; understeer (|r| < |r_ref|)",
+        "  the inner rear (the side of the turn's centre). T = |M| r_wheel / (track / 2), at most",
+        f"  {e.max_torque:.0f} N m and at most what the tire can take, mu F_z r_wheel (F_z the static",
+        "  load plus the lateral transfer the measured a_y gives). In oversteer the engine torque is",
+        f"  capped at {e.engine_limit:.0f} N m.",
+        "",
+        "`esc+rsc` (`rollover.control.RollBeforeYaw`) steps both every sample and makes one",
+        "request (`rollover.control.arbitrate`): while `rsc` acts or the monitor's alert stands",
+        "(a predicted lift), every wheel `rsc` brakes gets `rsc`'s torque and `esc` keeps a wheel",
+        "only on the outer side (the side `rsc` brakes, else the one opposite the predicted lift,",
+        "else the one the estimated roll leans to): its brake there lowers the yaw rate and the",
+        "lateral acceleration with it; its inner-side brake (an understeer correction) is dropped.",
+        "Otherwise `esc`'s request is the request. The engine cap is the lower of the two. So no",
+        "wheel gets two torques: each is one controller's request for it, or zero",
+        "(tests/test_esc.py checks it on random requests).",
+        "",
+    ]
+    if fmvss:
+        out += [
+            "### FMVSS 126 with and without ESC",
+            "",
+            "`rollover test fmvss126 --vehicle V --controller esc` runs the regulation's ladder (A",
+            "from three slowly-increasing-steer runs a side; 1.5 A in 0.5 A steps to max(6.5 A, 270",
+            "deg), left and right first) in closed loop with the controller, the throttle released;",
+            "the yaw rates of the ratios (1.0 and 1.75 s after the completion of steer, against the",
+            "first peak after the reversal) are the truth's, the test's instrumentation, and the",
+            "lateral displacement is the CG's at 1.07 s after the beginning of steer. With `none` the",
+            "runs are the bare vehicle's, open loop, as before: FMVSS 126 tests an ESC, so the verdict",
+            "there is *not applicable* and the figures describe the bare car. The CommonRoad vehicles",
+            "are `rollover vehicle import parameters_vehicleN.yaml --from commonroad` of the installed",
+            "`commonroad-vehicle-models`.",
+            "",
+            "| vehicle | controller | verdict | runs outside the limits | rolled over | two-wheel lift | worst ratio at COS+1 s | at COS+1.75 s | least displacement [m] |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in fmvss:
+            verdict = ("pass" if r["pass"] else "fail") if r["applicable"] else "n/a (no ESC)"
+            out.append(
+                f"| {r['vehicle']} | {r['controller']} | {verdict} | {r['failed']} of {r['runs']} | "
+                f"{r['rolled_over']} | {r['lifted']} | {_ratio(r['worst_ratio_1s'])} | "
+                f"{_ratio(r['worst_ratio_1_75s'])} | {fmt(r['least_displacement_m'])} |"
+            )
+        out += ["", *fmvss_notes(fmvss), ""]
+    out += battery_comparison(sums, present)
+    return out
+
+
+def fmvss_notes(fmvss: list[dict]) -> list[str]:
+    """The FMVSS 126 table read off: which vehicles pass with which controller."""
+    by = {(r["vehicle"], r["controller"]): r for r in fmvss}
+    vehicles = list(dict.fromkeys(r["vehicle"] for r in fmvss))
+    passing = [v for v in vehicles if by.get((v, "esc"), {}).get("pass")]
+    failing = [v for v in vehicles if (v, "esc") in by and not by[(v, "esc")]["pass"]]
+    out = [f"- With `esc`: {len(passing)} of {len(vehicles)} pass ({', '.join(passing) or 'none'})."]
+    for v in failing:
+        r, both = by[(v, "esc")], by.get((v, "esc+rsc"))
+        why = f"{r['failed']} of {r['runs']} runs outside the limits"
+        if r["lifted"]:
+            why += f", {r['lifted']} runs lift two wheels"
+        if r["rolled_over"]:
+            why += f", {r['rolled_over']} roll over"
+        tail = ""
+        if both is not None:
+            tail = (
+                "; with `esc+rsc` it passes"
+                if both["pass"]
+                else f"; with `esc+rsc` still {both['failed']} of {both['runs']} outside ({both['rolled_over']} roll over)"
+            )
+        out.append(f"- `{v}` fails with `esc`: {why}{tail}.")
+    out += [
+        "- A run that lifts two wheels in the dwell is a roll event before it is a yaw event: on",
+        "  two wheels the car's yaw is no longer the bicycle model's, and one braked wheel cannot",
+        "  bring it back; the roll controller acts on the predicted lift before it comes.",
+    ]
+    return out
+
+
+def battery_comparison(sums: dict, present: list[str]) -> list[str]:
+    """none / rsc / esc / esc+rsc on the battery and the pre-registered decision."""
+    cols = ["none", *[c for c in ("rsc", "esc", "esc+rsc") if c in present]]
+    rows = [
+        ("rollover runs (uncontrolled)", "rollover_runs", "d"),
+        ("rollovers prevented", "rollovers_prevented", "d"),
+        ("tip-ups prevented, rate", "tip_ups_prevented_rate", ".3f"),
+        ("spin-outs", "spin_outs", "d"),
+        ("normal-driving runs with an intervention", "normal_driving_interventions", "d"),
+        ("threshold runs with an intervention", "threshold_interventions", "d"),
+        ("speed loss, median [km/h]", "median_speed_loss_kmh", ".1f"),
+        ("path deviation, median [m]", "median_path_deviation_m", ".2f"),
+    ]
+    out = [
+        "### The battery: none, rsc, esc and esc+rsc",
+        "",
+        "The battery above, the same runs. A spin-out (pre-registered, docs/batteries/preregistration.md):",
+        f"the truth's |side slip| beyond {math.degrees(SPIN_OUT_SLIP):g} deg while faster than {SPIN_OUT_MIN_SPEED / KMH:g} km/h; `none` counts",
+        "the uncontrolled runs the controllers act on (the lifting threshold runs and normal driving).",
+        "",
+        "| | " + " | ".join(cols) + " |",
+        "|---|" + "---|" * len(cols),
+    ]
+    for label, key, spec in rows:
+        out.append(f"| {label} | " + " | ".join(fmt(sums[c].get(key), spec) for c in cols) + " |")
+    out.append("")
+    if {"rsc", "esc+rsc"} <= set(present):
+        both, rsc = sums["esc+rsc"], sums["rsc"]
+        loss_b, loss_r = both["median_speed_loss_kmh"], rsc["median_speed_loss_kmh"]
+        checks = [
+            (
+                f"rollovers prevented {both['rollovers_prevented']} >= `rsc`'s {rsc['rollovers_prevented']}",
+                both["rollovers_prevented"] >= rsc["rollovers_prevented"],
+            ),
+            (f"spin-outs {both['spin_outs']} = 0", both["spin_outs"] == 0),
+            (
+                f"normal-driving interventions {both['normal_driving_interventions']} = 0",
+                both["normal_driving_interventions"] == 0,
+            ),
+            (
+                f"median speed loss {fmt(loss_b, '.1f')} km/h <= 1.10 x `rsc`'s {fmt(loss_r, '.1f')} km/h",
+                loss_b is not None and loss_r is not None and loss_b <= 1.10 * loss_r,
+            ),
+        ]
+        met = all(ok for _, ok in checks)
+        out += [
+            "The pre-registered targets for `esc+rsc` (docs/batteries/preregistration.md):",
+            "",
+            *(f"- {text}: {'met' if ok else '**missed**'}" for text, ok in checks),
+            "",
+            f"All four met: {'yes' if met else 'no'}.",
+            "",
+        ]
+    return out
+
+
 def lead_stats(rows: pd.DataFrame) -> tuple[float, float, float, int]:
     """Median, smallest and largest time from the intervention to the uncontrolled two-wheel
     lift [s], and the count, over the runs that lift uncontrolled and see an intervention."""
@@ -150,14 +392,20 @@ def fmt(x, spec=".2f") -> str:
 
 
 def write(
-    table: pd.DataFrame, battery: Battery, command: str, elapsed: float | None = None, workers: int = 1
+    table: pd.DataFrame,
+    battery: Battery,
+    command: str,
+    elapsed: float | None = None,
+    workers: int = 1,
+    fmvss: list[dict] | None = None,
 ) -> None:
     FIG.mkdir(parents=True, exist_ok=True)
     sample = sample_figure(FIG / "control_sample.png")
-    sums = {c: control_summary(table, c) for c in ("rsc", "reactive")}
+    present = [c for c in CONTROLLERS if c in set(table["controller"])]
+    sums = {c: control_summary(table, c) for c in ("none", *present)}
     brakes, pt = BrakeHydraulics(), Powertrain()
     lines = [
-        "# Rollover prevention: roll stability control in closed loop",
+        "# Rollover prevention: roll and electronic stability control in closed loop",
         "",
         f"Generated by `{command}` (tools/docs/control_report.py); the numbers and the figure below",
         "come from that command.",
@@ -212,6 +460,9 @@ def write(
         "- `reactive` (the baseline): the same actuation at full torque, engaged when the",
         "  monitor's estimate of the present |LTR| reaches 0.8, released below 0.6 for 0.3 s. No",
         "  prediction.",
+        "- `esc`: electronic stability control on the yaw rate and the side slip, one wheel",
+        "  braked (below, *ESC*). It reads no monitor: the closed loop runs none for it.",
+        "- `esc+rsc`: both, arbitrated wheel by wheel, roll before yaw (below).",
         "",
         "## The battery",
         "",
@@ -231,8 +482,8 @@ def write(
             if elapsed is not None
             else []
         ),
-        "| | rsc | reactive |",
-        "|---|---|---|",
+        "| | " + " | ".join(present) + " |",
+        "|---|" + "---|" * len(present),
     ]
     rows = [
         ("rollover runs (uncontrolled)", "rollover_runs", "d"),
@@ -248,19 +499,21 @@ def write(
         ("path deviation, median [m]", "median_path_deviation_m", ".2f"),
         ("path deviation, worst [m]", "worst_path_deviation_m", ".2f"),
     ]
+    rows += [
+        ("spin-outs (controlled runs)", "spin_outs", "d"),
+        ("spin-outs of the same runs uncontrolled", "uncontrolled_spin_outs", "d"),
+        ("threshold runs with an intervention", "threshold_interventions", "d"),
+    ]
     for label, key, spec in rows:
-        lines.append(f"| {label} | {fmt(sums['rsc'][key], spec)} | {fmt(sums['reactive'][key], spec)} |")
+        lines.append(f"| {label} | " + " | ".join(fmt(sums[c][key], spec) for c in present) + " |")
     thr = table[table["kind"] == "threshold"]
     for man in sorted(thr["maneuver"].unique()):
-        leads = {
-            c: lead_stats(thr[(thr["controller"] == c) & (thr["maneuver"] == man)])
-            for c in ("rsc", "reactive")
-        }
+        leads = {c: lead_stats(thr[(thr["controller"] == c) & (thr["maneuver"] == man)]) for c in present}
         lines.append(
             f"| intervention ahead of the uncontrolled lift, {man}, median (range) [s] | "
             + " | ".join(
                 f"{fmt(med)} ({fmt(lo)} to {fmt(hi)}; {n} run{'s' if n > 1 else ''})" if n else "-"
-                for med, lo, hi, n in (leads["rsc"], leads["reactive"])
+                for med, lo, hi, n in (leads[c] for c in present)
             )
             + " |"
         )
@@ -277,7 +530,7 @@ def write(
         "",
     ]
     by = []
-    for c in ("rsc", "reactive"):
+    for c in present:
         sel = table[(table["controller"] == c) & (table["kind"] == "threshold")]
         sel = sel[sel["uncontrolled_rollover"].notna()]
         for (veh, man), g in sel.groupby(["vehicle", "maneuver"]):
@@ -295,7 +548,7 @@ def write(
         "## The bundled sample",
         "",
         "The sample of `tools/docs/make_sample_log.py` (tall SUV, fishhook, 50 mph), uncontrolled,",
-        "with `rsc` and with `reactive`:",
+        "and with each controller:",
         "",
         "![controlled against uncontrolled](figures/control_sample.png)",
         "",
@@ -314,6 +567,7 @@ def write(
         "another vehicle).",
         "",
     ]
+    lines += esc_section(table, sums, present, fmvss)
     DOC.write_text("\n".join(lines), encoding="utf-8")
     print(json.dumps(sums, indent=2))
 
@@ -349,7 +603,7 @@ def main(argv=None) -> int:
             shutil.rmtree(runs_dir)
         table = run_control_battery(
             battery,
-            ("rsc", "reactive"),
+            CONTROLLERS,
             mismatched_only=("threshold",),
             kinds=("threshold",) if args.threshold_only else ("threshold", "normal"),
             workers=args.workers,
@@ -367,7 +621,14 @@ def main(argv=None) -> int:
         cmd = "python tools/docs/control_report.py --from " + " ".join(args.source)
         if args.made_by:
             cmd += f"` on the tables of `{args.made_by}"
-    write(table, battery, cmd, elapsed, args.workers)
+    fmvss_file = (Path(args.source[0]).parent if args.source else Path(args.out)) / "fmvss126.json"
+    if args.source and fmvss_file.exists():
+        fmvss = json.loads(fmvss_file.read_text(encoding="utf-8"))
+    else:
+        fmvss = fmvss_table(args.workers)
+        fmvss_file.parent.mkdir(parents=True, exist_ok=True)
+        fmvss_file.write_text(json.dumps(fmvss, indent=1), encoding="utf-8")
+    write(table, battery, cmd, elapsed, args.workers, fmvss)
     print(f"control_report: {time.time() - t0:.0f} s in all", file=sys.stderr)
     return 0
 

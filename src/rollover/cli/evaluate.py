@@ -59,7 +59,7 @@ angle), speeds_mph and directions (left, right)."""
     show_default=True,
     help="Also drive every run uncontrolled and, where it lifts two wheels and in normal driving, "
     "with this stability controller in closed loop (docs/control.md); adds rollovers_prevented_rate, "
-    "tip_ups_prevented_rate, normal_driving_interventions, median_speed_loss_kmh; "
+    "tip_ups_prevented_rate, normal_driving_interventions, spin_outs, median_speed_loss_kmh; "
     "writes OUT/control_runs.csv.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
@@ -140,7 +140,7 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
 
 def _add_control(summary: dict, control, controller: str) -> None:
     """The control battery's figures into the summary: ``control`` (and ``control_by_mismatch``
-    when the battery has both truths) and four of its keys at the top level."""
+    when the battery has both truths) and five of its keys at the top level."""
     from ..evaluation import control_summary
 
     figures = control_summary(control, controller)
@@ -154,6 +154,7 @@ def _add_control(summary: dict, control, controller: str) -> None:
         "rollovers_prevented_rate",
         "tip_ups_prevented_rate",
         "normal_driving_interventions",
+        "spin_outs",
         "median_speed_loss_kmh",
     ):
         summary[key] = figures[key]

@@ -7,6 +7,10 @@ uncontrolled, through the same actuators and powertrain, and, where the uncontro
 two wheels or is a normal-driving run, once with each controller asked for, the monitor and
 the controller running on the nominal vehicle while the truth is the drawn one. It runs on the
 battery runner (:mod:`rollover.evaluation.runner`): the same plan, resume and progress.
+
+Besides the rollover and the lift, each run records its truth's peak side slip and whether it
+**spun out** (:func:`spin_out`: |side slip| beyond 15 deg above 20 km/h; the definition
+pre-registered in docs/batteries/preregistration.md for ESC beside roll stability control).
 """
 
 from __future__ import annotations
@@ -25,6 +29,64 @@ from .plan import RunSpec
 from .runner import Planned, Progress, plan_battery, run_key, run_tasks
 from .truth import run_truth
 
+SPIN_OUT_SLIP = 15.0 * DEG  # rad: beyond the tires' peak slip, the car slides sideways
+SPIN_OUT_MIN_SPEED = 20.0 * KMH  # m/s: below it a large side slip is a tight turn's kinematics
+
+
+def side_slip(table: pd.DataFrame) -> np.ndarray:
+    """The truth's side slip at the CG over a run, atan2(v_y, v_x) in the heading frame [rad].
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A full-car trajectory (``vx``, ``vy``).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    return np.arctan2(table["vy"].to_numpy(), table["vx"].to_numpy())
+
+
+def peak_side_slip(table: pd.DataFrame, min_speed: float = SPIN_OUT_MIN_SPEED) -> float:
+    """Largest |side slip| while the forward speed is above ``min_speed`` [rad] (0 when never).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A full-car trajectory.
+    min_speed : float
+        Speed floor [m/s].
+
+    Returns
+    -------
+    float
+    """
+    fast = table["vx"].to_numpy() > min_speed
+    slip = np.abs(side_slip(table))[fast]
+    return float(slip.max()) if slip.size else 0.0
+
+
+def spin_out(
+    table: pd.DataFrame, limit: float = SPIN_OUT_SLIP, min_speed: float = SPIN_OUT_MIN_SPEED
+) -> bool:
+    """Whether a run spins out: its |side slip| exceeds ``limit`` while faster than ``min_speed``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A full-car trajectory.
+    limit : float
+        Side slip [rad]: 15 deg (docs/batteries/preregistration.md).
+    min_speed : float
+        Speed [m/s]: 20 km/h.
+
+    Returns
+    -------
+    bool
+    """
+    return peak_side_slip(table, min_speed) > limit
+
 
 def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -> list[dict]:
     """One run of the battery, uncontrolled and with each controller.
@@ -36,7 +98,7 @@ def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -
     battery : Battery
         Duration, monitor settings, mismatch ranges.
     controllers : tuple of str
-        Controller names (``rsc``, ``reactive``).
+        Controller names (``rsc``, ``reactive``, ``esc``, ``esc+rsc``).
 
     Returns
     -------
@@ -63,6 +125,8 @@ def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -
         "uncontrolled_two_wheel_lift": ref.events["two_wheel_lift"],
         "uncontrolled_rollover": ref.events["rollover"],
         "uncontrolled_peak_abs_ltr": float(ref.table["ltr"].abs().max()),
+        "uncontrolled_peak_side_slip_deg": peak_side_slip(ref.table) / DEG,
+        "uncontrolled_spin_out": spin_out(ref.table),
     }
     if spec.kind == "threshold" and ref.events["two_wheel_lift"] is None:
         return [{**base, "controller": "none"}]
@@ -79,6 +143,8 @@ def control_run(spec: RunSpec, battery: Battery, controllers: tuple[str, ...]) -
                 "two_wheel_lift": ev["two_wheel_lift"],
                 "rollover": ev["rollover"],
                 "peak_abs_ltr": float(run.result.table["ltr"].abs().max()),
+                "peak_side_slip_deg": peak_side_slip(run.result.table) / DEG,
+                "spin_out": spin_out(run.result.table),
                 "intervention_start": run.intervention_start,
                 "max_brake_torque_nm": run.max_brake_torque,
                 "speed_loss_kmh": run.speed_loss(ref) / KMH,
@@ -177,9 +243,16 @@ def control_summary(table: pd.DataFrame, controller: str) -> dict:
         ``rollover_runs`` and ``tip_up_runs`` (uncontrolled, counts),
         ``rollovers_prevented_rate``, ``tip_ups_prevented_rate`` (a tip-up: two wheels lift
         without a rollover, uncontrolled), ``normal_driving_runs``,
-        ``normal_driving_interventions`` (runs with any intervention), and the speed loss and
-        path deviation of the controlled threshold runs (median and worst).
+        ``normal_driving_interventions`` (runs with any intervention), ``threshold_interventions``
+        (threshold runs driven controlled in which it acted), ``spin_outs`` (controlled runs,
+        threshold and normal driving, that spin out: :func:`spin_out`) and
+        ``uncontrolled_spin_outs`` (the same runs uncontrolled), and the speed loss and path
+        deviation of the controlled threshold runs (median and worst). The controller
+        ``none`` reads the uncontrolled runs the other controllers act on (the rows of the
+        first controller in the table): nothing prevented, no intervention, no speed loss.
     """
+    if controller == "none":
+        return _uncontrolled_summary(table)
     rows = table[table["controller"] == controller]
     thr = rows[rows["kind"] == "threshold"]
     rolled = thr[thr["uncontrolled_rollover"].notna()]
@@ -207,6 +280,47 @@ def control_summary(table: pd.DataFrame, controller: str) -> dict:
         "median_path_deviation_m": dev_med,
         "worst_path_deviation_m": dev_max,
         "median_intervention_lead_s": _lead(thr),
+        "threshold_interventions": int(acted.shape[0]),
+        "spin_outs": _count(rows, "spin_out"),
+        "uncontrolled_spin_outs": _count(rows, "uncontrolled_spin_out"),
+    }
+
+
+def _count(rows: pd.DataFrame, col: str) -> int | None:
+    """True values of a boolean column (None when the table has no such column: an old one)."""
+    if col not in rows:
+        return None
+    return int(rows[col].fillna(False).astype(bool).sum())
+
+
+def _uncontrolled_summary(table: pd.DataFrame) -> dict:
+    """:func:`control_summary` of the uncontrolled runs (``none``)."""
+    driven = table[table["controller"] != "none"]
+    first = driven["controller"].iloc[0] if len(driven) else None
+    rows = driven[driven["controller"] == first] if first is not None else driven
+    thr = rows[rows["kind"] == "threshold"]
+    rolled = thr[thr["uncontrolled_rollover"].notna()]
+    tipped = thr[thr["uncontrolled_rollover"].isna() & thr["uncontrolled_two_wheel_lift"].notna()]
+    normal = rows[rows["kind"] == "normal"]
+    spins = _count(rows, "uncontrolled_spin_out")
+    return {
+        "controller": "none",
+        "rollover_runs": int(len(rolled)),
+        "rollovers_prevented": 0,
+        "rollovers_prevented_rate": 0.0 if len(rolled) else None,
+        "tip_up_runs": int(len(tipped)),
+        "tip_ups_prevented_rate": 0.0 if len(tipped) else None,
+        "lifts_prevented_rate": 0.0 if len(thr) else None,
+        "normal_driving_runs": int(len(normal)),
+        "normal_driving_interventions": 0,
+        "median_speed_loss_kmh": None,
+        "worst_speed_loss_kmh": None,
+        "median_path_deviation_m": None,
+        "worst_path_deviation_m": None,
+        "median_intervention_lead_s": None,
+        "threshold_interventions": 0,
+        "spin_outs": spins,
+        "uncontrolled_spin_outs": spins,
     }
 
 
