@@ -56,6 +56,8 @@ SUBSTITUTIONS = {
     "rollover test fmvss126 --vehicle thesis --out tests_out/": (
         "rollover test fmvss126 --vehicle thesis --out tests_out/ --repeats 1 --workers 1"
     ),
+    # the ladder in closed loop with ESC: tests/test_esc.py runs it (marked slow)
+    "rollover test fmvss126 --vehicle thesis --controller esc --out tests_out/": HELP,
     "rollover report --vehicle thesis --out report/": HELP,  # all four procedures
     # inputs the test machine lacks
     "rollover run drive.mf4 --vehicle tall_suv --signals car.toml": HELP,

@@ -197,7 +197,7 @@ def notes(table: pd.DataFrame) -> list[str]:
 
 
 def _ratio(x) -> str:
-    return "-" if x is None else f"{100 * x:.0f} %"
+    return "-" if x is None else f"{round(100 * x)} %"
 
 
 def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list[dict] | None) -> list[str]:

@@ -2,9 +2,12 @@
 and a screenshot of the vehicle report.
 
 Run: python tools/docs/procedures_report.py [--out docs/procedures.md]
+     python tools/docs/procedures_report.py --section fmvss126   # that section only, in place
 
 Writes the page and its figures under docs/figures/procedures/. Every number on the page is
 computed by this script; the screenshot needs headless Chromium (apt-get install chromium).
+``--section fmvss126`` recomputes the FMVSS 126 section (the bare vehicles and with ESC) and
+puts it in place of the page's, the rest of the page as it is.
 """
 
 from __future__ import annotations
@@ -88,6 +91,58 @@ def driver_checks(fig_dir: Path) -> list[str]:
     return lines
 
 
+FMVSS_HEADING = "## FMVSS 126 (49 CFR 571.126)"
+
+
+def fmvss_section(fig_dir: Path) -> str:
+    """The FMVSS 126 section: every preset, the bare vehicle (open loop) and with ESC."""
+    rows = []
+    for name in preset_names():
+        car = load_vehicle(name)
+        for controller in ("none", "esc"):
+            f = fmvss126.run(car, controller=controller)
+            verdict = (
+                ("pass" if f.passed else "fail")
+                if f.applicable
+                else f"n/a ({'pass' if f.passed else 'fail'} bare)"
+            )
+            rows.append(f"| {name} | {controller} | {verdict} | {len(f.runs)} | {f.verdict()} |")
+            if name == "thesis":
+                suffix = "" if controller == "none" else "_esc"
+                (fig_dir / f"fmvss126_thesis{suffix}.png").write_bytes(png_bytes(procedure_figure(f)))
+    return f"""{FMVSS_HEADING}
+
+A from slowly increasing steer at 80 km/h; sine with dwell, 0.7 Hz, 500 ms dwell, from
+1.5 A in 0.5 A steps to max(6.5 A, 270 deg) (300 deg at most), left first and right first.
+Each run: yaw rate 1.00 s after the completion of steer at most 35 % of the first peak after
+the steering reverses, at 1.75 s at most 20 %; for runs of 5 A or more, lateral displacement
+1.07 s after the beginning of steer at least 1.83 m (1.52 m above 3500 kg; the vehicle mass
+stands in for the GVWR); a run that spins or rolls before COS + 1.75 s fails as such.
+FMVSS 126 tests an ESC: without a controller (`none`, the default) the runs are the bare
+vehicle's, open loop, and the verdict says no ESC is fitted (*n/a*, with the bare vehicle's
+figures). `rollover test fmvss126 --controller esc` drives every run in closed loop with the
+ESC of `rollover.control.esc` (docs/control.md: sensors, brake hydraulics, the throttle
+released) and the verdict is a pass or a fail; the yaw rate of the ratios is the truth's (the
+test's instrumentation), not the ESC's gyro. docs/control.md adds CommonRoad's vehicles 1-3
+and `esc+rsc`.
+
+| vehicle | controller | verdict | runs | explanation |
+|---|---|---|---|---|
+{chr(10).join(rows)}
+
+![FMVSS 126 thesis](figures/procedures/fmvss126_thesis.png)
+![FMVSS 126 thesis with ESC](figures/procedures/fmvss126_thesis_esc.png)
+"""
+
+
+def replace_section(page: str, heading: str, section: str) -> str:
+    """``page`` with the section under ``heading`` (up to the next ``## ``) replaced."""
+    start = page.index(heading)
+    end = page.find("\n## ", start + len(heading))
+    end = len(page) if end < 0 else end + 1
+    return page[:start] + section.rstrip("\n") + "\n\n" + page[end:]
+
+
 def screenshot(page: Path, png: Path) -> bool:
     browser = next((b for b in map(shutil.which, ("chromium", "chromium-browser")) if b), None)
     if browser is None:
@@ -118,11 +173,19 @@ def screenshot(page: Path, png: Path) -> bool:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", default="docs/procedures.md")
+    parser.add_argument(
+        "--section", choices=["fmvss126"], default=None, help="recompute one section in place"
+    )
     args = parser.parse_args()
     out = Path(args.out)
     fig_dir = out.parent / "figures" / "procedures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    rows_ncap, rows_fmvss, rows_iso, rows_4138 = [], [], [], []
+    if args.section == "fmvss126":
+        page = out.read_text(encoding="utf-8")
+        out.write_text(replace_section(page, FMVSS_HEADING, fmvss_section(fig_dir)), encoding="utf-8")
+        print(f"wrote the FMVSS 126 section of {out}")
+        return
+    rows_ncap, rows_iso, rows_4138 = [], [], []
     for name in preset_names():
         car = load_vehicle(name)
         n = ncap_fishhook.run(car)
@@ -130,8 +193,6 @@ def main() -> None:
             f"| {name} | {n.ssf:.3f} | {n.reference_angle / math.pi * 180:.1f} | "
             f"{'yes' if n.tip_up else 'no'} | {n.lowest_tip_up_speed_mph or '-'} | {n.verdict()} |"
         )
-        f = fmvss126.run(car)
-        rows_fmvss.append(f"| {name} | {'pass' if f.passed else 'fail'} | {len(f.runs)} | {f.verdict()} |")
         i60 = iso3888_2.run(car, speed_kmh=60.0)
         best = iso3888_2.run(car, speed_kmh=None).as_dict()
         rows_iso.append(
@@ -142,7 +203,7 @@ def main() -> None:
             f"| {name} | {c.understeer_gradient:.2f} | {c.roll_gradient:.2f} | {c.lateral_acceleration_limit:.2f} |"
         )
         if name in ("thesis", "tall_suv"):
-            for key, res in (("ncap", n), ("fmvss126", f), ("iso3888", i60), ("iso4138", c)):
+            for key, res in (("ncap", n), ("iso3888", i60), ("iso4138", c)):
                 (fig_dir / f"{key}_{name}.png").write_bytes(png_bytes(procedure_figure(res)))
         if name == "thesis":
             thesis_4138 = c
@@ -155,6 +216,7 @@ def main() -> None:
     ay_g = last["ay"].mean() / GRAVITY
     sim_gradient = np.degrees(last["roll"].mean()) / ay_g
     checks = driver_checks(fig_dir)
+    fmvss = fmvss_section(fig_dir)
     # the report page and its screenshot
     with tempfile.TemporaryDirectory() as tmp:
         results = run_all(car)
@@ -162,7 +224,8 @@ def main() -> None:
         shot = screenshot(page, fig_dir / "report_thesis.png")
     text = f"""# Standard test procedures and the vehicle report
 
-Generated by `python tools/docs/procedures_report.py` (every number and figure below); the
+Generated by `python tools/docs/procedures_report.py` (every number and figure below; the
+FMVSS 126 section alone by `python tools/docs/procedures_report.py --section fmvss126`); the
 screenshot by the same script with headless Chromium. The commands: `rollover test
 PROCEDURE --vehicle V --out DIR [--json]` for `ncap-fishhook`, `fmvss126`, `iso3888-2`
 (`--speed KMH` or `--search`) and `iso4138`, and `rollover report --vehicle V --out DIR`.
@@ -209,22 +272,7 @@ result are.
 ![fishhook tall_suv](figures/procedures/ncap_tall_suv.png)
 ![fishhook thesis](figures/procedures/ncap_thesis.png)
 
-## FMVSS 126 (49 CFR 571.126)
-
-A from slowly increasing steer at 80 km/h; sine with dwell, 0.7 Hz, 500 ms dwell, from
-1.5 A in 0.5 A steps to max(6.5 A, 270 deg) (300 deg at most), left first and right first.
-Each run: yaw rate 1.00 s after the completion of steer at most 35 % of the first peak after
-the steering reverses, at 1.75 s at most 20 %; for runs of 5 A or more, lateral displacement
-1.07 s after the beginning of steer at least 1.83 m (1.52 m above 3500 kg; the vehicle mass
-stands in for the GVWR). The model has no stability control, so these are the bare
-vehicles' verdicts; a run that spins or rolls before COS + 1.75 s fails as such.
-
-| vehicle | verdict | runs | explanation |
-|---|---|---|---|
-{chr(10).join(rows_fmvss)}
-
-![FMVSS 126 thesis](figures/procedures/fmvss126_thesis.png)
-
+{fmvss}
 ## ISO 3888-2 (obstacle avoidance)
 
 Lanes for vehicle width b (the wider track + 0.2 m): 12 m at 1.1 b + 0.25, 13.5 m, 11 m at

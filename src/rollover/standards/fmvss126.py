@@ -268,9 +268,9 @@ class Fmvss126Result:
             worst_1s = max(measured, key=lambda r: r["yaw_ratio_1s"])
             worst_175 = max(measured, key=lambda r: r["yaw_ratio_1_75s"])
             figures += (
-                f"; worst yaw-rate ratio at COS+1 s {100 * worst_1s['yaw_ratio_1s']:.0f} % (limit 35 %, "
+                f"; worst yaw-rate ratio at COS+1 s {round(100 * worst_1s['yaw_ratio_1s'])} % (limit 35 %, "
                 f"{worst_1s['amplitude_deg']:.0f} deg {worst_1s['direction']}), at COS+1.75 s "
-                f"{100 * worst_175['yaw_ratio_1_75s']:.0f} % (limit 20 %)"
+                f"{round(100 * worst_175['yaw_ratio_1_75s'])} % (limit 20 %)"
             )
         else:
             figures += "; no run had a yaw-rate peak to measure the ratios against (limits 35 % and 20 %)"
