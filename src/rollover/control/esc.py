@@ -5,6 +5,11 @@ speed, lateral acceleration, yaw rate, handwheel and suspension sensors (and the
 roll and bank estimates when a monitor runs), never the truth, and it needs no prediction.
 Each sample:
 
+0. **Speed.** The speed reading is the mean of the four wheel speeds; the truth has no ABS, so
+   a braked wheel can lock and the mean then under-reads by up to a quarter. Where the turn's
+   kinematic speed ``a_y / r`` (gravity's share of ``a_y`` out, ``|r|`` above
+   ``kinematic_speed_yaw_rate``, low-passed) is higher, it stands in, never above the last
+   estimate (in a spin ``a_y / r`` is below the speed and the reading stands).
 1. **Reference yaw rate.** The steady state of the linear bicycle model of the vehicle it is
    given (the nominal one: :mod:`.bicycle`), ``r_ss = v delta / (L + K v^2)``, with
    ``delta`` the handwheel over the steering ratio and K the understeer gradient; bounded by
@@ -137,6 +142,10 @@ class Esc:
         The reference yaw rate of the last sample [rad/s].
     side_slip : float
         The side-slip estimate of the last sample [rad].
+    speed : float
+        The speed estimate of the last sample [m/s].
+    band : float
+        The engaging band of the yaw-rate error of the last sample [rad/s].
     """
 
     name = "esc"
@@ -168,6 +177,7 @@ class Esc:
         self._last = RELEASED
         self._started = False
         self.speed = math.nan
+        self.band = math.nan
         self._kinematic_speed = math.nan
 
     def _tilt(self, sample: Mapping[str, float], status: MonitorStatus | None) -> float:
@@ -246,14 +256,14 @@ class Esc:
         deviation = self.side_slip - beta_model
         excess = math.copysign(max(abs(deviation) - s.side_slip_limit, 0.0), deviation)
         # -- engage, hold, release ------------------------------------------------------------
-        # the proportional part on the larger of the two: where the reference crosses zero
-        # (a steering reversal) the car's own yaw rate still carries its share of the error
+        # sensors, the linear model's error in proportion, and the car's own delay where the
+        # reference moves fast (a steering reversal)
         band = (
             s.yaw_rate_threshold
             + s.yaw_rate_threshold_share * abs(r_ref)
             + s.delay_uncertainty * abs(reference_rate)
         )
-        self._band = band
+        self.band = band
         release = s.exit_fraction * band
         beyond_reference = error * r > 0.0 and abs(r) > abs(r_ref)  # rotating faster than asked
         spinning = -self._slip_rate * math.copysign(1.0, r) > s.slip_rate_gate
