@@ -284,6 +284,73 @@ def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list
             )
         out += ["", *fmvss_notes(fmvss), ""]
     out += battery_comparison(sums, present)
+    out += esc_battery_notes(table, present)
+    return out
+
+
+def esc_battery_notes(table: pd.DataFrame, present: list[str]) -> list[str]:
+    """Facts of the battery about ESC, read off the table."""
+    thr = table[table["kind"] == "threshold"]
+    out = ["Reading the comparison:", ""]
+    if "esc" in present:
+        e = thr[(thr["controller"] == "esc") & thr["uncontrolled_rollover"].notna()]
+        by = ", ".join(
+            f"{v} {m} {int(g['rollover'].isna().sum())} of {len(g)}"
+            for (v, m), g in e.groupby(["vehicle", "maneuver"])
+        )
+        out.append(
+            f"- `esc` alone prevents {int(e['rollover'].isna().sum())} of {len(e)} rollovers ({by}): it brakes the"
+        )
+        out += [
+            "  outer front of an oversteer, which lowers the yaw rate and the lateral acceleration with",
+            "  it, but it acts on the yaw rate and the slip, not on the roll, and holds back where the",
+            "  car follows the steer; its speed loss is the smallest for that.",
+        ]
+    if {"rsc", "esc+rsc"} <= set(present):
+        piv = thr.pivot_table(
+            index=["vehicle", "maneuver", "bank_deg", "speed_factor", "seed"],
+            columns="controller",
+            values="intervention_start",
+            aggfunc="first",
+        ).dropna(subset=["rsc", "esc+rsc"])
+        if len(piv):
+            gap = (piv["esc+rsc"] - piv["rsc"]).to_numpy()
+            out += [
+                f"- In `esc+rsc` the ESC acts before the roll controller in {np.mean(gap < -1e-9):.0%} of the",
+                f"  {len(piv)} lifting runs (up to {abs(min(gap.min(), 0.0)):.2f} s earlier); once the monitor's alert",
+                "  stands, roll comes first and the brakes are `rsc`'s, so the figures are `rsc`'s to within",
+                "  the ESC's early share.",
+            ]
+    ref = thr[thr["controller"] == (present[0] if present else "rsc")]
+    if "uncontrolled_spin_out" in ref:
+        rolled = ref[ref["uncontrolled_rollover"].notna()]
+        tipped = ref[ref["uncontrolled_rollover"].isna()]
+        out += [
+            f"- Uncontrolled, {int(rolled['uncontrolled_spin_out'].sum())} of the {len(rolled)} rollover runs and "
+            f"{int(tipped['uncontrolled_spin_out'].sum())} of the {len(tipped)} tip-ups",
+            "  spin out as well: a car on two wheels slides. "
+            + (
+                "No controlled run spins out"
+                if not table.loc[table["controller"] != "none", "spin_out"].fillna(False).astype(bool).any()
+                else "Some controlled runs spin out (the table)"
+            )
+            + "; the largest controlled side slip is "
+            + ", ".join(
+                f"{thr.loc[thr['controller'] == c, 'peak_side_slip_deg'].max():.1f} deg (`{c}`)"
+                for c in present
+                if "peak_side_slip_deg" in thr
+            )
+            + ".",
+        ]
+    normal = table[table["kind"] == "normal"]
+    if len(normal) and "uncontrolled_peak_side_slip_deg" in normal:
+        out.append(
+            f"- Normal driving stays below {normal['uncontrolled_peak_side_slip_deg'].max():.1f} deg of side slip, and no"
+            " controller acts in it."
+            if not normal.loc[normal["controller"] != "none", "intervention_start"].notna().any()
+            else f"- Normal driving stays below {normal['uncontrolled_peak_side_slip_deg'].max():.1f} deg of side slip."
+        )
+    out.append("")
     return out
 
 
@@ -582,6 +649,9 @@ def main(argv=None) -> int:
     ap.add_argument("--threshold-only", action="store_true")
     ap.add_argument("--resume", action="store_true", help="keep the finished runs of OUT/runs")
     ap.add_argument("--made-by", default=None, help="with --from: the commands that wrote the tables")
+    ap.add_argument(
+        "--took-min", type=float, default=None, help="with --from: the minutes the battery of --made-by took"
+    )
     args = ap.parse_args(argv)
     t0 = time.time()
     elapsed = None
@@ -628,6 +698,8 @@ def main(argv=None) -> int:
         fmvss = fmvss_table(args.workers)
         fmvss_file.parent.mkdir(parents=True, exist_ok=True)
         fmvss_file.write_text(json.dumps(fmvss, indent=1), encoding="utf-8")
+    if args.source and args.took_min is not None:
+        elapsed = 60.0 * args.took_min
     write(table, battery, cmd, elapsed, args.workers, fmvss)
     print(f"control_report: {time.time() - t0:.0f} s in all", file=sys.stderr)
     return 0
