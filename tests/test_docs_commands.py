@@ -58,6 +58,7 @@ SUBSTITUTIONS = {
     ),
     # the ladder in closed loop with ESC: tests/test_esc.py runs it (marked slow)
     "rollover test fmvss126 --vehicle thesis --controller esc --out tests_out/": HELP,
+    "rollover test fmvss126 --vehicle tall_suv --controller esc+rsc --out fmvss_esc/": HELP,
     "rollover report --vehicle thesis --out report/": HELP,  # all four procedures
     # inputs the test machine lacks
     "rollover run drive.mf4 --vehicle tall_suv --signals car.toml": HELP,

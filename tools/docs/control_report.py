@@ -256,6 +256,13 @@ def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list
         "wheel gets two torques: each is one controller's request for it, or zero",
         "(tests/test_esc.py checks it on random requests).",
         "",
+        "On the command line (`--controller` of `simulate`, `evaluate` and `test fmvss126`):",
+        "",
+        "```bash",
+        "rollover simulate --vehicle thesis --maneuver sine-with-dwell --amplitude 100 --speed 80 --controller esc --json",
+        "rollover test fmvss126 --vehicle tall_suv --controller esc+rsc --out fmvss_esc/",
+        "```",
+        "",
     ]
     if fmvss:
         out += [
