@@ -66,8 +66,12 @@ def fmvss_vehicles() -> list:
     return cars
 
 
-def fmvss_table(workers: int) -> list[dict]:
-    """FMVSS 126 of every vehicle with each of ``FMVSS_CONTROLLERS`` (three reference runs a side)."""
+def fmvss_table(workers: int, save: Path | None = None) -> list[dict]:
+    """FMVSS 126 of every vehicle with each of ``FMVSS_CONTROLLERS`` (three reference runs a side).
+
+    A combination that fails with an exception is a row with its ``error`` (the monitor's EKF
+    diverges on the unphysical ``thesis_as_printed``: the page says so); with ``save`` the rows
+    so far are written there after each combination."""
     from rollover.standards.tasks import engine_runner
 
     runner = engine_runner(workers)
@@ -75,7 +79,14 @@ def fmvss_table(workers: int) -> list[dict]:
     for car in fmvss_vehicles():
         for controller in FMVSS_CONTROLLERS:
             t0 = time.time()
-            result = fmvss126.run(car, runner=runner, controller=controller)
+            try:
+                result = fmvss126.run(car, runner=runner, controller=controller)
+            except Exception as exc:  # a report tool: the failure is a finding, written down
+                rows.append(
+                    {"vehicle": car.name, "controller": controller, "error": f"{type(exc).__name__}: {exc}"}
+                )
+                print(f"fmvss126 {car.name} {controller}: {rows[-1]['error']}", file=sys.stderr, flush=True)
+                continue
             doc = result.as_dict()
             measured = [
                 r for r in doc["runs"] if r["yaw_ratio_1s"] is not None and r["yaw_ratio_1_75s"] is not None
@@ -104,6 +115,11 @@ def fmvss_table(workers: int) -> list[dict]:
                 }
             )
             print(f"fmvss126 {car.name} {controller}: {doc['verdict'][:100]}", file=sys.stderr, flush=True)
+            if save is not None:
+                save.parent.mkdir(parents=True, exist_ok=True)
+                save.write_text(json.dumps(rows, indent=1), encoding="utf-8")
+    if save is not None:
+        save.write_text(json.dumps(rows, indent=1), encoding="utf-8")
     return rows
 
 
@@ -283,6 +299,11 @@ def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list
             "|---|---|---|---|---|---|---|---|---|",
         ]
         for r in fmvss:
+            if "error" in r:
+                out.append(
+                    f"| {r['vehicle']} | {r['controller']} | did not run: {r['error']} | - | - | - | - | - | - |"
+                )
+                continue
             verdict = ("pass" if r["pass"] else "fail") if r["applicable"] else "n/a (no ESC)"
             out.append(
                 f"| {r['vehicle']} | {r['controller']} | {verdict} | {r['failed']} of {r['runs']} | "
@@ -366,7 +387,7 @@ def fmvss_notes(fmvss: list[dict]) -> list[str]:
     by = {(r["vehicle"], r["controller"]): r for r in fmvss}
     vehicles = list(dict.fromkeys(r["vehicle"] for r in fmvss))
     passing = [v for v in vehicles if by.get((v, "esc"), {}).get("pass")]
-    failing = [v for v in vehicles if (v, "esc") in by and not by[(v, "esc")]["pass"]]
+    failing = [v for v in vehicles if (v, "esc") in by and not by[(v, "esc")].get("pass", True)]
     out = [f"- With `esc`: {len(passing)} of {len(vehicles)} pass ({', '.join(passing) or 'none'})."]
     for v in failing:
         r, both = by[(v, "esc")], by.get((v, "esc+rsc"))
@@ -376,13 +397,22 @@ def fmvss_notes(fmvss: list[dict]) -> list[str]:
         if r["rolled_over"]:
             why += f", {r['rolled_over']} roll over"
         tail = ""
-        if both is not None:
+        if both is not None and "error" not in both:
             tail = (
                 "; with `esc+rsc` it passes"
                 if both["pass"]
                 else f"; with `esc+rsc` still {both['failed']} of {both['runs']} outside ({both['rolled_over']} roll over)"
             )
         out.append(f"- `{v}` fails with `esc`: {why}{tail}.")
+    for r in fmvss:
+        if "error" in r:
+            out.append(
+                f"- `{r['vehicle']}` with `{r['controller']}` did not run: {r['error']} (the monitor's EKF, which"
+                " `esc+rsc` runs and `esc` does not, diverges on this preset's unphysical tire and"
+                " spring; `rsc` does the same on it: a monitor defect, not the controller's)."
+                if r["vehicle"] == "thesis_as_printed" and "LinAlgError" in r["error"]
+                else f"- `{r['vehicle']}` with `{r['controller']}` did not run: {r['error']}."
+            )
     out += [
         "- A run that lifts two wheels in the dwell is a roll event before it is a yaw event: on",
         "  two wheels the car's yaw is no longer the bicycle model's, and one braked wheel cannot",
@@ -702,9 +732,7 @@ def main(argv=None) -> int:
     if args.source and fmvss_file.exists():
         fmvss = json.loads(fmvss_file.read_text(encoding="utf-8"))
     else:
-        fmvss = fmvss_table(args.workers)
-        fmvss_file.parent.mkdir(parents=True, exist_ok=True)
-        fmvss_file.write_text(json.dumps(fmvss, indent=1), encoding="utf-8")
+        fmvss = fmvss_table(args.workers, save=fmvss_file)
     if args.source and args.took_min is not None:
         elapsed = 60.0 * args.took_min
     write(table, battery, cmd, elapsed, args.workers, fmvss)
