@@ -38,10 +38,11 @@ class EscSettings:
     Parameters
     ----------
     speed_floor : float
-        Speed below which the ESC does nothing [m/s]: 10 km/h. FMVSS 126 (S5.1) asks for ESC
-        over the full speed range except at low speed (at or below 20 km/h) and in reverse;
-        below 10 km/h a car cannot spin on a road, and the wheel-speed reading that is the
-        speed here is least accurate.
+        Speed below which the ESC does nothing [m/s]: 10 km/h. FMVSS 126 asks for ESC over
+        the full speed range except at low speed and in reverse (S5.1; the regulation's own
+        low-speed figure was not checked against its text here, so the floor is set lower than
+        any a reader would expect there); below 10 km/h a car hardly spins on a road, and the
+        wheel-speed reading that is the speed here is least accurate.
     nominal_friction : float
         The friction the yaw-rate reference assumes before the car shows more: 0.85, a dry
         road's. The reference is bounded by the grip, ``|r_ref| <= mu g / v``, with
@@ -57,11 +58,10 @@ class EscSettings:
         Fixed part of the yaw-rate error that engages the ESC [rad/s]: 3 deg/s. The yaw-rate
         gyro's bias is up to 1 deg/s (the design notes' sensor defaults; nothing here
         estimates it) and its white noise 0.2 deg/s RMS, 0.1 deg/s after the error's filter:
-        a peak of four sigmas and the largest bias stay below 1.5 deg/s. Where the reference
-        crosses zero at a steering reversal the proportional part below vanishes, and the
-        car's yaw rate lags the reference by its own delay, not the linear model's: in a
-        brisk lane change (0.5 Hz, 20 deg/s of yaw: 60 deg/s^2 at the reversal) 25 ms of
-        difference is 1.5 deg/s more.
+        a peak of four sigmas and the largest bias stay below 1.5 deg/s; the fixed part is
+        twice that, because where the reference is small (a steering reversal crosses zero)
+        the proportional part below vanishes while the car's own error does not (the
+        reference's rate term, ``delay_uncertainty``, covers the delay, not the level).
     yaw_rate_threshold_share : float
         Part of the engaging error proportional to |r_ref|: 0.2. The
         reference is the linear single-track model at the static loads; the car's own
@@ -70,8 +70,10 @@ class EscSettings:
         second-order response about the reference's first-order lag); a mismatched truth
         (mass, CG height, cornering stiffness, the road's friction drawn: ``rollover.mismatch``,
         +-15 % on the cornering stiffness) moves the gain by several percent more, and the
-        speed estimate's error (below) enters in proportion. 20 % keeps hard but safe driving
-        (up to about 0.6 g) out of the controller; a spin (the yaw rate far beyond the
+        speed estimate's error (below) enters in proportion. With 20 % hard but safe driving
+        (lane changes, slaloms and braked curves up to about 0.6 g, nominal and mismatched
+        truths, at levels and speeds the battery does not have: the development check named in
+        docs/batteries/preregistration.md) engaged nothing; a spin (the yaw rate far beyond the
         reference) is many times the band.
     delay_uncertainty : float
         Part of the engaging error proportional to the reference's rate of change [s]: 50 ms,
