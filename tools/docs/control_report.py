@@ -191,7 +191,12 @@ def notes(table: pd.DataFrame) -> list[str]:
             ]
     for c in [c for c in CONTROLLERS if c in set(thr["controller"])]:
         r = thr[(thr["controller"] == c) & thr["uncontrolled_rollover"].notna() & thr["rollover"].notna()]
-        if len(r):
+        if len(r) > 6:
+            total = int(thr[(thr["controller"] == c) & thr["uncontrolled_rollover"].notna()].shape[0])
+            out.append(
+                f"- `{c}` did not prevent {len(r)} of {total} rollovers (by vehicle and maneuver below)."
+            )
+        elif len(r):
             cols = ["vehicle", "maneuver", "bank_deg", "speed_factor", "seed"]
             where = ", ".join(
                 f"{v} {m} bank {b:g} deg x{f:g} seed {int(sd)}"
@@ -297,7 +302,9 @@ def esc_section(table: pd.DataFrame, sums: dict, present: list[str], fmvss: list
             "runs are the bare vehicle's, open loop, as before: FMVSS 126 tests an ESC, so the verdict",
             "there is *not applicable* and the figures describe the bare car. The CommonRoad vehicles",
             "are `rollover vehicle import parameters_vehicleN.yaml --from commonroad` of the installed",
-            "`commonroad-vehicle-models`.",
+            "`commonroad-vehicle-models`. *Two-wheel lift* counts the runs whose truth reaches |LTR| = 1",
+            "at any moment (both tires of a side unloaded, no height criterion): the regulation does",
+            "not judge it, the sine with dwell's top amplitudes reach it on most vehicles.",
             "",
             "| vehicle | controller | verdict | runs outside the limits | rolled over | two-wheel lift | worst ratio at COS+1 s | at COS+1.75 s | least displacement [m] |",
             "|---|---|---|---|---|---|---|---|---|",
