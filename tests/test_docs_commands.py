@@ -56,6 +56,9 @@ SUBSTITUTIONS = {
     "rollover test fmvss126 --vehicle thesis --out tests_out/": (
         "rollover test fmvss126 --vehicle thesis --out tests_out/ --repeats 1 --workers 1"
     ),
+    # the ladder in closed loop with ESC: tests/test_esc.py runs it (marked slow)
+    "rollover test fmvss126 --vehicle thesis --controller esc --out tests_out/": HELP,
+    "rollover test fmvss126 --vehicle tall_suv --controller esc+rsc --out fmvss_esc/": HELP,
     "rollover report --vehicle thesis --out report/": HELP,  # all four procedures
     # every kernel group (minutes from an empty cache; tests/test_compile.py runs it whole): one
     "rollover compile": "rollover compile --only mf61",

@@ -31,7 +31,7 @@ MODELS = ("full", "yaw-roll", "separated", "separated-pitch", "roll-plane")
 # rollover.standards.PROCEDURES: rollover test PROCEDURE
 PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
 # rollover.control.controllers.CONTROLLERS: --controller
-CONTROLLERS = ("none", "rsc", "reactive")
+CONTROLLERS = ("none", "rsc", "reactive", "esc", "esc+rsc")
 # rollover.estimation.runner.OBSERVER_BUILDERS: rollover estimate --observer
 OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
 # rollover.precompile.GROUPS: rollover compile --only, in the order they compile
