@@ -12,7 +12,7 @@ its steering-rate limit lifted so it follows the maneuver) as the steering rate 
 input, zero longitudinal acceleration. CommonRoad ships the right-hand side only; it is
 integrated with ``scipy.integrate.solve_ivp``: LSODA at rtol 1e-8 (its own tests use
 LSODA through ``odeint``) and RK45 at rtol 1e-6. Ours runs at the simulator's default
-(``rollover.simulate.simulate``, exponential RK4, 5 ms), the whole call timed (table and
+(``rollover.sim.simulate.simulate``, exponential RK4, 5 ms), the whole call timed (table and
 events included). All in one process, one after the other, so the ratios are measured in
 the same run; wall and CPU times are printed (the CPU ratio is the fairer one on a shared
 machine).
@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from rollover import load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
+from rollover.maneuvers import standard as M
 from rollover.units import KMH
 
 DURATION = 10.0

@@ -4,7 +4,7 @@ Run: python benchmarks/commonroad_roll.py [--vehicle N ...] [--speed M_S] [--no-
 [--mount {import,ms_hs_over_m,hcg_minus_rw}] [--weight-arm] [--j-turn RAD] [--json]
 
 Needs the test-only dependency ``commonroad-vehicle-models``. Imports CommonRoad's
-parameters_vehicleN.yaml with ``rollover.vehicle_import.from_commonroad`` and compares, at
+parameters_vehicleN.yaml with ``rollover.vehicle.importer.from_commonroad`` and compares, at
 constant speed and constant front road-wheel angles (steady cornering):
 
 - CommonRoad's multibody model (vehiclemodels.vehicle_dynamics_mb, 29 states): its steady
@@ -38,10 +38,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
-from rollover import maneuvers as M
 from rollover import simulate
+from rollover.maneuvers import standard as M
 from rollover.units import GRAVITY
-from rollover.vehicle_import import from_commonroad
+from rollover.vehicle.importer import from_commonroad
 
 SPEED = 20.0  # [m/s]
 # front road-wheel angles of the steady points [rad]: up to |LTR| of about 0.8 on vehicles 1-3

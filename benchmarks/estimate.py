@@ -12,9 +12,9 @@ import json
 import time
 
 from rollover import load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
 from rollover.estimation.runner import estimate
-from rollover.sensors import with_measurements
+from rollover.maneuvers import standard as M
+from rollover.physics.sensors import with_measurements
 from rollover.units import KMH
 
 OBSERVERS = ("integrator", "kinematic", "dynamic", "ekf", "iekf", "ukf", "ekf-full", "thesis")

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from rollover import load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
 from rollover.estimation.runner import estimate_stream
-from rollover.io import TableWriter
-from rollover.logs import iter_log
-from rollover.sensors import measure
+from rollover.io.logs import iter_log
+from rollover.io.tables import TableWriter
+from rollover.maneuvers import standard as M
+from rollover.physics.sensors import measure
 from rollover.units import KMH
 
 
@@ -51,7 +51,7 @@ def main() -> None:
         t0 = time.perf_counter()
         n = 0
         if args.monitor:
-            from rollover.mainjob import run_log
+            from rollover.jobs.log_run import run_log
 
             summary, _ = run_log(iter_log(log), v, Path(tmp) / "run")
             n = summary["samples"]

@@ -56,7 +56,7 @@ def measure(repeat: int) -> dict:
     """Every case's per-call times, ``repeat`` passes after a warm-up: {case: [[ms a sample]]}."""
     from rollover import load_vehicle
     from rollover.estimation import signals as S
-    from rollover.mainjob import SAMPLE_VEHICLE, read_sample
+    from rollover.jobs.log_run import SAMPLE_VEHICLE, read_sample
     from rollover.monitor import MonitorSettings, RolloverMonitor
 
     # issue 25's "everything on": the options that are off by default, at the values its notes measure

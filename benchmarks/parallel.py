@@ -3,7 +3,7 @@
 Run: python benchmarks/parallel.py [--sims 1000] [--battery-runs 240] [--workers 2] [--json]
 
 1. ``--sims`` ten-second simulations without the monitor (tall_suv fishhooks over a grid of
-   entry speed and handwheel amplitude, the sweep's runs: ``rollover.sweep``) on
+   entry speed and handwheel amplitude, the sweep's runs: ``rollover.jobs.sweep``) on
    ``--workers`` processes; target: 1,000 in at most 60 s on 2 cores.
 2. ``--battery-runs`` runs of the default battery with the monitor (every k-th run of its
    plan, so all vehicles and maneuvers are in), on 1 and on ``--workers`` processes, one
@@ -47,9 +47,9 @@ def main() -> None:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
 
-    from rollover.engine import Task, run_many
     from rollover.evaluation import Battery, plan, run_key, run_one
-    from rollover.sweep import grid, sweep_table
+    from rollover.jobs.sweep import grid, sweep_table
+    from rollover.runtime.engine import Task, run_many
 
     result: dict = {"load_average_start": os.getloadavg()[0], "workers": args.workers}
     n_speed = int(np.ceil(np.sqrt(args.sims)))

@@ -23,14 +23,14 @@ import numpy as np
 from numba import njit
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
-from rollover.driver import NEVER
-from rollover.inputs import rhs_arguments
-from rollover.integrate import EXPONENTIAL, RK4
+from rollover.integration.records import rhs_arguments
+from rollover.integration.solvers import EXPONENTIAL, RK4
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import NEVER
 from rollover.models import full_car as FC
-from rollover.registry import get_model
-from rollover.simulate import FAST_DT
+from rollover.physics import params as P
+from rollover.sim.model_specs import get_model
+from rollover.sim.simulate import FAST_DT
 from rollover.units import KMH
 
 

@@ -6,14 +6,14 @@ Prints, measured in one run on one core (compile excluded; the fastest of repeat
 batches, the least disturbed on a shared machine; all per-tire loops are taken in turn
 in every round, so that their ratios compare batches run under the same load):
 the cost of one combined-slip tire evaluation (Fx, Fy) of the thesis tire
-(rollover.tire.tire_forces_mu) and of the MF 6.1 tire (rollover.mf61 through the corner
-dispatch, aligning torque off) fitted to tall_suv's thesis tire (rollover.tire_fit), over a
+(rollover.physics.tire.tire_forces_mu) and of the MF 6.1 tire (rollover.physics.mf61 through the corner
+dispatch, aligning torque off) fitted to tall_suv's thesis tire (rollover.vehicle.tire_fit), over a
 spread of loads and slips, their ratio; the same for tests/data/tires/sample_mf61.tir,
 whose every term is non-zero (no shortcut applies); and the
 cost of one full-car right-hand side of tall_suv with each of the three tires (the rhs
 evaluates its four corners' tires in it) and the ratios to the thesis tire's.
 
-The per-tire loops are compiled twice. With the hot path's flags (``rollover._jit.jit(model=
+The per-tire loops are compiled twice. With the hot path's flags (``rollover.runtime.jit.jit(model=
 True)``, the full-car rhs's: fast-math, numpy error model) the thesis tire and the corner
 dispatch, which numba inlines into their caller, are compiled as in the rhs; this is the
 comparison the keys without a suffix report. With numba's default flags (no fast-math,
@@ -38,15 +38,16 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from rollover import Road, load_vehicle, mf61
-from rollover import maneuvers as M
-from rollover import params as P
-from rollover._jit import jit
-from rollover.inputs import rhs_arguments
+from rollover import Road, load_vehicle
+from rollover.integration.records import rhs_arguments
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
-from rollover.tire import corner_tire_forces, tire_forces_mu
-from rollover.tire_fit import fit_mf61_to_thesis
+from rollover.physics import mf61
+from rollover.physics import params as P
+from rollover.physics.tire import corner_tire_forces, tire_forces_mu
+from rollover.runtime.jit import jit
 from rollover.units import KMH
+from rollover.vehicle.tire_fit import fit_mf61_to_thesis
 
 # a file with every MF 6.1 term non-zero (shifts, combined-slip curvatures, pressure)
 SAMPLE = Path(__file__).resolve().parents[1] / "tests" / "data" / "tires" / "sample_mf61.tir"

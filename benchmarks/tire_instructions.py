@@ -4,7 +4,7 @@ Run: python benchmarks/tire_instructions.py {thesis,every_term} K
 
 Runs the per-tire loop of benchmarks/tire.py (hot-path flags, 2000 evaluations over the same
 spread of loads and slips) once to compile, then K times. The loops are cached on disk
-(``rollover._jit.jit``), so a run under valgrind loads them instead of compiling; valgrind
+(``rollover.runtime.jit.jit``), so a run under valgrind loads them instead of compiling; valgrind
 reports a different CPU, so its first run per source tree compiles once for it. Instructions
 per evaluation are the difference of two runs that differ in K only::
 
@@ -12,7 +12,7 @@ per evaluation are the difference of two runs that differ in K only::
         python benchmarks/tire_instructions.py every_term $k; done
     # (Collected(k=11) - Collected(k=1)) / (10 * 2000)
 
-``thesis`` is the thesis tire (rollover.tire.tire_forces_mu), ``every_term`` the MF 6.1 tire
+``thesis`` is the thesis tire (rollover.physics.tire.tire_forces_mu), ``every_term`` the MF 6.1 tire
 of tests/data/tires/sample_mf61.tir through the corner dispatch (aligning torque off).
 """
 
@@ -24,8 +24,8 @@ import sys
 from tire import SAMPLE, _dispatch_loop, _thesis_loop, tire_inputs  # noqa: E402
 
 from rollover import load_vehicle
-from rollover import params as P
-from rollover._jit import jit
+from rollover.physics import params as P
+from rollover.runtime.jit import jit
 
 _thesis_batch = jit(model=True)(_thesis_loop)
 _dispatch_batch = jit(model=True)(_dispatch_loop)

@@ -25,14 +25,14 @@ import time
 import numpy as np
 
 from rollover import load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
-from rollover.driver import NEVER
-from rollover.inputs import rhs_arguments
-from rollover.integrate import EXPONENTIAL, METHODS
-from rollover.registry import get_model
-from rollover.road import Road
-from rollover.simulate import FAST_DT
+from rollover.integration.records import rhs_arguments
+from rollover.integration.solvers import EXPONENTIAL, METHODS
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import NEVER
+from rollover.physics import params as P
+from rollover.physics.road import Road
+from rollover.sim.model_specs import get_model
+from rollover.sim.simulate import FAST_DT
 from rollover.units import DEG, KMH
 
 DURATION = 10.0

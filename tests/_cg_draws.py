@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rollover.mismatch import MismatchSpec
+from rollover.physics.mismatch import MismatchSpec
 
 
 def cg_draws(spec: MismatchSpec, h0: float, mass: float, n: int, rng: np.random.Generator):

@@ -5,7 +5,7 @@ drive and then mutated: truncated, bytes flipped or inserted, timestamps made
 non-monotonic or duplicated, NaN and inf values, unit slips, wrong DLCs, a bad DBC, a
 bag missing a topic, a map naming what is not there. :func:`check_reader_case` reads it
 the way ``rollover convert`` does and says whether the outcome is acceptable: chunks that
-pass the canonical log's rules, or a one-line :class:`rollover.logs.LogError`. Anything
+pass the canonical log's rules, or a one-line :class:`rollover.io.logs.LogError`. Anything
 else (another exception, a traceback-worthy error, a non-finite time, an infinite value)
 is a crash. Used by tests/test_fuzz.py (a few hundred cases every run) and
 tools/validation/fuzz_logs.py (10,000 or more).
@@ -22,8 +22,8 @@ import numpy as np
 import pandas as pd
 
 import _log_writers as W
-from rollover.logs import LogError
-from rollover.readers import open_log
+from rollover.io.logs import LogError
+from rollover.io.readers import open_log
 
 KINDS = ("csv", "parquet", "mdf", "asc", "blf", "log", "trc", "bag", "map", "dbc")
 
@@ -284,7 +284,7 @@ def check_reader_case(case: Case, timeout_s: int = 120) -> str | None:
 
 def short_drive(n: int = 150) -> pd.DataFrame:
     """The first ``n`` samples of the bundled simulated drive."""
-    from rollover.mainjob import read_sample
+    from rollover.jobs.log_run import read_sample
 
     return read_sample().iloc[:n].reset_index(drop=True)
 
@@ -355,8 +355,8 @@ def check_monitor_case(log: pd.DataFrame, channel: str, flagged: np.ndarray, veh
     -------
     str or None
     """
-    from rollover.logs import normalise
-    from rollover.mainjob import BlindRunError, run_log
+    from rollover.io.logs import normalise
+    from rollover.jobs.log_run import BlindRunError, run_log
     from rollover.monitor import NEEDED
 
     if out.exists():
@@ -514,7 +514,7 @@ def make_slip_case(drive: pd.DataFrame, rng: np.random.Generator, work: Path) ->
 def check_slip_case(case: SlipCase) -> tuple[str, str]:
     """Read a slip case as ``rollover convert`` would: ``refused``, ``flagged`` or ``silent``.
 
-    Refused: a one-line :class:`rollover.logs.LogError` naming the slipped channel (or the
+    Refused: a one-line :class:`rollover.io.logs.LogError` naming the slipped channel (or the
     clock). Flagged: the log reads, and its report carries a plausibility warning or, for an
     absolute clock, the clock's start (times then start at 0). Absorbed: an absolute clock
     the format itself reads relative (an ASC trace's times count from its start): the result

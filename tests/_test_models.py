@@ -12,8 +12,8 @@ import math
 import numba
 import numpy as np
 
-from rollover.driver import handwheel_at
-from rollover.registry import ModelSpec
+from rollover.maneuvers.record import handwheel_at
+from rollover.sim.model_specs import ModelSpec
 
 # -- filter test models: fx(x, dt, args), hx(x, args) -------------------------------------
 # args = (p, a): pendulum p = (g/L, damping, L); linear p = H (1 x n), a = A (n x n) row-major

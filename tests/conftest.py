@@ -7,7 +7,7 @@ import os
 import pytest
 
 from rollover import load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
+from rollover.maneuvers import standard as M
 from rollover.units import KMH
 
 

@@ -77,7 +77,7 @@ def test_the_public_api_documents_every_parameter(lint):
 
 def test_the_walk_finds_the_api_and_leaves_out_the_command_line(lint):
     names = {n for n, _, _ in lint.public_callables("rollover")}
-    assert {"rollover.simulate.simulate", "rollover.vehicle.load_vehicle"} <= names
+    assert {"rollover.sim.simulate.simulate", "rollover.vehicle.record.load_vehicle"} <= names
     assert "rollover.plotting.runs.response_figure" in names
     assert not any(n.startswith("rollover.cli.") for n in names)
 

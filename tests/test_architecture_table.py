@@ -42,11 +42,11 @@ def test_the_package_has_no_cycle_and_no_upward_import():
 
 def test_a_cycle_fails_the_check(monkeypatch, capsys):
     graph = import_graph.module_graph()
-    graph["rollover.units"] = graph["rollover.units"] | {"rollover.vehicle"}  # vehicle imports units
+    graph["rollover.units"] = graph["rollover.units"] | {"rollover.vehicle.record"}  # vehicle imports units
     monkeypatch.setattr(import_graph, "module_graph", lambda: graph)
     monkeypatch.setattr(sys, "argv", ["import_graph.py", "--check"])
     assert import_graph.main() == 1
-    assert "cycle: rollover.units -> rollover.vehicle -> rollover.units" in capsys.readouterr().out
+    assert "cycle: rollover.units -> rollover.vehicle.record -> rollover.units" in capsys.readouterr().out
 
 
 def test_cycles_finds_each_elementary_cycle_once():

@@ -1,4 +1,4 @@
-"""The borrowed views of ``rollover._jit`` neither leak nor free twice.
+"""The borrowed views of ``rollover.runtime.jit`` neither leak nor free twice.
 
 ``borrowed`` hands compiled loops views of arrays whose meminfo is null (no reference count a
 call); ``keep_alive`` keeps the owners alive through the loop. A wrong count would show as a
@@ -17,7 +17,7 @@ import pytest
 from numba import njit
 from numba.core.runtime import _nrt_python as nrt
 
-from rollover._jit import borrowed, keep_alive
+from rollover.runtime.jit import borrowed, keep_alive
 
 
 @njit(cache=False)
@@ -104,7 +104,8 @@ def test_borrowed_views_of_compiled_owners_are_freed_once(nrt_stats):
 
 
 def test_the_run_loop_leaves_no_allocation_behind(nrt_stats):
-    from rollover import load_vehicle, maneuvers, simulate
+    from rollover import load_vehicle, simulate
+    from rollover.maneuvers import standard as maneuvers
 
     vehicle = load_vehicle("thesis")
     man = maneuvers.j_turn(3.0, start=0.2)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from rollover.cases import CASES, case_maneuver, run_cases
-from rollover.procedures import reference_steer_angle
+from rollover.analysis.cases import CASES, case_maneuver, run_cases
+from rollover.standards.procedures import reference_steer_angle
 
 
 @pytest.fixture(scope="module")

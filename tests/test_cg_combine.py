@@ -15,13 +15,13 @@ import pytest
 from _cg_draws import cg_draws
 from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
-from rollover.mismatch import MismatchSpec
-from rollover.mismatch import draw as mismatch_draw
+from rollover.evaluation.normal_driving import LEAD_IN_SPEED, lead_in
 from rollover.monitor import CgHeightSettings, MonitorSettings, RolloverMonitor
 from rollover.monitor.cg_height import combine
-from rollover.normal_driving import LEAD_IN_SPEED, lead_in
-from rollover.road import Road
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchSpec
+from rollover.physics.mismatch import draw as mismatch_draw
+from rollover.physics.road import Road
+from rollover.physics.sensors import with_measurements
 
 SPEC = MismatchSpec()
 SETTINGS = MonitorSettings(cg_height_online=True)

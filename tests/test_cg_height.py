@@ -10,10 +10,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
-from rollover.driver import Maneuver, profile
 from rollover.estimation.cg_height import ACCEL_FILTERED, CgHeightEstimator, RlsSettings, loaded_roll_inertia
 from rollover.estimation.mass import effective_radii, estimate_mass, rotating_mass, wheel_force, wheel_slip
 from rollover.estimation.runner import (
@@ -25,12 +23,14 @@ from rollover.estimation.runner import (
     suspension_roll,
     suspension_roll_gains,
 )
-from rollover.mismatch import MismatchDraw
+from rollover.evaluation.normal_driving import sine_steer
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import Maneuver, profile
 from rollover.models.roll_plane import RollPlaneParams
-from rollover.normal_driving import sine_steer
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 COLUMNS = [
     "t",

@@ -13,7 +13,6 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
 from rollover.estimation.runner import (
@@ -23,11 +22,12 @@ from rollover.estimation.runner import (
     quasi_steady,
     resolve_roll_source,
 )
-from rollover.mismatch import MismatchDraw
+from rollover.maneuvers import standard as M
 from rollover.monitor.cg_height import LOG_CG_PRIORS, LogCgPriors, MonitorError, combine, estimate_log_cg
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parents[1] / "tools" / "validation"))

@@ -137,7 +137,7 @@ def test_amplitude_zero_drives_straight(runner, maneuver):
 
 @pytest.mark.parametrize("builder", ["step_steer", "constant_steer", "j_turn", "sine_with_dwell", "fishhook"])
 def test_the_library_builders_take_amplitude_zero_and_refuse_negative(builder):
-    from rollover import maneuvers as M
+    from rollover.maneuvers import standard as M
 
     man = getattr(M, builder)(0.0)
     assert np.all(man.steer[1] == 0.0) and np.all(man.steer_after[1] == 0.0)
@@ -186,8 +186,8 @@ def test_run_on_a_quiet_log_under_python_w_error(quiet_log, tmp_path):
 
 
 def test_the_quiet_figure_says_what_it_cannot_draw(quiet_log, tmp_path, sedan):
-    from rollover.logs import iter_log
-    from rollover.mainjob import run_log
+    from rollover.io.logs import iter_log
+    from rollover.jobs.log_run import run_log
     from rollover.plotting.monitor import monitor_figure
 
     summary, series = run_log(iter_log(quiet_log), sedan, tmp_path)
@@ -203,12 +203,12 @@ def test_the_quiet_figure_says_what_it_cannot_draw(quiet_log, tmp_path, sedan):
 
 
 def test_ctrl_c_exits_130(runner, monkeypatch):
-    import rollover.vehicle
+    import rollover.vehicle.record
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rollover.vehicle, "load_vehicle", interrupted)
+    monkeypatch.setattr(rollover.vehicle.record, "load_vehicle", interrupted)
     res = runner.invoke(main, ["vehicle", "show", "thesis"])
     assert res.exit_code == 130
     assert "interrupted" in res.stderr and "Traceback" not in res.output

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from rollover.cli import main
 from rollover.cli._common import KEY_PATTERN, UNIT_SUFFIXES, fail, json_key
-from rollover.logs import LogError, iter_log, read_log
+from rollover.io.logs import LogError, iter_log, read_log
 from rollover.units import GRAVITY, KMH
 
 # a float (or null) whose key names one of these is a time or duration: it ends in _s
@@ -88,7 +88,7 @@ def log(tmp_path_factory):
 def _fake_battery_runs() -> pd.DataFrame:
     """A made-up run table of the columns rollover.evaluation.run_one writes."""
     from rollover.evaluation import THRESHOLDS
-    from rollover.scoring import judge_run
+    from rollover.evaluation.scoring import judge_run
 
     rows = []
     events = [(None, None, None, None), (1.6, None, 1.2, 1.2), (1.5, 2.0, 1.1, 1.1), (1.4, 1.9, 1.0, 1.0)]
@@ -142,7 +142,7 @@ def fake_battery(monkeypatch):
 def quick_ranking(monkeypatch):
     """The sensor ranking over one short maneuver instead of two long ones."""
     import rollover.analysis.vehicle_observability as VO
-    from rollover.procedures import build
+    from rollover.standards.procedures import build
 
     monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(build("step", v, 60 * KMH), 60 * KMH)])
 
@@ -192,7 +192,7 @@ def test_every_json_key_is_snake_case_with_its_unit(runner, log, tmp_path, fake_
         assert "\\/" not in text, name
         doc = json.loads(text)
         assert key_problems(doc) == [], name
-    # the summary file the run writes is the --json summary, both through rollover.io.json_text
+    # the summary file the run writes is the --json summary, both through rollover.io.tables.json_text
     assert json.loads((tmp_path / "run" / "summary.json").read_text()) == json.loads(outputs["run"])
     sim = json.loads(outputs["simulate"])
     assert {"peak_roll_deg", "duration_s", "speed_kmh", "two_wheel_lift_s"} <= set(sim)

@@ -95,9 +95,9 @@ def test_help_lists_every_registered_choice(probe):
     from rollover import names
     from rollover.control.controllers import CONTROLLERS
     from rollover.estimation.runner import OBSERVER_BUILDERS
-    from rollover.procedures import MANEUVERS
-    from rollover.registry import MODELS
+    from rollover.sim.model_specs import MODELS
     from rollover.standards import PROCEDURES
+    from rollover.standards.procedures import MANEUVERS
 
     assert MANEUVERS.names() == names.MANEUVERS
     assert MODELS.names() == names.MODELS
@@ -119,7 +119,7 @@ def test_public_names_load_on_first_use():
     # the function, not the module, even after the module rollover.simulate was imported
     import rollover.simulate as _module  # noqa: F401
 
-    assert callable(rollover.simulate) and rollover.simulate.__name__ == "simulate"
+    assert callable(rollover.simulate) and rollover.sim.simulate.__name__ == "simulate"
     assert rollover.DEFAULT_VEHICLE == "thesis"
     with pytest.raises(AttributeError):
         rollover.no_such_name  # noqa: B018
@@ -129,7 +129,7 @@ def test_a_plugin_registered_later_is_a_choice():
     from click.testing import CliRunner
 
     from rollover.cli import main
-    from rollover.procedures import MANEUVERS
+    from rollover.standards.procedures import MANEUVERS
 
     with MANEUVERS.registered("toy-maneuver", MANEUVERS["step"]):
         result = CliRunner().invoke(main, ["simulate", "--help"])

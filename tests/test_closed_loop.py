@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rollover import command as C
-from rollover.driver import Maneuver, profile
-from rollover.maneuvers import constant_steer, straight
-from rollover.params import STATIC_LOAD, WHEEL_INERTIA, pack
-from rollover.simulate import SimulationError, simulate
+from rollover.maneuvers.record import Maneuver, profile
+from rollover.maneuvers.standard import constant_steer, straight
+from rollover.physics import command as C
+from rollover.physics.params import STATIC_LOAD, WHEEL_INERTIA, pack
+from rollover.sim.simulate import SimulationError, simulate
 from rollover.units import DEG, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 SPEED = 60 * KMH
 

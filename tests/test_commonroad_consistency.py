@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from rollover.units import GRAVITY
-from rollover.vehicle_import import from_commonroad
+from rollover.vehicle.importer import from_commonroad
 
 pytest.importorskip("vehiclemodels")  # commonroad-vehicle-models, a test-only dependency
 

@@ -14,7 +14,6 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rollover import maneuvers as M
 from rollover import reference_steer_angle
 from rollover.analysis.comparison import (
     EVENT_TIME_TOLERANCE_S,
@@ -25,6 +24,7 @@ from rollover.analysis.comparison import (
     verdict,
 )
 from rollover.cli import main
+from rollover.maneuvers import standard as M
 from rollover.units import KMH
 
 

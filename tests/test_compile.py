@@ -13,7 +13,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from rollover import _jit, names, precompile
+from rollover import names
+from rollover.jobs import precompile
+from rollover.runtime import jit as _jit
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -20,17 +20,17 @@ from rollover.config import ConfigModel
 from rollover.control.esc_settings import EscSettings, EscSettingsError, _EscSchema
 from rollover.errors import RolloverError
 from rollover.evaluation.battery import Battery, BatteryError, _BatteryFile
-from rollover.logs import LogError
-from rollover.mainjob import monitor_settings
-from rollover.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+from rollover.io.logs import LogError
+from rollover.io.readers.mounting import MountingTable
+from rollover.io.readers.signal_map import _ClockTable, _FrameTable, _SignalMapFile, load_signal_map
+from rollover.jobs.log_run import monitor_settings
+from rollover.jobs.sweep import SweepError, _Distribution, _DistributionsFile, read_distributions
 from rollover.monitor import MonitorError
 from rollover.monitor.settings import _SCHEMAS, MonitorSettings, _defaults, _MonitorSchema, _RangesSchema
-from rollover.readers.mounting import MountingTable
-from rollover.readers.signal_map import _ClockTable, _FrameTable, _SignalMapFile, load_signal_map
-from rollover.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
-from rollover.sweep import SweepError, _Distribution, _DistributionsFile, read_distributions
-from rollover.vehicle import _SCHEMAS as _VEHICLE_SCHEMAS
-from rollover.vehicle import VehicleError, _VehicleFile, load_vehicle
+from rollover.physics.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
+from rollover.physics.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
+from rollover.vehicle.record import _SCHEMAS as _VEHICLE_SCHEMAS
+from rollover.vehicle.record import VehicleError, _VehicleFile, load_vehicle
 
 # a vehicle file as its TOML layout: every section table filled
 _CAR = tomllib.loads(load_vehicle("thesis").to_toml())

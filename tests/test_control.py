@@ -8,17 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from rollover.actuators import ActuatorError, BrakeHydraulics, Powertrain
 from rollover.control import NoControl, run_closed_loop
 from rollover.control.controllers import RELEASED
-from rollover.driver import Maneuver, profile
-from rollover.maneuvers import straight
+from rollover.maneuvers.record import Maneuver, profile
+from rollover.maneuvers.standard import straight
 from rollover.monitor.status import MonitorStatus
-from rollover.params import STATIC_LOAD, WHEEL_INERTIA, pack
-from rollover.procedures import build
-from rollover.sensors import DEFAULT_SENSORS, measure
+from rollover.physics.actuators import ActuatorError, BrakeHydraulics, Powertrain
+from rollover.physics.params import STATIC_LOAD, WHEEL_INERTIA, pack
+from rollover.physics.sensors import DEFAULT_SENSORS, measure
+from rollover.standards.procedures import build
 from rollover.units import KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 
 @pytest.fixture(scope="module")

@@ -79,7 +79,7 @@ def test_evaluate_with_rsc_reports_prevention_figures_on_a_small_battery(tmp_pat
     double lane change). The summary carries the issue's keys; the rollover is prevented and
     normal driving sees no intervention."""
     import rollover.evaluation.scenarios as SC
-    from rollover.normal_driving import scenarios
+    from rollover.evaluation.normal_driving import scenarios
 
     gentle = [s for s in scenarios() if s.name.startswith("double lane change 0.3 g")]
     assert len(gentle) == 1

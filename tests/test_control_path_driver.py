@@ -10,10 +10,10 @@ from click.testing import CliRunner
 
 from rollover.cli import main
 from rollover.control import run_closed_loop
-from rollover.maneuvers import iso_lane_change_path, straight
-from rollover.path_driver import Path, PathFollower
+from rollover.control.path_following import Path, PathFollower
+from rollover.maneuvers.standard import iso_lane_change_path, straight
 from rollover.units import KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 from test_cli_conventions import key_problems
 
 SPEED = 50 * KMH

@@ -1,5 +1,5 @@
-"""The run engine (rollover.engine): the same results on one process, a pool and a Dask
-cluster; resumable; keys checked. And the sweeps built on it (rollover.sweep)."""
+"""The run engine (rollover.runtime.engine): the same results on one process, a pool and a Dask
+cluster; resumable; keys checked. And the sweeps built on it (rollover.jobs.sweep)."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ from hypothesis import strategies as st
 
 from _compare import assert_same_summary
 from rollover.cli import main
-from rollover.engine import EngineError, Task, run_many
 from rollover.evaluation import Battery, run_battery
-from rollover.sweep import SweepError, grid, monte_carlo, parse_axis, read_distributions
+from rollover.jobs.sweep import SweepError, grid, monte_carlo, parse_axis, read_distributions
+from rollover.runtime.engine import EngineError, Task, run_many
 
 TASKS = [Task(f"t{i}", operator.mul, (i, i + 1)) for i in range(12)]
 EXPECTED = [i * (i + 1) for i in range(12)]

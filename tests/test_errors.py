@@ -14,7 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 import rollover
-import rollover.vehicle
+import rollover.vehicle.record
 from rollover.cli import main
 from rollover.cli._common import user_errors
 from rollover.errors import InputError, RolloverError
@@ -40,10 +40,10 @@ def test_every_exception_class_derives_from_rollover_error():
 
 def test_errors_keep_their_builtin_bases():
     # callers and tests that catch ValueError / KeyError / OSError still catch them
-    from rollover.io import OutputError
-    from rollover.registry import UnknownModelError
-    from rollover.simulate import SimulationError
-    from rollover.vehicle import VehicleError
+    from rollover.io.tables import OutputError
+    from rollover.sim.model_specs import UnknownModelError
+    from rollover.sim.simulate import SimulationError
+    from rollover.vehicle.record import VehicleError
 
     assert issubclass(VehicleError, ValueError)
     assert issubclass(InputError, ValueError)
@@ -64,7 +64,7 @@ def _raising(exc: BaseException):
 
 
 def test_a_user_error_prints_one_line(monkeypatch):
-    monkeypatch.setattr(rollover.vehicle, "load_vehicle", _raising(InputError("bad value")))
+    monkeypatch.setattr(rollover.vehicle.record, "load_vehicle", _raising(InputError("bad value")))
     res = CliRunner().invoke(main, ["vehicle", "show", "thesis"])
     assert res.exit_code == 1
     assert "Error: bad value" in res.output
@@ -73,7 +73,7 @@ def test_a_user_error_prints_one_line(monkeypatch):
 
 @pytest.mark.parametrize("exc", [ValueError("bug"), KeyError("bug"), TypeError("bug")])
 def test_a_bug_is_not_swallowed(monkeypatch, exc):
-    monkeypatch.setattr(rollover.vehicle, "load_vehicle", _raising(exc))
+    monkeypatch.setattr(rollover.vehicle.record, "load_vehicle", _raising(exc))
     res = CliRunner().invoke(main, ["vehicle", "show", "thesis"])
     # the exception itself reaches the caller (a traceback), not a click "Error: bug" exit
     assert res.exception is exc

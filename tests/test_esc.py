@@ -13,9 +13,7 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rollover import command as C
 from rollover.cli import main
-from rollover.command import NO_LIMIT
 from rollover.control import (
     CONTROLLERS,
     BicycleModel,
@@ -31,12 +29,14 @@ from rollover.control import (
 from rollover.control.arbitration import outer_side, roll_priority
 from rollover.control.esc import brake_torque_for_moment, yaw_moment_wheel
 from rollover.control.request import FL, FR, RL, RR
-from rollover.maneuvers import constant_steer, sine_with_dwell, straight
+from rollover.maneuvers.standard import constant_steer, sine_with_dwell, straight
 from rollover.monitor.status import AlertLevel, MonitorStatus
-from rollover.simulate import simulate
+from rollover.physics import command as C
+from rollover.physics.command import NO_LIMIT
+from rollover.sim.simulate import simulate
 from rollover.standards import fmvss126
 from rollover.units import DEG, GRAVITY, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 SPEED = 80 * KMH
 

@@ -13,16 +13,16 @@ from hypothesis import strategies as st
 
 import _test_models as TM
 from rollover import Road, simulate
-from rollover import maneuvers as M
 from rollover.cli import main
 from rollover.estimation import filters as F
 from rollover.estimation import signals as S
 from rollover.estimation.cg_height import CgHeightEstimator, RlsSettings
 from rollover.estimation.complementary import DynamicObserver
 from rollover.estimation.runner import estimate
-from rollover.logs import LogError, normalise, read_log
+from rollover.io.logs import LogError, normalise, read_log
+from rollover.maneuvers import standard as M
 from rollover.models.roll_plane import RollPlaneParams
-from rollover.sensors import DEFAULT_SENSORS, SensorSpec, measure, with_measurements
+from rollover.physics.sensors import DEFAULT_SENSORS, SensorSpec, measure, with_measurements
 from rollover.units import DEG, GRAVITY, KMH
 
 
@@ -374,7 +374,7 @@ def test_thesis_observer_takes_bank_and_grade_as_known_inputs(sedan, sedan_refer
 
 def test_chunked_estimation_equals_the_whole_log(tmp_path, sedan, sine_log):
     from rollover.estimation.runner import estimate_stream
-    from rollover.logs import iter_log
+    from rollover.io.logs import iter_log
 
     path = tmp_path / "log.csv"
     sine_log.to_csv(path, index=False)

@@ -26,8 +26,8 @@ from rollover.evaluation import (
     simplify_profile,
     summarise,
 )
-from rollover.normal_driving import scenarios
-from rollover.scoring import judge_run
+from rollover.evaluation.normal_driving import scenarios
+from rollover.evaluation.scoring import judge_run
 from rollover.units import KMH
 
 

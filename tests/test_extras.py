@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from rollover._optional import require
 from rollover.errors import MissingExtraError, RolloverError
+from rollover.runtime.optional import require
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY_BATTERY = ROOT / "tests" / "data" / "batteries" / "tiny.toml"

@@ -13,13 +13,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rollover import Road, simulate
-from rollover import maneuvers as M
-from rollover import params as P
 from rollover.cli import main
-from rollover.driver import Maneuver, profile
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import Maneuver, profile
 from rollover.models import full_car as FC
-from rollover.road import FRICTION_MAX, FRICTION_MIN, ROAD_BANK, ROAD_FRICTION, RoadError
-from rollover.tire import (
+from rollover.physics import params as P
+from rollover.physics.road import FRICTION_MAX, FRICTION_MIN, ROAD_BANK, ROAD_FRICTION, RoadError
+from rollover.physics.tire import (
     cornering_stiffness,
     lateral_curve,
     longitudinal_curve,
@@ -269,7 +269,7 @@ def test_friction_one_road_is_the_flat_road_bit_for_bit(sedan_fishhook, sedan, s
 
 # -- the predictor ----------------------------------------------------------------------------
 def test_fast_predictor_road_has_friction_one_and_a_member_can_set_its_own(sedan, sedan_fishhook):
-    from rollover.prediction import FastPredictor
+    from rollover.sim.prediction import FastPredictor
 
     pred = FastPredictor(sedan, horizon=2.0, dt=0.005)
     assert pred.road[ROAD_FRICTION, 0] == 1.0 and pred.road.shape[0] == 5

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from rollover import Road, load_vehicle, preset_names, simulate
-from rollover import maneuvers as M
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
-from rollover.procedures import reference_steer_angle
+from rollover.standards.procedures import reference_steer_angle
 from rollover.units import DEG, GRAVITY, KMH, MPH
 
 RATES = ["vx_road", "vy_road", "vz", "yaw_rate", "pitch_rate", "roll_rate"]
@@ -151,7 +151,7 @@ def test_state_names_are_unique_and_complete():
 
 
 def test_nonfinite_state_is_reported_not_returned(sedan):
-    from rollover.simulate import SimulationError
+    from rollover.sim.simulate import SimulationError
 
     x0 = FC.initial_state(sedan, 20.0)
     x0[FC.ROLL] = math.nan

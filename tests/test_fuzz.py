@@ -16,9 +16,9 @@ from hypothesis import strategies as st
 sys.path.insert(0, str(Path(__file__).parent))
 import _fuzz_cases as F  # noqa: E402
 import _log_writers as W  # noqa: E402
-from rollover.logs import LogError  # noqa: E402
-from rollover.readers import SignalMap, open_log  # noqa: E402
-from rollover.vehicle import load_vehicle  # noqa: E402
+from rollover.io.logs import LogError  # noqa: E402
+from rollover.io.readers import SignalMap, open_log  # noqa: E402
+from rollover.vehicle.record import load_vehicle  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def test_every_reader_survives_broken_files(bases, work, seed):
 @settings(max_examples=4, deadline=None, suppress_health_check=list(HealthCheck))
 @given(seed=st.integers(0, 2**32 - 1))
 def test_the_monitor_flags_sensor_faults_and_stays_finite(tmp_path_factory, seed):
-    from rollover.mainjob import read_sample
+    from rollover.jobs.log_run import read_sample
 
     log, what, channel, flagged = F.sensor_fault(read_sample().iloc[:200], np.random.default_rng(seed))
     out = tmp_path_factory.mktemp("faults") / "o"
@@ -50,8 +50,8 @@ def test_the_monitor_flags_sensor_faults_and_stays_finite(tmp_path_factory, seed
 
 @pytest.mark.parametrize("fault", ["stuck", "dies"])
 def test_a_needed_sensor_dying_mid_run_marks_the_rest_degraded(tmp_path, fault):
-    from rollover.logs import normalise
-    from rollover.mainjob import read_sample, run_log
+    from rollover.io.logs import normalise
+    from rollover.jobs.log_run import read_sample, run_log
 
     log = read_sample()
     k = 150
@@ -113,7 +113,7 @@ def test_no_field_path_reaches_private_attributes_and_the_map_is_data_only(bases
 
 @pytest.fixture(scope="module")
 def cornering():
-    from rollover.mainjob import read_sample
+    from rollover.jobs.log_run import read_sample
 
     return read_sample()
 

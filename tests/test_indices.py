@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rollover import indices as I
+from rollover.physics import indices as I
 from rollover.units import GRAVITY, KMH
 
 
@@ -44,8 +44,8 @@ def test_rollover_index_reduces_to_rigid_vehicle_and_approximation():
 def test_rollover_index_against_the_full_car_in_a_steady_turn(sedan, sedan_reference):
     """With h_R the CG height, (2) tracks the full car's LTR in a steady turn (within the
     model's lateral CG shift, which (2) leaves out)."""
-    from rollover import maneuvers as M
     from rollover import simulate
+    from rollover.maneuvers import standard as M
 
     r = simulate(sedan, M.constant_steer(2 * sedan_reference, start=0.5), 80 * KMH, duration=6.0)
     last = r.table.iloc[-1]

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from numba import njit
 
-from rollover import maneuvers as M
 from rollover import simulate
-from rollover.driver import N_SETTINGS, NEVER
-from rollover.integrate import METHODS, forced_oscillator_rhs, run_config, run_fixed_step
+from rollover.integration.solvers import METHODS, forced_oscillator_rhs, run_config, run_fixed_step
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import N_SETTINGS, NEVER
 from rollover.models import full_car as FC
 from rollover.units import KMH
 
@@ -114,7 +114,7 @@ def _stiff_relaxation_rhs(t, x, args, aux, dx):
 
 
 def _run_exp(dt, rows, lam=-2000.0, t_end=2.0):
-    from rollover.integrate import run_exponential
+    from rollover.integration.solvers import run_exponential
 
     n = int(round(t_end / dt))
     config = run_config(dt, n, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)
@@ -144,7 +144,7 @@ def test_exponential_rk4_is_stable_and_accurate_past_the_explicit_limit():
 
 
 def test_exponential_rk4_without_stiff_rows_is_classical_rk4():
-    from rollover.integrate import RK4
+    from rollover.integration.solvers import RK4
 
     dt = 0.01
     _, x_exp, status = _run_exp(dt, [], lam=-1.0)
@@ -164,7 +164,7 @@ def test_exponential_rk4_without_stiff_rows_is_classical_rk4():
 
 
 def test_the_etd_weights_meet_their_series_at_the_switch():
-    from rollover.integrate import etd_coefficients
+    from rollover.integration.solvers import etd_coefficients
 
     for z in (-0.999999, -1.000001, 0.999999, 1.000001):
         near = etd_coefficients(z)

@@ -5,7 +5,7 @@ Each test starts the command in its own session with stderr on a pseudo-terminal
 progress shows, as on a terminal), waits for that progress, then sends SIGINT to the whole
 process group, as a terminal's Ctrl-C does (pool workers included). Before the fix a Ctrl-C
 while a compiled kernel ran segfaulted the interpreter inside numba's boxing of the kernel's
-arrays (exit 139, rollover.interrupts), and pool workers printed their tracebacks.
+arrays (exit 139, rollover.runtime.interrupts), and pool workers printed their tracebacks.
 """
 
 from __future__ import annotations
@@ -177,7 +177,7 @@ def test_run_monitor(tmp_path):
 
 def test_handler_holds_interrupt_in_numba_boxing():
     """The handler defers a SIGINT whose frame is numba's boxing callback, raises elsewhere."""
-    from rollover import interrupts as I
+    from rollover.runtime import interrupts as I
 
     def _numba_unpickle():  # a frame named like numba's callback, in a numba module
         return sys._getframe()

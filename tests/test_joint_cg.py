@@ -9,14 +9,14 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
 from rollover.estimation.joint import CG_HEIGHT, MASS, JointCgMassFilter, estimate_cg_height_joint
-from rollover.mismatch import MismatchDraw
-from rollover.sensors import with_measurements
+from rollover.maneuvers import standard as M
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from rollover import _kernels as K
+from rollover.runtime import elementary as K
 
 
 def test_atan_matches_libm_to_rounding():
@@ -30,16 +30,17 @@ def test_kernel_caches_are_stamped_with_every_compiled_module(tmp_path):
     own file's mtime only): our caches carry one fingerprint of all compiled modules."""
     from numba.core import caching
 
-    from rollover import _jit
     from rollover.models import full_car
+    from rollover.runtime import jit as _jit
 
-    (tmp_path / "_jit.py").write_text("# decorator\n")
-    (tmp_path / "model.py").write_text("from ._jit import jit\n")
+    (tmp_path / "runtime").mkdir()
+    (tmp_path / "runtime" / "jit.py").write_text("# decorator\n")
+    (tmp_path / "model.py").write_text("from .runtime.jit import jit\n")
     (tmp_path / "cli.py").write_text("print('no kernels here')\n")
     before = _jit.compiled_sources_fingerprint(tmp_path)
     (tmp_path / "cli.py").write_text("print('still none')\n")
     assert _jit.compiled_sources_fingerprint(tmp_path) == before  # no compiled code: no recompile
-    (tmp_path / "model.py").write_text("from ._jit import jit\nX = 1\n")
+    (tmp_path / "model.py").write_text("from .runtime.jit import jit\nX = 1\n")
     assert _jit.compiled_sources_fingerprint(tmp_path) != before
     impl = caching.CompileResultCacheImpl(full_car.full_car_rhs.py_func)
     assert impl.locator.get_source_stamp() == _jit._FINGERPRINT  # (fixed at import)

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
-from rollover.prediction import predict
-from rollover.registry import get_model
+from rollover.maneuvers import standard as M
+from rollover.physics import params as P
+from rollover.sim.model_specs import get_model
+from rollover.sim.prediction import predict
 from rollover.units import DEG
-from rollover.vehicle import VehicleError
+from rollover.vehicle.record import VehicleError
 
 SPEED = 20.0
 COMPLIANCE = 2.0e-5  # [m/N]: CommonRoad's vehicles carry 1.0-1.6e-5 (tire, wheel and suspension)

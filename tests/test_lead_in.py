@@ -13,20 +13,13 @@ import pytest
 
 from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
-from rollover.evaluation import (
-    Battery,
-    BatteryError,
-    RunSpec,
-    lead_in_prior,
-    lead_in_seed,
-    run_one,
-)
+from rollover.evaluation import Battery, BatteryError, RunSpec, lead_in_prior, lead_in_seed, run_one
 from rollover.evaluation.lead_in import _LEAD_IN_CACHE
+from rollover.evaluation.normal_driving import LEAD_IN_SPEED, lead_in
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor
-from rollover.normal_driving import LEAD_IN_SPEED, lead_in
-from rollover.prediction import FastPredictor
-from rollover.road import Road
-from rollover.sensors import with_measurements
+from rollover.physics.road import Road
+from rollover.physics.sensors import with_measurements
+from rollover.sim.prediction import FastPredictor
 
 RAISE = 0.10  # m: the truth's CG above the file's
 # the regression's estimate as the predictors' CG height (no combination with the mass and

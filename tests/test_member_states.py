@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
 from rollover.monitor.ensemble import with_mass
-from rollover.prediction import FastPredictor
+from rollover.physics import params as P
+from rollover.sim.prediction import FastPredictor
 from rollover.units import DEG
 
 

@@ -11,9 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rollover import mf61, tir
-from rollover import params as P
-from rollover.tire import corner_tire_forces, tire_forces_mu
+from rollover.physics import mf61
+from rollover.physics import params as P
+from rollover.physics.tire import corner_tire_forces, tire_forces_mu
+from rollover.vehicle import tir
 
 DATA = Path(__file__).parent / "data" / "tires"
 SAMPLE = DATA / "sample_mf61.tir"
@@ -200,9 +201,9 @@ def test_corner_dispatch_uses_each_axles_tire(tmp_path, sample):
 
 def test_fishhook_lift_on_the_fitted_mf61_tire_is_within_0_1_s_of_the_thesis_tire(tmp_path):
     from rollover import load_vehicle, reference_steer_angle, simulate
-    from rollover import maneuvers as M
-    from rollover.tire_fit import fit_mf61_to_thesis
+    from rollover.maneuvers import standard as M
     from rollover.units import MPH
+    from rollover.vehicle.tire_fit import fit_mf61_to_thesis
 
     thesis = load_vehicle("tall_suv")
     path = tmp_path / "fit.tir"

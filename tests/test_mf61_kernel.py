@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rollover import mf61, tir
+from rollover.physics import mf61
+from rollover.vehicle import tir
 
 SAMPLE = Path(__file__).parent / "data" / "tires" / "sample_mf61.tir"
 EPS = 1e-6

@@ -10,10 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
-from rollover.mismatch import MismatchDraw, MismatchError, MismatchSpec, axle_roll_stiffness, draw
-from rollover.sensors import ImuMounting, SensorError, with_measurements
-from rollover.tire import cornering_stiffness
+from rollover.maneuvers import standard as M
+from rollover.physics.mismatch import MismatchDraw, MismatchError, MismatchSpec, axle_roll_stiffness, draw
+from rollover.physics.sensors import ImuMounting, SensorError, with_measurements
+from rollover.physics.tire import cornering_stiffness
 from rollover.units import DEG, GRAVITY
 
 

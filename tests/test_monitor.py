@@ -12,15 +12,15 @@ from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.cli import main
-from rollover.indices import time_to_threshold
-from rollover.mainjob import read_sample, sample_log_path
+from rollover.jobs.log_run import read_sample, sample_log_path
+from rollover.maneuvers import standard as M
 from rollover.monitor import MonitorError, MonitorSettings, RolloverMonitor, replay
-from rollover.procedures import build, reference_steer_angle
-from rollover.road import Road
-from rollover.sensors import with_measurements
+from rollover.physics.indices import time_to_threshold
+from rollover.physics.road import Road
+from rollover.physics.sensors import with_measurements
+from rollover.standards.procedures import build, reference_steer_angle
 
 MPH = 0.44704
 DEG = math.pi / 180

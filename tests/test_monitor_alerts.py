@@ -8,16 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from rollover import maneuvers as M
 from rollover import simulate
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
 from rollover.monitor import MonitorError, MonitorSettings, RolloverMonitor, replay
 from rollover.monitor.driver_model import DriverModel
 from rollover.monitor.reachable import ReachableSet, bang_bang
 from rollover.monitor.settings import DriverModelSettings, ReachableSettings
-from rollover.prediction import FastPredictor
-from rollover.procedures import reference_steer_angle
-from rollover.sensors import with_measurements
+from rollover.physics.sensors import with_measurements
+from rollover.sim.prediction import FastPredictor
+from rollover.standards.procedures import reference_steer_angle
 from rollover.units import DEG
 
 DT = 0.01
@@ -137,7 +137,7 @@ def test_probabilities_are_zero_far_from_lift_and_one_deep_in_a_rollover(sedan):
 
 def test_probability_lift_is_at_least_the_rollover_probability(suv):
     """Every member that rolls over lifted first."""
-    from rollover.mainjob import read_sample
+    from rollover.jobs.log_run import read_sample
 
     out = replay(read_sample(), suv)
     assert (out["probability_lift"] >= out["probability"] - 1e-12).all()
@@ -146,7 +146,7 @@ def test_probability_lift_is_at_least_the_rollover_probability(suv):
 
 def test_friction_members_drive_on_their_own_friction(suv):
     from rollover.monitor import Ensemble
-    from rollover.road import ROAD_FRICTION
+    from rollover.physics.road import ROAD_FRICTION
 
     settings = MonitorSettings()
     assert settings.friction_std > 0  # the road friction is part of the prior by default

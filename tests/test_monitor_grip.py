@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
+from rollover.maneuvers import standard as M
 from rollover.monitor import MonitorSettings, RolloverMonitor
 from rollover.monitor.grip import GripEstimate, GripReference, GripSettings
-from rollover.road import Road
+from rollover.physics.road import Road
 
 DEG = math.pi / 180
 

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 from rollover import load_vehicle
 from rollover.cli import main
-from rollover.mainjob import LIFT_LTR, SAMPLE_VEHICLE, SUSP_COLUMNS, read_sample, suspension_lift
+from rollover.jobs.log_run import LIFT_LTR, SAMPLE_VEHICLE, SUSP_COLUMNS, read_sample, suspension_lift
 from rollover.monitor import (
     CAUTION,
     LEVELS,
@@ -271,9 +271,9 @@ def test_a_left_j_turn_lifts_the_left_wheels_and_the_monitor_says_so(sedan, dire
     """Simulated, not mirrored: a J-turn to the left (positive handwheel) far above the
     rollover speed rolls the body right and lifts the left (inner) wheels, and every alert the
     monitor raises names the left side; the same turn to the right, the right side."""
-    from rollover import maneuvers as M
     from rollover import reference_steer_angle, simulate
-    from rollover.sensors import with_measurements
+    from rollover.maneuvers import standard as M
+    from rollover.physics.sensors import with_measurements
 
     a = reference_steer_angle(sedan)
     res = simulate(

@@ -11,12 +11,12 @@ import pytest
 
 from rollover import load_vehicle, simulate
 from rollover.estimation.mass import MassTracker, estimate_mass, wheel_slip
-from rollover.mismatch import MismatchDraw
+from rollover.evaluation.normal_driving import LEAD_IN_SPEED, stop_and_go
 from rollover.monitor import CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor, run_over
 from rollover.monitor.cg_height import CgHeightPrior, combine
 from rollover.monitor.inputs import log_inputs, torques
-from rollover.normal_driving import LEAD_IN_SPEED, stop_and_go
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 
 PAYLOAD = 180.0  # kg on the roof, 0.6 m above the CG: a truth the monitor is not told about
 

@@ -31,7 +31,7 @@ import pandas as pd
 import pytest
 
 from rollover import load_vehicle
-from rollover.mainjob import SAMPLE_VEHICLE, read_sample
+from rollover.jobs.log_run import SAMPLE_VEHICLE, read_sample
 from rollover.monitor import MonitorSettings, RolloverMonitor, replay, run_over
 
 DATA = Path(__file__).parent / "data"

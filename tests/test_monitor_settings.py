@@ -11,7 +11,7 @@ import pytest
 import tomli_w
 
 from rollover.estimation import signals as S
-from rollover.mainjob import read_sample
+from rollover.jobs.log_run import read_sample
 from rollover.models import full_car as FC
 from rollover.monitor import (
     FULL_CAR_MEASUREMENTS,
@@ -31,7 +31,7 @@ from rollover.monitor import (
     replay,
 )
 from rollover.monitor.observer import FullCarObserver, SeparatedObserver
-from rollover.params import pack
+from rollover.physics.params import pack
 
 GOOD = {"vx": 20.0, "ay": 0.0, "yaw_rate": 0.0, "roll_rate": 0.0, "handwheel": 0.0}
 
@@ -123,7 +123,7 @@ def test_unknown_noise_names_list_the_known_ones():
 
 def test_the_separated_observer_takes_its_q_and_r_by_name():
     from rollover import load_vehicle
-    from rollover.params import pack
+    from rollover.physics.params import pack
 
     v = load_vehicle("thesis")
     plain = make_observer("separated", v, pack(v))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rollover import load_vehicle, simulate
-from rollover.normal_driving import build, scenarios, sine_steer
+from rollover.evaluation.normal_driving import build, scenarios, sine_steer
 from rollover.units import GRAVITY
 
 

@@ -20,7 +20,7 @@ from rollover.analysis.observability import (
     normalised,
     observability_matrix,
 )
-from rollover.procedures import build
+from rollover.standards.procedures import build
 from rollover.units import KMH
 
 

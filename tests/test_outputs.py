@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 from rollover.cli import main
 from rollover.cli._common import RunFolder, echo_json
-from rollover.io import OutputError, check_writable, json_text, plain
+from rollover.io.tables import OutputError, check_writable, json_text, plain
 
 
 @pytest.fixture
@@ -111,7 +111,7 @@ def test_test_speed_names_its_unit(runner, tmp_path):
 
 def test_long_run_warns_with_the_estimated_memory(capsys):
     from rollover.cli.simulate import _warn_memory
-    from rollover.simulate import estimated_memory
+    from rollover.sim.simulate import estimated_memory
 
     assert estimated_memory("full", 3600.0) > 1e9  # 3600 s took 1.08 GB
     assert estimated_memory("full", 3600.0, record_every=10) < 0.2e9
@@ -155,7 +155,7 @@ def test_an_os_error_names_the_file_asked_for_not_its_temporary_name():
     import click
 
     from rollover.cli._common import fail
-    from rollover.io import temporary_name
+    from rollover.io.tables import temporary_name
 
     tmp = temporary_name("/x/out/report.html")
     with pytest.raises(click.ClickException) as err:

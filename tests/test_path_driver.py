@@ -8,8 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from rollover.maneuvers import constant_steer, straight
-from rollover.path_driver import (
+from rollover.control.path_following import (
     DriverSettings,
     Path,
     PathError,
@@ -17,10 +16,11 @@ from rollover.path_driver import (
     circle_path,
     straight_path,
 )
-from rollover.simulate import simulate
+from rollover.maneuvers.standard import constant_steer, straight
+from rollover.sim.simulate import simulate
 from rollover.standards.iso3888_2 import course_line, driver_settings
 from rollover.units import DEG, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 
 @pytest.fixture(scope="module")

@@ -27,13 +27,13 @@ from rollover.estimation.pitch import (
     spring_load_exponent,
 )
 from rollover.evaluation import Battery, RunSpec, lead_in_prior
-from rollover.mismatch import MismatchSpec
-from rollover.mismatch import draw as mismatch_draw
+from rollover.evaluation.normal_driving import LEAD_IN_SPEED, STOP_AND_GO_DROP, stop_and_go
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor
 from rollover.monitor.cg_height import combine
-from rollover.normal_driving import LEAD_IN_SPEED, STOP_AND_GO_DROP, stop_and_go
-from rollover.road import Road
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchSpec
+from rollover.physics.mismatch import draw as mismatch_draw
+from rollover.physics.road import Road
+from rollover.physics.sensors import with_measurements
 
 SUSP = [f"meas_susp_{w}" for w in ("fl", "fr", "rr", "rl")]
 
@@ -105,7 +105,7 @@ def test_the_anti_roll_bars_do_not_move_the_pitch_reading(thesis):
     regression of the same cars reads very differently (h mu / kappa)."""
     nominal, g = thesis
     base = _pitch_estimate(nominal, _stop_and_go_log(nominal, nominal)[1], g).estimate[0]
-    from rollover.mismatch import _anti_roll_for
+    from rollover.physics.mismatch import _anti_roll_for
 
     for factor in (0.8, 1.2):
         truth = nominal.with_changes(suspension=_anti_roll_for(nominal, factor))

@@ -20,9 +20,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rollover.cli import main
-from rollover.logs import LogError, PlausibilityError, iter_log, normalise, read_log
-from rollover.mainjob import read_sample
-from rollover.plausibility import (
+from rollover.io.logs import LogError, PlausibilityError, iter_log, normalise, read_log
+from rollover.io.plausibility import (
     COLUMN_KINDS,
     UNIT_KINDS,
     PlausibilityCheck,
@@ -30,7 +29,8 @@ from rollover.plausibility import (
     check_table,
     unit_kind_problem,
 )
-from rollover.readers import SignalMap, open_log
+from rollover.io.readers import SignalMap, open_log
+from rollover.jobs.log_run import read_sample
 from rollover.units import GRAVITY, KMH
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -106,7 +106,7 @@ def test_a_clock_in_ms_us_or_ns_is_refused_naming_the_fix(sample, unit, jitter):
 
 def iter_log_frame(df: pd.DataFrame, chunk: int = 97):
     """A table through the same checked iteration as iter_log."""
-    from rollover.logs import CheckedLog
+    from rollover.io.logs import CheckedLog
 
     pieces = [normalise(df.iloc[i : i + chunk], min_rows=1) for i in range(0, len(df), chunk)]
     return CheckedLog(pieces, "log")

@@ -1,4 +1,4 @@
-"""The control battery on the project's engine (rollover.engine.run_many): the same rows as
+"""The control battery on the project's engine (rollover.runtime.engine.run_many): the same rows as
 the runs one by one, in any worker count, and resumable."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pytest
 import rollover.evaluation.control as prev
 from _compare import assert_same_summary
 from rollover.evaluation import Battery, control_run, plan, run_control_battery
-from rollover.normal_driving import scenarios
+from rollover.evaluation.normal_driving import scenarios
 
 BATTERY = Battery(
     vehicles=("tall_suv",),

@@ -15,11 +15,11 @@ import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.logs import LogError
-from rollover.mainjob import read_sample, run_log
-from rollover.readers import Aligner, Signal, SignalMap, kind_of, load_signal_map, open_log
+from rollover.io.logs import LogError
+from rollover.io.readers import Aligner, Signal, SignalMap, kind_of, load_signal_map, open_log
+from rollover.jobs.log_run import read_sample, run_log
 from rollover.units import GRAVITY
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _log_writers as W  # noqa: E402
@@ -244,7 +244,7 @@ def _imu_mdf(path: Path, t, acc_body, w_body, roll, pitch, yaw, lever=(0.0, 0.0,
     from asammdf import MDF
     from asammdf import Signal as MdfSignal
 
-    from rollover.readers.mounting import rotation
+    from rollover.io.readers.mounting import rotation
 
     rot = rotation(roll, pitch, yaw)  # body <- sensor
     acc_s = acc_body @ rot  # (R^T v)^T = v^T R

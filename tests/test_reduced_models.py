@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.analysis.switching import switching_error_study
 from rollover.cli import main
+from rollover.maneuvers import standard as M
 from rollover.models.roll_plane import RollPlaneParams, constant_lateral_acceleration_response
-from rollover.registry import MODELS
+from rollover.sim.model_specs import MODELS
 from rollover.units import KMH
 
 REDUCED = ["yaw-roll", "separated", "separated-pitch", "roll-plane"]
@@ -132,7 +132,7 @@ def test_models_registry_is_consistent():
 
 
 def test_unknown_model_and_scheme_are_named(sedan):
-    from rollover.simulate import SimulationError
+    from rollover.sim.simulate import SimulationError
 
     with pytest.raises(SimulationError, match="unknown model"):
         simulate(sedan, M.straight(), 20.0, model="bicycle")

@@ -10,18 +10,18 @@ import pytest
 from click.testing import CliRunner
 
 import _test_models as TM
-from rollover import maneuvers as M
 from rollover.cli import main
 from rollover.control.controllers import CONTROLLERS, NoControl, make_controller
 from rollover.errors import InputError, RolloverError
 from rollover.estimation.complementary import GyroIntegrator
 from rollover.estimation.runner import OBSERVER_BUILDERS, OBSERVERS, EstimationError, make_observer
-from rollover.maneuvers import ManeuverError
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.standard import ManeuverError
 from rollover.monitor.observer import OBSERVER_KINDS
-from rollover.procedures import MANEUVERS, build
 from rollover.registries import NameTakenError, Registry, UnknownNameError
-from rollover.registry import MODELS, UnknownModelError, get_model, registered
+from rollover.sim.model_specs import MODELS, UnknownModelError, get_model, registered
 from rollover.standards import PROCEDURES, run_procedure
+from rollover.standards.procedures import MANEUVERS, build
 
 
 def _help(*command: str) -> str:

@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 import _test_models as TM
-from rollover import maneuvers as M
-from rollover import params as P
 from rollover import simulate
-from rollover.driver import N_SETTINGS, Maneuver
-from rollover.inputs import model_options, rhs_arguments
+from rollover.integration.records import model_options, rhs_arguments
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import N_SETTINGS, Maneuver
 from rollover.models import full_car as FC
-from rollover.prediction import predict
-from rollover.registry import (
+from rollover.physics import params as P
+from rollover.physics.road import Road
+from rollover.sim.model_specs import (
     MODELS,
     UnknownModelError,
     get_model,
@@ -25,8 +25,8 @@ from rollover.registry import (
     registered,
     unregister_model,
 )
-from rollover.road import Road
-from rollover.simulate import SimulationError
+from rollover.sim.prediction import predict
+from rollover.sim.simulate import SimulationError
 from rollover.units import KMH
 
 HANDWHEEL = 0.1

@@ -13,7 +13,7 @@ import pytest
 
 from rollover.plotting.report import write_report
 from rollover.standards.report import run_all
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome")
 

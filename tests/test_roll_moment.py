@@ -8,16 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from rollover import maneuvers as M
 from rollover import simulate
 from rollover.estimation.cg_height import loaded_roll_inertia
 from rollover.estimation.roll_moment import roll_moment_curve
 from rollover.estimation.runner import estimate_cg_height, loaded_vehicle
-from rollover.mismatch import MismatchDraw
+from rollover.maneuvers import standard as M
 from rollover.models.roll_plane import RollPlaneParams
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, GRAVITY, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 CORNERS = ("fl", "fr", "rr", "rl")
 

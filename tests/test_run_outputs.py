@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.io import OutputDir, TableWriter, atomic_write, write_table
+from rollover.io.tables import OutputDir, TableWriter, atomic_write, write_table
 from rollover.monitor import read_black_box
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -111,9 +111,9 @@ def test_an_implausible_speed_for_the_whole_log_is_an_error(runner, tmp_path, vx
     df = straight_drive(200, vx=vx)
     df.to_csv(log, index=False)
     # 200 m/s is also caught by the log reader's unit-slip check; go through the library
-    from rollover.logs import normalise
-    from rollover.mainjob import BlindRunError, run_log
-    from rollover.vehicle import load_vehicle
+    from rollover.io.logs import normalise
+    from rollover.jobs.log_run import BlindRunError, run_log
+    from rollover.vehicle.record import load_vehicle
 
     chunk = normalise(df.assign(meas_vx=df["meas_vx"].clip(upper=100.0)))
     with pytest.raises(BlindRunError, match=words):
@@ -137,10 +137,10 @@ def test_a_bad_line_late_in_the_log_leaves_no_partial_output(runner, tmp_path):
 
 
 def test_ctrl_c_mid_run_leaves_no_partial_output(runner, tmp_path, monkeypatch):
-    import rollover.mainjob
+    import rollover.jobs.log_run
 
     calls = {"n": 0}
-    real = rollover.mainjob.run_over
+    real = rollover.jobs.log_run.run_over
 
     def interrupted(monitor, log):
         calls["n"] += 1
@@ -148,7 +148,7 @@ def test_ctrl_c_mid_run_leaves_no_partial_output(runner, tmp_path, monkeypatch):
             raise KeyboardInterrupt
         real(monitor, log)
 
-    monkeypatch.setattr("rollover.mainjob.run_over", interrupted)
+    monkeypatch.setattr("rollover.jobs.log_run.run_over", interrupted)
     log = tmp_path / "drive.csv"
     straight_drive(500).to_csv(log, index=False)
     res = _run(runner, log, tmp_path / "deep" / "o")

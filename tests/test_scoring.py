@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rollover.scoring import auc, brier_score, judge_run, reliability, roc_curve
+from rollover.evaluation.scoring import auc, brier_score, judge_run, reliability, roc_curve
 
 
 def test_rollover_warned_before_lift_is_detected_with_lead_time():

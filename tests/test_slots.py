@@ -6,7 +6,7 @@ import pytest
 
 from rollover.models import full_car as FC
 from rollover.models import separated as SEP
-from rollover.slots import WHEELS, SlotLayout
+from rollover.runtime.slots import WHEELS, SlotLayout
 
 # the hand-numbered slots the layouts replaced (cached kernels and replay fixtures read them)
 FULL_CAR_SLOTS = {

@@ -11,13 +11,13 @@ import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.maneuvers import constant_steer
-from rollover.simulate import simulate
+from rollover.maneuvers.standard import constant_steer
+from rollover.sim.simulate import simulate
 from rollover.standards import fmvss126, iso3888_2, iso4138, ncap_fishhook
 from rollover.standards.common import two_wheel_lift_height
 from rollover.standards.tasks import run_tasks
 from rollover.units import DEG, GRAVITY, INCH
-from rollover.vehicle import load_vehicle, preset_names
+from rollover.vehicle.record import load_vehicle, preset_names
 from test_cli_conventions import key_problems
 
 

@@ -11,12 +11,12 @@ import math
 import numpy as np
 import pytest
 
-from rollover.driver import Maneuver
+from rollover.maneuvers.record import Maneuver
 from rollover.models.tilt_table import LIP_GAP
-from rollover.road import Road
-from rollover.simulate import simulate
+from rollover.physics.road import Road
+from rollover.sim.simulate import simulate
 from rollover.standards.report import tilt_table_prediction
-from rollover.vehicle import load_vehicle, preset_names
+from rollover.vehicle.record import load_vehicle, preset_names
 
 RATE_DEG_S = 2.0
 
@@ -31,7 +31,7 @@ def _commonroad(n: int):
     pytest.importorskip("vehiclemodels")  # commonroad-vehicle-models (the test extra)
     from importlib import resources
 
-    from rollover.vehicle_import import from_commonroad
+    from rollover.vehicle.importer import from_commonroad
 
     return from_commonroad(
         resources.files("vehiclemodels") / "parameters" / f"parameters_vehicle{n}.yaml"

@@ -8,9 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rollover import load_vehicle, tir
-from rollover.tir import TirError, parse_tir
-from rollover.vehicle import VehicleError
+from rollover import load_vehicle
+from rollover.vehicle import tir
+from rollover.vehicle.record import VehicleError
+from rollover.vehicle.tir import TirError, parse_tir
 
 SAMPLE = Path(__file__).parent / "data" / "tires" / "sample_mf61.tir"
 NAMES = st.sampled_from(tir.LONGITUDINAL + tir.LATERAL + tir.ALIGNING)

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rollover import load_vehicle
-from rollover import params as P
-from rollover.tire import cornering_stiffness, lateral_curve, slip_angle, slip_ratio, tire_forces
+from rollover.physics import params as P
+from rollover.physics.tire import cornering_stiffness, lateral_curve, slip_angle, slip_ratio, tire_forces
 
 ALPHAS = np.radians(np.linspace(0.0, 25.0, 501))
 

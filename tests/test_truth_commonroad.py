@@ -13,13 +13,13 @@ from click.testing import CliRunner
 
 pytest.importorskip("vehiclemodels")
 
-from rollover import maneuvers as M  # noqa: E402
-from rollover import truth_commonroad as CR  # noqa: E402
 from rollover.cli import main  # noqa: E402
-from rollover.driver import Maneuver  # noqa: E402
 from rollover.errors import MissingExtraError  # noqa: E402
 from rollover.evaluation import Battery, BatteryError, plan, steer_onset, summarise  # noqa: E402
-from rollover.scoring import judge_run  # noqa: E402
+from rollover.evaluation.scoring import judge_run  # noqa: E402
+from rollover.maneuvers import standard as M  # noqa: E402
+from rollover.maneuvers.record import Maneuver  # noqa: E402
+from rollover.sim import commonroad as CR  # noqa: E402
 from rollover.units import DEG, GRAVITY, MPH  # noqa: E402
 
 HARD = 100 * DEG  # handwheel of a J-turn that lifts vehicle 1 at 50 mph (about 6.3 A)
@@ -134,7 +134,7 @@ def test_sensor_log_columns_and_units(j_turns):
 
 
 def test_written_log_reads_as_a_log(j_turns, tmp_path):
-    from rollover.logs import read_log
+    from rollover.io.logs import read_log
 
     path = CR.write_sensor_log(j_turns["right"], tmp_path / "cr.csv", seed=1)
     log = read_log(path, required=tuple(f"meas_{c}" for c in CR.LOG_CHANNELS))
@@ -143,7 +143,7 @@ def test_written_log_reads_as_a_log(j_turns, tmp_path):
 
 
 def test_monitor_vehicle_is_the_importers_and_keeps_its_steering_ratio():
-    from rollover.vehicle_import import from_commonroad
+    from rollover.vehicle.importer import from_commonroad
 
     vehicle = CR.monitor_vehicle(2)
     imported = from_commonroad(CR.parameter_file(2)).vehicle
@@ -207,7 +207,7 @@ def test_normal_driving_on_the_commonroad_truth(tmp_path):
     """The multibody model drives our lane changes and slaloms (flat road, no brakes): planned
     per vehicle and seed, and a 0.6 g lane change stays well inside the lift without an alert."""
     from rollover.evaluation import commonroad_scenarios, run_one
-    from rollover.normal_driving import scenarios
+    from rollover.evaluation.normal_driving import scenarios
 
     b = Battery.from_toml(
         _write(

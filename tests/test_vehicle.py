@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rollover import Vehicle, VehicleError, load_vehicle, preset_names
-from rollover.vehicle import GRAVITY, spring_force, vehicle_from_dict
+from rollover.vehicle.record import GRAVITY, spring_force, vehicle_from_dict
 
 
 def test_presets_present():

@@ -11,11 +11,11 @@ import pytest
 from click.testing import CliRunner
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
 from rollover.cli import main
+from rollover.maneuvers import standard as M
 from rollover.units import DEG, GRAVITY
-from rollover.vehicle import VehicleError
-from rollover.vehicle_import import from_commonroad, with_tir
+from rollover.vehicle.importer import from_commonroad, with_tir
+from rollover.vehicle.record import VehicleError
 
 pytest.importorskip("vehiclemodels")  # commonroad-vehicle-models, a test-only dependency
 from vehiclemodels.vehicle_parameters import setup_vehicle_parameters  # noqa: E402

@@ -9,7 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from rollover.cli import main
-from rollover.sensors import DEFAULT_SENSORS
+from rollover.physics.sensors import DEFAULT_SENSORS
 
 MONITOR_CHANNELS = (
     "vx",
@@ -33,7 +33,7 @@ def test_a_simulated_table_read_as_a_log_does_not_alert_on_a_straight_road(runne
     """The table's columns named as the monitor's channels mean what the monitor reads.
 
     Each channel is read from the table's column of the same name where there is one,
-    otherwise from the column its sensor model measures (rollover.sensors). A table whose
+    otherwise from the column its sensor model measures (rollover.physics.sensors). A table whose
     ``susp_fl`` was the spring's compression from free length (0.1-0.16 m at rest) read as
     the deflection from static warned within half a second of driving straight.
     """
@@ -102,7 +102,7 @@ def test_the_ncap_tip_up_is_named_apart_from_a_two_wheel_lift():
     import math
 
     from rollover.standards.ncap_fishhook import NcapFishhookResult, fishhook_run
-    from rollover.vehicle import load_vehicle
+    from rollover.vehicle.record import load_vehicle
 
     run = fishhook_run(load_vehicle("tall_suv"), math.radians(200), "left", 50.0, dt=2e-3)
     assert "two_wheel_lift" not in run["_table"] and "two_wheel_lift_height" in run["_table"]

@@ -9,7 +9,7 @@ pandas nor scipy; ``from rollover import simulate`` works as before.
 """
 
 # first, before anything else: Ctrl-C while the command line starts exits 130, quietly
-from .interrupts import guard_startup as _guard_startup
+from .runtime.interrupts import guard_startup as _guard_startup
 
 _guard_startup()
 
@@ -21,16 +21,16 @@ __version__ = "0.1.0"
 # public name -> the module that defines it
 _PUBLIC = {
     "DEFAULT_VEHICLE": "names",
-    "Maneuver": "driver",
-    "Road": "road",
-    "SimulationResult": "simulate",
-    "Vehicle": "vehicle",
-    "VehicleError": "vehicle",
-    "build": "procedures",
-    "load_vehicle": "vehicle",
-    "preset_names": "vehicle",
-    "reference_steer_angle": "procedures",
-    "simulate": "simulate",
+    "Maneuver": "maneuvers.record",
+    "Road": "physics.road",
+    "SimulationResult": "sim.simulate",
+    "Vehicle": "vehicle.record",
+    "VehicleError": "vehicle.record",
+    "build": "standards.procedures",
+    "load_vehicle": "vehicle.record",
+    "preset_names": "vehicle.record",
+    "reference_steer_angle": "standards.procedures",
+    "simulate": "sim.simulate",
 }
 
 __all__ = sorted(_PUBLIC)

@@ -10,10 +10,10 @@ tests/test_cli_startup.py checks that the two agree.
 
 from __future__ import annotations
 
-# the preset a command uses without --vehicle (rollover.vehicle re-exports it)
+# the preset a command uses without --vehicle (rollover.vehicle.record re-exports it)
 DEFAULT_VEHICLE = "thesis"
 
-# rollover.procedures.MANEUVERS: the driver programs of --maneuver
+# rollover.standards.procedures.MANEUVERS: the driver programs of --maneuver
 MANEUVERS = (
     "straight",
     "step",
@@ -26,7 +26,7 @@ MANEUVERS = (
     "double-lane-change",
     "table",
 )
-# rollover.registry.MODELS: the vehicle models of --model
+# rollover.sim.model_specs.MODELS: the vehicle models of --model
 MODELS = ("full", "yaw-roll", "separated", "separated-pitch", "roll-plane")
 # rollover.standards.PROCEDURES: rollover test PROCEDURE
 PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
@@ -34,7 +34,7 @@ PROCEDURES = ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138")
 CONTROLLERS = ("none", "rsc", "reactive", "esc", "esc+rsc")
 # rollover.estimation.runner.OBSERVER_BUILDERS: rollover estimate --observer
 OBSERVERS = ("kinematic", "dynamic", "integrator", "ekf", "iekf", "ukf", "ekf-full", "thesis")
-# rollover.precompile.GROUPS: rollover compile --only, in the order they compile
+# rollover.jobs.precompile.GROUPS: rollover compile --only, in the order they compile
 KERNEL_GROUPS = (
     "full-car",
     "tilt-table",

@@ -9,7 +9,7 @@ hands to the run's monitor; and what the run's monitor makes of it with the defa
 ``cg_height_estimate.combine`` (:attr:`rollover.monitor.cg_height.CgHeightTracker.posterior`: the
 regression's output read as h (m / m_file) (k_file / k) and combined with the priors of the three).
 With ``--lead-in speed-change`` (the default) the lead-in ends with a straight slow-down and
-speed-up (``rollover.normal_driving.stop_and_go``) and the table adds the pitch regression's CG
+speed-up (``rollover.evaluation.normal_driving.stop_and_go``) and the table adds the pitch regression's CG
 height at the file's mass (``rollover.estimation.pitch``), which the combination takes too;
 ``--lead-in normal`` is the curves-only drive (no pitch information). The stop-and-go's drive and
 brake torques also give the mass (``cg_height_estimate.mass``, :class:`rollover.estimation.mass.MassTracker`),
@@ -26,8 +26,8 @@ import numpy as np
 from rollover.estimation.pitch import PitchGeometry
 from rollover.evaluation import Battery, RunSpec, lead_in_prior
 from rollover.evaluation.plan import _vehicle
-from rollover.mismatch import draw as mismatch_draw
 from rollover.monitor import MonitorSettings, RolloverMonitor
+from rollover.physics.mismatch import draw as mismatch_draw
 
 
 def main() -> None:

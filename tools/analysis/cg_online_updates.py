@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from rollover import load_vehicle, simulate
 from rollover.monitor import MonitorSettings, RolloverMonitor, run_over
-from rollover.procedures import build
-from rollover.sensors import with_measurements
+from rollover.physics.sensors import with_measurements
+from rollover.standards.procedures import build
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """ESC's development check on hard but safe driving of our own (not the battery's runs).
 
 Lane changes, slaloms and braked curves at levels and speeds the default battery does not have
-(``rollover.normal_driving`` builds their steering for the nominal car), on the presets, with
+(``rollover.evaluation.normal_driving`` builds their steering for the nominal car), on the presets, with
 the nominal truth and truths drawn on mismatch seeds 51-54 (the battery uses 1-4): each run in
 closed loop with ``esc``. Prints, a run a line, the peak lateral acceleration, the largest
 yaw-rate error over the ESC's engaging band, the largest side slip over its limit, and when
@@ -22,12 +22,12 @@ import argparse
 from dataclasses import replace
 
 from rollover.control import Esc, run_closed_loop
-from rollover.mismatch import MismatchSpec
-from rollover.mismatch import draw as mismatch_draw
-from rollover.normal_driving import Scenario, build
-from rollover.road import Road
+from rollover.evaluation.normal_driving import Scenario, build
+from rollover.physics.mismatch import MismatchSpec
+from rollover.physics.mismatch import draw as mismatch_draw
+from rollover.physics.road import Road
 from rollover.units import GRAVITY, KMH
-from rollover.vehicle import load_vehicle
+from rollover.vehicle.record import load_vehicle
 
 SCENARIOS = (
     Scenario("lane change 0.6 g 70 km/h", "double lane change", 70 * KMH, 0.6 * GRAVITY, Road.flat(), 9.0),

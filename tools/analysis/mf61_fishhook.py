@@ -2,7 +2,7 @@
 
 Run: python tools/analysis/mf61_fishhook.py [--json]
 
-Fits an MF 6.1 property file to tall_suv's thesis tire (rollover.tire_fit: same peak
+Fits an MF 6.1 property file to tall_suv's thesis tire (rollover.vehicle.tire_fit: same peak
 friction, cornering and longitudinal slip stiffness), runs the NHTSA fishhook (6.5 x the
 reference steer angle) at 50 mph on both tires and prints the two-wheel-lift and
 rollover times, and the peak lateral force and cornering stiffness of both tires at the
@@ -18,11 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from rollover import load_vehicle, mf61, reference_steer_angle, simulate, tir
-from rollover import maneuvers as M
-from rollover.tire import lateral_curve
-from rollover.tire_fit import fit_mf61_to_thesis
+from rollover import load_vehicle, reference_steer_angle, simulate
+from rollover.maneuvers import standard as M
+from rollover.physics import mf61
+from rollover.physics.tire import lateral_curve
 from rollover.units import MPH
+from rollover.vehicle import tir
+from rollover.vehicle.tire_fit import fit_mf61_to_thesis
 
 
 def main() -> None:

@@ -21,8 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
 from rollover.estimation.cg_height import loaded_roll_inertia
 from rollover.estimation.roll_moment import (
     N_Q,
@@ -35,11 +33,13 @@ from rollover.estimation.roll_moment import (
     cached_roll_moment_curve,
 )
 from rollover.estimation.runner import cg_height_bounds, loaded_vehicle, suspension_roll
-from rollover.mismatch import MismatchDraw
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
+from rollover.physics import params as P
+from rollover.physics.mismatch import MismatchDraw
 from rollover.units import DEG, GRAVITY, KMH
-from rollover.vehicle import spring_force
+from rollover.vehicle.record import spring_force
 
 CORNERS = ("fl", "fr", "rr", "rl")
 

@@ -5,8 +5,8 @@ Run: python tools/analysis/tune_monitor.py [--quick] [--cache PATH] [--json]
 The set: tall_suv and thesis, fishhook and J-turn on a flat road (a combination that never
 rolls over below 144 km/h is left out), sensor seeds 101-103, entry speeds at 0.85, 0.93,
 0.98, 1.02, 1.08 of each combination's critical speed, each with and without model
-mismatch (``rollover.mismatch.draw`` with the run's seed), plus the normal-driving scenarios
-(``rollover.normal_driving``) for both vehicles, with mismatch. Every run is simulated once
+mismatch (``rollover.physics.mismatch.draw`` with the run's seed), plus the normal-driving scenarios
+(``rollover.evaluation.normal_driving``) for both vehicles, with mismatch. Every run is simulated once
 and the monitor variants are run on the same log:
 
 - ``held``: the held handwheel only (the thesis's predictor, today's monitor);
@@ -36,15 +36,15 @@ from pathlib import Path
 import numpy as np
 
 from rollover import load_vehicle, simulate
-from rollover import normal_driving as ND
 from rollover.estimation import signals as S
 from rollover.evaluation import Battery, critical_speed
-from rollover.mismatch import MismatchSpec, draw
+from rollover.evaluation import normal_driving as ND
+from rollover.evaluation.scoring import brier_score, judge_run
 from rollover.monitor import MonitorSettings, RolloverMonitor
-from rollover.procedures import build
-from rollover.road import Road
-from rollover.scoring import brier_score, judge_run
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchSpec, draw
+from rollover.physics.road import Road
+from rollover.physics.sensors import with_measurements
+from rollover.standards.procedures import build
 
 VEHICLES = ("tall_suv", "thesis")
 MANEUVERS = ("fishhook", "j-turn")

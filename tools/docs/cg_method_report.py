@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from rollover import load_vehicle, simulate
-from rollover import maneuvers as M
-from rollover.driver import Maneuver, profile
 from rollover.estimation.joint import estimate_cg_height_joint
 from rollover.estimation.mass import estimate_mass
 from rollover.estimation.runner import estimate_cg_height
-from rollover.mismatch import MismatchDraw
-from rollover.sensors import with_measurements
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import Maneuver, profile
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
 
 BEGIN, END = "<!-- cg-method-comparison -->", "<!-- /cg-method-comparison -->"

@@ -33,15 +33,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from rollover.actuators import BrakeHydraulics, Powertrain  # noqa: E402
 from rollover.control import EscSettings, run_closed_loop  # noqa: E402
 from rollover.evaluation import Battery, control_summary, run_control_battery  # noqa: E402
 from rollover.evaluation.control import SPIN_OUT_MIN_SPEED, SPIN_OUT_SLIP  # noqa: E402
-from rollover.procedures import build  # noqa: E402
+from rollover.physics.actuators import BrakeHydraulics, Powertrain  # noqa: E402
 from rollover.standards import fmvss126  # noqa: E402
+from rollover.standards.procedures import build  # noqa: E402
 from rollover.units import DEG, KMH  # noqa: E402
-from rollover.vehicle import load_vehicle, preset_names  # noqa: E402
-from rollover.vehicle_import import from_commonroad  # noqa: E402
+from rollover.vehicle.importer import from_commonroad  # noqa: E402
+from rollover.vehicle.record import load_vehicle, preset_names  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "control.md"
@@ -529,12 +529,12 @@ def write(
         "",
         "The closed loop (`rollover.control.run_closed_loop`) runs, sample by sample at the",
         "sensor rate (100 Hz), the truth (the 21-state full car), the sensor models of",
-        "`rollover.sensors` (the same noise, bias, quantisation and dropouts a log of the run",
+        "`rollover.physics.sensors` (the same noise, bias, quantisation and dropouts a log of the run",
         "with the same seed carries: `rollover.control.SensorStream`), the monitor",
         "(`rollover.monitor.RolloverMonitor`, on the *nominal* vehicle) and a controller. The",
         "controller is handed the sensor sample and the monitor's status only, never the",
         "truth; its request (four brake torques, an engine torque cap) takes effect one sample",
-        "later, through the actuators of `rollover.actuators`, which the loop steps every 2 ms:",
+        "later, through the actuators of `rollover.physics.actuators`, which the loop steps every 2 ms:",
         "",
         f"- **brake hydraulics**, per wheel: a first-order build-up, time constant {brakes.lag * 1e3:.0f} ms,",
         f"  rate-limited to {brakes.rate / 1e3:.0f} kN m/s, at most {brakes.max_torque:.0f} N m. An ESC pump",
@@ -559,7 +559,7 @@ def write(
         "  loop's torque demand goes through the throttle (positive) or the wheel brakes",
         "  (negative, as the pedal). The path deviation is then measured from its intended path.",
         "- The full-car model (`rollover.models.full_car`) is not edited: it reads the brake",
-        "  torques and the total drive torque from the command vector (`rollover.command`:",
+        "  torques and the total drive torque from the command vector (`rollover.physics.command`:",
         "  `BRAKE`, `DRIVE_ACTIVE` / `DRIVE`, `DRIVE_LIMIT`), split over the driven axle and",
         "  capped at `drivetrain.max_drive_torque` as before; `THROTTLE`, `ENGINE_TORQUE` and",
         "  `GEAR` are new slots at the end, for the record.",
@@ -582,7 +582,7 @@ def write(
         "## The battery",
         "",
         "The default battery's threshold runs with the model mismatch (truth drawn from",
-        f"`rollover.mismatch`; seeds {seeds(table, 'threshold')}) and its normal-driving runs, with the",
+        f"`rollover.physics.mismatch`; seeds {seeds(table, 'threshold')}) and its normal-driving runs, with the",
         f"nominal and with the mismatched truth (seeds {seeds(table, 'normal')}). Each run is driven uncontrolled through the",
         "same actuators; the runs that lift two wheels uncontrolled, and every normal-driving",
         "run, are driven again with each controller. A tip-up: two wheels lift without a",
@@ -716,7 +716,7 @@ def main(argv=None) -> int:
     else:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        runs_dir = out / "runs"  # each run's rows as it finishes (rollover.engine.run_many)
+        runs_dir = out / "runs"  # each run's rows as it finishes (rollover.runtime.engine.run_many)
         if runs_dir.exists() and not args.resume:
             shutil.rmtree(runs_dir)
         table = run_control_battery(

@@ -22,9 +22,9 @@ import pandas as pd
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from rollover import load_vehicle
-from rollover.cases import CASES, run_cases
+from rollover.analysis.cases import CASES, run_cases
 from rollover.evaluation import Battery, run_battery
-from rollover.mainjob import SAMPLE_VEHICLE, run_log, sample_log_path
+from rollover.jobs.log_run import SAMPLE_VEHICLE, run_log, sample_log_path
 from rollover.plotting.battery import battery_figure, calibration_figure, tradeoff_figure
 from rollover.plotting.cases import case_figure
 from rollover.plotting.monitor import monitor_figure
@@ -79,7 +79,7 @@ def main() -> None:
     fig_dir.mkdir(parents=True, exist_ok=True)
 
     # the main job on the sample
-    from rollover.logs import iter_log
+    from rollover.io.logs import iter_log
 
     summary_run, series = run_log(
         iter_log(sample_log_path()), load_vehicle(SAMPLE_VEHICLE), ROOT / "out" / "report-run"
@@ -157,14 +157,14 @@ def design_checks() -> dict:
     import numpy as np
 
     from rollover import build, reference_steer_angle, simulate
-    from rollover import maneuvers as M
     from rollover.estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
     from rollover.estimation.signals import measurement_matrix
+    from rollover.maneuvers import standard as M
     from rollover.models import full_car as FC
     from rollover.monitor import CgHeightSettings, MonitorSettings, heading_velocity, replay
-    from rollover.params import pack
-    from rollover.prediction import FastPredictor, full_state_from_separated
-    from rollover.sensors import with_measurements
+    from rollover.physics.params import pack
+    from rollover.physics.sensors import with_measurements
+    from rollover.sim.prediction import FastPredictor, full_state_from_separated
 
     out = {}
     sedan = load_vehicle("thesis")
@@ -674,7 +674,7 @@ def _baseline_rows(b) -> list[str]:
 
 def _battery_section(battery, s, runs, baseline=None) -> list[str]:
     from rollover.evaluation import NEAR_HIGH, NEAR_LOW
-    from rollover.mismatch import MismatchSpec
+    from rollover.physics.mismatch import MismatchSpec
 
     spec = MismatchSpec.from_dict(dict(battery.mismatch_factors))
     thr = runs[runs["kind"] == "threshold"]
@@ -686,7 +686,7 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         "### What an alert is judged against",
         "",
         '- **caution** means "two-wheel lift is likely within the horizon"; **warning** means',
-        '  "rollover is likely". An *alert* is either (`rollover.scoring`).',
+        '  "rollover is likely". An *alert* is either (`rollover.evaluation.scoring`).',
         "- **Tip-up detection**: in every run whose truth lifts two wheels, the first alert comes",
         "  before the lift. **Lead time** = lift time - first alert (negative: late).",
         "- **Rollover detection**: in every run that rolls over, the first *warning* comes before",
@@ -698,7 +698,7 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         "- **Normal driving** must never alert.",
         "- **Model mismatch**: the truth differs from what the monitor is told. Every figure is",
         "  given with the nominal truth (the monitor's own vehicle: self-consistency) and with a",
-        "  truth drawn per run from its seed (`rollover.mismatch`), side by side.",
+        "  truth drawn per run from its seed (`rollover.physics.mismatch`), side by side.",
         "",
         "### The battery",
         "",
@@ -715,7 +715,7 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
         f"  - {s['lift_runs']} lift two wheels, {s['rollover_runs']} of them roll over; {s['no_lift_runs']} never lift,",
         f"    {s['no_lift_runs_near_threshold']} of those between {NEAR_LOW:g} and {NEAR_HIGH:g} of the critical speed",
         f"    (their peak |LTR| is {thr.loc[thr['two_wheel_lift'].isna(), 'peak_abs_ltr'].min():.2f}-{thr.loc[thr['two_wheel_lift'].isna(), 'peak_abs_ltr'].max():.2f}: close to lift).",
-        f"- **normal driving** ({s['normal_driving_runs']} runs, `rollover.normal_driving`): double lane changes and",
+        f"- **normal driving** ({s['normal_driving_runs']} runs, `rollover.evaluation.normal_driving`): double lane changes and",
         "  slaloms at 0.3-0.6 g, highway curves (400 m, 110 km/h) with bank and grade, braking in a",
         f"  curve at 0.4-0.5 g; seeds {', '.join(str(x) for x in battery.normal_seeds)}, nominal and mismatched;",
         f"  peak |LTR| of the truth at most {_num(s['normal_driving_peak_abs_ltr'])}.",

@@ -7,8 +7,8 @@ Run: python tools/docs/make_sample_log.py
 from __future__ import annotations
 
 from rollover import build, load_vehicle, simulate
-from rollover.mainjob import SAMPLE_VEHICLE, sample_log_path
-from rollover.sensors import with_measurements
+from rollover.jobs.log_run import SAMPLE_VEHICLE, sample_log_path
+from rollover.physics.sensors import with_measurements
 from rollover.units import MPH
 
 

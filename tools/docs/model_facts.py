@@ -13,13 +13,13 @@ import math
 import numpy as np
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
-from rollover import params as P
-from rollover.inputs import rhs_arguments
+from rollover.integration.records import rhs_arguments
+from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
-from rollover.tire import cornering_stiffness, lateral_curve
+from rollover.physics import params as P
+from rollover.physics.tire import cornering_stiffness, lateral_curve
 from rollover.units import DEG, GRAVITY, KMH, MPH
-from rollover.vehicle import spring_force
+from rollover.vehicle.record import spring_force
 
 
 def jacobian_eigenvalues(vehicle, speed):

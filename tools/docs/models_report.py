@@ -16,7 +16,6 @@ import matplotlib
 import numpy as np
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
-from rollover import maneuvers as M
 from rollover.analysis.comparison import (
     EVENT_TIME_TOLERANCE_S,
     PEAK_ROLL_ERROR_DEG,
@@ -26,8 +25,9 @@ from rollover.analysis.comparison import (
     event_side,
 )
 from rollover.analysis.switching import switching_error_study
+from rollover.maneuvers import standard as M
+from rollover.physics.tire import lateral_curve
 from rollover.plotting.analysis import comparison_figure, switching_figure
-from rollover.tire import lateral_curve
 from rollover.units import KMH, MPH
 
 matplotlib.use("Agg")  # the figures go to files

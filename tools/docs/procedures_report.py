@@ -22,15 +22,15 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-from rollover.maneuvers import constant_steer, straight
-from rollover.path_driver import DriverSettings, PathFollower, circle_path, straight_path
+from rollover.control.path_following import DriverSettings, PathFollower, circle_path, straight_path
+from rollover.maneuvers.standard import constant_steer, straight
 from rollover.plotting.report import write_report
 from rollover.plotting.standards import png_bytes, procedure_figure
-from rollover.simulate import simulate
+from rollover.sim.simulate import simulate
 from rollover.standards import fmvss126, iso3888_2, iso4138, ncap_fishhook
 from rollover.standards.report import run_all, tilt_table_angle
 from rollover.units import GRAVITY, KMH
-from rollover.vehicle import load_vehicle, preset_names
+from rollover.vehicle.record import load_vehicle, preset_names
 
 matplotlib.use("Agg")  # the figures go to files
 
@@ -233,7 +233,7 @@ All runs use the full-car model; the procedures' runs are tasks handed to
 `rollover.standards.tasks.run_tasks` (serial; a parallel runner with the same signature can
 take its place).
 
-## The path-following driver (`rollover.path_driver`)
+## The path-following driver (`rollover.control.path_following`)
 
 `PathFollower(vehicle, path, speed)` is a `simulate(controller=)` closed loop. It projects
 the CG onto a polyline (`Path`), predicts the lateral and course errors a lead time ahead

@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from rollover.evaluation import Battery, run_battery
-from rollover.io import OutputDir
+from rollover.io.tables import OutputDir
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "evaluation.md"

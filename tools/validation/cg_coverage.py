@@ -6,7 +6,7 @@ Run: python tools/validation/cg_coverage.py [--seeds N] [--first SEED] [--no-sti
      monitor's online posterior over the same logs)
 
 Each seed draws a truth from the thesis sedan the estimator is told about (1740 kg, 0.70 m): a
-roof load uniform in 0-300 kg, 0.6 m above the CG (``rollover.mismatch.MismatchDraw``: the CG
+roof load uniform in 0-300 kg, 0.6 m above the CG (``rollover.physics.mismatch.MismatchDraw``: the CG
 and the roll inertia move with it), a further CG shift uniform in +-8 cm and a roll-stiffness
 factor uniform in 0.8-1.2 (the design notes' model mismatch; ``--no-stiffness``: 1). Each truth
 drives
@@ -14,7 +14,7 @@ drives
 - ``turn``: a steady turn (40 deg of handwheel at 60 km/h for 14 s, about 4 m/s^2), at a held
   speed: no mass from the torques, no pitch;
 - ``speed change + turn``: first straight accelerating and braking
-  (``rollover.maneuvers.accelerate_brake``), 5 s of gap, then the turn: the mass from the
+  (``rollover.maneuvers.standard.accelerate_brake``), 5 s of gap, then the turn: the mass from the
   torques, the pitch from the suspension;
 
 and each log is estimated with the suspension sensors (``--roll-source auto`` takes them) and
@@ -34,14 +34,14 @@ import argparse
 import numpy as np
 import pandas as pd
 
-from rollover import maneuvers as M
 from rollover import simulate
-from rollover.driver import Maneuver, profile
-from rollover.mismatch import MismatchDraw
+from rollover.maneuvers import standard as M
+from rollover.maneuvers.record import Maneuver, profile
 from rollover.monitor.cg_height import estimate_log_cg
-from rollover.sensors import with_measurements
+from rollover.physics.mismatch import MismatchDraw
+from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
-from rollover.vehicle import Vehicle, load_vehicle
+from rollover.vehicle.record import Vehicle, load_vehicle
 
 PRODUCTION_DROPS = ("meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl", "meas_tilt")
 GAP_S = 5.0  # between the straight drive and the turn (the filters restart)
@@ -90,7 +90,7 @@ def drive_log(truth: Vehicle, seed: int, speed_change: bool, maneuver: str = "tu
     -------
     pandas.DataFrame
     """
-    from rollover.normal_driving import sine_steer
+    from rollover.evaluation.normal_driving import sine_steer
 
     if maneuver == "turn":
         man, speed = M.constant_steer(40 * DEG, duration=14), 60 * KMH

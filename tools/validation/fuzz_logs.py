@@ -36,8 +36,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tests"))
 import _fuzz_cases as F  # noqa: E402
-from rollover.mainjob import read_sample  # noqa: E402
-from rollover.vehicle import load_vehicle  # noqa: E402
+from rollover.jobs.log_run import read_sample  # noqa: E402
+from rollover.vehicle.record import load_vehicle  # noqa: E402
 
 
 def main() -> None:

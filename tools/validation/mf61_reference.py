@@ -9,7 +9,7 @@ The script evaluates tests/data/tires/sample_mf61.tir (the project's own coeffic
 on a grid of loads, slip ratios, slip angles, inclinations and pressures, and writes
 combined-slip Fx, Fy, Mz. Harness choices (docs/tires.md):
 
-- absent coefficients read as 0 and absent scaling factors as 1 (as rollover.mf61 does);
+- absent coefficients read as 0 and absent scaling factors as 1 (as rollover.physics.mf61 does);
 - the speed is 1e5 m/s so that TyreDyn's low-speed regularisation V_c + eps_v (a
   0.6 % change of cos'alpha at 16.7 m/s) vanishes: rollover's evaluator has none;
 - TyreDyn's Et (4.E44) multiplies atan(Bt Ct alpha_t) by pi/2 where Pacejka (2012)

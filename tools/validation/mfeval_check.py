@@ -9,7 +9,7 @@ digits), the operating points ``data/validation/mf62/mf62_cases.csv`` (for MFeva
 ``useMode`` of each row) and the ``.tir`` file (``data/validation/mf62/tyres/`` or
 ``web/public/registry/tyres/``; ``--tir`` names it where the golden file's name differs, as
 for MFeval's examples: ``example_MagicFormula61_Parameters`` is
-``web/public/registry/tyres/mfeval-example-mf61.tir``), evaluates ``rollover.mf61`` on the same inputs and prints the
+``web/public/registry/tyres/mfeval-example-mf61.tir``), evaluates ``rollover.physics.mf61`` on the same inputs and prints the
 largest relative differences of Fx, Fy and Mz per group of rows, three ways:
 
 1. **as given**: the golden's slip angle and inclination fed to our evaluator unchanged;
@@ -46,7 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rollover import mf61, tir
+from rollover.physics import mf61
+from rollover.vehicle import tir
 
 EPS_V = 1e-6  # MFeval's epsilon_v in V_c' = V_c + eps_v (4.E6a)
 
@@ -210,7 +211,7 @@ def main() -> None:
                 f"  slip measure {rel[1, 0]:.1e} {rel[1, 1]:.1e} {rel[1, 2]:.1e}  + Mz forms {rel[2, 2]:.1e}  trail by F'z0 {rel[3, 2]:.1e}"
             )
     print(
-        f"{args.tire}: MFeval 4.3.1 (Open-Grid golden file) against rollover.mf61, largest relative difference"
+        f"{args.tire}: MFeval 4.3.1 (Open-Grid golden file) against rollover.physics.mf61, largest relative difference"
     )
     head = ("as given", "MFeval slip measure", "+ its Mz forms")
     print(

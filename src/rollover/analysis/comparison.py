@@ -8,10 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from ..maneuvers import Maneuver
-from ..road import Road
-from ..simulate import SimulationResult, simulate
-from ..vehicle import Vehicle
+from ..maneuvers.standard import Maneuver
+from ..physics.road import Road
+from ..sim.simulate import SimulationResult, simulate
+from ..vehicle.record import Vehicle
 
 SIGNALS = {"roll": "rad", "roll_rate": "rad/s", "ay": "m/s^2", "yaw_rate": "rad/s"}
 DEFAULT_MODELS = ("full", "yaw-roll", "separated", "separated-pitch", "roll-plane")

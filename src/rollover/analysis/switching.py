@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import params as P
-from ..driver import NEVER, Maneuver
-from ..inputs import rhs_arguments
-from ..integrate import RK4, run_fixed_step, run_switching
-from ..registry import MODELS
-from ..road import Road
-from ..vehicle import Vehicle
+from ..integration.records import rhs_arguments
+from ..integration.solvers import RK4, run_fixed_step, run_switching
+from ..maneuvers.record import NEVER, Maneuver
+from ..physics import params as P
+from ..physics.road import Road
+from ..sim.model_specs import MODELS
+from ..vehicle.record import Vehicle
 
 DEFAULT_TAUS = (0.0005, 0.001, 0.002, 0.004, 0.008, 0.016)
 

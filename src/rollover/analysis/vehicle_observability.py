@@ -19,20 +19,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import maneuvers as M
-from .. import params as P
-from ..driver import NEVER
 from ..errors import InputError
-from ..inputs import model_options, rhs_arguments
-from ..integrate import RK4, run_config
+from ..integration.records import model_options, rhs_arguments
+from ..integration.solvers import RK4, run_config
+from ..maneuvers import standard as M
+from ..maneuvers.record import NEVER
 from ..models import full_car as FC
 from ..models import separated as SEP
-from ..procedures import build
-from ..road import Road
-from ..runners import full_car_fixed
-from ..simulate import simulate
+from ..physics import params as P
+from ..physics.road import Road
+from ..sim.runners import full_car_fixed
+from ..sim.simulate import simulate
+from ..standards.procedures import build
 from ..units import DEG, GRAVITY, KMH
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .observability import Modes, gramian, gramian_from_responses, linearize, modes, output_responses
 
 YAW_STATES = (
@@ -511,7 +511,7 @@ def achieved_roll_error(vehicle: Vehicle, maneuvers, channels, seeds=(1, 2)) -> 
     from ..estimation.complementary import DynamicObserver, KinematicObserver
     from ..estimation.model_observers import FullCarKalmanObserver
     from ..models.roll_plane import RollPlaneParams
-    from ..sensors import with_measurements
+    from ..physics.sensors import with_measurements
 
     channels = set(channels)
     if "tilt" in channels and channels != {"roll_rate", "tilt"}:

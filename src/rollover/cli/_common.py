@@ -31,7 +31,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from ..interrupts import safe_interrupts, startup_done
+from ..runtime.interrupts import safe_interrupts, startup_done
 
 # This module, like every command module, imports nothing of the library at the top: the
 # commands import what they run in their bodies, so ``--help`` loads neither numba nor pandas
@@ -123,7 +123,7 @@ def json_key(name: str) -> str:
 
 def echo_json(obj) -> None:
     """Print ``obj`` as one line of JSON on stdout (plain numbers, no ``\\/`` escapes)."""
-    from ..io import json_text
+    from ..io.tables import json_text
 
     click.echo(json_text(obj))
 
@@ -131,7 +131,7 @@ def echo_json(obj) -> None:
 _NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|bool_?)\d*\(([^()]*)\)")
 
 
-# a temporary name of rollover.io.temporary_name: DIR/.NAME.partial-XXXXXXXX.SUFFIX
+# a temporary name of rollover.io.tables.temporary_name: DIR/.NAME.partial-XXXXXXXX.SUFFIX
 _TEMPORARY = re.compile(r"\.([^/\\'\"\s]+?)\.partial-[0-9a-f]{8}(?:\.[A-Za-z0-9]+)?")
 
 
@@ -309,7 +309,7 @@ def print_pairs(pairs: Iterable[tuple[str, str]], title: str | None = None, out:
 class RolloverGroup(click.Group):
     """The command group: Ctrl-C exits 130 with one line, ``interrupted``, and no traceback.
 
-    Commands run under :func:`rollover.interrupts.safe_interrupts`: a Ctrl-C that arrives while
+    Commands run under :func:`rollover.runtime.interrupts.safe_interrupts`: a Ctrl-C that arrives while
     a compiled kernel runs is delivered where Python can unwind, not inside numba's boxing of
     the kernel's arrays (where it crashed the interpreter).
     """
@@ -351,7 +351,7 @@ class RegistryChoice(click.Choice):
     Parameters
     ----------
     registry : str
-        ``"module:name"`` of the registry, ``"rollover.procedures:MANEUVERS"``.
+        ``"module:name"`` of the registry, ``"rollover.standards.procedures:MANEUVERS"``.
     names : sequence of str
         Its built-in names (:mod:`rollover.names`), shown while its module is not loaded.
     extra : sequence of str
@@ -423,7 +423,7 @@ def check_outputs(**paths) -> None:
     Each keyword is an option name without dashes (``out_dir="..."`` is ``--out-dir``) and its
     value the path given, or None; a name ending in ``_dir`` (or ``dir``) is a directory, the
     others files. Nothing is created: the nearest existing folder is probed with a file of
-    its own, which is removed again (:func:`rollover.io.check_writable`).
+    its own, which is removed again (:func:`rollover.io.tables.check_writable`).
 
     Parameters
     ----------
@@ -435,7 +435,7 @@ def check_outputs(**paths) -> None:
     click.BadParameter
         Exit 2, naming the option and the path.
     """
-    from ..io import OutputError, check_writable
+    from ..io.tables import OutputError, check_writable
 
     for name, value in paths.items():
         if value is None:
@@ -472,7 +472,7 @@ class RunFolder:
         self._created: list = []
 
     def __enter__(self) -> Path:
-        from ..io import make_parents
+        from ..io.tables import make_parents
 
         self._created = make_parents(self.path / "x")
         if not self.resume:

@@ -18,7 +18,7 @@ from ..names import DEFAULT_VEHICLE
 from ._common import RegistryChoice, number
 
 if TYPE_CHECKING:
-    from ..driver import Maneuver
+    from ..maneuvers.record import Maneuver
 
 # maneuvers whose --amplitude is a handwheel amplitude (ramp and swept: their maximum)
 AMPLITUDE_MANEUVERS = ("step", "constant", "j-turn", "sine-with-dwell", "fishhook", "ramp", "swept")
@@ -85,7 +85,7 @@ def friction_factor(ctx: click.Context, param: click.Parameter, value):
     """
     if value is None:
         return value
-    from ..road import FRICTION_MAX, FRICTION_MIN
+    from ..physics.road import FRICTION_MAX, FRICTION_MIN
 
     if not (math.isfinite(value) and FRICTION_MIN <= value <= FRICTION_MAX):
         raise click.BadParameter(
@@ -116,8 +116,8 @@ def table_path(ctx: click.Context, param: click.Parameter, value):
     if value is not None and Path(value).suffix.lower() not in (".csv", ".parquet"):
         raise click.BadParameter(f"must end in .csv or .parquet, got {value}", ctx, param)
     if value is not None and Path(value).suffix.lower() == ".parquet":
-        from .._optional import require
         from ..errors import MissingExtraError
+        from ..runtime.optional import require
 
         try:  # before any work: a run's table is written after the run
             require("pyarrow.parquet", extra="parquet", purpose="writing Parquet files")
@@ -152,7 +152,9 @@ _RUN_OPTIONS = [
         "--maneuver",
         default="fishhook",
         show_default=True,
-        type=RegistryChoice("rollover.procedures:MANEUVERS", builtin.MANEUVERS, extra=("tilt-table",)),
+        type=RegistryChoice(
+            "rollover.standards.procedures:MANEUVERS", builtin.MANEUVERS, extra=("tilt-table",)
+        ),
         help="Driver input program.",
     ),
     click.option(
@@ -266,7 +268,7 @@ def run_options(func):
 
 def _maneuver(name, vehicle, speed, amplitude, direction, start, rate, table_file) -> Maneuver:
     """The named maneuver; amplitude 0 is the same program with the handwheel at zero."""
-    from ..procedures import build
+    from ..standards.procedures import build
 
     kwargs = {"direction": direction, "start": start, "table": table_file}
     kwargs["rate"] = None if rate is None else math.radians(rate)
@@ -308,9 +310,9 @@ def run_inputs(
     """
     if maneuver == "table" and not table_file:
         raise click.UsageError("--maneuver table needs a CSV file (--table FILE)")
-    from ..driver import Maneuver
-    from ..road import Road
-    from ..vehicle import load_vehicle
+    from ..maneuvers.record import Maneuver
+    from ..physics.road import Road
+    from ..vehicle.record import load_vehicle
 
     vehicle = load_vehicle(vehicle_name)
     v = speed / 3.6
@@ -390,7 +392,7 @@ def unit_pairs(ctx: click.Context, param: click.Parameter, value):
     -------
     tuple of str
     """
-    from ..plausibility import unit_kind_problem
+    from ..io.plausibility import unit_kind_problem
 
     for item in value or ():
         if "=" not in item:
@@ -442,12 +444,12 @@ def log_vehicle(vehicle_name: str | None, signals=None) -> str:
     if vehicle_name:
         return vehicle_name
     if signals is not None:
-        from ..readers import SignalMap, load_signal_map
+        from ..io.readers import SignalMap, load_signal_map
 
         smap = signals if isinstance(signals, SignalMap) else load_signal_map(signals)
         if smap.vehicle:
             return smap.vehicle
-    from ..vehicle import preset_names
+    from ..vehicle.record import preset_names
 
     raise click.UsageError(
         "a log needs its vehicle: give --vehicle NAME (or a vehicle TOML file, or vehicle = ... in "
@@ -495,8 +497,8 @@ def open_any(
     iterable of pandas.DataFrame
         With a ``report`` dict (plausibility warnings, the clock's start ...).
     """
-    from ..logs import LogError, iter_log, parse_pairs
-    from ..readers import kind_of, open_log
+    from ..io.logs import LogError, iter_log, parse_pairs
+    from ..io.readers import kind_of, open_log
 
     kind = kind_of(path)
     if (mapping or units) and (signals or kind != "table"):

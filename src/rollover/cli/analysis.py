@@ -58,8 +58,8 @@ def observability_cmd(vehicle_name, model, outputs, speed, handwheel, horizon, t
     from ..analysis.observability import normalised
     from ..analysis.vehicle_observability import full_car_modes, trajectory_gramian, yaw_model_modes
     from ..models import full_car as FC
-    from ..procedures import build
-    from ..vehicle import load_vehicle
+    from ..standards.procedures import build
+    from ..vehicle.record import load_vehicle
 
     names = [o.strip() for o in outputs.split(",") if o.strip()]
     try:
@@ -124,7 +124,7 @@ def sensors_group() -> None:
 def sensors_rank_cmd(vehicle_name, check, as_json) -> None:
     """Rank candidate sensor sets by the roll and LTR information of their outputs, with cost."""
     from ..analysis.vehicle_observability import achieved_roll_error, rank_sensor_sets, ranking_maneuvers
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     try:
         vehicle = load_vehicle(vehicle_name)
@@ -201,7 +201,7 @@ def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
     from ..analysis.lyapunov import RollCoefficients, certified_range, search
     from ..models.roll_plane import RollPlaneParams
     from ..plotting.analysis import lyapunov_figure
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     check_outputs(plot=plot)
 
@@ -214,7 +214,7 @@ def lyapunov_cmd(vehicle_name, strip, plot, as_json) -> None:
         coef = RollCoefficients.from_roll_plane(rp)
         cert = search(coef, math.radians(strip)) if strip else certified_range(coef)
         if plot:
-            from ..io import atomic_write
+            from ..io.tables import atomic_write
 
             with atomic_write(plot) as tmp:
                 lyapunov_figure(coef, cert, tmp, title=f"{label}: both sides of (24)")

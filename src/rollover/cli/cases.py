@@ -10,7 +10,7 @@ import click
 from ._common import check_outputs, echo_json, err_console, fail, fmt_value, print_table, user_errors
 from ._inputs import vehicle_option
 
-# rollover.cases.run_cases's columns -> the JSON keys (times in s carry _s)
+# rollover.analysis.cases.run_cases's columns -> the JSON keys (times in s carry _s)
 CASE_KEYS = {
     "case": "case",
     "description": "description",
@@ -33,7 +33,7 @@ def case_records(table) -> list[dict]:
     Parameters
     ----------
     table : pandas.DataFrame
-        From :func:`rollover.cases.run_cases`.
+        From :func:`rollover.analysis.cases.run_cases`.
 
     Returns
     -------
@@ -77,9 +77,9 @@ def cases_cmd(vehicle_name, names, seed, out_dir, as_json) -> None:
     held; the driver changes the steer at 8 s (docs/evaluation.md). The verdict is correct
     when the system's rollover call matches the truth's.
     """
-    from ..cases import CASES, run_cases
+    from ..analysis.cases import CASES, run_cases
     from ..plotting.cases import case_figure
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     check_outputs(out_dir=out_dir)
     try:
@@ -87,7 +87,7 @@ def cases_cmd(vehicle_name, names, seed, out_dir, as_json) -> None:
         with err_console.status("running the thesis cases (the first run compiles the models)"):
             table, raw = run_cases(vehicle, seed=seed, names=set(names) if names else None)
         if out_dir:
-            from ..io import OutputDir
+            from ..io.tables import OutputDir
 
             with OutputDir(out_dir) as outputs:  # the table and the figures, complete, or none
                 table.to_csv(outputs.stage("cases.csv"), index=False)

@@ -35,7 +35,7 @@ def compile_cmd(names, as_json) -> None:
 
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    from ..precompile import cache_location, compile_kernels
+    from ..jobs.precompile import cache_location, compile_kernels
 
     start = time.perf_counter()
     columns = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())

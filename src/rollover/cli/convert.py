@@ -33,8 +33,8 @@ def convert_cmd(log, out, signals, dbc, mapping, units, accept_implausible, as_j
     """
     from pathlib import Path
 
-    from ..io import TableFormatError, TableWriter, _check_suffix
-    from ..logs import PLAUSIBILITY_KEYS
+    from ..io.logs import PLAUSIBILITY_KEYS
+    from ..io.tables import TableFormatError, TableWriter, _check_suffix
 
     try:
         _check_suffix(Path(out))  # before reading anything

@@ -7,15 +7,7 @@ import math
 import click
 
 from .. import names as builtin
-from ._common import (
-    Forgetting,
-    RegistryChoice,
-    console,
-    echo_json,
-    err_console,
-    fail,
-    user_errors,
-)
+from ._common import Forgetting, RegistryChoice, console, echo_json, err_console, fail, user_errors
 from ._inputs import (
     ACCEPT_IMPLAUSIBLE_OPTION,
     DBC_OPTION,
@@ -93,7 +85,7 @@ def estimate_cmd(
     ROS 2 bag (docs/logs.md).
     """
     from ..estimation.runner import estimate_to_file
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     try:
         chunks = open_any(log, signals, dbc, mapping, units, accept_implausible=accept_implausible)
@@ -243,10 +235,10 @@ def estimate_cg_cmd(
     from ..estimation.mass import estimate_mass
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
     from ..estimation.runner import cg_height_summary, resolve_roll_source
-    from ..io import write_table
-    from ..logs import PLAUSIBILITY_KEYS
+    from ..io.logs import PLAUSIBILITY_KEYS
+    from ..io.tables import write_table
     from ..monitor.cg_height import LOG_CG_PRIORS, estimate_log_cg
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     try:
         chunks = open_any(log, signals, dbc, mapping, units, accept_implausible=accept_implausible)

@@ -85,7 +85,7 @@ def evaluate_cmd(battery_file, out_dir, workers, scheduler, resume, controller, 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
     from ..evaluation import Battery, plan_battery, run_battery, run_control_battery
-    from ..io import OutputDir, json_text
+    from ..io.tables import OutputDir, json_text
     from ..plotting.battery import battery_figure, calibration_figure
 
     try:

@@ -131,8 +131,8 @@ def run_cmd(
     with an absolute clock start at its first sample (summary: clock_start_s). The log
     format: docs/log-format.md; other loggers' files: docs/logs.md.
     """
-    from ..mainjob import SAMPLE_VEHICLE, monitor_settings, run_log, sample_log_path
-    from ..vehicle import load_vehicle
+    from ..jobs.log_run import SAMPLE_VEHICLE, monitor_settings, run_log, sample_log_path
+    from ..vehicle.record import load_vehicle
 
     path = log or str(sample_log_path())
     try:
@@ -191,7 +191,7 @@ def _side(side) -> str:
 
 def _print_timeline(summary: dict, con) -> None:
     """The run's answer: the timeline with each alert's side, the alert episodes, and how
-    close the run came (``rollover.mainjob.summarise`` names every key)."""
+    close the run came (``rollover.jobs.log_run.summarise`` names every key)."""
     episodes = summary.get("alert_episodes", [])
     warning_side = next((e["side"] for e in episodes if e["level"] == "warning"), None)
     rows = [

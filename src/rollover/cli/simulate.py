@@ -29,7 +29,7 @@ from ._inputs import in_range, run_inputs, run_options, table_path
 @click.option(
     "--model",
     "model_name",
-    type=RegistryChoice("rollover.registry:MODELS", builtin.MODELS),
+    type=RegistryChoice("rollover.sim.model_specs:MODELS", builtin.MODELS),
     default="full",
     show_default=True,
     help="Vehicle model (docs/models.md).",
@@ -134,8 +134,8 @@ def simulate_cmd(
 
     --amplitude 0 drives straight ahead and --speed 0 starts at rest.
     """
-    from ..io import atomic_write, write_table
-    from ..simulate import simulate
+    from ..io.tables import atomic_write, write_table
+    from ..sim.simulate import simulate
 
     check_outputs(out=out, plot=plot)
 
@@ -198,7 +198,7 @@ def simulate_cmd(
         if out:
             table = result.table
             if sensors or sensor_config:
-                from ..sensors import load_sensor_config, with_measurements
+                from ..physics.sensors import load_sensor_config, with_measurements
 
                 specs = load_sensor_config(sensor_config) if sensor_config else None
                 table = with_measurements(table, specs, seed)
@@ -236,7 +236,7 @@ MEMORY_WARNING_BYTES = 1e9
 
 def _warn_memory(model, duration, dt, record_every, method, scheme) -> None:
     """Warn (stderr) when the trajectory will take more than :data:`MEMORY_WARNING_BYTES`."""
-    from ..simulate import estimated_memory
+    from ..sim.simulate import estimated_memory
 
     try:
         need = estimated_memory(model, duration, dt, record_every, method, scheme)
@@ -255,7 +255,7 @@ def _closed_loop(vehicle, man, v, road, run, controller, monitor_vehicle, seed, 
     """The controlled run and its uncontrolled reference, through the same actuators (each
     with a fresh path-following driver from ``drivers()`` when one steers)."""
     from ..control import run_closed_loop
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     believed = load_vehicle(monitor_vehicle) if monitor_vehicle else vehicle
     if record_every not in (1, 2):
@@ -337,7 +337,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
     """Run several models on one maneuver, overlay them and tabulate their errors."""
     from ..analysis.comparison import compare_models
     from ..plotting.analysis import comparison_figure
-    from ..registry import MODELS
+    from ..sim.model_specs import MODELS
 
     check_outputs(plot=plot)
     names = [m.strip() for m in models.split(",") if m.strip()]
@@ -354,7 +354,7 @@ def compare_models_cmd(models, plot, as_json, **run) -> None:
             dt = run["dt"] or 1e-3
             comp = compare_models(vehicle, man, v, road, models=names, duration=run["duration"], dt=dt)
         if plot:
-            from ..io import atomic_write
+            from ..io.tables import atomic_write
 
             with atomic_write(plot) as tmp:
                 comparison_figure(comp, tmp)

@@ -50,7 +50,7 @@ def _runner(workers, scheduler):
 
 
 def _write(out: Path, name: str, result) -> None:
-    from ..io import json_text
+    from ..io.tables import json_text
 
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json_text(result.as_dict()), encoding="utf-8")
@@ -104,7 +104,7 @@ def test_cmd(
     (understeer and roll gradients).
     """
     from ..standards import run_procedure
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     check_outputs(out_dir=out)
 
@@ -145,10 +145,10 @@ def test_cmd(
 @click.option("--json", "as_json", is_flag=True, help="Print the report's figures as one JSON object.")
 def report_cmd(vehicle_name, out, quick, workers, scheduler, as_json) -> None:
     """Run the four procedures and write one self-contained HTML page (figures embedded)."""
-    from ..io import json_text
+    from ..io.tables import json_text
     from ..plotting.report import write_report
     from ..standards.report import run_all, tilt_table_angle
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     check_outputs(out_dir=out)
 

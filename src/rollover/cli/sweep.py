@@ -86,8 +86,8 @@ def sweep_cmd(
     """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from .. import sweep as SW
-    from ..io import atomic_write
+    from ..io.tables import atomic_write
+    from ..jobs import sweep as SW
 
     check_outputs(out_dir=out_dir)
     try:

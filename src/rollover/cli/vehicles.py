@@ -9,7 +9,7 @@ import click
 from ..names import DEFAULT_VEHICLE
 from ._common import check_outputs, console, echo_json, fail, print_table, user_errors
 
-# the vehicle file's fields and their units (rollover.vehicle: SI throughout)
+# the vehicle file's fields and their units (rollover.vehicle.record: SI throughout)
 FIELD_UNITS = {
     "mass": "kg",
     "sprung_mass": "kg",
@@ -80,7 +80,7 @@ def field_unit(name: str) -> str:
 
 
 def _preset_row(name: str) -> dict:
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     v = load_vehicle(name)
     return {
@@ -99,7 +99,7 @@ def _preset_row(name: str) -> dict:
 @click.option("--json", "as_json", is_flag=True, help="Emit the list as JSON.")
 def vehicles_cmd(as_json: bool) -> None:
     """List the bundled vehicle presets."""
-    from ..vehicle import preset_names
+    from ..vehicle.record import preset_names
 
     rows = [_preset_row(name) for name in preset_names()]
     if as_json:
@@ -137,7 +137,7 @@ def vehicle_group() -> None:
 @click.option("--toml", "as_toml", is_flag=True, help="Print exactly the TOML that --vehicle FILE loads.")
 def vehicle_show(name: str, as_toml: bool) -> None:
     """Print a vehicle (a preset NAME or a TOML file; default: the default vehicle), with units."""
-    from ..vehicle import load_vehicle
+    from ..vehicle.record import load_vehicle
 
     try:
         v = load_vehicle(name)
@@ -198,7 +198,7 @@ def field_sources(name: str, vehicle) -> dict[str, str]:
     from importlib import resources
     from pathlib import Path
 
-    from ..vehicle import preset_names
+    from ..vehicle.record import preset_names
 
     if name in preset_names():
         text = resources.files("rollover.data.vehicles").joinpath(f"{name}.toml").read_text("utf-8")
@@ -261,8 +261,8 @@ def vehicle_import(
 
     check_outputs(out=out)
 
-    from ..vehicle import VehicleError
-    from ..vehicle_import import from_commonroad, with_tir
+    from ..vehicle.importer import from_commonroad, with_tir
+    from ..vehicle.record import VehicleError
 
     try:
         imported = from_commonroad(source, tire_params=tire_params, name=name)

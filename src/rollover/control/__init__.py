@@ -1,6 +1,6 @@
 """Rollover prevention in closed loop: truth, sensors, monitor and a stability controller.
 
-- :mod:`.sensing`: the sensor models of ``rollover.sensors``, one sample at a time, drawing
+- :mod:`.sensing`: the sensor models of ``rollover.physics.sensors``, one sample at a time, drawing
   the same noise and bias as a log made with the same seed;
 - :mod:`.request`: the controller interface (it sees a sensor sample and the monitor's
   status, never the truth) and its request (four brake torques, an engine cap);
@@ -13,7 +13,7 @@
 - :mod:`.arbitration`: ESC and roll stability control together (``esc+rsc``), one torque a
   wheel, roll before yaw;
 - :mod:`.loop`: the closed loop, sample by sample, with the actuators of
-  ``rollover.actuators`` in the truth.
+  ``rollover.physics.actuators`` in the truth.
 
 ``rollover.evaluation.control`` drives a battery's runs with and without control.
 """

@@ -1,7 +1,7 @@
 """The linear single-track (bicycle) model the stability controller takes its references from.
 
 Two axles, each with the cornering stiffness of its two tires at the static loads (the slope
-of the tire's lateral force at zero slip, ``rollover.tire.cornering_stiffness``), no roll, no
+of the tire's lateral force at zero slip, ``rollover.physics.tire.cornering_stiffness``), no roll, no
 load transfer. Its steady state at forward speed v and road-wheel angle delta:
 
 - yaw rate ``r = v delta / (L + K v^2)``, with the understeer gradient
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..tire import cornering_stiffness
-from ..vehicle import Vehicle
+from ..physics.tire import cornering_stiffness
+from ..vehicle.record import Vehicle
 
 
 def understeer_gradient(mass, cg_to_front_axle, cg_to_rear_axle, cornering_front, cornering_rear):

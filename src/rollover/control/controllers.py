@@ -5,7 +5,7 @@ controller is called once a sensor sample with that sample (the ``meas_*`` readi
 would carry, nothing else) and the monitor's status after it; it returns four brake torque
 requests and a cap on the engine torque, which the closed loop (``rollover.control.loop``)
 applies from the next sample on (one sample of delay: the computation and the bus) through
-the brake hydraulics and the engine of ``rollover.actuators``.
+the brake hydraulics and the engine of ``rollover.physics.actuators``.
 
 - :class:`Rsc`, roll stability control: acts on the prediction. It engages when the monitor
   warns, or cautions with a predicted two-wheel lift or rollover within ``trigger_time``;
@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError
 from ..monitor.status import MonitorStatus
 from ..registries import Registry
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .arbitration import RollBeforeYaw
 from .esc import Esc
 from .request import FL, FR, RELEASED, RL, RR, Controller, ControlRequest

@@ -61,7 +61,7 @@ import numpy as np
 
 from ..monitor.status import MonitorStatus
 from ..units import GRAVITY
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .bicycle import BicycleModel
 from .esc_settings import EscSettings
 from .request import FL, FR, RELEASED, RL, RR, ControlRequest

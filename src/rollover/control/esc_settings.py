@@ -68,7 +68,7 @@ class EscSettings:
         response departs from it with the lateral acceleration (the tires' force saturates
         with slip and with the load transferred to the outer wheels) and in transients (its
         second-order response about the reference's first-order lag); a mismatched truth
-        (mass, CG height, cornering stiffness, the road's friction drawn: ``rollover.mismatch``,
+        (mass, CG height, cornering stiffness, the road's friction drawn: ``rollover.physics.mismatch``,
         +-15 % on the cornering stiffness) moves the gain by several percent more, and the
         speed estimate's error (below) enters in proportion. With 20 % hard but safe driving
         (lane changes, slaloms and braked curves up to about 0.6 g, nominal and mismatched
@@ -143,7 +143,7 @@ class EscSettings:
         error of ``excess / side_slip_time``: 0.5 s.
     max_torque : float
         Largest brake torque the ESC asks of a wheel [N m]: 3000, the hydraulics' limit
-        (``rollover.actuators.BrakeHydraulics``).
+        (``rollover.physics.actuators.BrakeHydraulics``).
     friction_cap : bool
         Also cap a wheel's torque at what its tire can transmit, ``mu F_z r`` (``mu`` the grip
         above, ``F_z`` the static load plus the lateral load transfer the measured ``a_y``

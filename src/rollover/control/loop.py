@@ -1,7 +1,7 @@
 """The closed loop: truth, actuators, sensors, monitor and controller, sample by sample.
 
 At every actuator step (``actuator_dt``, 2 ms by default) the loop advances the sensors'
-lags with the truth and steps the actuators (``rollover.actuators``): the brake hydraulics
+lags with the truth and steps the actuators (``rollover.physics.actuators``): the brake hydraulics
 toward the controller's standing request, the engine toward the driver's throttle under the
 controller's torque cap. At every sensor sample (the fastest sensor's rate) it takes the
 readings, runs the monitor on them, and asks the controller for a request, which stands
@@ -13,7 +13,7 @@ throttle share in the engaged gear, plus, when the maneuver holds its speed, the
 hold of the full-car model (``drivetrain.speed_hold_gain``) on the speedometer's speed, now
 through the engine's lag and torque curve instead of as a torque.
 
-A path-following driver (``rollover.path_driver.PathFollower``, ``driver=``) may steer in
+A path-following driver (``rollover.control.path_following.PathFollower``, ``driver=``) may steer in
 place of the maneuver's steering program: it is called every ``driver_dt`` (10 ms, the
 interval the standards' procedures run it at), its handwheel goes to the truth, its speed
 loop's positive wheel-torque demand through the throttle like the drive table, its negative
@@ -30,20 +30,20 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .. import command as C
-from .._interp import table_at
-from ..actuators import WHEELS, Actuators, BrakeHydraulics, Powertrain
-from ..driver import SPEED_HOLD, SPEED_TARGET, Maneuver
 from ..errors import InputError
+from ..maneuvers.record import SPEED_HOLD, SPEED_TARGET, Maneuver
 from ..models import full_car as FC
 from ..monitor import MonitorSettings, RolloverMonitor
-from ..path_driver import Path, PathFollower
-from ..road import Road
-from ..sensors import ImuMounting, SensorSpec
-from ..simulate import SimulationResult, simulate
+from ..physics import command as C
+from ..physics.actuators import WHEELS, Actuators, BrakeHydraulics, Powertrain
+from ..physics.road import Road
+from ..physics.sensors import ImuMounting, SensorSpec
+from ..runtime.interp import table_at
+from ..sim.simulate import SimulationResult, simulate
 from ..units import KMH
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .controllers import make_controller
+from .path_following import Path, PathFollower
 from .request import RELEASED, Controller, ControlRequest
 from .sensing import SensorStream
 
@@ -64,7 +64,7 @@ class ClosedLoopResult:
         ``throttle``, and ``active`` (a request brakes or cuts).
     controller : str
         The controller's name.
-    path : rollover.path_driver.Path or None
+    path : rollover.control.path_following.Path or None
         The intended path of the path-following driver that steered, None when the maneuver's
         open-loop steering program did.
     """
@@ -264,7 +264,7 @@ def run_closed_loop(
         The brake actuators; the defaults by default.
     powertrain : Powertrain, optional
         The engine and gearbox; the defaults by default.
-    driver : rollover.path_driver.PathFollower, optional
+    driver : rollover.control.path_following.PathFollower, optional
         A path-following driver steering instead of the maneuver's steering program (the
         maneuver's drive and brake tables still act). Its ``actuator`` is replaced: its wheel
         torque demand goes through the throttle (positive) or the wheel brakes (negative).

@@ -14,8 +14,8 @@ from typing import Protocol
 
 import numpy as np
 
-from ..command import NO_LIMIT
 from ..monitor.status import MonitorStatus
+from ..physics.command import NO_LIMIT
 
 # wheel indices, the thesis's numbering (the design notes): front-left, front-right, rear-right, rear-left
 FL, FR, RR, RL = 0, 1, 2, 3
@@ -30,7 +30,7 @@ class ControlRequest:
     brake : numpy.ndarray
         Brake torque requests [N m], wheels FL, FR, RR, RL.
     engine_limit : float
-        Cap on the engine torque [N m]; ``rollover.command.NO_LIMIT`` for none.
+        Cap on the engine torque [N m]; ``rollover.physics.command.NO_LIMIT`` for none.
     """
 
     brake: np.ndarray = field(default_factory=lambda: np.zeros(4))

@@ -1,6 +1,6 @@
 """The sensor models one sample at a time, for a closed loop.
 
-``rollover.sensors.measure`` samples a finished trajectory; a controller in the loop needs
+``rollover.physics.sensors.measure`` samples a finished trajectory; a controller in the loop needs
 each sample as the truth reaches it. :class:`SensorStream` draws its random numbers in the
 order ``measure`` does (per sensor: the initial bias, the bias walk, the white noise, the
 dropouts, over the same number of samples), so that a closed-loop run of a given duration
@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..models import full_car as FC
-from ..sensors import (
+from ..physics.sensors import (
     DEFAULT_SENSORS,
     IMU_ACCEL_COLUMNS,
     IMU_GYRO_COLUMNS,
@@ -37,9 +37,9 @@ class SensorStream:
     duration : float
         Length of the run [s] (sets how many random numbers each sensor draws).
     sensors : dict, optional
-        Sensor name to spec; ``rollover.sensors.DEFAULT_SENSORS`` by default.
+        Sensor name to spec; ``rollover.physics.sensors.DEFAULT_SENSORS`` by default.
     seed : int
-        Random seed (as ``rollover.sensors.measure``).
+        Random seed (as ``rollover.physics.sensors.measure``).
     mounting : ImuMounting, optional
         Misalignment and scale error of the inertial sensors.
     """
@@ -92,7 +92,7 @@ class SensorStream:
             values.update(zip(IMU_ACCEL_COLUMNS, acc, strict=True))
             values.update(zip(IMU_GYRO_COLUMNS, gyro, strict=True))
         wheels = float(np.mean(state[FC.WHEEL_SPEED : FC.WHEEL_SPEED + 4]))
-        if self._radius is None:  # as rollover.sensors.derived_truth: from the first sample
+        if self._radius is None:  # as rollover.physics.sensors.derived_truth: from the first sample
             self._radius = values["vx"] / wheels if wheels > 1e-6 else 0.3
         values["wheel_speed"] = wheels * self._radius
         centripetal = values["vx"] * values["yaw_rate_body"]

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._jit import jit
 from ..errors import InputError
 from ..models.roll_plane import RollPlaneParams
+from ..runtime.jit import jit
 from ..units import GRAVITY
 
 # state slots
@@ -255,7 +255,7 @@ def loaded_roll_inertia(
     The payload ``loaded_mass - mass`` is a point mass at the height that moves the CG from
     ``cg_height`` to ``loaded_cg_height``, within ``payload_heights`` of the nominal CG (a payload
     sits between the floor and the roof); the empty car's inertia is moved to the CG the payload
-    makes (parallel axes), as :class:`rollover.mismatch.MismatchDraw` builds a truth vehicle. The
+    makes (parallel axes), as :class:`rollover.physics.mismatch.MismatchDraw` builds a truth vehicle. The
     rest of the CG's change, where a light payload would have to sit above the roof to explain
     it, is a shift of the whole body that leaves its inertia about the CG as it is (a CG 10 cm
     higher with 40 kg more would otherwise put the 40 kg 4.8 m up and the inertia 37 % high). A

@@ -17,9 +17,9 @@ import math
 
 import numpy as np
 
-from .._jit import jit
 from ..errors import InputError
 from ..models.roll_plane import RollPlaneParams
+from ..runtime.jit import jit
 from ..units import GRAVITY
 from . import signals as S
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import jit
+from ..runtime.jit import jit
 
 FD_STEP = 1e-6
 

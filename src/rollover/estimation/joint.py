@@ -24,9 +24,9 @@ import math
 import numpy as np
 import pandas as pd
 
-from .. import params as P
 from ..errors import InputError
-from ..vehicle import Vehicle
+from ..physics import params as P
+from ..vehicle.record import Vehicle
 from . import kernels as K
 from . import signals as S
 from .cg_height import loaded_roll_inertia

@@ -5,7 +5,7 @@ The filters of :mod:`rollover.estimation.filters` take these functions as argume
 observers' cached entry points (:mod:`rollover.estimation.model_observers`) pass them as
 compile-time constants, which keeps them cacheable (a kernel that receives a function from
 Python is keyed by that object and recompiles in every process). Every function here takes
-one :class:`FilterArgs`: the model's :class:`rollover.inputs.RhsArgs` (drive and brake are
+one :class:`FilterArgs`: the model's :class:`rollover.integration.records.RhsArgs` (drive and brake are
 unknown to the observers, zero tables), the full separated-model state and the rows a group
 filter of the switching observer estimates; a function ignores what it does not use.
 """
@@ -16,12 +16,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._jit import jit
-from ..command import open_loop_command
-from ..inputs import DEFAULT_SUBSTEPS, ModelOptions, RhsArgs
-from ..integrate import rk_step, rk_step_masked
+from ..integration.records import DEFAULT_SUBSTEPS, ModelOptions, RhsArgs
+from ..integration.solvers import rk_step, rk_step_masked
 from ..models import full_car as FC
 from ..models import separated as SEP
+from ..physics.command import open_loop_command
+from ..runtime.jit import jit
 
 N_SUB = DEFAULT_SUBSTEPS  # RK4 sub-steps a sample: keeps the wheel-spin mode stable at 100 Hz
 # the separated-model filter: the 15 separated-model states, then the gyro biases

@@ -27,7 +27,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..units import DEG, GRAVITY
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 
 SETTLE_TIME_CONSTANTS = 5.0  # filter time constants after a restart before the filters update
 
@@ -202,7 +202,7 @@ class WheelSlip:
     """
 
     def __init__(self, vehicle: Vehicle):
-        from ..tire import longitudinal_curve
+        from ..physics.tire import longitudinal_curve
 
         self.vehicle = vehicle
         kt = vehicle.tire.vertical_stiffness

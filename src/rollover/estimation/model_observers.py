@@ -19,15 +19,15 @@ import math
 
 import numpy as np
 
-from .. import params as P
-from .._jit import jit
-from ..driver import N_SETTINGS, NEVER
 from ..errors import InputError
-from ..inputs import model_options
+from ..integration.records import model_options
+from ..maneuvers.record import N_SETTINGS, NEVER
 from ..models import separated as SEP
-from ..road import Road
+from ..physics import params as P
+from ..physics.road import Road
+from ..runtime.jit import jit
 from ..units import DEG
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from . import filters as F
 from . import kernels as K
 from . import signals as S

@@ -35,12 +35,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pandas as pd
 
-from .. import params as P
 from ..errors import RolloverError
 from ..models.full_car import corner_geometry
-from ..suspension import spring_force
+from ..physics import params as P
+from ..physics.suspension import spring_force
 from ..units import GRAVITY
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 
 
 class PitchEstimateError(RolloverError, ValueError):
@@ -428,7 +428,7 @@ def estimate_pitch_cg_height(
     Parameters
     ----------
     log : pandas.DataFrame
-        Normalised log (``rollover.logs.normalise``).
+        Normalised log (``rollover.io.logs.normalise``).
     vehicle : Vehicle
         The vehicle file.
     mass : float, optional

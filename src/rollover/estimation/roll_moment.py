@@ -34,11 +34,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import params as P
 from ..errors import RolloverError
-from ..inputs import model_options
+from ..integration.records import model_options
 from ..models import full_car as FC
-from ..vehicle import Vehicle
+from ..physics import params as P
+from ..vehicle.record import Vehicle
 
 # the unknowns of the vertical equilibrium at a given roll
 Q_HEAVE, Q_PITCH = 0, 1
@@ -254,7 +254,7 @@ def suspension_roll_gains(vehicle: Vehicle) -> tuple[float, float]:
     tuple of float
         ``(front, rear)``.
     """
-    from ..mismatch import axle_roll_stiffness
+    from ..physics.mismatch import axle_roll_stiffness
 
     sf, bf, sr, br = axle_roll_stiffness(vehicle)
     kt = vehicle.tire.vertical_stiffness
@@ -358,9 +358,9 @@ def roll_moment_curve(
 def _equilibrium_args(p: np.ndarray):
     """The full car's right-hand-side record for the equilibrium: flat road, no steer, wheels
     free rolling (the tires' forces do not enter the vertical balance)."""
-    from ..driver import N_SETTINGS, NEVER
-    from ..estimation.kernels import observer_rhs_arguments
-    from ..road import Road
+    from ..maneuvers.record import N_SETTINGS, NEVER
+    from ..physics.road import Road
+    from .kernels import observer_rhs_arguments
 
     return observer_rhs_arguments(
         p,

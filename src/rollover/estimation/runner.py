@@ -12,7 +12,7 @@ from ..errors import RolloverError
 from ..models.roll_plane import RollPlaneParams
 from ..registries import Registry
 from ..units import GRAVITY
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from . import signals as S
 from .cg_height import CgHeightEstimator, RlsSettings
 from .complementary import DynamicObserver, GyroIntegrator, KinematicObserver
@@ -186,7 +186,7 @@ def estimate_stream(chunks, observer: str, vehicle: Vehicle, bank: float | None 
     Parameters
     ----------
     chunks : iterable of pandas.DataFrame
-        Normalised chunks in time order (``rollover.logs.iter_log``).
+        Normalised chunks in time order (``rollover.io.logs.iter_log``).
     observer : str
         A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
@@ -269,7 +269,7 @@ def tilt_roll(log: pd.DataFrame, time_constant: float = 1.0, tilt_lag: float = 0
     time_constant : float
         Crossover time constant [s].
     tilt_lag : float
-        The tilt sensor's first-order lag [s] (0.3 s in ``rollover.sensors``).
+        The tilt sensor's first-order lag [s] (0.3 s in ``rollover.physics.sensors``).
 
     Returns
     -------
@@ -310,7 +310,7 @@ SUSPENSION_COLUMNS = ("meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp
 ROLL_SOURCES = ("auto", "suspension", "observer")
 
 # The observer roll's offsets: the IMU's lateral accelerometer and yaw-rate gyro read a bias (up
-# to 0.1 m/s^2 and 1 deg/s in rollover.sensors' defaults: 0.6 deg and, at 60 km/h, 1.7 deg of
+# to 0.1 m/s^2 and 1 deg/s in rollover.physics.sensors' defaults: 0.6 deg and, at 60 km/h, 1.7 deg of
 # tilt, 15-50 % of a 3.5 deg cornering roll), taken out over the log's straight driving
 STRAIGHT_MAX_HANDWHEEL = 3.0 * math.pi / 180.0  # rad: wheel near centre
 STRAIGHT_MAX_AY = 0.6  # m/s^2: the accelerometer's bias bound plus its noise, no cornering
@@ -318,7 +318,7 @@ STRAIGHT_MAX_YAW_RATE = 2.0 * math.pi / 180.0  # rad/s: twice the gyro's bias bo
 STRAIGHT_MIN_SPEED = 3.0  # m/s: moving (at rest the wheel-speed product is zero anyway)
 STRAIGHT_MIN_S = 0.5  # s of straight driving before the offsets are taken from it (50 samples)
 # what is left of the tilt's offset after that calibration: the biases' random walk since (the
-# sensors' default densities, rollover.sensors.DEFAULT_SENSORS: 0.002 m/s^2 and 0.02 deg/s per
+# sensors' default densities, rollover.physics.sensors.DEFAULT_SENSORS: 0.002 m/s^2 and 0.02 deg/s per
 # sqrt(s); over a 14 s log at 60 km/h 0.1 deg of tilt RMS) and a straight road's crown or bank
 OBSERVER_MAX_GAP = 0.5  # s: a longer gap between samples restarts the observer (MassSettings.max_gap)
 STRAIGHT_ROAD_BANK = 0.1 * math.pi / 180.0  # rad: the straight stretch's own bank, unknown
@@ -334,7 +334,7 @@ def _calibrated_offset_sigma(duration: float, speed: float) -> float:
     """The tilt offset's standard deviation after the straight-driving calibration [rad]: the
     accelerometer's and the yaw gyro's bias walk over the log (RMS over its span, sqrt(T / 2))
     and the straight road's bank."""
-    from ..sensors import DEFAULT_SENSORS
+    from ..physics.sensors import DEFAULT_SENSORS
 
     walk = math.sqrt(max(duration, 0.0) / 2.0)
     accel = DEFAULT_SENSORS["ay"].bias_walk * walk
@@ -686,7 +686,7 @@ def loaded_vehicle(vehicle: Vehicle, mass: float) -> Vehicle:
     Vehicle
         The vehicle itself when the mass is within 1 kg of its own or the springs cannot carry it.
     """
-    from ..vehicle import VehicleError
+    from ..vehicle.record import VehicleError
 
     b = vehicle.body
     payload = float(mass) - b.mass
@@ -1009,7 +1009,7 @@ def estimate_to_file(
     Parameters
     ----------
     chunks : iterable of pandas.DataFrame
-        Normalised chunks in time order (``rollover.logs.iter_log``).
+        Normalised chunks in time order (``rollover.io.logs.iter_log``).
     observer : str
         A registered observer (``OBSERVER_BUILDERS``).
     vehicle : Vehicle
@@ -1029,7 +1029,7 @@ def estimate_to_file(
         ``observer``, ``samples``, ``out`` and, when the log has a ``roll`` column, the RMS
         and peak roll error [deg] against it.
     """
-    from ..io import TableWriter
+    from ..io.tables import TableWriter
 
     truth: list = []
 

@@ -27,7 +27,7 @@ def measurement_matrix(log: pd.DataFrame) -> np.ndarray:
     Parameters
     ----------
     log : pandas.DataFrame
-        Normalised log (``rollover.logs.normalise``).
+        Normalised log (``rollover.io.logs.normalise``).
 
     Returns
     -------

@@ -5,10 +5,10 @@ plus a set of normal-driving runs. Speeds are factors of each (vehicle, maneuver
 combination's *critical speed* -- the lowest entry speed at which the nominal vehicle rolls
 over, found by bisection -- so most runs lie near the threshold on both sides. Each run
 simulates the truth (the nominal vehicle, or with ``mismatch`` one drawn from the seed:
-payload, CG, inertia, stiffness, tires, road friction, IMU mounting; rollover.mismatch),
+payload, CG, inertia, stiffness, tires, road friction, IMU mounting; rollover.physics.mismatch),
 adds the sensors, and replays the monitor, which keeps the nominal vehicle, over the log.
 
-What a run is judged by (rollover.scoring, docs/evaluation.md): tip-up detection (first
+What a run is judged by (rollover.evaluation.scoring, docs/evaluation.md): tip-up detection (first
 alert before the two-wheel lift) and its lead time; rollover detection (first *warning*
 before the lift); nuisance alerts (any alert in a run that never lifts) and over-warning (a
 warning in a run that lifts but does not roll over); normal-driving alerts; the calibration

@@ -11,12 +11,12 @@ from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
-from .. import truth_commonroad as CR
 from ..config import ConfigModel, validate
 from ..errors import RolloverError
-from ..mismatch import MismatchError, MismatchSpec
 from ..monitor import SENSOR_SETS, MonitorSettings
-from ..procedures import MANEUVERS
+from ..physics.mismatch import MismatchError, MismatchSpec
+from ..sim import commonroad as CR
+from ..standards.procedures import MANEUVERS
 from ..units import KMH, MPH
 from . import scenarios as SC
 
@@ -42,7 +42,7 @@ class Battery:
     vehicles : tuple of str
         Presets or TOML files.
     maneuvers : tuple of str
-        Maneuver names (``rollover.procedures.MANEUVERS``), at their standard amplitudes.
+        Maneuver names (``rollover.standards.procedures.MANEUVERS``), at their standard amplitudes.
     banks : tuple of float
         Road banks [deg].
     speed_factors : tuple of float
@@ -60,10 +60,10 @@ class Battery:
         The mismatch axis: each threshold and normal-driving run once for every entry, the
         truth the nominal vehicle (False) or one drawn from the run's seed (True).
     mismatch_factors : dict
-        The mismatch ranges (``rollover.mismatch.MismatchSpec.from_dict``; a factor set to
+        The mismatch ranges (``rollover.physics.mismatch.MismatchSpec.from_dict``; a factor set to
         ``false`` is off); the defaults of ``MismatchSpec`` when empty.
     normal_driving : bool
-        Add the normal-driving runs (``rollover.normal_driving.scenarios()``) per vehicle.
+        Add the normal-driving runs (``rollover.evaluation.normal_driving.scenarios()``) per vehicle.
     normal_seeds : tuple of int
         Seeds of the normal-driving runs.
     sensor_set : str
@@ -71,9 +71,9 @@ class Battery:
         ``production`` (the ESC cluster: no suspension or tilt sensors).
     lead_in : str
         ``"none"``, ``"normal"`` or ``"speed-change"``: before each run the same truth drives
-        ``lead_in_s`` of ordinary driving (:func:`rollover.normal_driving.lead_in`; with
+        ``lead_in_s`` of ordinary driving (:func:`rollover.evaluation.normal_driving.lead_in`; with
         ``"speed-change"`` followed by a straight slow-down and speed-up,
-        :func:`rollover.normal_driving.stop_and_go`), its log runs through the monitor's
+        :func:`rollover.evaluation.normal_driving.stop_and_go`), its log runs through the monitor's
         estimators and, with ``cg_height_online``, the CG-height estimate and its sigma start
         the run's monitor (:func:`lead_in_prior`); without it the monitor keeps the file's CG
         height and the lead-in is not driven.
@@ -82,7 +82,7 @@ class Battery:
     truth : str
         The truth family (``TRUTHS``): ``"ours"`` (our full car, the vehicles above, the
         critical-speed grid) or ``"commonroad"`` (CommonRoad's multibody model,
-        :mod:`rollover.truth_commonroad`, over ``commonroad_vehicles`` x maneuvers x
+        :mod:`rollover.sim.commonroad`, over ``commonroad_vehicles`` x maneuvers x
         ``amplitudes`` x ``commonroad_speeds`` x ``directions`` x seeds, the monitor told the
         vehicle our importer makes of the same file; no mismatch draw, no normal driving, no
         lead-in, the production sensors).
@@ -90,7 +90,7 @@ class Battery:
         CommonRoad vehicle numbers (1-3) of a ``"commonroad"`` battery.
     amplitudes : tuple of float
         Handwheel amplitudes of a ``"commonroad"`` battery, as multiples of the truth's 0.3 g
-        reference angle A (:func:`rollover.truth_commonroad.reference_handwheel_angle`).
+        reference angle A (:func:`rollover.sim.commonroad.reference_handwheel_angle`).
     commonroad_speeds : tuple of float
         Entry speeds of a ``"commonroad"`` battery [m/s].
     directions : tuple of str
@@ -221,7 +221,7 @@ class Battery:
         Keys, every one optional (the default battery's value otherwise):
 
         - ``vehicles``: list of presets or vehicle TOML files;
-        - ``maneuvers``: list of maneuver names (``rollover.procedures.MANEUVERS``);
+        - ``maneuvers``: list of maneuver names (``rollover.standards.procedures.MANEUVERS``);
         - ``banks_deg`` (or ``banks``): road banks [deg];
         - ``speed_factors``: entry speeds as factors of each combination's critical speed;
         - ``seeds``: sensor-noise seeds (integers);

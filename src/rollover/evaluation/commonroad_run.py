@@ -8,11 +8,10 @@ import math
 import numpy as np
 import pandas as pd
 
-from .. import maneuvers as M
-from .. import truth_commonroad as CR
 from ..estimation import signals as S
+from ..maneuvers import standard as M
 from ..monitor import MonitorSettings, RolloverMonitor
-from ..normal_driving import build as build_normal
+from ..sim import commonroad as CR
 from ..units import DEG, KMH, MPH
 from .battery import Battery
 from .judging import (
@@ -26,6 +25,7 @@ from .judging import (
     alert_columns,
     lift_probability,
 )
+from .normal_driving import build as build_normal
 from .plan import RunSpec, _scenario
 
 

@@ -21,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from ..control import run_closed_loop
-from ..engine import Task
 from ..monitor import MonitorSettings
+from ..runtime.engine import Task
 from ..units import DEG, KMH
 from .battery import Battery, BatteryError
 from .plan import RunSpec
@@ -185,7 +185,7 @@ def run_control_battery(
     progress : callable, optional
         ``progress(message, done, total)``.
     scheduler : str, optional
-        A Dask scheduler's address or ``"local"`` (``rollover.engine.run_many``).
+        A Dask scheduler's address or ``"local"`` (``rollover.runtime.engine.run_many``).
     resume_dir : str or Path, optional
         Each run's rows are written here as it finishes; the runs already there are not
         run again.

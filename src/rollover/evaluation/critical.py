@@ -3,9 +3,9 @@
 
 from __future__ import annotations
 
-from ..procedures import build
-from ..road import Road
-from ..simulate import simulate
+from ..physics.road import Road
+from ..sim.simulate import simulate
+from ..standards.procedures import build
 from .battery import Battery
 
 

@@ -1,4 +1,4 @@
-"""How a run is judged (rollover.scoring, docs/evaluation.md): the alerts and their verdicts,
+"""How a run is judged (rollover.evaluation.scoring, docs/evaluation.md): the alerts and their verdicts,
 the tiers' scores and first crossings, the columns both truth families give, the
 roll-prediction errors and the calibration samples."""
 
@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pandas as pd
 
-from .. import truth_commonroad as CR
-from ..scoring import RunJudgement, judge_run
+from ..sim import commonroad as CR
 from ..units import DEG
+from .scoring import RunJudgement, judge_run
 
 HORIZONS = (0.5, 1.0, 2.0)
 NEAR = 0.05  # "near the threshold": within 5 % of the critical speed

@@ -6,15 +6,15 @@ from __future__ import annotations
 import hashlib
 
 from ..estimation import signals as S
-from ..mismatch import MismatchDraw
-from ..mismatch import draw as mismatch_draw
 from ..monitor import SENSOR_SETS, CgHeightPrior, MonitorSettings, RolloverMonitor, not_fitted
 from ..monitor.inputs import log_inputs
-from ..normal_driving import LEAD_IN_SPEED, lead_in, stop_and_go
-from ..road import Road
-from ..sensors import with_measurements
-from ..simulate import simulate
+from ..physics.mismatch import MismatchDraw
+from ..physics.mismatch import draw as mismatch_draw
+from ..physics.road import Road
+from ..physics.sensors import with_measurements
+from ..sim.simulate import simulate
 from .battery import Battery
+from .normal_driving import LEAD_IN_SPEED, lead_in, stop_and_go
 from .plan import RunSpec, _vehicle
 
 _LEAD_IN_CACHE: dict[str, CgHeightPrior] = {}
@@ -40,7 +40,7 @@ def lead_in_prior(spec: RunSpec, battery: Battery) -> CgHeightPrior:
 
     The run's truth (the nominal vehicle, or the one drawn from the run's seed, with its road
     friction and IMU mounting) drives ``battery.lead_in_s`` of ordinary driving on a flat road
-    (:func:`rollover.normal_driving.lead_in`, steered for the nominal vehicle); the sensors
+    (:func:`rollover.evaluation.normal_driving.lead_in`, steered for the nominal vehicle); the sensors
     read it with the seed :func:`lead_in_seed` (the run's own log keeps its seed); a monitor on
     the nominal vehicle with the battery's settings and online CG height takes the log into its
     estimators (:meth:`rollover.monitor.RolloverMonitor.observe`) and hands its estimate on.

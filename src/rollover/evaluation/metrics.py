@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..scoring import auc, brier_score, reliability, roc_curve
 from .battery import TRUTHS
 from .judging import HORIZONS, NUISANCE_MARGIN, THRESHOLDS
+from .scoring import auc, brier_score, reliability, roc_curve
 
 NEAR_LOW, NEAR_HIGH = 0.8, 0.97  # speed factors of the no-lift runs just below the threshold
 

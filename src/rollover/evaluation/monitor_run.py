@@ -13,9 +13,9 @@ from ..estimation import signals as S
 from ..models import full_car as FC
 from ..monitor import SENSOR_SETS, CgHeightPrior, MonitorSettings, RolloverMonitor, not_fitted
 from ..monitor.inputs import log_inputs
-from ..prediction import N_STEER_BREAKS, FastPredictor
-from ..sensors import with_measurements
-from ..simulate import simulate
+from ..physics.sensors import with_measurements
+from ..sim.prediction import N_STEER_BREAKS, FastPredictor
+from ..sim.simulate import simulate
 from ..units import DEG, KMH
 from .battery import Battery
 from .commonroad_run import run_one_commonroad

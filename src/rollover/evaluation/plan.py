@@ -8,9 +8,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 
-from ..engine import Task, run_many
+from ..runtime.engine import Task, run_many
 from ..units import DEG
-from ..vehicle import load_vehicle
+from ..vehicle.record import load_vehicle
 from . import scenarios as SC
 from .battery import Battery, BatteryError
 from .critical import critical_speed
@@ -94,7 +94,7 @@ def plan(
     progress : callable, optional
         Called with a message before the critical-speed searches.
     workers : int, optional
-        Processes searching the critical speeds (:func:`rollover.engine.run_many`).
+        Processes searching the critical speeds (:func:`rollover.runtime.engine.run_many`).
     scheduler : str, optional
         A Dask scheduler for them (``"local"`` or an address).
 

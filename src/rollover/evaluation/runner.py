@@ -1,5 +1,5 @@
 """The battery runner: one plan (:func:`plan_battery`) and one way to run a battery's tasks on
-the engine (:func:`run_tasks`: :func:`rollover.engine.run_many`, resumable, one progress
+the engine (:func:`run_tasks`: :func:`rollover.runtime.engine.run_many`, resumable, one progress
 signature ``progress(message, done, total)``), used by the monitor battery
 (:func:`run_battery`) and the control battery (:func:`rollover.evaluation.run_control_battery`).
 """
@@ -15,8 +15,8 @@ from typing import Any
 
 import pandas as pd
 
-from .. import truth_commonroad as CR
-from ..engine import EngineError, Task, run_many
+from ..runtime.engine import EngineError, Task, run_many
+from ..sim import commonroad as CR
 from .battery import Battery, BatteryError
 from .metrics import summarise
 from .monitor_run import run_one
@@ -101,7 +101,7 @@ def run_tasks(
     scheduler: str | None = None,
     resume_dir: str | Path | None = None,
 ) -> list[Any]:
-    """A battery's tasks on the engine (:func:`rollover.engine.run_many`), in task order.
+    """A battery's tasks on the engine (:func:`rollover.runtime.engine.run_many`), in task order.
 
     Parameters
     ----------
@@ -168,7 +168,7 @@ def run_battery(
     *,
     planned: Planned | None = None,
 ) -> BatteryResult:
-    """Plan and run a battery, on every core or a Dask cluster (:func:`rollover.engine.run_many`).
+    """Plan and run a battery, on every core or a Dask cluster (:func:`rollover.runtime.engine.run_many`).
 
     The result does not depend on the number of workers, the backend or the order the runs
     finish in: each run's randomness comes from its own seed, and the rows are sorted by the

@@ -6,14 +6,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ..driver import Maneuver
-from ..mismatch import MismatchDraw
-from ..mismatch import draw as mismatch_draw
-from ..normal_driving import build as build_normal
-from ..procedures import build
-from ..road import Road
-from ..vehicle import Vehicle
+from ..maneuvers.record import Maneuver
+from ..physics.mismatch import MismatchDraw
+from ..physics.mismatch import draw as mismatch_draw
+from ..physics.road import Road
+from ..standards.procedures import build
+from ..vehicle.record import Vehicle
 from .battery import Battery
+from .normal_driving import build as build_normal
 from .plan import RunSpec, _scenario, _vehicle
 
 

@@ -1,5 +1,5 @@
 """Vehicle models: each module names its state slots once and exposes its right-hand side
-``rhs(t, x, args, aux, dx)`` (``args`` a :class:`rollover.inputs.RhsArgs`), its output slots
+``rhs(t, x, args, aux, dx)`` (``args`` a :class:`rollover.integration.records.RhsArgs`), its output slots
 and its initial state.
 
 - :mod:`~rollover.models.full_car`: the 21-state full-car model, thesis ch. 2 (also the
@@ -12,5 +12,5 @@ and its initial state.
   (SAE J2180), for ``--maneuver tilt-table``.
 
 The command-line names, and everything else a runner or a filter needs to use a model, are
-in the registry, :mod:`rollover.registry`.
+in the registry, :mod:`rollover.sim.model_specs`.
 """

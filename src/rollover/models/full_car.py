@@ -19,15 +19,15 @@ import math
 
 import numpy as np
 
-from .. import command as C
-from .. import params as P
-from .._interp import table_at
-from .._jit import jit
-from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
-from ..road import gravity_in_road_frame, road_profile_at
-from ..slots import WHEELS, SlotLayout
-from ..suspension import spring_force
-from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
+from ..maneuvers.record import SPEED_HOLD, SPEED_TARGET, handwheel_at
+from ..physics import command as C
+from ..physics import params as P
+from ..physics.road import gravity_in_road_frame, road_profile_at
+from ..physics.suspension import spring_force
+from ..physics.tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
+from ..runtime.interp import table_at
+from ..runtime.jit import jit
+from ..runtime.slots import WHEELS, SlotLayout
 
 STATE_NAMES = (
     "x",
@@ -185,7 +185,7 @@ def ackermann_angles(p: np.ndarray, delta: float) -> tuple[float, float]:
 def full_car_rhs(t, x, args, aux, dx):
     """Right-hand side dx/dt of the full-car model, written into ``dx``; outputs into ``aux``.
 
-    ``args`` is a :class:`rollover.inputs.RhsArgs`; ``args.switch[0]`` is the time the
+    ``args`` is a :class:`rollover.integration.records.RhsArgs`; ``args.switch[0]`` is the time the
     maneuver's countersteer switch fired (``NEVER`` before). ``args.options.pitch_locked``
     makes it the integrated yaw-roll model, ``args.options.free_rolling`` holds the wheels at
     free rolling.

@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import params as P
-from .._jit import jit
 from ..errors import InputError
-from ..road import gravity_in_road_frame, road_at
-from ..vehicle import GRAVITY, Vehicle
+from ..physics import params as P
+from ..physics.road import gravity_in_road_frame, road_at
+from ..runtime.jit import jit
+from ..vehicle.record import GRAVITY, Vehicle
 from . import separated as S
 
 RP_MASS, RP_INERTIA, RP_HEIGHT, RP_STIFFNESS, RP_DAMPING, RP_SPACING, RP_TRACK, RP_GRAVITY_ARM = range(8)
@@ -109,7 +109,7 @@ class RollPlaneParams:
         -------
         RollPlaneParams
         """
-        from ..vehicle import spring_force
+        from ..vehicle.record import spring_force
 
         b, s = vehicle.body, vehicle.suspension
         kt = vehicle.tire.vertical_stiffness
@@ -135,7 +135,7 @@ class RollPlaneParams:
         -------
         numpy.ndarray
             Eight float64 values, read-only; the ``roll_plane`` field of
-            :class:`rollover.inputs.ModelOptions`.
+            :class:`rollover.integration.records.ModelOptions`.
         """
         q = np.array(
             [
@@ -268,8 +268,8 @@ def constant_lateral_acceleration_response(
     (numpy.ndarray, numpy.ndarray)
         Times [s] and roll angles [rad].
     """
-    from ..driver import N_SETTINGS, NEVER
-    from ..integrate import RK4, run_config, run_fixed_step
+    from ..integration.solvers import RK4, run_config, run_fixed_step
+    from ..maneuvers.record import N_SETTINGS, NEVER
 
     rp = params.pack()
     n = int(round(duration / dt))

@@ -26,13 +26,13 @@ import math
 
 import numpy as np
 
-from .. import params as P
-from .._interp import table_at
-from .._jit import jit
-from ..driver import SPEED_HOLD, SPEED_TARGET, handwheel_at
-from ..road import gravity_in_road_frame, road_at, road_profile_at
-from ..slots import SlotLayout
-from ..tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
+from ..maneuvers.record import SPEED_HOLD, SPEED_TARGET, handwheel_at
+from ..physics import params as P
+from ..physics.road import gravity_in_road_frame, road_at, road_profile_at
+from ..physics.tire import corner_tire_forces, effective_radius, slip_angle, slip_ratio
+from ..runtime.interp import table_at
+from ..runtime.jit import jit
+from ..runtime.slots import SlotLayout
 from .full_car import BRAKE_SPEED_SCALE, planar_translation
 
 # -- yaw model states ------------------------------------------------------------------------
@@ -333,7 +333,7 @@ def separated_rhs(t, x, args, aux, dx):
 
     The yaw model's total normal load is the roll model's, from the current roll states; the
     roll model's lateral force is the yaw model's, from the current yaw states. ``args`` is a
-    :class:`rollover.inputs.RhsArgs`.
+    :class:`rollover.integration.records.RhsArgs`.
     """
     p = args.p
     roll = x[ROLL]

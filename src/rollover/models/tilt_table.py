@@ -7,16 +7,16 @@ stiff, damped lateral contact on each loaded low-side tire once its contact patc
 :data:`LIP_GAP` toward the low edge; it pushes only, and it is added to the full car's
 right-hand side here (forces and moments exactly as the model sums a tire's), so no other
 maneuver changes. docs/procedures.md, "Tilt table", derives the constants; the runners that
-integrate it are :func:`rollover.runners.tilt_table_fixed` and
-:func:`rollover.runners.tilt_table_exponential`.
+integrate it are :func:`rollover.sim.runners.tilt_table_fixed` and
+:func:`rollover.sim.runners.tilt_table_exponential`.
 """
 
 from __future__ import annotations
 
 import math
 
-from .. import params as P
-from .._jit import jit
+from ..physics import params as P
+from ..runtime.jit import jit
 from . import full_car as FC
 
 LIP_GAP = 0.003  # [m] the tire's free travel before it touches the lip

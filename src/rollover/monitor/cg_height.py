@@ -52,7 +52,7 @@ from ..estimation.runner import (
 )
 from ..models.roll_plane import RollPlaneParams
 from ..units import GRAVITY
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .observer import Observer
 from .settings import CgHeightSettings
 from .status import MonitorError
@@ -288,7 +288,7 @@ class LogCgPriors:
     the mass (no torques or no speed change) the mass prior's spread is in the CG height's sigma,
     and without the pitch (no suspension sensors or no braking) the roll stiffness prior's.
     The spreads are argued from the design notes' model mismatch (the vehicle file differs from
-    the car in mass, CG height and stiffness) and :class:`rollover.mismatch.MismatchSpec`'s draws.
+    the car in mass, CG height and stiffness) and :class:`rollover.physics.mismatch.MismatchSpec`'s draws.
 
     Parameters
     ----------

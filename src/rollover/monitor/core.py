@@ -33,11 +33,11 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from .. import params as P
 from ..estimation import signals as S
 from ..estimation.bank import BankEstimator
-from ..prediction import FastPredictor
-from ..vehicle import Vehicle
+from ..physics import params as P
+from ..sim.prediction import FastPredictor
+from ..vehicle.record import Vehicle
 from .blackbox import BlackBox
 from .cg_height import CgHeightPrior, CgHeightTracker
 from .driver_model import DriverModel

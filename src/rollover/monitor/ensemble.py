@@ -8,7 +8,7 @@ with equal weights, n the number of axes):
   EKF covariance (plus the optional floors, 0 by default);
 - the vehicle: the CG height (``cg_height_std``), the mass (``mass_std``, the sprung mass
   and roll inertia with it), the roll stiffness (``roll_stiffness_std``, on the anti-roll
-  bars as ``rollover.mismatch`` realises it) and, once the road table has a friction row,
+  bars as ``rollover.physics.mismatch`` realises it) and, once the road table has a friction row,
   the road friction (``friction_std``).
 
 Each member is predicted under each of the driver model's handwheel continuations
@@ -25,11 +25,11 @@ import math
 
 import numpy as np
 
-from .. import road as road_module
-from ..mismatch import MismatchDraw, axle_roll_stiffness
 from ..models import full_car as FC
-from ..prediction import PAIR_LIFT, PAIR_TTR, FastPredictor, PredictionBatch, lean_at
-from ..vehicle import Vehicle
+from ..physics import road as road_module
+from ..physics.mismatch import MismatchDraw, axle_roll_stiffness
+from ..sim.prediction import PAIR_LIFT, PAIR_TTR, FastPredictor, PredictionBatch, lean_at
+from ..vehicle.record import Vehicle
 from .driver_model import CONTINUATIONS, Continuation
 from .observer import Observer
 from .settings import MonitorSettings
@@ -93,7 +93,7 @@ def with_roll_stiffness(vehicle: Vehicle, factor: float) -> Vehicle:
     """The vehicle with its total roll stiffness scaled by ``factor`` on the anti-roll bars.
 
     The factor is limited to what the bars can give: a softer car than the springs alone make
-    keeps 10 % of its bars' rate (``rollover.mismatch`` refuses such a draw).
+    keeps 10 % of its bars' rate (``rollover.physics.mismatch`` refuses such a draw).
 
     Parameters
     ----------
@@ -176,8 +176,8 @@ class Ensemble:
             sprung mass and roll inertia with it, :func:`with_mass`).
         roll_stiffness_factor : float
             Total roll stiffness over the vehicle file's the predictors take (springs and bars
-            about the static position, ``rollover.mismatch.axle_roll_stiffness``; the change
-            on the anti-roll bars, as ``rollover.mismatch`` realises it, after the mass has
+            about the static position, ``rollover.physics.mismatch.axle_roll_stiffness``; the change
+            on the anti-roll bars, as ``rollover.physics.mismatch`` realises it, after the mass has
             stiffened the progressive springs).
 
         Every stiffness a member takes is kept within what the bars can give (at least 10 %
@@ -230,7 +230,7 @@ class Ensemble:
         self._friction_scales = [
             (p, 1.0) for p in (self.nominal, self.members_predictor, *self.parameter_members)
         ]
-        if s.friction_std > 0:  # the road friction hook (needs rollover.road.ROAD_FRICTION)
+        if s.friction_std > 0:  # the road friction hook (needs rollover.physics.road.ROAD_FRICTION)
             for sign in (1.0, -1.0):
                 pred = at(cg_height)
                 self._friction_scales.append((pred, max(1.0 + sign * self.spread * s.friction_std, 0.05)))

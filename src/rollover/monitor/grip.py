@@ -39,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import params as P
-from ..tire import cornering_stiffness, peak_force
-from ..vehicle import Vehicle
+from ..physics import params as P
+from ..physics.tire import cornering_stiffness, peak_force
+from ..vehicle.record import Vehicle
 
 # lateral accelerations of the capacity table [m/s^2]
 _AY_GRID = np.linspace(0.0, 20.0, 81)

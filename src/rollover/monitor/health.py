@@ -8,8 +8,8 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-from .._jit import jit
 from ..estimation import signals as S
+from ..runtime.jit import jit
 from .status import SENSORS
 
 # physical range of each channel; beyond it a reading is a fault, not a measurement

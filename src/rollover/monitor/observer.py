@@ -27,12 +27,12 @@ import numpy as np
 from ..estimation import kernels as K
 from ..estimation import signals as S
 from ..estimation.model_observers import FullCarKalmanObserver, SeparatedKalmanObserver
-from ..integrate import all_finite
+from ..integration.solvers import all_finite
 from ..models import full_car as FC
 from ..models import separated as SEP
-from ..prediction import full_state_from_separated
 from ..registries import Registry
-from ..vehicle import Vehicle
+from ..sim.prediction import full_state_from_separated
+from ..vehicle.record import Vehicle
 from .status import MonitorError
 
 NOISE_KINDS = ("process", "measurement", "initial")
@@ -443,7 +443,7 @@ def default_noise(observer: str, vehicle: Vehicle) -> dict[str, dict[str, float]
     dict
         ``process``, ``measurement`` and ``initial``: name to sigma; only the settable ones.
     """
-    from .. import params as P
+    from ..physics import params as P
 
     obs = make_observer(observer, vehicle, P.pack(vehicle))
     inner = getattr(obs, "inner", None)

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from ..prediction import PAIR_LIFT, FastPredictor, PredictionBatch
+from ..sim.prediction import PAIR_LIFT, FastPredictor, PredictionBatch
 from .settings import ReachableSettings
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..estimation import signals as S
-from ..vehicle import Vehicle
+from ..vehicle.record import Vehicle
 from .core import RolloverMonitor
 from .inputs import log_inputs
 from .settings import MonitorSettings
@@ -20,7 +20,7 @@ def replay(log: pd.DataFrame, vehicle: Vehicle, settings: MonitorSettings | None
     Parameters
     ----------
     log : pandas.DataFrame
-        Log with ``t`` and ``meas_*`` columns (``rollover.logs.normalise``).
+        Log with ``t`` and ``meas_*`` columns (``rollover.io.logs.normalise``).
     vehicle : Vehicle
         The vehicle.
     settings : MonitorSettings, optional

@@ -27,9 +27,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, ValidationInfo, create_model, field_validator, model_validator
 
-from .. import road as road_module
 from ..config import ConfigModel, validate
-from ..vehicle import Vehicle
+from ..physics import road as road_module
+from ..vehicle.record import Vehicle
 from .health import NEVER_STUCK, SENSOR_RANGE
 from .observer import NOISE_KINDS, OBSERVER_KINDS, check_noise
 from .status import SENSORS, MonitorError
@@ -673,7 +673,7 @@ class MonitorSettings:
     friction_std : float
         Prior standard deviation of the road friction factor (1 = nominal): 0.09, the spread
         of a factor anywhere between 0.8 (worn, wet) and 1.1 (0.3 / sqrt(12)). Its members
-        set the predictor's road friction row (``rollover.road.ROAD_FRICTION``).
+        set the predictor's road friction row (``rollover.physics.road.ROAD_FRICTION``).
     roll_std_floor, roll_rate_std_floor, lateral_velocity_std_floor : float
         Floors added to the estimate's standard deviations in the ensemble [rad, rad/s,
         m/s]; 0 by default: the spread is the EKF's covariance and the parameter priors.
@@ -797,9 +797,9 @@ class MonitorSettings:
     def __post_init__(self) -> None:
         _check(_MonitorSchema, self, "monitor")
         if self.friction_std > 0 and not hasattr(road_module, "ROAD_FRICTION"):
-            # hook for the road friction (issue 11): used once rollover.road has the row
+            # hook for the road friction (issue 11): used once rollover.physics.road has the row
             raise MonitorError(
-                "friction_std needs the road table's friction row (rollover.road.ROAD_FRICTION),"
+                "friction_std needs the road table's friction row (rollover.physics.road.ROAD_FRICTION),"
                 " which this version does not have; leave friction_std at 0"
             )
         for name, cls in NESTED.items():

@@ -7,7 +7,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from ..scoring import auc, roc_curve
+from ..evaluation.scoring import auc, roc_curve
 
 
 def battery_figure(table: pd.DataFrame, path) -> None:

@@ -1,4 +1,4 @@
-"""Thesis Cases I-V (``rollover cases``, rollover.cases): the thesis's six panels, truth
+"""Thesis Cases I-V (``rollover cases``, rollover.analysis.cases): the thesis's six panels, truth
 against the thesis's system and ours."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import math
 
 import matplotlib.pyplot as plt
 
-from ..cases import SENSORS_OFF, STEER_CHANGE, Case
+from ..analysis.cases import SENSORS_OFF, STEER_CHANGE, Case
 
 
 def case_figure(thesis: dict, ours: dict, case: Case, path) -> None:
@@ -16,7 +16,7 @@ def case_figure(thesis: dict, ours: dict, case: Case, path) -> None:
     Parameters
     ----------
     thesis, ours : dict
-        From :func:`rollover.cases.run_case`.
+        From :func:`rollover.analysis.cases.run_case`.
     case : Case
         The case.
     path : str or Path

@@ -28,9 +28,9 @@ def monitor_figure(series: dict, summary: dict, path: str | Path | None = None) 
     Parameters
     ----------
     series : dict
-        From :func:`rollover.mainjob.run_log`.
+        From :func:`rollover.jobs.log_run.run_log`.
     summary : dict
-        From :func:`rollover.mainjob.run_log`.
+        From :func:`rollover.jobs.log_run.run_log`.
     path : str or Path, optional
         Write the figure there as a PNG (and close it).
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..simulate import WHEELS, SimulationResult
+from ..sim.simulate import WHEELS, SimulationResult
 from ..units import GRAVITY, KMH
 
 _EVENT_STYLE = {

@@ -1,4 +1,4 @@
-"""The rollover envelope over speed and amplitude (``rollover sweep``, rollover.sweep)."""
+"""The rollover envelope over speed and amplitude (``rollover sweep``, rollover.jobs.sweep)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ def envelope_figure(table: pd.DataFrame, path, title: str = "") -> None:
     Parameters
     ----------
     table : pandas.DataFrame
-        From :func:`rollover.sweep.sweep_table`; other axes are reduced to the worst case
+        From :func:`rollover.jobs.sweep.sweep_table`; other axes are reduced to the worst case
         (the maximum of peak |LTR|, lift and rollover when any run at that speed and amplitude
         has it).
     path : str or Path

@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from ..procedures import reference_angle_one_side
 from ..units import DEG
+from .procedures import reference_angle_one_side
 from .tasks import run_tasks
 
 

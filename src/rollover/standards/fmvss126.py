@@ -11,7 +11,7 @@ left first and to the right first. Per run:
   (BOS) is at least 1.83 m (vehicles up to 3500 kg; 1.52 m above) (S5.2.3).
 
 FMVSS 126 tests an ESC system. Without a controller (``controller="none"``) the runs are the
-bare vehicle's, open loop (``rollover.simulate.simulate``), and the verdict says no ESC is
+bare vehicle's, open loop (``rollover.sim.simulate.simulate``), and the verdict says no ESC is
 fitted. With one (``esc``, ``esc+rsc``: ``rollover.control.CONTROLLERS``) every run of the
 ladder is a closed loop (``rollover.control.run_closed_loop``: sensors, actuators, the monitor
 when the controller reads it, the controller on the vehicle itself), the throttle released
@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control import make_controller, run_closed_loop
-from ..maneuvers import sine_with_dwell
-from ..simulate import simulate
+from ..maneuvers.standard import sine_with_dwell
+from ..sim.simulate import simulate
 from ..units import DEG, KMH
 from .common import reference_steer, value_at
 from .tasks import run_tasks

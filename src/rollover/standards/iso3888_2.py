@@ -3,7 +3,7 @@
 The course for a vehicle of width b: lane 1 (12 m, 1.1 b + 0.25 wide), a 13.5 m transition,
 lane 3 (11 m, b + 1 wide, its right edge 1 m left of lane 1's left edge), a 12.5 m
 transition, lane 5 (12 m, 1.3 b + 0.25 wide, at least 3 m), 61 m in all (the repo's
-``rollover.maneuvers.iso_lane_change_path`` geometry, lane 5 centred on lane 1). Cones stand
+``rollover.maneuvers.standard.iso_lane_change_path`` geometry, lane 5 centred on lane 1). Cones stand
 on the lane edges at the start, middle and end of each lane. The driver enters at the test
 speed and releases the throttle at the course entry (coasting through), following a line
 that keeps the body off the cones with the least curvature (:func:`course_line`), with the
@@ -23,13 +23,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..driver import Maneuver
+from ..control.path_following import DriverSettings, Path, PathFollower
 from ..errors import InputError
-from ..maneuvers import straight
-from ..path_driver import DriverSettings, Path, PathFollower
-from ..simulate import simulate
+from ..maneuvers.record import Maneuver
+from ..maneuvers.standard import straight
+from ..sim.simulate import simulate
 from ..units import GRAVITY, KMH
-from ..vehicle import vehicle_from_dict
+from ..vehicle.record import vehicle_from_dict
 from .tasks import run_tasks
 
 LANES = ((0.0, 12.0), (25.5, 36.5), (49.0, 61.0))  # start, end along the course [m]
@@ -198,7 +198,7 @@ def course_line(vehicle, speed: float = 60 * KMH, safety: float = 0.10, spacing:
 
 def _sideslip_gain(vehicle, speed: float) -> float:
     """Steady sideslip of the CG per unit path curvature [m], linear single track."""
-    from ..vehicle import poly
+    from ..vehicle.record import poly
 
     tire = vehicle.tire
     fz = vehicle.static_loads

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..control.path_following import DriverSettings, PathFollower, circle_path
 from ..errors import InputError
-from ..maneuvers import straight
-from ..path_driver import DriverSettings, PathFollower, circle_path
-from ..simulate import simulate
+from ..maneuvers.standard import straight
+from ..sim.simulate import simulate
 from ..units import GRAVITY, KMH
 from .tasks import run_tasks
 

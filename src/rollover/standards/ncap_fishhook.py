@@ -3,7 +3,7 @@
 As published by NHTSA for the NCAP rollover resistance rating: the reference angle A is the
 handwheel angle for 0.3 g from slowly increasing steer at 50 mph (three runs each way); the
 fishhook steers 6.5 A at 720 deg/s, countersteers when the roll rate falls to 1.5 deg/s
-(``rollover.maneuvers.fishhook``), throttle released; entry speeds 35, 40, 45, 47.5 and 50 mph
+(``rollover.maneuvers.standard.fishhook``), throttle released; entry speeds 35, 40, 45, 47.5 and 50 mph
 in each direction, a direction stopped at its first tip-up. Tip-up: both wheels of one side at
 least 2 in (51 mm) off the ground at the same time.
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..maneuvers import fishhook
-from ..simulate import simulate
+from ..maneuvers.standard import fishhook
+from ..sim.simulate import simulate
 from ..units import DEG, INCH, MPH
 from .common import reference_steer, two_wheel_lift_height
 from .tasks import run_tasks

@@ -34,9 +34,9 @@ def tilt_table_angle(vehicle, rate_deg_s: float = 2.0, dt: float = 1e-3) -> floa
     float or None
         The angle [deg], None when the table reached 60 deg first.
     """
-    from ..driver import Maneuver
-    from ..road import Road
-    from ..simulate import simulate
+    from ..maneuvers.record import Maneuver
+    from ..physics.road import Road
+    from ..sim.simulate import simulate
 
     road = Road.tilt_table(rate=math.radians(rate_deg_s), max_bank=math.radians(60), start=0.5)
     run = simulate(

@@ -3,7 +3,7 @@
 A task is ``(function, arguments)`` with a module-level function and picklable arguments:
 ``runner(function, tasks) -> list of results`` in the tasks' order. :func:`run_tasks` runs
 them one after the other; :func:`engine_runner` on the project's engine
-(:func:`rollover.engine.run_many`: a process pool over every core, or a Dask cluster), the
+(:func:`rollover.runtime.engine.run_many`: a process pool over every core, or a Dask cluster), the
 same engine the battery and the sweeps use.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from ..engine import Task, default_workers, run_many
+from ..runtime.engine import Task, default_workers, run_many
 
 TaskRunner = Callable[[Callable[..., Any], Sequence[tuple]], list]
 
@@ -40,7 +40,7 @@ def engine_runner(
     scheduler: str | None = None,
     progress: Callable[[int, int, float], None] | None = None,
 ) -> TaskRunner:
-    """A task runner on :func:`rollover.engine.run_many`.
+    """A task runner on :func:`rollover.runtime.engine.run_many`.
 
     The results are those of :func:`run_tasks`, in the same order, whatever the worker count:
     every run of a procedure is deterministic and independent of the others.

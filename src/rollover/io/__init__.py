@@ -1,0 +1,1 @@
+"""Tables, sensor logs and their plausibility, and the loggers' file formats."""

@@ -1,0 +1,1 @@
+"""Whole jobs a command runs: the monitor over a log and the parameter sweep."""

@@ -1,0 +1,2 @@
+"""The model registry, the cached runners, the simulator, the predictor and the independent
+CommonRoad truth."""
