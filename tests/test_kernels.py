@@ -1,6 +1,7 @@
 """The inlined elementary functions agree with the standard library."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -44,3 +45,5 @@ def test_kernel_caches_are_stamped_with_every_compiled_module(tmp_path):
     assert _jit.compiled_sources_fingerprint(tmp_path) != before
     impl = caching.CompileResultCacheImpl(full_car.full_car_rhs.py_func)
     assert impl.locator.get_source_stamp() == _jit._FINGERPRINT  # (fixed at import)
+    # a folder a fingerprint: an index written before a module moved is never unpickled
+    assert Path(impl.locator.get_cache_path()).name == f"rollover-{_jit._FINGERPRINT[:16]}"

@@ -57,8 +57,18 @@ _Impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", No
 
 if _InTree is not None and _Impl is not None and hasattr(_Impl, "_locator_classes"):
 
-    class _PackageStampedLocator(_InTree):
-        """The in-tree (``__pycache__``) locator, stamped with the package fingerprint."""
+    class _Stamped:
+        """Our caches: stamped with the package fingerprint, in a folder named by it.
+
+        The folder matters as much as the stamp: numba unpickles a cache index before it
+        compares the stamp, and an index written before a module moved names classes by their
+        old module path (``rollover.inputs.RhsArgs``), so reading it raises instead of
+        recompiling. A fingerprint's folder is never read by another fingerprint.
+        """
+
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = str(Path(self._cache_path) / f"rollover-{_FINGERPRINT[:16]}")
 
         def get_source_stamp(self):
             return _FINGERPRINT
@@ -69,8 +79,22 @@ if _InTree is not None and _Impl is not None and hasattr(_Impl, "_locator_classe
                 return None  # the user's own cache directory, or not our code: numba's rules
             return super().from_function(py_func, py_file)
 
-    if _PackageStampedLocator not in _Impl._locator_classes:
-        _Impl._locator_classes.insert(0, _PackageStampedLocator)
+    class _PackageStampedLocator(_Stamped, _InTree):
+        """The in-tree (``__pycache__``) locator, stamped with the package fingerprint."""
+
+    _locators = [_PackageStampedLocator]
+    _UserWide = getattr(caching, "UserWideCacheLocator", None) or getattr(
+        caching, "_UserWideCacheLocator", None
+    )
+    if _UserWide is not None:
+
+        class _PackageStampedUserWide(_Stamped, _UserWide):
+            """numba's per-user cache (a read-only package), stamped likewise."""
+
+        _locators.append(_PackageStampedUserWide)
+    for _k, _locator in enumerate(_locators):
+        if _locator not in _Impl._locator_classes:
+            _Impl._locator_classes.insert(_k, _locator)
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 # Model right-hand sides may assume finite values as well: the runners that call them
