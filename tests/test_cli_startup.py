@@ -116,10 +116,10 @@ def test_public_names_load_on_first_use():
     assert set(rollover.__all__) <= set(dir(rollover))
     for name in rollover.__all__:
         assert getattr(rollover, name) is not None
-    # the function, not the module, even after the module rollover.simulate was imported
-    import rollover.simulate as _module  # noqa: F401
+    # the function, not the module, even after the module that defines it was imported
+    import rollover.sim.simulate as _module  # noqa: F401
 
-    assert callable(rollover.simulate) and rollover.sim.simulate.__name__ == "simulate"
+    assert callable(rollover.simulate) and rollover.simulate.__name__ == "simulate"
     assert rollover.DEFAULT_VEHICLE == "thesis"
     with pytest.raises(AttributeError):
         rollover.no_such_name  # noqa: B018

@@ -127,7 +127,7 @@ def test_the_page_renders_in_headless_chromium(report, tmp_path):
 
 
 def test_every_procedures_json_keys_follow_the_cli_rule(report):
-    from rollover.cli._common import plain
+    from rollover.io.tables import plain
     from test_cli_conventions import key_problems
 
     _, results, _ = report
