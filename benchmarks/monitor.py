@@ -121,11 +121,15 @@ def against(ref: str, repeat: int, rounds: int) -> dict:
     """This tree and REF measured in turn; each tree's passes pooled over the rounds."""
     with tempfile.TemporaryDirectory(prefix="rollover-baseline-") as tmp:
         base = Path(tmp) / "tree"
-        subprocess.run(
+        made = subprocess.run(
             ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base), ref],
-            check=True,
             capture_output=True,
+            text=True,
         )
+        if made.returncode != 0:  # an unknown revision: say so in one line, no traceback
+            sys.exit(
+                f"--against {ref}: not a revision of this repository ({made.stderr.strip().splitlines()[-1]})"
+            )
         try:
             pooled = {"this": {c: [] for c in CASES}, "baseline": {c: [] for c in CASES}}
             for r in range(rounds):

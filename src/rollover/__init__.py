@@ -14,7 +14,6 @@ from .runtime.interrupts import guard_startup as _guard_startup
 _guard_startup()
 
 import importlib as _importlib  # noqa: E402
-import types as _types  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -48,28 +47,3 @@ def __getattr__(name: str):
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_PUBLIC))
-
-
-class _Package(_types.ModuleType):
-    """The package module: ``rollover.simulate`` stays the function.
-
-    The import system binds every loaded submodule on its package (``rollover.simulate``,
-    the module, when anything imports it); the eager ``from .simulate import simulate`` this
-    file used to run rebound the name to the function afterwards. Here the binding itself
-    keeps the function.
-    """
-
-    def __setattr__(self, name: str, value) -> None:
-        if (
-            name in _PUBLIC
-            and isinstance(value, _types.ModuleType)
-            and value.__name__ == f"{__name__}.{name}"
-            and hasattr(value, name)
-        ):
-            value = getattr(value, name)
-        super().__setattr__(name, value)
-
-
-import sys as _sys  # noqa: E402
-
-_sys.modules[__name__].__class__ = _Package
