@@ -52,3 +52,13 @@ def test_a_cycle_fails_the_check(monkeypatch, capsys):
 def test_cycles_finds_each_elementary_cycle_once():
     edges = {"a": {"b"}, "b": {"c"}, "c": {"a", "b"}, "d": {"a"}}
     assert sorted(import_graph.cycles(edges)) == [["a", "b", "c"], ["b", "c"]]
+
+
+def test_cycles_finds_a_self_import_and_ignores_a_many_path_dag():
+    assert import_graph.cycles({"a": {"a", "b"}, "b": set()}) == [["a"]]
+    # 40 layers of two modules each, every module importing both of the next layer: 2**40
+    # paths and no cycle (a search over every path would not finish)
+    dag = {f"{i}{s}": {f"{i + 1}x", f"{i + 1}y"} for i in range(40) for s in "xy"}
+    assert import_graph.cycles(dag) == []
+    dag["1x"] = dag["1x"] | {"0x"}
+    assert import_graph.cycles(dag) == [["0x", "1x"]]

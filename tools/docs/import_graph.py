@@ -66,19 +66,71 @@ def collapsed_graph() -> dict[str, set[str]]:
     return edges
 
 
+def strongly_connected(edges: dict[str, set[str]]) -> list[set[str]]:
+    """The graph's strongly connected components (Tarjan's algorithm, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    on_stack: set[str] = set()
+    stack: list[str] = []
+    components: list[set[str]] = []
+    nodes = sorted(set(edges) | {b for targets in edges.values() for b in targets})
+    for root in nodes:
+        if root in index:
+            continue
+        work = [(root, iter(sorted(edges.get(root, ()))))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is None:
+                work.pop()
+                if work:
+                    parent = work[-1][0]
+                    low[parent] = min(low[parent], low[node])
+                if low[node] == index[node]:
+                    component = set()
+                    while True:
+                        member = stack.pop()
+                        on_stack.discard(member)
+                        component.add(member)
+                        if member == node:
+                            break
+                    components.append(component)
+            elif child not in index:
+                index[child] = low[child] = len(index)
+                stack.append(child)
+                on_stack.add(child)
+                work.append((child, iter(sorted(edges.get(child, ())))))
+            elif child in on_stack:
+                low[node] = min(low[node], index[child])
+    return components
+
+
 def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
-    """Every elementary cycle found by a depth-first search (small graph, fine)."""
+    """Every elementary cycle, each once, starting at its smallest module.
+
+    A cycle lies inside one strongly connected component, so the depth-first search runs
+    only inside the components with more than one module (or a self-import): on a graph
+    without cycles that is none, and the check stays instant however many paths the graph
+    has (a search over the whole graph enumerates every path and took minutes).
+    """
     found: list[list[str]] = []
-    for start in sorted(edges):
-        stack = [(start, [start])]
-        while stack:
-            node, path = stack.pop()
-            for nxt in sorted(edges.get(node, ())):
-                if nxt == start:
-                    found.append(path)
-                elif nxt not in path and nxt > start:
-                    stack.append((nxt, [*path, nxt]))
-    return found
+    for component in strongly_connected(edges):
+        inner = {a: edges.get(a, set()) & component for a in component}
+        if len(component) == 1 and not any(a in inner[a] for a in component):
+            continue
+        for start in sorted(component):
+            stack = [(start, [start])]
+            while stack:
+                node, path = stack.pop()
+                for nxt in sorted(inner[node]):
+                    if nxt == start:
+                        found.append(path)
+                    elif nxt not in path and nxt > start:
+                        stack.append((nxt, [*path, nxt]))
+    return sorted(found)
 
 
 def draw(
