@@ -113,6 +113,8 @@ def written(tmp_path_factory) -> dict[str, set[str]]:
         "run --json": ["run", str(log), "--vehicle", "thesis", "--out", str(tmp / "run"), "--no-plot"],
         "cases --json": ["cases", "--case", "I"],
         "vehicles --json": ["vehicles"],
+        # the kernels of one small group, in the cache by now (an empty cache compiles them)
+        "compile --json": ["compile", "--only", "tilt-table"],
     }
     for procedure in ("ncap-fishhook", "fmvss126", "iso3888-2", "iso4138"):
         jsons[f"test {procedure} --json"] = ["test", procedure, "--out", str(tmp / "std"), "--repeats", "1"]
@@ -167,11 +169,17 @@ def test_every_written_name_is_in_the_glossary(written, glossary):
 
 
 def test_a_real_battery_writes_only_glossary_names_and_the_glossary_no_stale_one(written, glossary, tmp_path):
-    """The tiny battery through the real run_one: runs.csv and evaluation.json; then the reverse."""
+    """The tiny battery through the real run_one, and driven by esc+rsc through the real
+    control_run: runs.csv, control_runs.csv and evaluation.json; then the reverse."""
     out = tmp_path / "ev"
-    _invoke(CliRunner(), ["evaluate", "--battery", str(TINY_BATTERY), "--out", str(out), "--workers", "1"])
+    _invoke(
+        CliRunner(),
+        ["evaluate", "--battery", str(TINY_BATTERY), "--out", str(out), "--workers", "1"]
+        + ["--controller", "esc+rsc"],
+    )
     real = {
         "runs.csv": csv_columns(out / "runs.csv"),
+        "control_runs.csv": csv_columns(out / "control_runs.csv"),
         "evaluation.json": json_keys(json.loads((out / "evaluation.json").read_text()), set()),
     }
     missing = {output: sorted(_undefined(names, glossary)) for output, names in real.items()}
