@@ -228,91 +228,132 @@ def estimate_cg_cmd(
     mass without a speed change, the stiffness without the pitch) stays in the sigma;
     cg_height_regression is the roll regression's own reading at the estimated mass.
     """
-    import numpy as np
-    import pandas as pd
-
-    from ..estimation.cg_height import RlsSettings
-    from ..estimation.mass import estimate_mass
-    from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
-    from ..estimation.runner import cg_height_summary, resolve_roll_source
-    from ..io.logs import PLAUSIBILITY_KEYS
     from ..io.tables import write_table
-    from ..monitor.cg_height import LOG_CG_PRIORS, estimate_log_cg
     from ..vehicle.record import load_vehicle
 
     try:
-        chunks = open_any(log, signals, dbc, mapping, units, accept_implausible=accept_implausible)
-        data = pd.concat(list(chunks), ignore_index=True)
-        data.attrs.update(getattr(chunks, "report", {}))
-        for message in data.attrs.get("plausibility_warnings", []):
-            err_console.print(f"warning: plausibility: {message}", highlight=False, markup=False)
+        data = _read_whole_log(log, signals, dbc, mapping, units, accept_implausible)
         vehicle = load_vehicle(log_vehicle(vehicle_name, signals))  # never guessed (issue 26)
-        settings = RlsSettings(
-            formulation=int(formulation),
-            forgetting=forgetting,
-            min_lateral_acceleration=min_ay,
-            prior=vehicle.body.cg_height if prior is None else prior,
-            prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
-        )
-        pitch_missing = ""
-        with err_console.status("estimating the CG height (the first run compiles the observers)"):
-            bank_rad = None if bank is None else math.radians(bank)
-            if method == "joint-ekf":
-                from ..estimation.joint import estimate_cg_height_joint
-
-                resolve_roll_source(data.columns, roll_source)  # a bad --roll-source is refused alike
-                mass = estimate_mass(data, vehicle)
-                pitch = None
-                try:
-                    pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
-                except PitchEstimateError as exc:  # no suspension channels: no pitch estimate
-                    pitch_missing = str(exc)
-                # the joint filter takes the mass estimate's final value as its mass prior
-                prior_vehicle = vehicle
-                if prior is not None:
-                    prior_vehicle = vehicle.with_changes(body={"cg_height": prior})
-                est = estimate_cg_height_joint(
-                    data,
-                    prior_vehicle,
-                    bank=bank_rad,
-                    mass=float(mass["mass"].iloc[-1]),
-                    mass_sigma=float(mass["mass_sigma"].iloc[-1]),
-                )
-                mass = mass.assign(mass=est["mass"].to_numpy(), mass_sigma=est["mass_sigma"].to_numpy())
-                est["cg_height_regression"] = est["cg_height"].to_numpy()
-                est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
-            else:
-                # the regression reads h m / k: combined with the pitch, the mass and the priors
-                est = estimate_log_cg(data, vehicle, settings, roll_source=roll_source, bank=bank_rad)
-                mass = est[["mass", "mass_sigma", "mass_excited"]]
-                pitch, pitch_missing = est.attrs["pitch"], est.attrs["pitch_missing"]
-            est["mass"] = mass["mass"].to_numpy()
-            est["mass_sigma"] = mass["mass_sigma"].to_numpy()
-            est.attrs["mass_informative_s"] = float(
-                np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[
-                    mass["mass_excited"].to_numpy()
-                ].sum()
-            )
-            est.attrs["mass_updates"] = int(mass["mass_excited"].sum())
-        columns = [
-            "t",
-            "cg_height",
-            "cg_height_sigma",
-            "cg_height_above_roll_axis",
-            "ssf",
-            "excited",
-            "valid",
-            "mass",
-            "mass_sigma",
-            "cg_height_regression",
-            "cg_height_regression_sigma",
-        ]
-        write_table(est[columns], out)
+        settings = _rls_settings(vehicle, formulation, forgetting, min_ay, prior)
+        est, pitch, pitch_missing = _estimate_cg(data, vehicle, settings, method, roll_source, prior, bank)
+        write_table(est[_CG_COLUMNS], out)
     except user_errors() as exc:
         fail(exc)
+    summary = _cg_summary(est, vehicle, pitch, data, out)
+    _warn_uninformative(summary, est.attrs.get("roll_source"), min_ay)
+    _note_unobserved(summary)
+    if as_json:
+        echo_json(summary)
+        return
+    _print_cg(summary, pitch, pitch_missing, out)
+
+
+# the columns estimate-cg writes, in order
+_CG_COLUMNS = [
+    "t",
+    "cg_height",
+    "cg_height_sigma",
+    "cg_height_above_roll_axis",
+    "ssf",
+    "excited",
+    "valid",
+    "mass",
+    "mass_sigma",
+    "cg_height_regression",
+    "cg_height_regression_sigma",
+]
+
+
+def _read_whole_log(log, signals, dbc, mapping, units, accept_implausible):
+    """The whole log as one table, the reader's report in its attrs and its plausibility
+    warnings printed (the CG estimators read the log at once, not in chunks)."""
+    import pandas as pd
+
+    chunks = open_any(log, signals, dbc, mapping, units, accept_implausible=accept_implausible)
+    data = pd.concat(list(chunks), ignore_index=True)
+    data.attrs.update(getattr(chunks, "report", {}))
+    for message in data.attrs.get("plausibility_warnings", []):
+        err_console.print(f"warning: plausibility: {message}", highlight=False, markup=False)
+    return data
+
+
+def _rls_settings(vehicle, formulation, forgetting, min_ay, prior):
+    """The regression's settings from the command line, the prior the vehicle file's by default."""
+    from ..estimation.cg_height import RlsSettings
+
+    return RlsSettings(
+        formulation=int(formulation),
+        forgetting=forgetting,
+        min_lateral_acceleration=min_ay,
+        prior=vehicle.body.cg_height if prior is None else prior,
+        prior_covariance=0.1**2,  # the file's CG is known to about +-10 cm
+    )
+
+
+def _estimate_cg(data, vehicle, settings, method, roll_source, prior, bank):
+    """The CG height, mass and pitch estimates by ``method``: (estimates, pitch, why no pitch)."""
+    import numpy as np
+
+    with err_console.status("estimating the CG height (the first run compiles the observers)"):
+        bank_rad = None if bank is None else math.radians(bank)
+        if method == "joint-ekf":
+            est, mass, pitch, pitch_missing = _joint_cg(data, vehicle, roll_source, prior, bank_rad)
+        else:
+            from ..monitor.cg_height import estimate_log_cg
+
+            # the regression reads h m / k: combined with the pitch, the mass and the priors
+            est = estimate_log_cg(data, vehicle, settings, roll_source=roll_source, bank=bank_rad)
+            mass = est[["mass", "mass_sigma", "mass_excited"]]
+            pitch, pitch_missing = est.attrs["pitch"], est.attrs["pitch_missing"]
+        est["mass"] = mass["mass"].to_numpy()
+        est["mass_sigma"] = mass["mass_sigma"].to_numpy()
+        est.attrs["mass_informative_s"] = float(
+            np.diff(data["t"].to_numpy(), prepend=data["t"].iloc[0])[mass["mass_excited"].to_numpy()].sum()
+        )
+        est.attrs["mass_updates"] = int(mass["mass_excited"].sum())
+    return est, pitch, pitch_missing
+
+
+def _joint_cg(data, vehicle, roll_source, prior, bank_rad):
+    """The joint EKF's CG height and mass: (estimates, mass, pitch, why no pitch)."""
+    from ..estimation.joint import estimate_cg_height_joint
+    from ..estimation.mass import estimate_mass
+    from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
+    from ..estimation.runner import resolve_roll_source
+
+    resolve_roll_source(data.columns, roll_source)  # a bad --roll-source is refused alike
+    mass = estimate_mass(data, vehicle)
+    pitch, pitch_missing = None, ""
+    try:
+        pitch = estimate_pitch_cg_height(data, vehicle, mass=float(mass["mass"].iloc[-1]))
+    except PitchEstimateError as exc:  # no suspension channels: no pitch estimate
+        pitch_missing = str(exc)
+    # the joint filter takes the mass estimate's final value as its mass prior
+    prior_vehicle = vehicle
+    if prior is not None:
+        prior_vehicle = vehicle.with_changes(body={"cg_height": prior})
+    est = estimate_cg_height_joint(
+        data,
+        prior_vehicle,
+        bank=bank_rad,
+        mass=float(mass["mass"].iloc[-1]),
+        mass_sigma=float(mass["mass_sigma"].iloc[-1]),
+    )
+    mass = mass.assign(mass=est["mass"].to_numpy(), mass_sigma=est["mass_sigma"].to_numpy())
+    est["cg_height_regression"] = est["cg_height"].to_numpy()
+    est["cg_height_regression_sigma"] = est["cg_height_sigma"].to_numpy()
+    return est, mass, pitch, pitch_missing
+
+
+def _cg_summary(est, vehicle, pitch, data, out) -> dict:
+    """The --json summary: the estimate, what the log observed and the log's plausibility."""
+    from ..estimation.runner import cg_height_summary
+    from ..io.logs import PLAUSIBILITY_KEYS
+    from ..monitor.cg_height import LOG_CG_PRIORS
+
     pitch_found = pitch is not None and pitch.updates >= 2 and math.isfinite(pitch.sigma)
     mass_observed = est.attrs["mass_updates"] >= LOG_CG_PRIORS.mass_min_updates
-    summary = {
+    return {
         **cg_height_summary(est, vehicle),
         "regression_cg_height_m": float(est["cg_height_regression"].iloc[-1]),
         "regression_cg_height_sigma_m": float(est["cg_height_regression_sigma"].iloc[-1]),
@@ -332,13 +373,17 @@ def estimate_cg_cmd(
         "out": out,
         **{k: data.attrs[k] for k in PLAUSIBILITY_KEYS if k in data.attrs},
     }
+
+
+def _warn_uninformative(summary: dict, roll_source, min_ay: float) -> None:
+    """Warn (stderr) when the log was never, or too briefly, informative for the regression."""
     if not summary["informative"]:
         err_console.print(
             "warning: the log was never informative enough (no sample with |a_y| in "
             f"{min_ay:g}-6 m/s^2, |roll| > 0.5 deg and a bounded roll rate"
             + (
                 "; with the roll from the observer, the yaw rate steady for 1 s"
-                if est.attrs.get("roll_source") == "observer"
+                if roll_source == "observer"
                 else ""
             )
             + "); the CG height is the prior",
@@ -350,23 +395,30 @@ def estimate_cg_cmd(
             "close to the prior (a steady turn at 0.15-0.6 g for 5 s or more pins it down)",
             highlight=False,
         )
-    if not mass_observed:
+
+
+def _note_unobserved(summary: dict) -> None:
+    """Note (stderr) the mass and the roll stiffness the log did not show: their priors stay in the sigma."""
+    from ..monitor.cg_height import LOG_CG_PRIORS
+
+    if not summary["mass_observed"]:
         err_console.print(
             "note: no mass from the log (it needs drive_torque, brake_torque and a speed change driving "
             "straight): the CG height's sigma carries the mass prior's "
             f"+-{100 * LOG_CG_PRIORS.mass_std:.0f} % (a payload reads as a raised CG)",
             highlight=False,
         )
-    if not pitch_found:
+    if not summary["roll_stiffness_observed"]:
         err_console.print(
             "note: no CG height from pitch (it needs the four suspension deflections and braking or "
             "accelerating): the CG height's sigma carries the roll stiffness prior's "
             f"+-{100 * LOG_CG_PRIORS.roll_stiffness_std:.1f} %",
             highlight=False,
         )
-    if as_json:
-        echo_json(summary)
-        return
+
+
+def _print_cg(summary: dict, pitch, pitch_missing: str, out) -> None:
+    """The human-readable answer: the combined CG height and mass, the regression's, the pitch's."""
     console().print(
         f"CG height {summary['final_cg_height_m']:.3f} +- {summary['final_cg_height_sigma_m']:.3f} m above "
         f"the ground (SSF {summary['static_stability_factor']:.2f}; "
@@ -385,7 +437,7 @@ def estimate_cg_cmd(
     )
     if pitch is None:
         console().print(f"CG height from pitch: none ({pitch_missing})", highlight=False)
-    elif not pitch_found:
+    elif not summary["roll_stiffness_observed"]:
         console().print(
             "CG height from pitch: no braking or accelerating in the log"
             " (|dv/dt| > 1 m/s^2 driving straight)",

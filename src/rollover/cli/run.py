@@ -193,6 +193,27 @@ def _print_timeline(summary: dict, con) -> None:
     """The run's answer: the timeline with each alert's side, the alert episodes, and how
     close the run came (``rollover.jobs.log_run.summarise`` names every key)."""
     episodes = summary.get("alert_episodes", [])
+    print_table(
+        ("event", "time [s]", "lift side"), _timeline_rows(summary), right=(False, True, False), out=con
+    )
+    if episodes:
+        print_table(
+            ("alert episode", "from [s]", "to [s]", "lift side"),
+            [(e["level"], fmt_s(e["start_s"]), fmt_s(e["end_s"]), _side(e["side"])) for e in episodes],
+            right=(False, True, True, False),
+            out=con,
+        )
+    print_table(
+        ("how close it came", "value", "at [s]", "lift side"),
+        _closeness_rows(summary),
+        right=(False, True, True, False),
+        out=con,
+    )
+
+
+def _timeline_rows(summary: dict) -> list[tuple]:
+    """The events in order: the first alert and warning, the predicted and the actual lift, the leads."""
+    episodes = summary.get("alert_episodes", [])
     warning_side = next((e["side"] for e in episodes if e["level"] == "warning"), None)
     rows = [
         (
@@ -217,28 +238,25 @@ def _print_timeline(summary: dict, con) -> None:
             ("lead before two-wheel lift, caution", fmt_s(summary["lead_time_caution_s"]), "-"),
             ("lead before two-wheel lift, warning", fmt_s(summary["lead_time_warning_s"]), "-"),
         ]
-    print_table(("event", "time [s]", "lift side"), rows, right=(False, True, False), out=con)
-    if episodes:
-        print_table(
-            ("alert episode", "from [s]", "to [s]", "lift side"),
-            [(e["level"], fmt_s(e["start_s"]), fmt_s(e["end_s"]), _side(e["side"])) for e in episodes],
-            right=(False, True, True, False),
-            out=con,
-        )
+    return rows
 
-    def value(v, digits=3):
-        return "-" if v is None else f"{v:.{digits}g}"
 
-    close = [
+def _value(v, digits=3) -> str:
+    return "-" if v is None else f"{v:.{digits}g}"
+
+
+def _closeness_rows(summary: dict) -> list[tuple]:
+    """How close the run came: the peaks and least times with when they came and the side."""
+    return [
         (
             "peak |LTR| (estimate)",
-            value(summary.get("peak_abs_ltr")),
+            _value(summary.get("peak_abs_ltr")),
             fmt_s(summary.get("peak_abs_ltr_at_s")),
             _side(summary.get("peak_ltr_side")),
         ),
         (
             "peak |roll| [deg] (estimate)",
-            value(summary.get("peak_abs_roll_deg")),
+            _value(summary.get("peak_abs_roll_deg")),
             fmt_s(summary.get("peak_roll_at_s")),
             _side(summary.get("peak_roll_side")),
         ),
@@ -256,20 +274,14 @@ def _print_timeline(summary: dict, con) -> None:
         ),
         (
             "peak probability of rollover",
-            value(summary.get("peak_probability"), 2),
+            _value(summary.get("peak_probability"), 2),
             fmt_s(summary.get("peak_probability_at_s")),
             "-",
         ),
         (
             "peak probability of lift",
-            value(summary.get("peak_lift_probability"), 2),
+            _value(summary.get("peak_lift_probability"), 2),
             fmt_s(summary.get("peak_lift_probability_at_s")),
             "-",
         ),
     ]
-    print_table(
-        ("how close it came", "value", "at [s]", "lift side"),
-        close,
-        right=(False, True, True, False),
-        out=con,
-    )

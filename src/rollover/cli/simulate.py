@@ -134,11 +134,63 @@ def simulate_cmd(
 
     --amplitude 0 drives straight ahead and --speed 0 starts at rest.
     """
-    from ..io.tables import atomic_write, write_table
-    from ..sim.simulate import simulate
-
     check_outputs(out=out, plot=plot)
+    _check_simulate_options(
+        model_name,
+        scheme,
+        adaptive,
+        out,
+        sensors,
+        sensor_config,
+        controller,
+        monitor_vehicle,
+        path_driver,
+        run,
+    )
+    closed = None
+    drivers = None
+    try:
+        vehicle, man, v, road = run_inputs(**run)
+        if path_driver:
+            drivers = _course_drivers(vehicle, v)
+            man = drivers()[1]
+            if run["duration"] is None:
+                run = {**run, "duration": man.duration}
+        if hold_speed:
+            from dataclasses import replace
 
+            man = replace(man, speed_hold=True)
+        _warn_memory(model_name, run["duration"] or man.duration, run["dt"], record_every, method, scheme)
+        if controller != "none":
+            closed = _closed_loop(
+                vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers
+            )
+            result = closed[0].result
+        else:
+            result = _open_loop(
+                vehicle, man, v, road, run, model_name, scheme, tau, method, adaptive, record_every,
+                rollover_angle, drivers,
+            )  # fmt: skip
+        _write_outputs(result, model_name, out, plot, sensors, sensor_config, seed)
+    except user_errors() as exc:
+        fail(exc)
+    summary = closed[0].summary(closed[1]) if closed else result.summary()
+    # the road's friction factor: its value, or the lowest along a road file that varies it
+    summary["friction"] = road.uniform_friction if road.uniform_friction is not None else min(road.friction)
+    if out:
+        summary["out"] = str(Path(out))
+    if plot:
+        summary["plot"] = str(Path(plot))
+    if as_json:
+        echo_json(summary)
+        return
+    print_summary(summary)
+
+
+def _check_simulate_options(
+    model_name, scheme, adaptive, out, sensors, sensor_config, controller, monitor_vehicle, path_driver, run
+) -> None:
+    """Refuse (a usage error, exit 2) the option combinations simulate cannot run."""
     if (sensors or sensor_config) and not out:
         raise click.UsageError("--sensors writes sensor columns into --out FILE; give one")
     if (sensors or sensor_config) and model_name != "full":
@@ -153,81 +205,80 @@ def simulate_cmd(
         )
     if path_driver and (model_name != "full" or adaptive or scheme == "switching"):
         raise click.UsageError("--path-driver runs the full-car model with the fixed-step monolithic scheme")
-    closed = None
-    drivers = None
-    try:
-        vehicle, man, v, road = run_inputs(**run)
-        if path_driver:
-            from ..standards.iso3888_2 import course_driver
 
-            def drivers():
-                return course_driver(vehicle, v * 3.6)
 
-            man = drivers()[1]
-            if run["duration"] is None:
-                run = {**run, "duration": man.duration}
-        if hold_speed:
-            from dataclasses import replace
+def _course_drivers(vehicle, v):
+    """A maker of the ISO 3888-2 course's (path-following driver, maneuver), a fresh driver a call."""
+    from ..standards.iso3888_2 import course_driver
 
-            man = replace(man, speed_hold=True)
-        limit = None if rollover_angle is None else math.radians(rollover_angle)
-        _warn_memory(model_name, run["duration"] or man.duration, run["dt"], record_every, method, scheme)
-        if controller != "none":
-            closed = _closed_loop(
-                vehicle, man, v, road, run, controller, monitor_vehicle, seed, record_every, drivers
-            )
-            result = closed[0].result
-        else:
-            with err_console.status("simulating (the first run compiles the model, about 20 s)"):
-                result = simulate(
-                    vehicle,
-                    man,
-                    v,
-                    road,
-                    duration=run["duration"],
-                    dt=run["dt"],
-                    method=method,
-                    record_every=record_every,
-                    adaptive=adaptive,
-                    rollover_roll=limit,
-                    model=model_name,
-                    scheme=scheme,
-                    tau=tau,
-                    **({"controller": drivers()[0], "control_dt": 0.01} if drivers else {}),
-                )
-        if out:
-            table = result.table
-            if sensors or sensor_config:
-                from ..physics.sensors import load_sensor_config, with_measurements
+    def drivers():
+        return course_driver(vehicle, v * 3.6)
 
-                specs = load_sensor_config(sensor_config) if sensor_config else None
-                table = with_measurements(table, specs, seed)
-            write_table(table, out)
-        if plot:
-            if model_name != "full":
-                from ..analysis.comparison import Comparison
-                from ..plotting.analysis import comparison_figure
+    return drivers
 
-                with atomic_write(plot) as tmp:
-                    comparison_figure(Comparison({model_name: result}, None, model_name), tmp)
-            else:
-                from ..plotting.runs import response_figure
 
-                with atomic_write(plot) as tmp:
-                    response_figure(result, tmp)
-    except user_errors() as exc:
-        fail(exc)
-    summary = closed[0].summary(closed[1]) if closed else result.summary()
-    # the road's friction factor: its value, or the lowest along a road file that varies it
-    summary["friction"] = road.uniform_friction if road.uniform_friction is not None else min(road.friction)
+def _open_loop(
+    vehicle,
+    man,
+    v,
+    road,
+    run,
+    model_name,
+    scheme,
+    tau,
+    method,
+    adaptive,
+    record_every,
+    rollover_angle,
+    drivers,
+):
+    """The uncontrolled run (steered by the path-following driver from ``drivers()`` when one steers)."""
+    from ..sim.simulate import simulate
+
+    limit = None if rollover_angle is None else math.radians(rollover_angle)
+    with err_console.status("simulating (the first run compiles the model, about 20 s)"):
+        return simulate(
+            vehicle,
+            man,
+            v,
+            road,
+            duration=run["duration"],
+            dt=run["dt"],
+            method=method,
+            record_every=record_every,
+            adaptive=adaptive,
+            rollover_roll=limit,
+            model=model_name,
+            scheme=scheme,
+            tau=tau,
+            **({"controller": drivers()[0], "control_dt": 0.01} if drivers else {}),
+        )
+
+
+def _write_outputs(result, model_name, out, plot, sensors, sensor_config, seed) -> None:
+    """Write the trajectory (with the sensor columns when asked) to ``out`` and the figure to ``plot``."""
+    from ..io.tables import atomic_write, write_table
+
     if out:
-        summary["out"] = str(Path(out))
+        table = result.table
+        if sensors or sensor_config:
+            from ..physics.sensors import load_sensor_config, with_measurements
+
+            specs = load_sensor_config(sensor_config) if sensor_config else None
+            table = with_measurements(table, specs, seed)
+        write_table(table, out)
     if plot:
-        summary["plot"] = str(Path(plot))
-    if as_json:
-        echo_json(summary)
-        return
-    print_summary(summary)
+        if model_name != "full":
+            from ..analysis.comparison import Comparison
+            from ..plotting.analysis import comparison_figure
+
+            with atomic_write(plot) as tmp:
+                comparison_figure(Comparison({model_name: result}, None, model_name), tmp)
+        else:
+            from ..plotting.runs import response_figure
+
+            with atomic_write(plot) as tmp:
+                response_figure(result, tmp)
 
 
 # a trajectory this large is worth a word before the run starts

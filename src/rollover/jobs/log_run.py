@@ -34,6 +34,11 @@ SUSP_COLUMNS = ("meas_susp_fl", "meas_susp_fr", "meas_susp_rr", "meas_susp_rl")
 # static load by the suspension's force balance (see suspension_lift)
 SUSPENSION_LIFT_SHARE = 0.05
 SIDE_CODE = {"left": 1, "right": -1, "none": 0}  # the series keep the side as a number
+# the columns a run keeps for the figures and the summary, in the series' order
+_KEPT = (
+    *("t", "roll", "ttr", "time_to_lift", "probability", "level", "truth_roll", "tilt", "ltr"),
+    *("estimated_ltr", "probability_lift", "raw_level", "lift_side", "susp"),
+)
 
 
 def sample_log_path() -> Path:
@@ -130,7 +135,7 @@ def run_log(
     import itertools
 
     from ..io.logs import LogError
-    from ..monitor import NEEDED, BlackBoxFile, channels_in, not_fitted, pick_sensor_set
+    from ..monitor import NEEDED, BlackBoxFile, channels_in, pick_sensor_set
 
     warn = warn or (lambda message: None)
     reader_report = getattr(chunks, "report", None)  # a rollover.io.readers.LogStream's
@@ -148,126 +153,33 @@ def run_log(
         )
     out = Path(out_dir)
     monitor = RolloverMonitor(vehicle, settings)
-    keep: dict[str, list] = {
-        k: []
-        for k in (
-            *("t", "roll", "ttr", "time_to_lift", "probability", "level", "truth_roll", "tilt", "ltr"),
-            *("estimated_ltr", "probability_lift", "raw_level", "lift_side", "susp"),
-        )
-    }
-    truth = {"roll": False, "ltr": False, "susp": False}
-    samples = 0
-    degraded_rows = 0
-    health: list[np.ndarray] = []
-    speed = {"finite": 0, "forward": 0, "plausible": 0, "min": math.inf, "max": -math.inf}
+    tally = _Tally()
     needed_ok = [f"ok_{s}" for s in NEEDED]
     with OutputDir(out) as outputs:
         box = BlackBoxFile(outputs.direct("blackbox.csv")) if black_box else None
         try:
             with TableWriter(out / "monitor.csv", tmp=outputs.stage("monitor.csv")) as writer:
                 for chunk in itertools.chain([first], chunks):
-                    t_chunk = chunk["t"].to_numpy(dtype=float)
-                    for i, j in _pieces(t_chunk, FLUSH_PERIOD):
+                    for i, j in _pieces(chunk["t"].to_numpy(dtype=float), FLUSH_PERIOD):
                         run_over(monitor, chunk.iloc[i:j])
                         table = monitor.drain()
                         table["degraded"] = ~table[needed_ok].all(axis=1).to_numpy()
                         if box is not None:
                             box.append(table)
                         writer.write(table)
-                        degraded_rows += int(table["degraded"].sum())
-                        samples += len(table)
-                        health.append(
-                            table[[c for c in table.columns if c.startswith("ok_")]].to_numpy(dtype=bool)
-                        )
-                        keep["t"].append(table["t"].to_numpy())
-                        keep["roll"].append(table["roll"].to_numpy())
-                        keep["ttr"].append(table["ttr"].to_numpy())
-                        keep["time_to_lift"].append(table["time_to_lift"].to_numpy())
-                        keep["probability"].append(table["probability"].to_numpy())
-                        keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
-                        keep["raw_level"].append(table["raw_level"].map(LEVELS.index).to_numpy())
-                        keep["lift_side"].append(table["lift_side"].map(SIDE_CODE).to_numpy(dtype=np.int8))
-                        keep["estimated_ltr"].append(table["ltr"].to_numpy(dtype=float))
-                        keep["probability_lift"].append(table["probability_lift"].to_numpy(dtype=float))
-                    for col in ("roll", "ltr"):
-                        present = col in chunk.columns
-                        truth[col] = truth[col] or present
-                        keep["truth_roll" if col == "roll" else "ltr"].append(
-                            chunk[col].to_numpy(dtype=float) if present else np.full(len(chunk), np.nan)
-                        )
-                    # the suspension deflections: the lift evidence of a log without truth
-                    has_susp = all(c in chunk.columns for c in SUSP_COLUMNS)
-                    truth["susp"] = truth["susp"] or has_susp
-                    keep["susp"].append(
-                        chunk[list(SUSP_COLUMNS)].to_numpy(dtype=float)
-                        if has_susp
-                        else np.full((len(chunk), 4), np.nan)
-                    )
-                    keep["tilt"].append(
-                        chunk["meas_tilt"].to_numpy(dtype=float)
-                        if "meas_tilt" in chunk.columns
-                        else np.full(len(chunk), np.nan)
-                    )
-                    if "meas_vx" in chunk.columns:
-                        vx = chunk["meas_vx"].to_numpy(dtype=float)
-                        vx = vx[np.isfinite(vx)]
-                        speed["finite"] += vx.size
-                        speed["forward"] += int((vx > 0.5).sum())
-                        speed["plausible"] += int(((vx >= -5.0) & (vx <= 80.0)).sum())
-                        if vx.size:
-                            speed["min"] = min(speed["min"], float(vx.min()))
-                            speed["max"] = max(speed["max"], float(vx.max()))
+                        tally.add_statuses(table)
+                    tally.add_log(chunk)
                     if progress is not None:
-                        progress(samples)
+                        progress(tally.samples)
         finally:
             if box is not None:
                 box.close()
-        series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in keep.items()}
+        series = {k: (np.concatenate(v) if v else np.zeros(0)) for k, v in tally.keep.items()}
         series["fan"] = monitor.fan
+        truth = tally.truth
         summary = summarise(series, vehicle, truth["roll"], truth["ltr"], monitor, has_susp=truth["susp"])
-        summary["samples"] = samples
-        # a channel never healthy is absent from the log (or dead from the start): name it once
-        # instead of counting every sample against it
-        ok = np.concatenate(health) if health else np.zeros((0, len(SENSORS)), dtype=bool)
-        present = ok.any(axis=0)
-        never = [name for name, p in zip(SENSORS, present, strict=True) if not p]
-        summary["sensors_never_healthy"] = never
-        summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
-        summary["sensor_set"] = sensor_set
-        if reader_report and reader_report.get("mounting"):
-            summary["imu_mounting"] = reader_report["mounting"]
-        summary["sensors_not_fitted"] = not_fitted(fitted)
-        problems = []
-        if speed["finite"] and speed["forward"] == 0 and speed["min"] < -0.5:
-            problems.append(
-                f"meas_vx is negative for the whole log (down to {speed['min']:g} m/s): a sign slip? "
-                "(sign = -1 in the signal map)"
-            )
-        elif speed["finite"] and speed["plausible"] == 0:
-            problems.append(
-                f"meas_vx is implausible for the whole log ({speed['min']:g} to {speed['max']:g} m/s): "
-                "check its unit"
-            )
-        dead = [s for s in NEEDED if s in never and s in fitted]
-        if dead:
-            problems.append(f"channel(s) never healthy: {', '.join('meas_' + s for s in dead)}")
-        blind = absent + dead
-        summary["degraded"] = bool(blind or problems)
-        summary["degraded_channels"] = blind
-        summary["degraded_samples"] = degraded_rows
-        if reader_report is not None:  # issue 26: the log's plausibility and clock, from rollover.io.logs
-            from ..io.logs import PLAUSIBILITY_KEYS
-
-            for key in PLAUSIBILITY_KEYS:
-                if key in reader_report:
-                    summary[key] = reader_report[key]
-            for message in reader_report.get("plausibility_warnings", []):
-                warn(f"plausibility: {message}")
-            summary["degraded"] = summary["degraded"] or bool(reader_report.get("plausibility_overridden"))
-        if problems and not allow_degraded:
-            raise BlindRunError("; ".join(problems) + " (run anyway with --allow-degraded)")
-        for message in problems:
-            warn(message + "; the outputs are marked degraded")
+        summary["samples"] = tally.samples
+        _judge_health(summary, tally, sensor_set, fitted, absent, reader_report, warn, allow_degraded)
         if absent:
             warn(f"no {', '.join('meas_' + s for s in absent)} in the log; every row is marked degraded")
         if summary["samples_with_unhealthy_sensor"]:
@@ -283,6 +195,107 @@ def run_log(
         # one table, and a blackbox.csv in OUT always means the run stopped early (issue 26)
         (Path(out) / "blackbox.csv").unlink(missing_ok=True)
     return summary, series
+
+
+class _Tally:
+    """What a run keeps: the columns the figures and the summary need, truth, health, speed."""
+
+    def __init__(self):
+        self.keep: dict[str, list] = {k: [] for k in _KEPT}
+        self.truth = {"roll": False, "ltr": False, "susp": False}
+        self.samples = 0
+        self.degraded_rows = 0
+        self.health: list[np.ndarray] = []
+        self.speed = {"finite": 0, "forward": 0, "plausible": 0, "min": math.inf, "max": -math.inf}
+
+    def add_statuses(self, table: pd.DataFrame) -> None:
+        """Keep a piece of the monitor's statuses (``degraded`` marked)."""
+        keep = self.keep
+        self.degraded_rows += int(table["degraded"].sum())
+        self.samples += len(table)
+        self.health.append(table[[c for c in table.columns if c.startswith("ok_")]].to_numpy(dtype=bool))
+        for k in ("t", "roll", "ttr", "time_to_lift", "probability"):
+            keep[k].append(table[k].to_numpy())
+        keep["level"].append(table["level"].map(LEVELS.index).to_numpy())
+        keep["raw_level"].append(table["raw_level"].map(LEVELS.index).to_numpy())
+        keep["lift_side"].append(table["lift_side"].map(SIDE_CODE).to_numpy(dtype=np.int8))
+        keep["estimated_ltr"].append(table["ltr"].to_numpy(dtype=float))
+        keep["probability_lift"].append(table["probability_lift"].to_numpy(dtype=float))
+
+    def add_log(self, chunk: pd.DataFrame) -> None:
+        """Keep a log chunk's truth, suspension and tilt columns and its speed's range."""
+        keep, truth, speed = self.keep, self.truth, self.speed
+        missing = np.full(len(chunk), np.nan)
+        for col in ("roll", "ltr"):
+            present = col in chunk.columns
+            truth[col] = truth[col] or present
+            keep["truth_roll" if col == "roll" else "ltr"].append(
+                chunk[col].to_numpy(dtype=float) if present else missing
+            )
+        # the suspension deflections: the lift evidence of a log without truth
+        has_susp = all(c in chunk.columns for c in SUSP_COLUMNS)
+        truth["susp"] = truth["susp"] or has_susp
+        keep["susp"].append(
+            chunk[list(SUSP_COLUMNS)].to_numpy(dtype=float) if has_susp else np.full((len(chunk), 4), np.nan)
+        )
+        tilt = chunk["meas_tilt"].to_numpy(dtype=float) if "meas_tilt" in chunk.columns else missing
+        keep["tilt"].append(tilt)
+        if "meas_vx" in chunk.columns:
+            vx = chunk["meas_vx"].to_numpy(dtype=float)
+            vx = vx[np.isfinite(vx)]
+            speed["finite"] += vx.size
+            speed["forward"] += int((vx > 0.5).sum())
+            speed["plausible"] += int(((vx >= -5.0) & (vx <= 80.0)).sum())
+            speed["min"] = min(speed["min"], float(vx.min(initial=math.inf)))
+            speed["max"] = max(speed["max"], float(vx.max(initial=-math.inf)))
+
+
+def _judge_health(summary, tally: _Tally, sensor_set, fitted, absent, reader_report, warn, allow_degraded):
+    """Add the sensors' health, the log's plausibility (warned through ``warn``) and whether it
+    is degraded to ``summary``; refuse a blind run (a speed, a dead channel) unless ``allow_degraded``."""
+    from ..monitor import NEEDED, not_fitted
+
+    # a channel never healthy is absent from the log (or dead from the start): name it once
+    # instead of counting every sample against it
+    ok = np.concatenate(tally.health) if tally.health else np.zeros((0, len(SENSORS)), dtype=bool)
+    present = ok.any(axis=0)
+    never = [name for name, p in zip(SENSORS, present, strict=True) if not p]
+    summary["sensors_never_healthy"] = never
+    summary["samples_with_unhealthy_sensor"] = int((~ok[:, present]).any(axis=1).sum())
+    summary["sensor_set"] = sensor_set
+    if reader_report and reader_report.get("mounting"):
+        summary["imu_mounting"] = reader_report["mounting"]
+    summary["sensors_not_fitted"] = not_fitted(fitted)
+    speed = tally.speed
+    problems = []
+    if speed["finite"] and speed["forward"] == 0 and speed["min"] < -0.5:
+        problems.append(
+            f"meas_vx is negative for the whole log (down to {speed['min']:g} m/s): a sign slip? "
+            "(sign = -1 in the signal map)"
+        )
+    elif speed["finite"] and speed["plausible"] == 0:
+        problems.append(
+            f"meas_vx is implausible for the whole log ({speed['min']:g} to {speed['max']:g} m/s): "
+            "check its unit"
+        )
+    dead = [s for s in NEEDED if s in never and s in fitted]
+    if dead:
+        problems.append(f"channel(s) never healthy: {', '.join('meas_' + s for s in dead)}")
+    blind = absent + dead
+    summary["degraded"] = bool(blind or problems)
+    summary["degraded_channels"] = blind
+    summary["degraded_samples"] = tally.degraded_rows
+    if reader_report is not None:  # issue 26: the log's plausibility and clock, from rollover.io.logs
+        from ..io.logs import PLAUSIBILITY_KEYS
+
+        summary.update({key: reader_report[key] for key in PLAUSIBILITY_KEYS if key in reader_report})
+        for message in reader_report.get("plausibility_warnings", []):
+            warn(f"plausibility: {message}")
+        summary["degraded"] = summary["degraded"] or bool(reader_report.get("plausibility_overridden"))
+    if problems and not allow_degraded:
+        raise BlindRunError("; ".join(problems) + " (run anyway with --allow-degraded)")
+    for message in problems:
+        warn(message + "; the outputs are marked degraded")
 
 
 def suspension_lift(

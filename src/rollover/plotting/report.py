@@ -78,84 +78,86 @@ def write_report(
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    ssf = vehicle.static_stability_factor
     about = provenance() if about is None else about
     origin = vehicle_source(source, vehicle)
-    tilt = (
-        "no tip by 60 deg, where the table stops"
-        if tilt_angle is None
-        else f"{tilt_angle:.1f} deg (quasi-static prediction "
-        f"{tilt_table_prediction(vehicle, 0.0):.1f} deg for the rigid car, lower with the "
-        "body's roll on its springs)"
-    )
-    shown = f"{tilt_angle:.1f} deg" if tilt_angle is not None else "no tip by 60 deg"
-    sections = []
-    for name, result in results.items():
-        d = result.as_dict()
-        if name == "ncap-fishhook":
-            rows = _table(
-                d["runs"], ["speed_mph", "direction", "tip_up", "max_roll_deg", "max_two_wheel_lift_mm"]
-            )
-            extra = (
-                f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg, "
-                f"fishhook amplitude {d['amplitude_deg']:.0f} deg.</p>"
-            )
-        elif name == "fmvss126":
-            rows = _table(
-                d["runs"],
-                [
-                    "amplitude_deg",
-                    "direction",
-                    "yaw_ratio_1s",
-                    "yaw_ratio_1_75s",
-                    "lateral_displacement_m",
-                    "pass",
-                    "reason",
-                ],
-            )
-            extra = (
-                f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg. FMVSS 126 tests an "
-                "electronic stability control; the vehicle has none fitted (the model has no ESC "
-                "yet), so the runs below show the vehicle without one and are not a pass or a "
-                "fail.</p>"
-            )
-        elif name == "iso3888-2":
-            keys = [
-                "speed_kmh",
-                "cleared",
-                "cones_hit",
-                "gates_missed",
-                "peak_ay_g",
-                "peak_roll_deg",
-                "peak_abs_ltr",
-                "exit_speed_kmh",
-            ]
-            rows = _table([d], keys)
-            extra = f"<p>Vehicle width b = {d['vehicle_width_m']:.2f} m.</p>"
-        else:
-            rows = _table(
-                d["points"], ["speed_kmh", "ay_g", "road_wheel_deg", "roll_deg", "sideslip_deg", "held"]
-            )
-            extra = (
-                f"<p>Understeer gradient {d['understeer_gradient_deg_g']:.2f} deg/g, roll gradient "
-                f"{d['roll_gradient_deg_g']:.2f} deg/g, lateral acceleration limit "
-                f"{d['lateral_acceleration_limit_g']:.2f} g.</p>"
-            )
-        sections.append(
-            f'<section id="{name}"><h2>{html.escape(name)}</h2>'
-            f'<p class="verdict">{html.escape(result.verdict())}</p>{extra}{_img(procedure_figure(result))}'
-            f"<details><summary>runs</summary>{rows}</details></section>"
-        )
+    sections = "".join(_section(name, result) for name, result in results.items())
     summary = _table(
         [{"procedure": n, "verdict": r.verdict()} for n, r in results.items()], ["procedure", "verdict"]
     )
     command = f"rollover report --vehicle {origin['given']}" + (" --quick" if quick else "")
-    quick_note = (
-        '<p class="quick" id="quick"><b>Quick run (--quick):</b> one reference run a side and a '
-        "shorter ISO 4138 ladder; the figures are indicative, not the full procedures.</p>"
-        if quick
-        else ""
+    page = _page(vehicle, tilt_angle, quick, _provenance_rows(about, origin), summary, sections, command)
+    path = out / "report.html"
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+# the run tables' columns, by procedure (the steady-state procedures' points otherwise)
+_FMVSS126_KEYS = [
+    "amplitude_deg",
+    "direction",
+    "yaw_ratio_1s",
+    "yaw_ratio_1_75s",
+    "lateral_displacement_m",
+    "pass",
+    "reason",
+]
+_ISO3888_KEYS = [
+    "speed_kmh",
+    "cleared",
+    "cones_hit",
+    "gates_missed",
+    "peak_ay_g",
+    "peak_roll_deg",
+    "peak_abs_ltr",
+    "exit_speed_kmh",
+]
+
+
+def _section(name: str, result) -> str:
+    """One procedure's section: its verdict, key figures, plot and runs."""
+    rows, extra = _runs_and_figures(name, result.as_dict())
+    return (
+        f'<section id="{name}"><h2>{html.escape(name)}</h2>'
+        f'<p class="verdict">{html.escape(result.verdict())}</p>{extra}{_img(procedure_figure(result))}'
+        f"<details><summary>runs</summary>{rows}</details></section>"
     )
+
+
+def _runs_and_figures(name: str, d: dict) -> tuple[str, str]:
+    """A procedure's runs table and the paragraph of its key figures."""
+    if name == "ncap-fishhook":
+        rows = _table(
+            d["runs"], ["speed_mph", "direction", "tip_up", "max_roll_deg", "max_two_wheel_lift_mm"]
+        )
+        extra = (
+            f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg, "
+            f"fishhook amplitude {d['amplitude_deg']:.0f} deg.</p>"
+        )
+    elif name == "fmvss126":
+        rows = _table(d["runs"], _FMVSS126_KEYS)
+        extra = (
+            f"<p>Reference angle A = {d['reference_angle_deg']:.1f} deg. FMVSS 126 tests an "
+            "electronic stability control; the vehicle has none fitted (the model has no ESC "
+            "yet), so the runs below show the vehicle without one and are not a pass or a "
+            "fail.</p>"
+        )
+    elif name == "iso3888-2":
+        rows = _table([d], _ISO3888_KEYS)
+        extra = f"<p>Vehicle width b = {d['vehicle_width_m']:.2f} m.</p>"
+    else:
+        rows = _table(
+            d["points"], ["speed_kmh", "ay_g", "road_wheel_deg", "roll_deg", "sideslip_deg", "held"]
+        )
+        extra = (
+            f"<p>Understeer gradient {d['understeer_gradient_deg_g']:.2f} deg/g, roll gradient "
+            f"{d['roll_gradient_deg_g']:.2f} deg/g, lateral acceleration limit "
+            f"{d['lateral_acceleration_limit_g']:.2f} g.</p>"
+        )
+    return rows, extra
+
+
+def _provenance_rows(about: dict, origin: dict) -> str:
+    """The provenance table's rows: the package's version, commit and date, the vehicle's source."""
     facts = [
         ("rollover version", about.get("version")),
         ("commit", about.get("commit") or "unknown (not run from a git checkout)"),
@@ -164,10 +166,29 @@ def write_report(
         ("vehicle file", origin["path"] or "none (built in code)"),
         ("vehicle file SHA-256", origin["sha256"] or "-"),
     ]
-    provenance_rows = "".join(
-        f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in facts
+    return "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in facts)
+
+
+def _page(
+    vehicle, tilt_angle, quick: bool, provenance_rows: str, summary: str, sections: str, command: str
+) -> str:
+    """The whole HTML page around the tables and sections."""
+    ssf = vehicle.static_stability_factor
+    tilt = (
+        "no tip by 60 deg, where the table stops"
+        if tilt_angle is None
+        else f"{tilt_angle:.1f} deg (quasi-static prediction "
+        f"{tilt_table_prediction(vehicle, 0.0):.1f} deg for the rigid car, lower with the "
+        "body's roll on its springs)"
     )
-    page = f"""<!DOCTYPE html>
+    shown = f"{tilt_angle:.1f} deg" if tilt_angle is not None else "no tip by 60 deg"
+    quick_note = (
+        '<p class="quick" id="quick"><b>Quick run (--quick):</b> one reference run a side and a '
+        "shorter ISO 4138 ladder; the figures are indicative, not the full procedures.</p>"
+        if quick
+        else ""
+    )
+    return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>rollover report: {html.escape(vehicle.name)}</title>
 <style>
@@ -187,12 +208,9 @@ tilt-table angle (simulated, SAE J2180 table with its lip, tilted 2 deg/s until 
 lower side lift) = <b id="tilt">{html.escape(shown)}</b>.</p>
 <p>{html.escape(tilt)}.</p>
 <h2>Verdicts</h2>{summary}
-{"".join(sections)}
+{sections}
 <h2>Parameters</h2>{_params(vehicle)}
 <p>Written by <code>{html.escape(command)}</code>; every figure is simulated with the full-car model
 (docs/procedures.md).</p>
 </body></html>
 """
-    path = out / "report.html"
-    path.write_text(page, encoding="utf-8")
-    return path
