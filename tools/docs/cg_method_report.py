@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 
 from rollover import load_vehicle, simulate
 from rollover.estimation.joint import estimate_cg_height_joint
@@ -150,7 +151,7 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(args.out)
     text = out.read_text(encoding="utf-8") if out.exists() else ""
-    block = section(args.seeds)
+    block = stamp.add_stamp(section(args.seeds), stamp.invocation())  # the section carries its own
     pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
     text = pattern.sub(lambda _: block, text) if pattern.search(text) else text.rstrip("\n") + "\n\n" + block
     out.write_text(text.rstrip("\n") + "\n", encoding="utf-8")
@@ -158,4 +159,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()

@@ -32,6 +32,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 
 from rollover.control import EscSettings, run_closed_loop  # noqa: E402
 from rollover.evaluation import Battery, control_summary, run_control_battery  # noqa: E402
@@ -683,7 +684,7 @@ def write(
         "",
     ]
     lines += esc_section(table, sums, present, fmvss)
-    DOC.write_text("\n".join(lines), encoding="utf-8")
+    DOC.write_text(stamp.add_stamp("\n".join(lines), stamp.invocation()), encoding="utf-8")
     print(json.dumps(sums, indent=2))
 
 
@@ -752,4 +753,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    with stamp.stamped_figures(stamp.invocation()):
+        raise SystemExit(main())

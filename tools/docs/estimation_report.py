@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+import stamp  # noqa: E402  (tools/docs/stamp.py: the page's and the figures' command and commit)
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate  # noqa: E402
 from rollover.estimation.cg_height import RlsSettings  # noqa: E402
@@ -67,7 +68,9 @@ def main() -> None:
     figs.mkdir(parents=True, exist_ok=True)
     v = load_vehicle("thesis")
     if args.cg_only:
-        out.write_text(cg_variants_section(v, figs) + "\n", encoding="utf-8")
+        out.write_text(
+            stamp.add_stamp(cg_variants_section(v, figs), stamp.invocation()) + "\n", encoding="utf-8"
+        )
         return
     lines = [
         HEADER,
@@ -113,6 +116,7 @@ def main() -> None:
             f"| {row['bias_walk']:.3g} | {row['lag']:g} | {row['quantization']:g} |"
         )
     lines.append(SENSORS_NOTE)
+    lines = [stamp.add_stamp("\n".join(lines), stamp.invocation())]
     # kept as they are: tools/docs/cg_method_report.py's section and the monitor's battery comparison
     old = out.read_text(encoding="utf-8") if out.exists() else ""
     for marker in ("cg-method-comparison", "cg-online-monitor", "cg-log-coverage"):  # other sections
@@ -629,4 +633,5 @@ sensor: `[tilt] enabled = false`.
 
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import matplotlib
 import pandas as pd
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from rollover import load_vehicle
@@ -140,7 +141,7 @@ def main() -> None:
         commit = Path(args.baseline_from) / "commit.txt"
         baseline["_commit"] = commit.read_text().strip() if commit.exists() else "?"
     lines = _page(summary_run, cases, battery, summary, runs, bench, checks, baseline)
-    text = "\n".join(lines) + "\n"
+    text = stamp.add_stamp("\n".join(lines), stamp.invocation()) + "\n"
     # sections other generators own (between their markers) are carried over unchanged
     old = Path(args.out).read_text() if Path(args.out).exists() else ""
     for name in KEPT_SECTIONS:
@@ -868,4 +869,5 @@ def _battery_section(battery, s, runs, baseline=None) -> list[str]:
 
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()

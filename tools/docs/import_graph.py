@@ -191,4 +191,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import stamp  # tools/docs/stamp.py: the figure's command and commit
+
+    with stamp.stamped_figures(stamp.invocation()):
+        sys.exit(main())

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
 from rollover.analysis.comparison import (
@@ -400,7 +401,7 @@ def main() -> None:
         )
     lines.append(SEPARATED_NOTE)
     parts.append("\n".join(lines))
-    out.write_text("\n".join(parts), encoding="utf-8")
+    out.write_text(stamp.add_stamp("\n".join(parts), stamp.invocation()), encoding="utf-8")
     print(f"wrote {out}")
 
 
@@ -565,4 +566,5 @@ load sensitivity; that would be a new model option, not a fix of this one.
 """
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()

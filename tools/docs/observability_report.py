@@ -13,6 +13,7 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 from scipy.stats import spearmanr
 
 from rollover import build, load_vehicle
@@ -236,9 +237,10 @@ def main() -> None:
         "negative, and then no p satisfies it.",
         "",
     ]
-    Path(args.out).write_text("\n".join(L) + "\n")
+    Path(args.out).write_text(stamp.add_stamp("\n".join(L), stamp.invocation()) + "\n")
     print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()

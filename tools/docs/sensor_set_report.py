@@ -21,6 +21,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
+import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
 
 from rollover.evaluation import Battery, run_battery
 from rollover.io.tables import OutputDir
@@ -135,7 +136,7 @@ def main() -> None:
     if args.no_doc:
         return
     text = DOC.read_text()
-    new = "\n".join(section(out))
+    new = stamp.add_stamp("\n".join(section(out)), stamp.invocation())  # the section carries its own
     if BEGIN in text:
         head, rest = text.split(BEGIN, 1)
         text = head + new + rest.split(END, 1)[1]
@@ -146,4 +147,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with stamp.stamped_figures(stamp.invocation()):
+        main()
