@@ -413,3 +413,26 @@ def test_an_impossible_mass_is_never_the_estimate(thesis):
     swapped = log.assign(drive_torque=log["brake_torque"], brake_torque=log["drive_torque"])
     est = estimate_mass(swapped, thesis)
     assert est["mass"].between(0.5 * thesis.body.mass, 2.0 * thesis.body.mass).all()
+
+
+def test_the_rls_step_reads_its_records_the_gravity_arm_only_when_known():
+    """One compiled step on a steady sample: the record's unknown gravity arm is not read
+    (any value gives the same update), a known arm of h_R is the unknown-arm regression
+    moved to the other side (the same psi * theta balance once theta = h_R), and a sample
+    below the a_y threshold only runs the derivative filter."""
+    from rollover.estimation.cg_height import N_RLS, THETA, UPDATES, RlsModel, rls_step, rls_tuning
+
+    tuning = rls_tuning(RlsSettings(formulation=1, forgetting=0.99))
+    roll, a_y = 3.0 * DEG, 5.0
+
+    def step(arm: float, known: bool, a: float = a_y) -> np.ndarray:
+        state = np.zeros(N_RLS)
+        state[THETA], state[1] = 0.6, 1.0
+        rls_step(state, 0.01, roll, 0.0, a, RlsModel(1500.0, 8.0e4, 4.0e3, 600.0, arm, known), tuning, 1.0)
+        return state
+
+    assert np.array_equal(step(0.0, False), step(42.0, False))
+    assert not np.array_equal(step(0.3, True), step(0.0, False))
+    assert step(0.0, False)[UPDATES] == 1.0
+    quiet = step(0.0, False, a=0.01)
+    assert quiet[UPDATES] == 0.0 and quiet[THETA] == 0.6

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -176,30 +177,102 @@ class RlsSettings:
             raise InputError(f"min_height {self.min_height} must be below max_height {self.max_height}")
 
 
+class RlsModel(NamedTuple):
+    """The roll-plane model the regression of one sample reads (its load may change).
+
+    Parameters
+    ----------
+    mass : float
+        Vehicle mass [kg] (an estimate of it).
+    roll_stiffness : float
+        Roll stiffness [N m/rad].
+    roll_damping : float
+        Roll damping [N m s/rad].
+    roll_inertia : float
+        Roll inertia about the CG [kg m^2].
+    gravity_arm : float
+        The weight's known arm below the roll axis [m] (the full car's mount depth); read
+        only when ``gravity_arm_known``.
+    gravity_arm_known : bool
+        Whether ``gravity_arm`` is known; otherwise the weight's arm is the estimated height.
+    """
+
+    mass: float
+    roll_stiffness: float
+    roll_damping: float
+    roll_inertia: float
+    gravity_arm: float
+    gravity_arm_known: bool
+
+
+class RlsTuning(NamedTuple):
+    """The estimator's settings as the compiled step reads them (from :class:`RlsSettings`).
+
+    Parameters
+    ----------
+    formulation : int
+        1 (steady state, (29)) or 2 (with transients, (30)).
+    variable : bool
+        Rajamani's variable forgetting (the alarm) instead of a fixed factor.
+    fixed_forgetting : float
+        The fixed factor (read when not ``variable``).
+    large_forgetting, small_forgetting : float
+        The variable factor's two values.
+    alarm_d, alarm_h : float
+        The alarm's dead band [m] and level [m].
+    min_lateral_acceleration : float
+        Below this |a_y| [m/s^2] a sample does not update.
+    tau : float
+        Time constant of the roll acceleration's filter [s].
+    """
+
+    formulation: int
+    variable: bool
+    fixed_forgetting: float
+    large_forgetting: float
+    small_forgetting: float
+    alarm_d: float
+    alarm_h: float
+    min_lateral_acceleration: float
+    tau: float
+
+
+def rls_tuning(settings: RlsSettings) -> RlsTuning:
+    """The compiled step's :class:`RlsTuning` from the estimator's settings.
+
+    Parameters
+    ----------
+    settings : RlsSettings
+        The estimator's settings.
+
+    Returns
+    -------
+    RlsTuning
+    """
+    variable = settings.forgetting == "variable"
+    return RlsTuning(
+        int(settings.formulation),
+        bool(variable),
+        1.0 if variable else float(settings.forgetting),
+        float(settings.large),
+        float(settings.small),
+        float(settings.alarm_d),
+        float(settings.alarm_h),
+        float(settings.min_lateral_acceleration),
+        float(settings.tau),
+    )
+
+
 @jit
-def rls_step(
-    state,
-    dt,
-    roll,
-    roll_rate,
-    a_y,
-    m,
-    k_roll,
-    c_roll,
-    inertia,
-    gravity_arm,
-    formulation,
-    variable,
-    lam_fixed,
-    lam_large,
-    lam_small,
-    alarm_d,
-    alarm_h,
-    min_ay,
-    tau,
-    noise_var=1.0,
-):
-    """One sample of the CG-height RLS; returns the forgetting factor used (0 if no update)."""
+def rls_step(state, dt, roll, roll_rate, a_y, model, tuning, noise_var=1.0):
+    """One sample of the CG-height RLS; returns the forgetting factor used (0 if no update).
+
+    ``state`` is the estimator's vector (slots ``THETA`` ... ``PRIOR_WEIGHT``), updated in
+    place; ``model`` an :class:`RlsModel`, ``tuning`` an :class:`RlsTuning`; ``noise_var``
+    the regression's noise variance.
+    """
+    m, k_roll, c_roll, inertia = model.mass, model.roll_stiffness, model.roll_damping, model.roll_inertia
+    tau, min_ay = tuning.tau, tuning.min_lateral_acceleration
     # filtered derivative of the roll rate, s/(tau s + 1), by exact first-order discretisation
     if not math.isnan(roll_rate):
         if dt > 0.0:
@@ -212,19 +285,19 @@ def rls_step(
     rate = 0.0 if math.isnan(roll_rate) else roll_rate
     weight = m * GRAVITY  # normalisation: y and psi per m g
     y = k_roll * math.sin(roll) / weight  # (29)
-    if formulation == 2:
+    if tuning.formulation == 2:
         y += (c_roll * rate * math.cos(roll) + inertia * state[ACCEL_FILTERED]) / weight  # (30)
-    if gravity_arm < 0.0:
+    if not model.gravity_arm_known:
         psi = (a_y * math.cos(roll) + GRAVITY * math.sin(roll)) / GRAVITY  # the weight's arm is h_R
     else:
         # a known gravity arm (the full car's mount depth) moves its term to the left side
-        y -= gravity_arm * math.sin(roll)
+        y -= model.gravity_arm * math.sin(roll)
         psi = a_y * math.cos(roll) / GRAVITY
     e = y - psi * state[THETA]  # (32)
-    lam = lam_fixed
-    if variable:
-        state[ALARM] = max(state[ALARM] + abs(e) / max(abs(psi), 0.02) - alarm_d, 0.0)
-        lam = lam_small if state[ALARM] > alarm_h else lam_large
+    lam = tuning.fixed_forgetting
+    if tuning.variable:
+        state[ALARM] = max(state[ALARM] + abs(e) / max(abs(psi), 0.02) - tuning.alarm_d, 0.0)
+        lam = tuning.small_forgetting if state[ALARM] > tuning.alarm_h else tuning.large_forgetting
     # the honest sigma's sums: residual variance (the a-priori residual, seeded by the first)
     # and the data's information, both with the same forgetting
     if state[UPDATES] == 0.0:
@@ -422,29 +495,16 @@ class CgHeightEstimator:
         # the payload between the bounds of the estimate (the wheel centre, the roof), at most 2 m off
         heights = (max(s.min_height - p.cg_height, -2.0), min(s.max_height - p.cg_height, 2.0))
         inertia = loaded_roll_inertia(p.mass, p.cg_height, p.roll_inertia, m, self.cg_height, heights)
-        variable = s.forgetting == "variable"
-        lam_fixed = 1.0 if variable else float(s.forgetting)
+        model = RlsModel(
+            float(m),
+            float(p.roll_stiffness if roll_stiffness is None else roll_stiffness),
+            float(0.5 * p.damping * p.spring_spacing**2 if roll_damping is None else roll_damping),
+            float(inertia),
+            0.0 if p.gravity_arm is None else float(p.gravity_arm),
+            p.gravity_arm is not None,
+        )
         self.forgetting_used = rls_step(
-            self.state,
-            dt,
-            roll,
-            roll_rate,
-            lateral_acceleration,
-            m,
-            p.roll_stiffness if roll_stiffness is None else float(roll_stiffness),
-            0.5 * p.damping * p.spring_spacing**2 if roll_damping is None else float(roll_damping),
-            inertia,
-            -1.0 if p.gravity_arm is None else p.gravity_arm,
-            s.formulation,
-            variable,
-            lam_fixed,
-            s.large,
-            s.small,
-            s.alarm_d,
-            s.alarm_h,
-            s.min_lateral_acceleration,
-            s.tau,
-            self._noise_var(),
+            self.state, dt, roll, roll_rate, lateral_acceleration, model, rls_tuning(s), self._noise_var()
         )
         if self.excited and not s.min_height <= self.state[THETA] <= s.max_height:
             # a physically impossible value is never the estimate: the update is rejected
