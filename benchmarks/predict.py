@@ -13,7 +13,7 @@ import time
 
 from rollover import load_vehicle
 from rollover.models import full_car as FC
-from rollover.sim.prediction import FastPredictor
+from rollover.sim.fast_predictor import FastPredictor
 
 
 def main() -> None:

@@ -269,7 +269,7 @@ def test_friction_one_road_is_the_flat_road_bit_for_bit(sedan_fishhook, sedan, s
 
 # -- the predictor ----------------------------------------------------------------------------
 def test_fast_predictor_road_has_friction_one_and_a_member_can_set_its_own(sedan, sedan_fishhook):
-    from rollover.sim.prediction import FastPredictor
+    from rollover.sim.fast_predictor import FastPredictor
 
     pred = FastPredictor(sedan, horizon=2.0, dt=0.005)
     assert pred.road[ROAD_FRICTION, 0] == 1.0 and pred.road.shape[0] == 5

@@ -19,7 +19,7 @@ from rollover.evaluation.normal_driving import LEAD_IN_SPEED, lead_in
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor
 from rollover.physics.road import Road
 from rollover.physics.sensors import with_measurements
-from rollover.sim.prediction import FastPredictor
+from rollover.sim.fast_predictor import FastPredictor
 
 RAISE = 0.10  # m: the truth's CG above the file's
 # the regression's estimate as the predictors' CG height (no combination with the mass and

@@ -9,7 +9,7 @@ import pytest
 
 from rollover import load_vehicle
 from rollover.monitor import MonitorError, MonitorSettings, RolloverMonitor
-from rollover.sim.prediction import FastPredictor
+from rollover.sim.fast_predictor import FastPredictor
 
 DEG = math.pi / 180
 

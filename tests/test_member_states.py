@@ -11,7 +11,7 @@ from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
 from rollover.monitor.ensemble import with_mass
 from rollover.physics import params as P
-from rollover.sim.prediction import FastPredictor
+from rollover.sim.fast_predictor import FastPredictor
 from rollover.units import DEG
 
 

@@ -16,7 +16,7 @@ from rollover.monitor.driver_model import DriverModel
 from rollover.monitor.reachable import ReachableSet, bang_bang
 from rollover.monitor.settings import DriverModelSettings, ReachableSettings
 from rollover.physics.sensors import with_measurements
-from rollover.sim.prediction import FastPredictor
+from rollover.sim.fast_predictor import FastPredictor
 from rollover.standards.procedures import reference_steer_angle
 from rollover.units import DEG
 

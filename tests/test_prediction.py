@@ -54,7 +54,7 @@ def test_fast_predictor_agrees_with_the_full_car_simulation(sedan, method, dt, f
     """The monitor's predictor continues a J-turn with the handwheel held: with the wheel
     spin integrated at 1 ms RK4 it reproduces the simulated rollover time; with the wheels
     held at free rolling (coasting) it stays within 20 ms at 10-20 ms steps."""
-    from rollover.sim.prediction import FastPredictor
+    from rollover.sim.fast_predictor import FastPredictor
 
     a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=5.0, dt=1e-3)
@@ -100,7 +100,7 @@ def test_full_state_from_separated_keeps_the_shared_states(sedan):
 
 def test_a_held_profile_is_the_held_prediction_bit_for_bit(sedan):
     """The handwheel continuation "hold" (one breakpoint) gives today's held prediction exactly."""
-    from rollover.sim.prediction import FastPredictor
+    from rollover.sim.fast_predictor import FastPredictor
 
     a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)
@@ -121,7 +121,7 @@ def test_a_reversal_profile_predicts_the_fishhooks_countersteer(suv):
     """From the true state at the countersteer's start, the reversal profile (the maneuver's
     own countersteer as breakpoints) predicts the two-wheel lift of the simulated fishhook
     within 30 ms; the held handwheel does not see it."""
-    from rollover.sim.prediction import FastPredictor
+    from rollover.sim.fast_predictor import FastPredictor
 
     man = M.fishhook(6.5 * reference_steer_angle(suv))
     res = simulate(suv, man, 50 * 0.44704, duration=6.0)
@@ -144,7 +144,7 @@ def test_a_reversal_profile_predicts_the_fishhooks_countersteer(suv):
 def test_stop_at_lift_and_a_short_horizon(sedan):
     """``stop_at_lift`` ends the prediction at the lift (same lift time); a shorter horizon
     ends it there."""
-    from rollover.sim.prediction import FastPredictor
+    from rollover.sim.fast_predictor import FastPredictor
 
     a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)
@@ -170,14 +170,8 @@ def test_a_batch_gives_each_pair_the_single_prediction_bit_for_bit(sedan):
     profile, short horizon with stop at lift, a heavier predictor with its spring shift), and a
     batch past its planned size grows instead of refusing."""
     from rollover.monitor.ensemble import trajectory_side, with_mass
-    from rollover.sim.prediction import (
-        PAIR_LIFT,
-        PAIR_PEAK_LTR,
-        PAIR_ROWS,
-        PAIR_TTR,
-        FastPredictor,
-        PredictionBatch,
-    )
+    from rollover.sim.fast_predictor import FastPredictor, PredictionBatch
+    from rollover.sim.predictor_kernels import PAIR_LIFT, PAIR_PEAK_LTR, PAIR_ROWS, PAIR_TTR
 
     a = reference_steer_angle(sedan)
     truth = simulate(sedan, M.j_turn(8 * a, start=0.5), 90 / 3.6, duration=2.0, dt=1e-3)

@@ -2,7 +2,7 @@
 
 Run: python tools/analysis/predictor_work_precision.py [--json] [--every 0.05]
 
-The predictor (``rollover.sim.prediction.FastPredictor``) integrates the full car from the
+The predictor (``rollover.sim.fast_predictor.FastPredictor``) integrates the full car from the
 estimate with the handwheel held, by an explicit Runge-Kutta tableau at a fixed step; the
 monitor runs it several times a sample, so its cost is the monitor's (``benchmarks/monitor.py``).
 This measures, as ``benchmarks/integrators.py`` does for the simulator, what each (method,
@@ -35,7 +35,7 @@ import numpy as np
 from rollover import load_vehicle, preset_names, simulate
 from rollover.maneuvers.standard import fishhook, j_turn
 from rollover.models import full_car as FC
-from rollover.sim.prediction import PREDICTOR_METHODS, FastPredictor
+from rollover.sim.fast_predictor import PREDICTOR_METHODS, FastPredictor
 from rollover.standards.procedures import reference_steer_angle
 from rollover.units import KMH, MPH
 

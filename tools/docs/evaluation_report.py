@@ -164,7 +164,8 @@ def design_checks() -> dict:
     from rollover.monitor import CgHeightSettings, MonitorSettings, heading_velocity, replay
     from rollover.physics.params import pack
     from rollover.physics.sensors import with_measurements
-    from rollover.sim.prediction import FastPredictor, full_state_from_separated
+    from rollover.sim.fast_predictor import FastPredictor
+    from rollover.sim.prediction import full_state_from_separated
 
     out = {}
     sedan = load_vehicle("thesis")

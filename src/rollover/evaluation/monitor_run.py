@@ -14,7 +14,8 @@ from ..models import full_car as FC
 from ..monitor import SENSOR_SETS, CgHeightPrior, MonitorSettings, RolloverMonitor, not_fitted
 from ..monitor.inputs import log_inputs
 from ..physics.sensors import with_measurements
-from ..sim.prediction import N_STEER_BREAKS, FastPredictor
+from ..sim.fast_predictor import FastPredictor
+from ..sim.handwheel_tables import N_STEER_BREAKS
 from ..sim.simulate import simulate
 from ..units import DEG, KMH
 from .battery import Battery

@@ -13,7 +13,7 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
 3. **road bank** (:mod:`.road_bank`) -- inertial tilt minus suspension roll, low-passed
    (:class:`rollover.estimation.bank.BankEstimator`), fed back to the EKF and the predictor;
 4. **predict** -- the full-car model from the estimate over the horizon, handwheel held,
-   coasting (:class:`rollover.sim.prediction.FastPredictor`): time to rollover (TTR), time to
+   coasting (:class:`rollover.sim.fast_predictor.FastPredictor`): time to rollover (TTR), time to
    two-wheel lift and the peak load-transfer ratio;
 5. **probability** (:mod:`.ensemble`, :mod:`.driver_model`) -- when the nominal prediction
    comes near lift (peak |LTR| above ``MonitorSettings.probability_gate_ltr``), a symmetric

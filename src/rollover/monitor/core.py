@@ -36,7 +36,7 @@ import pandas as pd
 from ..estimation import signals as S
 from ..estimation.bank import BankEstimator
 from ..physics import params as P
-from ..sim.prediction import FastPredictor
+from ..sim.fast_predictor import FastPredictor
 from ..vehicle.record import Vehicle
 from .blackbox import BlackBox
 from .cg_height import CgHeightPrior, CgHeightTracker

@@ -28,7 +28,8 @@ import numpy as np
 from ..models import full_car as FC
 from ..physics import road as road_module
 from ..physics.mismatch import MismatchDraw, axle_roll_stiffness
-from ..sim.prediction import PAIR_LIFT, PAIR_TTR, FastPredictor, PredictionBatch, lean_at
+from ..sim.fast_predictor import FastPredictor, PredictionBatch, lean_at
+from ..sim.predictor_kernels import PAIR_LIFT, PAIR_TTR
 from ..vehicle.record import Vehicle
 from .driver_model import CONTINUATIONS, Continuation
 from .observer import Observer

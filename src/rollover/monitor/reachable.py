@@ -25,7 +25,8 @@ import math
 
 import numpy as np
 
-from ..sim.prediction import PAIR_LIFT, FastPredictor, PredictionBatch
+from ..sim.fast_predictor import FastPredictor, PredictionBatch
+from ..sim.predictor_kernels import PAIR_LIFT
 from .settings import ReachableSettings
 
 
