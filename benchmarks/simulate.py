@@ -30,7 +30,7 @@ from rollover.maneuvers.record import NEVER
 from rollover.models import full_car as FC
 from rollover.physics import params as P
 from rollover.sim.model_specs import get_model
-from rollover.sim.simulate import FAST_DT
+from rollover.sim.step_size import FAST_DT
 from rollover.units import KMH
 
 

@@ -32,7 +32,7 @@ from rollover.maneuvers.record import NEVER
 from rollover.physics import params as P
 from rollover.physics.road import Road
 from rollover.sim.model_specs import get_model
-from rollover.sim.simulate import FAST_DT
+from rollover.sim.step_size import FAST_DT
 from rollover.units import DEG, KMH
 
 DURATION = 10.0

@@ -22,7 +22,7 @@ _PUBLIC = {
     "DEFAULT_VEHICLE": "names",
     "Maneuver": "maneuvers.record",
     "Road": "physics.road",
-    "SimulationResult": "sim.simulate",
+    "SimulationResult": "sim.results",
     "Vehicle": "vehicle.record",
     "VehicleError": "vehicle.record",
     "build": "standards.procedures",

@@ -10,7 +10,8 @@ import pandas as pd
 
 from ..maneuvers.standard import Maneuver
 from ..physics.road import Road
-from ..sim.simulate import SimulationResult, simulate
+from ..sim.results import SimulationResult
+from ..sim.simulate import simulate
 from ..vehicle.record import Vehicle
 
 SIGNALS = {"roll": "rad", "roll_rate": "rad/s", "ay": "m/s^2", "yaw_rate": "rad/s"}

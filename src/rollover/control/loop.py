@@ -39,7 +39,8 @@ from ..physics.actuators import WHEELS, Actuators, BrakeHydraulics, Powertrain
 from ..physics.road import Road
 from ..physics.sensors import ImuMounting, SensorSpec
 from ..runtime.interp import table_at
-from ..sim.simulate import SimulationResult, simulate
+from ..sim.results import SimulationResult
+from ..sim.simulate import simulate
 from ..units import KMH
 from ..vehicle.record import Vehicle
 from .controllers import make_controller

@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..sim.simulate import WHEELS, SimulationResult
+from ..sim.results import WHEELS, SimulationResult
 from ..units import GRAVITY, KMH
 
 _EVENT_STYLE = {

@@ -1,24 +1,20 @@
 """Run a model over a maneuver: a fixed-step compiled solver, the switching scheme, or an
 adaptive reference solver.
 
-The default is the fastest setting that keeps the roll within 0.01 deg RMS of a
-tight-tolerance reference on a 10 s fishhook (``benchmarks/work_precision.py``,
-``docs/scale.md``): for a model with stiff rows (the full car's wheel spins) exponential
-RK4 (``etdrk4``) at ``FAST_DT``; for the others classical RK4 at ``CLASSIC_DT``.
-
-:func:`simulate` returns a :class:`SimulationResult`: the trajectory as a DataFrame (SI
-units, columns documented in ``docs/model.md``), the events (wheel lift of each tire,
-two-wheel lift, rollover) and a summary.
+The default method and step are :mod:`rollover.sim.step_size`'s (exponential RK4 at 5 ms for
+a model with stiff rows, classical RK4 at 1 ms otherwise). :func:`simulate` returns a
+:class:`~rollover.sim.results.SimulationResult`: the trajectory as a DataFrame (SI units,
+columns documented in ``docs/model.md``), the events (wheel lift of each tire, two-wheel
+lift, rollover) and a summary.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
-import pandas as pd
 
 from ..errors import RolloverError
 from ..integration.records import rhs_arguments
@@ -27,150 +23,22 @@ from ..maneuvers.record import NEVER, Maneuver
 from ..models.roll_plane import RollPlaneParams
 from ..physics import params as P
 from ..physics.road import Road
-from ..runtime.interp import crossing_time
 from ..runtime.interrupts import safe_interrupts
-from ..units import GRAVITY, KMH
 from ..vehicle.record import Vehicle
-from .model_specs import MODELS, ModelSpec, UnknownModelError, get_model
+from .model_specs import ModelSpec, UnknownModelError, get_model
+from .results import SimulationResult, find_events, trajectory_table
 from .runners import tilt_table_exponential, tilt_table_fixed
+from .step_size import default_solver, stable_step
 
-WHEELS = ("fl", "fr", "rr", "rl")
 CLOSED_LOOP_MODELS = ("full", "yaw-roll")  # the models that read rollover.physics.command
 
 # controller(t, state, outputs, command): reads the model's state and outputs at the start of
 # a control interval, writes ``command`` (rollover.physics.command slots) for the interval
 Controller = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
-FAST_DT = 5e-3  # s: the default step of exponential RK4 (models with stiff rows)
-CLASSIC_DT = 1e-3  # s: the default step otherwise (and the adaptive solver's output interval)
 
 
 class SimulationError(RolloverError, RuntimeError):
     """The integration failed (non-finite state) or was asked something impossible."""
-
-
-@dataclass
-class SimulationResult:
-    """Trajectory, events and summary of one run.
-
-    Attributes
-    ----------
-    table : pandas.DataFrame
-        One row a recorded step; SI units.
-    events : dict
-        Times [s] or None: ``wheel_lift_fl`` ... ``wheel_lift_rl``, ``first_wheel_lift``,
-        ``two_wheel_lift``, ``rollover``, and ``countersteer`` (fishhook switch).
-    vehicle : Vehicle
-    maneuver : Maneuver
-    speed : float
-        Entry speed [m/s].
-    stopped : str or None
-        Why the run ended early (``"roll limit"``), else None.
-    """
-
-    table: pd.DataFrame
-    events: dict
-    vehicle: Vehicle
-    maneuver: Maneuver
-    speed: float
-    rollover_roll: float
-    stopped: str | None = None
-    road: Road = field(default_factory=Road.flat)
-    model: str = "full"
-
-    def summary(self) -> dict:
-        """Peak values and event times, JSON-ready (times in s, null when absent).
-
-        Keys are snake_case with the unit as the suffix (``_s``, ``_deg``, ``_m_s2`` ...);
-        dimensionless figures (LTR) carry none. ``peak_roll_deg`` is the peak |roll| (as in
-        ``rollover sweep``, ``evaluate`` and the standard tests), ``peak_roll_side`` the side
-        that roll lifts.
-
-        Returns
-        -------
-        dict
-        """
-        df = self.table
-        peak = df.loc[df["roll"].abs().idxmax()]
-        lift = self.events["two_wheel_lift"]
-        bank_at_lift = None
-        if lift is not None and "bank" in df:
-            bank_at_lift = math.degrees(float(df["bank"].iloc[(df["t"] - lift).abs().argmin()]))
-        return {
-            "vehicle": self.vehicle.name,
-            "model": self.model,
-            "maneuver": self.maneuver.name,
-            "description": self.maneuver.description,
-            "speed_kmh": round(self.speed / KMH, 3),
-            "duration_s": float(df["t"].iloc[-1]),
-            "peak_roll_deg": float(np.degrees(abs(peak["roll"]))),
-            "peak_roll_side": roll_side(float(peak["roll"])),
-            "peak_abs_ltr": float(df["ltr"].abs().max()),
-            "peak_ay_m_s2": float(df["ay"].abs().max()),
-            "peak_ay_g": float(df["ay"].abs().max() / GRAVITY),
-            "first_wheel_lift_s": self.events["first_wheel_lift"],
-            "two_wheel_lift_s": lift,
-            "rollover_s": self.events["rollover"],
-            "countersteer_s": self.events["countersteer"],
-            "rollover_threshold_deg": math.degrees(self.rollover_roll),
-            "bank_at_two_wheel_lift_deg": bank_at_lift,
-            "stopped": self.stopped,
-        }
-
-
-def roll_side(roll: float) -> str | None:
-    """The side a roll angle lifts: positive roll lifts the left wheels.
-
-    Parameters
-    ----------
-    roll : float
-        Roll angle relative to the road [rad].
-
-    Returns
-    -------
-    str or None
-        ``"left"``, ``"right"``, or None for zero roll.
-    """
-    if roll > 0:
-        return "left"
-    if roll < 0:
-        return "right"
-    return None
-
-
-def find_events(table: pd.DataFrame, rollover_roll: float, spec: ModelSpec | None = None) -> dict:
-    """Wheel-lift, two-wheel-lift and rollover times of a trajectory.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Trajectory with ``t``, ``roll`` and the model's tire-deflection columns.
-    rollover_roll : float
-        Roll angle relative to the road that counts as rollover [rad].
-    spec : ModelSpec, optional
-        The model that made the table (default the full car).
-
-    Returns
-    -------
-    dict
-        Times [s] or None. Reduced models have no single wheels: their first wheel lift is
-        the lift of a side.
-    """
-    spec = spec or MODELS["full"]
-    t = table["t"].to_numpy()
-    ev: dict = {}
-    # both wheels of one side off the ground: the later of the two lifts, per side
-    left, right = spec.side_deflections(table)
-    times = [c for c in (crossing_time(t, left), crossing_time(t, right)) if c is not None]
-    ev["two_wheel_lift"] = min(times) if times else None
-    if "tire_defl_fl" in table:
-        for w in WHEELS:
-            ev[f"wheel_lift_{w}"] = crossing_time(t, table[f"tire_defl_{w}"].to_numpy())
-        lifts = [ev[f"wheel_lift_{w}"] for w in WHEELS if ev[f"wheel_lift_{w}"] is not None]
-        ev["first_wheel_lift"] = min(lifts) if lifts else None
-    else:
-        ev["first_wheel_lift"] = ev["two_wheel_lift"]
-    ev["rollover"] = crossing_time(t, rollover_roll - table["roll"].abs().to_numpy())
-    return ev
 
 
 def _check_inputs(speed: float, dt: float, duration: float, record_every: int) -> None:
@@ -286,6 +154,53 @@ def simulate(
     """
     road = road or Road.flat()
     duration = maneuver.duration if duration is None else float(duration)
+    spec = _model_spec(model, road)
+    scheme = scheme or ("switching" if spec.group is not None else "monolithic")
+    if scheme not in ("monolithic", "switching"):
+        raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
+    auto_step = dt is None and not adaptive and scheme == "monolithic"
+    method, dt = default_solver(spec, scheme, adaptive, method, dt)
+    _check_inputs(float(speed), float(dt), duration, record_every)
+    _check_options(spec, model, scheme, method, adaptive, record_interval, controller)
+    rollover_roll, roll_stop = _roll_limits(vehicle, rollover_roll, roll_stop)
+    p = P.pack(vehicle)
+    x_init = _initial_state(spec, model, vehicle, speed, p, x0)
+    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
+    settings, switch = args.settings, args.switch
+    if auto_step:
+        dt = stable_step(spec, x_init, args, dt)
+    if record_interval is not None:
+        record_every = _steps_per_record(record_interval, dt)
+    tab = METHODS.get(method)
+    if adaptive:
+        times, states, outputs, status = _run_adaptive(
+            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop, adaptive_method
+        )
+    elif scheme == "switching":
+        times, states, outputs, status = _run_switching(
+            spec, x_init, duration, dt, tau, n_inner, tab, args, roll_stop, record_every
+        )
+    elif controller is not None:
+        with safe_interrupts():
+            times, states, outputs, status = _run_closed_loop(
+                spec, x_init, duration, dt, method, args, roll_stop, record_every, controller, control_dt
+            )
+    else:
+        times, states, outputs, status = _run_fixed(
+            spec, x_init, duration, dt, method, tab, args, roll_stop, record_every
+        )
+    _check_finite(times, status)
+    table = trajectory_table(spec, times, states, outputs)
+    events = find_events(table, rollover_roll, spec)
+    events["countersteer"] = None if switch[0] >= NEVER else float(switch[0])
+    stopped = "roll limit" if status == STATUS_ROLL_LIMIT else None
+    return SimulationResult(
+        table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
+    )
+
+
+def _model_spec(model: str, road: Road) -> ModelSpec:
+    """The registered model, its runners swapped for the tilt table's when the road has a lip."""
     try:
         spec = get_model(model)
     except UnknownModelError as exc:
@@ -293,12 +208,11 @@ def simulate(
     if road.lip and spec.rhs is get_model("full").rhs:
         # the tilt table's lip acts on the full car's tires (the yaw-roll model's as well)
         spec = replace(spec, fixed=tilt_table_fixed, exponential=tilt_table_exponential)
-    scheme = scheme or ("switching" if spec.group is not None else "monolithic")
-    if scheme not in ("monolithic", "switching"):
-        raise SimulationError(f"scheme must be 'monolithic' or 'switching', got {scheme!r}")
-    auto_step = dt is None and not adaptive and scheme == "monolithic"
-    method, dt = default_solver(spec, scheme, adaptive, method, dt)
-    _check_inputs(float(speed), float(dt), duration, record_every)
+    return spec
+
+
+def _check_options(spec, model, scheme, method, adaptive, record_interval, controller) -> None:
+    """Refuse a record interval, method, scheme, solver or controller that do not go together."""
     if record_interval is not None and not (math.isfinite(record_interval) and record_interval > 0.0):
         raise SimulationError(f"record_interval must be a positive time [s], got {record_interval!r}")
     if method not in METHODS and method != EXPONENTIAL:
@@ -313,6 +227,10 @@ def simulate(
         raise SimulationError(
             f"a controller runs with the fixed-step monolithic scheme on {' or '.join(CLOSED_LOOP_MODELS)}"
         )
+
+
+def _roll_limits(vehicle: Vehicle, rollover_roll: float | None, roll_stop: float) -> tuple[float, float]:
+    """The rollover angle (the static tip angle by default) and the roll that ends the run, checked."""
     rollover_roll = vehicle.critical_roll if rollover_roll is None else float(rollover_roll)
     if not (math.isfinite(rollover_roll) and 0.0 < rollover_roll < math.pi / 2):
         raise SimulationError(
@@ -321,65 +239,63 @@ def simulate(
     if not (math.isfinite(roll_stop) and 0.0 < roll_stop <= math.pi / 2):
         raise SimulationError(f"roll_stop must be between 0 and 90 deg, got {math.degrees(roll_stop):g} deg")
     roll_stop = max(roll_stop, min(rollover_roll + 0.1, math.pi / 2))  # stop past the rollover angle
-    p = P.pack(vehicle)
+    return rollover_roll, roll_stop
+
+
+def _initial_state(spec: ModelSpec, model: str, vehicle: Vehicle, speed: float, p, x0) -> np.ndarray:
+    """The given initial state, checked, or the model's static equilibrium at ``speed``."""
     x_init = spec.initial_state(vehicle, speed, p) if x0 is None else np.asarray(x0, dtype=float).copy()
     if x_init.shape != (spec.n_states,) or not np.all(np.isfinite(x_init)):
         raise SimulationError(f"x0 must be {spec.n_states} finite numbers for model {model!r}")
-    args = rhs_arguments(p, road, maneuver, speed, spec.options(vehicle, roll_plane))
-    settings, switch = args.settings, args.switch
-    if auto_step:
-        dt = stable_step(spec, x_init, args, dt)
-    if record_interval is not None:
-        record_every = max(1, int(round(record_interval / dt)))
-        if abs(record_every * dt - record_interval) > 1e-9 * record_interval:
-            raise SimulationError(
-                f"record_interval {record_interval:g} s is not a whole number of {dt:g} s steps"
-            )
-    tab = METHODS.get(method)
-    if adaptive:
-        times, states, outputs, status = _run_adaptive(
-            spec, x_init, duration, dt, args, switch, settings, rtol, atol, roll_stop, adaptive_method
+    return x_init
+
+
+def _steps_per_record(record_interval: float, dt: float) -> int:
+    """The steps between recorded rows for a record interval, which must be a whole number of steps."""
+    record_every = max(1, int(round(record_interval / dt)))
+    if abs(record_every * dt - record_interval) > 1e-9 * record_interval:
+        raise SimulationError(
+            f"record_interval {record_interval:g} s is not a whole number of {dt:g} s steps"
         )
-    elif scheme == "switching":
-        tau = float(dt if tau is None else tau)
-        if not (math.isfinite(tau) and 1e-6 <= tau <= 0.1):
-            raise SimulationError(f"tau must be between 1e-6 and 0.1 s, got {tau!r}")
-        if not (isinstance(n_inner, int) and n_inner >= 1):
-            raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
-        n_steps = int(round(duration / tau))
+    return record_every
 
-        def segment(x, t, n, every):
-            return spec.run_switching(x, t, tau, n, n_inner, tab, args, roll_stop, every)
 
-        with safe_interrupts():
-            times, states, outputs, status = _run_in_chunks(segment, x_init, tau, n_steps, record_every)
-    elif controller is not None:
-        with safe_interrupts():
-            times, states, outputs, status = _run_closed_loop(
-                spec, x_init, duration, dt, method, args, roll_stop, record_every, controller, control_dt
-            )
-    else:
-        n_steps = int(round(duration / dt))
+def _run_switching(spec, x_init, duration, dt, tau, n_inner, tab, args, roll_stop, record_every):
+    """The switching scheme of thesis 4.2 over the run, in interruptible pieces."""
+    tau = float(dt if tau is None else tau)
+    if not (math.isfinite(tau) and 1e-6 <= tau <= 0.1):
+        raise SimulationError(f"tau must be between 1e-6 and 0.1 s, got {tau!r}")
+    if not (isinstance(n_inner, int) and n_inner >= 1):
+        raise SimulationError(f"n_inner must be a positive integer, got {n_inner!r}")
+    n_steps = int(round(duration / tau))
 
-        def segment(x, t, n, every):
-            if method == EXPONENTIAL:
-                return spec.run_exponential(x, t, dt, n, args, roll_stop, every)
-            return spec.run_fixed(x, t, dt, n, tab, args, roll_stop, every)
+    def segment(x, t, n, every):
+        return spec.run_switching(x, t, tau, n, n_inner, tab, args, roll_stop, every)
 
-        with safe_interrupts():
-            times, states, outputs, status = _run_in_chunks(segment, x_init, dt, n_steps, record_every)
+    with safe_interrupts():
+        return _run_in_chunks(segment, x_init, tau, n_steps, record_every)
+
+
+def _run_fixed(spec, x_init, duration, dt, method, tab, args, roll_stop, record_every):
+    """A fixed-step monolithic run (exponential RK4 or a Runge-Kutta tableau), in interruptible pieces."""
+    n_steps = int(round(duration / dt))
+
+    def segment(x, t, n, every):
+        if method == EXPONENTIAL:
+            return spec.run_exponential(x, t, dt, n, args, roll_stop, every)
+        return spec.run_fixed(x, t, dt, n, tab, args, roll_stop, every)
+
+    with safe_interrupts():
+        return _run_in_chunks(segment, x_init, dt, n_steps, record_every)
+
+
+def _check_finite(times: np.ndarray, status: int) -> None:
+    """Refuse a run whose state became non-finite."""
     if status == STATUS_NONFINITE:
         raise SimulationError(
             f"the state became non-finite at t = {times[-1] if len(times) else 0.0:.4f} s; "
             "try a smaller dt (stiff low-speed tire dynamics) or check the vehicle parameters"
         )
-    table = _table(spec, times, states, outputs)
-    events = find_events(table, rollover_roll, spec)
-    events["countersteer"] = None if switch[0] >= NEVER else float(switch[0])
-    stopped = "roll limit" if status == STATUS_ROLL_LIMIT else None
-    return SimulationResult(
-        table, events, vehicle, maneuver, float(speed), rollover_roll, stopped, road, model
-    )
 
 
 # A compiled run holds the interpreter until it returns, so a Ctrl-C waits for it: a long run
@@ -494,113 +410,6 @@ def estimated_memory(
     rows = float(duration) / step / max(1, int(record_every)) + 2.0
     slots = 1 + spec.n_states + spec.n_aux
     return rows * (slots * _ROW_SLOT_BYTES + _TABLE_COLUMNS * _ROW_COLUMN_BYTES)
-
-
-def default_solver(
-    spec: ModelSpec, scheme: str, adaptive: bool, method: str | None, dt: float | None
-) -> tuple[str, float]:
-    """The method and step a run uses when they are not given.
-
-    Parameters
-    ----------
-    spec : ModelSpec
-        The model.
-    scheme : str
-        ``monolithic`` or ``switching``.
-    adaptive : bool
-        Whether the adaptive reference solver runs (``dt`` is then its output interval).
-    method : str or None
-        The method asked for, None for the default.
-    dt : float or None
-        The step asked for [s], None for the default.
-
-    Returns
-    -------
-    (str, float)
-        ``etdrk4`` at ``FAST_DT`` for a monolithic fixed-step run of a model with stiff
-        rows, else ``rk4`` at ``CLASSIC_DT``; a given method or step is kept (a step given
-        without a method keeps ``rk4``, as before the exponential default). An explicit
-        Runge-Kutta method keeps the 1 ms default step, which it needs for stability.
-    """
-    fast = dt is None and scheme == "monolithic" and not adaptive and len(spec.stiff_rows) > 0
-    if method is None:
-        method = EXPONENTIAL if fast else "rk4"
-    if dt is None:
-        dt = FAST_DT if (method == EXPONENTIAL and not adaptive) else CLASSIC_DT
-    return method, float(dt)
-
-
-# default steps, largest first: each divides the sensors' 10 ms sample interval
-STEP_LADDER = (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4)
-STABILITY_MARGIN = 2.0  # |lambda| dt kept below this (RK4's real-axis limit is 2.79)
-
-
-def stable_step(spec: ModelSpec, x0: np.ndarray, args, dt: float) -> float:
-    """The default step shortened, if need be, for the fastest mode the explicit part meets.
-
-    The exponential runner takes the stiff rows' decay exactly; every other mode is stepped
-    by RK4, stable while |lambda| dt < 2.79. The Jacobian at the start (by finite
-    differences, the stiff rows and columns struck out) gives the fastest such mode; the step
-    is the largest of ``STEP_LADDER`` at most ``dt`` with |lambda| dt <= ``STABILITY_MARGIN``.
-    Most vehicles keep ``FAST_DT``; one with a stiff suspension (the thesis as printed, a
-    -1260 1/s spring-damper mode) gets 1 ms.
-
-    Parameters
-    ----------
-    spec : ModelSpec
-        The model.
-    x0 : numpy.ndarray
-        Initial state.
-    args : RhsArgs
-        The right-hand side's record.
-    dt : float
-        The default step [s].
-
-    Returns
-    -------
-    float
-        The step [s].
-    """
-    n = spec.n_states
-    aux = np.zeros(spec.n_aux)
-    f0 = np.empty(n)
-    spec.rhs(0.0, x0, args, aux, f0)
-    jac = np.empty((n, n))
-    f = np.empty(n)
-    for j in range(n):
-        x = x0.copy()
-        h = 1e-7 * max(1.0, abs(x0[j]))
-        x[j] += h
-        spec.rhs(0.0, x, args, aux, f)
-        jac[:, j] = (f - f0) / h
-    keep = [q for q in range(n) if q not in spec.stiff_rows]
-    block = jac[np.ix_(keep, keep)]
-    if not np.all(np.isfinite(block)):
-        return dt
-    rate = float(np.max(np.abs(np.linalg.eigvals(block))))
-    for step in STEP_LADDER:
-        if step <= dt and rate * step <= STABILITY_MARGIN:
-            return step
-    return min(dt, STEP_LADDER[-1])
-
-
-def _table(spec: ModelSpec, times: np.ndarray, states: np.ndarray, outputs: np.ndarray) -> pd.DataFrame:
-    # every column made before the frame: inserting columns one by one costs more than the run
-    cols: dict[str, np.ndarray] = {"t": times}
-    for i, name in enumerate(spec.state_names):
-        cols[name] = states[:, i]
-    for name, slot in spec.aux_names.items():
-        cols[name] = outputs[:, slot]
-    if "fz_fl" not in cols:
-        left, right = spec.side_deflections(cols)
-        cols["two_wheel_lift"] = (left <= 0.0) | (right <= 0.0)
-        return pd.DataFrame(cols)
-    for w in WHEELS:
-        cols[f"wheel_lift_{w}"] = cols[f"fz_{w}"] <= 0.0
-    cols["two_wheel_lift"] = (cols["wheel_lift_fl"] & cols["wheel_lift_rl"]) | (
-        cols["wheel_lift_fr"] & cols["wheel_lift_rr"]
-    )
-    return pd.DataFrame(cols)
 
 
 def _run_adaptive(spec, x0, duration, dt, args, switch, settings, rtol, atol, roll_stop, solver="LSODA"):
