@@ -41,28 +41,13 @@ import pandas as pd
 
 from ..errors import RolloverError
 from ..maneuvers.record import NEVER, TRIGGER_ARMED, TRIGGER_LATEST, Maneuver, handwheel_at, switch_fires
-from ..physics.indices import load_transfer_ratio
 from ..physics.sensors import DEFAULT_SENSORS, with_measurements
 from ..runtime.optional import require
 from ..units import DEG, GRAVITY, KMH
 from ..vehicle.importer import from_commonroad
+from .commonroad_model import ROLL_RATE, STEER, VX, initial_state, side_margins, truth_table
 
 VEHICLE_NUMBERS = (1, 2, 3)  # CommonRoad's Ford Escort, BMW 320i, VW Vanagon
-N_STATES = 29
-# the slots of vehicle_dynamics_mb's state this module reads or sets (CommonRoad's SAE axes)
-STEER = 2  # front road-wheel angle, positive right [rad]
-VX = 3  # sprung-mass longitudinal speed [m/s]
-YAW_RATE = 5  # positive turning right [rad/s]
-ROLL = 6  # sprung-mass roll, positive right side down [rad]
-ROLL_RATE = 7  # [rad/s]
-PITCH = 8  # [rad]
-VY = 10  # sprung-mass lateral speed, positive right [m/s]
-VZ = 12  # sprung-mass vertical speed, positive down [m/s]
-ROLL_FRONT = 13  # front unsprung mass roll [rad]
-Z_FRONT = 16  # front unsprung mass vertical position, positive down [m]
-ROLL_REAR = 18  # rear unsprung mass roll [rad]
-Z_REAR = 21  # rear unsprung mass vertical position, positive down [m]
-WHEEL_SPEED_FL, WHEEL_SPEED_FR, WHEEL_SPEED_RL, WHEEL_SPEED_RR = 23, 24, 25, 26  # [rad/s]
 
 AFTER_LIFT = 0.3  # s a run goes on after the two-wheel lift (the model has no lift-off)
 MIN_SPEED = 1.0  # m/s: the slowest entry speed the model runs at (see simulate_commonroad)
@@ -175,62 +160,6 @@ def monitor_vehicle(number: int):
     return from_commonroad(parameter_file(number), name=f"commonroad{check_vehicle_number(number)}").vehicle
 
 
-def initial_state(p, speed: float) -> np.ndarray:
-    """CommonRoad's own initial state (``init_mb``): straight ahead at ``speed``, at rest on its
-    springs.
-
-    Parameters
-    ----------
-    p : VehicleParameters
-        The vehicle.
-    speed : float
-        Speed [m/s].
-
-    Returns
-    -------
-    numpy.ndarray
-        (29,)
-    """
-    from vehiclemodels.init_mb import init_mb
-
-    return np.asarray(init_mb([0.0, 0.0, 0.0, float(speed), 0.0, 0.0, 0.0], p), dtype=float)
-
-
-def normal_loads(states: np.ndarray, p) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The four tires' normal loads of the multibody model (negative when a wheel would lift).
-
-    The tire is a linear spring between its unsprung mass and the road: load = (axle
-    deflection + the wheel's share of the axle roll) x ``K_zt``.
-
-    Parameters
-    ----------
-    states : numpy.ndarray
-        (29,) or (29, n) states.
-    p : VehicleParameters
-        The vehicle.
-
-    Returns
-    -------
-    (numpy.ndarray, numpy.ndarray, numpy.ndarray, numpy.ndarray)
-        Front left, front right, rear left, rear right [N].
-    """
-    x = np.asarray(states, dtype=float)
-    out = []
-    for z, roll, track in ((x[Z_FRONT], x[ROLL_FRONT], p.T_f), (x[Z_REAR], x[ROLL_REAR], p.T_r)):
-        deflection = z + p.R_w * (np.cos(roll) - 1.0)
-        side = 0.5 * track * np.sin(roll)  # positive roll (right side down) unloads the left tire
-        out.append(p.K_zt * (deflection - side))
-        out.append(p.K_zt * (deflection + side))
-    fl, fr, rl, rr = out
-    return fl, fr, rl, rr
-
-
-def _side_margins(x: np.ndarray, p) -> tuple[float, float]:
-    """The larger normal load of each side: a side is off the road when its margin is <= 0."""
-    fl, fr, rl, rr = normal_loads(x, p)
-    return float(max(fl, rl)), float(max(fr, rr))
-
-
 @dataclass(frozen=True)
 class CommonRoadRun:
     """A multibody-model run in our axes.
@@ -310,22 +239,43 @@ def simulate_commonroad(
     -------
     CommonRoadRun
     """
-    from scipy.integrate import solve_ivp
-
     vm = vehiclemodels()
     mb = vm.vehicle_dynamics_mb.vehicle_dynamics_mb
     p = parameters(number)
+    _check_request(maneuver, speed)
+    ratio = monitor_vehicle(number).steering.ratio
+    t_end = float(maneuver.duration if duration is None else duration)
+    state = {"switch": NEVER}
+    functions = _model_functions(mb, p, maneuver, ratio, speed, state)
+    times, states, lift_time, completed = _integrate(
+        functions, initial_state(p, speed), maneuver, speed, t_end, after_lift, rtol, state
+    )
+    t = np.concatenate(times)
+    y = np.concatenate(states, axis=1)
+    table = truth_table(t, y, p, maneuver, ratio, state["switch"], mb)
+    side = _lift_side(t, y, p, lift_time)
+    events = {
+        "two_wheel_lift": lift_time,
+        "countersteer": None if state["switch"] == NEVER else float(state["switch"]),
+        "rollover": None,
+        "end": float(t[-1]),
+    }
+    return CommonRoadRun(int(number), maneuver.name, float(speed), table, events, side, completed)
+
+
+def _check_request(maneuver: Maneuver, speed: float) -> None:
+    """Refuse brake or drive tables and an entry speed below ``MIN_SPEED``."""
     if np.any(maneuver.brake[1] != 0) or np.any(maneuver.drive[1] != 0):
         raise CommonRoadTruthError("the CommonRoad truth takes no brake or drive torque tables")
     if not (math.isfinite(speed) and speed >= MIN_SPEED):
         # below 0.1 m/s the model turns kinematic, and at standstill its wheels chatter between
         # the tire's zero-slip force and the "no negative spin" clamp: the integrator stalls
         raise CommonRoadTruthError(f"speed must be at least {MIN_SPEED:g} m/s, got {speed!r}")
-    ratio = monitor_vehicle(number).steering.ratio
-    t_end = float(maneuver.duration if duration is None else duration)
-    settings = maneuver.settings(speed)
-    has_switch = not math.isnan(maneuver.trigger_rate)
-    state = {"switch": NEVER}
+
+
+def _model_functions(mb, p, maneuver: Maneuver, ratio: float, speed: float, state: dict):
+    """The right-hand side with the road-wheel angle prescribed, the lift event and the
+    countersteer event (``state["switch"]``: the time the countersteer fired, ``NEVER`` before)."""
 
     def rhs(t: float, x: np.ndarray) -> list[float]:
         xs = x.copy()
@@ -336,7 +286,7 @@ def simulate_commonroad(
         return f
 
     def lift_event(t: float, x: np.ndarray) -> float:
-        left, right = _side_margins(x, p)
+        left, right = side_margins(x, p)
         return min(left, right)
 
     lift_event.terminal = True
@@ -348,10 +298,22 @@ def simulate_commonroad(
 
     switch_event.terminal = True
     switch_event.direction = -1
+    return rhs, lift_event, switch_event
 
+
+def _integrate(functions, x0: np.ndarray, maneuver: Maneuver, speed, t_end, after_lift, rtol, state: dict):
+    """LSODA from segment to segment, each ended by the lift, the countersteer or the end.
+
+    Returns the segments' times and states (to be joined), the lift time (None without a
+    lift) and whether the states stayed finite; ``state["switch"]`` is set where the
+    countersteer fires.
+    """
+    rhs, lift_event, switch_event = functions
+    settings = maneuver.settings(speed)
+    has_switch = not math.isnan(maneuver.trigger_rate)
     grid = np.round(np.arange(0.0, t_end + 1e-9, SAMPLE_DT), 10)
     times: list[np.ndarray] = [np.zeros(1)]
-    states: list[np.ndarray] = [initial_state(p, speed)[:, None]]
+    states: list[np.ndarray] = [x0[:, None]]
     x = states[0][:, 0].copy()
     t0 = 0.0
     lift_time = None
@@ -373,18 +335,7 @@ def simulate_commonroad(
                 else:
                     t1 = min(t1, latest)
                     watched.append(("switch", switch_event))
-            sel = grid[(grid > t0 + 1e-12) & (grid < t1 - 1e-12)]
-            sol = solve_ivp(
-                rhs,
-                (t0, t1),
-                x,
-                method="LSODA",
-                t_eval=np.append(sel, t1),
-                events=[e for _, e in watched] or None,
-                max_step=SAMPLE_DT,
-                rtol=rtol,
-                atol=1e-8,
-            )
+            sol = _segment(rhs, grid, t0, t1, x, watched, rtol)
             finite = np.all(np.isfinite(sol.y), axis=0) if sol.y.size else np.zeros(0, bool)
             times.append(sol.t[finite])
             states.append(sol.y[:, finite])
@@ -392,15 +343,8 @@ def simulate_commonroad(
                 completed = False
                 break
             if sol.status == 1:  # an event ended the segment
-                hits = [
-                    (float(sol.t_events[i][0]), name, sol.y_events[i][0])
-                    for i, (name, _) in enumerate(watched)
-                    if len(sol.t_events[i])
-                ]
-                t_hit = min(h[0] for h in hits)
-                for t_event, name, x_event in hits:
-                    if t_event != t_hit:
-                        continue
+                t_hit, hits = _first_hits(sol, watched)
+                for name, x_event in hits:
                     x = np.asarray(x_event, dtype=float).copy()
                     if name == "lift":
                         lift_time = t_hit
@@ -415,92 +359,45 @@ def simulate_commonroad(
                 t0 = t1
                 if has_switch and state["switch"] == NEVER and t0 >= latest - 1e-12:
                     state["switch"] = t0  # the longest dwell: countersteer now
-    t = np.concatenate(times)
-    y = np.concatenate(states, axis=1)
-    table = _table(t, y, p, maneuver, ratio, state["switch"], mb)
-    side = "none"
-    if lift_time is not None:
-        x_lift = y[:, np.searchsorted(t, lift_time - 1e-9)]
-        left, right = _side_margins(x_lift, p)
-        side = "left" if left <= right else "right"
-    events = {
-        "two_wheel_lift": lift_time,
-        "countersteer": None if state["switch"] == NEVER else float(state["switch"]),
-        "rollover": None,
-        "end": float(t[-1]),
-    }
-    return CommonRoadRun(int(number), maneuver.name, float(speed), table, events, side, completed)
+    return times, states, lift_time, completed
 
 
-def _table(t, y, p, maneuver: Maneuver, ratio: float, t_switch: float, mb) -> pd.DataFrame:
-    """The run's samples in our axes, with the body-frame IMU signals and the loads."""
-    # one sample per grid time (an event time may repeat a grid time)
-    t, keep = np.unique(np.round(t, 9), return_index=True)
-    y = y[:, keep]
-    handwheel = np.array([handwheel_at(ti, t_switch, maneuver.steer, maneuver.steer_after) for ti in t])
-    # the sprung mass's specific force: horizontal lateral (SAE) and vertical (up), from the rhs
-    lateral_sae = np.empty(len(t))
-    vertical_up = np.empty(len(t))
-    with np.errstate(all="ignore"):
-        for k in range(len(t)):
-            xs = y[:, k].copy()
-            xs[STEER] = -handwheel[k] / ratio
-            f = mb(xs, [0.0, 0.0], p)
-            lateral_sae[k] = f[VY] + xs[YAW_RATE] * xs[VX]  # dv_y/dt + r v_x = sum of Y / m_s
-            vertical_up[k] = GRAVITY_CR - f[VZ]  # dv_z/dt = g - sum of Z / m_s (z down)
-    roll = y[ROLL]
-    pitch = y[PITCH]
-    ay = -lateral_sae  # ISO: y left
-    # an accelerometer on the body reads the specific force along the rolled body y axis
-    ay_body = ay * np.cos(roll) + vertical_up * np.sin(roll)
-    yaw_rate = -y[YAW_RATE]
-    fl, fr, rl, rr = normal_loads(y, p)
-    left = np.maximum(fl, 0.0) + np.maximum(rl, 0.0)
-    right = np.maximum(fr, 0.0) + np.maximum(rr, 0.0)
-    return pd.DataFrame(
-        {
-            "t": t,
-            "handwheel": handwheel,
-            "steer": handwheel / ratio,
-            "vx": y[VX],
-            "vy": -y[VY],
-            "yaw_rate": yaw_rate,
-            "roll": roll,
-            "roll_rate": y[ROLL_RATE],
-            "pitch": -pitch,
-            "ay": ay,
-            "ay_body": ay_body,
-            # body-frame gyros: the yaw rate turned by the roll (pitch coupling left out: under 2 deg)
-            "yaw_rate_body": yaw_rate * np.cos(roll),
-            "roll_rate_body": y[ROLL_RATE],
-            "wheel_speed_fl": _held_off_the_road(y[WHEEL_SPEED_FL], fl),
-            "wheel_speed_fr": _held_off_the_road(y[WHEEL_SPEED_FR], fr),
-            "wheel_speed_rr": _held_off_the_road(y[WHEEL_SPEED_RR], rr),
-            "wheel_speed_rl": _held_off_the_road(y[WHEEL_SPEED_RL], rl),
-            "fz_fl": fl,
-            "fz_fr": fr,
-            "fz_rr": rr,
-            "fz_rl": rl,
-            "ltr": load_transfer_ratio(left, right),
-        }
+def _segment(rhs, grid: np.ndarray, t0: float, t1: float, x: np.ndarray, watched: list, rtol: float):
+    """One LSODA segment from ``t0`` to ``t1``, sampled on the grid, ``watched``'s events on."""
+    from scipy.integrate import solve_ivp
+
+    sel = grid[(grid > t0 + 1e-12) & (grid < t1 - 1e-12)]
+    return solve_ivp(
+        rhs,
+        (t0, t1),
+        x,
+        method="LSODA",
+        t_eval=np.append(sel, t1),
+        events=[e for _, e in watched] or None,
+        max_step=SAMPLE_DT,
+        rtol=rtol,
+        atol=1e-8,
     )
 
 
-def _held_off_the_road(wheel_speed: np.ndarray, load: np.ndarray) -> np.ndarray:
-    """A wheel's speed, held at its last value while its normal load is zero or negative.
-
-    On a negative load the model's tire force changes sign and spins the wheel up (several
-    m/s of surface speed in a tenth of a second); a real wheel in the air, unbraked and
-    undriven, spins on at its speed. The wheel-speed sensor reads the held value.
-    """
-    out = np.asarray(wheel_speed, dtype=float).copy()
-    for k in range(1, len(out)):
-        if load[k] <= 0.0:
-            out[k] = out[k - 1]
-    return out
+def _first_hits(sol, watched: list) -> tuple[float, list]:
+    """The earliest event time of a segment and the (name, state) of every event there."""
+    hits = [
+        (float(sol.t_events[i][0]), name, sol.y_events[i][0])
+        for i, (name, _) in enumerate(watched)
+        if len(sol.t_events[i])
+    ]
+    t_hit = min(h[0] for h in hits)
+    return t_hit, [(name, x_event) for t_event, name, x_event in hits if t_event == t_hit]
 
 
-GRAVITY_CR = 9.81  # m/s^2: CommonRoad's gravity (vehicle_dynamics_mb hard-codes it)
+def _lift_side(t: np.ndarray, y: np.ndarray, p, lift_time: float | None) -> str:
+    """The side off the road at the lift (the one with the smaller margin), ``"none"`` without one."""
+    if lift_time is None:
+        return "none"
+    x_lift = y[:, np.searchsorted(t, lift_time - 1e-9)]
+    left, right = side_margins(x_lift, p)
+    return "left" if left <= right else "right"
 
 
 def sensor_log(run: CommonRoadRun, seed: int) -> pd.DataFrame:
