@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rollover import maneuvers as M
 from rollover import simulate
-from rollover.maneuvers import standard as M
 from rollover.maneuvers.standard import ManeuverError
 from rollover.standards.procedures import reference_steer_angle
 from rollover.units import DEG, GRAVITY, KMH

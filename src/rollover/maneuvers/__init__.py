@@ -1,6 +1,7 @@
 """The driver's open-loop program (the Maneuver record) and the standard maneuvers.
 
-The names users reach for most are re-exported here from ``record`` and ``standard``."""
+The names users reach for most are re-exported here from ``record``, ``standard``,
+``steering_robot`` and ``user_table``."""
 
 from .record import Maneuver, ManeuverError
 from .standard import (
@@ -8,7 +9,6 @@ from .standard import (
     constant_steer,
     double_lane_change,
     fishhook,
-    from_csv,
     iso_lane_change_path,
     j_turn,
     ramp_steer,
@@ -17,8 +17,11 @@ from .standard import (
     straight,
     swept_steer,
 )
+from .steering_robot import HANDWHEEL_RATE_LIMIT, rate_limited
+from .user_table import from_csv
 
 __all__ = [
+    "HANDWHEEL_RATE_LIMIT",
     "Maneuver",
     "ManeuverError",
     "accelerate_brake",
@@ -29,6 +32,7 @@ __all__ = [
     "iso_lane_change_path",
     "j_turn",
     "ramp_steer",
+    "rate_limited",
     "sine_with_dwell",
     "step_steer",
     "straight",

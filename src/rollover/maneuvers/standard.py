@@ -6,7 +6,8 @@ speed hold and an optional countersteer switch triggered by roll rate (the NHTSA
 The builders here take their amplitudes as arguments; the standards' defaults, multiples of
 the handwheel angle that gives 0.3 g in a slowly-increasing-steer run of the same vehicle,
 need a simulation and live in :mod:`rollover.standards.procedures` (``reference_steer_angle``,
-``build``).
+``build``). A table that asks for more than a steering robot turns is limited by
+:mod:`rollover.maneuvers.steering_robot`; a user's own table is :mod:`rollover.maneuvers.user_table`.
 
 Angles are radians inside; the CLI converts degrees once.
 """
@@ -15,66 +16,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..units import DEG, KMH  # noqa: F401 - KMH: rollover.standards.procedures imports it from here
 from .record import Maneuver, ManeuverError, profile
-
-# What a steering robot turns the handwheel at, at most [rad/s]: test robots reach 1000-1500
-# deg/s; 1200 deg/s keeps every standard input as written (the fishhook's 720 deg/s, the
-# J-turn's 1000 deg/s, FMVSS 126's sine up to 270 deg at 0.7 Hz, 1190 deg/s) and limits only
-# tables that ask for more (the double lane change stepped 250 deg in 15 ms, 29 000 deg/s).
-HANDWHEEL_RATE_LIMIT = 1200 * DEG
-_LIMIT_STEP = 1e-3  # [s] the grid a limited table is sampled on
-
-
-def rate_limited(times, values, max_rate: float = HANDWHEEL_RATE_LIMIT) -> tuple[np.ndarray, np.ndarray]:
-    """A piecewise-linear handwheel table whose rate never exceeds ``max_rate``.
-
-    A table within the limit comes back as it was, bit for bit. Otherwise it is sampled every
-    millisecond and limited twice, forward and backward in time, and the two are averaged:
-    each has its rate within the limit, so their mean does, and the mean starts a fast
-    change as early as it ends it late, so the limited input is centred on the asked one
-    (a forward limiter alone would delay every step).
-
-    Parameters
-    ----------
-    times : array_like
-        Increasing times [s].
-    values : array_like
-        Handwheel angles [rad].
-    max_rate : float
-        The largest handwheel rate [rad/s].
-
-    Returns
-    -------
-    (numpy.ndarray, numpy.ndarray)
-        Times [s] and angles [rad].
-    """
-    t = np.asarray(times, dtype=float)
-    v = np.asarray(values, dtype=float)
-    if t.size < 2 or np.max(np.abs(np.diff(v)) / np.diff(t)) <= max_rate:
-        return t, v
-    n = int(math.ceil((t[-1] - t[0]) / _LIMIT_STEP))
-    grid = t[0] + _LIMIT_STEP * np.arange(n + 1)
-    grid[-1] = t[-1]
-    asked = np.interp(grid, t, v)
-
-    def forward(u: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        out = np.empty_like(u)
-        out[0] = u[0]
-        for k in range(1, u.size):
-            most = max_rate * steps[k - 1]
-            out[k] = out[k - 1] + min(max(u[k] - out[k - 1], -most), most)
-        return out
-
-    steps = np.diff(grid)
-    ahead = forward(asked, steps)
-    behind = forward(asked[::-1], steps[::-1])[::-1]
-    return grid, 0.5 * (ahead + behind)
+from .steering_robot import rate_limited
 
 
 def _direction_sign(direction: str) -> float:
@@ -505,65 +452,6 @@ def double_lane_change(
         duration=start + 61.0 / speed + 3.0,
         # no speed in the title: the summary's title adds "at ... km/h" itself
         description="ISO 3888-2 double lane change",
-    )
-
-
-def from_csv(path: str | Path, steering_ratio: float | None = None) -> Maneuver:
-    """A user table: column ``t`` (or ``time``) and one of ``handwheel`` [rad],
-    ``handwheel_deg``, ``steer`` (road wheel, rad) or ``steer_deg``; optional
-    ``brake_torque`` and ``drive_torque`` [N m].
-
-    Parameters
-    ----------
-    path : str or Path
-        CSV file.
-    steering_ratio : float, optional
-        Needed when the table gives road-wheel angles.
-
-    Returns
-    -------
-    Maneuver
-    """
-    try:
-        df = pd.read_csv(path)
-    except Exception as exc:  # pandas raises many types for a malformed file
-        raise ManeuverError(f"{path}: cannot read CSV: {exc}") from exc
-    tcol = "t" if "t" in df else "time" if "time" in df else None
-    if tcol is None:
-        raise ManeuverError(f"{path}: needs a 't' or 'time' column; found {', '.join(df.columns)}")
-    t = pd.to_numeric(df[tcol], errors="coerce").to_numpy(float)
-    if "handwheel" in df:
-        hw = pd.to_numeric(df["handwheel"], errors="coerce").to_numpy(float)
-    elif "handwheel_deg" in df:
-        hw = pd.to_numeric(df["handwheel_deg"], errors="coerce").to_numpy(float) * DEG
-    elif "steer" in df or "steer_deg" in df:
-        if steering_ratio is None:
-            raise ManeuverError(f"{path}: road-wheel 'steer' needs the vehicle's steering ratio")
-        col = "steer" if "steer" in df else "steer_deg"
-        hw = pd.to_numeric(df[col], errors="coerce").to_numpy(float) * steering_ratio
-        if col == "steer_deg":
-            hw *= DEG
-    else:
-        raise ManeuverError(f"{path}: needs a handwheel, handwheel_deg, steer or steer_deg column")
-    bad = ~(np.isfinite(t) & np.isfinite(hw))
-    if bad.any():
-        raise ManeuverError(
-            f"{path}: {bad.sum()} row(s) with missing or non-numeric values "
-            f"(first at row {int(np.argmax(bad)) + 2})"
-        )
-    if np.any(np.diff(t) <= 0):
-        raise ManeuverError(
-            f"{path}: time must be strictly increasing (row {int(np.argmax(np.diff(t) <= 0)) + 3})"
-        )
-    kwargs = {}
-    for col, key in (("brake_torque", "brake"), ("drive_torque", "drive")):
-        if col in df:
-            vals = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
-            if not np.all(np.isfinite(vals)):
-                raise ManeuverError(f"{path}: column {col} has missing or non-numeric values")
-            kwargs[key] = profile(t, vals)
-    return Maneuver(
-        "table", steer=profile(t, hw), duration=float(t[-1]), description=f"table {Path(path).name}", **kwargs
     )
 
 

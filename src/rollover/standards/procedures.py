@@ -18,6 +18,7 @@ import numpy as np
 from ..maneuvers import standard as M
 from ..maneuvers.record import Maneuver, ManeuverError
 from ..maneuvers.standard import DEG, KMH
+from ..maneuvers.user_table import from_csv
 from ..registries import Registry
 from ..sim.simulate import simulate
 from ..vehicle.record import GRAVITY, vehicle_from_dict
@@ -161,7 +162,7 @@ def _double_lane_change(vehicle, speed, amplitude, direction, start, rate, table
 def _table(vehicle, speed, amplitude, direction, start, rate, table) -> Maneuver:
     if table is None:
         raise ManeuverError("maneuver 'table' needs a CSV file (--table FILE)")
-    return M.from_csv(table, vehicle.steering.ratio)
+    return from_csv(table, vehicle.steering.ratio)
 
 
 MANEUVERS: Registry[Callable[..., Maneuver]] = Registry("maneuver", ManeuverError)
