@@ -30,7 +30,8 @@ from rollover.monitor.settings import _SCHEMAS, MonitorSettings, _defaults, _Mon
 from rollover.physics.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
 from rollover.physics.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
 from rollover.vehicle.record import _SCHEMAS as _VEHICLE_SCHEMAS
-from rollover.vehicle.record import VehicleError, _VehicleFile, load_vehicle
+from rollover.vehicle.record import VehicleError, load_vehicle
+from rollover.vehicle.schema import _VehicleFile
 
 # a vehicle file as its TOML layout: every section table filled
 _CAR = tomllib.loads(load_vehicle("thesis").to_toml())

@@ -180,6 +180,49 @@ def from_commonroad(
     """
     p = Path(path)
     origin = str(p)
+    r = _Reading(_read_parameters(p, origin, tire_params), origin)
+    body, r_w, h_cg_file = _map_body(r)
+    suspension = _map_suspension(r, body.track_front, body.track_rear)
+    tire = _map_tire(r, body.mass, r_w)
+    steering = _map_steering(r)
+    drivetrain = _map_drivetrain(r, body.mass, r_w)
+    not_carried = _not_carried(r, h_cg_file, body.cg_height)
+    try:
+        vehicle = Vehicle(
+            name=name or p.stem,
+            body=body,
+            suspension=suspension,
+            tire=tire,
+            steering=steering,
+            drivetrain=drivetrain,
+            description=f"imported from CommonRoad parameters {p.name}",
+            sources=tuple(r.src.items()),
+        )
+    except VehicleError as exc:
+        raise VehicleError(f"{origin}: the mapped vehicle is invalid: {exc}") from exc
+    return Imported(vehicle, not_carried)
+
+
+class _Reading:
+    """The CommonRoad parameters being mapped, and the source note of every field taken."""
+
+    def __init__(self, cr: dict[str, Any], origin: str):
+        self.cr = cr
+        self.origin = origin
+        self.src: dict[str, str] = {}
+
+    def n(self, key: str) -> float:
+        """A parameter, checked to be a finite number."""
+        return _number(self.cr, key, self.origin)
+
+    def take(self, field: str, value: Any, how: str) -> Any:
+        """``value`` for ``field``, its CommonRoad source noted."""
+        self.src[field] = f"commonroad {how}"
+        return value
+
+
+def _read_parameters(p: Path, origin: str, tire_params: str | Path | None) -> dict[str, Any]:
+    """The vehicle file's parameters with its tire table (or the tire file's), a trailer refused."""
     cr = read_commonroad(p)
     if any(k.startswith("trailer.") for k in cr):
         # CommonRoad's vehicle 4: a truck with a semi-trailer, for its kinematic model only
@@ -194,16 +237,15 @@ def from_commonroad(
             raise VehicleError(f"{origin}: no tire table and no tire file {str(tire_path)!r}")
         tire_table = read_commonroad(tire_path)
         cr.update({(k if k.startswith("tire.") else f"tire.{k}"): v for k, v in tire_table.items()})
+    return cr
 
-    def n(key: str) -> float:
-        return _number(cr, key, origin)
 
-    src: dict[str, str] = {}
+def _map_body(r: _Reading) -> tuple[Body, float, float]:
+    """The body: the multibody model's masses and geometry as one rigid body.
 
-    def take(field: str, value: float, how: str) -> float:
-        src[field] = f"commonroad {how}"
-        return value
-
+    Returns the body, the wheel radius R_w and the file's own h_cg (not used by the model).
+    """
+    n, take = r.n, r.take
     m, m_s, m_uf, m_ur = n("m"), n("m_s"), n("m_uf"), n("m_ur")
     t_f, t_r = n("T_f"), n("T_r")
     h_cg_file, h_s, r_w = n("h_cg"), n("h_s"), n("R_w")
@@ -229,8 +271,6 @@ def from_commonroad(
     #   checks it within 2 % against the solved steady turns.
     x_cg = (m_uf * a_s - m_ur * b_s) / m  # total CG ahead of the sprung-mass CG [m]
     h_cg = (m_s * h_s + (m_uf + m_ur) * r_w) / m
-    h_ra = (cr.get("h_raf", 0.0), cr.get("h_rar", 0.0))
-    roll_axis_at_ground = h_ra == (0.0, 0.0)
     body = Body(
         mass=take("body.mass", m, "m"),
         sprung_mass=take("body.sprung_mass", m_s, "m_s"),
@@ -258,6 +298,12 @@ def from_commonroad(
             " at the ground, its suspension forces' lateral components at the wheel centres)",
         ),
     )
+    return body, r_w, h_cg_file
+
+
+def _map_suspension(r: _Reading, t_f: float, t_r: float) -> Suspension:
+    """The suspension: linear springs, dampers and the roll stiffness as anti-roll bars."""
+    n, take = r.n, r.take
     k_tsf, k_tsr = n("K_tsf"), n("K_tsr")
     defaults = Suspension(
         spring_front=(1.0, 0.0, 0.0),
@@ -290,9 +336,15 @@ def from_commonroad(
         roll_steer_rear=defaults.roll_steer_rear,
     )
     for key in ("bump_travel", "bump_stiffness", "rebound_travel", "rebound_stiffness"):
-        src[f"suspension.{key}"] = "rollover default (CommonRoad has no travel stops)"
+        r.src[f"suspension.{key}"] = "rollover default (CommonRoad has no travel stops)"
     for key in ("roll_steer_front", "roll_steer_rear"):
-        src[f"suspension.{key}"] = "rollover default 0 (CommonRoad has no roll steer)"
+        r.src[f"suspension.{key}"] = "rollover default 0 (CommonRoad has no roll steer)"
+    return suspension
+
+
+def _map_tire(r: _Reading, m: float, r_w: float) -> Tire:
+    """The thesis tire with CommonRoad's pure-slip Magic Formula coefficients."""
+    n, take = r.n, r.take
     # the thesis tire with CommonRoad's pure-slip Magic Formula: D = p_d1 Fz, C = p_c1,
     # E = p_e1 and B = K / (C D) = |p_k1| / (p_c1 p_d1), all exact (CommonRoad's tire has
     # no load dependence beyond Fz itself)
@@ -301,7 +353,7 @@ def from_commonroad(
     fz_nominal = m * GRAVITY / 4.0
     # camber: CommonRoad's S_Hy = p_hy3 gamma, S_Vy = p_vy3 gamma Fz, so near zero slip
     # Fy_camber = (p_ky1 p_hy3 + p_vy3) Fz gamma_ISO; the thesis's camber is -gamma_ISO
-    camber_per_load = -(pky * cr.get("tire.p_hy3", 0.0) + cr.get("tire.p_vy3", 0.0))
+    camber_per_load = -(pky * r.cr.get("tire.p_hy3", 0.0) + r.cr.get("tire.p_vy3", 0.0))
     tire = Tire(
         radius=take("tire.radius", r_w, "R_w"),
         wheel_inertia=take("tire.wheel_inertia", n("I_y_w"), "I_y_w"),
@@ -327,14 +379,26 @@ def from_commonroad(
             "tire.lateral_compliance", n("K_lt"), "K_lt (tire, wheel and suspension, per tire)"
         ),
     )
-    src["tire.friction_ellipse"] = "rollover: combined slip on the friction ellipse (r_* not carried)"
+    r.src["tire.friction_ellipse"] = "rollover: combined slip on the friction ellipse (r_* not carried)"
+    return tire
+
+
+def _map_steering(r: _Reading) -> Steering:
+    """The steering: the road-wheel limit (CommonRoad steers the road wheels directly)."""
+    n, take = r.n, r.take
     steering = Steering(
         ratio=16.0,
         ackermann=True,
         max_road_wheel_angle=take("steering.max_road_wheel_angle", n("steering.max"), "steering.max"),
     )
-    src["steering.ratio"] = "rollover default 16 (CommonRoad steers the road wheels directly)"
-    src["steering.ackermann"] = "rollover default (CommonRoad's models have one front steer angle)"
+    r.src["steering.ratio"] = "rollover default 16 (CommonRoad steers the road wheels directly)"
+    r.src["steering.ackermann"] = "rollover default (CommonRoad's models have one front steer angle)"
+    return steering
+
+
+def _map_drivetrain(r: _Reading, m: float, r_w: float) -> Drivetrain:
+    """The drivetrain: the driven axle, the brake share and a drive torque limit."""
+    n, take = r.n, r.take
     t_se = n("T_se")
     axle = "front" if t_se >= 0.99 else "rear" if t_se <= 0.01 else "all"
     drivetrain = Drivetrain(
@@ -344,15 +408,23 @@ def from_commonroad(
             "drivetrain.max_drive_torque", m * n("longitudinal.a_max") * r_w, "m a_max R_w (no engine data)"
         ),
     )
-    src["drivetrain.speed_hold_gain"] = "rollover default"
+    r.src["drivetrain.speed_hold_gain"] = "rollover default"
+    return drivetrain
+
+
+def _not_carried(r: _Reading, h_cg_file: float, h_cg: float) -> dict[str, str]:
+    """The file's parameters the vehicle cannot carry, each with the reason."""
+    cr = r.cr
     not_carried = {k: why for k, why in _NOT_CARRIED.items() if k in cr}
     # carried exactly: a parameter the model has as zero, when the file's value is zero
     mapped: set[str] = set()
+    h_ra = (cr.get("h_raf", 0.0), cr.get("h_rar", 0.0))
+    roll_axis_at_ground = h_ra == (0.0, 0.0)
     if roll_axis_at_ground:
         for key in ("h_raf", "h_rar"):
             not_carried.pop(key, None)
             mapped.add(key)
-        src["body.mount_below_cg"] += "; roll axis at the ground, as h_raf = h_rar = 0 (carried)"
+        r.src["body.mount_below_cg"] += "; roll axis at the ground, as h_raf = h_rar = 0 (carried)"
     for keys, why in _TIRE_NOT_CARRIED.items():
         for key in keys.split():
             tire_key = f"tire.{key}"
@@ -389,20 +461,7 @@ def from_commonroad(
     for key in cr:
         if key not in mapped and key not in not_carried:
             not_carried[key] = "no counterpart in the model"
-    try:
-        vehicle = Vehicle(
-            name=name or p.stem,
-            body=body,
-            suspension=suspension,
-            tire=tire,
-            steering=steering,
-            drivetrain=drivetrain,
-            description=f"imported from CommonRoad parameters {p.name}",
-            sources=tuple(src.items()),
-        )
-    except VehicleError as exc:
-        raise VehicleError(f"{origin}: the mapped vehicle is invalid: {exc}") from exc
-    return Imported(vehicle, not_carried)
+    return not_carried
 
 
 def with_tir(vehicle: Vehicle, tir_path: str | Path, rear: str | Path | None = None) -> Imported:

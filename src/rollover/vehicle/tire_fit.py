@@ -52,6 +52,13 @@ def fit_mf61_to_thesis(vehicle: Vehicle, nominal_load: float | None = None) -> s
     """
     t = vehicle.tire
     fz0 = float(nominal_load or t.nominal_load)
+    values = _fit_coefficients(t, fz0)
+    return _tir_text(vehicle.name, t, fz0, values)
+
+
+def _fit_coefficients(t, fz0: float) -> dict[str, dict[str, float]]:
+    """MF 6.1's coefficients fitted to the thesis tire ``t`` about the nominal load ``fz0``,
+    by section of the property file."""
     loads = np.linspace(0.2, 2.2, 41) * fz0
     pdy1, pdy2 = _linear_friction(t.lateral_d, fz0, loads)
     pdx1, pdx2 = _linear_friction(t.tracking_d, fz0, loads)
@@ -108,12 +115,17 @@ def fit_mf61_to_thesis(vehicle: Vehicle, nominal_load: float | None = None) -> s
             "QEZ1": -1.6,
         },
     }
+    return values
+
+
+def _tir_text(vehicle_name: str, t, fz0: float, values: dict[str, dict[str, float]]) -> str:
+    """The property file: its header, units, model, dimensions, vertical data and the fitted sections."""
     lines = [
         "[MDI_HEADER]",
         "FILE_TYPE = 'tir'",
         "FILE_VERSION = 3.0",
         "FILE_FORMAT = 'ASCII'",
-        f"! MF 6.1 fit of the thesis tire of vehicle {vehicle.name!r} (rollover.vehicle.tire_fit)",
+        f"! MF 6.1 fit of the thesis tire of vehicle {vehicle_name!r} (rollover.vehicle.tire_fit)",
         "[UNITS]",
         "LENGTH = 'meter'",
         "FORCE = 'newton'",
