@@ -1,7 +1,7 @@
 """The monitor's online CG height read as what steady roll identifies (issue 12).
 
 Told the file's mass and roll stiffness, the regression sees h (m / m_file) (k_file / k);
-:func:`rollover.monitor.cg_height.combine` combines that with the priors of all three, so the
+:func:`rollover.monitor.cg_height_posterior.combine` combines that with the priors of all three, so the
 CG height moves only as far as the data justify and its sigma covers the truth.
 """
 
@@ -17,7 +17,7 @@ from rollover import load_vehicle, simulate
 from rollover.estimation import signals as S
 from rollover.evaluation.normal_driving import LEAD_IN_SPEED, lead_in
 from rollover.monitor import CgHeightSettings, MonitorSettings, RolloverMonitor
-from rollover.monitor.cg_height import combine
+from rollover.monitor.cg_height_posterior import combine
 from rollover.physics.mismatch import MismatchSpec
 from rollover.physics.mismatch import draw as mismatch_draw
 from rollover.physics.road import Road

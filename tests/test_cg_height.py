@@ -14,15 +14,15 @@ from rollover import simulate
 from rollover.cli import main
 from rollover.estimation.cg_height import ACCEL_FILTERED, CgHeightEstimator, RlsSettings, loaded_roll_inertia
 from rollover.estimation.mass import effective_radii, estimate_mass, rotating_mass, wheel_force, wheel_slip
-from rollover.estimation.runner import (
+from rollover.estimation.roll_moment import suspension_roll_gains
+from rollover.estimation.roll_regression import (
     cg_height_bounds,
     cg_height_summary,
     effective_roll_damping,
     estimate_cg_height,
     suspension_near_stops,
-    suspension_roll,
-    suspension_roll_gains,
 )
+from rollover.estimation.roll_sources import suspension_roll
 from rollover.evaluation.normal_driving import sine_steer
 from rollover.maneuvers import standard as M
 from rollover.maneuvers.record import Maneuver, profile

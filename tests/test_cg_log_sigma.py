@@ -15,15 +15,12 @@ from click.testing import CliRunner
 
 from rollover import simulate
 from rollover.cli import main
-from rollover.estimation.runner import (
-    EstimationError,
-    estimate_cg_height,
-    observer_roll,
-    quasi_steady,
-    resolve_roll_source,
-)
+from rollover.estimation.roll_regression import estimate_cg_height
+from rollover.estimation.roll_sources import observer_roll, quasi_steady, resolve_roll_source
+from rollover.estimation.runner import EstimationError
 from rollover.maneuvers import standard as M
-from rollover.monitor.cg_height import LOG_CG_PRIORS, LogCgPriors, MonitorError, combine, estimate_log_cg
+from rollover.monitor.cg_height_posterior import combine
+from rollover.monitor.log_cg_height import LOG_CG_PRIORS, LogCgPriors, MonitorError, estimate_log_cg
 from rollover.physics.mismatch import MismatchDraw
 from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH
@@ -310,7 +307,7 @@ def test_the_monitor_learns_a_production_cars_cg_from_the_imu_not_from_its_model
     assert with_suspension.cg_tracker.suspension_seen
     assert abs(with_suspension.cg_tracker.estimate[0] / h - 1) < 0.03
     # the streaming observer against the whole log's
-    from rollover.estimation.runner import ObserverRollTracker
+    from rollover.estimation.roll_sources import ObserverRollTracker
 
     online = ObserverRollTracker()
     z = log.drop(columns=PRODUCTION_DROPS)

@@ -26,7 +26,9 @@ from rollover.io.readers.signal_map import _ClockTable, _FrameTable, _SignalMapF
 from rollover.jobs.log_run import monitor_settings
 from rollover.jobs.sweep import SweepError, _Distribution, _DistributionsFile, read_distributions
 from rollover.monitor import MonitorError
-from rollover.monitor.settings import _SCHEMAS, MonitorSettings, _defaults, _MonitorSchema, _RangesSchema
+from rollover.monitor.nested_settings import _SCHEMAS, _RangesSchema
+from rollover.monitor.settings import MonitorSettings, _MonitorSchema
+from rollover.monitor.settings_toml import _defaults
 from rollover.physics.mismatch import MismatchError, MismatchSpec, _MismatchRanges, _MismatchTable
 from rollover.physics.sensors import SensorError, _MountingSchema, _SensorTable, load_sensor_config
 from rollover.vehicle.record import _SCHEMAS as _VEHICLE_SCHEMAS

@@ -13,7 +13,7 @@ from rollover import load_vehicle, simulate
 from rollover.estimation.mass import MassTracker, estimate_mass, wheel_slip
 from rollover.evaluation.normal_driving import LEAD_IN_SPEED, stop_and_go
 from rollover.monitor import CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor, run_over
-from rollover.monitor.cg_height import CgHeightPrior, combine
+from rollover.monitor.cg_height_posterior import CgHeightPrior, combine
 from rollover.monitor.inputs import log_inputs, torques
 from rollover.physics.mismatch import MismatchDraw
 from rollover.physics.sensors import with_measurements

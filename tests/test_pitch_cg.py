@@ -29,7 +29,7 @@ from rollover.estimation.pitch import (
 from rollover.evaluation import Battery, RunSpec, lead_in_prior
 from rollover.evaluation.normal_driving import LEAD_IN_SPEED, STOP_AND_GO_DROP, stop_and_go
 from rollover.monitor import CgHeightPrior, CgHeightSettings, MonitorError, MonitorSettings, RolloverMonitor
-from rollover.monitor.cg_height import combine
+from rollover.monitor.cg_height_posterior import combine
 from rollover.physics.mismatch import MismatchSpec
 from rollover.physics.mismatch import draw as mismatch_draw
 from rollover.physics.road import Road

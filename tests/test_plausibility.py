@@ -21,15 +21,9 @@ from hypothesis import strategies as st
 
 from rollover.cli import main
 from rollover.io.logs import LogError, PlausibilityError, iter_log, normalise, read_log
-from rollover.io.plausibility import (
-    COLUMN_KINDS,
-    UNIT_KINDS,
-    PlausibilityCheck,
-    allowed_units,
-    check_table,
-    unit_kind_problem,
-)
+from rollover.io.plausibility import PlausibilityCheck, check_table
 from rollover.io.readers import SignalMap, open_log
+from rollover.io.unit_kinds import COLUMN_KINDS, UNIT_KINDS, allowed_units, unit_kind_problem
 from rollover.jobs.log_run import read_sample
 from rollover.units import GRAVITY, KMH
 

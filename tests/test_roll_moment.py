@@ -11,7 +11,7 @@ import pytest
 from rollover import simulate
 from rollover.estimation.cg_height import loaded_roll_inertia
 from rollover.estimation.roll_moment import roll_moment_curve
-from rollover.estimation.runner import estimate_cg_height, loaded_vehicle
+from rollover.estimation.roll_regression import estimate_cg_height, loaded_vehicle
 from rollover.maneuvers import standard as M
 from rollover.models.roll_plane import RollPlaneParams
 from rollover.physics.mismatch import MismatchDraw

@@ -32,7 +32,8 @@ from rollover.estimation.roll_moment import (
     _solve,
     cached_roll_moment_curve,
 )
-from rollover.estimation.runner import cg_height_bounds, loaded_vehicle, suspension_roll
+from rollover.estimation.roll_regression import cg_height_bounds, loaded_vehicle
+from rollover.estimation.roll_sources import suspension_roll
 from rollover.maneuvers import standard as M
 from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
@@ -163,7 +164,7 @@ def payload_change():
 
     from rollover.estimation.cg_height import RlsSettings
     from rollover.estimation.mass import estimate_mass
-    from rollover.estimation.runner import estimate_cg_height
+    from rollover.estimation.roll_regression import estimate_cg_height
 
     v = load_vehicle("thesis")
     print("\n## thesis: payload change mid-drive (tools/docs/estimation_report.py's log), CG height [m]\n")

@@ -18,7 +18,7 @@ import numpy as np
 from rollover import load_vehicle, simulate
 from rollover.estimation.joint import estimate_cg_height_joint
 from rollover.estimation.mass import estimate_mass
-from rollover.estimation.runner import estimate_cg_height
+from rollover.estimation.roll_regression import estimate_cg_height
 from rollover.maneuvers import standard as M
 from rollover.maneuvers.record import Maneuver, profile
 from rollover.physics.mismatch import MismatchDraw

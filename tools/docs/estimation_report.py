@@ -21,7 +21,8 @@ import pandas as pd  # noqa: E402
 from rollover import Road, load_vehicle, reference_steer_angle, simulate  # noqa: E402
 from rollover.estimation.cg_height import RlsSettings  # noqa: E402
 from rollover.estimation.mass import estimate_mass  # noqa: E402
-from rollover.estimation.runner import estimate, estimate_cg_height  # noqa: E402
+from rollover.estimation.roll_regression import estimate_cg_height  # noqa: E402
+from rollover.estimation.runner import estimate  # noqa: E402
 from rollover.evaluation.normal_driving import amplitude_for_peak_ay, sine_steer  # noqa: E402
 from rollover.maneuvers import standard as M  # noqa: E402
 from rollover.maneuvers.record import Maneuver, profile  # noqa: E402

@@ -20,7 +20,7 @@ drives
 and each log is estimated with the suspension sensors (``--roll-source auto`` takes them) and
 without them and the tilt channel (a production car: the IMU's accelerometer and gyros and the
 wheel speed; the roll from the observer). The estimate is
-:func:`rollover.monitor.cg_height.estimate_log_cg`, what ``rollover estimate-cg`` writes; the table
+:func:`rollover.monitor.log_cg_height.estimate_log_cg`, what ``rollover estimate-cg`` writes; the table
 gives its final CG height and sigma against the truth, the coverage (the truth within 3 sigma)
 over all runs and per kind, the RMS error and the median sigma relative to the truth's CG height
 (a sigma that covers by being huge says nothing), and the same for the roll regression's own
@@ -37,7 +37,7 @@ import pandas as pd
 from rollover import simulate
 from rollover.maneuvers import standard as M
 from rollover.maneuvers.record import Maneuver, profile
-from rollover.monitor.cg_height import estimate_log_cg
+from rollover.monitor.log_cg_height import estimate_log_cg
 from rollover.physics.mismatch import MismatchDraw
 from rollover.physics.sensors import with_measurements
 from rollover.units import DEG, KMH

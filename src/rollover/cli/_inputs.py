@@ -392,7 +392,7 @@ def unit_pairs(ctx: click.Context, param: click.Parameter, value):
     -------
     tuple of str
     """
-    from ..io.plausibility import unit_kind_problem
+    from ..io.unit_kinds import unit_kind_problem
 
     for item in value or ():
         if "=" not in item:

@@ -224,7 +224,7 @@ def estimate_cg_cmd(
 
     The roll regression reads h m / k, the CG height times the mass over the roll stiffness:
     cg_height and cg_height_sigma are it combined with the pitch's, the mass's and the priors
-    of all three (rollover.monitor.cg_height.combine_log), so what the log does not show (the
+    of all three (rollover.monitor.log_cg_height.combine_log), so what the log does not show (the
     mass without a speed change, the stiffness without the pitch) stays in the sigma;
     cg_height_regression is the roll regression's own reading at the estimated mass.
     """
@@ -234,10 +234,11 @@ def estimate_cg_cmd(
     from ..estimation.cg_height import RlsSettings
     from ..estimation.mass import estimate_mass
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
-    from ..estimation.runner import cg_height_summary, resolve_roll_source
+    from ..estimation.roll_regression import cg_height_summary
+    from ..estimation.roll_sources import resolve_roll_source
     from ..io.logs import PLAUSIBILITY_KEYS
     from ..io.tables import write_table
-    from ..monitor.cg_height import LOG_CG_PRIORS, estimate_log_cg
+    from ..monitor.log_cg_height import LOG_CG_PRIORS, estimate_log_cg
     from ..vehicle.record import load_vehicle
 
     try:

@@ -4,7 +4,7 @@ The 23 states of :class:`rollover.estimation.model_observers.FullCarKalmanObserv
 full-car states and the two gyro biases) are augmented with the CG height above the ground and
 the mass, both random walks. The process model is the full car itself with the vehicle
 parameters re-packed from the augmented states: the mass carried as sprung payload
-(:func:`rollover.estimation.runner.loaded_vehicle`, progressive springs), the CG at the
+(:func:`rollover.estimation.roll_regression.loaded_vehicle`, progressive springs), the CG at the
 augmented height and the roll inertia moved as a payload placed high would
 (:func:`rollover.estimation.cg_height.loaded_roll_inertia`). Packed parameter sets are cached on
 a grid (5 mm, 10 kg); the Jacobian is by one-sided finite differences, over the 23 states with
@@ -32,7 +32,7 @@ from . import signals as S
 from .cg_height import loaded_roll_inertia
 from .kernels import filter_arguments
 from .model_observers import FullCarKalmanObserver
-from .runner import cg_height_bounds, loaded_vehicle
+from .roll_regression import cg_height_bounds, loaded_vehicle
 
 N_STATE = K.N_FC_FILTER
 CG_HEIGHT, MASS = N_STATE, N_STATE + 1  # the augmented slots
@@ -246,7 +246,8 @@ def estimate_cg_height_joint(
         excited`` (every sample updates the filter; True where |a_y| exceeds 1.5 m/s^2, the
         samples that carry the CG height's information), ``valid``, ``mass``, ``mass_sigma``.
     """
-    from .runner import _bank_series, roll_axis_height
+    from .roll_regression import roll_axis_height
+    from .runner import _bank_series
 
     f = JointCgMassFilter(vehicle, **options)
     t = log["t"].to_numpy(dtype=float)

@@ -23,7 +23,7 @@ What else moves it: the springs are progressive and the deflection sensors read 
 truth's own static compression, so a heavier car's springs are stiffer there than the file's
 at its static load. The regression then reads m_file h mu^(1 - beta) with mu = m / m_file and
 beta = d log k / d log F at the static load (:func:`spring_load_exponent`: about 0.5 for the
-bundled cars); :func:`rollover.monitor.cg_height.combine` takes it in that form.
+bundled cars); :func:`rollover.monitor.cg_height_posterior.combine` takes it in that form.
 """
 
 from __future__ import annotations

@@ -62,7 +62,7 @@ class RollMomentCurve:
     roll : numpy.ndarray
         Body roll relative to the road [rad], increasing, symmetric about 0.
     suspension_roll : numpy.ndarray
-        What :func:`rollover.estimation.runner.suspension_roll` reads at each roll [rad].
+        What :func:`rollover.estimation.roll_sources.suspension_roll` reads at each roll [rad].
     moment : numpy.ndarray
         R = -sum_i y_i F_z,i [N m]: the suspensions' and tires' moment about the CG less the
         weight's shift with the mounts; in a steady turn it equals m a_y (h + z).
@@ -92,7 +92,7 @@ class RollMomentCurve:
         Parameters
         ----------
         reading : numpy.ndarray or float
-            :func:`rollover.estimation.runner.suspension_roll` [rad].
+            :func:`rollover.estimation.roll_sources.suspension_roll` [rad].
 
         Returns
         -------

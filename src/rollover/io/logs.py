@@ -23,15 +23,8 @@ import pandas as pd
 from ..errors import RolloverError
 from ..runtime.optional import require
 from ..units import DEG, GRAVITY, KMH, MPH
-from .plausibility import (
-    ABSOLUTE_CLOCK_S,
-    COLUMN_KINDS,
-    Finding,
-    PlausibilityCheck,
-    allowed_units,
-    kind_article,
-    unit_kind_problem,
-)
+from .plausibility import ABSOLUTE_CLOCK_S, Finding, PlausibilityCheck
+from .unit_kinds import COLUMN_KINDS, allowed_units, kind_article, unit_kind_problem
 
 # unit name -> factor to SI
 UNITS = {

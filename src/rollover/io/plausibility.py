@@ -41,53 +41,7 @@ import numpy as np
 import pandas as pd
 
 from ..units import DEG, GRAVITY, KMH, MPH
-
-# unit name (lower case) -> its kind; "any" (si) fits every kind
-UNIT_KINDS = {
-    "si": "any",
-    "m": "length",
-    "mm": "length",
-    "m/s": "speed",
-    "km/h": "speed",
-    "mph": "speed",
-    "m/s^2": "acceleration",
-    "g": "acceleration",
-    "rad": "angle",
-    "deg": "angle",
-    "rad/s": "angular rate",
-    "deg/s": "angular rate",
-    "s": "time",
-    "ms": "time",
-    "us": "time",
-    "ns": "time",
-    "n": "force",
-    "kn": "force",
-}
-
-# our column -> its kind (the unit declared for it must be of this kind)
-COLUMN_KINDS = {
-    "t": "time",
-    "meas_vx": "speed",
-    "meas_ay": "acceleration",
-    "meas_yaw_rate": "angular rate",
-    "meas_roll_rate": "angular rate",
-    "meas_susp_fl": "length",
-    "meas_susp_fr": "length",
-    "meas_susp_rr": "length",
-    "meas_susp_rl": "length",
-    "meas_tilt": "angle",
-    "meas_handwheel": "angle",
-    "road_bank": "angle",
-    "road_grade": "angle",
-    "roll": "angle",
-    "ltr": "ratio",
-    "imu_ax": "acceleration",
-    "imu_ay": "acceleration",
-    "imu_az": "acceleration",
-    "imu_roll_rate": "angular rate",
-    "imu_pitch_rate": "angular rate",
-    "imu_yaw_rate": "angular rate",
-}
+from .chunk_smoothing import SmoothedChunk
 
 ABSOLUTE_CLOCK_S = 1e8  # s (1973 in Unix time): a first time beyond this is a wall clock
 WINDOW_ROWS = 2000  # samples the clock and magnitude checks look at (the log's start)
@@ -132,62 +86,6 @@ _RATIO_CAUSES = (
 _TYPICAL_RATIO = 0.8  # the middle of the clean ratios (0.6-1.1) a slip's factor multiplies
 
 
-def allowed_units(kind: str) -> list[str]:
-    """The unit names of a kind (``si`` fits every kind).
-
-    Parameters
-    ----------
-    kind : str
-        ``time``, ``speed``, ``acceleration``, ``angle``, ``angular rate``, ``length``,
-        ``force`` or ``ratio``.
-
-    Returns
-    -------
-    list of str
-    """
-    return ["si", *(u for u, k in UNIT_KINDS.items() if k == kind)]
-
-
-def kind_article(kind: str) -> str:
-    """``an`` before a kind that starts with a vowel, else ``a``.
-
-    Parameters
-    ----------
-    kind : str
-        A kind (``acceleration``, ``speed`` ...).
-
-    Returns
-    -------
-    str
-    """
-    return "an" if kind[:1] in ("a", "e", "i", "o", "u") else "a"
-
-
-def unit_kind_problem(column: str, unit: str) -> str | None:
-    """Why ``unit`` cannot be the unit of ``column`` (a unit of another kind), or None.
-
-    Parameters
-    ----------
-    column : str
-        Our column name (``meas_ay`` ...); a column of unknown kind takes any unit.
-    unit : str
-        The declared unit (a :data:`UNIT_KINDS` name; an unknown one is not judged here).
-
-    Returns
-    -------
-    str or None
-        ``"meas_ay is an acceleration: km/h is a speed; its units: si, m/s^2, g"``.
-    """
-    kind = COLUMN_KINDS.get(column)
-    have = UNIT_KINDS.get(unit.strip().lower())
-    if kind is None or have is None or have == "any" or have == kind:
-        return None
-    return (
-        f"{column} is {kind_article(kind)} {kind}: {unit} is a unit of {have}; "
-        f"its units: {', '.join(allowed_units(kind))}"
-    )
-
-
 @dataclass(frozen=True)
 class Finding:
     """One implausibility found in a log.
@@ -221,14 +119,6 @@ class Finding:
 
 def _g(value: float) -> str:
     return f"{value:.3g}"
-
-
-def _smooth(x: np.ndarray, n: int) -> np.ndarray:
-    n = min(n, x.size)  # np.convolve's "same" is as long as the longer input
-    if n <= 1:
-        return x
-    kernel = np.ones(n) / n
-    return np.convolve(x, kernel, mode="same")
 
 
 class PlausibilityCheck:
@@ -431,6 +321,19 @@ class PlausibilityCheck:
         )
         if not (has_ratio or has_gain or (has_susp and not (self._roll["done"] and self._rate["done"]))):
             return
+        w = self._smoothed(chunk)
+        if w is None:
+            return
+        if has_ratio:
+            self._ratio_samples(w)
+        if has_gain:
+            self._gain_samples(w)
+        if has_susp:
+            self._suspension_samples(w)
+
+    def _smoothed(self, chunk: pd.DataFrame) -> SmoothedChunk | None:
+        """The chunk after the previous chunk's tail, smoothed over 0.1 s (None: too few rows);
+        keeps this chunk's tail for the next."""
         tail = self._tail
         keep = [c for c in chunk.columns if c in ("t", "road_bank") or c.startswith("meas_")]
         data = chunk[keep] if tail is None else pd.concat([tail, chunk[keep]], ignore_index=True)
@@ -438,98 +341,91 @@ class PlausibilityCheck:
         self._tail = data.iloc[-20:].reset_index(drop=True)
         t = data["t"].to_numpy(dtype=float)
         if t.size < 5:
-            return
+            return None
         dt = float(np.median(np.diff(t)))
         n = max(1, min(int(round(0.1 / dt)) if dt > 0 else 1, 9))  # 0.1 s of smoothing, at most 9 samples
         if t.size < 2 * n + 2:  # too few rows to smooth (a tiny chunk): the tail carries them on
-            return
-
-        def col(name):
-            return _smooth(np.nan_to_num(data[name].to_numpy(dtype=float)), n)
-
-        def valid(*names):
-            # no missing sample within the smoothing window of any of the channels
-            missing = np.zeros(len(t))
-            for name in names:
-                missing += _smooth(np.isnan(data[name].to_numpy(dtype=float)).astype(float), n)
-            return missing < 1e-9
-
-        def deriv(x):
-            return np.gradient(x, t)
-
+            return None
         # away from both edges of the smoothing: the rows the previous chunk left at its end
         # (within n of it) are judged here, where the tail gives them their neighbours
         inner = slice(n if tail is None else skip - n, len(t) - n)
-        if has_ratio:
-            a = col("meas_ay")
-            if "road_bank" in data.columns:  # a known bank: the accelerometer reads g sin(bank) too
-                a = a - GRAVITY * np.sin(col("road_bank"))
-            b = col("meas_vx") * col("meas_yaw_rate")
-            ad, bd = deriv(a), deriv(b)
-            strong = np.maximum(np.abs(a), np.abs(b)) > 2.0
-            # quasi-steady: both change by less than their own size in a second
-            steady = (np.abs(ad) < np.abs(a)) & (np.abs(bd) < np.abs(b))
-            moving = col("meas_vx") > 3.0
-            sel = (strong & steady & moving & valid("meas_vx", "meas_ay", "meas_yaw_rate"))[inner]
-            x, y = a[inner][sel], b[inner][sel]
-            with np.errstate(all="ignore"):
-                angle = np.arctan(x / y)
-            good = np.isfinite(angle)
-            x, y, angle = x[good], y[good], angle[good]
-            if angle.size:
-                self._angles.append(angle)
-                self._n_angles += angle.size
-                for i, band in enumerate((RATIO_OK, RATIO_WARN)):
-                    lo = np.minimum(band[0] * y, band[1] * y)
-                    hi = np.maximum(band[0] * y, band[1] * y)
-                    off = np.maximum(np.maximum(lo - x, x - hi), 0.0)
-                    # the bank's offset explains a shortfall only down to a quarter of v_x r:
-                    # below that, a slip (g, km/h) is the likelier story
-                    floor = (x * y > 0) & (np.abs(x) >= RATIO_FLOOR * np.abs(y))
-                    self._explained[i] += int(((off == 0) | ((off <= BANK_TOLERANCE) & floor)).sum())
-            if self._n_angles >= STEADY_SAMPLES:
-                self._judge_ratio()
-        if has_gain:
-            vx, hw = col("meas_vx"), col("meas_handwheel")
-            ok = valid("meas_vx", "meas_yaw_rate", "meas_handwheel")
-            sel = ((np.abs(hw) > 0.1) & (vx > 3.0) & ok)[inner]
-            with np.errstate(all="ignore"):
-                gain = col("meas_yaw_rate")[inner][sel] / (vx[inner][sel] * hw[inner][sel])
-            gain = gain[np.isfinite(gain)]
-            if gain.size:
-                self._gains.append(gain)
-                self._n_gains += gain.size
-            if self._n_gains >= 2 * STEADY_SAMPLES:
-                self._judge_gain()
-        if has_susp:
-            s = [col(c) for c in SUSPENSIONS]
-            sd = (s[1] + s[2] - s[0] - s[3]) / 2  # right side compressed minus left: the roll's sign
-            ay = col("meas_ay")
-            r = self._roll
-            if not r["done"]:
-                sel = ((np.abs(ay) > 1.0) & valid("meas_ay", *SUSPENSIONS))[inner]
-                x, y = sd[inner][sel], ay[inner][sel]
-                r["sd_ay"] += float(np.sum(x * y))
-                r["ss"] += float(np.sum(x * x))
-                r["aa"] += float(np.sum(y * y))
-                r["n"] += int(sel.sum())
-                if r["n"] >= STEADY_SAMPLES:
-                    self._judge_roll()
-            if "meas_roll_rate" in data.columns and not self._rate["done"]:
-                q = deriv(sd)
-                p = col("meas_roll_rate")
-                smax = np.max(np.abs(np.vstack(s)), axis=0)
-                # before any lift-off (the suspensions near static) and rolling
-                ok = valid("meas_roll_rate", *SUSPENSIONS)
-                sel = ((np.abs(q) > 0.02) & (smax < 0.03) & ok)[inner]
-                x, y = q[inner][sel], p[inner][sel]
-                g = self._rate
-                g["pq"] += float(np.sum(x * y))
-                g["qq"] += float(np.sum(x * x))
-                g["pp"] += float(np.sum(y * y))
-                g["n"] += int(sel.sum())
-                if g["n"] >= 50:
-                    self._judge_rate()
+        return SmoothedChunk(data, t, n, inner)
+
+    def _ratio_samples(self, w: SmoothedChunk) -> None:
+        """Accumulate the quasi-steady cornering samples of a_y against v_x r."""
+        a = w.col("meas_ay")
+        if "road_bank" in w.data.columns:  # a known bank: the accelerometer reads g sin(bank) too
+            a = a - GRAVITY * np.sin(w.col("road_bank"))
+        b = w.col("meas_vx") * w.col("meas_yaw_rate")
+        ad, bd = w.deriv(a), w.deriv(b)
+        strong = np.maximum(np.abs(a), np.abs(b)) > 2.0
+        # quasi-steady: both change by less than their own size in a second
+        steady = (np.abs(ad) < np.abs(a)) & (np.abs(bd) < np.abs(b))
+        moving = w.col("meas_vx") > 3.0
+        sel = (strong & steady & moving & w.valid("meas_vx", "meas_ay", "meas_yaw_rate"))[w.inner]
+        x, y = a[w.inner][sel], b[w.inner][sel]
+        with np.errstate(all="ignore"):
+            angle = np.arctan(x / y)
+        good = np.isfinite(angle)
+        x, y, angle = x[good], y[good], angle[good]
+        if angle.size:
+            self._angles.append(angle)
+            self._n_angles += angle.size
+            for i, band in enumerate((RATIO_OK, RATIO_WARN)):
+                lo = np.minimum(band[0] * y, band[1] * y)
+                hi = np.maximum(band[0] * y, band[1] * y)
+                off = np.maximum(np.maximum(lo - x, x - hi), 0.0)
+                # the bank's offset explains a shortfall only down to a quarter of v_x r:
+                # below that, a slip (g, km/h) is the likelier story
+                floor = (x * y > 0) & (np.abs(x) >= RATIO_FLOOR * np.abs(y))
+                self._explained[i] += int(((off == 0) | ((off <= BANK_TOLERANCE) & floor)).sum())
+        if self._n_angles >= STEADY_SAMPLES:
+            self._judge_ratio()
+
+    def _gain_samples(self, w: SmoothedChunk) -> None:
+        """Accumulate the steering samples of the yaw rate against v_x times the handwheel."""
+        vx, hw = w.col("meas_vx"), w.col("meas_handwheel")
+        ok = w.valid("meas_vx", "meas_yaw_rate", "meas_handwheel")
+        sel = ((np.abs(hw) > 0.1) & (vx > 3.0) & ok)[w.inner]
+        with np.errstate(all="ignore"):
+            gain = w.col("meas_yaw_rate")[w.inner][sel] / (vx[w.inner][sel] * hw[w.inner][sel])
+        gain = gain[np.isfinite(gain)]
+        if gain.size:
+            self._gains.append(gain)
+            self._n_gains += gain.size
+        if self._n_gains >= 2 * STEADY_SAMPLES:
+            self._judge_gain()
+
+    def _suspension_samples(self, w: SmoothedChunk) -> None:
+        """Accumulate the suspensions' roll against a_y and its rate against the roll-rate gyro."""
+        s = [w.col(c) for c in SUSPENSIONS]
+        sd = (s[1] + s[2] - s[0] - s[3]) / 2  # right side compressed minus left: the roll's sign
+        ay = w.col("meas_ay")
+        r = self._roll
+        if not r["done"]:
+            sel = ((np.abs(ay) > 1.0) & w.valid("meas_ay", *SUSPENSIONS))[w.inner]
+            x, y = sd[w.inner][sel], ay[w.inner][sel]
+            r["sd_ay"] += float(np.sum(x * y))
+            r["ss"] += float(np.sum(x * x))
+            r["aa"] += float(np.sum(y * y))
+            r["n"] += int(sel.sum())
+            if r["n"] >= STEADY_SAMPLES:
+                self._judge_roll()
+        if "meas_roll_rate" in w.data.columns and not self._rate["done"]:
+            q = w.deriv(sd)
+            p = w.col("meas_roll_rate")
+            smax = np.max(np.abs(np.vstack(s)), axis=0)
+            # before any lift-off (the suspensions near static) and rolling
+            ok = w.valid("meas_roll_rate", *SUSPENSIONS)
+            sel = ((np.abs(q) > 0.02) & (smax < 0.03) & ok)[w.inner]
+            x, y = q[w.inner][sel], p[w.inner][sel]
+            g = self._rate
+            g["pq"] += float(np.sum(x * y))
+            g["qq"] += float(np.sum(x * x))
+            g["pp"] += float(np.sum(y * y))
+            g["n"] += int(sel.sum())
+            if g["n"] >= 50:
+                self._judge_rate()
 
     def _judge_ratio(self) -> None:
         self._ratio_done = True

@@ -183,7 +183,7 @@ def _cg_height(work: Path) -> None:
     from ..estimation.joint import estimate_cg_height_joint
     from ..estimation.mass import estimate_mass
     from ..io.logs import iter_log
-    from ..monitor.cg_height import estimate_log_cg
+    from ..monitor.log_cg_height import estimate_log_cg
     from ..vehicle.record import load_vehicle
 
     vehicle = load_vehicle("thesis")

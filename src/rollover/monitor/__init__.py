@@ -42,18 +42,21 @@ Per sample (thesis 4.5, Fig. 4.4, and past it):
 7. **black box** (:mod:`.blackbox`) -- every status kept for the table; :func:`replay` runs a
    whole log (:mod:`.replay`).
 
-Every threshold and heuristic is a :class:`MonitorSettings` field (:mod:`.settings`); the
+Every threshold and heuristic is a :class:`MonitorSettings` field (:mod:`.settings`; its
+nested records in :mod:`.nested_settings`, checked as TOML tables by :mod:`.settings_toml`); the
 defaults are argued in ``docs/evaluation.md``. :class:`RolloverMonitor` (:mod:`.core`) only
 coordinates. Inside the package the modules import downwards only: ``status`` <
-``health``, ``inputs``, ``observer`` < ``settings`` < ``road_bank``, ``cg_height``,
-``ensemble``, ``blackbox``, ``driver_model``, ``reachable``, ``grip`` < ``core`` < ``replay``.
+``health``, ``inputs``, ``observer`` < ``settings_toml`` < ``nested_settings`` < ``settings`` <
+``road_bank``, ``cg_height``, ``log_cg_height``, ``cg_height_posterior``, ``ensemble``,
+``blackbox``, ``driver_model``, ``reachable``, ``grip`` < ``core`` < ``replay``.
 """
 
 from .blackbox import BlackBox, BlackBoxFile, read_black_box, status_table
-from .cg_height import CgHeightPrior
+from .cg_height_posterior import CgHeightPrior
 from .core import RolloverMonitor
 from .ensemble import Ensemble
 from .health import NEVER_STUCK, SENSOR_RANGE, SensorHealth
+from .nested_settings import BankSettings, CgHeightSettings, HandwheelSettings, HealthSettings, NoiseSettings
 from .observer import (
     FULL_CAR_MEASUREMENTS,
     FULL_CAR_STATES,
@@ -68,14 +71,7 @@ from .observer import (
 from .replay import replay, run_over
 from .road_bank import heading_velocity
 from .sensor_sets import NEEDED, SENSOR_SETS, channels_in, not_fitted, pick_sensor_set
-from .settings import (
-    BankSettings,
-    CgHeightSettings,
-    HandwheelSettings,
-    HealthSettings,
-    MonitorSettings,
-    NoiseSettings,
-)
+from .settings import MonitorSettings
 from .status import (
     CAUTION,
     LEVELS,

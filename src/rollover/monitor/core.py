@@ -39,7 +39,8 @@ from ..physics import params as P
 from ..sim.prediction import FastPredictor
 from ..vehicle.record import Vehicle
 from .blackbox import BlackBox
-from .cg_height import CgHeightPrior, CgHeightTracker
+from .cg_height import CgHeightTracker
+from .cg_height_posterior import CgHeightPrior
 from .driver_model import DriverModel
 from .ensemble import Ensemble, trajectory_side
 from .grip import GripEstimate, GripReference

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .settings import DriverModelSettings
+from .nested_settings import DriverModelSettings
 
 HOLD, CENTRE, REVERSE = 0, 1, 2
 CONTINUATIONS = ("hold", "centre", "reverse")

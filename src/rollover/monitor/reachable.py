@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from ..sim.prediction import PAIR_LIFT, FastPredictor, PredictionBatch
-from .settings import ReachableSettings
+from .nested_settings import ReachableSettings
 
 
 def bang_bang(angle: float, bound: float, rate: float, sign: float, switch: float) -> tuple[tuple, tuple]:

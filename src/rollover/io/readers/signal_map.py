@@ -38,7 +38,7 @@ from pydantic import Field, StringConstraints, field_validator
 
 from ...config import ConfigModel, validate
 from ..logs import COLUMNS, UNITS, LogError
-from ..plausibility import unit_kind_problem
+from ..unit_kinds import unit_kind_problem
 from .mounting import IMU_COLUMNS, IMU_YZ_RAW, Mounting, MountingTable
 
 ALIGN_METHODS = ("interpolate", "hold")
