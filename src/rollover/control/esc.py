@@ -246,15 +246,7 @@ class Esc:
         self._error += alpha * (r - r_ref - self._error)
         error = self._error
         self._error_rate = (error - previous) / dt if dt > 0 else 0.0
-        # -- side slip ------------------------------------------------------------------------
-        beta_model = float(m.side_slip(v, r, ay))
-        # the kinematic slip rate: the yaw rate beyond what the lateral acceleration holds
-        self._slip_rate += alpha * ((ay_kinematic / v - r) - self._slip_rate)
-        leak = (self._lateral_velocity - v * beta_model) / s.side_slip_leak
-        self._lateral_velocity += (ay_kinematic - r * v - leak) * dt
-        self.side_slip = self._lateral_velocity / v
-        deviation = self.side_slip - beta_model
-        excess = math.copysign(max(abs(deviation) - s.side_slip_limit, 0.0), deviation)
+        excess = self._side_slip_excess(v, r, ay, ay_kinematic, alpha, dt)
         # -- engage, hold, release ------------------------------------------------------------
         # sensors, the linear model's error in proportion, and the car's own delay where the
         # reference moves fast (a steering reversal)
@@ -284,6 +276,30 @@ class Esc:
         moment = -(m.yaw_inertia / s.response_time) * (
             beyond + s.derivative_time * self._error_rate - excess / s.side_slip_time
         )
+        brake = self._brake_torques(moment, understeer, r_ref, friction, ay)
+        limit = s.engine_limit if not understeer else RELEASED.engine_limit
+        self._last = ControlRequest(brake, limit)
+        return self._last
+
+    def _side_slip_excess(
+        self, v: float, r: float, ay: float, ay_kinematic: float, alpha: float, dt: float
+    ) -> float:
+        """Update the side-slip estimate; its deviation from the model's beyond the limit [rad]
+        (0 within it)."""
+        s, m = self.settings, self.model
+        beta_model = float(m.side_slip(v, r, ay))
+        # the kinematic slip rate: the yaw rate beyond what the lateral acceleration holds
+        self._slip_rate += alpha * ((ay_kinematic / v - r) - self._slip_rate)
+        leak = (self._lateral_velocity - v * beta_model) / s.side_slip_leak
+        self._lateral_velocity += (ay_kinematic - r * v - leak) * dt
+        self.side_slip = self._lateral_velocity / v
+        deviation = self.side_slip - beta_model
+        return math.copysign(max(abs(deviation) - s.side_slip_limit, 0.0), deviation)
+
+    def _brake_torques(self, moment: float, understeer: bool, r_ref: float, friction: float, ay: float):
+        """The four wheel-brake torques [N m] that make the yaw moment: on the one wheel that
+        does, capped by the actuator and, with ``friction_cap``, by the wheel's grip."""
+        s, m = self.settings, self.model
         wheel = yaw_moment_wheel(moment, not understeer, r_ref)
         brake = np.zeros(4)
         if wheel is not None:
@@ -293,9 +309,7 @@ class Esc:
             if s.friction_cap:
                 torque = min(torque, friction * self._wheel_load(wheel, ay) * m.wheel_radius)
             brake[wheel] = torque
-        limit = s.engine_limit if not understeer else RELEASED.engine_limit
-        self._last = ControlRequest(brake, limit)
-        return self._last
+        return brake
 
     def _speed(self, reading: float, ay_kinematic: float, r: float, dt: float) -> float:
         """The speed estimate [m/s]: the wheel-speed reading, or the turn's kinematic speed

@@ -281,16 +281,8 @@ def run_closed_loop(
     duration = maneuver.duration if duration is None else float(duration)
     stream = SensorStream(duration, sensors, seed, mounting)
     dt = 1e-3 if dt is None else float(dt)
-    sample_dt = 1.0 / stream.rate
-    n_sub = int(round(sample_dt / actuator_dt))
-    if n_sub < 1 or abs(n_sub * actuator_dt - sample_dt) > 1e-9:
-        raise InputError(f"actuator_dt ({actuator_dt:g} s) must divide the sensor interval ({sample_dt:g} s)")
-    if monitor is None:
-        # the monitor costs most of a closed-loop run: only for a controller that reads it
-        use_monitor = ctrl.name != "none" and bool(getattr(ctrl, "needs_monitor", True))
-    else:
-        use_monitor = bool(monitor)
-    mon = RolloverMonitor(believed, monitor_settings) if use_monitor else None
+    n_sub = _actuator_steps_per_sample(1.0 / stream.rate, actuator_dt)
+    mon = RolloverMonitor(believed, monitor_settings) if _uses_monitor(ctrl, monitor) else None
     settings = maneuver.settings(speed)
     hold = settings[SPEED_HOLD] > 0.5
     target = float(settings[SPEED_TARGET])
@@ -302,11 +294,7 @@ def run_closed_loop(
         vehicle.drivetrain.driven_axle,
         wheel_speed0,
     )
-    n_driver = int(round(driver_dt / actuator_dt))
-    if driver is not None and (n_driver < 1 or abs(n_driver * actuator_dt - driver_dt) > 1e-9):
-        raise InputError(
-            f"driver_dt ({driver_dt:g} s) must be a whole number of actuator_dt ({actuator_dt:g} s)"
-        )
+    n_driver = _actuator_steps_per_driver_call(driver, driver_dt, actuator_dt)
     pedal = _DriverDemand(driver.actuator.brake_front_share) if driver is not None else None
     if driver is not None:
         driver.actuator = pedal
@@ -322,20 +310,7 @@ def run_closed_loop(
             applied: ControlRequest = state["pending"]  # the previous sample's request
             state["applied"] = applied
             state["pending"] = ctrl.step(t, dict(z), status)
-            row = {"t": t, **z}
-            if status is not None:
-                row.update(
-                    level=str(status.level),  # the name, as the tables write it
-                    ttr=status.ttr,
-                    time_to_lift=status.time_to_lift,
-                    peak_ltr=status.peak_ltr,
-                    ltr_estimate=status.ltr,
-                )
-            row.update({f"request_brake_{w}": applied.brake[i] for i, w in enumerate(WHEELS)})
-            row["request_engine_limit"] = applied.engine_limit
-            row.update({f"brake_{w}": act.brake_torque[i] for i, w in enumerate(WHEELS)})
-            row.update(engine_torque=act.engine_torque, gear=act.gear, active=applied.active)
-            rows.append(row)
+            rows.append(_sample_row(t, z, status, applied, act))
         if driver is not None and state["k"] % n_driver == 0:
             driver(t, x, out, cmd)  # handwheel into cmd; the torque demand into the pedal
         state["k"] += 1
@@ -365,11 +340,62 @@ def run_closed_loop(
         controller=loop,
         control_dt=actuator_dt,
     )
+    log = _sample_log(rows, res.table["t"].iloc[-1])
+    return ClosedLoopResult(res, log, ctrl.name, None if driver is None else driver.path)
+
+
+def _actuator_steps_per_sample(sample_dt: float, actuator_dt: float) -> int:
+    """Actuator steps in a sensor interval; refused unless ``actuator_dt`` divides it."""
+    n_sub = int(round(sample_dt / actuator_dt))
+    if n_sub < 1 or abs(n_sub * actuator_dt - sample_dt) > 1e-9:
+        raise InputError(f"actuator_dt ({actuator_dt:g} s) must divide the sensor interval ({sample_dt:g} s)")
+    return n_sub
+
+
+def _uses_monitor(ctrl: Controller, monitor: bool | None) -> bool:
+    """Whether the run steps the monitor: as asked, else only for a controller that reads it."""
+    if monitor is None:
+        # the monitor costs most of a closed-loop run: only for a controller that reads it
+        return ctrl.name != "none" and bool(getattr(ctrl, "needs_monitor", True))
+    return bool(monitor)
+
+
+def _actuator_steps_per_driver_call(driver: PathFollower | None, driver_dt: float, actuator_dt: float) -> int:
+    """Actuator steps between the driver's calls; refused for a driver unless whole."""
+    n_driver = int(round(driver_dt / actuator_dt))
+    if driver is not None and (n_driver < 1 or abs(n_driver * actuator_dt - driver_dt) > 1e-9):
+        raise InputError(
+            f"driver_dt ({driver_dt:g} s) must be a whole number of actuator_dt ({actuator_dt:g} s)"
+        )
+    return n_driver
+
+
+def _sample_row(t: float, z, status, applied: ControlRequest, act: Actuators) -> dict:
+    """One sensor sample's row of the log: the readings, the monitor's status, the request
+    applied and the actuators' state."""
+    row = {"t": t, **z}
+    if status is not None:
+        row.update(
+            level=str(status.level),  # the name, as the tables write it
+            ttr=status.ttr,
+            time_to_lift=status.time_to_lift,
+            peak_ltr=status.peak_ltr,
+            ltr_estimate=status.ltr,
+        )
+    row.update({f"request_brake_{w}": applied.brake[i] for i, w in enumerate(WHEELS)})
+    row["request_engine_limit"] = applied.engine_limit
+    row.update({f"brake_{w}": act.brake_torque[i] for i, w in enumerate(WHEELS)})
+    row.update(engine_torque=act.engine_torque, gear=act.gear, active=applied.active)
+    return row
+
+
+def _sample_log(rows: list[dict], t_end: float) -> pd.DataFrame:
+    """The samples' log, cut at the truth's last time; refused with a non-finite time."""
     log = pd.DataFrame(rows)
-    log = log[log["t"] <= res.table["t"].iloc[-1] + 1e-9].reset_index(drop=True)
+    log = log[log["t"] <= t_end + 1e-9].reset_index(drop=True)
     if not math.isfinite(float(log["t"].iloc[-1])):
         raise ValueError("the closed loop produced a non-finite time")
-    return ClosedLoopResult(res, log, ctrl.name, None if driver is None else driver.path)
+    return log
 
 
 class _DriverDemand:

@@ -207,26 +207,13 @@ class RolloverMonitor:
         ltr_now = float(pred.ltr[0])
         hw = self.handwheel_tracker
         if self.grip is not None:
-            # from the next sample on (this one's prediction is made); a move below 1 % of
-            # the factor keeps the predictors as they are
-            factor = self.grip.step(t, z_used[S.VX], z_used[S.AY], z_used[S.YAW_RATE], hw.angle, ltr_now)
-            if abs(factor - self.ensemble.friction) > 0.01:
-                self.ensemble.set_friction(factor)
-                if self.calibration is not None:
-                    self.calibration.set_friction(factor)
+            self._follow_grip(t, z_used, hw.angle, ltr_now)
         self.driver_model.step(t, hw.angle, hw.rate)
         continuations = None
         gate_ltr = peak_ltr
         if s.continuations:
             continuations = self.driver_model.continuations(t, hw.angle)
-            reverse = [c for c in continuations if c.name == "reverse"]
-            if reverse and peak_ltr < s.probability_gate_ltr:
-                # the gate also opens on the nominal reversal (the held input may not come near)
-                r = reverse[0]
-                _, _, peak_rev = self.ensemble.members_predictor.predict_profile(
-                    x_full, r.times, r.angles, bank
-                )
-                gate_ltr = max(peak_ltr, peak_rev)
+            gate_ltr = self._reversal_gate_ltr(continuations, x_full, bank, peak_ltr)
         probability = self.ensemble.probability(obs, x_full, inputs_now, gate_ltr, continuations)
         probability_lift = self.ensemble.probability_lift
         # what decided the level (with a CG margin: at the CG's upper quantile)
@@ -240,31 +227,14 @@ class RolloverMonitor:
             reported_lift = cal.probability_lift
         reach = math.inf
         if s.reachable_caution:
-            dm = self.driver_model
-            reach = self.reachable.step(
-                t,
-                self.ensemble.batch,
-                x_full,
-                hw.angle,
-                bank,
-                dm.peak_angle,
-                dm.peak_rate,
-                t_lift,
-                peak_ltr,
-            )
+            reach = self._reachable_lift(t, x_full, hw.angle, bank, t_lift, peak_ltr)
         raw = NONE
         if probability >= s.warning_probability:
             raw = WARNING
         elif probability_lift >= s.caution_probability or reach <= s.reachable.horizon:
             raw = CAUTION
         if raw > NONE:
-            # the side of the lift this sample predicts (``pred`` still holds the nominal
-            # trajectory): the held-input prediction's where it lifts (the lift ``time_to_lift``
-            # names; in a J-turn the reversal members would vote for the far side), else the
-            # lifting pairs' vote (a fishhook's first steer: the reversal carries the lift),
-            # else the held-input prediction's lean
-            vote = 0.0 if math.isfinite(t_lift) else self.ensemble.lift_side()
-            self._alert_side = vote if vote != 0.0 else trajectory_side(pred, t_lift)
+            self._note_alert_side(pred, t_lift)
         lift_in = min(t_lift, reach, self.ensemble.earliest_lift())
         level = self._latch(float(t), raw, lift_in)
         if level == WARNING and self.fan is None:
@@ -292,6 +262,52 @@ class RolloverMonitor:
         self.box.record(status)
         self._status = status
         return status
+
+    def _follow_grip(self, t: float, z_used: np.ndarray, handwheel: float, ltr_now: float) -> None:
+        """Step the grip estimate; the predictors take a new friction factor from the next
+        sample on (this one's prediction is made); a move below 1 % of the factor keeps them as
+        they are."""
+        factor = self.grip.step(t, z_used[S.VX], z_used[S.AY], z_used[S.YAW_RATE], handwheel, ltr_now)
+        if abs(factor - self.ensemble.friction) > 0.01:
+            self.ensemble.set_friction(factor)
+            if self.calibration is not None:
+                self.calibration.set_friction(factor)
+
+    def _reversal_gate_ltr(self, continuations, x_full: np.ndarray, bank: float, peak_ltr: float) -> float:
+        """The peak |LTR| that gates the ensemble: the held input's, or the nominal reversal's
+        where that is higher (the gate also opens on it: the held input may not come near)."""
+        reverse = [c for c in continuations if c.name == "reverse"]
+        if reverse and peak_ltr < self.settings.probability_gate_ltr:
+            r = reverse[0]
+            _, _, peak_rev = self.ensemble.members_predictor.predict_profile(x_full, r.times, r.angles, bank)
+            return max(peak_ltr, peak_rev)
+        return peak_ltr
+
+    def _reachable_lift(
+        self, t: float, x_full: np.ndarray, handwheel: float, bank: float, t_lift: float, peak_ltr: float
+    ) -> float:
+        """The reachable-set bound's earliest lift [s] (inf: none within its horizon)."""
+        dm = self.driver_model
+        return self.reachable.step(
+            t,
+            self.ensemble.batch,
+            x_full,
+            handwheel,
+            bank,
+            dm.peak_angle,
+            dm.peak_rate,
+            t_lift,
+            peak_ltr,
+        )
+
+    def _note_alert_side(self, pred, t_lift: float) -> None:
+        """The side of the lift this sample predicts (``pred`` still holds the nominal
+        trajectory): the held-input prediction's where it lifts (the lift ``time_to_lift``
+        names; in a J-turn the reversal members would vote for the far side), else the lifting
+        pairs' vote (a fishhook's first steer: the reversal carries the lift), else the
+        held-input prediction's lean."""
+        vote = 0.0 if math.isfinite(t_lift) else self.ensemble.lift_side()
+        self._alert_side = vote if vote != 0.0 else trajectory_side(pred, t_lift)
 
     def _latch(self, t: float, raw: AlertLevel, lift_in: float) -> AlertLevel:
         """The latched level: the raw one, or a tier still held.
