@@ -299,7 +299,7 @@ def _estimate_cg(data, vehicle, settings, method, roll_source, prior, bank):
         if method == "joint-ekf":
             est, mass, pitch, pitch_missing = _joint_cg(data, vehicle, roll_source, prior, bank_rad)
         else:
-            from ..monitor.cg_height import estimate_log_cg
+            from ..monitor.log_cg_height import estimate_log_cg
 
             # the regression reads h m / k: combined with the pitch, the mass and the priors
             est = estimate_log_cg(data, vehicle, settings, roll_source=roll_source, bank=bank_rad)
@@ -319,7 +319,7 @@ def _joint_cg(data, vehicle, roll_source, prior, bank_rad):
     from ..estimation.joint import estimate_cg_height_joint
     from ..estimation.mass import estimate_mass
     from ..estimation.pitch import PitchEstimateError, estimate_pitch_cg_height
-    from ..estimation.runner import resolve_roll_source
+    from ..estimation.roll_sources import resolve_roll_source
 
     resolve_roll_source(data.columns, roll_source)  # a bad --roll-source is refused alike
     mass = estimate_mass(data, vehicle)
@@ -347,9 +347,9 @@ def _joint_cg(data, vehicle, roll_source, prior, bank_rad):
 
 def _cg_summary(est, vehicle, pitch, data, out) -> dict:
     """The --json summary: the estimate, what the log observed and the log's plausibility."""
-    from ..estimation.runner import cg_height_summary
+    from ..estimation.roll_regression import cg_height_summary
     from ..io.logs import PLAUSIBILITY_KEYS
-    from ..monitor.cg_height import LOG_CG_PRIORS
+    from ..monitor.log_cg_height import LOG_CG_PRIORS
 
     pitch_found = pitch is not None and pitch.updates >= 2 and math.isfinite(pitch.sigma)
     mass_observed = est.attrs["mass_updates"] >= LOG_CG_PRIORS.mass_min_updates
@@ -399,7 +399,7 @@ def _warn_uninformative(summary: dict, roll_source, min_ay: float) -> None:
 
 def _note_unobserved(summary: dict) -> None:
     """Note (stderr) the mass and the roll stiffness the log did not show: their priors stay in the sigma."""
-    from ..monitor.cg_height import LOG_CG_PRIORS
+    from ..monitor.log_cg_height import LOG_CG_PRIORS
 
     if not summary["mass_observed"]:
         err_console.print(

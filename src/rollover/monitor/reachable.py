@@ -27,7 +27,7 @@ import numpy as np
 
 from ..sim.fast_predictor import FastPredictor, PredictionBatch
 from ..sim.predictor_kernels import PAIR_LIFT
-from .settings import ReachableSettings
+from .nested_settings import ReachableSettings
 
 
 def bang_bang(angle: float, bound: float, rate: float, sign: float, switch: float) -> tuple[tuple, tuple]:
