@@ -143,3 +143,24 @@ def test_after_rollover_compile_the_commands_compile_nothing(tmp_path):
     assert sorted(set(after) - set(compiled)) == [], "new cache files: kernels rollover compile missed"
     changed = sorted(k for k in compiled if after[k] != compiled[k])
     assert changed == [], "rewritten cache indexes: specialisations rollover compile missed"
+
+
+def test_the_dispatcher_census_skips_a_dead_weak_proxy():
+    """gc's heap can hold a weak proxy whose object has died; counting the dispatchers must
+    not touch it (isinstance on it raises ReferenceError, which stopped `rollover compile`
+    run in a process that had done other work)."""
+    import gc
+    import weakref
+
+    from rollover.jobs.precompile import _dispatchers
+
+    class Thing:
+        pass
+
+    thing = Thing()
+    holder = [weakref.proxy(thing)]  # a list gc tracks, holding the proxy
+    del thing
+    gc.collect()
+    with pytest.raises(ReferenceError):
+        isinstance(holder[0], int)
+    assert isinstance(_dispatchers(), list)

@@ -322,13 +322,17 @@ def group_names() -> tuple[str, ...]:
 
 def _dispatchers() -> list:
     """Every numba dispatcher of this package alive in the process (numba's own overloads,
-    compiled inside ours, are not counted)."""
+    compiled inside ours, are not counted).
+
+    ``type(obj)``, not ``isinstance``: the heap holds weak proxies too, and ``isinstance`` on
+    a proxy whose object has died raises ReferenceError (it did, in a process that had run a
+    battery before ``rollover compile``)."""
     from numba.core.dispatcher import Dispatcher
 
     return [
         obj
         for obj in gc.get_objects()
-        if isinstance(obj, Dispatcher) and getattr(obj.py_func, "__module__", "").startswith("rollover")
+        if issubclass(type(obj), Dispatcher) and getattr(obj.py_func, "__module__", "").startswith("rollover")
     ]
 
 
