@@ -24,7 +24,9 @@ import stamp  # noqa: E402  (tools/docs/stamp.py)
 import templates  # noqa: E402  (tools/docs/templates.py)
 
 # templates a script fills only for some figures: the committed page need not carry them
-OPTIONAL: dict[str, str] = {}
+OPTIONAL = {
+    "evaluation/sensor_sets_full_missing": "sensor_set_report.py ran without the full set",
+}
 
 
 def _names() -> list[str]:

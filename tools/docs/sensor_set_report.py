@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
+import templates  # tools/docs/templates.py: the section's prose (templates/evaluation/sensor_sets*.md)
 
 from rollover.evaluation import Battery, run_battery
 from rollover.io.tables import OutputDir
@@ -82,41 +83,33 @@ def section(out: Path) -> list[str]:
             )
     if not data:
         raise SystemExit(f"no saved battery in {out}")
+    return render(data)
+
+
+def render(data: dict) -> list[str]:
+    """The section's lines from ``data[set] = (evaluation.json's summary, runs.csv's table)``."""
     sets = [n for n in SETS if n in data]
     cols = [(scope, name) for scope in ("nominal", "all") for name in sets]
     head = " | ".join(
         f"{name} set, {'nominal truth' if scope == 'nominal' else 'all runs'}" for scope, name in cols
     )
-    lines = [
-        BEGIN,
-        "### The production sensor set",
-        "",
-        "Most cars carry no suspension height or tilt sensor: the ESC cluster (lateral",
-        "accelerometer, yaw-rate and roll-rate gyros, wheel speeds, steering angle) is the sensor set",
-        "of production roll stability control. `rollover run` picks it by itself when a log has no",
-        "suspension or tilt channel (`sensor_set` in the summary; docs/logs.md). The default battery",
-        "with the production set: the same runs and seeds as above, the suspension and tilt columns",
-        "left out of every log (`python tools/docs/sensor_set_report.py --workers 2`, which also runs the",
-        "full set; the runs are kept in `out/sensor-sets/`):",
-        "",
-        f"| figure | {head} |",
-        "|---|" + "---|" * len(cols),
-    ]
+    table = [f"| figure | {head} |", "|---|" + "---|" * len(cols)]
     for label, key, kind in ROWS:
         cells = []
         for scope, name in cols:
             s = data[name][0]
             v = s.get("by_mismatch", {}).get("nominal", {}).get(key) if scope == "nominal" else s.get(key)
             cells.append(_fmt(v, kind))
-        lines.append(f"| {label} | {' | '.join(cells)} |")
+        table.append(f"| {label} | {' | '.join(cells)} |")
     cells = []
     for scope, name in cols:
         r = data[name][1]
         sel = r if scope == "all" else r[~r["mismatched"].astype(bool)]
         cells.append(f"{sel['roll_estimate_rms_deg'].median():.2f} deg")
-    lines.append(f"| roll estimate RMS error, median of the runs | {' | '.join(cells)} |")
+    table.append(f"| roll estimate RMS error, median of the runs | {' | '.join(cells)} |")
+    lines = [BEGIN, templates.fill("evaluation/sensor_sets", table="\n".join(table))]
     if "full" not in data:
-        lines += ["", 'The full set was not run here: its figures are the table in "The figures" above.']
+        lines += ["", templates.fill("evaluation/sensor_sets_full_missing")]
     lines += ["", END]
     return lines
 
