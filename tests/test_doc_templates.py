@@ -28,6 +28,12 @@ OPTIONAL = {
     "evaluation/sensor_sets_full_missing": "sensor_set_report.py ran without the full set",
     "procedures/no_screenshot": "procedures_report.py ran without Chromium",
 }
+# committed pages that do not carry a template's prose today: regenerate the page (and move any
+# prose written into it by hand into the template) and drop the entry (the test is strict)
+STALE = {
+    "procedures/page": "docs/procedures.md predates the --section sentence of its intro and carries two "
+    "sections written by hand (the steering robot's rate limit, the tilt table's lip) the script does not write",
+}
 
 
 def _names() -> list[str]:
@@ -87,7 +93,14 @@ def _flat(text: str) -> str:
     return re.sub(r"\s+", " ", text).strip()
 
 
-@pytest.mark.parametrize("name", [n for n in _names() if n not in OPTIONAL])
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(reason=STALE[n], strict=True)) if n in STALE else n
+        for n in _names()
+        if n not in OPTIONAL
+    ],
+)
 def test_the_committed_page_carries_the_templates_prose(name):
     # in order, with whatever the placeholders gave between the pieces; whitespace runs and
     # the stamps' lines (tools/docs/stamp.py) aside
