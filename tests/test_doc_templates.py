@@ -31,8 +31,9 @@ OPTIONAL = {
 # committed pages that do not carry a template's prose today: regenerate the page (and move any
 # prose written into it by hand into the template) and drop the entry (the test is strict)
 STALE = {
-    "procedures/page": "docs/procedures.md predates the --section sentence of its intro and carries two "
-    "sections written by hand (the steering robot's rate limit, the tilt table's lip) the script does not write",
+    "procedures/page": "docs/procedures.md predates the --section sentence of its intro and carries "
+    "two sections written by hand (the steering robot's rate limit, the tilt table's lip) the script "
+    "does not write",
 }
 
 
