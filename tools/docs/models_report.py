@@ -15,6 +15,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import stamp  # tools/docs/stamp.py: the page's and the figures' command and commit
+import templates  # tools/docs/templates.py: the page's prose (templates/models/)
 
 from rollover import Road, load_vehicle, reference_steer_angle, simulate
 from rollover.analysis.comparison import (
@@ -152,20 +153,29 @@ def criterion_section(event_runs) -> str:
     t_roll = ref.events["rollover"]
     rate = abs(math.degrees(float(np.interp(t_roll, ref.table["t"], ref.table["roll_rate"]))))
     roll_limit = crit.roll_error_limit_deg(math.degrees(float(ref.table["roll"].abs().max())))
-    return CRITERION_TEXT.format(
-        criterion=crit.text,
-        tol=EVENT_TIME_TOLERANCE_S,
-        y=PEAK_ROLL_ERROR_DEG,
-        z=100 * PEAK_ROLL_ERROR_FRACTION,
+    return criterion_render(crit.text, lines, worst, shifts, roll_limit, rate)
+
+
+def criterion_render(criterion: str, lines: list[str], worst: dict, shifts: list, roll_limit, rate) -> str:
+    """The criterion's section from its text, the table's lines, the worst peak roll error of
+    each model [deg], the event-time shifts [s], the roll limit at the rollover [deg] and the
+    full car's roll rate there [deg/s]."""
+    section = templates.fill(
+        "models/criterion",
+        criterion=criterion,
+        tol=f"{EVENT_TIME_TOLERANCE_S:g}",
+        y=f"{PEAK_ROLL_ERROR_DEG:g}",
+        z=f"{100 * PEAK_ROLL_ERROR_FRACTION:g}",
         table="\n".join(lines),
-        worst_yr=worst["yaw-roll"],
-        worst_sep=worst["separated"],
-        worst_rp=worst["roll-plane"],
-        max_shift_ms=1000 * max(shifts),
-        roll_limit=roll_limit,
-        fall_rate=rate,
-        fall_shift_ms=1000 * roll_limit / rate,
+        worst_yr=f"{worst['yaw-roll']:.2f}",
+        worst_sep=f"{worst['separated']:.2f}",
+        worst_rp=f"{worst['roll-plane']:.2f}",
+        max_shift_ms=f"{1000 * max(shifts):.1f}",
+        roll_limit=f"{roll_limit:.1f}",
+        fall_rate=f"{rate:.0f}",
+        fall_shift_ms=f"{1000 * roll_limit / rate:.0f}",
     )
+    return "\n" + section + "\n"
 
 
 def _dwell_window(res, t_armed: float) -> tuple[float, float]:
@@ -300,28 +310,31 @@ def fishhook_section(study: dict) -> str:
     forced = study["rows"][-1]
     t50 = study["tire"][0]
     t95 = study["tire"][2]
-    return FISHHOOK_TEXT.format(
-        speed=study["speed_kmh"],
+    section = templates.fill(
+        "models/fishhook",
+        speed=f"{study['speed_kmh']:g}",
         table="\n".join(lines),
         tire="\n".join(tire),
-        t_armed=study["t_armed"],
-        latest=study["t_armed"] + 1.0,
-        full_cs=full["countersteer_s"],
-        full_ay=full["peak_ay_m_s2"],
-        full_lift=full["two_wheel_lift_s"],
-        full_roll=full["rollover_s"],
-        sep_ay=sep["peak_ay_m_s2"],
-        sep_unloaded=study["separated_side_unloaded_s"],
-        sep_min=sep["min_roll_rate_deg_s"],
-        sep_roll=sep["rollover_s"],
-        forced_roll=forced["rollover_s"],
+        t_armed=f"{study['t_armed']:.3f}",
+        latest=f"{study['t_armed'] + 1.0:.3f}",
+        full_cs=f"{full['countersteer_s']:.3f}",
+        full_ay=f"{full['peak_ay_m_s2']:.2f}",
+        full_lift=f"{full['two_wheel_lift_s']:.3f}",
+        full_roll=f"{full['rollover_s']:.2f}",
+        sep_ay=f"{sep['peak_ay_m_s2']:.2f}",
+        sep_unloaded=f"{study['separated_side_unloaded_s']:.3f}",
+        sep_min=f"{sep['min_roll_rate_deg_s']:.1f}",
+        sep_roll_2dp=f"{sep['rollover_s']:.2f}",
+        sep_roll=f"{sep['rollover_s']:.3f}",
+        forced_roll=f"{forced['rollover_s']:.3f}",
         forced_side=forced["rollover_side"],
-        forced_early=full["rollover_s"] - forced["rollover_s"],
-        axle=study["axle_load_n"],
-        outer=100 * study["outer_share_full"],
-        loss4=100 * (1 - t95["force_4deg_n"] / t50["force_4deg_n"]),
-        losspk=100 * (1 - t95["peak_n"] / t50["peak_n"]),
+        forced_early=f"{full['rollover_s'] - forced['rollover_s']:.2f}",
+        axle=f"{study['axle_load_n']:.0f}",
+        outer=f"{100 * study['outer_share_full']:.0f}",
+        loss4=f"{100 * (1 - t95['force_4deg_n'] / t50['force_4deg_n']):.0f}",
+        losspk=f"{100 * (1 - t95['peak_n'] / t50['peak_n']):.0f}",
     )
+    return "\n" + section + "\n"
 
 
 def main() -> None:
@@ -339,50 +352,27 @@ def main() -> None:
     out = Path(args.out)
     figs = out.parent / "figures"
     figs.mkdir(parents=True, exist_ok=True)
-    parts = [HEADER]
+    parts = [header()]
     comps = []
     for key, title, vehicle, man, speed, road in scenarios():
         comp = compare_models(vehicle, man, speed, road)
         comps.append(comp)
         fig = figs / f"models_{key}.png"
         comparison_figure(comp, fig, title=title)
-        parts.append(f"### {title}\n\n{table_md(comp.errors)}\n\n![{key}](figures/{fig.name})\n")
+        parts.append(scenario_part(key, title, comp.errors, fig.name))
         print(f"{key}: done")
     parts.append(criterion_section(comps))
     parts.append(fishhook_section(fishhook_study()))
     print("criterion and fishhook study: done")
-    parts.append(SWITCHING_INTRO)
+    parts.append(switching_intro())
     sedan = load_vehicle("thesis")
     a = reference_steer_angle(sedan)
     study = switching_error_study(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 * KMH)
     switching_figure(study, figs / "switching_error.png")
-    rows = [
-        "| tau [ms] | global: roll error over 4 s [deg] | local: roll-rate error after one tau [deg/s] | stable |",
-        "|---|---|---|---|",
-    ]
-    for tau, g, loc, ok in zip(study.taus, study.global_error, study.local_error, study.stable, strict=True):
-        rows.append(
-            f"| {tau * 1000:g} | {math.degrees(g):.3g} | {math.degrees(loc):.3g} | {'yes' if ok else 'no'} |"
-        )
-    parts.append("\n".join(rows))
-    parts.append(
-        f"\n\nObserved orders (least-squares slopes): **global {study.global_order:.2f}**, "
-        f"**local {study.local_order:.2f}**. The thesis claims an error of O(tau^2) for the RK4-based "
-        "scheme (close of 4.2.4): that is the local error of one interval, which we observe; over a "
-        "fixed time the intervals add up to a global error O(tau), first order, as for any Lie-type "
-        "(sequential) splitting. At the default tau = 1 ms the global roll error is "
-        f"{math.degrees(study.global_error[list(study.taus).index(0.001)]):.2g} deg.\n\n"
-        "![switching error](figures/switching_error.png)\n"
-    )
+    parts.append(switching_part(study))
     # the separated model as tau -> 0
     ref = simulate(sedan, M.sine_with_dwell(2 * a, start=0.5), 80 * KMH, model="yaw-roll", duration=4.0)
-    lines = [
-        "\n### The separated model as tau shrinks\n",
-        "Roll-angle error of the separated yaw-roll model (imaginary tires, switching with RK4) against "
-        "the integrated yaw-roll model, sine with dwell 2 A at 80 km/h:\n",
-        "| tau [ms] | RMS roll error [deg] | peak roll error [deg] |",
-        "|---|---|---|",
-    ]
+    errors = []
     for tau in (0.016, 0.008, 0.004, 0.002, 0.001, 0.0005):
         res = simulate(
             sedan,
@@ -395,175 +385,56 @@ def main() -> None:
         )
         tr = ref.table["t"].to_numpy()
         d = np.interp(tr, res.table["t"], res.table["roll"]) - ref.table["roll"].to_numpy()
-        lines.append(
-            f"| {tau * 1000:g} | {math.degrees(np.sqrt(np.mean(d**2))):.4f} | "
-            f"{math.degrees(np.max(np.abs(d))):.4f} |"
-        )
-    lines.append(SEPARATED_NOTE)
-    parts.append("\n".join(lines))
+        errors.append((tau, float(np.sqrt(np.mean(d**2))), float(np.max(np.abs(d)))))
+    parts.append(separated_part(errors))
     out.write_text(stamp.add_stamp("\n".join(parts), stamp.invocation()), encoding="utf-8")
     print(f"wrote {out}")
 
 
-HEADER = """# Reduced models against the full-car model
-
-Generated by `python tools/docs/models_report.py`; do not edit by hand.
-
-The models (`rollover simulate --model NAME`, `rollover compare-models`):
-
-| name | what | states |
-|---|---|---|
-| `full` | the full-car model of thesis ch. 2 (docs/model.md) | 21 |
-| `yaw-roll` | integrated yaw-roll model, thesis 3.4: the full car with Euler pitch neglected, rotational dynamics (3.1) | 21, pitch held at 0 |
-| `separated` | separated yaw-roll model, thesis 4.1: a yaw model (bicycle with imaginary tires at the axle centres, eq. 4.1) and a roll model (imaginary left and right sides, eq. 4.2), integrated by the switching scheme | 9 + 6 |
-| `separated-pitch` | separated yaw-roll-pitch model, thesis 6.2's future work (below) | 13 + 8 |
-| `roll-plane` | the yaw model with Rajamani et al.'s roll-plane model (15) for roll, parameters the vehicle's equivalent | 9 + 2 |
-
-**The yaw-roll-pitch design.** The thesis proposes keeping pitch in a separated model. We
-keep it in the second (body) group: the switching split is the full car's own equations into a
-planar group (position, velocity and yaw in the road plane, road heading, wheel spin) and a body
-group (heave, roll, pitch and the four suspensions), each integrated with the other frozen.
-Pitch belongs with roll and heave because all three are driven by the same four suspension
-forces and share the corner geometry; the planar group sees them only through the tire loads
-and the contact-patch positions. Because the split is of the full model's own right-hand side,
-the scheme converges to the full car as tau shrinks (order 1, below), where the imaginary-tire
-models carry a model error that does not shrink.
-
-Errors are against the full car over the time both runs cover (a run ends at the 69 deg roll
-limit after a rollover). A is the 0.3 g reference handwheel angle of the vehicle. The events
-columns give the time and the side the body rolls toward (right for positive roll); the verdict
-follows the criterion of "When a model agrees" below.
-
-## Four maneuvers
-"""
-
-SWITCHING_INTRO = """
-## The switching scheme's error (thesis 4.2)
-
-The integrated yaw-roll model split into its planar and body groups, switching with RK4 inner
-steps of at most 0.25 ms (so the inner integration is nearly exact, as (4.17) assumes), against
-monolithic RK4 of the same model at 0.125 ms; sine with dwell 2 A at 80 km/h, thesis sedan.
-
-"""
-
-SEPARATED_NOTE = """
-The error levels off: what remains is the model reduction (imaginary tires at mean load have
-no load sensitivity across an axle, so the separated model corners a little harder and lifts
-and rolls over earlier than the models with four tires, as the tables above show), not the
-switching.
-
-## What we found
-
-- Neglecting Euler pitch (`yaw-roll`) costs little in steady and slowly varying turns but
-  changes the verdict in the coasting J-turn and the fishhook: after two-wheel lift the full
-  car pitches as it pivots on its outer wheels and goes over, the pitch-locked model lifts but
-  falls back. That is the thesis's Case V conclusion (neglecting pitch may be erroneous), here
-  made measurable.
-- The separated yaw-roll-pitch model follows the full car to the switching error (order 1 in
-  tau), so it keeps the verdicts.
-- The imaginary-tire separated model, the thesis's observer model, is optimistic in grip and
-  pessimistic in rollover: a useful observer model, a poor verdict model near the limit. Where
-  the driver's input depends on the response (the fishhook's roll-rate countersteer) that can
-  turn the verdict around: it rolls over toward the other side (above).
-- The roll-plane model with the vehicle's equivalent stiffness and gravity arm (errata R3)
-  follows the full car closely in gentle turns but, like the yaw-roll model, does not capture
-  the tip-over after two-wheel lift: its two-wheel lift is |LTR| = 1 from Rajamani (2), with no
-  lift-off of a suspension.
-"""
+def header() -> str:
+    """The page's opening: the models and how they are compared."""
+    return templates.fill("models/header") + "\n"
 
 
-CRITERION_TEXT = """
-## When a model agrees
+def switching_intro() -> str:
+    """The switching study's heading and set-up."""
+    return "\n" + templates.fill("models/switching_intro") + "\n\n"
 
-The verdict in the tables above, and in `rollover compare-models`, follows one criterion
-(`rollover.analysis.comparison.VerdictCriterion`, constants `EVENT_TIME_TOLERANCE_S`,
-`PEAK_ROLL_ERROR_DEG`, `PEAK_ROLL_ERROR_FRACTION`):
 
-> {criterion}.
+def scenario_part(key: str, title: str, errors, figure: str) -> str:
+    """One maneuver's heading, table and figure."""
+    return (
+        templates.fill("models/scenario", title=title, table=table_md(errors), key=key, figure=figure) + "\n"
+    )
 
-The events are the two-wheel lift (both wheels of one side off the ground) and the rollover
-(|roll| past the static tip angle atan(T / 2h)); the side of an event is the side the body rolls
-down toward at that instant (right for positive roll). A missing or extra event, or one toward
-the other side, is a contradiction: the verdict is "differs" whatever the errors, and the
-reason names the contradiction first, then late or early events, then the roll error.
 
-**The thresholds** come from what the reduced models achieve where they have no contradicting
-event. Peak roll error against the full car [deg] (and as a share of the full car's peak
-roll); "lifts" marks a run where the model lifts two wheels and the full car does not (left out
-of the worst cases below):
+def switching_part(study) -> str:
+    """The switching study's table and orders (:func:`switching_intro` goes before it)."""
+    rows = [
+        "| tau [ms] | global: roll error over 4 s [deg] | local: roll-rate error after one tau [deg/s] | stable |",
+        "|---|---|---|---|",
+    ]
+    for tau, g, loc, ok in zip(study.taus, study.global_error, study.local_error, study.stable, strict=True):
+        rows.append(
+            f"| {tau * 1000:g} | {math.degrees(g):.3g} | {math.degrees(loc):.3g} | {'yes' if ok else 'no'} |"
+        )
+    orders = templates.fill(
+        "models/switching_orders",
+        global_order=f"{study.global_order:.2f}",
+        local_order=f"{study.local_order:.2f}",
+        default_error=f"{math.degrees(study.global_error[list(study.taus).index(0.001)]):.2g}",
+    )
+    return "\n".join(rows) + "\n\n\n" + orders + "\n"
 
-{table}
 
-- **{y:g} deg.** On these runs the yaw-roll model's worst peak roll error is {worst_yr:.2f} deg
-  and the separated model's {worst_sep:.2f} deg, at least twice below the limit; the two-state
-  roll-plane model's worst is {worst_rp:.2f} deg, about a fifth of the full car's peak, at the
-  limit. A tighter limit would fail models that follow the full car to a few percent of its
-  peak; a looser one would pass models a fifth or more off.
-- **{z:g} % of the full car's peak roll**, when that is larger. Near a tip-over the roll sweeps
-  at {fall_rate:.0f} deg/s (the full car at its rollover in the fishhook), so the same motion a
-  few milliseconds late is degrees of error, and 1 deg would judge the timing of the fall, not
-  the model. At a rollover the limit is {roll_limit:.1f} deg, the same fall {fall_shift_ms:.0f} ms
-  late: in a rollover the roll error is the stricter test of timing, the event tolerance the
-  stricter one of the lift.
-- **{tol:g} s** for the event times. The separated-pitch model's lift and rollover times are
-  within {max_shift_ms:.1f} ms of the full car's in the four maneuvers above; the evaluation asks
-  for a warning at least 0.3 s before the two-wheel lift (docs/evaluation.md), and a model whose
-  events are more than a third of that off cannot stand in for the full car there.
-"""
-FISHHOOK_TEXT = """
-## Why the separated model rolls the other way in the 80 km/h fishhook
+def separated_part(errors) -> str:
+    """The separated model against the yaw-roll model: (tau [s], RMS, peak roll error [rad]) rows."""
+    rows = [
+        f"| {tau * 1000:g} | {math.degrees(rms):.4f} | {math.degrees(peak):.4f} |"
+        for tau, rms, peak in errors
+    ]
+    return "\n" + templates.fill("models/separated", rows="\n".join(rows)) + "\n"
 
-`rollover compare-models --vehicle tall_suv --maneuver fishhook --speed 80`: the full car rolls
-over onto its left side at {full_roll:.2f} s, the separated model onto its right at
-{sep_roll:.2f} s. The numbers below come from `python tools/docs/models_report.py --fishhook-only`
-(seconds).
-
-The fishhook steers left 6.5 A, holds until the roll rate falls to 1.5 deg/s (the trigger is
-armed at the end of the steer, {t_armed:.3f} s, and fires at the latest 1 s later,
-{latest:.3f} s), then countersteers right. Tall SUV at {speed:g} km/h:
-
-{table}
-
-**It is the separated model's physics near lift (its imaginary tires), not a defect of the
-switching scheme, of a sign or of the countersteer trigger.**
-
-- Not the switching: a ten times smaller tau, Euler switching, and no switching at all (the
-  same right-hand side integrated monolithically) give the same events to a few milliseconds.
-- Not the trigger or the runner: the separated-pitch model runs through the same switching
-  runner and the same roll-rate trigger, countersteers at the full car's time, and has the full
-  car's events.
-- Not a sign: through the first steer the separated model's roll, roll rate and lateral
-  acceleration follow the full car's (the fishhook figure above), both roll right (positive)
-  in the left steer.
-- The separated model corners harder: over the full car's dwell its lateral acceleration
-  peaks at {sep_ay:.2f} m/s² against the full car's {full_ay:.2f} m/s². Its inner (left) side
-  carries no load from {sep_unloaded:.3f} s, still in the hold of the first steer, and it keeps
-  rolling: its roll
-  rate never falls below {sep_min:.1f} deg/s, so the 1.5 deg/s trigger never fires, and it rolls
-  over at {sep_roll:.3f} s, before the trigger's 1 s backstop ({latest:.3f} s). The full car's
-  roll peaks, its roll rate reaches the trigger at {full_cs:.3f} s, it countersteers, lifts its
-  right wheels at {full_lift:.3f} s and rolls over to the left.
-- With the countersteer forced at the full car's time, {full_cs:.3f} s (last row), the separated
-  model rolls over to the {forced_side}, the full car's side, at {forced_roll:.3f} s ({forced_early:.2f} s
-  early): the side is decided by the countersteer that never comes, nothing else.
-- Why it corners harder: each imaginary tire is the axle's two tires at half the axle load
-  each, always. The tires' grip and cornering stiffness fall with load (the light-truck tire:
-  friction 1.0 at 5.5 kN, 0.9 at 11 kN), so an axle whose load has moved to the outer wheel
-  makes less force; at its countersteer the full car carries {outer:.0f} % of its front axle's
-  load on the outer wheel. Front axle of the tall SUV, lateral force at the static axle load
-  ({axle:.0f} N) by load split:
-
-{tire}
-
-  At 95 / 5 the axle makes {loss4:.0f} % less force at 4 deg slip and {losspk:.0f} % less at the
-  peak than the imaginary tire. That extra force is the separated model's extra lateral
-  acceleration; it lifts the body before the full car's roll can peak.
-
-So this is the limit of the thesis's reduction (imaginary tires without lateral load transfer),
-which no tau removes; the verdict says "differs" and why. An imaginary tire that split its axle
-load by the roll model's side loads (two tire evaluations an axle instead of one) would keep the
-load sensitivity; that would be a new model option, not a fix of this one.
-"""
 
 if __name__ == "__main__":
     with stamp.stamped_figures(stamp.invocation()):
