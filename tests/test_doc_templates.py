@@ -30,11 +30,7 @@ OPTIONAL = {
 }
 # committed pages that do not carry a template's prose today: regenerate the page (and move any
 # prose written into it by hand into the template) and drop the entry (the test is strict)
-STALE = {
-    "procedures/page": "docs/procedures.md predates the --section sentence of its intro and carries "
-    "two sections written by hand (the steering robot's rate limit, the tilt table's lip) the script "
-    "does not write",
-}
+STALE: dict[str, str] = {}  # template -> why its page may lag it (none today)
 
 
 def _names() -> list[str]:
@@ -159,3 +155,17 @@ def test_a_template_file_ends_with_a_newline(tmp_path, monkeypatch):
     name = _use(tmp_path, monkeypatch, "a ${x}")
     with pytest.raises(templates.TemplateError, match="newline"):
         templates.fill(name, x="1")
+
+
+def test_the_procedures_script_keeps_the_pages_hand_written_sections():
+    """docs/procedures.md's two hand-written sections (the steering robot, the tilt table's
+    lip) are marked, and the script carries them over, in order, into the page it writes."""
+    import procedures_report  # tools/docs/procedures_report.py
+
+    page = (ROOT / "docs" / "procedures.md").read_text(encoding="utf-8")
+    kept = procedures_report.kept_sections(page)
+    for name in procedures_report.HAND_WRITTEN:
+        assert kept.count(f"<!-- {name}:begin -->") == 1 and f"<!-- {name}:end -->" in kept
+    assert kept.index("## The steering robot's rate limit") < kept.index("## Tilt table (SAE J2180)")
+    assert kept in page  # as they stand, byte for byte
+    assert procedures_report.kept_sections("# a page without them\n") == ""

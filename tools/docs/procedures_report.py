@@ -210,15 +210,36 @@ def main() -> None:
         shot = screenshot(page, fig_dir / "report_thesis.png")
         if shot:  # drawn by the browser, not matplotlib: its text chunks added after
             stamp.stamp_png(fig_dir / "report_thesis.png", stamp.invocation())
-    text = render(checks, rows_ncap, fmvss, rows_iso, rows_4138, thesis_4138, ay_g, sim_gradient, shot)
+    old = out.read_text(encoding="utf-8") if out.exists() else ""
+    text = render(
+        checks, rows_ncap, fmvss, rows_iso, rows_4138, thesis_4138, ay_g, sim_gradient, shot, kept_sections(old)
+    )
     out.write_text(stamp.add_stamp(text, stamp.invocation()), encoding="utf-8")
     print(f"wrote {out}")
 
 
-def render(checks, rows_ncap, fmvss, rows_iso, rows_4138, thesis_4138, ay_g, sim_gradient, shot) -> str:
+# sections of docs/procedures.md written by hand, between <!-- NAME:begin --> and
+# <!-- NAME:end -->: the script keeps them where they stand, before the vehicle report
+HAND_WRITTEN = ("steering-robot", "tilt-table-lip")
+
+
+def kept_sections(old: str) -> str:
+    """The hand-written sections of the page as it stands, markers included, in order."""
+    blocks = []
+    for name in HAND_WRITTEN:
+        begin, end = f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
+        if begin in old and end in old:
+            blocks.append(begin + old.split(begin, 1)[1].split(end, 1)[0] + end + "\n\n")
+    return "".join(blocks)
+
+
+def render(
+    checks, rows_ncap, fmvss, rows_iso, rows_4138, thesis_4138, ay_g, sim_gradient, shot, hand_written=""
+) -> str:
     """The page (without its stamp): the tables' rows, the FMVSS 126 section (stamped), the
     sedan's ISO 4138 result, the open-loop turn's lateral acceleration [g] and roll gradient
-    [deg/g], and whether the screenshot was taken."""
+    [deg/g], whether the screenshot was taken, and the page's hand-written sections
+    (:func:`kept_sections`)."""
     text = templates.fill(
         "procedures/page",
         driver_checks="\n".join(checks),
@@ -231,6 +252,7 @@ def render(checks, rows_ncap, fmvss, rows_iso, rows_4138, thesis_4138, ay_g, sim
         turn_gradient=f"{sim_gradient:.3f}",
         iso_gradient=f"{thesis_4138.roll_gradient:.3f}",
         gradient_difference=f"{100 * (thesis_4138.roll_gradient / sim_gradient - 1):+.2f}",
+        hand_written=hand_written,
     )
     shot_line = (
         templates.fill("procedures/screenshot") if shot else templates.fill("procedures/no_screenshot")
