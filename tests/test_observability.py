@@ -215,3 +215,33 @@ def test_infinite_gramian_refuses_an_unstable_system():
         gramian(np.array([[0.1]]), np.array([[1.0]]))
     with pytest.raises(ValueError, match="horizon"):
         gramian(np.array([[-1.0]]), np.array([[1.0]]), horizon=-1.0)
+
+
+def test_the_ranking_simulates_each_perturbed_run_once_and_ranks_as_each_set_alone(sedan, monkeypatch):
+    """The sensor ranking shares one maneuver's perturbed runs between its sets (they do not
+    depend on the channels): every set's bounds are exactly those of its own gramian, and the
+    runs are simulated once (2 x 21 states x 2 points), not once a set."""
+    import rollover.analysis.vehicle_observability as VO
+
+    man = build("step", sedan, 60 * KMH)
+    sets = {"a": ("vx", "ay"), "b": ("ay", "roll_rate"), "c": ("roll_rate", "tilt")}
+    options = {"points": 2, "window": 0.05}
+    alone = {
+        name: VO.variance_bounds(VO.trajectory_gramian(sedan, man, 60 * KMH, ch, **options))
+        for name, ch in sets.items()
+    }
+    calls = []
+    real = VO.full_car_fixed
+
+    def counted(*args):
+        calls.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(VO, "full_car_fixed", counted)
+    ranking = VO.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, **options)
+    assert len(calls) == 2 * VO.FC.N_STATES * options["points"]
+    for row in ranking:
+        roll, ltr = alone[row["name"]]
+        assert row["roll_bound_deg"] == float(np.mean([roll])) / (math.pi / 180) and row["ltr_bound"] == ltr
+    with pytest.raises(TypeError, match="unexpected options: windw"):
+        VO.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, windw=0.05)

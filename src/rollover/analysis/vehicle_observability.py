@@ -302,6 +302,26 @@ def trajectory_gramian(
     -------
     TrajectoryGramian
     """
+    return _trajectory_gramian(vehicle, maneuver, speed, channels, points, window, dt, record_every, None)
+
+
+def _trajectory_gramian(
+    vehicle: Vehicle,
+    maneuver: M.Maneuver,
+    speed: float,
+    channels,
+    points: int,
+    window: float,
+    dt: float,
+    record_every: int,
+    runs: dict | None,
+) -> TrajectoryGramian:
+    """:func:`trajectory_gramian`, the perturbed runs' states and outputs kept in ``runs``.
+
+    The runs do not depend on the channels (only what is read from them does), so a caller
+    that asks for several channel sets along one maneuver passes one dict for all of them
+    and each run is simulated once (the sensor ranking: eight sets, one simulation each).
+    """
     if channels is not None:
         channels = _check_outputs(channels, tuple(CHANNELS))
     truth = simulate(vehicle, maneuver, speed, dt=dt)
@@ -324,14 +344,14 @@ def trajectory_gramian(
         k = int(round(t0 / dt))
         x_op = states_all[k]
 
-        def run(x0, t0=float(table["t"].iloc[k])):
-            switch[0] = NEVER if fired is None else fired
-            _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args)
-            xs, outs = xs[:rows], outs[:rows]
-            want = n_steps // record_every + 1
-            if rows < want:  # stopped early (rollover): hold the last sample
-                xs = np.vstack([xs, np.repeat(xs[-1:], want - rows, axis=0)])
-                outs = np.vstack([outs, np.repeat(outs[-1:], want - rows, axis=0)])
+        def run(x0, t0=float(table["t"].iloc[k]), k=k):
+            key = (k, x0.tobytes())
+            if runs is not None and key in runs:
+                xs, outs = runs[key]
+            else:
+                xs, outs = _perturbed_run(x0, t0, config, tab, args, switch, fired, n_steps, record_every)
+                if runs is not None:
+                    runs[key] = (xs, outs)
             if channels is None:
                 return xs / FULL_PERTURBATION
             noise = np.array([CHANNELS[c].noise for c in channels])
@@ -355,6 +375,19 @@ def trajectory_gramian(
         grams.append(w)
         grads.append(_ltr_gradient(x_op, args, float(t0), n))
     return TrajectoryGramian(times, np.array(grams), names, np.array(grads))
+
+
+def _perturbed_run(x0, t0, config, tab, args, switch, fired, n_steps: int, record_every: int):
+    """One perturbed run of the window: its recorded states and outputs, the last sample
+    held where it stopped early (a rollover)."""
+    switch[0] = NEVER if fired is None else fired
+    _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args)
+    xs, outs = xs[:rows], outs[:rows]
+    want = n_steps // record_every + 1
+    if rows < want:  # stopped early (rollover): hold the last sample
+        xs = np.vstack([xs, np.repeat(xs[-1:], want - rows, axis=0)])
+        outs = np.vstack([outs, np.repeat(outs[-1:], want - rows, axis=0)])
+    return xs, outs
 
 
 def _ltr_gradient(x: np.ndarray, args, t: float, n: int) -> np.ndarray:
@@ -444,6 +477,10 @@ def variance_bounds(tg: TrajectoryGramian) -> tuple[float, float]:
     return math.sqrt(float(np.mean(roll_var))), math.sqrt(float(np.mean(ltr_var)))
 
 
+# trajectory_gramian's options past the channels, and their defaults
+_GRAMIAN_DEFAULTS = {"points": 12, "window": 0.5, "dt": 1e-3, "record_every": 10}
+
+
 def rank_sensor_sets(vehicle: Vehicle, maneuvers, sets=None, **kwargs) -> list[dict]:
     """Rank sensor sets by the roll and LTR bounds their outputs give, with their cost.
 
@@ -456,7 +493,9 @@ def rank_sensor_sets(vehicle: Vehicle, maneuvers, sets=None, **kwargs) -> list[d
     sets : dict, optional
         Name to channels; ``SENSOR_SETS`` by default.
     **kwargs
-        Passed to :func:`trajectory_gramian`.
+        Passed to :func:`trajectory_gramian`: ``points``, ``window``, ``dt``,
+        ``record_every``. Its perturbed runs are simulated once a maneuver and read by every
+        set (the runs do not depend on the channels).
 
     Returns
     -------
@@ -465,13 +504,20 @@ def rank_sensor_sets(vehicle: Vehicle, maneuvers, sets=None, **kwargs) -> list[d
         ``roll_bound_deg``, ``ltr_bound``.
     """
     sets = sets or SENSOR_SETS
+    options = {**_GRAMIAN_DEFAULTS, **kwargs}
+    if set(options) != set(_GRAMIAN_DEFAULTS):
+        unknown = ", ".join(sorted(set(options) - set(_GRAMIAN_DEFAULTS)))
+        raise TypeError(f"rank_sensor_sets got unexpected options: {unknown}")
+    bounds: dict[str, list[tuple[float, float]]] = {name: [] for name in sets}
+    for man, speed in maneuvers:
+        runs: dict = {}  # one simulation a perturbed run, shared by every set
+        for name, channels in sets.items():
+            tg = _trajectory_gramian(vehicle, man, speed, channels, runs=runs, **options)
+            bounds[name].append(variance_bounds(tg))
     out = []
     for name, channels in sets.items():
-        rolls, ltrs = [], []
-        for man, speed in maneuvers:
-            r, ltr = variance_bounds(trajectory_gramian(vehicle, man, speed, channels, **kwargs))
-            rolls.append(r)
-            ltrs.append(ltr)
+        rolls = [r for r, _ in bounds[name]]
+        ltrs = [ltr for _, ltr in bounds[name]]
         out.append(
             {
                 "name": name,
