@@ -141,10 +141,10 @@ def fake_battery(monkeypatch):
 @pytest.fixture
 def quick_ranking(monkeypatch):
     """The sensor ranking over one short maneuver instead of two long ones."""
-    import rollover.analysis.vehicle_observability as VO
+    import rollover.analysis.sensor_ranking as SR
     from rollover.standards.procedures import build
 
-    monkeypatch.setattr(VO, "ranking_maneuvers", lambda v: [(build("step", v, 60 * KMH), 60 * KMH)])
+    monkeypatch.setattr(SR, "ranking_maneuvers", lambda v: [(build("step", v, 60 * KMH), 60 * KMH)])
 
 
 def _json_outputs(runner, log, tmp_path) -> dict[str, str]:

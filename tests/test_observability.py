@@ -131,7 +131,8 @@ def test_table_3_1_pitch_matters_least_for_roll(sedan):
 
 def test_sensor_bounds_order_as_information_must(sedan):
     """Adding sensors can only add information: a superset's bound is never worse."""
-    from rollover.analysis.vehicle_observability import trajectory_gramian, variance_bounds
+    from rollover.analysis.sensor_ranking import variance_bounds
+    from rollover.analysis.vehicle_observability import trajectory_gramian
 
     man = build("sine-with-dwell", sedan, 80 * KMH)
     small = variance_bounds(trajectory_gramian(sedan, man, 80 * KMH, ["vx", "ay"], points=4))
@@ -221,13 +222,14 @@ def test_the_ranking_simulates_each_perturbed_run_once_and_ranks_as_each_set_alo
     """The sensor ranking shares one maneuver's perturbed runs between its sets (they do not
     depend on the channels): every set's bounds are exactly those of its own gramian, and the
     runs are simulated once (2 x 21 states x 2 points), not once a set."""
+    import rollover.analysis.sensor_ranking as SR
     import rollover.analysis.vehicle_observability as VO
 
     man = build("step", sedan, 60 * KMH)
     sets = {"a": ("vx", "ay"), "b": ("ay", "roll_rate"), "c": ("roll_rate", "tilt")}
     options = {"points": 2, "window": 0.05}
     alone = {
-        name: VO.variance_bounds(VO.trajectory_gramian(sedan, man, 60 * KMH, ch, **options))
+        name: SR.variance_bounds(VO.trajectory_gramian(sedan, man, 60 * KMH, ch, **options))
         for name, ch in sets.items()
     }
     calls = []
@@ -238,10 +240,10 @@ def test_the_ranking_simulates_each_perturbed_run_once_and_ranks_as_each_set_alo
         return real(*args)
 
     monkeypatch.setattr(VO, "full_car_fixed", counted)
-    ranking = VO.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, **options)
+    ranking = SR.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, **options)
     assert len(calls) == 2 * VO.FC.N_STATES * options["points"]
     for row in ranking:
         roll, ltr = alone[row["name"]]
         assert row["roll_bound_deg"] == float(np.mean([roll])) / (math.pi / 180) and row["ltr_bound"] == ltr
     with pytest.raises(TypeError, match="unexpected options: windw"):
-        VO.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, windw=0.05)
+        SR.rank_sensor_sets(sedan, [(man, 60 * KMH)], sets, windw=0.05)

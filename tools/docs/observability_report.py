@@ -20,14 +20,13 @@ from scipy.stats import spearmanr
 from rollover import build, load_vehicle
 from rollover.analysis.lyapunov import RollCoefficients, certified_range, search
 from rollover.analysis.observability import normalised
-from rollover.analysis.vehicle_observability import (
+from rollover.analysis.sensor_ranking import (
     SENSOR_COST,
     achieved_roll_error,
     rank_sensor_sets,
     ranking_maneuvers,
-    trajectory_gramian,
-    yaw_model_modes,
 )
+from rollover.analysis.vehicle_observability import trajectory_gramian, yaw_model_modes
 from rollover.models import full_car as FC
 from rollover.models.roll_plane import RollPlaneParams
 from rollover.plotting.analysis import lyapunov_figure

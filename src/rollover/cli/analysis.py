@@ -123,7 +123,7 @@ def sensors_group() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print the ranking as JSON.")
 def sensors_rank_cmd(vehicle_name, check, as_json) -> None:
     """Rank candidate sensor sets by the roll and LTR information of their outputs, with cost."""
-    from ..analysis.vehicle_observability import achieved_roll_error, rank_sensor_sets, ranking_maneuvers
+    from ..analysis.sensor_ranking import achieved_roll_error, rank_sensor_sets, ranking_maneuvers
     from ..vehicle.record import load_vehicle
 
     try:
@@ -148,7 +148,7 @@ def print_ranking(ranking: list[dict], vehicle_name: str, check: bool) -> None:
     Parameters
     ----------
     ranking : list of dict
-        From :func:`rollover.analysis.vehicle_observability.rank_sensor_sets`.
+        From :func:`rollover.analysis.sensor_ranking.rank_sensor_sets`.
     vehicle_name : str
         For the title.
     check : bool

@@ -244,13 +244,8 @@ def _battery(work: Path) -> None:
 
 
 def _analysis(work: Path) -> None:
-    from ..analysis.vehicle_observability import (
-        achieved_roll_error,
-        full_car_modes,
-        rank_sensor_sets,
-        trajectory_gramian,
-        yaw_model_modes,
-    )
+    from ..analysis.sensor_ranking import achieved_roll_error, rank_sensor_sets
+    from ..analysis.vehicle_observability import full_car_modes, trajectory_gramian, yaw_model_modes
     from ..standards.procedures import build
     from ..units import KMH
     from ..vehicle.record import load_vehicle
