@@ -519,6 +519,24 @@ def write(
     sample = sample_figure(FIG / "control_sample.png")
     present = [c for c in CONTROLLERS if c in set(table["controller"])]
     sums = {c: control_summary(table, c) for c in ("none", *present)}
+    page = render(table, command, sample, sums, present, elapsed, workers, fmvss)
+    DOC.write_text(stamp.add_stamp(page, stamp.invocation()), encoding="utf-8")
+    print(json.dumps(sums, indent=2))
+
+
+def render(
+    table: pd.DataFrame,
+    command: str,
+    sample: dict,
+    sums: dict,
+    present: list[str],
+    elapsed: float | None = None,
+    workers: int = 1,
+    fmvss: list[dict] | None = None,
+) -> str:
+    """The page (without its stamp): the battery's table, the command that wrote it, the
+    sample's summaries (:func:`sample_figure`), the controllers' summaries and the controllers
+    present, the battery's minutes and workers, and the FMVSS 126 rows (:func:`fmvss_table`)."""
     brakes, pt = BrakeHydraulics(), Powertrain()
     lines = [
         "# Rollover prevention: roll and electronic stability control in closed loop",
@@ -684,8 +702,7 @@ def write(
         "",
     ]
     lines += esc_section(table, sums, present, fmvss)
-    DOC.write_text(stamp.add_stamp("\n".join(lines), stamp.invocation()), encoding="utf-8")
-    print(json.dumps(sums, indent=2))
+    return "\n".join(lines)
 
 
 def main(argv=None) -> int:
