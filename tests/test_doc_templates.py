@@ -26,6 +26,7 @@ import templates  # noqa: E402  (tools/docs/templates.py)
 # templates a script fills only for some figures: the committed page need not carry them
 OPTIONAL = {
     "evaluation/sensor_sets_full_missing": "sensor_set_report.py ran without the full set",
+    "evaluation/nuisance_none": "evaluation_report.py's battery had nuisance runs",
     "procedures/no_screenshot": "procedures_report.py ran without Chromium",
 }
 # committed pages that do not carry a template's prose today: regenerate the page (and move any
