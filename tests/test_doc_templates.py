@@ -27,6 +27,9 @@ import templates  # noqa: E402  (tools/docs/templates.py)
 OPTIONAL = {
     "evaluation/sensor_sets_full_missing": "sensor_set_report.py ran without the full set",
     "evaluation/nuisance_none": "evaluation_report.py's battery had nuisance runs",
+    "control/some_spin_out": "control_report.py's controlled runs did not spin out",
+    "control/normal_acted": "control_report.py's controllers did not act in normal driving",
+    "control/fmvss_error": "control_report.py's only FMVSS 126 failure was thesis_as_printed's EKF",
     "procedures/no_screenshot": "procedures_report.py ran without Chromium",
 }
 # committed pages that do not carry a template's prose today: regenerate the page (and move any
