@@ -9,7 +9,8 @@ import pytest
 from numba import njit
 
 from rollover import simulate
-from rollover.integration.solvers import METHODS, forced_oscillator_rhs, run_config, run_fixed_step
+from rollover.integration.loop import run_config, run_fixed_step
+from rollover.integration.solvers import METHODS, forced_oscillator_rhs
 from rollover.maneuvers import standard as M
 from rollover.maneuvers.record import N_SETTINGS, NEVER
 from rollover.models import full_car as FC
@@ -114,7 +115,7 @@ def _stiff_relaxation_rhs(t, x, args, aux, dx):
 
 
 def _run_exp(dt, rows, lam=-2000.0, t_end=2.0):
-    from rollover.integration.solvers import run_exponential
+    from rollover.integration.loop import run_exponential
 
     n = int(round(t_end / dt))
     config = run_config(dt, n, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..integration.loop import run_fixed_step, run_switching
 from ..integration.records import rhs_arguments
-from ..integration.solvers import RK4, run_fixed_step, run_switching
+from ..integration.solvers import RK4
 from ..maneuvers.record import NEVER, Maneuver
 from ..physics import params as P
 from ..physics.road import Road

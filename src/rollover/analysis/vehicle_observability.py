@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..integration.loop import run_config
 from ..integration.records import model_options, rhs_arguments
-from ..integration.solvers import RK4, run_config
+from ..integration.solvers import RK4
 from ..maneuvers import standard as M
 from ..maneuvers.record import NEVER
 from ..models import full_car as FC

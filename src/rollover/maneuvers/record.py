@@ -13,7 +13,7 @@ are in :mod:`rollover.maneuvers.standard`. The compiled models see it as tables:
 The switch (NHTSA fishhook) fires when, after ``TRIGGER_ARMED``, the roll rate signed by
 ``TRIGGER_SIGN`` has fallen to ``TRIGGER_RATE`` or below, or at ``TRIGGER_LATEST`` at the
 latest. A fixed-step runner detects it at the end of a step and locates it inside that step
-(:func:`rollover.integration.solvers.switch_time`, the trigger taken as linear over the step), then redoes
+(:func:`rollover.integration.loop.switch_time`, the trigger taken as linear over the step), then redoes
 the step with the switch there; an adaptive run makes it a solver event.
 
 No NaN or infinity serves as a sentinel here: the model kernels are compiled with full

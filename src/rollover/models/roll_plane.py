@@ -268,7 +268,8 @@ def constant_lateral_acceleration_response(
     (numpy.ndarray, numpy.ndarray)
         Times [s] and roll angles [rad].
     """
-    from ..integration.solvers import RK4, run_config, run_fixed_step
+    from ..integration.loop import run_config, run_fixed_step
+    from ..integration.solvers import RK4
     from ..maneuvers.record import N_SETTINGS, NEVER
 
     rp = params.pack()

@@ -29,15 +29,9 @@ from types import MappingProxyType
 import numpy as np
 
 from ..estimation import kernels as K
+from ..integration.loop import RunConfig, run_config, run_exponential, run_fixed_step, run_switching
 from ..integration.records import ModelOptions, RhsArgs, model_options
-from ..integration.solvers import (
-    ButcherTableau,
-    RunConfig,
-    run_config,
-    run_exponential,
-    run_fixed_step,
-    run_switching,
-)
+from ..integration.solvers import ButcherTableau
 from ..models import full_car, roll_plane, separated
 from ..models.roll_plane import RollPlaneParams
 from ..registries import Registry, UnknownNameError
@@ -115,7 +109,7 @@ class ModelSpec:
         1.0 for the rows of the first switching group; None for a monolithic model.
     fixed : callable, optional
         Cached fixed-step runner ``(x0, t0, config, tableau, args)``: ``run_fixed_step`` of
-        ``rhs`` (a :class:`~rollover.integration.solvers.RunConfig`, the method's
+        ``rhs`` (a :class:`~rollover.integration.loop.RunConfig`, the method's
         :class:`~rollover.integration.solvers.TableauArrays`, the switch and settings read from
         ``args``, as in :mod:`rollover.sim.runners`). By default ``run_fixed_step`` itself with
         ``rhs`` bound (compiled once per process).
@@ -240,7 +234,7 @@ class ModelSpec:
 
         Returns
         -------
-        rollover.integration.solvers.RunConfig
+        rollover.integration.loop.RunConfig
         """
         return run_config(
             dt, n_steps, self.n_aux, self.roll_slot, self.roll_rate_slot, roll_stop, record_every
@@ -282,7 +276,7 @@ class ModelSpec:
         -------
         (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
             Times, states and outputs of the recorded rows, and the run status
-            (``rollover.integration.solvers.STATUS_*``).
+            (``rollover.integration.loop.STATUS_*``).
         """
         config = self.run_config(dt, n_steps, roll_stop, record_every)
         t, x, out, rows, status = self.fixed(x0, float(t0), config, tableau.arrays, args)

@@ -19,8 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..integration.loop import STATUS_NONFINITE
 from ..integration.records import rhs_arguments
-from ..integration.solvers import RK4, STATUS_NONFINITE
+from ..integration.solvers import RK4
 from ..maneuvers.record import Maneuver
 from ..models import full_car as FC
 from ..models import separated as SEP

@@ -1,7 +1,7 @@
 """Cached entry points of the runners, one per production model and scheme (the registry,
 :mod:`rollover.sim.model_specs`, hands them out as ``ModelSpec.fixed`` and ``ModelSpec.switching``).
 
-``rollover.integration.solvers.run_fixed_step`` and ``run_switching`` take the model's right-hand side as
+``rollover.integration.loop.run_fixed_step`` and ``run_switching`` take the model's right-hand side as
 an argument, which numba cannot cache across processes. These wrappers call them with a fixed
 right-hand side, so their signatures hold no function and numba caches them: a fresh process
 starts a simulation in about two seconds instead of seven. Their ``args`` is a
@@ -10,7 +10,7 @@ starts a simulation in about two seconds instead of seven. Their ``args`` is a
 
 from __future__ import annotations
 
-from ..integration.solvers import run_exponential, run_fixed_step, run_switching
+from ..integration.loop import run_exponential, run_fixed_step, run_switching
 from ..models import full_car as FC
 from ..models import roll_plane as RP
 from ..models import separated as SEP

@@ -17,8 +17,9 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import RolloverError
+from ..integration.loop import STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
 from ..integration.records import rhs_arguments
-from ..integration.solvers import EXPONENTIAL, METHODS, STATUS_DONE, STATUS_NONFINITE, STATUS_ROLL_LIMIT
+from ..integration.solvers import EXPONENTIAL, METHODS
 from ..maneuvers.record import NEVER, Maneuver
 from ..models.roll_plane import RollPlaneParams
 from ..physics import params as P
