@@ -9,7 +9,7 @@ import pytest
 from numba import njit
 
 from rollover import simulate
-from rollover.integration.loop import run_config, run_fixed_step
+from rollover.integration.loop import events, run_config, run_fixed_step, slot_events
 from rollover.integration.solvers import METHODS, forced_oscillator_rhs
 from rollover.maneuvers import standard as M
 from rollover.maneuvers.record import N_SETTINGS, NEVER
@@ -44,16 +44,16 @@ def test_observed_order_on_forced_oscillator(name):
     def final(dt):
         n = int(round(2.0 / dt))
         settings = np.zeros(N_SETTINGS)
-        config = run_config(dt, n, n_aux=1, roll_slot=0, roll_rate_slot=1, roll_stop=1e9)
+        config = run_config(dt, n, n_aux=1)
         out = run_fixed_step(
             forced_oscillator_rhs,
+            *slot_events(0, 1),
             np.array([1.0, 0.0]),
             0.0,
             config,
             tab.arrays,
             (w,),
-            np.array([NEVER]),
-            settings,
+            events(np.array([NEVER]), settings, 1e9),
         )
         return out[1][out[3] - 1]
 
@@ -118,17 +118,17 @@ def _run_exp(dt, rows, lam=-2000.0, t_end=2.0):
     from rollover.integration.loop import run_exponential
 
     n = int(round(t_end / dt))
-    config = run_config(dt, n, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)
+    config = run_config(dt, n, n_aux=1)
     stiff_rows = np.asarray(rows, dtype=np.int64)
     t, x, _, k, status = run_exponential(
         _stiff_relaxation_rhs,
+        *slot_events(1, 2),
         np.array([3.0, 1.0, 0.0]),
         0.0,
         config,
         stiff_rows,
         (lam,),
-        np.array([NEVER]),
-        np.zeros(N_SETTINGS),
+        events(np.array([NEVER]), np.zeros(N_SETTINGS), 1e9),
     )
     return t[k - 1], x[k - 1], status
 
@@ -149,16 +149,16 @@ def test_exponential_rk4_without_stiff_rows_is_classical_rk4():
 
     dt = 0.01
     _, x_exp, status = _run_exp(dt, [], lam=-1.0)
-    config = run_config(dt, 200, n_aux=1, roll_slot=1, roll_rate_slot=2, roll_stop=1e9)
+    config = run_config(dt, 200, n_aux=1)
     t, x, _, k, _ = run_fixed_step(
         _stiff_relaxation_rhs,
+        *slot_events(1, 2),
         np.array([3.0, 1.0, 0.0]),
         0.0,
         config,
         RK4.arrays,
         (-1.0,),
-        np.array([NEVER]),
-        np.zeros(N_SETTINGS),
+        events(np.array([NEVER]), np.zeros(N_SETTINGS), 1e9),
     )
     assert status == 0
     np.testing.assert_allclose(x_exp, x[k - 1], rtol=0, atol=1e-14)

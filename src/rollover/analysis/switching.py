@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..integration.loop import run_fixed_step, run_switching
+from ..integration.loop import events, run_fixed_step, run_switching
 from ..integration.records import rhs_arguments
 from ..integration.solvers import RK4
 from ..maneuvers.record import NEVER, Maneuver
@@ -112,10 +112,10 @@ def switching_error_study(
     road = road or Road.flat()
     spec, x0, args, settings, switch, group = _setup(vehicle, maneuver, speed, road)
     n_ref = int(round(duration / reference_dt))
-    ref_config = spec.run_config(reference_dt, n_ref, 10.0)
-    ref_t, ref_x, _, rows, _ = run_fixed_step(
-        spec.rhs, x0, 0.0, ref_config, RK4.arrays, args, switch, settings
-    )
+    ref_config = spec.run_config(reference_dt, n_ref)
+    ev = events(switch, settings, 10.0)
+    model = (spec.rhs, spec.stop, spec.switch_signal)
+    ref_t, ref_x, _, rows, _ = run_fixed_step(*model, x0, 0.0, ref_config, RK4.arrays, args, ev)
     ref_t, ref_x = ref_t[:rows], ref_x[:rows]
     taus = np.asarray(taus, dtype=float)
     g_err, l_err, stable = [], [], []
@@ -124,10 +124,9 @@ def switching_error_study(
         n_inner = max(1, math.ceil(tau / inner_step - 1e-9))
         n_steps = int(round(duration / tau))
         switch[0] = NEVER
-        config = spec.run_config(tau, n_steps, 10.0)
-        t, x, _, r, status = run_switching(
-            spec.rhs, x0, 0.0, config, RK4.arrays, group, n_inner, args, switch, settings
-        )
+        config = spec.run_config(tau, n_steps)
+        split = (RK4.arrays, group, n_inner)
+        t, x, _, r, status = run_switching(*model, x0, 0.0, config, split, args, ev)
         t, x = t[:r], x[:r]
         ok = status == 0 and np.all(np.isfinite(x))
         stable.append(ok)
@@ -135,15 +134,13 @@ def switching_error_study(
         g_err.append(float(np.max(np.abs(x[:, spec.roll_slot] - ref_on))) if ok else math.inf)
         # local: one interval from reference states, against the reference after tau
         k_tau = int(round(tau / reference_dt))
-        one = spec.run_config(tau, 1, 10.0)  # a single interval
+        one = spec.run_config(tau, 1)  # a single interval
         worst = 0.0
         for s in starts:
             if s + k_tau >= rows:
                 continue
             switch[0] = NEVER
-            _, xs, _, rr, _ = run_switching(
-                spec.rhs, ref_x[s], ref_t[s], one, RK4.arrays, group, n_inner, args, switch, settings
-            )
+            _, xs, _, rr, _ = run_switching(*model, ref_x[s], ref_t[s], one, split, args, ev)
             worst = max(worst, abs(xs[rr - 1, spec.roll_rate_slot] - ref_x[s + k_tau, spec.roll_rate_slot]))
         l_err.append(worst)
     g_err, l_err = np.array(g_err), np.array(l_err)

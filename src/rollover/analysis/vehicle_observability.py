@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..integration.loop import run_config
+from ..integration.loop import events, run_config
 from ..integration.records import model_options, rhs_arguments
 from ..integration.solvers import RK4
 from ..maneuvers import standard as M
@@ -314,7 +314,8 @@ def trajectory_gramian(
     _, args, _, switch = _full_rhs_args(vehicle, maneuver, speed)
     fired = truth.events.get("countersteer")
     n_steps = int(round(window / dt))
-    config = run_config(dt, n_steps, FC.N_AUX, FC.ROLL, FC.ROLL_RATE, math.pi, record_every)
+    config = run_config(dt, n_steps, FC.N_AUX, record_every)
+    ev = events(switch, args.settings, math.pi)
     tab = RK4
     bias_channels = [] if channels is None else [c for c in channels if CHANNELS[c].bias]
     n = FC.N_STATES + len(bias_channels)
@@ -327,7 +328,7 @@ def trajectory_gramian(
 
         def run(x0, t0=float(table["t"].iloc[k])):
             switch[0] = NEVER if fired is None else fired
-            _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args)
+            _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args, ev)
             xs, outs = xs[:rows], outs[:rows]
             want = n_steps // record_every + 1
             if rows < want:  # stopped early (rollover): hold the last sample

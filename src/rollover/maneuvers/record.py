@@ -12,9 +12,10 @@ are in :mod:`rollover.maneuvers.standard`. The compiled models see it as tables:
 
 The switch (NHTSA fishhook) fires when, after ``TRIGGER_ARMED``, the roll rate signed by
 ``TRIGGER_SIGN`` has fallen to ``TRIGGER_RATE`` or below, or at ``TRIGGER_LATEST`` at the
-latest. A fixed-step runner detects it at the end of a step and locates it inside that step
-(:func:`rollover.integration.loop.switch_time`, the trigger taken as linear over the step), then redoes
-the step with the switch there; an adaptive run makes it a solver event.
+latest. The run loop (:func:`rollover.integration.loop.run_loop`) tests it at the end of a step
+(:func:`switch_fires`, on the roll rate the model's ``switch_signal`` reads from its state) and
+locates it inside that step (:func:`switch_time`, the trigger taken as linear over the step),
+then redoes the step with the switch there; an adaptive run makes it a solver event.
 
 No NaN or infinity serves as a sentinel here: the model kernels are compiled with full
 fast-math, which assumes finite values, so "off" is a flag and "never" is ``NEVER``.
@@ -58,6 +59,26 @@ def switch_fires(t: float, roll_rate: float, settings: np.ndarray) -> bool:
     if settings[TRIGGER_ENABLED] < 0.5 or t < settings[TRIGGER_ARMED]:
         return False
     return settings[TRIGGER_SIGN] * roll_rate <= settings[TRIGGER_RATE] or t >= settings[TRIGGER_LATEST]
+
+
+@jit(inline="always")
+def switch_time(
+    t: float, h: float, roll_rate_start: float, roll_rate_end: float, settings: np.ndarray
+) -> float:
+    """When inside the step [t, t + h] the countersteer switch fires (it fired by t + h).
+
+    The trigger ``sign * roll_rate - rate`` is taken as linear over the step; its zero is
+    clipped to the armed window. The run loop redoes the step with the switch there, so the
+    switch time does not depend on the step (else it lags by up to a step: at 1 ms that
+    alone is a 0.006 deg RMS roll error in a fishhook).
+    """
+    g0 = settings[TRIGGER_SIGN] * roll_rate_start - settings[TRIGGER_RATE]
+    g1 = settings[TRIGGER_SIGN] * roll_rate_end - settings[TRIGGER_RATE]
+    t_sw = t + h
+    if g1 <= 0.0:
+        t_sw = t + h * g0 / (g0 - g1) if g0 > 0.0 else t
+    t_sw = max(t_sw, settings[TRIGGER_ARMED])
+    return min(max(t_sw, t), settings[TRIGGER_LATEST], t + h)
 
 
 class ManeuverError(RolloverError, ValueError):

@@ -268,15 +268,17 @@ def constant_lateral_acceleration_response(
     (numpy.ndarray, numpy.ndarray)
         Times [s] and roll angles [rad].
     """
-    from ..integration.loop import run_config, run_fixed_step
+    from ..integration.loop import events, run_config, run_fixed_step, slot_events
     from ..integration.solvers import RK4
     from ..maneuvers.record import N_SETTINGS, NEVER
 
     rp = params.pack()
     n = int(round(duration / dt))
-    config = run_config(dt, n, n_aux=1, roll_slot=0, roll_rate_slot=1, roll_stop=10.0)
+    config = run_config(dt, n, n_aux=1)
     args = (rp, float(lateral_acceleration), GRAVITY)
+    stop, signal = slot_events(0, 1)  # roll, roll rate
+    ev = events(np.array([NEVER]), np.zeros(N_SETTINGS), 10.0)
     t, x, _, rows, _ = run_fixed_step(
-        _constant_ay_rhs, np.zeros(2), 0.0, config, RK4.arrays, args, np.array([NEVER]), np.zeros(N_SETTINGS)
+        _constant_ay_rhs, stop, signal, np.zeros(2), 0.0, config, RK4.arrays, args, ev
     )
     return t[:rows], x[:rows, 0]

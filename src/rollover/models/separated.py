@@ -400,3 +400,41 @@ def side_deflections(columns) -> tuple[np.ndarray, np.ndarray]:
         Deflections of the left and right sides.
     """
     return np.asarray(columns["tire_defl_left"]), np.asarray(columns["tire_defl_right"])
+
+
+# -- the model's events, as the run loop takes them (rollover.integration.loop.run_loop) --------
+
+
+@jit
+def roll_stop_reached(x, events):
+    """The model's stop: |roll| beyond ``events.roll_stop`` (an ``integration.loop.Events``).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The state.
+    events : Events
+        The run's events record.
+
+    Returns
+    -------
+    bool
+    """
+    return abs(x[ROLL]) > events.roll_stop
+
+
+@jit
+def switch_signal(x):
+    """The signal the driver's countersteer switch watches (``maneuvers.record.switch_fires``):
+    the roll rate.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The state.
+
+    Returns
+    -------
+    float
+    """
+    return x[ROLL_RATE]

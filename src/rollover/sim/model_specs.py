@@ -29,7 +29,16 @@ from types import MappingProxyType
 import numpy as np
 
 from ..estimation import kernels as K
-from ..integration.loop import RunConfig, run_config, run_exponential, run_fixed_step, run_switching
+from ..integration.loop import (
+    Events,
+    RunConfig,
+    events,
+    run_config,
+    run_exponential,
+    run_fixed_step,
+    run_switching,
+    slot_events,
+)
 from ..integration.records import ModelOptions, RhsArgs, model_options
 from ..integration.solvers import ButcherTableau
 from ..models import full_car, roll_plane, separated
@@ -51,29 +60,17 @@ class UnknownModelError(UnknownNameError):
 
 @dataclass(frozen=True)
 class _BoundRunner:
-    """``run_fixed_step`` or ``run_exponential`` of ``rhs`` with the cached runners'
-    signature ``(x0, t0, config, method, args)``, the switch and settings read from ``args``
-    (compiled once per process; a class, not a closure, so that a spec pickles)."""
+    """``run_fixed_step``, ``run_exponential`` or ``run_switching`` of ``rhs`` and its events
+    with the cached runners' signature ``(x0, t0, config, method, args, events)`` (compiled once
+    per process; a class, not a closure, so that a spec pickles)."""
 
     runner: Callable
     rhs: Callable
+    stop: Callable
+    switch_signal: Callable
 
-    def __call__(self, x0, t0, config, method, args):
-        return self.runner(self.rhs, x0, t0, config, method, args, args.switch, args.settings)
-
-
-@dataclass(frozen=True)
-class _BoundSwitching:
-    """``run_switching`` of ``rhs`` with the cached runners' signature
-    ``(x0, t0, config, (tableau, group, n_inner), args)``."""
-
-    rhs: Callable
-
-    def __call__(self, x0, t0, config, split, args):
-        tableau, group, n_inner = split
-        return run_switching(
-            self.rhs, x0, t0, config, tableau, group, n_inner, args, args.switch, args.settings
-        )
+    def __call__(self, x0, t0, config, method, args, events):
+        return self.runner(self.rhs, self.stop, self.switch_signal, x0, t0, config, method, args, events)
 
 
 @dataclass(frozen=True)
@@ -96,7 +93,7 @@ class ModelSpec:
     n_aux : int
         Length of the output vector.
     roll_slot, roll_rate_slot : int
-        Slots of roll and roll rate (the runners stop on roll and fire the switch on its rate).
+        Slots of roll and roll rate (the adaptive solver's events, the analyses).
     initial_state : callable
         ``(vehicle, speed, p) -> x0``: straight-ahead equilibrium at ``speed``.
     side_deflections : callable
@@ -108,13 +105,14 @@ class ModelSpec:
     group : numpy.ndarray, optional
         1.0 for the rows of the first switching group; None for a monolithic model.
     fixed : callable, optional
-        Cached fixed-step runner ``(x0, t0, config, tableau, args)``: ``run_fixed_step`` of
-        ``rhs`` (a :class:`~rollover.integration.loop.RunConfig`, the method's
-        :class:`~rollover.integration.solvers.TableauArrays`, the switch and settings read from
-        ``args``, as in :mod:`rollover.sim.runners`). By default ``run_fixed_step`` itself with
-        ``rhs`` bound (compiled once per process).
+        Cached fixed-step runner ``(x0, t0, config, tableau, args, events)``: ``run_fixed_step``
+        of ``rhs`` and the model's events (a :class:`~rollover.integration.loop.RunConfig`, the
+        method's :class:`~rollover.integration.solvers.TableauArrays`, an
+        :class:`~rollover.integration.loop.Events`, as in :mod:`rollover.sim.runners`). By
+        default ``run_fixed_step`` itself with ``rhs``, ``stop`` and ``switch_signal`` bound
+        (compiled once per process).
     switching : callable, optional
-        Cached switching runner ``(x0, t0, config, (tableau, group, n_inner), args)``
+        Cached switching runner ``(x0, t0, config, (tableau, group, n_inner), args, events)``
         (``run_switching`` of ``rhs``); by default ``run_switching`` with ``rhs`` bound when
         the model has a ``group``.
     filters : mapping, optional
@@ -126,6 +124,13 @@ class ModelSpec:
     exponential : callable, optional
         Cached exponential runner ``(x0, t0, config, stiff_rows, args)``:
         ``run_exponential`` of ``rhs``; by default ``run_exponential`` with ``rhs`` bound.
+    stop : callable, optional
+        The model's stop event, compiled: ``stop(x, events) -> bool`` (|roll| beyond
+        ``events.roll_stop``); by default one on ``roll_slot``
+        (:func:`rollover.integration.loop.slot_events`, compiled once per process).
+    switch_signal : callable, optional
+        What the driver's countersteer switch watches, compiled: ``switch_signal(x) -> float``
+        (the roll rate); by default ``x[roll_rate_slot]``.
     """
 
     name: str
@@ -146,6 +151,8 @@ class ModelSpec:
     filters: Mapping[str, tuple[Callable, Callable]] = field(default_factory=dict)
     stiff_rows: tuple[int, ...] = ()
     exponential: Callable | None = None
+    stop: Callable | None = None
+    switch_signal: Callable | None = None
 
     def __post_init__(self) -> None:
         if not self.name or not isinstance(self.name, str):
@@ -158,14 +165,20 @@ class ModelSpec:
             raise ValueError(f"model {self.name!r}: an output slot lies beyond n_aux = {self.n_aux}")
         if self.group is not None and np.shape(self.group) != (self.n_states,):
             raise ValueError(f"model {self.name!r}: the switching group needs one entry a state")
+        default_stop, default_signal = slot_events(int(self.roll_slot), int(self.roll_rate_slot))
+        if self.stop is None:
+            object.__setattr__(self, "stop", default_stop)
+        if self.switch_signal is None:
+            object.__setattr__(self, "switch_signal", default_signal)
+        bound = (self.rhs, self.stop, self.switch_signal)
         if self.fixed is None:
-            object.__setattr__(self, "fixed", _BoundRunner(run_fixed_step, self.rhs))
+            object.__setattr__(self, "fixed", _BoundRunner(run_fixed_step, *bound))
         if any(not 0 <= r < self.n_states for r in self.stiff_rows):
             raise ValueError(f"model {self.name!r}: a stiff row lies outside the state")
         if self.exponential is None:
-            object.__setattr__(self, "exponential", _BoundRunner(run_exponential, self.rhs))
+            object.__setattr__(self, "exponential", _BoundRunner(run_exponential, *bound))
         if self.switching is None and self.group is not None:
-            object.__setattr__(self, "switching", _BoundSwitching(self.rhs))
+            object.__setattr__(self, "switching", _BoundRunner(run_switching, *bound))
         object.__setattr__(self, "aux_names", MappingProxyType(dict(self.aux_names)))
         object.__setattr__(self, "filters", MappingProxyType(dict(self.filters)))
 
@@ -218,8 +231,8 @@ class ModelSpec:
             rp = (roll_plane or RollPlaneParams.from_vehicle(vehicle)).pack()
         return model_options(pitch_locked=self.pitch_locked, roll_plane=rp)
 
-    def run_config(self, dt: float, n_steps: int, roll_stop: float, record_every: int = 1) -> RunConfig:
-        """The run loops' record for this model: its output length and roll slots.
+    def run_config(self, dt: float, n_steps: int, record_every: int = 1) -> RunConfig:
+        """The run loop's record for this model: its step, steps and output length.
 
         Parameters
         ----------
@@ -227,8 +240,6 @@ class ModelSpec:
             Step (the switching interval) [s].
         n_steps : int
             Number of steps.
-        roll_stop : float
-            Stop when |roll| exceeds this [rad].
         record_every : int
             Keep every n-th step.
 
@@ -236,9 +247,24 @@ class ModelSpec:
         -------
         rollover.integration.loop.RunConfig
         """
-        return run_config(
-            dt, n_steps, self.n_aux, self.roll_slot, self.roll_rate_slot, roll_stop, record_every
-        )
+        return run_config(dt, n_steps, self.n_aux, record_every)
+
+    @staticmethod
+    def run_events(args: RhsArgs, roll_stop: float) -> Events:
+        """The run loop's events record for a run: the switch and settings of ``args``.
+
+        Parameters
+        ----------
+        args : RhsArgs
+            The right-hand side's record.
+        roll_stop : float
+            Stop when |roll| exceeds this [rad].
+
+        Returns
+        -------
+        rollover.integration.loop.Events
+        """
+        return events(args.switch, args.settings, roll_stop)
 
     def run_fixed(
         self,
@@ -278,8 +304,10 @@ class ModelSpec:
             Times, states and outputs of the recorded rows, and the run status
             (``rollover.integration.loop.STATUS_*``).
         """
-        config = self.run_config(dt, n_steps, roll_stop, record_every)
-        t, x, out, rows, status = self.fixed(x0, float(t0), config, tableau.arrays, args)
+        config = self.run_config(dt, n_steps, record_every)
+        t, x, out, rows, status = self.fixed(
+            x0, float(t0), config, tableau.arrays, args, self.run_events(args, roll_stop)
+        )
         return t[:rows], x[:rows], out[:rows], int(status)
 
     def run_exponential(
@@ -316,9 +344,10 @@ class ModelSpec:
         (numpy.ndarray, numpy.ndarray, numpy.ndarray, int)
             As :meth:`run_fixed`.
         """
-        config = self.run_config(dt, n_steps, roll_stop, record_every)
+        config = self.run_config(dt, n_steps, record_every)
         stiff_rows = np.asarray(self.stiff_rows, dtype=np.int64)
-        t, x, out, rows, status = self.exponential(x0, float(t0), config, stiff_rows, args)
+        ev = self.run_events(args, roll_stop)
+        t, x, out, rows, status = self.exponential(x0, float(t0), config, stiff_rows, args, ev)
         return t[:rows], x[:rows], out[:rows], int(status)
 
     def run_switching(
@@ -363,9 +392,10 @@ class ModelSpec:
         """
         if self.switching is None:
             raise ValueError(f"model {self.name!r} has no switching split")
-        config = self.run_config(tau, n_steps, roll_stop, record_every)
+        config = self.run_config(tau, n_steps, record_every)
         split = (tableau.arrays, self.group, int(n_inner))
-        t, x, out, rows, status = self.switching(x0, float(t0), config, split, args)
+        ev = self.run_events(args, roll_stop)
+        t, x, out, rows, status = self.switching(x0, float(t0), config, split, args, ev)
         return t[:rows], x[:rows], out[:rows], int(status)
 
 
@@ -464,6 +494,8 @@ _FULL = {
     "n_aux": full_car.N_AUX,
     "roll_slot": full_car.ROLL,
     "roll_rate_slot": full_car.ROLL_RATE,
+    "stop": full_car.roll_stop_reached,
+    "switch_signal": full_car.switch_signal,
     "initial_state": full_car.initial_state,
     "side_deflections": full_car.side_deflections,
     "fixed": full_car_fixed,
@@ -478,6 +510,8 @@ _SEPARATED = {
     "n_aux": separated.N_AUX,
     "roll_slot": separated.ROLL,
     "roll_rate_slot": separated.ROLL_RATE,
+    "stop": separated.roll_stop_reached,
+    "switch_signal": separated.switch_signal,
     "initial_state": separated.initial_state,
     "side_deflections": separated.side_deflections,
     "pitch_locked": True,
