@@ -18,8 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..integration.loop import events, run_config
 from ..integration.records import model_options, rhs_arguments
-from ..integration.solvers import RK4, run_config
+from ..integration.solvers import RK4
 from ..maneuvers import standard as M
 from ..maneuvers.record import NEVER
 from ..models import full_car as FC
@@ -330,7 +331,8 @@ def _trajectory_gramian(
     _, args, _, switch = _full_rhs_args(vehicle, maneuver, speed)
     fired = truth.events.get("countersteer")
     n_steps = int(round(window / dt))
-    config = run_config(dt, n_steps, FC.N_AUX, FC.ROLL, FC.ROLL_RATE, math.pi, record_every)
+    config = run_config(dt, n_steps, FC.N_AUX, record_every)
+    ev = events(switch, args.settings, math.pi)
     tab = RK4
     bias_channels = [] if channels is None else [c for c in channels if CHANNELS[c].bias]
     n = FC.N_STATES + len(bias_channels)
@@ -346,7 +348,7 @@ def _trajectory_gramian(
             if runs is not None and key in runs:
                 xs, outs = runs[key]
             else:
-                xs, outs = _perturbed_run(x0, t0, config, tab, args, switch, fired, n_steps, record_every)
+                xs, outs = _perturbed_run(x0, t0, config, tab, args, ev, switch, fired, n_steps, record_every)
                 if runs is not None:
                     runs[key] = (xs, outs)
             if channels is None:
@@ -374,11 +376,11 @@ def _trajectory_gramian(
     return TrajectoryGramian(times, np.array(grams), names, np.array(grads))
 
 
-def _perturbed_run(x0, t0, config, tab, args, switch, fired, n_steps: int, record_every: int):
+def _perturbed_run(x0, t0, config, tab, args, ev, switch, fired, n_steps: int, record_every: int):
     """One perturbed run of the window: its recorded states and outputs, the last sample
     held where it stopped early (a rollover)."""
     switch[0] = NEVER if fired is None else fired
-    _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args)
+    _, xs, outs, rows, _ = full_car_fixed(x0, t0, config, tab.arrays, args, ev)
     xs, outs = xs[:rows], outs[:rows]
     want = n_steps // record_every + 1
     if rows < want:  # stopped early (rollover): hold the last sample
