@@ -104,6 +104,8 @@ def test_every_stamp_names_a_tool_and_shows_a_visible_line(page):
         if not m:
             continue
         assert _script(m["command"]).is_file(), (page, m["command"])
+        # a committed page names a commit anyone can check out, not a tree with edits in it
+        assert "+dirty" not in line, (page, "generated from uncommitted sources: regenerate at a commit")
         visible = stamp.VISIBLE_RE.match(lines[i + 1])
         assert visible and visible.groupdict() == m.groupdict(), (page, line)
 
