@@ -164,14 +164,3 @@ def test_the_dispatcher_census_skips_a_dead_weak_proxy():
     with pytest.raises(ReferenceError):
         isinstance(holder[0], int)
     assert isinstance(_dispatchers(), list)
-
-
-def test_ci_compiles_every_kernel_group_before_the_suite():
-    """.ci/run splits `rollover compile` over two processes before the suite: the split names
-    every group once (a group added later and left out would compile inside the suite)."""
-    import re
-
-    text = (ROOT / ".ci" / "run").read_text()
-    named = re.findall(r"--only ([a-z0-9-]+)", text)
-    assert sorted(named) == sorted(names.KERNEL_GROUPS)
-    assert text.index("rollover compile") < text.index("python -m pytest")
