@@ -372,6 +372,8 @@ class CgHeightEstimator:
     def __init__(self, params: RollPlaneParams, settings: RlsSettings | None = None):
         self.params = params
         self.settings = settings or RlsSettings()
+        self._tuning_for: RlsSettings | None = None  # the settings _tuning_record was built from
+        self._tuning_record: RlsTuning | None = None
         self.state = np.zeros(N_RLS)
         self.state[THETA] = self.settings.prior
         self.state[COV] = self.settings.prior_covariance
@@ -396,6 +398,12 @@ class CgHeightEstimator:
         data_info = st[INFORMATION] / max(st[RESIDUAL_VAR] * s.correlation_samples, 1e-12)
         var = 1.0 / max(prior_info + data_info, 1e-12)
         return math.sqrt(var + (s.model_error * abs(float(st[THETA]))) ** 2)
+
+    def _tuning(self) -> RlsTuning:
+        """The compiled step's tuning, built once for the settings in force (not every sample)."""
+        if self._tuning_for is not self.settings:
+            self._tuning_for, self._tuning_record = self.settings, rls_tuning(self.settings)
+        return self._tuning_record
 
     def _noise_var(self) -> float:
         """The regression's noise variance that weighs the next sample against the prior."""
@@ -504,7 +512,7 @@ class CgHeightEstimator:
             p.gravity_arm is not None,
         )
         self.forgetting_used = rls_step(
-            self.state, dt, roll, roll_rate, lateral_acceleration, model, rls_tuning(s), self._noise_var()
+            self.state, dt, roll, roll_rate, lateral_acceleration, model, self._tuning(), self._noise_var()
         )
         if self.excited and not s.min_height <= self.state[THETA] <= s.max_height:
             # a physically impossible value is never the estimate: the update is rejected
