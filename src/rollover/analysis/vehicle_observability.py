@@ -318,11 +318,17 @@ def _trajectory_gramian(
 
     The runs do not depend on the channels (only what is read from them does), so a caller
     that asks for several channel sets along one maneuver passes one dict for all of them
-    and each run is simulated once (the sensor ranking: eight sets, one simulation each).
+    and each run, and the maneuver's truth, is simulated once (the sensor ranking: eight
+    sets, one simulation each).
     """
     if channels is not None:
         channels = _check_outputs(channels, tuple(CHANNELS))
-    truth = simulate(vehicle, maneuver, speed, dt=dt)
+    if runs is not None and "truth" in runs:
+        truth = runs["truth"]
+    else:
+        truth = simulate(vehicle, maneuver, speed, dt=dt)
+        if runs is not None:
+            runs["truth"] = truth
     table = truth.table
     t_end = float(table["t"].iloc[-1]) - window
     if t_end <= 0:
