@@ -1,6 +1,6 @@
 """Cold compile cost: CPU time and peak memory of the first simulations in a fresh process.
 
-Run: python benchmarks/compile.py [--case default|mf61|adaptive ...] [--json]
+Run: python benchmarks/compile.py [--case default|mf61|adaptive|rk4|switching ...] [--json]
 
 Each case runs in its own Python process with an empty numba cache directory (a temporary
 ``NUMBA_CACHE_DIR``), so it measures what a fresh checkout pays before its first result: the
@@ -9,7 +9,13 @@ wall time, because it barely moves with the load of a shared machine.
 
 - ``default``: a 10 s fishhook of the thesis sedan at the default setting (etdrk4, 5 ms);
 - ``mf61``: the same sedan on the tests' MF 6.1 file (``tests/data/tires/sample_mf61.tir``);
-- ``adaptive``: the default vehicle with scipy's LSODA around the compiled right-hand side.
+- ``adaptive``: the default vehicle with scipy's LSODA around the compiled right-hand side;
+- ``rk4``: the same fishhook by classical RK4 at 1 ms (the fixed-step runner);
+- ``switching``: the same fishhook on the separated yaw-roll-pitch model (the switching scheme).
+
+Every case's first run includes the reference steer angle's search (a slowly increasing
+steer at the default setting), so the ``rk4`` and ``switching`` cases compile the default
+runner and their own.
 """
 
 from __future__ import annotations
@@ -37,7 +43,8 @@ vehicle = load_vehicle("thesis")
 if case == "mf61":
     vehicle = vehicle.with_changes(tire={"model": "mf61", "file": sys.argv[2]})
 t_import = cpu() - t0
-kw = {"adaptive": True} if case == "adaptive" else {}
+kw = {"adaptive": {"adaptive": True}, "rk4": {"method": "rk4", "dt": 1e-3},
+      "switching": {"model": "separated-pitch"}}.get(case, {})
 t1 = cpu()
 simulate(vehicle, M.fishhook(6.5 * reference_steer_angle(vehicle)), speed=22.0, **kw)
 t_first = cpu() - t1
@@ -50,13 +57,16 @@ print(json.dumps({"case": case, "import_cpu_s": t_import, "first_run_cpu_s": t_f
 """
 
 
+CASES = ["default", "mf61", "adaptive", "rk4", "switching"]
+
+
 def measure(case: str) -> dict:
     """One case in a fresh process with an empty numba cache.
 
     Parameters
     ----------
     case : str
-        ``default``, ``mf61`` or ``adaptive``.
+        One of ``CASES``.
 
     Returns
     -------
@@ -80,7 +90,7 @@ def measure(case: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--case", nargs="+", default=["default"], choices=["default", "mf61", "adaptive"])
+    parser.add_argument("--case", nargs="+", default=["default"], choices=CASES)
     parser.add_argument("--json", action="store_true", help="print one JSON object a case")
     args = parser.parse_args()
     for case in args.case:
